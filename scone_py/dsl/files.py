@@ -1,0 +1,18 @@
+"""Finding files named in a scenario, as SCONE's FindFile does."""
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def find_file(name: str, folder: Path) -> Path | None:
+    """``name`` relative to ``folder``, else its bare file name in ``folder``, else in ``folder/..``.
+
+    The bare-name fallback is what lets a results folder's ``config.scone`` (which keeps paths such as
+    ``models/H0918v3.hfd``) find the flat copies SCONE writes beside it.
+    """
+    p = Path(name)
+    candidates = [p] if p.is_absolute() else [folder / p, folder / p.name, folder.parent / p.name]
+    for c in candidates:
+        if c.is_file():
+            return c
+    return None

@@ -1,0 +1,1 @@
+"""The plant: model files, muscles, contact, devices (MuJoCo)."""

@@ -1,0 +1,316 @@
+"""Model blocks: ``ModelHyfydy``, ``ModelOpenSim3``, ``ModelOpenSim4`` and ``ModelMuJoCo``.
+
+The properties and the order in which SCONE turns them into parameters follow ``scone/model/Model.cpp`` and
+``sconeopensim3/ModelOpenSim3.cpp``: the base model parameters (``initial_load``, ...), then ``Properties``, then
+``max_individual_muscle_activation`` per muscle, then ``muscle_activation`` blocks, then the initial-state offsets
+(in model state order), then a controller and measure written inside the model block.
+"""
+from __future__ import annotations
+
+from scone_py.dsl.propnode import PropNode
+from scone_py.errors import did_you_mean
+from scone_py.model.names import ModelNames, read_model_names
+from scone_py.model.sides import without_side
+from scone_py.optim.init import matches, split_patterns
+from scone_py.registry import P, BuildContext, Component, Prop, SubBlock, create, is_block_of, register
+
+#: State name patterns SCONE never offsets (``ModelOpenSim3.cpp``).
+ALWAYS_EXCLUDED_STATES = ("*.activation", "*.fiber_length")
+
+
+class MuscleActivationBlock(SubBlock):
+    """``muscle_activation { include exclude min_activation max_activation symmetric }``: per-muscle limits."""
+
+    type_name = "muscle_activation"
+    props = [
+        Prop("include", "pattern", "*", doc="muscles affected"),
+        Prop("exclude", "pattern", "", doc="muscles not affected"),
+        Prop("min_activation", "any", None, doc="parameter spec of the minimum activation"),
+        Prop("max_activation", "any", None, doc="parameter spec of the maximum activation"),
+        Prop("symmetric", "bool", True, doc="one parameter for both sides"),
+    ]
+
+
+class Model(Component):
+    """Base of the model blocks: initial state, control step, activation limits and property overrides."""
+
+    category = "Model"
+    child_categories = ("Controller", "Measure")
+    props = [
+        Prop("model_file", "path", required=True, doc="model file (.hfd, .osim or MuJoCo .xml)"),
+        Prop("state_init_file", "path", "", doc="initial state: .zml with values / velocities / activations, or .sto"),
+        Prop("state_init_file_ignore_activations", "bool", False, doc="do not read activations from state_init_file"),
+        P("initial_load", 0.2, "BW", "initial vertical ground load; the pelvis height is adjusted to reach it"),
+        Prop("initial_load_dof", "string", "pelvis_ty", doc="coordinate moved to reach initial_load"),
+        P("sensor_delay_scaling_factor", 1.0, "", "factor on every reflex and sensor delay"),
+        P("initial_equilibration_activation", 0.05, "", "activation used to equilibrate muscles at the start"),
+        P("min_muscle_activation", 0.01, "", "minimum muscle activation"),
+        P("max_muscle_activation", 1.0, "", "maximum muscle activation"),
+        Prop("max_individual_muscle_activation", "any", None,
+             doc="parameter spec: one <muscle>.max_activation parameter per muscle (side-less)"),
+        Prop("muscle_input_soft_limits", "list", (0.0, 1.0), doc="[lower upper (type)] relative soft input limits"),
+        Prop("muscle_input_limit_type", "int", None, default_doc="2 when soft limits are set, else 0",
+             doc="soft limit type (1 = C1, 2 = C2)"),
+        Prop("dual_sided_muscle_groups", "bool", True, doc="MuscleGroup blocks apply to both sides"),
+        Prop("normalize_muscles_in_multiple_muscle_groups", "bool", False, doc="share muscles between groups"),
+        Prop("remove_actuators_in_muscle_groups", "bool", False, doc="group muscles leave the actuator list"),
+        Prop("replace_muscles_with_muscle_groups", "bool", False, doc="group muscles leave the muscle list"),
+        Prop("MuscleGroup", "any", None, repeat=True, doc="a named group of muscles { name muscles }"),
+        Prop("initialize_activations_from_controller", "bool", None, doc="start from the controller's output"),
+        Prop("neural_delays", "any", None, doc="{ name = two-way delay } for spinal / script controllers"),
+        Prop("planar", "bool", None, doc="planar model (automatic when not given)"),
+        Prop("user_input_file", "path", "", doc="file with user inputs"),
+        Prop("scone_version", "string", None, doc="written by SCONE into results folders"),
+        Prop("initial_state_offset", "any", None, doc="parameter spec added to each matching initial state"),
+        Prop("initial_state_offset_symmetric", "bool", False, doc="left and right states share one offset"),
+        Prop("initial_state_offset_include", "pattern", "*", doc="states that get an offset"),
+        Prop("initial_state_offset_exclude", "pattern", "", doc="states that do not (activations and fibre "
+             "lengths never do)"),
+        Prop("state_init_optimization", "any", None, doc="legacy form { offset symmetric include_states "
+             "exclude_states }"),
+        Prop("use_fixed_control_step_size", "bool", True, doc="run controllers at a fixed step"),
+        Prop("fixed_control_step_size", "number", 0.001, "s", doc="controller (and sensor history) step"),
+        Prop("fixed_measure_step_size", "number", None, "s", default_doc="= fixed_control_step_size",
+             doc="measure step"),
+        Prop("max_integration_step_size", "number", None, "s", default_doc="= fixed_control_step_size",
+             doc="largest integration step"),
+        Prop("leg_upper_body", "string", "femur", doc="upper body of each leg (side added)"),
+        Prop("leg_lower_body", "string", "", doc="foot body of each leg ('' = two levels below the upper body)"),
+        Prop("leg_contact_force", "string", "foot", doc="contact force of each leg (side added)"),
+        Prop("Properties", "any", None, doc="{ object { key = spec  key.factor = spec  vec.offset { x y z } } }"),
+        Prop("muscle_activation", "block", block=MuscleActivationBlock, repeat=True,
+             doc="per-muscle activation limits; may repeat"),
+    ]
+    #: props that only the backend reads (declared by subclasses), read after the base ones
+    backend_props: list[Prop] = []
+
+    def build(self, ctx: BuildContext) -> None:
+        v = self.values
+        file_node = self.child_node("model_file")
+        if file_node is None:
+            raise self.node.error(f"{self.type_name} needs 'model_file'", "add model_file = path/to/model",
+                                  at_key=True)
+        file_node.accessed = True
+        path = ctx.find_file(file_node.value, file_node)
+        self.check_model_file(path, file_node)
+        self.model_path = path
+        names = read_model_names(path)
+        self.names: ModelNames = names
+        ctx.model = names
+        v["model_file"] = str(path)
+        skip = {"Properties", "max_individual_muscle_activation", "muscle_activation", "initial_state_offset",
+                "state_init_optimization", "MuscleGroup"}
+        for p in self.props:
+            if p.name not in skip and p.name not in v:
+                self.read(ctx, p.name)
+        ctx.legs = names.legs(self.values["leg_upper_body"])
+        self.check_state_init_file(ctx)
+        self.build_properties(ctx, names)
+        self.build_muscle_limits(ctx, names)
+        self.build_initial_state_offsets(ctx, names)
+        for cat in ("Controller", "Measure"):
+            nodes = [c for c in self.node.children if is_block_of(c, (cat,))]
+            if nodes:
+                self.children.append(create(nodes[0], ctx, (cat,)))
+
+    def check_model_file(self, path, node) -> None:
+        pass
+
+    # -- initial state --------------------------------------------------------------------------------------------
+    def check_state_init_file(self, ctx: BuildContext) -> None:
+        name = self.values.get("state_init_file")
+        if not name:
+            return
+        node = self.child_node("state_init_file")
+        path = ctx.find_file(name, node)
+        self.values["state_init_file"] = str(path)
+        if path.suffix.lower() != ".zml":
+            return
+        from scone_py.dsl.parser import load_file
+
+        state = load_file(path)
+        known = set(self.names.dofs) | set(self.names.muscles)
+        for section in ("values", "velocities", "activations"):
+            block = state.get(section)
+            if block is None:
+                continue
+            for c in block.children:
+                if c.key not in known:
+                    ctx.warn(f"initial state '{section}.{c.key}' is not in model {self.names.file.name}; "
+                             "skipped, as SCONE does", c.key_loc, "state-unknown")
+
+    def build_initial_state_offsets(self, ctx: BuildContext, names: ModelNames) -> None:
+        sio = self.node.get("state_init_optimization")
+        if sio is not None:
+            sio.mark_accessed(True)
+            spec = sio.get("offset")
+            symmetric = (sio.get("symmetric") is not None and sio.get("symmetric").value in ("1", "true", "yes"))
+            include = sio.get("include_states").value if sio.get("include_states") is not None else "*"
+            exclude = sio.get("exclude_states").value if sio.get("exclude_states") is not None else ""
+        else:
+            spec = self.child_node("initial_state_offset")
+            symmetric = self.values["initial_state_offset_symmetric"]
+            include = self.values["initial_state_offset_include"]
+            exclude = self.values["initial_state_offset_exclude"]
+        if spec is None:
+            return
+        spec.accessed = True
+        inc = split_patterns(include)
+        exc = split_patterns(exclude) + list(ALWAYS_EXCLUDED_STATES)
+        self.offset_states = []
+        for state in names.state_names():
+            if matches(state, inc) and not matches(state, exc):
+                par_name = without_side(state) if symmetric else state
+                ctx.params.get(par_name + ".offset", spec)
+                self.offset_states.append(state)
+
+    # -- properties -----------------------------------------------------------------------------------------------
+    def build_properties(self, ctx: BuildContext, names: ModelNames) -> None:
+        props = self.node.get("Properties")
+        if props is None:
+            return
+        props.accessed = True
+        objects = names.objects()
+        for obj in props.children:
+            obj.accessed = True
+            if obj.key not in objects:
+                raise obj.error(f"Properties: model {names.file.name} has no object named '{obj.key}'",
+                                did_you_mean(obj.key, objects) or "name a muscle, body, joint, coordinate or "
+                                "contact geometry of the model", at_key=True)
+            with ctx.params.scoped_prefix(obj.key + "."):
+                self._object_properties(ctx, obj)
+
+    def _object_properties(self, ctx: BuildContext, obj: PropNode) -> None:
+        for prop in obj.children:
+            prop.accessed = True
+            base, _, qualifier = prop.key.rpartition(".")
+            if not base:
+                base, qualifier = prop.key, ""
+            if prop.children and not _is_vec3_block(prop):
+                self._object_properties(ctx, prop)  # a nested object property (same prefix, as SCONE)
+                continue
+            if prop.children:  # a vector: one parameter per component
+                if qualifier not in ("", "offset"):
+                    raise prop.error(f"unsupported qualifier '.{qualifier}' for vector property '{base}'",
+                                     "use key.offset { x y z } or key { x y z }", at_key=True)
+                for comp_node, axis in _vec3_components(prop):
+                    ctx.params.get(f"{prop.key}.{axis}", comp_node)
+                continue
+            if qualifier not in ("", "factor"):
+                raise prop.error(f"unsupported qualifier '.{qualifier}' in '{prop.key}'",
+                                 "use key = value or key.factor = value (key.offset for vectors)", at_key=True)
+            if not prop.value:
+                raise prop.error(f"'{prop.key}' must have a value", at_key=True)
+            ctx.params.get(prop.key, prop)
+
+    # -- activation limits ----------------------------------------------------------------------------------------
+    def build_muscle_limits(self, ctx: BuildContext, names: ModelNames) -> None:
+        mima = self.node.get("max_individual_muscle_activation")
+        if mima is not None:
+            mima.accessed = True
+            for m in names.muscles:
+                ctx.params.get(without_side(m) + ".max_activation", mima)
+        blocks = self.read(ctx, "muscle_activation") or []
+        for block in blocks:
+            inc = split_patterns(block.values["include"])
+            exc = split_patterns(block.values["exclude"])
+            for m in names.muscles:
+                if matches(m, inc) and not (exc and matches(m, exc)):
+                    par_name = without_side(m) if block.values["symmetric"] else m
+                    for key in ("min_activation", "max_activation"):
+                        spec = block.node.get(key)
+                        if spec is not None:
+                            ctx.params.get(f"{par_name}.{key}", spec)
+
+
+def _is_vec3_block(node: PropNode) -> bool:
+    return node.is_array and len(node.children) == 3 or all(c.key in ("x", "y", "z") for c in node.children)
+
+
+def _vec3_components(node: PropNode):
+    if node.is_array:
+        return list(zip(node.children, "xyz"))
+    out = []
+    for axis in "xyz":
+        c = node.get(axis)
+        if c is None:
+            raise node.error(f"vector '{node.key}' needs x, y and z (all three, as SCONE requires)", at_key=True)
+        out.append((c, axis))
+    return out
+
+
+def _backend(extra: list[Prop]) -> list[Prop]:
+    return Model.props + extra
+
+
+@register
+class ModelHyfydy(Model):
+    """A Hyfydy model (.hfd) as SCONE runs it, here on scone-py's MuJoCo plant."""
+
+    type_name = "ModelHyfydy"
+    props = _backend([
+        Prop("use_opensim_activation_dynamics", "bool", False, doc="OpenSim's activation dynamics instead of "
+             "Hyfydy's"),
+        Prop("zero_velocity_equilibration", "bool", False, doc="equilibrate muscles assuming zero fibre velocity"),
+        Prop("use_omnidirectional_root_dofs", "bool", False, doc="3D root coordinates in the heading frame"),
+        Prop("composite_force", "any", None, doc="Hyfydy force configuration block"),
+        Prop("error_control_integrator_psem", "any", None, doc="Hyfydy integrator configuration block"),
+        Prop("planar_joint_force_pnld", "any", None, doc="Hyfydy joint force configuration block"),
+        Prop("contact_force_hunt_crossley_sb", "any", None, doc="Hyfydy contact force configuration block"),
+        Prop("muscle_force_m2012fast", "any", None, doc="Hyfydy muscle force configuration block"),
+        Prop("integration_accuracy", "number", None, doc="integrator accuracy"),
+        Prop("hyfydy_version", "string", None, doc="written by SCONE into results folders"),
+    ])
+
+    def check_model_file(self, path, node) -> None:
+        if path.suffix.lower() != ".hfd":
+            raise node.error(f"ModelHyfydy needs a .hfd model file, not '{path.name}'",
+                             "use ModelOpenSim3 / ModelOpenSim4 for .osim and ModelMuJoCo for .xml models")
+
+
+_OPENSIM = [
+    Prop("integration_method", "enum", "SemiExplicitEuler2",
+         choices=("SemiExplicitEuler2", "SemiExplicitEuler", "RungeKutta2", "RungeKutta3", "RungeKuttaMerson"),
+         doc="Simbody integrator"),
+    Prop("integration_accuracy", "number", 0.001, doc="integrator accuracy"),
+    Prop("enable_external_forces", "bool", None, doc="allow external forces (automatic with perturbations)"),
+    Prop("safe_mode", "bool", True, doc="extra checks in OpenSim"),
+    Prop("probe_class", "string", "", doc="OpenSim probe to add (SCONE marks Umberger2010 as not working)"),
+]
+
+
+class _OpenSimModel(Model):
+    def check_model_file(self, path, node) -> None:
+        if path.suffix.lower() != ".osim":
+            raise node.error(f"{self.type_name} needs an .osim model file, not '{path.name}'",
+                             "use ModelHyfydy for .hfd and ModelMuJoCo for .xml models")
+
+
+@register
+class ModelOpenSim3(_OpenSimModel):
+    """An OpenSim 3 model (.osim) as SCONE runs it, here on scone-py's MuJoCo plant."""
+
+    type_name = "ModelOpenSim3"
+    aliases = ("OpenSimModel", "OpenSim3Model", "Simbody")
+    props = _backend(_OPENSIM)
+
+
+@register
+class ModelOpenSim4(_OpenSimModel):
+    """An OpenSim 4 model (.osim) as SCONE runs it, here on scone-py's MuJoCo plant."""
+
+    type_name = "ModelOpenSim4"
+    props = _backend(_OPENSIM)
+
+
+@register
+class ModelMuJoCo(Model):
+    """A scone-py MJCF model (MuJoCo .xml with scone-py's muscle data)."""
+
+    type_name = "ModelMuJoCo"
+    extension = True
+    props = _backend([])
+
+    def check_model_file(self, path, node) -> None:
+        if path.suffix.lower() not in (".xml", ".mjcf"):
+            raise node.error(f"ModelMuJoCo needs a MuJoCo .xml model file, not '{path.name}'")
