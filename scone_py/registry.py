@@ -408,7 +408,7 @@ def unknown_block_error(node: PropNode, categories: tuple[str, ...], where: str)
     if cls is not None:
         return node.error(f"a {cls.category} block ({tname}) cannot appear in {where}",
                           f"{where} accepts {', '.join(categories) or 'no blocks'}", at_key=True)
-    names = list(REGISTRY.of_category(*categories))
+    names = list(REGISTRY.of_category(*categories)) or list(REGISTRY.types)
     match = closest(tname or "", names)
     hint = f"did you mean '{match[0]}'?" if match else (f"valid types here: {', '.join(sorted(names))}"
                                                          if names else None)
@@ -447,7 +447,8 @@ def check_keys(ctx: BuildContext, comp: Component) -> None:
         if key in comp.container_keys or is_block_of(c, comp.child_categories):
             continue
         tname, generic = node_type(c)
-        if generic is not None or REGISTRY.get(key) is not None or key in SCONE_ONLY_TYPES:
+        looks_like_block = bool(c.children) and key[:1].isupper()
+        if generic is not None or REGISTRY.get(key) is not None or key in SCONE_ONLY_TYPES or looks_like_block:
             err = unknown_block_error(c, comp.child_categories, comp.type_name)
         else:
             valid = list(pmap) + list(comp.container_keys) + list(REGISTRY.of_category(*comp.child_categories))

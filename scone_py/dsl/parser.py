@@ -107,8 +107,9 @@ def _friendly_syntax_error(err: UnexpectedInput, text: str, file: str | None) ->
         pos = err.pos_in_stream
         ch = text[pos] if pos < len(text) else ""
         if ch in "\"'":
-            return SconeError(f"unterminated quoted string (no closing {ch})", loc,
-                              f"add the closing {ch}, or escape a quote inside the string as \\{ch}")
+            hint = ("add the closing \", or write a quote inside the string as \\\"" if ch == '"'
+                    else "add the closing ', or put text containing ' between double quotes")
+            return SconeError(f"unterminated quoted string (no closing {ch})", loc, hint)
         if text.startswith("/*", pos):
             return SconeError("unterminated comment: '/*' has no matching '*/'", loc, "close the comment with */")
         if text.startswith("*/", pos):

@@ -193,6 +193,9 @@ class SimulationObjective(Objective):
             if nodes:
                 self.children.append(create(nodes[0], ctx, (cat,)))
         if not any(c.category == "Measure" for c in self.all_components()):
+            from scone_py.registry import check_keys
+
+            check_keys(ctx, self)  # a misspelt measure block is the likelier mistake: report it first
             raise self.node.error("SimulationObjective needs a measure", "add a measure block, such as "
                                   "CompositeMeasure { GaitMeasure { ... } }", at_key=True)
         self.read_all(ctx)
