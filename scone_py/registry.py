@@ -447,7 +447,7 @@ def check_keys(ctx: BuildContext, comp: Component) -> None:
         if key in comp.container_keys or is_block_of(c, comp.child_categories):
             continue
         tname, generic = node_type(c)
-        looks_like_block = bool(c.children) and key[:1].isupper()
+        looks_like_block = c.is_block and key[:1].isupper()
         if generic is not None or REGISTRY.get(key) is not None or key in SCONE_ONLY_TYPES or looks_like_block:
             err = unknown_block_error(c, comp.child_categories, comp.type_name)
         else:

@@ -49,6 +49,11 @@ class PropNode:
         return bool(self.children) and all(c.key == "" for c in self.children)
 
     @property
+    def is_block(self) -> bool:
+        """True for ``key { ... }`` / ``key [ ... ]``, even when empty (a plain value always has a value location)."""
+        return bool(self.children) or (self.value == "" and self.value_loc is None and self.key_loc is not None)
+
+    @property
     def has_value(self) -> bool:
         return self.value != ""
 
