@@ -143,11 +143,13 @@ def _finish(name, mean, std, lo, hi, std_is_set, opt: ParamOptions) -> ParamInfo
     return info
 
 
-def _node_float(node: PropNode, key: str, default: float | None) -> float:
+def _node_float(node: PropNode, key: str, default: float | None, alias: str | None = None) -> float:
     child = node.get(key)
+    if child is None and alias is not None:
+        child = node.get(alias)
     if child is None:
         if default is None:
-            raise node.error(f"parameter block needs '{key}'", "write { mean = ... std = ... min = ... max = ... }",
+            raise node.error(f"parameter block needs '{key}'" + (f" (or '{alias}')" if alias else ""), "write { mean = ... std = ... min = ... max = ... }",
                              at_key=True)
         return default
     child.accessed = True
@@ -160,10 +162,8 @@ def _node_float(node: PropNode, key: str, default: float | None) -> float:
 def info_from_node(name: str, node: PropNode, options: ParamOptions) -> ParamInfo:
     """ParamInfo from a spec node: a string value, or the block form ``{ mean std min max }``."""
     if node.children:
-        mean_key = "mean" if node.get("mean") is not None else "init_mean"
-        std_key = "std" if node.get("std") is not None else "init_std"
-        mean = _node_float(node, mean_key, None)
-        std = _node_float(node, std_key, None)
+        mean = _node_float(node, "mean", None, "init_mean")
+        std = _node_float(node, "std", None, "init_std")
         lo = _node_float(node, "min", LOWER_BOUND)
         hi = _node_float(node, "max", UPPER_BOUND)
         try:
