@@ -111,7 +111,9 @@ class Model(Component):
         for cat in ("Controller", "Measure"):
             nodes = [c for c in self.node.children if is_block_of(c, (cat,))]
             if nodes:
-                self.children.append(create(nodes[0], ctx, (cat,)))
+                from scone_py.optim.components import create_block
+
+                self.children.append(create_block(nodes[0], ctx, cat))
 
     def check_model_file(self, path, node) -> None:
         pass

@@ -191,7 +191,7 @@ class SimulationObjective(Objective):
             nodes = [c for c in self.node.children if _is(c, cat)]
             self._warn_extra(ctx, nodes, cat.lower())
             if nodes:
-                self.children.append(create(nodes[0], ctx, (cat,)))
+                self.children.append(create_block(nodes[0], ctx, cat))
         if not any(c.category == "Measure" for c in self.all_components()):
             from scone_py.registry import check_keys
 
@@ -219,3 +219,13 @@ def _is(node, category: str) -> bool:
     from scone_py.registry import is_block_of
 
     return is_block_of(node, (category,))
+
+
+def create_block(node, ctx: BuildContext, category: str) -> Component:
+    """Create a model-level block: controllers get their name prefix and parameter options (CreateController)."""
+    if category == "Controller":
+        from scone_py.controllers.components import create_controller
+        from scone_py.model.sides import Location
+
+        return create_controller(node, ctx, Location())
+    return create(node, ctx, (category,))
