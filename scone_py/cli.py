@@ -155,7 +155,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
-    args = ap.parse_args(argv)
+    args, extra = ap.parse_known_args(argv)
+    # key.path=value overrides may come after options (argparse stops collecting positionals at an option)
+    bad = [e for e in extra if e.startswith("-") or "=" not in e]
+    if bad or (extra and not hasattr(args, "overrides")):
+        ap.error("unrecognized arguments: " + " ".join(bad or extra))
+    if extra:
+        args.overrides = list(args.overrides or []) + extra
     if not args.command:
         ap.print_help()
         return EXIT_USER_ERROR

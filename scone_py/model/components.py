@@ -60,7 +60,8 @@ class Model(Component):
         Prop("neural_delays", "any", None, doc="{ name = two-way delay } for spinal / script controllers"),
         Prop("planar", "bool", None, doc="planar model (automatic when not given)"),
         Prop("user_input_file", "path", "", doc="file with user inputs"),
-        Prop("scone_version", "string", None, doc="written by SCONE into results folders"),
+        Prop("scone_version", "string", None, doc="SCONE version, written by SCONE into results folders",
+             ignored="SCONE writes it into results folders; scone-py records it but does not change defaults by it"),
         Prop("initial_state_offset", "any", None, doc="parameter spec added to each matching initial state"),
         Prop("initial_state_offset_symmetric", "bool", False, doc="left and right states share one offset"),
         Prop("initial_state_offset_include", "pattern", "*", doc="states that get an offset"),
@@ -261,7 +262,8 @@ class ModelHyfydy(Model):
         Prop("contact_force_hunt_crossley_sb", "any", None, doc="Hyfydy contact force configuration block"),
         Prop("muscle_force_m2012fast", "any", None, doc="Hyfydy muscle force configuration block"),
         Prop("integration_accuracy", "number", None, doc="integrator accuracy"),
-        Prop("hyfydy_version", "string", None, doc="written by SCONE into results folders"),
+        Prop("hyfydy_version", "string", None, doc="Hyfydy version, written by SCONE into results folders",
+             ignored="SCONE writes it into results folders; scone-py does not use Hyfydy"),
     ])
 
     def check_model_file(self, path, node) -> None:

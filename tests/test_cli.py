@@ -1,0 +1,108 @@
+"""The command line: check (text and JSON), examples, reference; and the acceptance inputs under ../shared."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from scone_py.cli import main
+from scone_py.dsl.parser import load_file
+from scone_py.optim.parfile import read_par
+from tests.conftest import REPO, SCENARIOS, SCONE
+
+
+def test_check_json_lists_parameters_in_creation_order(scone_files, capsys):
+    scenario = scone_files / "Tutorials3/Tutorial 4a - Gait - Hyfydy.scone"
+    assert main(["check", str(scenario), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"parameters", "components", "warnings"}
+    names = [p["name"] for p in out["parameters"]]
+    assert names == [e.name for e in read_par(scone_files / "Tutorials3/init/H0918GaitRS2Hfd4.par")]
+    first = out["parameters"][0]
+    assert first == {"name": "pelvis_tilt.offset", "mean": 0.0, "std": 0.01, "min": -0.5, "max": 0.5}
+    assert out["components"][0]["type"] == "CmaOptimizer"
+
+
+def test_check_text_output(scone_files, capsys):
+    assert main(["check", str(scone_files / "Examples3/Gait2D - GeyerHerr2010 - OpenSim3.scone")]) == 0
+    out = capsys.readouterr().out
+    assert "35 free parameters" in out and "S00011.vasti-knee_angle.pos_max" in out and "ok:" in out
+
+
+def test_overrides_on_the_command_line(scone_files, capsys):
+    scenario = scone_files / "Tutorials3/Tutorial 4a - Gait - Hyfydy.scone"
+    args = ["check", str(scenario), "--json", "CmaOptimizer.SimulationObjective.ModelHyfydy.initial_load=~1<0.5,2>"]
+    assert main(args) == 0
+    names = [p["name"] for p in json.loads(capsys.readouterr().out)["parameters"]]
+    assert names[0] == "initial_load"
+
+
+def test_examples_copies_the_shipped_scenarios(tmp_path, capsys):
+    dest = tmp_path / "ex"
+    assert main(["examples", str(dest)]) == 0
+    assert (dest / "measures" / "seed002_equinus_objective.scone").is_file()
+    assert main(["examples", str(dest)]) == 2  # not empty: refuses without --force
+    assert main(["check", str(dest / "measures" / "seed002_equinus_objective.scone")]) == 0
+
+
+def test_no_command_prints_help(capsys):
+    assert main([]) == 2
+
+
+def test_console_script_runs_without_a_traceback(tmp_path):
+    bad = tmp_path / "bad.scone"
+    bad.write_text("CmaOptimizer {")
+    r = subprocess.run([sys.executable, "-m", "scone_py.cli", "check", str(bad)], capture_output=True, text=True,
+                       cwd=REPO)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "bad.scone:1:14" in r.stderr
+
+
+# -- acceptance: every SCONE file under ../shared/scone parses, every scenario builds ---------------------------------
+
+ALL_FILES = sorted(p for p in SCONE.rglob("*") if p.suffix in (".scone", ".zml", ".hfd", ".par")) \
+    if SCONE.is_dir() else []
+ALL_SCENARIOS = sorted(p for p in SCENARIOS.glob("*/*.scone")) if SCENARIOS.is_dir() else []
+
+
+@pytest.mark.parametrize("path", ALL_FILES, ids=[str(p.relative_to(SCONE)) for p in ALL_FILES])
+def test_every_shared_file_parses(scone_files, path):
+    if path.suffix == ".par":
+        assert read_par(path)
+    else:
+        assert load_file(path).children
+
+
+@pytest.mark.parametrize("path", ALL_SCENARIOS, ids=[p.name for p in ALL_SCENARIOS])
+def test_every_shared_scenario_builds(scone_files, path, capsys):
+    assert main(["check", str(path)]) == 0
+
+
+def test_shared_folder_has_the_acceptance_inputs(scone_files):
+    assert len(ALL_SCENARIOS) >= 7 and len(ALL_FILES) >= 30
+
+
+def test_seed_002_objective_is_verbatim_and_builds():
+    text = (REPO / "scenarios/measures/seed002_equinus_objective.scone").read_text()
+    # the thesis's additions (Appendix A, Figure 2, lines 22, 30-35, 36-41, 42-48)
+    for line in ("velocity { min = -458 max = 401 squared_penalty = 1 } # deg/s",
+                 "DofMeasure { # Restrict hip displacement to prevent too Long steps",
+                 "stride_length { min = 0.8 max = 1.3 abs_penalty = 1 } # m",
+                 "max = 1.5 # of body weight"):
+        assert line in text
+    assert main(["check", str(REPO / "scenarios/measures/seed002_equinus_objective.scone")]) == 0
+
+
+def test_seed_002_objective_inside_a_scenario_on_h0914(scone_files, tmp_path):
+    from scone_py.scenario import load_scenario
+
+    model = scone_files / "Tutorials3/models/H0914v3.hfd"
+    objective = REPO / "scenarios/measures/seed002_equinus_objective.scone"
+    s = tmp_path / "s.scone"
+    s.write_text(f'CmaOptimizer {{ SimulationObjective {{ max_duration = 10 ModelHyfydy {{ model_file = "{model}" }}'
+                 f' << "{objective}" >> }} }}')
+    sc = load_scenario(s)
+    dofs = [c.dof_name for c in sc.optimizer.children[0].children[1].children[2].children]
+    assert dofs == ["ankle_angle_l", "ankle_angle_r", "knee_angle_l", "knee_angle_r", "hip_flexion_l",
+                    "hip_flexion_r"]
