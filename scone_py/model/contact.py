@@ -1,0 +1,78 @@
+"""Hunt-Crossley contact of spheres on the ground plane, as Simbody computes it (OpenSim's HuntCrossleyForce).
+
+Per sphere of radius R with penetration depth x into the ground (normal n = +y, ground at y = 0), both surfaces
+sharing one parameter set (Simbody ``HuntCrossleyForceImpl::calcForce``, reference/model.md 2.3):
+
+* Simbody stores each stiffness as ``k^(2/3)``; two equal surfaces give ``k_e = k^(2/3) / 2`` and the Hertz force
+  ``f_H = 4/3 k_e x sqrt(R k_e x)``;
+* the contact point lies halfway into the penetration, its velocity ``v`` includes the foot's rotation;
+  with the penetration rate ``x' = -v.n``, the normal force is ``f = f_H (1 + 1.5 c x')``, applied only when
+  positive;
+* friction with slip speed ``s = |v_t|`` and transition velocity ``v_t0``: ``r = s / v_t0``,
+  ``F_t = f (min(r, 1)(mu_d + 2 (mu_s - mu_d) / (1 + r^2)) + mu_v s)`` against the slip. As in Simbody, ``f`` here
+  is the unclipped normal force.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+#: columns of a contact parameter row
+STIFFNESS, DISSIPATION, STATIC_FRICTION, DYNAMIC_FRICTION, VISCOUS_FRICTION, TRANSITION_VELOCITY = range(6)
+#: derived column: Simbody's effective stiffness k^(2/3) / 2 of two equal surfaces (see derived_table)
+EFFECTIVE_STIFFNESS = 6
+PARAM_COLUMNS = ("stiffness", "dissipation", "static_friction", "dynamic_friction", "viscous_friction",
+                 "transition_velocity")
+
+
+def derived_table(params):
+    """Contact parameter rows with the derived EFFECTIVE_STIFFNESS column appended."""
+    import numpy as np
+
+    p = np.asarray(params, dtype=float).reshape(-1, 6)
+    return np.ascontiguousarray(np.column_stack([p, p[:, STIFFNESS] ** (2.0 / 3.0) * 0.5]))
+
+
+@njit(cache=True)
+def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
+    """Force on one sphere (centre p, centre velocity v, body angular velocity w) and its application point.
+
+    out[0:3] = force [N] (world), out[3:6] = the point where it acts (world), out[6] = depth [m].
+    Returns True when the sphere touches the ground.
+    """
+    depth = radius - py
+    for i in range(7):
+        out[i] = 0.0
+    if depth <= 0.0:
+        return False
+    # contact point halfway into the penetration
+    cx, cy, cz = px, -0.5 * depth, pz
+    rx, ry, rz = cx - px, cy - py, cz - pz
+    # velocity of the contact point on the sphere's body: v + w x r
+    ux = vx + wy * rz - wz * ry
+    uy = vy + wz * rx - wx * rz
+    uz = vz + wx * ry - wy * rx
+    k = prm[EFFECTIVE_STIFFNESS]
+    c = prm[DISSIPATION]
+    f_hertz = (4.0 / 3.0) * k * depth * math.sqrt(radius * k * depth)
+    rate = -uy  # penetration rate (ground minus sphere velocity, along the normal)
+    f = f_hertz * (1.0 + 1.5 * c * rate)
+    fy = f if f > 0.0 else 0.0
+    fx = 0.0
+    fz = 0.0
+    slip = math.sqrt(ux * ux + uz * uz)
+    if slip != 0.0:
+        us, ud, uv = prm[STATIC_FRICTION], prm[DYNAMIC_FRICTION], prm[VISCOUS_FRICTION]
+        r = slip / prm[TRANSITION_VELOCITY]
+        ff = f * (min(r, 1.0) * (ud + 2.0 * (us - ud) / (1.0 + r * r)) + uv * slip)
+        fx = -ff * ux / slip
+        fz = -ff * uz / slip
+    out[0] = fx
+    out[1] = fy
+    out[2] = fz
+    out[3] = cx
+    out[4] = cy
+    out[5] = cz
+    out[6] = depth
+    return True

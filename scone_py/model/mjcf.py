@@ -1,0 +1,159 @@
+"""scone-py MJCF models: a MuJoCo model plus the muscle, contact and limit-force data stored in its ``<custom>``.
+
+File format (docs/models.md): standard MJCF with
+
+* one spatial tendon and one ``general`` actuator (``gainprm="-1"``, no bias, no control limits) per muscle, both
+  named after the muscle, so that ``ctrl`` is the tendon force in N and ``actuator_length`` the MTU length;
+* ``<numeric name="muscle:<name>" data="Fmax l_opt l_slack pennation v_max a_min"/>`` per muscle (columns listed in
+  ``<text name="scone-py:muscle_columns">``), and ``<text name="scone-py:muscle_curves">`` naming the curve family;
+* per Hunt-Crossley force ``<text name="hunt_crossley:<force>" data="plane sphere sphere ..."/>`` and
+  ``<numeric name="hunt_crossley:<force>" data="stiffness dissipation mu_s mu_d mu_v v_transition"/>``; spheres are
+  sphere geoms (MuJoCo collisions off), the plane a plane geom;
+* per limit force ``<text name="limit_force:<name>" data="<coordinate>"/>`` and ``<numeric
+  name="limit_force:<name>" data="upper_deg k_upper lower_deg k_lower damping transition_deg"/>``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from scone_py.errors import SconeError
+from scone_py.model import contact as hc
+from scone_py.model import limits as lim
+from scone_py.model import muscles as mus
+
+
+@dataclass
+class ContactSphere:
+    name: str
+    body: int  # MuJoCo body id
+    radius: float
+    force: str  # the HuntCrossley force it belongs to
+    params: np.ndarray  # contact parameter row
+    site: int = -1  # site at the sphere centre (added on load)
+    linvel_sensor: int = -1  # sensordata offset of the centre's linear velocity
+    angvel_sensor: int = -1  # sensordata offset of the body's angular velocity
+
+
+@dataclass
+class LimitForce:
+    name: str
+    coordinate: str
+    dof: int
+    qpos: int
+    rotational: bool
+    params: np.ndarray
+
+
+@dataclass
+class PlantModel:
+    """A compiled MuJoCo model with scone-py's muscle, contact and limit-force tables."""
+
+    file: Path
+    mj: mujoco.MjModel
+    muscles: list[str]
+    muscle_params: np.ndarray  # (n_muscles, 6), columns muscles.PARAM_COLUMNS
+    muscle_curves: str
+    spheres: list[ContactSphere] = field(default_factory=list)
+    limit_forces: list[LimitForce] = field(default_factory=list)
+
+    @property
+    def dofs(self) -> list[str]:
+        return [self.mj.joint(i).name for i in range(self.mj.njnt)]
+
+    @property
+    def mass(self) -> float:
+        return float(np.sum(self.mj.body_mass))
+
+    def joint_index(self, name: str) -> int:
+        return mujoco.mj_name2id(self.mj, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+
+def _text(spec, name):
+    for t in spec.texts:
+        if t.name == name:
+            return "".join(t.data) if not isinstance(t.data, str) else t.data
+    return None
+
+
+def load_mjcf(path: str | Path) -> PlantModel:
+    """Load a scone-py MJCF model file, adding the sites and sensors the plant reads."""
+    p = Path(path)
+    try:
+        spec = mujoco.MjSpec.from_file(str(p))
+    except Exception as e:  # MuJoCo reports XML problems as ValueError with the line
+        raise SconeError(f"cannot load MuJoCo model {p.name}: {e}", hint="check the MJCF file") from None
+    numerics = {n.name: np.array(n.data, dtype=float) for n in spec.numerics}
+    texts = {t.name: _text(spec, t.name) for t in spec.texts}
+    columns = (texts.get("scone-py:muscle_columns") or " ".join(mus.PARAM_COLUMNS)).split()
+    if tuple(columns) != mus.PARAM_COLUMNS:
+        raise SconeError(f"{p.name}: unexpected muscle columns {columns}", hint=f"expected {mus.PARAM_COLUMNS}")
+    curves = texts.get("scone-py:muscle_curves") or "m2012fast"
+
+    # sites and velocity sensors at the contact spheres
+    geoms = {g.name: g for g in spec.geoms}
+    sphere_specs = []
+    for key, text in texts.items():
+        if not key.startswith("hunt_crossley:"):
+            continue
+        force = key.split(":", 1)[1]
+        prm = numerics.get(key)
+        if prm is None or prm.size != len(hc.PARAM_COLUMNS):
+            raise SconeError(f"{p.name}: hunt_crossley:{force} needs a numeric with {len(hc.PARAM_COLUMNS)} values "
+                             f"({' '.join(hc.PARAM_COLUMNS)})")
+        for gname in text.split():
+            g = geoms.get(gname)
+            if g is None:
+                raise SconeError(f"{p.name}: hunt_crossley:{force} names geometry '{gname}', which the model lacks")
+            if g.type == mujoco.mjtGeom.mjGEOM_PLANE:
+                continue
+            if g.type != mujoco.mjtGeom.mjGEOM_SPHERE:
+                raise SconeError(f"{p.name}: contact geometry '{gname}' must be a sphere or the ground plane")
+            body = g.parent
+            site = body.add_site(name=f"{gname}__contact", pos=g.pos, size=[g.size[0], 0, 0])
+            sphere_specs.append((gname, float(g.size[0]), force, prm, body.name))
+            s1 = spec.add_sensor(name=f"{gname}__linvel", type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+                                 objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+            s2 = spec.add_sensor(name=f"{gname}__angvel", type=mujoco.mjtSensor.mjSENS_FRAMEANGVEL,
+                                 objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+    m = spec.compile()
+    muscles, rows = [], []
+    for i in range(m.nu):
+        name = m.actuator(i).name
+        if m.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_TENDON:
+            continue
+        prm = numerics.get(f"muscle:{name}")
+        if prm is None or prm.size != len(mus.PARAM_COLUMNS):
+            raise SconeError(f"{p.name}: muscle actuator '{name}' has no 'muscle:{name}' numeric with "
+                             f"{len(mus.PARAM_COLUMNS)} values")
+        if prm[mus.LOPT] <= 0 or prm[mus.FMAX] <= 0 or prm[mus.LSLACK] <= 0:
+            raise SconeError(f"{p.name}: muscle '{name}' needs positive max force, optimal fibre length and tendon "
+                             f"slack length (got {prm[:3].tolist()})")
+        muscles.append(name)
+        rows.append(prm)
+    if muscles and [m.actuator(i).name for i in range(len(muscles))] != muscles:
+        raise SconeError(f"{p.name}: muscle actuators must come before other actuators")
+    spheres = []
+    for gname, radius, force, prm, body in sphere_specs:
+        sph = ContactSphere(gname, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body), radius, force, prm)
+        sph.site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{gname}__contact")
+        sph.linvel_sensor = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{gname}__linvel")]
+        sph.angvel_sensor = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{gname}__angvel")]
+        spheres.append(sph)
+    limits = []
+    for key, coord in texts.items():
+        if not key.startswith("limit_force:"):
+            continue
+        name = key.split(":", 1)[1]
+        prm = numerics.get(key)
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, coord.strip())
+        if j < 0:
+            raise SconeError(f"{p.name}: limit force {name} names coordinate '{coord}', which the model lacks")
+        if prm is None or prm.size != len(lim.PARAM_COLUMNS):
+            raise SconeError(f"{p.name}: limit_force:{name} needs {len(lim.PARAM_COLUMNS)} values")
+        limits.append(LimitForce(name, coord.strip(), int(m.jnt_dofadr[j]), int(m.jnt_qposadr[j]),
+                                 m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE, prm))
+    return PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits)

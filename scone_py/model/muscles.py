@@ -1,0 +1,206 @@
+"""Hill-type muscles with an elastic tendon (Millard-2012 equilibrium form), compiled and vectorised.
+
+State per muscle: activation ``a`` and fibre length ``l_m`` [m]. Each step, for every muscle of every simulation
+of a batch:
+
+* pennation with constant fibre width ``h = l_opt sin(alpha_opt)``: ``cos(alpha) = sqrt(1 - (h / l_m)^2)``;
+* tendon length ``l_t = L_mtu - l_m cos(alpha)``, strain ``eps = (l_t - l_s) / l_s``, force ``F_T = Fmax f_T(eps)``;
+* the fibre velocity ``v`` (normalised by ``l_opt v_max``) solves the equilibrium
+  ``F_T = Fmax (a f_L(l) f_V(v) + f_P(l) + beta v) cos(alpha)`` exactly (a quadratic in each branch of f_V);
+* ``dl_m/dt = v l_opt v_max`` and first-order activation dynamics.
+
+Curves: Hyfydy's ``m2012fast`` polynomials (reference/model.md 2.4): tendon ``260.972 eps^2 + 7.9706 eps``; active
+force-length ``1.5 (l-1)^3 - 2.75 (l-1)^2 + 1`` on ``(0.46899, 1.80528)``; passive ``1.08027 (l-1)^3 +
+1.27368 (l-1)^2`` for ``l > 1``; force-velocity ``0.227 (v+1) / (0.227 - v)`` shortening, ``(1.6 v + 0.11) / (0.11 +
+v)`` lengthening; fibre damping ``beta = 0.1``.
+
+Activation dynamics: OpenSim's first-order model (``tau = tau_act (0.5 + 1.5 a)`` when rising, ``tau_deact /
+(0.5 + 1.5 a)`` when falling; 0.01 / 0.04 s) or Hyfydy's ``da/dt = (u - a)(c1 u + c2)`` with activation rate
+``c1 + c2 = 100`` and deactivation rate ``c2 = 25`` per second.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Parameter columns of a muscle table (one row per muscle); WIDTH and LMIN are derived (see derived_table).
+FMAX, LOPT, LSLACK, PENNATION, VMAX, AMIN, WIDTH, LMIN = range(8)
+PARAM_COLUMNS = ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length", "pennation_angle",
+                 "max_contraction_velocity", "minimum_activation")
+
+#: Fibre damping of m2012fast (Hyfydy's ``xi``).
+DAMPING = 0.1
+#: Largest pennation angle, as OpenSim's fixed-width pennation model (cos = 0.1).
+MAX_PENNATION_COS = 0.1
+
+# m2012fast constants
+FL_MIN, FL_MAX = 0.46899, 1.80528
+FV_CON, FV_ECC_PLATEAU, FV_ECC = 0.227, 1.6, 0.110
+
+#: Output channels of :func:`muscle_step` (last axis of ``out``).
+OUT_TENDON_FORCE, OUT_FIBER_VELOCITY, OUT_NORM_LENGTH, OUT_NORM_VELOCITY, OUT_ACTIVE_FORCE, OUT_COS_PENNATION, \
+    OUT_FL, OUT_FV, OUT_TENDON_LENGTH = range(9)
+N_OUT = 9
+
+
+@njit(cache=True)
+def tendon_force_norm(eps):
+    """Normalised tendon force of the m2012fast tendon at strain ``eps`` (0 when slack)."""
+    if eps <= 0.0:
+        return 0.0
+    return 260.972 * eps * eps + 7.9706 * eps
+
+
+@njit(cache=True)
+def active_force_length(l):
+    if l <= FL_MIN or l >= FL_MAX:
+        return 0.0
+    x = l - 1.0
+    return 1.5 * x * x * x - 2.75 * x * x + 1.0
+
+
+@njit(cache=True)
+def passive_force_length(l):
+    if l <= 1.0:
+        return 0.0
+    x = l - 1.0
+    return 1.08027 * x * x * x + 1.27368 * x * x
+
+
+@njit(cache=True)
+def force_velocity(v):
+    if v <= -1.0:
+        return 0.0
+    if v < 0.0:
+        return FV_CON * (v + 1.0) / (FV_CON - v)
+    return (FV_ECC_PLATEAU * v + FV_ECC) / (FV_ECC + v)
+
+
+@njit(cache=True)
+def solve_fiber_velocity(A, c, beta):
+    """The normalised fibre velocity v with ``A f_V(v) + beta v = c`` (A = a f_L >= 0, beta > 0).
+
+    In each branch of f_V the equation is a quadratic with one root in the branch; the roots are computed in the
+    cancellation-free form.
+    """
+    if c >= A:  # lengthening: A (1.6 v + 0.11) + beta v (0.11 + v) = c (0.11 + v); root >= 0
+        qb = FV_ECC_PLATEAU * A + FV_ECC * beta - c
+        qc = FV_ECC * (A - c)
+        d = math.sqrt(max(qb * qb - 4.0 * beta * qc, 0.0))
+        if qb > 0.0:
+            return -2.0 * qc / (qb + d)
+        return (-qb + d) / (2.0 * beta)
+    if c <= -beta:  # at or beyond the maximum shortening velocity: f_V = 0
+        return c / beta
+    # shortening: A 0.227 (v + 1) + beta v (0.227 - v) = c (0.227 - v), i.e. beta v^2 - qb v - qc = 0; root in (-1, 0)
+    qb = FV_CON * A + FV_CON * beta + c
+    qc = FV_CON * (A - c)
+    d = math.sqrt(max(qb * qb + 4.0 * beta * qc, 0.0))
+    if qb >= 0.0:
+        return -2.0 * qc / (qb + d)
+    return (qb - d) / (2.0 * beta)
+
+
+def derived_table(params: np.ndarray) -> np.ndarray:
+    """The parameter table with the derived columns WIDTH (l_opt sin alpha_opt) and LMIN (shortest fibre)."""
+    p = np.asarray(params, dtype=float)[:, :6]
+    width = p[:, LOPT] * np.sin(p[:, PENNATION])
+    lmin = np.maximum(0.01 * p[:, LOPT], width / math.sqrt(1.0 - MAX_PENNATION_COS ** 2))
+    return np.ascontiguousarray(np.column_stack([p, width, lmin]))
+
+
+@njit(cache=True)
+def fiber_state(L, lm, p, out, k):
+    """Pennation, tendon force and curve values at fibre length lm; writes into out[k]. Returns F_T / Fmax."""
+    lopt = p[LOPT]
+    ratio = p[WIDTH] / lm
+    cos_a = math.sqrt(max(1.0 - ratio * ratio, MAX_PENNATION_COS * MAX_PENNATION_COS))
+    lt = L - lm * cos_a
+    ft = tendon_force_norm((lt - p[LSLACK]) / p[LSLACK])
+    out[k, OUT_COS_PENNATION] = cos_a
+    out[k, OUT_TENDON_LENGTH] = lt
+    out[k, OUT_NORM_LENGTH] = lm / lopt
+    return ft
+
+
+@njit(cache=True)
+def muscle_one(L, u, a, lm, p, dt, opensim_activation, tau, out, k):
+    """One muscle for one step: writes the channels OUT_* into out[k] at the current state and returns the
+    state (activation, fibre length) after dt by explicit Euler.
+
+    L: MTU length [m]; u: excitation; a, lm: activation and fibre length [m]; p: the muscle's parameter row;
+    tau: (activation, deactivation) time constants [s] for OpenSim's dynamics, or rates [1/s] for Hyfydy's.
+    """
+    ft = fiber_state(L, lm, p, out, k)
+    lnorm = out[k, OUT_NORM_LENGTH]
+    cos_a = out[k, OUT_COS_PENNATION]
+    fl = active_force_length(lnorm)
+    fp = passive_force_length(lnorm)
+    A = a * fl
+    v = solve_fiber_velocity(A, ft / cos_a - fp, DAMPING)
+    lmin = p[LMIN]
+    if lm <= lmin and v < 0.0:
+        v = 0.0
+    fv = force_velocity(v)
+    vel = v * p[LOPT] * p[VMAX]
+    out[k, OUT_TENDON_FORCE] = ft * p[FMAX]
+    out[k, OUT_FIBER_VELOCITY] = vel
+    out[k, OUT_NORM_VELOCITY] = v * p[VMAX]
+    out[k, OUT_ACTIVE_FORCE] = p[FMAX] * A * fv
+    out[k, OUT_FL] = fl
+    out[k, OUT_FV] = fv
+    amin = p[AMIN]
+    e = min(max(u, amin), 1.0)
+    if opensim_activation:
+        t = tau[0] * (0.5 + 1.5 * a) if e > a else tau[1] / (0.5 + 1.5 * a)
+        dadt = (e - a) / t
+    else:
+        c2 = tau[1]
+        dadt = (e - a) * ((tau[0] - c2) * e + c2)
+    return min(max(a + dt * dadt, amin), 1.0), max(lm + dt * vel, lmin)
+
+
+@njit(cache=True)
+def muscle_step(L, u, act, lm, params, dt, opensim_activation, tau, out):
+    """One step of muscles flattened over a batch (index k = sim * n_muscles + muscle); act and lm in place."""
+    nm = params.shape[0]
+    for k in range(L.shape[0]):
+        act[k], lm[k] = muscle_one(L[k], u[k], act[k], lm[k], params[k % nm], dt, opensim_activation, tau, out, k)
+
+
+@njit(cache=True)
+def equilibrate(L, act, params, lm_out, iterations=60):
+    """Fibre lengths at which tendon and fibre forces balance with zero fibre velocity (bisection)."""
+    nm = params.shape[0]
+    scratch = np.zeros((1, N_OUT))
+    for k in range(L.shape[0]):
+        p = params[k % nm]
+        lo = p[LMIN]
+        hi = max(L[k], lo * 1.0001)
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            ft = fiber_state(L[k], mid, p, scratch, 0)
+            ln = scratch[0, OUT_NORM_LENGTH]
+            fm = (act[k] * active_force_length(ln) + passive_force_length(ln)) * scratch[0, OUT_COS_PENNATION]
+            if ft > fm:
+                lo = mid  # tendon too long: fibre must lengthen
+            else:
+                hi = mid
+        lm_out[k] = 0.5 * (lo + hi)
+
+
+def isometric_tendon_force(L: np.ndarray, act: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Tendon force [N] at static equilibrium for MTU lengths L (..., n_muscles) and activations."""
+    shape = np.shape(L)
+    Lf = np.ascontiguousarray(L, dtype=float).reshape(-1)
+    af = np.ascontiguousarray(np.broadcast_to(act, shape), dtype=float).reshape(-1)
+    lm = np.empty_like(Lf)
+    params = derived_table(params)
+    equilibrate(Lf, af, params, lm)
+    out = np.zeros((Lf.size, N_OUT))
+    nm = params.shape[0]
+    for k in range(Lf.size):
+        out[k, OUT_TENDON_FORCE] = fiber_state(Lf[k], lm[k], params[k % nm], out, k) * params[k % nm, FMAX]
+    return out[:, OUT_TENDON_FORCE].reshape(shape)

@@ -1,0 +1,172 @@
+"""The batched plant: a population of simulations of one model, stepped in lockstep on MuJoCo.
+
+Each integration step, one compiled kernel computes for all simulations the muscle forces (elastic-tendon
+equilibrium, ``scone_py.model.muscles``), the Hunt-Crossley foot contact (``contact``) and the coordinate limit
+forces (``limits``) from the position- and velocity-stage quantities MuJoCo has just computed, writes them into
+``ctrl`` (tendon forces), ``xfrc_applied`` (contact) and ``qfrc_applied`` (limits), and advances the muscle states;
+then ``mujoco.batch`` advances all simulations one step and recomputes the velocity stage (``mjSTAGE_VEL``), which a
+persistent batch carries into the next step at no extra cost.
+"""
+from __future__ import annotations
+
+import mujoco
+import mujoco.batch
+import numpy as np
+from numba import njit
+
+from scone_py.model import contact as hc
+from scone_py.model import limits as lim
+from scone_py.model import muscles as mus
+from scone_py.model.mjcf import PlantModel
+
+#: OpenSim's activation and deactivation time constants [s] (Millard2012EquilibriumMuscle defaults)
+OPENSIM_TAU = (0.01, 0.04)
+#: Hyfydy's activation and deactivation rates [1/s]
+HYFYDY_RATES = (100.0, 25.0)
+
+
+@njit(cache=True)
+def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, site_xpos, sensordata, xipos, sph_idx, sph_prm,
+                 qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp):
+    """Forces of all simulations for one step; advances act and lm (nsim, n_muscles) in place.
+
+    sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters then radius.
+    lim_idx rows: (qpos address, dof address, rotational).
+    """
+    nsim, nm = L.shape
+    for s in range(nsim):
+        for m in range(nm):
+            k = s * nm + m
+            act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt, os_act,
+                                                  tau, mout, k)
+            ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
+        for b in range(xfrc.shape[1]):
+            for i in range(6):
+                xfrc[s, b, i] = 0.0
+        for i in range(sph_idx.shape[0]):
+            site, b, la, aa = sph_idx[i, 0], sph_idx[i, 1], sph_idx[i, 2], sph_idx[i, 3]
+            px, py, pz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
+            hc.sphere_force(px, py, pz, sensordata[s, la], sensordata[s, la + 1], sensordata[s, la + 2],
+                            sensordata[s, aa], sensordata[s, aa + 1], sensordata[s, aa + 2],
+                            sph_prm[i, 7], sph_prm[i], tmp)
+            for j in range(7):
+                cout[s, i, j] = tmp[j]
+            fx, fy, fz = tmp[0], tmp[1], tmp[2]
+            rx, ry, rz = tmp[3] - xipos[s, b, 0], tmp[4] - xipos[s, b, 1], tmp[5] - xipos[s, b, 2]
+            if tmp[6] > 0.0:
+                xfrc[s, b, 0] += fx
+                xfrc[s, b, 1] += fy
+                xfrc[s, b, 2] += fz
+                xfrc[s, b, 3] += ry * fz - rz * fy
+                xfrc[s, b, 4] += rz * fx - rx * fz
+                xfrc[s, b, 5] += rx * fy - ry * fx
+        for d in range(qfrc.shape[1]):
+            qfrc[s, d] = 0.0
+        for i in range(lim_idx.shape[0]):
+            qfrc[s, lim_idx[i, 1]] += lim.limit_torque(qpos[s, lim_idx[i, 0]], qvel[s, lim_idx[i, 1]],
+                                                       lim_params[i], lim_idx[i, 2] != 0)
+
+
+class Plant:
+    """``nsim`` simulations of a :class:`PlantModel` on ``nthread`` threads (0: all cores).
+
+    Muscle states are ``activation`` and ``fiber_length`` (nsim, n_muscles); ``excitation`` (same shape) is the
+    input, held over each step. ``dt`` is the integration step [s] (default: the model's timestep).
+    """
+
+    def __init__(self, model: PlantModel, nsim: int = 1, nthread: int = 1, dt: float | None = None,
+                 opensim_activation: bool = True):
+        self.model = model
+        mj = model.mj
+        if dt is not None:
+            mj.opt.timestep = dt
+        self.dt = float(mj.opt.timestep)
+        self.nsim = nsim
+        self.batch = mujoco.batch.Batch(mj, nsim, nthread, persistent=True)
+        b = self.batch
+        self.qpos, self.qvel, self.ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+        self.xfrc_applied, self.qfrc_applied = b.bind("xfrc_applied"), b.bind("qfrc_applied")
+        self.actuator_length, self.site_xpos = b.bind("actuator_length"), b.bind("site_xpos")
+        self.sensordata, self.xipos, self.time = b.bind("sensordata"), b.bind("xipos"), b.bind("time")
+        nm = len(model.muscles)
+        self.n_muscles = nm
+        self.excitation = np.zeros((nsim, nm))
+        self.activation = np.full((nsim, nm), 0.05)
+        self.fiber_length = np.zeros((nsim, nm))
+        self.muscle_out = np.zeros((nsim * nm, mus.N_OUT))
+        self.contact_out = np.zeros((nsim, len(model.spheres), 7))
+        self.opensim_activation = opensim_activation
+        self.tau = np.array(OPENSIM_TAU if opensim_activation else HYFYDY_RATES)
+        self.muscle_params = mus.derived_table(model.muscle_params)
+        sp = model.spheres
+        self._sph_idx = np.array([[s.site, s.body, s.linvel_sensor, s.angvel_sensor] for s in sp],
+                                 dtype=np.int64).reshape(-1, 4)
+        self._sph_prm = np.ascontiguousarray(np.column_stack(
+            [hc.derived_table([s.params for s in sp]), [s.radius for s in sp]])).reshape(-1, 8)
+        lf = model.limit_forces
+        self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational)] for x in lf], dtype=np.int64).reshape(-1, 3)
+        self._lim_prm = np.array([x.params for x in lf]).reshape(-1, len(lim.PARAM_COLUMNS))
+        self._ctrl_muscles = np.zeros((nsim, nm))
+        self._tmp = np.zeros(7)
+
+    # -- state ----------------------------------------------------------------------------------------------------
+    def set_state(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
+                  activation: np.ndarray | None = None, equilibrate: bool = True) -> None:
+        """Set positions, velocities and activations, recompute the velocity stage, and (by default) put every
+        muscle in static equilibrium (zero fibre velocity)."""
+        if qpos is not None:
+            self.qpos[:] = qpos
+        if qvel is not None:
+            self.qvel[:] = qvel
+        if activation is not None:
+            self.activation[:] = activation
+        self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
+        if equilibrate:
+            self.equilibrate()
+
+    def equilibrate(self) -> None:
+        L = np.ascontiguousarray(self.actuator_length[:, :self.n_muscles]).reshape(-1)
+        lm = np.empty_like(L)
+        mus.equilibrate(L, np.ascontiguousarray(self.activation).reshape(-1), self.muscle_params, lm)
+        self.fiber_length[:] = lm.reshape(self.nsim, self.n_muscles)
+
+    # -- stepping -------------------------------------------------------------------------------------------------
+    def compute_forces(self) -> None:
+        """Muscle, contact and limit forces at the current state; advances the muscle states by one step."""
+        nm = self.n_muscles
+        L = self.actuator_length[:, :nm] if self.actuator_length.shape[1] != nm else self.actuator_length
+        ctrl = self.ctrl if self.ctrl.shape[1] == nm else self._ctrl_muscles
+        plant_forces(L, self.excitation, self.activation, self.fiber_length, self.muscle_params, self.dt,
+                     self.opensim_activation, self.tau, self.muscle_out, self.site_xpos, self.sensordata, self.xipos,
+                     self._sph_idx, self._sph_prm, self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl,
+                     self.xfrc_applied, self.qfrc_applied, self.contact_out, self._tmp)
+        if ctrl is not self.ctrl:
+            self.ctrl[:, :nm] = ctrl
+
+    def step(self, nstep: int = 1) -> None:
+        """Advance every simulation by nstep integration steps with the current excitations."""
+        for _ in range(nstep):
+            self.compute_forces()
+            self.batch.step(nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+
+    # -- sensors --------------------------------------------------------------------------------------------------
+    def muscle_channel(self, channel: int) -> np.ndarray:
+        """A muscle output channel (muscles.OUT_*) as (nsim, n_muscles), from the last computed step."""
+        return self.muscle_out[:, channel].reshape(self.nsim, self.n_muscles)
+
+    @property
+    def tendon_force(self) -> np.ndarray:
+        return self.muscle_channel(mus.OUT_TENDON_FORCE)
+
+    def ground_reaction(self) -> np.ndarray:
+        """Total contact force per simulation and Hunt-Crossley force set (nsim, n_forces, 3), forces order as in
+        ``force_names``."""
+        names = self.force_names
+        out = np.zeros((self.nsim, len(names), 3))
+        for i, s in enumerate(self.model.spheres):
+            out[:, names.index(s.force)] += self.contact_out[:, i, :3]
+        return out
+
+    @property
+    def force_names(self) -> list[str]:
+        return list(dict.fromkeys(s.force for s in self.model.spheres))
