@@ -1,0 +1,75 @@
+"""scone-py's MJCF H0918v3 against OpenSim 4.6 on SCONE's H0918v3.osim: MTU lengths and moment arms at random
+poses (issue acceptance: within 0.1 mm and 1 mm), masses, and the MJCF's custom data."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from scone_py.model.mjcf import load_mjcf
+from scone_py.model.names import read_model_names
+from tests.conftest import REPO
+
+MODELS = REPO / "scenarios" / "models"
+
+
+def test_models_load_in_plain_mujoco_with_the_h0918_mass():
+    for name, n in (("H0918v3", 18), ("H0914v3", 14)):
+        m = mujoco.MjModel.from_xml_path(str(MODELS / f"{name}.xml"))
+        assert m.nu == n and m.ntendon == n and m.nq == 9
+        # reference/model.md 2: talus and toes removed, 8 bodies, 74.5314 kg
+        assert sum(m.body_mass) == pytest.approx(74.5314, abs=1e-9)
+
+
+def test_custom_data_is_read():
+    pm = load_mjcf(MODELS / "H0918v3.xml")
+    i = pm.muscles.index("soleus_r")
+    assert pm.muscle_params[i].tolist() == [3549, 0.044, 0.248, 0.4939, 10, 0.01]
+    assert [s.name for s in pm.spheres] == ["heel_r", "toe_r", "heel_l", "toe_l"]
+    assert pm.spheres[0].params.tolist() == [5e6, 1, 0.9, 0.6, 0.6, 0.15] and pm.spheres[0].radius == 0.03
+    assert [(x.coordinate, x.params.tolist()) for x in pm.limit_forces] == [
+        ("knee_angle_r", [-5, 2, -120, 2, 0.5, 0.01]), ("knee_angle_l", [-5, 2, -120, 2, 0.5, 0.01])]
+
+
+def test_names_reader_understands_scone_py_mjcf():
+    n = read_model_names(MODELS / "H0918v3.xml")
+    assert n.dofs[:3] == ["pelvis_tx", "pelvis_ty", "pelvis_tilt"] and len(n.muscles) == 18
+    assert [leg.foot_body for leg in n.legs()] == ["calcn_l", "calcn_r"]
+
+
+@pytest.fixture(scope="module")
+def opensim():
+    osim = pytest.importorskip("opensim", reason="OpenSim 4.6 is not installed (pip install opensim==4.6)")
+    osim.Logger.setLevelString("error")
+    return osim
+
+
+@pytest.mark.parametrize("model", ["H0918v3", "H0914v3"])
+def test_mtu_lengths_and_moment_arms_match_opensim(scone_files, opensim, model):
+    om = opensim.Model(str(scone_files / f"Tutorials3/models/{model}.osim"))
+    state = om.initSystem()
+    coords, muscles = om.getCoordinateSet(), om.getMuscles()
+    m = mujoco.MjModel.from_xml_path(str(MODELS / f"{model}.xml"))
+    d = mujoco.MjData(m)
+    joints = [m.joint(i).name for i in range(m.njnt)]
+    rng = np.random.default_rng(2026)
+    moment = np.zeros((m.nu, m.nv))
+    max_dl = max_dma = 0.0
+    for _ in range(100):
+        for i, name in enumerate(joints):
+            lo, hi = m.jnt_range[i]
+            v = rng.uniform(-0.5, 0.5) if name in ("pelvis_tx", "pelvis_ty") else rng.uniform(lo, hi)
+            d.qpos[m.jnt_qposadr[i]] = v
+            coords.get(name).setValue(state, v, False)
+        om.realizePosition(state)
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
+        for j in range(muscles.getSize()):
+            mu = muscles.get(j)
+            a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, mu.getName())
+            max_dl = max(max_dl, abs(mu.getLength(state) - d.actuator_length[a]))
+            for i, name in enumerate(joints[2:], start=2):
+                ma = mu.computeMomentArm(state, coords.get(name))
+                max_dma = max(max_dma, abs(ma - (-moment[a, m.jnt_dofadr[i]])))
+    assert max_dl < 1e-4      # 0.1 mm
+    assert max_dma < 1e-3     # 1 mm

@@ -1,0 +1,80 @@
+"""Muscle model: m2012fast curves (reference/model.md 2.4), the equilibrium solve, activation dynamics."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from scone_py.model import muscles as mus
+
+SOLEUS = np.array([[3549, 0.044, 0.248, 0.4939, 10, 0.01]])
+
+
+def test_curves_at_hand_computed_points():
+    assert mus.tendon_force_norm(0.03) == pytest.approx(260.972 * 0.03 ** 2 + 7.9706 * 0.03)
+    assert mus.tendon_force_norm(-0.01) == 0.0
+    # tendon reaches Fmax near 4.85 % strain
+    eps = (-7.9706 + math.sqrt(7.9706 ** 2 + 4 * 260.972)) / (2 * 260.972)
+    assert eps == pytest.approx(0.0485, abs=5e-4) and mus.tendon_force_norm(eps) == pytest.approx(1.0)
+    assert mus.active_force_length(1.0) == 1.0
+    assert mus.active_force_length(0.7) == pytest.approx(1.5 * (-0.3) ** 3 - 2.75 * 0.09 + 1)
+    assert mus.active_force_length(0.46) == 0.0 and mus.active_force_length(1.81) == 0.0
+    assert mus.passive_force_length(1.5) == pytest.approx(1.08027 * 0.125 + 1.27368 * 0.25)
+    assert mus.passive_force_length(0.9) == 0.0
+    assert mus.force_velocity(0.0) == 1.0
+    assert mus.force_velocity(-0.5) == pytest.approx(0.227 * 0.5 / 0.727)
+    assert mus.force_velocity(1.0) == pytest.approx(1.71 / 1.11)
+    assert mus.force_velocity(-1.0) == 0.0
+
+
+@pytest.mark.parametrize("A,c", [(0.5, 0.2), (0.5, 0.8), (1.0, 1.0), (0.0, 0.05), (0.3, -0.05), (0.2, -0.3),
+                                 (0.01, 2.0), (1.0, 1e-9)])
+def test_fiber_velocity_solves_the_damped_equilibrium(A, c):
+    v = mus.solve_fiber_velocity(A, c, 0.1)
+    assert A * mus.force_velocity(v) + 0.1 * v == pytest.approx(c, abs=1e-12)
+
+
+def test_equilibrium_balances_tendon_and_fibre_force():
+    L = np.array([SOLEUS[0, 1] * math.cos(SOLEUS[0, 3]) + SOLEUS[0, 2] * 1.02])
+    P = mus.derived_table(SOLEUS)
+    lm = np.empty(1)
+    mus.equilibrate(L, np.array([1.0]), P, lm)
+    out = np.zeros((1, mus.N_OUT))
+    ft = mus.fiber_state(L[0], lm[0], P[0], out, 0)
+    ln, cos_a = out[0, mus.OUT_NORM_LENGTH], out[0, mus.OUT_COS_PENNATION]
+    fm = (mus.active_force_length(ln) + mus.passive_force_length(ln)) * cos_a
+    assert ft == pytest.approx(fm, rel=1e-9)
+    # fixed-width pennation: l_m sin(alpha) = l_opt sin(alpha_opt)
+    assert lm[0] * math.sqrt(1 - cos_a ** 2) == pytest.approx(0.044 * math.sin(0.4939))
+
+
+def test_step_gives_zero_fibre_velocity_at_equilibrium_and_activation_rise():
+    P = mus.derived_table(SOLEUS)
+    L = np.array([0.044 * math.cos(0.4939) + 0.248 * 1.02])
+    a = np.array([0.5])
+    lm = np.empty(1)
+    mus.equilibrate(L, a, P, lm)
+    out = np.zeros((1, mus.N_OUT))
+    lm0 = lm.copy()
+    mus.muscle_step(L, np.array([1.0]), a, lm, P, 0.001, True, np.array([0.01, 0.04]), out)
+    assert abs(out[0, mus.OUT_FIBER_VELOCITY]) < 1e-9 and lm[0] == pytest.approx(lm0[0], abs=1e-12)
+    # OpenSim first-order dynamics: tau = 0.01 (0.5 + 1.5 * 0.5) = 0.0125 s; da = (1 - 0.5) / 0.0125 * 0.001
+    assert a[0] == pytest.approx(0.5 + 0.5 / 0.0125 * 0.001)
+    a = np.array([0.5])
+    mus.muscle_step(L, np.array([0.0]), a, lm, P, 0.001, True, np.array([0.01, 0.04]), out)
+    # falling, with the excitation clamped at the minimum activation 0.01: tau = 0.04 / 1.25
+    assert a[0] == pytest.approx(0.5 + (0.01 - 0.5) / (0.04 / 1.25) * 0.001)
+    a = np.array([0.5])
+    mus.muscle_step(L, np.array([1.0]), a, lm, P, 0.001, False, np.array([100.0, 25.0]), out)
+    # Hyfydy: da/dt = (u - a)(c1 u + c2), c1 = 75, c2 = 25
+    assert a[0] == pytest.approx(0.5 + 0.001 * 0.5 * (75 + 25))
+
+
+def test_isometric_force_at_optimal_length_is_fmax_cos_alpha():
+    # choose L so that the equilibrium fibre is at l_opt with full activation: F_T = Fmax cos(alpha_opt)
+    cos_a = math.cos(0.4939)
+    eps = (-7.9706 + math.sqrt(7.9706 ** 2 + 4 * 260.972 * cos_a)) / (2 * 260.972)
+    L = 0.044 * cos_a + 0.248 * (1 + eps)
+    f = mus.isometric_tendon_force(np.array([L]), np.array([1.0]), SOLEUS)
+    assert f[0] == pytest.approx(3549 * cos_a, rel=1e-6)

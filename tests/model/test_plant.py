@@ -1,0 +1,77 @@
+"""The batched plant: lockstep simulation, forces applied where the kernels say, muscle equilibrium at start."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scone_py.model import muscles as mus
+from scone_py.model.mjcf import load_mjcf
+from scone_py.model.plant import Plant
+from tests.conftest import REPO
+
+MODEL = REPO / "scenarios" / "models" / "H0918v3.xml"
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_mjcf(MODEL)
+
+
+def standing(model, nsim):
+    pl = Plant(model, nsim=nsim, nthread=1)
+    q = np.zeros(9)
+    q[1] = 0.94  # pelvis_ty: heels just touching
+    pl.set_state(qpos=np.tile(q, (nsim, 1)), activation=np.full((nsim, pl.n_muscles), 0.2))
+    return pl
+
+
+def test_identical_simulations_stay_identical_and_match_a_single_one(model):
+    pl = standing(model, 4)
+    pl.excitation[:] = 0.3
+    pl.excitation[3, 5] = 0.9  # one simulation differs
+    pl.step(300)
+    assert np.array_equal(pl.qpos[0], pl.qpos[1]) and np.array_equal(pl.qpos[0], pl.qpos[2])
+    assert not np.array_equal(pl.qpos[0], pl.qpos[3])
+    one = standing(model, 1)
+    one.excitation[:] = 0.3
+    one.step(300)
+    assert np.array_equal(one.qpos[0], pl.qpos[0])
+    assert np.array_equal(one.activation[0], pl.activation[0])
+
+
+def test_equilibrated_muscles_start_with_zero_fibre_velocity(model):
+    pl = standing(model, 2)
+    pl.excitation[:] = pl.activation  # no activation change
+    pl.compute_forces()
+    vel = pl.muscle_channel(mus.OUT_FIBER_VELOCITY)
+    force = pl.tendon_force
+    loaded = force > 1.0
+    assert loaded.any() and np.abs(vel[loaded]).max() < 1e-6
+    assert np.array_equal(pl.ctrl[:, :pl.n_muscles], force)  # tendon forces drive the actuators
+
+
+def test_contact_force_and_moment_are_applied_to_the_foot(model):
+    pl = standing(model, 1)
+    q = pl.qpos[0].copy()
+    q[1] -= 0.01  # push the feet 1 cm into the ground
+    pl.set_state(qpos=q[None], qvel=np.zeros((1, 9)))
+    pl.compute_forces()
+    calcn_r = next(s.body for s in model.spheres if s.name == "heel_r")
+    spheres = [i for i, s in enumerate(model.spheres) if s.body == calcn_r]
+    total = sum(pl.contact_out[0, i, :3] for i in spheres)
+    assert total[1] > 100 and np.allclose(pl.xfrc_applied[0, calcn_r, :3], total)
+    com = pl.xipos[0, calcn_r]
+    moment = sum(np.cross(pl.contact_out[0, i, 3:6] - com, pl.contact_out[0, i, :3]) for i in spheres)
+    assert np.allclose(pl.xfrc_applied[0, calcn_r, 3:], moment)
+    grf = pl.ground_reaction()[0]
+    assert pl.force_names == ["foot_r", "foot_l"] and np.allclose(grf[0], total)
+
+
+def test_knee_limit_force_reaches_the_knee(model):
+    pl = standing(model, 1)
+    q = pl.qpos[0].copy()
+    knee = model.joint_index("knee_angle_r")
+    q[model.mj.jnt_qposadr[knee]] = np.radians(5.0)  # 10 deg beyond the -5 deg limit
+    pl.set_state(qpos=q[None])
+    pl.compute_forces()
+    assert pl.qfrc_applied[0, model.mj.jnt_dofadr[knee]] == pytest.approx(-20.0)
