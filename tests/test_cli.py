@@ -106,3 +106,17 @@ def test_seed_002_objective_inside_a_scenario_on_h0914(scone_files, tmp_path):
     dofs = [c.dof_name for c in sc.optimizer.children[0].children[1].children[2].children]
     assert dofs == ["ankle_angle_l", "ankle_angle_r", "knee_angle_l", "knee_angle_r", "hip_flexion_l",
                     "hip_flexion_r"]
+
+
+SHIPPED = sorted((REPO / "scenarios").rglob("*.scone"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(REPO / "scenarios")) for p in SHIPPED])
+def test_every_shipped_scenario_file_builds(path, capsys):
+    assert main(["check", str(path)]) == 0
+
+
+def test_scone_tutorial_par_fits_the_shipped_rs2_scenario(scone_files, capsys):
+    # the shipped RS2 scenario on scone-py's own model has exactly SCONE's parameter names, so SCONE's .par applies
+    par = scone_files / "Tutorials3/init/H0918GaitRS2Hfd4.par"
+    assert main(["check", str(REPO / "scenarios/gait/H0918v3_RS2.scone"), "--par", str(par), "--strict"]) == 0

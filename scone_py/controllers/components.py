@@ -172,6 +172,12 @@ class GaitStateController(Controller):
         if self.values["leg_load_sensor_delay"] < 0:
             raise self.child_node("leg_load_sensor_delay").error("leg_load_sensor_delay must not be negative")
         legs = ctx.legs
+        if not legs and ctx.model is None:  # a controller file checked on its own: assume a left and a right leg
+            from scone_py.model.names import Leg
+
+            legs = [Leg(0, "l", "femur_l", "calcn_l"), Leg(1, "r", "femur_r", "calcn_r")]
+            ctx.warn("no model: GaitStateController assumed two legs (leg0_l, leg1_r); muscle and coordinate names "
+                     "are not checked", self.node.key_loc, "no-model")
         if not legs:
             raise self.node.error("GaitStateController could not find any legs in the model",
                                   "check leg_upper_body (default 'femur', with _l / _r), leg_lower_body and "
