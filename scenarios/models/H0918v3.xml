@@ -240,7 +240,7 @@
   <custom>
     <text name="scone-py:format" data="1"/>
     <text name="scone-py:muscle_columns" data="max_isometric_force optimal_fiber_length tendon_slack_length pennation_angle max_contraction_velocity minimum_activation"/>
-    <text name="scone-py:muscle_curves" data="millard2012"/>
+    <text name="scone-py:muscle_curves" data="m2012fast"/>
     <numeric name="muscle:hamstrings_r" data="2594 0.0976 0.319 0.2025 10 0.01"/>
     <numeric name="muscle:bifemsh_r" data="804 0.1103 0.095 0.2147 10 0.01"/>
     <numeric name="muscle:glut_max_r" data="1944 0.1569 0.111 0.3822 10 0.01"/>

@@ -73,3 +73,40 @@ def test_mtu_lengths_and_moment_arms_match_opensim(scone_files, opensim, model):
                 max_dma = max(max_dma, abs(ma - (-moment[a, m.jnt_dofadr[i]])))
     assert max_dl < 1e-4      # 0.1 mm
     assert max_dma < 1e-3     # 1 mm
+
+
+def test_m2012fast_isometric_force_against_opensim_millard(scone_files, opensim):
+    """The m2012fast curves against OpenSim's Millard equilibrium at full activation, 100 random poses.
+
+    Measured (docs/models.md): mean |dF| 0.009-0.043 Fmax per muscle, max 0.133 Fmax. The bounds below guard
+    those numbers; the Millard family's own target (mean 0.04, max 0.15) applies to OpenSim's curves."""
+    from scone_py.model import muscles as mus
+
+    pm = load_mjcf(MODELS / "H0918v3.xml")
+    m, d = pm.mj, mujoco.MjData(pm.mj)
+    om = opensim.Model(str(scone_files / "Tutorials3/models/H0918v3.osim"))
+    state = om.initSystem()
+    coords, muscles = om.getCoordinateSet(), om.getMuscles()
+    joints = [m.joint(i).name for i in range(m.njnt)]
+    rng = np.random.default_rng(7)
+    diffs = np.zeros((100, len(pm.muscles)))
+    for k in range(100):
+        for i, name in enumerate(joints):
+            lo, hi = m.jnt_range[i]
+            v = 0.0 if name in ("pelvis_tx", "pelvis_ty") else rng.uniform(lo, hi)
+            d.qpos[m.jnt_qposadr[i]] = v
+            coords.get(name).setValue(state, v, False)
+        for j in range(muscles.getSize()):
+            muscles.get(j).setActivation(state, 1.0)
+        om.equilibrateMuscles(state)
+        om.realizeDynamics(state)
+        mujoco.mj_fwdPosition(m, d)
+        L = d.actuator_length[:len(pm.muscles)].copy()
+        ours = mus.isometric_tendon_force(L, np.ones_like(L), pm.muscle_params)
+        for j in range(muscles.getSize()):
+            mu = muscles.get(j)
+            i = pm.muscles.index(mu.getName())
+            diffs[k, i] = (ours[i] - mu.getTendonForce(state)) / mu.getMaxIsometricForce()
+    per_muscle_mean = np.abs(diffs).mean(axis=0)
+    assert per_muscle_mean.max() < 0.05
+    assert np.abs(diffs).max() < 0.15
