@@ -60,6 +60,30 @@ class PlantModel:
     spheres: list[ContactSphere] = field(default_factory=list)
     limit_forces: list[LimitForce] = field(default_factory=list)
 
+    #: per-muscle Millard curve parameters (None: OpenSim's defaults); see scone_py.model.millard
+    millard: list = field(default_factory=list)
+
+    def curve_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Curve tables for the kernel: (sets, 4, N, 2) values and slopes, (sets, 4, 8) headers, and per muscle
+        the index of its set (muscles with the same curves share one set; placeholders for m2012fast)."""
+        n = len(self.muscles)
+        if self.muscle_curves != "millard2012":
+            return mus.no_tables(n)
+        from scone_py.model.millard import MillardCurves
+
+        sets: dict = {}
+        index = np.zeros(n, dtype=np.int64)
+        for i in range(n):
+            curves = self.millard[i] if i < len(self.millard) else None
+            key = id(curves)
+            if key not in sets:
+                sets[key] = (len(sets), (curves or MillardCurves()).tables())
+            index[i] = sets[key][0]
+        ordered = sorted(sets.values())
+        tabs = np.ascontiguousarray(np.stack([t[1][0] for t in ordered]))
+        hdrs = np.ascontiguousarray(np.stack([t[1][1] for t in ordered]))
+        return tabs, hdrs, index
+
     @property
     def dofs(self) -> list[str]:
         return [self.mj.joint(i).name for i in range(self.mj.njnt)]
@@ -92,6 +116,9 @@ def load_mjcf(path: str | Path) -> PlantModel:
     if tuple(columns) != mus.PARAM_COLUMNS:
         raise SconeError(f"{p.name}: unexpected muscle columns {columns}", hint=f"expected {mus.PARAM_COLUMNS}")
     curves = texts.get("scone-py:muscle_curves") or "m2012fast"
+    if curves not in mus.CURVE_FAMILIES:
+        raise SconeError(f"{p.name}: unknown muscle curve family '{curves}'",
+                         hint="use " + " or ".join(mus.CURVE_FAMILIES))
 
     # sites and velocity sensors at the contact spheres
     geoms = {g.name: g for g in spec.geoms}

@@ -78,6 +78,69 @@ def force_velocity(v):
     return (FV_ECC_PLATEAU * v + FV_ECC) / (FV_ECC + v)
 
 
+#: curve families
+M2012FAST, MILLARD = 0, 1
+CURVE_FAMILIES = {"m2012fast": M2012FAST, "millard2012": MILLARD}
+
+
+@njit(cache=True)
+def table_curve(tab, hdr, x):
+    """Value and slope of a tabulated curve (cubic Hermite; linear extrapolation outside its domain)."""
+    return curve_at(tab[None, None], hdr[None, None], 0, 0, x)
+
+
+@njit(cache=True)
+def curve_at(tabs, hdrs, m, c, x):
+    """Value and slope of curve c of muscle m in the (n_muscles, 4, N, 2) tables (cubic Hermite)."""
+    x0, h = hdrs[m, c, 0], hdrs[m, c, 1]
+    if x <= x0:
+        return hdrs[m, c, 3] + hdrs[m, c, 5] * (x - x0), hdrs[m, c, 5]
+    if x >= hdrs[m, c, 7]:
+        return hdrs[m, c, 4] + hdrs[m, c, 6] * (x - hdrs[m, c, 7]), hdrs[m, c, 6]
+    t = (x - x0) / h
+    i = int(t)
+    n = tabs.shape[2]
+    if i >= n - 1:
+        i = n - 2
+    s = t - i
+    y0, d0 = tabs[m, c, i, 0], tabs[m, c, i, 1] * h
+    y1, d1 = tabs[m, c, i + 1, 0], tabs[m, c, i + 1, 1] * h
+    s2 = s * s
+    s3 = s2 * s
+    y = (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * d0 + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * d1
+    dy = ((6 * s2 - 6 * s) * (y0 - y1) + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1) / h
+    return y, dy
+
+
+@njit(cache=True)
+def solve_fiber_velocity_table(A, c, beta, tab, hdr):
+    """v with ``A f_V(v) + beta v = c`` for a tabulated (increasing) force-velocity curve: safeguarded Newton."""
+    return solve_fv(A, c, beta, tab[None, None], hdr[None, None], 0, 0)
+
+
+@njit(cache=True)
+def solve_fv(A, c, beta, tabs, hdrs, m, curve, v0=0.0):
+    """Safeguarded Newton from v0 (the previous step's velocity is a good start) within a safe bracket."""
+    lo = -1.0 - abs(c) / beta - 1.0
+    hi = 1.0 + abs(c) / beta + 1.0
+    v = min(max(v0, lo), hi)
+    for _ in range(60):
+        fv, dfv = curve_at(tabs, hdrs, m, curve, v)
+        g = A * fv + beta * v - c
+        if abs(g) < 1e-13:
+            break
+        if g > 0.0:
+            hi = v
+        else:
+            lo = v
+        step = g / (A * dfv + beta)
+        vn = v - step
+        if vn <= lo or vn >= hi:
+            vn = 0.5 * (lo + hi)
+        v = vn
+    return v
+
+
 @njit(cache=True)
 def solve_fiber_velocity(A, c, beta):
     """The normalised fibre velocity v with ``A f_V(v) + beta v = c`` (A = a f_L >= 0, beta > 0).
@@ -126,6 +189,19 @@ def fiber_state(L, lm, p, out, k):
 
 
 @njit(cache=True)
+def activation_step(a, u, amin, dt, opensim_activation, tau):
+    """Activation after dt: OpenSim's first-order model or Hyfydy's, excitation clamped to [amin, 1]."""
+    e = min(max(u, amin), 1.0)
+    if opensim_activation:
+        t = tau[0] * (0.5 + 1.5 * a) if e > a else tau[1] / (0.5 + 1.5 * a)
+        dadt = (e - a) / t
+    else:
+        c2 = tau[1]
+        dadt = (e - a) * ((tau[0] - c2) * e + c2)
+    return min(max(a + dt * dadt, amin), 1.0)
+
+
+@njit(cache=True)
 def muscle_one(L, u, a, lm, p, dt, opensim_activation, tau, out, k):
     """One muscle for one step: writes the channels OUT_* into out[k] at the current state and returns the
     state (activation, fibre length) after dt by explicit Euler.
@@ -151,15 +227,7 @@ def muscle_one(L, u, a, lm, p, dt, opensim_activation, tau, out, k):
     out[k, OUT_ACTIVE_FORCE] = p[FMAX] * A * fv
     out[k, OUT_FL] = fl
     out[k, OUT_FV] = fv
-    amin = p[AMIN]
-    e = min(max(u, amin), 1.0)
-    if opensim_activation:
-        t = tau[0] * (0.5 + 1.5 * a) if e > a else tau[1] / (0.5 + 1.5 * a)
-        dadt = (e - a) / t
-    else:
-        c2 = tau[1]
-        dadt = (e - a) * ((tau[0] - c2) * e + c2)
-    return min(max(a + dt * dadt, amin), 1.0), max(lm + dt * vel, lmin)
+    return activation_step(a, u, p[AMIN], dt, opensim_activation, tau), max(lm + dt * vel, lmin)
 
 
 @njit(cache=True)
@@ -191,16 +259,107 @@ def equilibrate(L, act, params, lm_out, iterations=60):
         lm_out[k] = 0.5 * (lo + hi)
 
 
-def isometric_tendon_force(L: np.ndarray, act: np.ndarray, params: np.ndarray) -> np.ndarray:
+# -- the Millard family (tabulated OpenSim curves; scone_py.model.millard) ------------------------------------------
+
+
+@njit(cache=True)
+def fiber_state_millard(L, lm, p, out, k, tabs, hdrs, m):
+    """As fiber_state, with muscle m's tabulated tendon curve (of normalised tendon length)."""
+    ratio = p[WIDTH] / lm
+    cos_a = math.sqrt(max(1.0 - ratio * ratio, MAX_PENNATION_COS * MAX_PENNATION_COS))
+    lt = L - lm * cos_a
+    out[k, OUT_COS_PENNATION] = cos_a
+    out[k, OUT_TENDON_LENGTH] = lt
+    out[k, OUT_NORM_LENGTH] = lm / p[LOPT]
+    return max(curve_at(tabs, hdrs, m, 2, lt / p[LSLACK])[0], 0.0)
+
+
+@njit(cache=True)
+def muscle_one_millard(L, u, a, lm, p, dt, opensim_activation, tau, out, k, tabs, hdrs, m):
+    """As muscle_one, with muscle m's tabulated Millard curves."""
+    ft = fiber_state_millard(L, lm, p, out, k, tabs, hdrs, m)
+    lnorm = out[k, OUT_NORM_LENGTH]
+    cos_a = out[k, OUT_COS_PENNATION]
+    fl = curve_at(tabs, hdrs, m, 0, lnorm)[0]
+    fp = max(curve_at(tabs, hdrs, m, 1, lnorm)[0], 0.0)
+    A = a * fl
+    v = solve_fv(A, ft / cos_a - fp, DAMPING, tabs, hdrs, m, 3, out[k, OUT_NORM_VELOCITY] / p[VMAX])
+    lmin = p[LMIN]
+    if lm <= lmin and v < 0.0:
+        v = 0.0
+    fv = curve_at(tabs, hdrs, m, 3, v)[0]
+    vel = v * p[LOPT] * p[VMAX]
+    out[k, OUT_TENDON_FORCE] = ft * p[FMAX]
+    out[k, OUT_FIBER_VELOCITY] = vel
+    out[k, OUT_NORM_VELOCITY] = v * p[VMAX]
+    out[k, OUT_ACTIVE_FORCE] = p[FMAX] * A * fv
+    out[k, OUT_FL] = fl
+    out[k, OUT_FV] = fv
+    return activation_step(a, u, p[AMIN], dt, opensim_activation, tau), max(lm + dt * vel, lmin)
+
+
+@njit(cache=True)
+def muscle_step_millard(L, u, act, lm, params, dt, opensim_activation, tau, out, tabs, hdrs, cidx):
+    """cidx: per muscle, the index of its curve set in tabs / hdrs (muscles with equal curves share one)."""
+    nm = params.shape[0]
+    for k in range(L.shape[0]):
+        m = k % nm
+        act[k], lm[k] = muscle_one_millard(L[k], u[k], act[k], lm[k], params[m], dt, opensim_activation, tau, out,
+                                           k, tabs, hdrs, cidx[m])
+
+
+@njit(cache=True)
+def equilibrate_millard(L, act, params, lm_out, tabs, hdrs, cidx, iterations=60):
+    nm = params.shape[0]
+    scratch = np.zeros((1, N_OUT))
+    for k in range(L.shape[0]):
+        p = params[k % nm]
+        m = cidx[k % nm]
+        lo = p[LMIN]
+        hi = max(L[k], lo * 1.0001)
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            ft = fiber_state_millard(L[k], mid, p, scratch, 0, tabs, hdrs, m)
+            ln = scratch[0, OUT_NORM_LENGTH]
+            fl = curve_at(tabs, hdrs, m, 0, ln)[0]
+            fp = max(curve_at(tabs, hdrs, m, 1, ln)[0], 0.0)
+            if ft > (act[k] * fl + fp) * scratch[0, OUT_COS_PENNATION]:
+                lo = mid
+            else:
+                hi = mid
+        lm_out[k] = 0.5 * (lo + hi)
+
+
+def no_tables(n_muscles: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Placeholder curve tables for the m2012fast family (which uses closed forms)."""
+    return np.zeros((1, 4, 2, 2)), np.zeros((1, 4, 8)), np.zeros(n_muscles, dtype=np.int64)
+
+
+def equilibrate_family(L, act, params, lm_out, family, tables) -> None:
+    """Static equilibrium fibre lengths for either curve family."""
+    if family == MILLARD:
+        equilibrate_millard(L, act, params, lm_out, *tables)
+    else:
+        equilibrate(L, act, params, lm_out)
+
+
+def isometric_tendon_force(L: np.ndarray, act: np.ndarray, params: np.ndarray, family: int = M2012FAST,
+                           tables: tuple | None = None) -> np.ndarray:
     """Tendon force [N] at static equilibrium for MTU lengths L (..., n_muscles) and activations."""
     shape = np.shape(L)
     Lf = np.ascontiguousarray(L, dtype=float).reshape(-1)
     af = np.ascontiguousarray(np.broadcast_to(act, shape), dtype=float).reshape(-1)
     lm = np.empty_like(Lf)
     params = derived_table(params)
-    equilibrate(Lf, af, params, lm)
+    tabs, hdrs, cidx = tables if tables is not None else no_tables(params.shape[0])
+    equilibrate_family(Lf, af, params, lm, family, (tabs, hdrs, cidx))
     out = np.zeros((Lf.size, N_OUT))
     nm = params.shape[0]
     for k in range(Lf.size):
-        out[k, OUT_TENDON_FORCE] = fiber_state(Lf[k], lm[k], params[k % nm], out, k) * params[k % nm, FMAX]
+        m = k % nm
+        if family == MILLARD:
+            ft = fiber_state_millard(Lf[k], lm[k], params[m], out, k, tabs, hdrs, cidx[m])
+        else:
+            ft = fiber_state(Lf[k], lm[k], params[m], out, k)
+        out[k, OUT_TENDON_FORCE] = ft * params[m, FMAX]
     return out[:, OUT_TENDON_FORCE].reshape(shape)

@@ -26,9 +26,40 @@ HYFYDY_RATES = (100.0, 25.0)
 
 
 @njit(cache=True)
+def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc, qfrc,
+                    cout, tmp):
+    """Contact forces (into xfrc_applied) and limit forces (into qfrc_applied) of simulation s."""
+    for b in range(xfrc.shape[1]):
+        for i in range(6):
+            xfrc[s, b, i] = 0.0
+    for i in range(sph_idx.shape[0]):
+        site, b, la, aa = sph_idx[i, 0], sph_idx[i, 1], sph_idx[i, 2], sph_idx[i, 3]
+        px, py, pz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
+        hc.sphere_force(px, py, pz, sensordata[s, la], sensordata[s, la + 1], sensordata[s, la + 2],
+                        sensordata[s, aa], sensordata[s, aa + 1], sensordata[s, aa + 2], sph_prm[i, 7], sph_prm[i],
+                        tmp)
+        for j in range(7):
+            cout[s, i, j] = tmp[j]
+        if tmp[6] > 0.0:
+            fx, fy, fz = tmp[0], tmp[1], tmp[2]
+            rx, ry, rz = tmp[3] - xipos[s, b, 0], tmp[4] - xipos[s, b, 1], tmp[5] - xipos[s, b, 2]
+            xfrc[s, b, 0] += fx
+            xfrc[s, b, 1] += fy
+            xfrc[s, b, 2] += fz
+            xfrc[s, b, 3] += ry * fz - rz * fy
+            xfrc[s, b, 4] += rz * fx - rx * fz
+            xfrc[s, b, 5] += rx * fy - ry * fx
+    for d in range(qfrc.shape[1]):
+        qfrc[s, d] = 0.0
+    for i in range(lim_idx.shape[0]):
+        qfrc[s, lim_idx[i, 1]] += lim.limit_torque(qpos[s, lim_idx[i, 0]], qvel[s, lim_idx[i, 1]], lim_params[i],
+                                                   lim_idx[i, 2] != 0)
+
+
+@njit(cache=True)
 def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, site_xpos, sensordata, xipos, sph_idx, sph_prm,
                  qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp):
-    """Forces of all simulations for one step; advances act and lm (nsim, n_muscles) in place.
+    """Forces of all simulations for one step with m2012fast muscles; advances act and lm in place.
 
     sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters then radius.
     lim_idx rows: (qpos address, dof address, rotational).
@@ -40,31 +71,23 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, site_xpos, senso
             act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt, os_act,
                                                   tau, mout, k)
             ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
-        for b in range(xfrc.shape[1]):
-            for i in range(6):
-                xfrc[s, b, i] = 0.0
-        for i in range(sph_idx.shape[0]):
-            site, b, la, aa = sph_idx[i, 0], sph_idx[i, 1], sph_idx[i, 2], sph_idx[i, 3]
-            px, py, pz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
-            hc.sphere_force(px, py, pz, sensordata[s, la], sensordata[s, la + 1], sensordata[s, la + 2],
-                            sensordata[s, aa], sensordata[s, aa + 1], sensordata[s, aa + 2],
-                            sph_prm[i, 7], sph_prm[i], tmp)
-            for j in range(7):
-                cout[s, i, j] = tmp[j]
-            fx, fy, fz = tmp[0], tmp[1], tmp[2]
-            rx, ry, rz = tmp[3] - xipos[s, b, 0], tmp[4] - xipos[s, b, 1], tmp[5] - xipos[s, b, 2]
-            if tmp[6] > 0.0:
-                xfrc[s, b, 0] += fx
-                xfrc[s, b, 1] += fy
-                xfrc[s, b, 2] += fz
-                xfrc[s, b, 3] += ry * fz - rz * fy
-                xfrc[s, b, 4] += rz * fx - rx * fz
-                xfrc[s, b, 5] += rx * fy - ry * fx
-        for d in range(qfrc.shape[1]):
-            qfrc[s, d] = 0.0
-        for i in range(lim_idx.shape[0]):
-            qfrc[s, lim_idx[i, 1]] += lim.limit_torque(qpos[s, lim_idx[i, 0]], qvel[s, lim_idx[i, 1]],
-                                                       lim_params[i], lim_idx[i, 2] != 0)
+        external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
+                        qfrc, cout, tmp)
+
+
+@njit(cache=True)
+def plant_forces_millard(L, u, act, lm, mparams, dt, os_act, tau, mout, tabs, hdrs, cidx, site_xpos, sensordata, xipos,
+                         sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp):
+    """As plant_forces, with Millard muscles (tabulated curves tabs / hdrs per muscle)."""
+    nsim, nm = L.shape
+    for s in range(nsim):
+        for m in range(nm):
+            k = s * nm + m
+            act[s, m], lm[s, m] = mus.muscle_one_millard(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt,
+                                                          os_act, tau, mout, k, tabs, hdrs, cidx[m])
+            ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
+        external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
+                        qfrc, cout, tmp)
 
 
 class Plant:
@@ -98,6 +121,8 @@ class Plant:
         self.opensim_activation = opensim_activation
         self.tau = np.array(OPENSIM_TAU if opensim_activation else HYFYDY_RATES)
         self.muscle_params = mus.derived_table(model.muscle_params)
+        self.family = mus.CURVE_FAMILIES[model.muscle_curves]
+        self.curve_tables = model.curve_tables()
         sp = model.spheres
         self._sph_idx = np.array([[s.site, s.body, s.linvel_sensor, s.angvel_sensor] for s in sp],
                                  dtype=np.int64).reshape(-1, 4)
@@ -127,7 +152,8 @@ class Plant:
     def equilibrate(self) -> None:
         L = np.ascontiguousarray(self.actuator_length[:, :self.n_muscles]).reshape(-1)
         lm = np.empty_like(L)
-        mus.equilibrate(L, np.ascontiguousarray(self.activation).reshape(-1), self.muscle_params, lm)
+        mus.equilibrate_family(L, np.ascontiguousarray(self.activation).reshape(-1), self.muscle_params, lm,
+                               self.family, self.curve_tables)
         self.fiber_length[:] = lm.reshape(self.nsim, self.n_muscles)
 
     # -- stepping -------------------------------------------------------------------------------------------------
@@ -136,10 +162,16 @@ class Plant:
         nm = self.n_muscles
         L = self.actuator_length[:, :nm] if self.actuator_length.shape[1] != nm else self.actuator_length
         ctrl = self.ctrl if self.ctrl.shape[1] == nm else self._ctrl_muscles
-        plant_forces(L, self.excitation, self.activation, self.fiber_length, self.muscle_params, self.dt,
-                     self.opensim_activation, self.tau, self.muscle_out, self.site_xpos, self.sensordata, self.xipos,
-                     self._sph_idx, self._sph_prm, self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl,
-                     self.xfrc_applied, self.qfrc_applied, self.contact_out, self._tmp)
+        common = (self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm, self.qpos, self.qvel,
+                  self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied, self.contact_out,
+                  self._tmp)
+        if self.family == mus.MILLARD:
+            plant_forces_millard(L, self.excitation, self.activation, self.fiber_length, self.muscle_params,
+                                 self.dt, self.opensim_activation, self.tau, self.muscle_out, *self.curve_tables,
+                                 *common)
+        else:
+            plant_forces(L, self.excitation, self.activation, self.fiber_length, self.muscle_params, self.dt,
+                         self.opensim_activation, self.tau, self.muscle_out, *common)
         if ctrl is not self.ctrl:
             self.ctrl[:, :nm] = ctrl
 

@@ -75,14 +75,13 @@ def test_mtu_lengths_and_moment_arms_match_opensim(scone_files, opensim, model):
     assert max_dma < 1e-3     # 1 mm
 
 
-def test_m2012fast_isometric_force_against_opensim_millard(scone_files, opensim):
-    """The m2012fast curves against OpenSim's Millard equilibrium at full activation, 100 random poses.
-
-    Measured (docs/models.md): mean |dF| 0.009-0.043 Fmax per muscle, max 0.133 Fmax. The bounds below guard
-    those numbers; the Millard family's own target (mean 0.04, max 0.15) applies to OpenSim's curves."""
+def isometric_differences(scone_files, opensim, family):
+    """(100 poses, 18 muscles) tendon force differences to OpenSim's Millard equilibrium at full activation [Fmax]."""
     from scone_py.model import muscles as mus
 
     pm = load_mjcf(MODELS / "H0918v3.xml")
+    pm.muscle_curves = family
+    tables = pm.curve_tables()
     m, d = pm.mj, mujoco.MjData(pm.mj)
     om = opensim.Model(str(scone_files / "Tutorials3/models/H0918v3.osim"))
     state = om.initSystem()
@@ -102,11 +101,25 @@ def test_m2012fast_isometric_force_against_opensim_millard(scone_files, opensim)
         om.realizeDynamics(state)
         mujoco.mj_fwdPosition(m, d)
         L = d.actuator_length[:len(pm.muscles)].copy()
-        ours = mus.isometric_tendon_force(L, np.ones_like(L), pm.muscle_params)
+        ours = mus.isometric_tendon_force(L, np.ones_like(L), pm.muscle_params, mus.CURVE_FAMILIES[family], tables)
         for j in range(muscles.getSize()):
             mu = muscles.get(j)
             i = pm.muscles.index(mu.getName())
             diffs[k, i] = (ours[i] - mu.getTendonForce(state)) / mu.getMaxIsometricForce()
-    per_muscle_mean = np.abs(diffs).mean(axis=0)
-    assert per_muscle_mean.max() < 0.05
-    assert np.abs(diffs).max() < 0.15
+    return diffs
+
+
+def test_millard_isometric_force_matches_opensim(scone_files, opensim):
+    """Issue acceptance: mean within 0.04 Fmax and max within 0.15 Fmax per muscle, 100 random poses."""
+    diffs = np.abs(isometric_differences(scone_files, opensim, "millard2012"))
+    assert diffs.mean(axis=0).max() < 0.04
+    assert diffs.max() < 0.15
+
+
+def test_m2012fast_isometric_force_against_opensim_millard(scone_files, opensim):
+    """The m2012fast curves against OpenSim's Millard equilibrium at full activation, 100 random poses.
+
+    Measured (docs/models.md): mean |dF| 0.009-0.043 Fmax per muscle, max 0.133 Fmax; the bounds guard them."""
+    diffs = np.abs(isometric_differences(scone_files, opensim, "m2012fast"))
+    assert diffs.mean(axis=0).max() < 0.05
+    assert diffs.max() < 0.15

@@ -78,3 +78,25 @@ def test_isometric_force_at_optimal_length_is_fmax_cos_alpha():
     L = 0.044 * cos_a + 0.248 * (1 + eps)
     f = mus.isometric_tendon_force(np.array([L]), np.array([1.0]), SOLEUS)
     assert f[0] == pytest.approx(3549 * cos_a, rel=1e-6)
+
+
+def test_tabulated_curves_interpolate_the_bezier_curves():
+    from scone_py.model.millard import MillardCurves
+
+    mc = MillardCurves()
+    tabs, hdrs = mc.tables()
+    for i, curve in enumerate((mc.active, mc.passive, mc.tendon, mc.velocity)):
+        xs = np.linspace(curve.x_start - 0.1, curve.x_end + 0.1, 777)
+        exact = curve.evaluate(xs)[0]
+        table = np.array([mus.table_curve(tabs[i], hdrs[i], x)[0] for x in xs])
+        assert np.abs(table - exact).max() < 1e-9
+
+
+def test_millard_fiber_velocity_solves_the_damped_equilibrium():
+    from scone_py.model.millard import MillardCurves
+
+    tabs, hdrs = MillardCurves().tables()
+    for A, c in [(0.5, 0.2), (0.5, 0.8), (1.0, 1.0), (0.0, 0.05), (0.3, -0.05), (0.2, -0.3), (0.01, 2.0)]:
+        v = mus.solve_fiber_velocity_table(A, c, 0.1, tabs[3], hdrs[3])
+        fv = mus.table_curve(tabs[3], hdrs[3], v)[0]
+        assert A * fv + 0.1 * v == pytest.approx(c, abs=1e-10)
