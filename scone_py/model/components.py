@@ -81,6 +81,9 @@ class Model(Component):
         Prop("Properties", "any", None, doc="{ object { key = spec  key.factor = spec  vec.offset { x y z } } }"),
         Prop("muscle_activation", "block", block=MuscleActivationBlock, repeat=True,
              doc="per-muscle activation limits; may repeat"),
+        Prop("muscle_curves", "enum", None, choices=("m2012fast", "millard2012"), extension=True,
+             default_doc="the model's (OpenSim models: millard2012, Hyfydy models: m2012fast)",
+             doc="muscle curve family of scone-py's plant"),
     ]
     #: props that only the backend reads (declared by subclasses), read after the base ones
     backend_props: list[Prop] = []
@@ -95,6 +98,8 @@ class Model(Component):
         path = ctx.find_file(file_node.value, file_node)
         self.check_model_file(path, file_node)
         self.model_path = path
+        self.state_offsets: list[tuple[str, float]] = []  # (state name, offset) in model state order
+        self.property_values: list[tuple[str, str, float, PropNode]] = []  # (object, key, value, node)
         names = read_model_names(path)
         self.names: ModelNames = names
         ctx.model = names
@@ -160,12 +165,10 @@ class Model(Component):
         spec.accessed = True
         inc = split_patterns(include)
         exc = split_patterns(exclude) + list(ALWAYS_EXCLUDED_STATES)
-        self.offset_states = []
         for state in names.state_names():
             if matches(state, inc) and not matches(state, exc):
                 par_name = without_side(state) if symmetric else state
-                ctx.params.get(par_name + ".offset", spec)
-                self.offset_states.append(state)
+                self.state_offsets.append((state, ctx.params.get(par_name + ".offset", spec)))
 
     # -- properties -----------------------------------------------------------------------------------------------
     def build_properties(self, ctx: BuildContext, names: ModelNames) -> None:
@@ -183,28 +186,29 @@ class Model(Component):
             with ctx.params.scoped_prefix(obj.key + "."):
                 self._object_properties(ctx, obj)
 
-    def _object_properties(self, ctx: BuildContext, obj: PropNode) -> None:
+    def _object_properties(self, ctx: BuildContext, obj: PropNode, owner: PropNode | None = None) -> None:
         for prop in obj.children:
             prop.accessed = True
             base, _, qualifier = prop.key.rpartition(".")
             if not base:
                 base, qualifier = prop.key, ""
             if prop.children and not _is_vec3_block(prop):
-                self._object_properties(ctx, prop)  # a nested object property (same prefix, as SCONE)
+                self._object_properties(ctx, prop, owner or obj)  # a nested object property (same prefix, as SCONE)
                 continue
             if prop.children:  # a vector: one parameter per component
                 if qualifier not in ("", "offset"):
                     raise prop.error(f"unsupported qualifier '.{qualifier}' for vector property '{base}'",
                                      "use key.offset { x y z } or key { x y z }", at_key=True)
                 for comp_node, axis in _vec3_components(prop):
-                    ctx.params.get(f"{prop.key}.{axis}", comp_node)
+                    value = ctx.params.get(f"{prop.key}.{axis}", comp_node)
+                    self.property_values.append(((owner or obj).key, f"{prop.key}.{axis}", value, comp_node))
                 continue
             if qualifier not in ("", "factor"):
                 raise prop.error(f"unsupported qualifier '.{qualifier}' in '{prop.key}'",
                                  "use key = value or key.factor = value (key.offset for vectors)", at_key=True)
             if not prop.value:
                 raise prop.error(f"'{prop.key}' must have a value", at_key=True)
-            ctx.params.get(prop.key, prop)
+            self.property_values.append(((owner or obj).key, prop.key, ctx.params.get(prop.key, prop), prop))
 
     # -- activation limits ----------------------------------------------------------------------------------------
     def build_muscle_limits(self, ctx: BuildContext, names: ModelNames) -> None:

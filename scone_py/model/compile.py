@@ -1,0 +1,188 @@
+"""From a built model block to the plant: the model file, ``Properties`` overrides and the initial state.
+
+``compile_model(model_block)`` returns the :class:`PlantModel` (muscle table after ``Properties``) and the
+:class:`InitialState` SCONE would start from (``Model.cpp``, ``ModelOpenSim3.cpp``):
+
+1. coordinates and speeds from the model's defaults, then ``state_init_file`` (``.zml`` with ``values``,
+   ``velocities`` and ``activations``; names the model lacks are skipped with a warning);
+2. the initial-state offsets (parameters ``<state>.offset``) added to the matching states;
+3. with ``initial_load > 0``: ``initial_load_dof`` (pelvis_ty) moved so that the total contact force is within 10 %
+   of ``initial_load`` body weights, by SCONE's search: up in 0.1 m steps until no contact, down until contact,
+   then bisection (at most 100 halvings); on failure the original value is kept, with a warning.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from scone_py.errors import SconeError, SconeWarning, did_you_mean
+from scone_py.model import contact as hc
+from scone_py.model import muscles as mus
+from scone_py.model.mjcf import PlantModel, load_mjcf
+
+#: Properties of a muscle that scone-py applies, and their column in the muscle table
+MUSCLE_PROPERTIES = {
+    "max_isometric_force": mus.FMAX, "optimal_fiber_length": mus.LOPT, "tendon_slack_length": mus.LSLACK,
+    "pennation_angle": mus.PENNATION, "pennation_angle_at_optimal": mus.PENNATION,
+    "max_contraction_velocity": mus.VMAX, "minimum_activation": mus.AMIN,
+}
+#: SCONE's initial_load search (ModelOpenSim3::FixTkState)
+LOAD_STEP, LOAD_MAX_RANGE, LOAD_ACCURACY, LOAD_ITERATIONS = 0.1, 10.0, 0.1, 100
+
+
+@dataclass
+class InitialState:
+    qpos: np.ndarray
+    qvel: np.ndarray
+    activation: np.ndarray
+    warnings: list[SconeWarning] = field(default_factory=list)
+    load_fixed: bool | None = None  # None: initial_load not applied
+
+
+def apply_properties(pm: PlantModel, values) -> PlantModel:
+    """A copy of pm with ``Properties`` overrides (object, key, value, node) applied to its muscle table."""
+    out = copy.copy(pm)
+    out.muscle_params = pm.muscle_params.copy()
+    for obj, key, value, node in values:
+        prop, _, qualifier = key.rpartition(".")
+        if not prop:
+            prop, qualifier = key, ""
+        if obj not in pm.muscles:
+            raise node.error(f"Properties of '{obj}' are not supported by scone-py's plant yet (only muscles)",
+                             at_key=True)
+        col = MUSCLE_PROPERTIES.get(prop)
+        if col is None:
+            raise node.error(f"unknown muscle property '{prop}' for {obj}",
+                             did_you_mean(prop, MUSCLE_PROPERTIES) or "muscle properties: "
+                             + ", ".join(MUSCLE_PROPERTIES), at_key=True)
+        i = pm.muscles.index(obj)
+        new = out.muscle_params[i, col] * value if qualifier == "factor" else value
+        if col in (mus.FMAX, mus.LOPT, mus.LSLACK) and new <= 0:
+            raise node.error(f"{obj}.{prop} must stay positive (it would become {new:g})")
+        out.muscle_params[i, col] = new
+    return out
+
+
+def read_state_file(path) -> dict[str, dict[str, float]]:
+    from scone_py.dsl.parser import load_file
+
+    root = load_file(path)
+    out: dict[str, dict[str, float]] = {}
+    for section in ("values", "velocities", "activations"):
+        block = root.get(section)
+        out[section] = {}
+        if block is None:
+            continue
+        for c in block.children:
+            try:
+                out[section][c.key] = float(c.value)
+            except ValueError:
+                raise c.error(f"initial state '{section}.{c.key}' must be a number, not {c.value!r}") from None
+    return out
+
+
+def total_contact_force(pm: PlantModel, data: mujoco.MjData) -> float:
+    """Sum over the Hunt-Crossley forces of the length of each force's total vector (Model::GetTotalContactForce)."""
+    mujoco.mj_fwdPosition(pm.mj, data)
+    mujoco.mj_fwdVelocity(pm.mj, data)
+    mujoco.mj_sensorVel(pm.mj, data)
+    per_force: dict[str, np.ndarray] = {}
+    prm = hc.derived_table([s.params for s in pm.spheres])
+    out = np.zeros(7)
+    for i, s in enumerate(pm.spheres):
+        p = data.site_xpos[s.site]
+        v = data.sensordata[s.linvel_sensor:s.linvel_sensor + 3]
+        w = data.sensordata[s.angvel_sensor:s.angvel_sensor + 3]
+        hc.sphere_force(p[0], p[1], p[2], v[0], v[1], v[2], w[0], w[1], w[2], s.radius, prm[i], out)
+        per_force[s.force] = per_force.get(s.force, np.zeros(3)) + out[:3]
+    return float(sum(np.linalg.norm(f) for f in per_force.values()))
+
+
+def fix_initial_load(pm: PlantModel, qpos: np.ndarray, qvel: np.ndarray, dof: str, load: float):
+    """SCONE's search for the height at which the feet carry ``load`` body weights. Returns (qpos, success)."""
+    j = pm.joint_index(dof)
+    if j < 0:
+        return qpos, None
+    adr = pm.mj.jnt_qposadr[j]
+    data = mujoco.MjData(pm.mj)
+    data.qvel[:] = qvel
+    target = load * pm.mass * abs(pm.mj.opt.gravity[1])
+
+    def force_at(y):
+        data.qpos[:] = qpos
+        data.qpos[adr] = y
+        return abs(total_contact_force(pm, data))
+
+    initial = qpos[adr]
+    top = initial
+    while force_at(top) > target and top - initial < LOAD_MAX_RANGE:
+        top += LOAD_STEP
+    bottom = top
+    while True:
+        bottom -= LOAD_STEP
+        if not (force_at(bottom) <= target and bottom - initial > -LOAD_MAX_RANGE):
+            break
+    force = new = initial
+    for _ in range(LOAD_ITERATIONS):
+        new = 0.5 * (top + bottom)
+        force = force_at(new)
+        if abs(force - target) / target <= LOAD_ACCURACY:
+            break
+        if force > target:
+            bottom = new
+        else:
+            top = new
+    out = qpos.copy()
+    if abs(force - target) / target > LOAD_ACCURACY:
+        return out, False
+    out[adr] = new
+    return out, True
+
+
+def compile_model(block) -> tuple[PlantModel, InitialState]:
+    """The plant model and initial state of a built model block (scone_py.model.components.Model)."""
+    if block.type_name != "ModelMuJoCo":
+        raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py yet "
+                         "(importing .hfd / .osim onto the plant comes next)", block.node.key_loc,
+                         "use ModelMuJoCo with scone-py's own models in scenarios/models/")
+    v = block.values
+    pm = load_mjcf(block.model_path)
+    if v.get("muscle_curves"):
+        pm.muscle_curves = v["muscle_curves"]
+    pm = apply_properties(pm, block.property_values)
+    m = pm.mj
+    qpos, qvel = m.qpos0.copy(), np.zeros(m.nv)
+    act = np.full(len(pm.muscles), float(v["initial_equilibration_activation"]))
+    warnings: list[SconeWarning] = []
+    joints = {m.joint(i).name: i for i in range(m.njnt)}
+    if v.get("state_init_file"):
+        state = read_state_file(v["state_init_file"])
+        for name, x in state["values"].items():
+            if name in joints:
+                qpos[m.jnt_qposadr[joints[name]]] = x
+        for name, x in state["velocities"].items():
+            if name in joints:
+                qvel[m.jnt_dofadr[joints[name]]] = x
+        if not v.get("state_init_file_ignore_activations"):
+            for name, x in state["activations"].items():
+                if name in pm.muscles:
+                    act[pm.muscles.index(name)] = x
+    for state, offset in block.state_offsets:
+        if state.endswith("_u") and state[:-2] in joints:
+            qvel[m.jnt_dofadr[joints[state[:-2]]]] += offset
+        elif state in joints:
+            qpos[m.jnt_qposadr[joints[state]]] += offset
+    init = InitialState(qpos, qvel, act, warnings)
+    if v.get("initial_load", 0) > 0 and v.get("initial_load_dof") and pm.spheres:
+        qpos2, ok = fix_initial_load(pm, qpos, qvel, v["initial_load_dof"], v["initial_load"])
+        init.qpos, init.load_fixed = qpos2, ok
+        if ok is False:
+            warnings.append(SconeWarning(f"could not find an initial {v['initial_load_dof']} with a contact force of "
+                                         f"{v['initial_load']:g} BW; kept the initial value", block.node.key_loc))
+        elif ok is None:
+            warnings.append(SconeWarning(f"ignoring initial_load: no coordinate {v['initial_load_dof']}",
+                                         block.node.key_loc))
+    return pm, init

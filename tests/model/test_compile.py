@@ -1,0 +1,78 @@
+"""From a scenario's model block to the plant: Properties, initial state, SCONE's initial_load search."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from scone_py.errors import SconeError
+from scone_py.model import muscles as mus
+from scone_py.model.compile import compile_model, total_contact_force
+from scone_py.scenario import load_scenario
+from tests.conftest import REPO, write
+
+MODELS = REPO / "scenarios" / "models"
+
+
+def scenario(tmp_path, model_extra="", init=True):
+    state = ("values { pelvis_tilt = -0.1 pelvis_ty = 0.95 knee_angle_r = -0.3 }\n"
+             "velocities { pelvis_tx = 1.2 }\nactivations { soleus_r = 0.3 }\n")
+    write(tmp_path / "init.zml", state)
+    text = f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 1
+        ModelMuJoCo {{ model_file = "{MODELS / 'H0918v3.xml'}" {'state_init_file = init.zml' if init else ''}
+            {model_extra} }}
+        GaitMeasure {{ min_velocity = 1 }} }} }}"""
+    sc = load_scenario(write(tmp_path / "s.scone", text))
+    return sc.optimizer.children[0].children[0]
+
+
+def test_initial_state_from_file_and_offsets(tmp_path):
+    block = scenario(tmp_path, "initial_load = 0 initial_state_offset = 0.05 "
+                               "initial_state_offset_include = \"knee_angle_r;pelvis_tx_u\"")
+    pm, init = compile_model(block)
+    q = {pm.mj.joint(i).name: init.qpos[pm.mj.jnt_qposadr[i]] for i in range(pm.mj.njnt)}
+    assert q["pelvis_tilt"] == -0.1 and q["pelvis_ty"] == 0.95
+    assert q["knee_angle_r"] == pytest.approx(-0.3 + 0.05)  # the offset is a constant 0.05 here
+    assert init.qvel[0] == pytest.approx(1.2 + 0.05)      # pelvis_tx_u offset
+    assert init.activation[pm.muscles.index("soleus_r")] == 0.3
+    assert init.activation[pm.muscles.index("soleus_l")] == 0.05  # initial_equilibration_activation
+    assert init.load_fixed is None
+
+
+def test_initial_load_reaches_scone_tolerance(tmp_path):
+    block = scenario(tmp_path, "initial_load = 1")
+    pm, init = compile_model(block)
+    d = mujoco.MjData(pm.mj)
+    d.qpos[:], d.qvel[:] = init.qpos, init.qvel
+    bw = pm.mass * 9.80665
+    assert init.load_fixed is True
+    assert abs(total_contact_force(pm, d) - bw) / bw <= 0.1  # SCONE: within 10 % of initial_load BW
+
+
+def test_properties_weaken_muscles(tmp_path):
+    block = scenario(tmp_path, "Properties { soleus_r { max_isometric_force.factor = 0.4 } "
+                               "gastroc_l { tendon_slack_length = 0.4 } }")
+    pm, _ = compile_model(block)
+    i, j = pm.muscles.index("soleus_r"), pm.muscles.index("gastroc_l")
+    assert pm.muscle_params[i, mus.FMAX] == pytest.approx(0.4 * 3549)
+    assert pm.muscle_params[j, mus.LSLACK] == 0.4
+    assert pm.muscle_params[pm.muscles.index("soleus_l"), mus.FMAX] == 3549
+
+
+def test_unknown_muscle_property_is_a_located_error(tmp_path):
+    block = scenario(tmp_path, "Properties { soleus_r { max_isometric_forse.factor = 0.4 } }")
+    with pytest.raises(SconeError) as e:
+        compile_model(block)
+    assert "unknown muscle property 'max_isometric_forse'" in e.value.message and e.value.loc.line == 3
+    assert "max_isometric_force" in e.value.hint
+
+
+def test_negative_fibre_length_is_rejected(tmp_path):
+    block = scenario(tmp_path, "Properties { soleus_r { optimal_fiber_length = -0.1 } }")
+    with pytest.raises(SconeError, match="must stay positive"):
+        compile_model(block)
+
+
+def test_curve_family_can_be_chosen_per_scenario(tmp_path):
+    pm, _ = compile_model(scenario(tmp_path, "muscle_curves = millard2012"))
+    assert pm.muscle_curves == "millard2012" and pm.curve_tables()[0].shape[1:] == (4, 2001, 2)
