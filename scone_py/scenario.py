@@ -82,8 +82,9 @@ def _unused(node: PropNode, out: list[PropNode]) -> None:
             _unused(c, out)
 
 
-def build_tree(root: PropNode, file: Path, lenient: bool = False) -> tuple[list[Component], BuildContext]:
-    ctx = BuildContext(ParamSet(), file.parent, lenient=lenient)
+def build_tree(root: PropNode, file: Path, lenient: bool = False,
+               values: dict[str, float] | None = None) -> tuple[list[Component], BuildContext]:
+    ctx = BuildContext(ParamSet(values), file.parent, lenient=lenient)
     components: list[Component] = []
     tops = [c for c in root.children if is_block_of(c, TOP_CATEGORIES)]
     if tops:
@@ -133,8 +134,13 @@ def _dedupe(warnings: list[SconeWarning]) -> list[SconeWarning]:
     return out
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None, lenient: bool = False) -> Scenario:
-    """Parse, resolve and build a scenario (or any file of scone-py blocks). Raises SconeError on bad input."""
+def load_scenario(path: str | Path, overrides: list[str] | None = None, lenient: bool = False,
+                  values: dict[str, float] | None = None) -> Scenario:
+    """Parse, resolve and build a scenario (or any file of scone-py blocks). Raises SconeError on bad input.
+
+    ``values`` (parameter name -> value) builds the components with those values instead of the means, as SCONE
+    builds a model from a search point; the parameter list itself (names, order, statistics) is unchanged.
+    """
     p = Path(path)
     if p.is_dir():
         raise SconeError(f"'{path}' is a folder, not a scenario file", hint="give a .scone file")
@@ -143,7 +149,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, lenient:
     file = Path(os.path.normpath(p.absolute()))
     if overrides:
         apply_overrides(root, overrides)
-    components, ctx = build_tree(root, file, lenient)
+    components, ctx = build_tree(root, file, lenient, values)
     unused: list[PropNode] = []
     _unused(root, unused)
     for n in unused:

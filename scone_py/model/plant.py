@@ -175,6 +175,16 @@ class Plant:
         if ctrl is not self.ctrl:
             self.ctrl[:, :nm] = ctrl
 
+    def update_sensors(self) -> None:
+        """Muscle, contact and limit outputs at the current state, without advancing anything (a zero-length step
+        of the force kernel)."""
+        dt = self.dt
+        self.dt = 0.0
+        try:
+            self.compute_forces()
+        finally:
+            self.dt = dt
+
     def step(self, nstep: int = 1) -> None:
         """Advance every simulation by nstep integration steps with the current excitations."""
         for _ in range(nstep):

@@ -190,7 +190,9 @@ class ParamSet:
     This is spot's ``objective_info`` together with ``par_io``'s prefix and option stacks.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, values: dict[str, float] | None = None) -> None:
+        #: values to use instead of the means (a search point); names still get created and checked as usual
+        self.values = values
         self.infos: list[ParamInfo] = []
         self._index: dict[str, int] = {}
         self.locked: dict[str, float] = {}
@@ -268,7 +270,9 @@ class ParamSet:
         return self._index.get(name)
 
     def try_get(self, full_name: str) -> float | None:
-        """The mean of a free parameter, or the value of a locked one."""
+        """The mean of a free parameter (or its search-point value), or the value of a locked one."""
+        if self.values is not None and full_name in self.values and full_name in self._index:
+            return self.values[full_name]
         info = self.find(full_name)
         if info is not None:
             return info.mean
@@ -314,6 +318,8 @@ class ParamSet:
             return info.mean
         self._index[full] = len(self.infos)
         self.infos.append(info)
+        if self.values is not None and full in self.values:
+            return self.values[full]
         return info.mean
 
     def _reference(self, ref: str, node: PropNode) -> float:

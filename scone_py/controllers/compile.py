@@ -1,0 +1,170 @@
+"""From built controller blocks (one tree per simulation) to the vectorised run-time controller.
+
+Sensor channels of the shared history, per simulation: for each muscle its normalised fibre length ``L``
+(l_m / l_opt), fibre velocity ``V`` (v_m / l_opt, per second), force ``F`` (tendon force / Fmax), spindle ``S``
+(``max(0, L + 65/200 sign(V) sqrt|V|)``) and activation ``A``; for each coordinate its position, velocity and
+acceleration; for each leg its load (|ground reaction force| / body weight).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from scone_py.controllers import runtime as rt
+from scone_py.controllers.components import DofReflex, GaitStateController, MuscleReflex, ReflexController
+from scone_py.errors import SconeError
+from scone_py.model import muscles as mus
+
+SPINDLE_VELOCITY_FACTOR = 65.0 / 200.0
+
+
+@dataclass
+class Channels:
+    n_muscles: int
+    dofs: list[str]
+    n_legs: int
+
+    @property
+    def size(self) -> int:
+        return 5 * self.n_muscles + 3 * len(self.dofs) + self.n_legs
+
+    def muscle(self, sensor: str, m: int) -> int:
+        return rt.MUSCLE_SENSORS.index(sensor) * self.n_muscles + m
+
+    def dof(self, sensor: str, d: int) -> int:
+        return 5 * self.n_muscles + rt.DOF_SENSORS.index(sensor) * len(self.dofs) + d
+
+    def leg_load(self, leg: int) -> int:
+        return 5 * self.n_muscles + 3 * len(self.dofs) + leg
+
+
+def sensor_frame(ch: Channels, norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos,
+                 dof_vel, dof_acc, leg_load) -> np.ndarray:
+    """One history frame (nsim, channels) from plant quantities (each (nsim, n))."""
+    V = fiber_velocity / lopt
+    spindle = np.maximum(0.0, norm_length + SPINDLE_VELOCITY_FACTOR * np.sign(V) * np.sqrt(np.abs(V)))
+    return np.concatenate([norm_length, V, tendon_force / fmax, spindle, activation, dof_pos, dof_vel, dof_acc,
+                           leg_load], axis=1)
+
+
+@dataclass
+class CompiledController:
+    """A gait (or plain reflex) controller for a batch."""
+
+    reflexes: rt.ReflexSet
+    machine: rt.GaitStateMachine | None
+    gate_leg: np.ndarray  # (G,) leg of each conditional-controller instance
+    gate_mask: np.ndarray  # (G,) state bitmask
+    channels: Channels
+    leg_load_delay: float
+    max_delay: float
+
+    def gates(self) -> np.ndarray:
+        """(nsim, G) which conditional-controller instances are active in the current leg states."""
+        if self.machine is None or self.gate_leg.size == 0:
+            return np.zeros((self.reflexes.C0.shape[0], 0), dtype=bool)
+        state = self.machine.state[:, self.gate_leg]
+        return (state >= 0) & ((self.gate_mask[None, :] >> np.maximum(state, 0)) & 1).astype(bool)
+
+
+def _walk(comp, gate, out):
+    """(reflex component, gate index) pairs in creation order."""
+    if isinstance(comp, (MuscleReflex, DofReflex)):
+        out.append((comp, gate))
+        return
+    for c in comp.children:
+        _walk(c, gate, out)
+
+
+def compile_controller(trees: list, model_names: list[str], muscle_params: np.ndarray, dofs: list[str],
+                       legs: list, leg_lengths: np.ndarray) -> CompiledController:
+    """Compile one controller component tree per simulation (same structure, different parameter values)."""
+    nsim = len(trees)
+    ch = Channels(len(model_names), dofs, len(legs))
+    per_sim_rows = []
+    gate_leg, gate_mask = [], []
+    machines = []
+    for s, root in enumerate(trees):
+        rows = []
+        if isinstance(root, GaitStateController):
+            g = 0
+            for cc in root.children:
+                for child in cc.children:
+                    if s == 0:
+                        gate_leg.append(child.leg.index)
+                        gate_mask.append(int(child.state_mask, 2))
+                    _walk(child, g, rows)
+                    g += 1
+            machines.append(root.leg_thresholds)
+        elif isinstance(root, ReflexController):
+            _walk(root, -1, rows)
+        else:
+            raise SconeError(f"{root.type_name} is not runnable in this version of scone-py yet", root.node.key_loc)
+        per_sim_rows.append(rows)
+    R = len(per_sim_rows[0])
+    if any(len(r) != R for r in per_sim_rows):
+        raise ValueError("controller trees differ in structure")
+    target = np.zeros(R, dtype=np.int64)
+    kind = np.zeros(R, dtype=np.int64)
+    gate = np.zeros(R, dtype=np.int64)
+    channels = np.full((R, 5), -1, dtype=np.int64)
+    allow = np.zeros((R, 5), dtype=bool)
+    cond_ch = np.full((R, 2), -1, dtype=np.int64)
+    gain = np.zeros((nsim, R, 5))
+    offset = np.zeros((nsim, R, 5))
+    C0, delay, lo, hi = (np.zeros((nsim, R)) for _ in range(4))
+    cdelay, pmin, pmax = np.zeros((nsim, R)), np.full((nsim, R), -1e12), np.full((nsim, R), 1e12)
+    for r in range(R):
+        comp, g = per_sim_rows[0][r]
+        gate[r] = g
+        target[r] = model_names.index(comp.target_muscle)
+        if isinstance(comp, DofReflex):
+            kind[r] = 1
+            d = dofs.index(comp.source_dof)
+            keys = (("P0", "KP", "allow_neg_P", "P"), ("V0", "KV", "allow_neg_V", "V"),
+                    ("A0", "KA", "allow_neg_A", "A"))
+            for j, (ofs, k, neg, sensor) in enumerate(keys):
+                if any(per_sim_rows[s][r][0].values[k] != 0 for s in range(nsim)):
+                    channels[r, j] = ch.dof(sensor, d)
+                allow[r, j] = comp.values[neg]
+        else:
+            kind[r] = 2 if hasattr(comp, "condition_dof") else 0
+            m = model_names.index(comp.source_muscle)
+            keys = (("L0", "KL", "allow_neg_L", "L"), ("V0", "KV", "allow_neg_V", "V"),
+                    ("F0", "KF", "allow_neg_F", "F"), ("S0", "KS", "allow_neg_S", "S"),
+                    ("A0", "KA", "allow_neg_A", "A"))
+            for j, (ofs, k, neg, sensor) in enumerate(keys):
+                if any(per_sim_rows[s][r][0].values[k] != 0 for s in range(nsim)):
+                    channels[r, j] = ch.muscle(sensor, m)
+                allow[r, j] = comp.values[neg]
+            if kind[r] == 2:
+                d = dofs.index(comp.condition_dof)
+                cond_ch[r] = ch.dof("P", d), ch.dof("V", d)
+        for s in range(nsim):
+            c, _ = per_sim_rows[s][r]
+            v = c.values
+            names = ("P0", "V0", "A0") if kind[r] == 1 else ("L0", "V0", "F0", "S0", "A0")
+            gains = ("KP", "KV", "KA") if kind[r] == 1 else ("KL", "KV", "KF", "KS", "KA")
+            for j, (o, k) in enumerate(zip(names, gains)):
+                offset[s, r, j] = v[o]
+                gain[s, r, j] = v[k]
+            C0[s, r], delay[s, r] = v["C0"], v["delay"]
+            lo[s, r], hi[s, r] = v["min_control_value"], v["max_control_value"]
+            if kind[r] == 2:
+                cdelay[s, r], pmin[s, r], pmax[s, r] = c.condition["delay"], c.condition["pos_min"], \
+                    c.condition["pos_max"]
+    reflexes = rt.ReflexSet(target, kind, gate, channels, allow, gain, offset, C0, delay, lo, hi, cond_ch, cdelay,
+                            pmin, pmax, len(model_names))
+    machine = None
+    leg_delay = 0.0
+    if machines:
+        th = {k: np.array([[leg[k] for leg in m] for m in machines]) for k in machines[0][0]}
+        machine = rt.GaitStateMachine(rt.LegThresholds(
+            th["stance_load_threshold"], th["swing_load_threshold"], th["landing_threshold"],
+            th["late_stance_threshold"], th["liftoff_threshold"]), leg_lengths,
+            bool(trees[0].values["allow_stance_swing_transition"]))
+        leg_delay = float(trees[0].values["leg_load_sensor_delay"])
+    max_delay = float(max(delay.max(initial=0.0), cdelay.max(initial=0.0), leg_delay))
+    return CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
+                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay)

@@ -1,0 +1,169 @@
+"""Closed-loop simulation of a scenario for a batch of parameter vectors: plant + reflex controller in lockstep.
+
+SCONE's control loop (``ModelOpenSim3::AdvanceSimulationTo``), per control step of ``fixed_control_step_size``:
+controllers compute the excitations from the delayed sensor history; the plant integrates the step with the
+excitations held; a new sensor frame is recorded at the new time. Before the first step the muscles are equilibrated
+and the first frame is recorded at t = 0. Gait states are updated at the start of every control step.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from scone_py.controllers.compile import compile_controller, sensor_frame
+from scone_py.controllers.runtime import SensorHistory, clamp_excitation
+from scone_py.errors import SconeError
+from scone_py.model import muscles as mus
+from scone_py.model.compile import compile_model
+from scone_py.model.plant import Plant
+from scone_py.scenario import load_scenario
+
+
+@dataclass
+class Trajectory:
+    """Recorded channels, one row per control step (time first)."""
+
+    time: list = field(default_factory=list)
+    qpos: list = field(default_factory=list)
+    leg_state: list = field(default_factory=list)
+    com: list = field(default_factory=list)
+
+    def arrays(self):
+        return {k: np.array(v) for k, v in self.__dict__.items()}
+
+
+def _parts(scenario):
+    opt = scenario.optimizer
+    if opt is None:
+        raise SconeError(f"{scenario.file.name} has no optimizer block to simulate")
+    objective = opt.children[0]
+    model = next(c for c in objective.children if c.category == "Model")
+    controller = next((c for c in objective.children if c.category == "Controller"), None)
+    return objective, model, controller
+
+
+class BatchSimulation:
+    """``len(values)`` simulations of a scenario, one per parameter-value dict (name -> value)."""
+
+    def __init__(self, scenario_file: str | Path, values: list[dict[str, float]], nthread: int = 1,
+                 integration_step: float | None = None):
+        self.scenarios = [load_scenario(scenario_file, values=v) for v in values]
+        objective, model, controller = _parts(self.scenarios[0])
+        self.max_duration = float(objective.values["max_duration"])
+        self.control_step = float(model.values["fixed_control_step_size"])
+        compiled = [compile_model(_parts(sc)[1]) for sc in self.scenarios]
+        pm = compiled[0][0]
+        for other, _ in compiled[1:]:
+            if not np.array_equal(other.muscle_params, pm.muscle_params):
+                raise SconeError("optimised Properties (different muscle parameters per simulation) are not "
+                                 "supported by the batched plant yet")
+        nsim = len(values)
+        hyfydy_dynamics = model.type_name == "ModelHyfydy" and not model.values.get("use_opensim_activation_dynamics")
+        self.plant = Plant(pm, nsim=nsim, nthread=nthread, dt=integration_step,
+                           opensim_activation=not hyfydy_dynamics)
+        steps = self.control_step / self.plant.dt
+        if abs(steps - round(steps)) > 1e-9:
+            raise SconeError(f"fixed_control_step_size {self.control_step:g} s is not a multiple of the integration "
+                             f"step {self.plant.dt:g} s", model.child_node("fixed_control_step_size").loc)
+        self.substeps = int(round(steps))
+        self.model_block = model
+        names = model.names
+        legs = names.legs(model.values["leg_upper_body"])
+        self.legs = legs
+        mj = pm.mj
+        import mujoco
+
+        body = lambda n: mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, n)
+        self.foot_bodies = np.array([body(leg.foot_body) for leg in legs], dtype=np.int64)
+        self.pelvis = body(names.body_parents.get(legs[0].upper_body, "pelvis")) if legs else 0
+        self.leg_forces = [self.plant.force_names.index(f"{model.values['leg_contact_force']}_{leg.side}")
+                           for leg in legs]
+        lengths = []
+        for leg in legs:
+            chain, b = [], leg.foot_body
+            while b and b != leg.upper_body:
+                chain.append(b)
+                b = names.body_parents.get(b, "")
+            chain.append(leg.upper_body)
+            origins = [mj.body_pos[body(c)] for c in chain[:-1]]
+            lengths.append(float(sum(np.linalg.norm(o) for o in origins)))
+        self.leg_lengths = np.array(lengths)
+        self.dofs = [mj.joint(i).name for i in range(mj.njnt)]
+        self.qpos_adr = np.array([mj.jnt_qposadr[i] for i in range(mj.njnt)])
+        self.dof_adr = np.array([mj.jnt_dofadr[i] for i in range(mj.njnt)])
+        self.controller = None
+        if controller is not None:
+            trees = [_parts(sc)[2] for sc in self.scenarios]
+            self.controller = compile_controller(trees, pm.muscles, pm.muscle_params, self.dofs, legs,
+                                                 self.leg_lengths)
+        self.delay_scale = np.array([float(_parts(sc)[1].values["sensor_delay_scaling_factor"])
+                                     for sc in self.scenarios])[:, None]
+        self.amin = pm.muscle_params[:, mus.AMIN][None, :]
+        self.amax = np.array([float(_parts(sc)[1].values["max_muscle_activation"]) for sc in self.scenarios])[:, None]
+        self.bw = pm.mass * abs(mj.opt.gravity[1])
+        self.qacc = self.plant.batch.bind("qacc")
+        qpos = np.stack([c[1].qpos for c in compiled])
+        qvel = np.stack([c[1].qvel for c in compiled])
+        act = np.stack([c[1].activation for c in compiled])
+        self.plant.set_state(qpos=qpos, qvel=qvel, activation=act)
+        self.time = 0.0
+        max_delay = (self.controller.max_delay if self.controller else 0.0) * float(self.delay_scale.max())
+        nch = self.controller.channels.size if self.controller else 1
+        self.history = SensorHistory(nsim, nch, self.control_step, max_delay)
+        self.trajectory = Trajectory()
+        self._record()
+
+    # -- sensors ----------------------------------------------------------------------------------------------------
+    def leg_load(self) -> np.ndarray:
+        grf = self.plant.ground_reaction()
+        return np.stack([np.linalg.norm(grf[:, i], axis=1) for i in self.leg_forces], axis=1) / self.bw
+
+    def sagittal_pos(self) -> np.ndarray:
+        x = self.plant.xipos
+        return x[:, self.foot_bodies, 0] - x[:, self.pelvis, 0][:, None]
+
+    def _record(self) -> None:
+        pl = self.plant
+        pl.update_sensors()
+        if self.controller is not None:
+            P = pl.muscle_params
+            frame = sensor_frame(self.controller.channels, pl.muscle_channel(mus.OUT_NORM_LENGTH),
+                                 pl.muscle_channel(mus.OUT_FIBER_VELOCITY), P[None, :, mus.LOPT], pl.tendon_force,
+                                 P[None, :, mus.FMAX], pl.activation, pl.qpos[:, self.qpos_adr],
+                                 pl.qvel[:, self.dof_adr], self.qacc[:, self.dof_adr], self.leg_load())
+            self.history.record(frame)
+        tr = self.trajectory
+        tr.time.append(self.time)
+        tr.qpos.append(pl.qpos.copy())
+        if self.controller is not None and self.controller.machine is not None:
+            tr.leg_state.append(self.controller.machine.state.copy())
+
+    def control(self) -> np.ndarray:
+        c = self.controller
+        if c is None:
+            return np.zeros_like(self.plant.excitation)
+        if c.machine is not None:
+            ch = c.channels
+            loads = np.stack([self.history.delayed(np.array([ch.leg_load(i)]),
+                                                   np.full((self.plant.nsim, 1), c.leg_load_delay)
+                                                   * self.delay_scale)[:, 0]
+                              for i in range(len(self.legs))], axis=1)
+            c.machine.update(loads, self.sagittal_pos())
+        out = c.reflexes.outputs(self.history, c.gates(), self.delay_scale)
+        return clamp_excitation(c.reflexes.excitation(out), self.amin, self.amax)
+
+    def step(self) -> None:
+        """One control step for all simulations."""
+        self.plant.excitation[:] = self.control()
+        self.plant.step(self.substeps)
+        self.time += self.control_step
+        self._record()
+
+    def run(self, duration: float | None = None) -> Trajectory:
+        end = self.max_duration if duration is None else duration
+        n = int(round(end / self.control_step))
+        for _ in range(n):
+            self.step()
+        return self.trajectory

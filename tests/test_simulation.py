@@ -1,0 +1,47 @@
+"""Closed-loop simulation of the shipped RS2 gait scenario: plant and reflex controller in lockstep."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scone_py.controllers import runtime as rt
+from scone_py.scenario import load_scenario
+from scone_py.simulation import BatchSimulation
+from tests.conftest import REPO
+
+SCENARIO = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
+
+
+@pytest.fixture(scope="module")
+def means():
+    return {p.name: p.mean for p in load_scenario(SCENARIO).params}
+
+
+def test_batch_members_with_equal_parameters_are_identical_and_others_differ(means):
+    other = dict(means, **{"S00011.vasti.KF": 1.5})
+    sim = BatchSimulation(SCENARIO, [means, means, other])
+    sim.run(0.3)
+    q = sim.plant.qpos
+    assert np.array_equal(q[0], q[1]) and not np.array_equal(q[0], q[2])
+    assert sim.time == pytest.approx(0.3)
+    assert len(sim.trajectory.time) == 61  # a frame at t = 0 and one per 5 ms control step
+
+
+def test_controller_drives_the_muscles_within_their_limits(means):
+    sim = BatchSimulation(SCENARIO, [means])
+    sim.run(0.5)
+    u = sim.plant.excitation
+    assert (u >= sim.amin - 1e-12).all() and (u <= 1.0).all() and u.max() > 0.05
+    states = np.array(sim.trajectory.leg_state)[:, 0, :]
+    # both legs have a gait state after the first step, and the states change over half a second
+    assert (states[1:] != rt.UNKNOWN).all() and len(np.unique(states)) >= 2
+    # the reflex set holds SCONE's 53-parameter RS2 controller: per leg 7 + 9 + 7 reflexes
+    assert sim.controller.reflexes.target.size == 2 * (7 + 9 + 7)
+
+
+def test_search_point_values_reach_the_reflexes(means):
+    vals = dict(means, **{"S11111.soleus.KF": 2.5})
+    sim = BatchSimulation(SCENARIO, [vals])
+    rs = sim.controller.reflexes
+    sol = [i for i in range(rs.target.size) if rs.kind[i] == 0 and rs.gain[0, i, 2] == 2.5]
+    assert len(sol) == 2  # the left and right soleus force reflexes share the parameter
