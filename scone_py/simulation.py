@@ -113,7 +113,19 @@ class BatchSimulation:
         nch = self.controller.channels.size if self.controller else 1
         self.history = SensorHistory(nsim, nch, self.control_step, max_delay)
         self.trajectory = Trajectory()
+        self.subtree_com = self.plant.batch.bind("subtree_com")
+        self.root_body = int(mj.jnt_bodyid[0]) if mj.njnt else 1
+        self.rotational = [mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)]
+        self.running = np.ones(nsim, dtype=bool)
+        self.end_time = np.full(nsim, self.max_duration)
         self._record()
+        measure = next((c for c in objective.children if c.category == "Measure"), None)
+        self.measure = None
+        if measure is not None:
+            from scone_py.measures.runtime import build_measure
+
+            self.measure = build_measure(measure, nsim, self.inputs(), pm.muscle_params, pm.muscles, self.dofs,
+                                         self.rotational, pm.mass)
 
     # -- sensors ----------------------------------------------------------------------------------------------------
     def leg_load(self) -> np.ndarray:
@@ -140,6 +152,33 @@ class BatchSimulation:
         if self.controller is not None and self.controller.machine is not None:
             tr.leg_state.append(self.controller.machine.state.copy())
 
+    def inputs(self):
+        from scone_py.measures.runtime import Inputs
+
+        pl = self.plant
+        return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
+                      pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
+                      self.qacc[:, self.dof_adr], pl.qfrc_applied[:, self.dof_adr], pl.excitation.copy(),
+                      pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1))
+
+    def update_measures(self) -> None:
+        if self.measure is None or not self.measure.active(self.time):
+            return
+        terminate = self.measure.update(self.inputs(), self.running)
+        if terminate.any():
+            self.end_time[terminate & self.running] = self.time
+            self.running &= ~terminate
+
+    def fitness(self) -> np.ndarray:
+        """The weighted result of the top measure, per simulation (SCONE's fitness)."""
+        from scone_py.measures.runtime import walk
+
+        final = self.inputs()
+        for m in walk(self.measure):
+            if hasattr(m, "finish"):
+                m.finish(final)
+        return self.measure.weighted(self.end_time, self.max_duration)
+
     def control(self) -> np.ndarray:
         c = self.controller
         if c is None:
@@ -160,10 +199,13 @@ class BatchSimulation:
         self.plant.step(self.substeps)
         self.time += self.control_step
         self._record()
+        self.update_measures()
 
     def run(self, duration: float | None = None) -> Trajectory:
         end = self.max_duration if duration is None else duration
         n = int(round(end / self.control_step))
         for _ in range(n):
+            if not self.running.any():
+                break
             self.step()
         return self.trajectory

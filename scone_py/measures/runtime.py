@@ -1,0 +1,365 @@
+"""Measures at run time, vectorised over a batch (SCONE's ``scone/measures/*.cpp``).
+
+Each measure samples the simulation once per control step while it is active (``start_time <= t`` and ``t <
+stop_time`` when a stop time is set), from t = dt on, and computes its raw result at the end. The weighted result is
+``weight * m`` with ``m = raw + result_offset``, and for minimised measures with a threshold: ``m = 0`` below it and
+``m (m - threshold) / threshold_transition`` within the transition (``Measure::GetWeightedResult``).
+
+Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (Constant, TotalForce, Wang2012, MuscleActivation,
+SquaredMuscleActivation, CubedMuscleActivation), DofMeasure (position, velocity, acceleration, force), and
+ReactionForceMeasure, with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
+integration).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from scone_py.errors import SconeError
+from scone_py.model import muscles as mus
+
+
+@dataclass
+class Inputs:
+    """What the measures read each step, for nsim simulations (filled by the simulation)."""
+
+    time: float
+    com: np.ndarray  # (nsim, 3) model centre of mass
+    leg_load: np.ndarray  # (nsim, nlegs) |GRF| / BW
+    foot_com: np.ndarray  # (nsim, nlegs, 3)
+    dof_pos: np.ndarray  # (nsim, ndofs)
+    dof_vel: np.ndarray
+    dof_acc: np.ndarray
+    limit_torque: np.ndarray  # (nsim, ndofs)
+    excitation: np.ndarray  # (nsim, nmus)
+    activation: np.ndarray
+    muscle_out: np.ndarray  # (nsim, nmus, N_OUT) from the muscle kernel
+
+
+class RangePenalty:
+    """Penalty on leaving [min, max], aggregated over time (``RangePenalty.h``, ``Statistic.h``)."""
+
+    def __init__(self, values: dict, nsim: int):
+        self.lo, self.hi = values["min"], values["max"]
+        self.abs, self.sq = values["abs_penalty"], values["squared_penalty"]
+        self.mode = values["mode"]
+        self.integral = np.zeros(nsim)
+        self.prev_t = np.full(nsim, np.nan)
+        self.prev_p = np.zeros(nsim)
+        self.first_t = np.full(nsim, np.nan)
+        self.extreme = np.full(nsim, -np.inf if self.mode == "highest" else np.inf)
+        self.count = np.zeros(nsim, dtype=np.int64)
+
+    def penalty(self, v: np.ndarray) -> np.ndarray:
+        e = np.where(v < self.lo, v - self.lo, np.where(v > self.hi, v - self.hi, 0.0))
+        return self.abs * np.abs(e) + self.sq * e * e
+
+    def add(self, t: float, v: np.ndarray, mask: np.ndarray) -> None:
+        p = self.penalty(v)
+        first = mask & np.isnan(self.prev_t)
+        later = mask & ~np.isnan(self.prev_t)
+        self.integral[later] += 0.5 * (p[later] + self.prev_p[later]) * (t - self.prev_t[later])
+        self.first_t[first] = t
+        self.prev_t[mask], self.prev_p[mask] = t, p[mask]
+        self.count[mask] += 1
+        if self.mode == "highest":
+            self.extreme[mask] = np.maximum(self.extreme[mask], p[mask])
+        elif self.mode == "lowest":
+            self.extreme[mask] = np.minimum(self.extreme[mask], p[mask])
+
+    def result(self) -> np.ndarray:
+        if self.mode in ("highest", "lowest"):
+            return np.where(self.count > 0, self.extreme, 0.0)
+        if self.mode == "sum":
+            return self.integral
+        span = self.prev_t - self.first_t
+        return np.where(self.count == 0, 0.0, np.where(span > 0, self.integral / np.where(span > 0, span, 1.0),
+                                                         self.prev_p))
+
+
+class MeasureRT:
+    """Base: activity window, threshold and weight."""
+
+    def __init__(self, comp, nsim: int):
+        v = comp.values
+        self.comp = comp
+        self.name = v.get("name") or comp.type_name
+        self.start, self.stop = float(v["start_time"]), float(v["stop_time"])
+        self.weight = float(v["weight"])
+        self.threshold = v.get("threshold")
+        self.transition = float(v.get("threshold_transition") or 0.0)
+        self.offset = float(v.get("result_offset") or 0.0)
+        self.minimize = bool(v.get("minimize", True))
+        if v.get("soft_threshold") is not None:
+            self.offset, self.threshold = -float(v["soft_threshold"]), 0.0
+        self.nsim = nsim
+        self.children: list[MeasureRT] = []
+
+    def active(self, t: float) -> bool:
+        return t >= self.start and (self.stop == 0.0 or t < self.stop)
+
+    def update(self, x: Inputs, running: np.ndarray) -> np.ndarray:
+        """Sample; returns a (nsim,) mask of simulations this measure asks to terminate."""
+        return np.zeros(self.nsim, dtype=bool)
+
+    def raw(self, end_time: np.ndarray, duration: float) -> np.ndarray:
+        raise NotImplementedError
+
+    def weighted(self, end_time: np.ndarray, duration: float) -> np.ndarray:
+        m = self.raw(end_time, duration) + self.offset
+        if self.minimize and self.threshold is not None:
+            thr = float(self.threshold)
+            below = m < thr
+            trans = (m >= thr) & (m < thr + self.transition)
+            m = np.where(below, 0.0, np.where(trans, m * (m - thr) / max(self.transition, 1e-300), m))
+        return self.weight * m
+
+    def report(self, end_time, duration) -> list[dict]:
+        raw = self.raw(end_time, duration)
+        out = [{"name": self.name, "type": self.comp.type_name, "raw": raw.tolist(),
+                "weighted": self.weighted(end_time, duration).tolist(), "weight": self.weight,
+                "threshold": self.threshold, "children": [c.report(end_time, duration)[0] for c in self.children]}]
+        return out
+
+
+class CompositeRT(MeasureRT):
+    def update(self, x, running):
+        term = np.zeros(self.nsim, dtype=bool)
+        for c in self.children:
+            if c.active(x.time):
+                term |= c.update(x, running)
+        return term
+
+    def raw(self, end_time, duration):
+        total = np.zeros(self.nsim)
+        for c in self.children:
+            total += c.weighted(end_time, duration)
+        return total
+
+
+class GaitRT(MeasureRT):
+    """GaitMeasure: steps at new foot contacts; 1 - time-weighted normalised step velocity."""
+
+    def __init__(self, comp, nsim, inputs0: Inputs):
+        super().__init__(comp, nsim)
+        v = comp.values
+        self.vmin, self.vmax = float(v["min_velocity"]), float(v["max_velocity"])
+        self.termination_height = float(v["termination_height"])
+        self.load_threshold = float(v["load_threshold"])
+        self.min_step = float(v["min_step_duration"])
+        self.init_steps = int(v["initiation_steps"])
+        self.min_norm_vel = float(v["min_norm_velocity"])
+        self.continue_after_fall = float(v["continue_after_fall"])
+        self.always_penalty = bool(v["always_apply_early_termination_penalty"])
+        self.direction = np.array(v["direction"], dtype=float)
+        self.direction /= np.linalg.norm(self.direction)
+        if v.get("base_bodies"):
+            raise SconeError("GaitMeasure base_bodies is not supported by scone-py's run time yet",
+                             comp.child_node("base_bodies").loc)
+        self.init_dist = self.prev_dist = self.gait_dist(inputs0)
+        self.init_height = inputs0.com[:, 1].copy()
+        self.prev_contact = None
+        self.steps: list[list[tuple[float, float]]] = [[] for _ in range(nsim)]
+        self.termination_time = np.full(nsim, np.inf)
+
+    def gait_dist(self, x: Inputs) -> np.ndarray:
+        d = np.stack([x.com @ self.direction, x.foot_com[:, 0] @ self.direction,
+                      x.foot_com[:, 1] @ self.direction], axis=1)
+        d.sort(axis=1)
+        return (d[:, 0] + d[:, 1]) / 2
+
+    def add_step(self, s: int, t: float, dist: float) -> None:
+        self.steps[s].append((t, dist - self.prev_dist[s]))
+        self.prev_dist[s] = dist
+
+    def update(self, x, running):
+        t = x.time
+        fell = (x.com[:, 1] < self.termination_height * self.init_height) & np.isinf(self.termination_time)
+        self.termination_time[fell & running] = t + self.continue_after_fall
+        terminate = running & (t >= self.termination_time)
+        contact = x.leg_load >= self.load_threshold
+        if self.prev_contact is None:
+            self.prev_contact = contact
+            return terminate
+        new = (contact & ~self.prev_contact).any(axis=1)
+        self.prev_contact = contact
+        dist = self.gait_dist(x)
+        for s in np.nonzero(new & running & ~terminate)[0]:
+            last = self.steps[s][-1][0] if self.steps[s] else 0.0
+            if t - last > self.min_step:
+                self.add_step(s, t, dist[s])
+        self._last_dist = dist
+        return terminate
+
+    def norm_vel(self, p: float) -> float:
+        ref = max(min(abs(self.vmin), abs(self.vmax)), self.min_norm_vel)
+        return min(max(1.0 - abs(p) / ref, -1.0), 1.0)
+
+    def raw(self, end_time, duration):
+        out = np.zeros(self.nsim)
+        for s in range(self.nsim):
+            steps = list(self.steps[s]) + [(float(end_time[s]), float(self._final_dist[s] - self.prev_dist[s]))]
+            n = len(steps)
+            start = min(max(n - self.init_steps, 0), self.init_steps)
+            measure = step_time = 0.0
+            prev_t = 0.0
+            for k, (t, length) in enumerate(steps):
+                dt = t - prev_t
+                prev_t = t
+                if k >= start:
+                    vel = length / dt if dt > 0 else 0.0
+                    p = vel - self.vmin if vel < self.vmin else (vel - self.vmax if vel > self.vmax else 0.0)
+                    measure += dt * self.norm_vel(p)
+                    step_time += dt
+            ended_early = end_time[s] < duration and (np.isfinite(self.termination_time[s]) or self.always_penalty)
+            if ended_early:
+                step_time += duration - end_time[s]
+            out[s] = 1.0 - measure / step_time if step_time > 0 else 1.0
+        return out
+
+    def finish(self, x: Inputs) -> None:
+        self._final_dist = self.gait_dist(x)
+
+
+class EffortRT(MeasureRT):
+    """EffortMeasure: time integral (cost of transport) or time average of the instantaneous effort."""
+
+    def __init__(self, comp, nsim, inputs0: Inputs, params: np.ndarray, muscles: list[str], body_mass: float):
+        super().__init__(comp, nsim)
+        v = comp.values
+        from scone_py.optim.init import matches, split_patterns
+
+        inc, exc = split_patterns(v["include"]), split_patterns(v["exclude"])
+        self.idx = np.array([i for i, m in enumerate(muscles) if matches(m, inc) and not (exc and matches(m, exc))])
+        if self.idx.size == 0:
+            raise SconeError("no muscles included in EffortMeasure", comp.node.key_loc)
+        self.kind = v["measure_type"]
+        supported = ("Constant", "TotalForce", "Wang2012", "MuscleActivation", "SquaredMuscleActivation",
+                     "CubedMuscleActivation")
+        if self.kind not in supported:
+            raise SconeError(f"EffortMeasure measure_type {self.kind} is not runnable in scone-py yet",
+                             comp.child_node("measure_type").loc, "runnable: " + ", ".join(supported))
+        p = params[self.idx]
+        self.mass = p[:, mus.FMAX] / v["specific_tension"] * v["muscle_density"] * p[:, mus.LOPT]
+        ratio = np.full(self.idx.size, float(v["default_muscle_slow_twitch_ratio"]))
+        for block in getattr(comp, "fibre_types", []):
+            pats = split_patterns(block.values["muscle"])
+            for j, i in enumerate(self.idx):
+                if matches(muscles[i], pats):
+                    ratio[j] = block.values["slow_twitch_ratio"]
+        self.slow = ratio
+        self.body_mass = body_mass
+        self.cot = bool(v["use_cost_of_transport"])
+        self.min_distance = float(v["min_distance"])
+        self.per_muscle = bool(v["use_average_per_muscle"])
+        self.init_com_x = inputs0.com[:, 0].copy()
+        self.stat = RangePenalty({"min": 0, "max": 0, "abs_penalty": 0, "squared_penalty": 0, "mode": "sum"}, nsim)
+        self.stat.penalty = lambda e: e  # a plain time statistic of the effort
+
+    def effort(self, x: Inputs) -> np.ndarray:
+        i = self.idx
+        if self.kind == "Constant":
+            return np.full(self.nsim, self.body_mass)
+        out = x.muscle_out[:, i]
+        if self.kind == "TotalForce":
+            return 1.0 + out[..., mus.OUT_TENDON_FORCE].sum(axis=1)
+        if self.kind.endswith("MuscleActivation"):
+            order = {"MuscleActivation": 1, "SquaredMuscleActivation": 2, "CubedMuscleActivation": 3}[self.kind]
+            return (x.activation[:, i] ** order).sum(axis=1)
+        # Wang2012
+        u, a, r = np.clip(x.excitation[:, i], 0, 1), x.activation[:, i], self.slow[None, :]
+        h = math.pi / 2
+        fa = 40 * r * np.sin(h * u) + 133 * (1 - r) * (1 - np.cos(h * u))
+        fm = 74 * r * np.sin(h * a) + 111 * (1 - r) * (1 - np.cos(h * a))
+        ln = out[..., mus.OUT_NORM_LENGTH]
+        g = np.where(ln < 0.5, 0.5, np.where(ln < 1.0, ln, np.where(ln < 1.5, -2 * ln + 3, 0.0)))
+        v = out[..., mus.OUT_FIBER_VELOCITY]
+        e = (self.mass * fa + self.mass * g * fm + np.maximum(0.0, 0.25 * out[..., mus.OUT_TENDON_FORCE] * -v)
+             + np.maximum(0.0, out[..., mus.OUT_ACTIVE_FORCE] * -v))
+        return 1.51 * self.body_mass + e.sum(axis=1)
+
+    def update(self, x, running):
+        self.stat.add(x.time, self.effort(x), running)
+        return np.zeros(self.nsim, dtype=bool)
+
+    def finish(self, x: Inputs) -> None:
+        self._final_com_x = x.com[:, 0].copy()
+
+    def raw(self, end_time, duration):
+        if self.cot:
+            distance = np.maximum(self.min_distance, np.abs(self._final_com_x - self.init_com_x))
+            result = self.stat.integral / (self.body_mass * distance)
+        else:
+            self.stat.mode = "average"
+            result = self.stat.result()
+        return result / self.idx.size if self.per_muscle else result
+
+
+class DofRT(MeasureRT):
+    def __init__(self, comp, nsim, dofs: list[str], rotational: list[bool]):
+        super().__init__(comp, nsim)
+        v = comp.values
+        self.d = dofs.index(comp.dof_name)
+        deg = v["in_degrees"] if v["in_degrees"] is not None else rotational[self.d]
+        self.scale = 180.0 / math.pi if deg else 1.0
+        self.penalties = []
+        for key, attr in (("position", "dof_pos"), ("velocity", "dof_vel"), ("acceleration", "dof_acc"),
+                          ("force", "limit_torque")):
+            block = v.get(key)
+            if block is not None and not block.is_null:
+                scale = 1.0 if key == "force" else self.scale
+                self.penalties.append((attr, scale, RangePenalty(block.values, nsim)))
+        if v.get("actuator_torque") is not None and not v["actuator_torque"].is_null:
+            raise SconeError("DofMeasure actuator_torque is not runnable in scone-py yet", comp.node.key_loc)
+
+    def update(self, x, running):
+        for attr, scale, rp in self.penalties:
+            rp.add(x.time, getattr(x, attr)[:, self.d] * scale, running)
+        return np.zeros(self.nsim, dtype=bool)
+
+    def raw(self, end_time, duration):
+        total = np.zeros(self.nsim)
+        for _, _, rp in self.penalties:
+            total += rp.result()
+        return total
+
+
+class ReactionForceRT(MeasureRT):
+    def __init__(self, comp, nsim):
+        super().__init__(comp, nsim)
+        self.rp = RangePenalty(comp.values, nsim)
+        self.per_leg = bool(comp.values["use_force_per_leg"])
+
+    def update(self, x, running):
+        v = x.leg_load.max(axis=1) if self.per_leg else x.leg_load.sum(axis=1)
+        self.rp.add(x.time, v, running)
+        return np.zeros(self.nsim, dtype=bool)
+
+    def raw(self, end_time, duration):
+        return self.rp.result()
+
+
+def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_mass) -> MeasureRT:
+    t = comp.type_name
+    if t == "CompositeMeasure":
+        rt = CompositeRT(comp, nsim)
+        rt.children = [build_measure(c, nsim, inputs0, params, muscles, dofs, rotational, body_mass)
+                       for c in comp.children]
+        return rt
+    if t == "GaitMeasure":
+        return GaitRT(comp, nsim, inputs0)
+    if t == "EffortMeasure":
+        return EffortRT(comp, nsim, inputs0, params, muscles, body_mass)
+    if t == "DofMeasure":
+        return DofRT(comp, nsim, dofs, rotational)
+    if t == "ReactionForceMeasure":
+        return ReactionForceRT(comp, nsim)
+    raise SconeError(f"{t} is not runnable in this version of scone-py yet", comp.node.key_loc)
+
+
+def walk(m: MeasureRT):
+    yield m
+    for c in m.children:
+        yield from walk(c)
