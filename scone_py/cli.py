@@ -96,6 +96,100 @@ def _print_check(sc, par_report) -> None:
     con.print(f"[green]ok[/green]: {sc.file.name} builds ({len(sc.warnings)} warning(s))")
 
 
+def cmd_optimize(args) -> int:
+    from scone_py.optim.cmaes import optimize
+
+    log = (lambda *a: None) if args.quiet else (lambda msg: print(msg, flush=True))
+    folder = optimize(args.scenario, overrides=args.overrides, output_root=args.results, jobs=args.jobs,
+                      resume=args.resume, log=log)
+    print(f"results: {folder}")
+    return 0
+
+
+def find_scenario_for(par: Path) -> Path:
+    """SCONE's FindScenario: the .scone of the same name, else config.scone in the .par's folder."""
+    same = par.with_suffix(".scone")
+    if same.is_file():
+        return same
+    config = par.parent / "config.scone"
+    if config.is_file():
+        return config
+    raise SconeError(f"cannot find the scenario of {par.name}", None,
+                     f"looked for {same.name} and config.scone in {par.parent}; pass --scenario FILE")
+
+
+def cmd_evaluate(args) -> int:
+    import time as _time
+
+    from scone_py.optim.init import values_from_par
+    from scone_py.optim.parfile import read_par
+    from scone_py.scenario import load_scenario
+    from scone_py.simulation import BatchSimulation
+
+    par = Path(args.par)
+    entries = read_par(par)
+    scenario = Path(args.scenario) if args.scenario else find_scenario_for(par)
+    sc = load_scenario(scenario, overrides=args.overrides)
+    vals = values_from_par(sc.params, entries, str(par), strict=args.strict)
+    for w in vals.warnings(str(par)):
+        print(f"warning: {w}", file=sys.stderr)
+    values = dict(zip(sc.params.names(), vals.values))
+    start = _time.perf_counter()
+    sim = BatchSimulation(scenario, [values], nthread=1)
+    sim.run()
+    wall = _time.perf_counter() - start
+    fitness = float(sim.fitness()[0])
+    report = sim.measure.report(sim.end_time, sim.max_duration)[0]
+    out_dir = Path(args.results) if args.results else par.parent
+    sto = out_dir / (par.name + ".sto")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        write_sto(sto, sim)
+        where = f"wrote {sto}"
+    except OSError:
+        import tempfile
+
+        sto = Path(tempfile.gettempdir()) / (par.name + ".sto")
+        write_sto(sto, sim)
+        where = f"{out_dir} is not writable; wrote {sto} (use -r DIR to choose)"
+    if args.json:
+        print(json.dumps({"fitness": fitness, "report": report, "simulated_time": float(sim.end_time[0]),
+                          "wall_time": wall, "sto": str(sto)}, indent=2))
+        return 0
+
+    def show(node, depth=0):
+        print("  " * depth + f"{node['name']}: {node['weighted'][0]:.6g} (raw {node['raw'][0]:.6g})")
+        for c in node["children"]:
+            show(c, depth + 1)
+
+    show(report)
+    print(f"fitness {fitness:.8g}; simulated {sim.end_time[0]:.3f} s in {wall:.2f} s "
+          f"({sim.end_time[0] / wall:.1f}x real time)")
+    print(where)
+    return 0
+
+
+def write_sto(path: Path, sim) -> None:
+    """A SCONE-style storage file: header, then time and the coordinates per control step."""
+    from scone_py.optim.parfile import write_atomic
+
+    tr = sim.trajectory.arrays()
+    q = tr["qpos"][:, 0, :]
+    names = ["time"] + sim.dofs
+    state = tr.get("leg_state")
+    if state is not None and state.size:
+        names += [f"leg{leg.index}_{leg.side}.state" for leg in sim.legs]
+    rows = []
+    for k, t in enumerate(tr["time"]):
+        row = [t] + list(q[k, sim.qpos_adr])
+        if state is not None and state.size:
+            row += list(state[k, 0])
+        rows.append("\t".join("%.8g" % x for x in row))
+    header = (f"{path.stem}\nversion=1\nnRows={len(rows)}\nnColumns={len(names)}\ninDegrees=no\nendheader\n"
+              + "\t".join(names) + "\n")
+    write_atomic(path, header + "\n".join(rows) + "\n")
+
+
 def cmd_examples(args) -> int:
     from scone_py.resources import data_path
 
@@ -142,6 +236,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true", help="with --par: a misfit is an error")
     p.set_defaults(func=cmd_check)
 
+    p = sub.add_parser("optimize", help="optimise a scenario with CMA-ES into a SCONE-style results folder")
+    p.add_argument("scenario", nargs="?", help=".scone file")
+    p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties")
+    p.add_argument("-r", "--results", metavar="DIR", help="results root folder (default: ./results)")
+    p.add_argument("-j", "--jobs", type=int, default=0, help="threads for the batched simulations (0: all cores)")
+    p.add_argument("--resume", metavar="FOLDER", help="continue an interrupted optimisation in its folder")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=cmd_optimize)
+
+    p = sub.add_parser("evaluate", help="simulate a .par file and report its measures")
+    p.add_argument("par", help=".par file")
+    p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties")
+    p.add_argument("--scenario", help="scenario file (default: same name .scone, or config.scone beside the .par)")
+    p.add_argument("-r", "--results", metavar="DIR", help="where to write the .sto (default: beside the .par)")
+    p.add_argument("--strict", action="store_true", help="a .par that does not fit the scenario is an error")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=cmd_evaluate)
+
     p = sub.add_parser("examples", help="copy the shipped scenarios into DIR for editing")
     p.add_argument("dir")
     p.add_argument("--force", action="store_true", help="write into a folder that is not empty")
@@ -165,6 +277,8 @@ def main(argv: list[str] | None = None) -> int:
     if not args.command:
         ap.print_help()
         return EXIT_USER_ERROR
+    if args.command == "optimize" and not (args.scenario or args.resume):
+        ap.error("optimize needs a scenario (or --resume FOLDER)")
     try:
         return args.func(args)
     except SconeError as e:

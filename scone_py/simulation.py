@@ -164,9 +164,15 @@ class BatchSimulation:
     def update_measures(self) -> None:
         if self.measure is None or not self.measure.active(self.time):
             return
-        terminate = self.measure.update(self.inputs(), self.running)
+        x = self.inputs()
+        terminate = self.measure.update(x, self.running) & self.running
         if terminate.any():
-            self.end_time[terminate & self.running] = self.time
+            from scone_py.measures.runtime import walk
+
+            self.end_time[terminate] = self.time
+            for m in walk(self.measure):
+                if hasattr(m, "finish"):
+                    m.finish(x, terminate)  # a terminated simulation's measures keep their state at termination
             self.running &= ~terminate
 
     def fitness(self) -> np.ndarray:
@@ -176,7 +182,8 @@ class BatchSimulation:
         final = self.inputs()
         for m in walk(self.measure):
             if hasattr(m, "finish"):
-                m.finish(final)
+                m.finish(final, self.running)
+        self.running[:] = False
         return self.measure.weighted(self.end_time, self.max_duration)
 
     def control(self) -> np.ndarray:

@@ -167,11 +167,6 @@ class ReflexSet:
     pos_max: np.ndarray
     n_muscles: int
 
-    def __post_init__(self):
-        R = self.target.shape[0]
-        self.sum_matrix = np.zeros((R, self.n_muscles))
-        self.sum_matrix[np.arange(R), self.target] = 1.0
-
     def outputs(self, history: SensorHistory, active: np.ndarray, delay_scale: np.ndarray | float = 1.0) -> np.ndarray:
         """Each reflex's clamped output (nsim, R); zero where its gate is inactive. active: (nsim, n_gates)."""
         nsim, R = self.C0.shape
@@ -209,8 +204,11 @@ class ReflexSet:
         return u
 
     def excitation(self, outputs: np.ndarray) -> np.ndarray:
-        """Summed reflex outputs per target muscle (nsim, n_muscles)."""
-        return outputs @ self.sum_matrix
+        """Summed reflex outputs per target muscle (nsim, n_muscles), added in reflex order (a fixed order keeps
+        every simulation's result independent of the batch size; a matrix product would not)."""
+        out = np.zeros((outputs.shape[0], self.n_muscles))
+        np.add.at(out.T, self.target, outputs.T)
+        return out
 
 
 def clamp_excitation(u: np.ndarray, min_activation: np.ndarray, max_activation: np.ndarray | float = 1.0):

@@ -219,8 +219,11 @@ class GaitRT(MeasureRT):
             out[s] = 1.0 - measure / step_time if step_time > 0 else 1.0
         return out
 
-    def finish(self, x: Inputs) -> None:
-        self._final_dist = self.gait_dist(x)
+    def finish(self, x: Inputs, mask: np.ndarray) -> None:
+        """Keep the final gait distance of the simulations in mask (at their end or termination)."""
+        if not hasattr(self, "_final_dist"):
+            self._final_dist = np.zeros(self.nsim)
+        self._final_dist[mask] = self.gait_dist(x)[mask]
 
 
 class EffortRT(MeasureRT):
@@ -284,8 +287,10 @@ class EffortRT(MeasureRT):
         self.stat.add(x.time, self.effort(x), running)
         return np.zeros(self.nsim, dtype=bool)
 
-    def finish(self, x: Inputs) -> None:
-        self._final_com_x = x.com[:, 0].copy()
+    def finish(self, x: Inputs, mask: np.ndarray) -> None:
+        if not hasattr(self, "_final_com_x"):
+            self._final_com_x = np.zeros(self.nsim)
+        self._final_com_x[mask] = x.com[mask, 0]
 
     def raw(self, end_time, duration):
         if self.cot:
