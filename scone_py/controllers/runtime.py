@@ -167,39 +167,44 @@ class ReflexSet:
     pos_max: np.ndarray
     n_muscles: int
 
+    def _gather(self):
+        """Flat list of the (reflex, column) pairs that read a sensor, built once."""
+        if not hasattr(self, "_flat"):
+            r, j = np.nonzero(self.channels >= 0)
+            self._flat = (r, j, self.channels[r, j])
+            muscle = self.kind[r] != 1
+            self._flat_sign = np.where(muscle, 1.0, -1.0)
+            self._clamp_err = muscle & ~self.allow_neg[r, j]
+            self._clamp_term = ~muscle & ~self.allow_neg[r, j]
+            self._cond = np.nonzero(self.kind == 2)[0]
+        return self._flat
+
     def outputs(self, history: SensorHistory, active: np.ndarray, delay_scale: np.ndarray | float = 1.0) -> np.ndarray:
         """Each reflex's clamped output (nsim, R); zero where its gate is inactive. active: (nsim, n_gates)."""
-        nsim, R = self.C0.shape
+        r, j, ch = self._gather()
         u = self.C0.copy()
-        for j in range(self.channels.shape[1]):
-            ch = self.channels[:, j]
-            use = ch >= 0
-            if not use.any():
-                continue
-            idx = np.nonzero(use)[0]
-            x = history.delayed(ch[idx], self.delay[:, idx] * delay_scale)
-            err = np.where(self.kind[idx] == 1, self.offset[:, idx, j] - x, x - self.offset[:, idx, j])
-            muscle = self.kind[idx] != 1
-            allow = self.allow_neg[idx, j]
-            # muscle reflexes clamp the error before the gain, dof reflexes the term after it
-            err = np.where(muscle & ~allow & (err < 0), 0.0, err)
-            term = self.gain[:, idx, j] * err
-            term = np.where(~muscle & ~allow & (term < 0), 0.0, term)
-            u[:, idx] += term
-        cond = np.nonzero(self.kind == 2)[0]
+        if r.size:
+            x = history.delayed(ch, self.delay[:, r] * delay_scale)
+            # muscle reflexes: X - X0, clamped before the gain; dof reflexes: X0 - X, clamped after it
+            err = self._flat_sign * (x - self.offset[:, r, j])
+            err = np.where(self._clamp_err & (err < 0), 0.0, err)
+            term = self.gain[:, r, j] * err
+            term = np.where(self._clamp_term & (term < 0), 0.0, term)
+            np.add.at(u.T, r, term.T)
+        cond = self._cond
         if cond.size:
-            pos = history.delayed(self.cond_channels[cond, 0], self.cond_delay[:, cond] * delay_scale)
-            vel = history.delayed(self.cond_channels[cond, 1], self.cond_delay[:, cond] * delay_scale)
+            d = self.cond_delay[:, cond] * delay_scale
+            pos = history.delayed(self.cond_channels[cond, 0], d)
+            vel = history.delayed(self.cond_channels[cond, 1], d)
             lo, hi = self.pos_min[:, cond], self.pos_max[:, cond]
             violation = np.where(pos < lo, pos - lo, np.where(pos > hi, pos - hi, 0.0))
             suppress = (violation != 0) & (np.signbit(violation) == np.signbit(vel))
             u[:, cond] = np.where(suppress, self.C0[:, cond], u[:, cond])
         u = np.clip(u, self.min_u, self.max_u)
-        gates = self.gate
-        if gates.size:
-            on = np.ones((nsim, R), dtype=bool)
-            g = gates >= 0
-            on[:, g] = active[:, gates[g]]
+        g = self.gate >= 0
+        if g.any():
+            on = np.ones(u.shape, dtype=bool)
+            on[:, g] = active[:, self.gate[g]]
             u = np.where(on, u, 0.0)
         return u
 
