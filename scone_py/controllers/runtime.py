@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 #: gait states, as numbered in SCONE
 UNKNOWN, EARLY_STANCE, LATE_STANCE, LIFTOFF, SWING, LANDING = -1, 0, 1, 2, 3, 4
@@ -87,49 +88,118 @@ class GaitStateMachine:
 
     def update(self, load: np.ndarray, sagittal_pos: np.ndarray) -> np.ndarray:
         """Advance the states from leg load [BW] and foot position relative to the pelvis [m], (nsim, nlegs)."""
-        th, L = self.th, self.leg_length[None, :]
-        stance_ok = load > th.stance_load
-        swing_ok = load <= th.swing_load
-        late_ok = sagittal_pos < L * th.late_stance
-        liftoff_ok = sagittal_pos < L * th.liftoff
-        landing_ok = sagittal_pos > L * th.landing
-        new = self.state.copy()
-        for leg in range(self.state.shape[1]):
+        th = self.th
+        _gait_kernel(self.state, np.ascontiguousarray(load, dtype=float),
+                     np.ascontiguousarray(sagittal_pos, dtype=float), th.stance_load, th.swing_load, th.landing,
+                     th.late_stance, th.liftoff, self.leg_length, self.allow_stance_swing)
+        return self.state
+
+
+@njit(cache=True)
+def _gait_kernel(state, load, pos, stance_th, swing_th, landing_th, late_th, liftoff_th, leg_length, allow_ss):
+    """GaitStateController::UpdateLegStates for every simulation: all flags first, then each leg."""
+    nsim, nlegs = state.shape
+    stance = np.empty(nlegs, dtype=np.bool_)
+    swing = np.empty(nlegs, dtype=np.bool_)
+    late = np.empty(nlegs, dtype=np.bool_)
+    lift = np.empty(nlegs, dtype=np.bool_)
+    land = np.empty(nlegs, dtype=np.bool_)
+    for s in range(nsim):
+        for leg in range(nlegs):
+            L = leg_length[leg]
+            stance[leg] = load[s, leg] > stance_th[s, leg]
+            swing[leg] = load[s, leg] <= swing_th[s, leg]
+            late[leg] = pos[s, leg] < L * late_th[s, leg]
+            lift[leg] = pos[s, leg] < L * liftoff_th[s, leg]
+            land[leg] = pos[s, leg] > L * landing_th[s, leg]
+        for leg in range(nlegs):
             mir = leg ^ 1
-            s = self.state[:, leg]
-            behind_loaded_other = stance_ok[:, mir] & (sagittal_pos[:, leg] < sagittal_pos[:, mir])
-            ahead = sagittal_pos[:, leg] > sagittal_pos[:, mir]
-            n = new[:, leg]
-            # Unknown: initialise
-            u = s == UNKNOWN
-            init = np.where(stance_ok[:, leg],
-                            np.where(behind_loaded_other, LIFTOFF, np.where(late_ok[:, leg], LATE_STANCE,
-                                                                            EARLY_STANCE)),
-                            np.where(landing_ok[:, leg], LANDING, SWING))
-            n[u] = init[u]
-            to_swing = self.allow_stance_swing & swing_ok[:, leg]
-            # EarlyStance
-            e = s == EARLY_STANCE
-            n[e] = np.where(to_swing, SWING, np.where(behind_loaded_other, LIFTOFF,
-                                                      np.where(late_ok[:, leg], LATE_STANCE, EARLY_STANCE)))[e]
-            # LateStance
-            ls = s == LATE_STANCE
-            n[ls] = np.where(to_swing, SWING, np.where(behind_loaded_other | liftoff_ok[:, leg], LIFTOFF,
-                                                       LATE_STANCE))[ls]
-            # Liftoff
-            lo = s == LIFTOFF
-            n[lo] = np.where(swing_ok[:, leg], SWING, LIFTOFF)[lo]
-            # Swing: a loaded foot ahead of the other lands; an unloaded foot past the landing threshold -> Landing
-            sw = s == SWING
-            swing_next = np.where(stance_ok[:, leg] & ahead, EARLY_STANCE, SWING)
-            swing_next = np.where(~stance_ok[:, leg] & landing_ok[:, leg], LANDING, swing_next)
-            n[sw] = swing_next[sw]
-            # Landing
-            la = s == LANDING
-            n[la] = np.where(stance_ok[:, leg], EARLY_STANCE, LANDING)[la]
-            new[:, leg] = n
-        self.state = new
-        return new
+            st = state[s, leg]
+            behind = stance[mir] and pos[s, leg] < pos[s, mir]
+            new = st
+            if st == UNKNOWN:
+                if stance[leg]:
+                    new = LIFTOFF if behind else (LATE_STANCE if late[leg] else EARLY_STANCE)
+                else:
+                    new = LANDING if land[leg] else SWING
+            elif st == EARLY_STANCE:
+                if allow_ss and swing[leg]:
+                    new = SWING
+                elif behind:
+                    new = LIFTOFF
+                elif late[leg]:
+                    new = LATE_STANCE
+            elif st == LATE_STANCE:
+                if allow_ss and swing[leg]:
+                    new = SWING
+                elif behind or lift[leg]:
+                    new = LIFTOFF
+            elif st == LIFTOFF:
+                if swing[leg]:
+                    new = SWING
+            elif st == SWING:
+                if stance[leg] and pos[s, leg] > pos[s, mir]:
+                    new = EARLY_STANCE
+                if not stance[leg] and land[leg]:
+                    new = LANDING
+            elif st == LANDING:
+                if stance[leg]:
+                    new = EARLY_STANCE
+            state[s, leg] = new
+
+
+@njit(cache=True)
+def _delayed_value(frames, count, capacity, dt, s, ch, delay):
+    """One delayed value of simulation s, channel ch (SensorHistory.delayed for a single entry)."""
+    pos = ((count - 1) * dt - delay) / dt
+    oldest = max(0, count - capacity)
+    if pos < oldest:
+        pos = oldest
+    if pos > count - 1:
+        pos = count - 1
+    i0 = int(np.floor(pos))
+    i1 = min(i0 + 1, count - 1)
+    w = pos - i0
+    f0 = frames[i0 % capacity, s, ch]
+    return f0 + w * (frames[i1 % capacity, s, ch] - f0)
+
+
+@njit(cache=True)
+def _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset,
+                   gain, C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, out):
+    """ReflexSet.outputs for every simulation (see the module docstring for the rules)."""
+    nsim, R = C0.shape
+    for s in range(nsim):
+        for r in range(R):
+            out[s, r] = C0[s, r]
+        for k in range(fr.shape[0]):
+            r, j = fr[k], fj[k]
+            x = _delayed_value(frames, count, capacity, dt, s, fch[k], delay[s, r] * scale[s])
+            err = sign[k] * (x - offset[s, r, j])
+            if clamp_err[k] and err < 0.0:
+                err = 0.0
+            term = gain[s, r, j] * err
+            if clamp_term[k] and term < 0.0:
+                term = 0.0
+            out[s, r] += term
+        for k in range(cond.shape[0]):
+            r = cond[k]
+            d = cond_delay[s, r] * scale[s]
+            pos = _delayed_value(frames, count, capacity, dt, s, cond_ch[r, 0], d)
+            vel = _delayed_value(frames, count, capacity, dt, s, cond_ch[r, 1], d)
+            if pos < pos_min[s, r]:
+                violation = pos - pos_min[s, r]
+            elif pos > pos_max[s, r]:
+                violation = pos - pos_max[s, r]
+            else:
+                violation = 0.0
+            if violation != 0.0 and (violation < 0.0) == (vel < 0.0):
+                out[s, r] = C0[s, r]
+        for r in range(R):
+            v = min(max(out[s, r], min_u[s, r]), max_u[s, r])
+            if gate[r] >= 0 and not active[s, gate[r]]:
+                v = 0.0
+            out[s, r] = v
 
 
 # -- reflexes ---------------------------------------------------------------------------------------------------------
@@ -171,42 +241,29 @@ class ReflexSet:
         """Flat list of the (reflex, column) pairs that read a sensor, built once."""
         if not hasattr(self, "_flat"):
             r, j = np.nonzero(self.channels >= 0)
-            self._flat = (r, j, self.channels[r, j])
+            self._flat = (r.astype(np.int64), j.astype(np.int64), self.channels[r, j].astype(np.int64))
             muscle = self.kind[r] != 1
             self._flat_sign = np.where(muscle, 1.0, -1.0)
             self._clamp_err = muscle & ~self.allow_neg[r, j]
             self._clamp_term = ~muscle & ~self.allow_neg[r, j]
-            self._cond = np.nonzero(self.kind == 2)[0]
+            self._cond = np.nonzero(self.kind == 2)[0].astype(np.int64)
         return self._flat
 
     def outputs(self, history: SensorHistory, active: np.ndarray, delay_scale: np.ndarray | float = 1.0) -> np.ndarray:
         """Each reflex's clamped output (nsim, R); zero where its gate is inactive. active: (nsim, n_gates)."""
+        if history.count == 0:
+            raise RuntimeError("no sensor frame recorded yet")
         r, j, ch = self._gather()
-        u = self.C0.copy()
-        if r.size:
-            x = history.delayed(ch, self.delay[:, r] * delay_scale)
-            # muscle reflexes: X - X0, clamped before the gain; dof reflexes: X0 - X, clamped after it
-            err = self._flat_sign * (x - self.offset[:, r, j])
-            err = np.where(self._clamp_err & (err < 0), 0.0, err)
-            term = self.gain[:, r, j] * err
-            term = np.where(self._clamp_term & (term < 0), 0.0, term)
-            np.add.at(u.T, r, term.T)
-        cond = self._cond
-        if cond.size:
-            d = self.cond_delay[:, cond] * delay_scale
-            pos = history.delayed(self.cond_channels[cond, 0], d)
-            vel = history.delayed(self.cond_channels[cond, 1], d)
-            lo, hi = self.pos_min[:, cond], self.pos_max[:, cond]
-            violation = np.where(pos < lo, pos - lo, np.where(pos > hi, pos - hi, 0.0))
-            suppress = (violation != 0) & (np.signbit(violation) == np.signbit(vel))
-            u[:, cond] = np.where(suppress, self.C0[:, cond], u[:, cond])
-        u = np.clip(u, self.min_u, self.max_u)
-        g = self.gate >= 0
-        if g.any():
-            on = np.ones(u.shape, dtype=bool)
-            on[:, g] = active[:, self.gate[g]]
-            u = np.where(on, u, 0.0)
-        return u
+        nsim = self.C0.shape[0]
+        scale = np.broadcast_to(np.asarray(delay_scale, dtype=float).reshape(-1), (nsim,)).copy()
+        if active.shape[1] == 0:
+            active = np.ones((nsim, 1), dtype=bool)
+        out = np.empty_like(self.C0)
+        _reflex_kernel(history.frames, history.count, history.capacity, history.dt, r, j, ch, self._flat_sign,
+                       self._clamp_err, self._clamp_term, self.delay, scale, self.offset, self.gain, self.C0,
+                       self.min_u, self.max_u, self.gate, np.ascontiguousarray(active), self._cond,
+                       self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, out)
+        return out
 
     def excitation(self, outputs: np.ndarray) -> np.ndarray:
         """Summed reflex outputs per target muscle (nsim, n_muscles), added in reflex order (a fixed order keeps

@@ -203,11 +203,14 @@ class Plant:
     def ground_reaction(self) -> np.ndarray:
         """Total contact force per simulation and Hunt-Crossley force set (nsim, n_forces, 3), forces order as in
         ``force_names``."""
-        names = self.force_names
-        out = np.zeros((self.nsim, len(names), 3))
-        for i, s in enumerate(self.model.spheres):
-            out[:, names.index(s.force)] += self.contact_out[:, i, :3]
-        return out
+        if not hasattr(self, "_sphere_force"):
+            names = self.force_names
+            self._sphere_force = np.zeros((len(self.model.spheres), len(names)))
+            for i, s in enumerate(self.model.spheres):
+                self._sphere_force[i, names.index(s.force)] = 1.0
+        # einsum over at most a few spheres per force: the sums are exact in any order for 2 terms, and spheres
+        # are added in a fixed order
+        return np.einsum("sif,ij->sjf", self.contact_out[:, :, :3], self._sphere_force)
 
     @property
     def force_names(self) -> list[str]:
