@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from scone_py.errors import SconeError
 from scone_py.model import muscles as mus
@@ -38,6 +39,51 @@ class Inputs:
     muscle_out: np.ndarray  # (nsim, nmus, N_OUT) from the muscle kernel
 
 
+MODES = {"average": 0, "sum": 1, "highest": 2, "lowest": 3}
+
+
+@njit(cache=True)
+def _penalty_add(t, v, mask, lo, hi, a, sq, mode, integral, prev_t, prev_p, first_t, extreme, count):
+    for s in range(v.shape[0]):
+        if not mask[s]:
+            continue
+        x = v[s]
+        e = x - lo if x < lo else (x - hi if x > hi else 0.0)
+        p = a * abs(e) + sq * e * e
+        if count[s] == 0:
+            first_t[s] = t
+        else:
+            integral[s] += 0.5 * (p + prev_p[s]) * (t - prev_t[s])
+        prev_t[s] = t
+        prev_p[s] = p
+        count[s] += 1
+        if mode == 2:
+            extreme[s] = max(extreme[s], p)
+        elif mode == 3:
+            extreme[s] = min(extreme[s], p)
+
+
+@njit(cache=True)
+def _wang2012(u, a, lnorm, vel, force, active_force, mass, slow, basal):
+    """SCONE's Wang2012 effort [W] per simulation (EffortMeasure::GetWang2012)."""
+    nsim, nm = u.shape
+    out = np.empty(nsim)
+    h = math.pi / 2
+    for s in range(nsim):
+        e = basal
+        for i in range(nm):
+            r = slow[i]
+            ui = min(max(u[s, i], 0.0), 1.0)
+            fa = 40 * r * math.sin(h * ui) + 133 * (1 - r) * (1 - math.cos(h * ui))
+            fm = 74 * r * math.sin(h * a[s, i]) + 111 * (1 - r) * (1 - math.cos(h * a[s, i]))
+            ln = lnorm[s, i]
+            g = 0.5 if ln < 0.5 else (ln if ln < 1.0 else (-2 * ln + 3 if ln < 1.5 else 0.0))
+            v = vel[s, i]
+            e += mass[i] * fa + mass[i] * g * fm + max(0.0, 0.25 * force[s, i] * -v) + max(0.0, active_force[s, i] * -v)
+        out[s] = e
+    return out
+
+
 class RangePenalty:
     """Penalty on leaving [min, max], aggregated over time (``RangePenalty.h``, ``Statistic.h``)."""
 
@@ -46,9 +92,9 @@ class RangePenalty:
         self.abs, self.sq = values["abs_penalty"], values["squared_penalty"]
         self.mode = values["mode"]
         self.integral = np.zeros(nsim)
-        self.prev_t = np.full(nsim, np.nan)
+        self.prev_t = np.zeros(nsim)
         self.prev_p = np.zeros(nsim)
-        self.first_t = np.full(nsim, np.nan)
+        self.first_t = np.zeros(nsim)
         self.extreme = np.full(nsim, -np.inf if self.mode == "highest" else np.inf)
         self.count = np.zeros(nsim, dtype=np.int64)
 
@@ -57,17 +103,9 @@ class RangePenalty:
         return self.abs * np.abs(e) + self.sq * e * e
 
     def add(self, t: float, v: np.ndarray, mask: np.ndarray) -> None:
-        p = self.penalty(v)
-        first = mask & np.isnan(self.prev_t)
-        later = mask & ~np.isnan(self.prev_t)
-        self.integral[later] += 0.5 * (p[later] + self.prev_p[later]) * (t - self.prev_t[later])
-        self.first_t[first] = t
-        self.prev_t[mask], self.prev_p[mask] = t, p[mask]
-        self.count[mask] += 1
-        if self.mode == "highest":
-            self.extreme[mask] = np.maximum(self.extreme[mask], p[mask])
-        elif self.mode == "lowest":
-            self.extreme[mask] = np.minimum(self.extreme[mask], p[mask])
+        _penalty_add(float(t), np.ascontiguousarray(v, dtype=float), mask, float(self.lo), float(self.hi),
+                     float(self.abs), float(self.sq), MODES[self.mode], self.integral, self.prev_t, self.prev_p,
+                     self.first_t, self.extreme, self.count)
 
     def result(self) -> np.ndarray:
         if self.mode in ("highest", "lowest"):
@@ -258,8 +296,10 @@ class EffortRT(MeasureRT):
         self.min_distance = float(v["min_distance"])
         self.per_muscle = bool(v["use_average_per_muscle"])
         self.init_com_x = inputs0.com[:, 0].copy()
-        self.stat = RangePenalty({"min": 0, "max": 0, "abs_penalty": 0, "squared_penalty": 0, "mode": "sum"}, nsim)
-        self.stat.penalty = lambda e: e  # a plain time statistic of the effort
+        # a plain time statistic of the effort: a range penalty with range [0, 0] and abs_penalty 1 samples |e|,
+        # and efforts are never negative
+        self.stat = RangePenalty({"min": 0.0, "max": 0.0, "abs_penalty": 1.0, "squared_penalty": 0.0,
+                                  "mode": "average"}, nsim)
 
     def effort(self, x: Inputs) -> np.ndarray:
         i = self.idx
@@ -272,16 +312,12 @@ class EffortRT(MeasureRT):
             order = {"MuscleActivation": 1, "SquaredMuscleActivation": 2, "CubedMuscleActivation": 3}[self.kind]
             return (x.activation[:, i] ** order).sum(axis=1)
         # Wang2012
-        u, a, r = np.clip(x.excitation[:, i], 0, 1), x.activation[:, i], self.slow[None, :]
-        h = math.pi / 2
-        fa = 40 * r * np.sin(h * u) + 133 * (1 - r) * (1 - np.cos(h * u))
-        fm = 74 * r * np.sin(h * a) + 111 * (1 - r) * (1 - np.cos(h * a))
-        ln = out[..., mus.OUT_NORM_LENGTH]
-        g = np.where(ln < 0.5, 0.5, np.where(ln < 1.0, ln, np.where(ln < 1.5, -2 * ln + 3, 0.0)))
-        v = out[..., mus.OUT_FIBER_VELOCITY]
-        e = (self.mass * fa + self.mass * g * fm + np.maximum(0.0, 0.25 * out[..., mus.OUT_TENDON_FORCE] * -v)
-             + np.maximum(0.0, out[..., mus.OUT_ACTIVE_FORCE] * -v))
-        return 1.51 * self.body_mass + e.sum(axis=1)
+        return _wang2012(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
+                         np.ascontiguousarray(out[..., mus.OUT_NORM_LENGTH]),
+                         np.ascontiguousarray(out[..., mus.OUT_FIBER_VELOCITY]),
+                         np.ascontiguousarray(out[..., mus.OUT_TENDON_FORCE]),
+                         np.ascontiguousarray(out[..., mus.OUT_ACTIVE_FORCE]), self.mass, self.slow,
+                         1.51 * self.body_mass)
 
     def update(self, x, running):
         self.stat.add(x.time, self.effort(x), running)
@@ -297,7 +333,6 @@ class EffortRT(MeasureRT):
             distance = np.maximum(self.min_distance, np.abs(self._final_com_x - self.init_com_x))
             result = self.stat.integral / (self.body_mass * distance)
         else:
-            self.stat.mode = "average"
             result = self.stat.result()
         return result / self.idx.size if self.per_muscle else result
 
