@@ -5,7 +5,7 @@
      MuJoCo's own collisions are off: scone-py computes Hunt-Crossley foot contact and limit forces itself. -->
 <mujoco model="H0918v3">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.001" gravity="0 -9.80665 0" integrator="Euler"/>
+  <option timestep="0.0005" gravity="0 -9.80665 0" integrator="Euler"/>
   <default>
     <joint type="hinge" limited="true" damping="0" armature="0"/>
     <site size="0.004" rgba="0.8 0.2 0.2 1"/>
