@@ -190,6 +190,22 @@ def write_sto(path: Path, sim) -> None:
     write_atomic(path, header + "\n".join(rows) + "\n")
 
 
+def cmd_convert(args) -> int:
+    from scone_py.model.hfd import hfd_to_mjcf
+    from scone_py.optim.parfile import write_atomic
+
+    src = Path(args.model)
+    if not src.is_file():
+        raise SconeError(f"cannot find model file '{src}'")
+    if src.suffix.lower() != ".hfd":
+        raise SconeError(f"scone-py converts Hyfydy .hfd models so far, not '{src.suffix}'",
+                         hint=".osim import comes with the model-import work")
+    out = Path(args.output) if args.output else src.with_suffix(".xml")
+    write_atomic(out, hfd_to_mjcf(src, args.transition_velocity))
+    print(f"wrote {out}")
+    return 0
+
+
 def cmd_examples(args) -> int:
     from scone_py.resources import data_path
 
@@ -253,6 +269,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true", help="a .par that does not fit the scenario is an error")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("convert", help="write a .hfd model as a scone-py MJCF model file")
+    p.add_argument("model", help=".hfd model file")
+    p.add_argument("-o", "--output", help="MJCF file to write (default: the model's name with .xml)")
+    p.add_argument("--transition-velocity", type=float, default=0.1,
+                   help="friction transition velocity [m/s] (Hyfydy's contact_force_hunt_crossley_sb default 0.1)")
+    p.set_defaults(func=cmd_convert)
 
     p = sub.add_parser("examples", help="copy the shipped scenarios into DIR for editing")
     p.add_argument("dir")

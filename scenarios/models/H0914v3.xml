@@ -7,7 +7,7 @@
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.0005" gravity="0 -9.80665 0" integrator="Euler"/>
   <default>
-    <joint type="hinge" limited="true" damping="0" armature="0"/>
+    <joint type="hinge" limited="false" damping="0" armature="0"/>
     <site size="0.004" rgba="0.8 0.2 0.2 1"/>
     <default class="bone">
       <geom contype="0" conaffinity="0" group="1" rgba="0.9 0.85 0.75 1" mass="0"/>

@@ -13,7 +13,9 @@
 from __future__ import annotations
 
 import copy
+import functools
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -142,14 +144,42 @@ def fix_initial_load(pm: PlantModel, qpos: np.ndarray, qvel: np.ndarray, dof: st
     return out, True
 
 
+@functools.lru_cache(maxsize=16)
+def _imported(path: str, mtime: float, transition_velocity: float) -> str:
+    from scone_py.model.hfd import hfd_to_mjcf
+
+    return hfd_to_mjcf(path, transition_velocity)
+
+
+def hyfydy_transition_velocity(block) -> float:
+    """transition_velocity of a contact_force_hunt_crossley_sb block in the model block, else Hyfydy's default."""
+    from scone_py.model.hfd import DEFAULT_TRANSITION_VELOCITY
+
+    cf = block.values.get("composite_force")
+    if cf is not None:
+        hc_node = cf.get("contact_force_hunt_crossley_sb")
+        if hc_node is not None and hc_node.get("transition_velocity") is not None:
+            return float(hc_node.get("transition_velocity").value)
+    return DEFAULT_TRANSITION_VELOCITY
+
+
+def load_plant_model(block) -> PlantModel:
+    """The PlantModel of a model block's file: scone-py MJCF as is, Hyfydy .hfd imported."""
+    path = Path(block.model_path)
+    if block.type_name == "ModelMuJoCo":
+        return load_mjcf(path)
+    if block.type_name == "ModelHyfydy":
+        xml = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block))
+        return load_mjcf(path, xml=xml)
+    raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py yet "
+                     "(importing .osim onto the plant comes next)", block.node.key_loc,
+                     "use ModelHyfydy with a .hfd model, or ModelMuJoCo with scone-py's own models")
+
+
 def compile_model(block) -> tuple[PlantModel, InitialState]:
     """The plant model and initial state of a built model block (scone_py.model.components.Model)."""
-    if block.type_name != "ModelMuJoCo":
-        raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py yet "
-                         "(importing .hfd / .osim onto the plant comes next)", block.node.key_loc,
-                         "use ModelMuJoCo with scone-py's own models in scenarios/models/")
     v = block.values
-    pm = load_mjcf(block.model_path)
+    pm = load_plant_model(block)
     if v.get("muscle_curves"):
         pm.muscle_curves = v["muscle_curves"]
     pm = apply_properties(pm, block.property_values)

@@ -14,6 +14,10 @@ import math
 from numba import njit
 
 UPPER_LIMIT, UPPER_STIFFNESS, LOWER_LIMIT, LOWER_STIFFNESS, DAMPING, TRANSITION = range(6)
+#: limit laws
+OPENSIM, HYFYDY = 0, 1
+#: columns of a Hyfydy joint limit: range in degrees, stiffness [N m/rad], damping (see hyfydy_limit_torque)
+HYFYDY_COLUMNS = ("lower_limit", "upper_limit", "limit_stiffness", "limit_damping")
 PARAM_COLUMNS = ("upper_limit", "upper_stiffness", "lower_limit", "lower_stiffness", "damping", "transition")
 DEG = math.pi / 180.0
 
@@ -40,3 +44,23 @@ def limit_torque(q, qdot, prm, rotational):
     K_low = k_low * s_low
     damp = prm[DAMPING] / w
     return -K_up * (q - q_up) + K_low * (q_low - q) - damp * (s_up + s_low) * qdot
+
+
+@njit(cache=True)
+def hyfydy_limit_torque(q, qdot, prm):
+    """Hyfydy's joint limit torque ``-k theta (1 + d omega)`` (``joint_force_pnld``; Hyfydy user manual).
+
+    prm: (lower [deg], upper [deg], k [N m/rad], d). theta is the violation beyond the range [rad]; omega is read
+    as the rate of further violation (qdot signed like theta) so that the term damps at both limits, and the factor
+    is not allowed below zero (the torque never pulls further out).
+    """
+    lo, hi = prm[0] * DEG, prm[1] * DEG
+    if q < lo:
+        theta = q - lo
+        rate = -qdot
+    elif q > hi:
+        theta = q - hi
+        rate = qdot
+    else:
+        return 0.0
+    return -prm[2] * theta * max(1.0 + prm[3] * rate, 0.0)

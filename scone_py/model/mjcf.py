@@ -45,7 +45,8 @@ class LimitForce:
     dof: int
     qpos: int
     rotational: bool
-    params: np.ndarray
+    params: np.ndarray  # limits.PARAM_COLUMNS for OpenSim's law, limits.HYFYDY_COLUMNS (+ padding) for Hyfydy's
+    law: int = lim.OPENSIM
 
 
 @dataclass
@@ -103,11 +104,11 @@ def _text(spec, name):
     return None
 
 
-def load_mjcf(path: str | Path) -> PlantModel:
-    """Load a scone-py MJCF model file, adding the sites and sensors the plant reads."""
+def load_mjcf(path: str | Path, xml: str | None = None) -> PlantModel:
+    """Load a scone-py MJCF model file (or its text, ``xml``), adding the sites and sensors the plant reads."""
     p = Path(path)
     try:
-        spec = mujoco.MjSpec.from_file(str(p))
+        spec = mujoco.MjSpec.from_string(xml) if xml is not None else mujoco.MjSpec.from_file(str(p))
     except Exception as e:  # MuJoCo reports XML problems as ValueError with the line
         raise SconeError(f"cannot load MuJoCo model {p.name}: {e}", hint="check the MJCF file") from None
     numerics = {n.name: np.array(n.data, dtype=float) for n in spec.numerics}
@@ -172,15 +173,20 @@ def load_mjcf(path: str | Path) -> PlantModel:
         spheres.append(sph)
     limits = []
     for key, coord in texts.items():
-        if not key.startswith("limit_force:"):
+        if key.startswith("limit_force:"):
+            law, columns = lim.OPENSIM, lim.PARAM_COLUMNS
+        elif key.startswith("joint_limit:"):
+            law, columns = lim.HYFYDY, lim.HYFYDY_COLUMNS
+        else:
             continue
         name = key.split(":", 1)[1]
         prm = numerics.get(key)
         j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, coord.strip())
         if j < 0:
             raise SconeError(f"{p.name}: limit force {name} names coordinate '{coord}', which the model lacks")
-        if prm is None or prm.size != len(lim.PARAM_COLUMNS):
-            raise SconeError(f"{p.name}: limit_force:{name} needs {len(lim.PARAM_COLUMNS)} values")
+        if prm is None or prm.size != len(columns):
+            raise SconeError(f"{p.name}: {key} needs {len(columns)} values ({' '.join(columns)})")
+        prm = np.concatenate([prm, np.zeros(len(lim.PARAM_COLUMNS) - prm.size)])
         limits.append(LimitForce(name, coord.strip(), int(m.jnt_dofadr[j]), int(m.jnt_qposadr[j]),
-                                 m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE, prm))
+                                 m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE, prm, law))
     return PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits)

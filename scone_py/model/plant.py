@@ -52,8 +52,11 @@ def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qve
     for d in range(qfrc.shape[1]):
         qfrc[s, d] = 0.0
     for i in range(lim_idx.shape[0]):
-        qfrc[s, lim_idx[i, 1]] += lim.limit_torque(qpos[s, lim_idx[i, 0]], qvel[s, lim_idx[i, 1]], lim_params[i],
-                                                   lim_idx[i, 2] != 0)
+        q, qd = qpos[s, lim_idx[i, 0]], qvel[s, lim_idx[i, 1]]
+        if lim_idx[i, 3] == lim.HYFYDY:
+            qfrc[s, lim_idx[i, 1]] += lim.hyfydy_limit_torque(q, qd, lim_params[i])
+        else:
+            qfrc[s, lim_idx[i, 1]] += lim.limit_torque(q, qd, lim_params[i], lim_idx[i, 2] != 0)
 
 
 @njit(cache=True)
@@ -62,7 +65,7 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, site_xpos, senso
     """Forces of all simulations for one step with m2012fast muscles; advances act and lm in place.
 
     sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters then radius.
-    lim_idx rows: (qpos address, dof address, rotational).
+    lim_idx rows: (qpos address, dof address, rotational, law).
     """
     nsim, nm = L.shape
     for s in range(nsim):
@@ -129,7 +132,8 @@ class Plant:
         self._sph_prm = np.ascontiguousarray(np.column_stack(
             [hc.derived_table([s.params for s in sp]), [s.radius for s in sp]])).reshape(-1, 8)
         lf = model.limit_forces
-        self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational)] for x in lf], dtype=np.int64).reshape(-1, 3)
+        self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational), x.law] for x in lf],
+                                 dtype=np.int64).reshape(-1, 4)
         self._lim_prm = np.array([x.params for x in lf]).reshape(-1, len(lim.PARAM_COLUMNS))
         self._ctrl_muscles = np.zeros((nsim, nm))
         self._tmp = np.zeros(7)

@@ -1,0 +1,290 @@
+"""Importing Hyfydy ``.hfd`` models onto scone-py's plant (as scone-py MJCF).
+
+Hyfydy conventions (Hyfydy user manual, model section; reference/model.md 2):
+
+* every body frame is at its centre of mass; ``pos`` is the initial COM position; a ``joint`` joins a parent and a
+  child at ``pos_in_parent`` / ``pos_in_child`` (both relative to the COMs) and has ``limits`` (ranges in degrees
+  per axis), ``limit_stiffness`` [N m/rad] and ``limit_damping``, defaulting to ``model_options``;
+* ``dof`` blocks name the coordinates: ``source`` is ``<root>_t?`` / ``<root>_r?`` for the root body, ``<joint>_r?``
+  (the axis before the side suffix, ``hip_rz_r``) for a joint rotation;
+* contact: sphere ``geometry`` on bodies against a ``plane``; materials combine as ``k1 k2 / (k1 + k2)``, mean
+  damping, ``sqrt(mu1 mu2)``; the Hunt-Crossley stiffness includes the sphere radius. scone-py converts it back to
+  OpenSim's form, ``k_osim = 3 / (4 sqrt(r)) k_hfd^(3/2)``, so that the plant's Simbody law gives the same force;
+* joint limit torque (``joint_force_pnld``): ``-k theta (1 + d omega)``, with ``theta`` the violation. scone-py reads
+  ``omega`` as the rate of further violation (``omega`` signed like ``theta``), so that the term damps on both
+  limits; limits with all-zero ranges weld the joint.
+
+The result is an MJCF text in scone-py's format (docs/models.md), written by ``scone-py convert``.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from scone_py.dsl.parser import load_file
+from scone_py.dsl.propnode import PropNode
+from scone_py.errors import SconeError
+from scone_py.model.sides import side_of, without_side
+
+#: what SCONE's default Hyfydy contact force uses when the scenario does not set it
+DEFAULT_TRANSITION_VELOCITY = 0.1
+
+
+def _f(x: float) -> str:
+    return "0" if x == 0 else "%.10g" % x
+
+
+def _vec(node: PropNode | None, default=(0.0, 0.0, 0.0)) -> tuple[float, float, float]:
+    if node is None:
+        return default
+    if node.is_array:
+        return tuple(float(c.value) for c in node.children)  # type: ignore[return-value]
+    if node.children:
+        return tuple(float(node.get(k).value) if node.get(k) is not None else 0.0 for k in "xyz")  # type: ignore
+    parts = node.value.split()
+    return tuple(float(p) for p in parts) if len(parts) == 3 else default  # type: ignore[return-value]
+
+
+def _range(text: str) -> tuple[float, float]:
+    lo, _, hi = text.partition("..")
+    return float(lo), float(hi if hi else lo)
+
+
+def _num(node: PropNode, key: str, default=None):
+    c = node.get(key)
+    if c is None:
+        if default is None:
+            raise node.error(f"'{node.key}' needs '{key}'", at_key=True)
+        return default
+    try:
+        return float(c.value)
+    except ValueError:
+        raise c.error(f"'{key}' must be a number, not {c.value!r}") from None
+
+
+def _sub(a, b):
+    return tuple(x - y for x, y in zip(a, b))
+
+
+def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION_VELOCITY,
+                timestep: float = 0.0005) -> str:
+    """MJCF text (scone-py format) of a planar Hyfydy model."""
+    p = Path(path)
+    root = load_file(p)
+    model = root.get("model")
+    if model is None:
+        raise SconeError(f"{p.name} has no 'model' block", hint="a Hyfydy model file starts with model { ... }")
+    name_node = model.get("name")
+    model_name = name_node.value if name_node is not None else p.stem
+    options = model.get("model_options") or PropNode()
+    default_limit_k = _num(options, "joint_limit_stiffness", 0.0)
+    default_limit_d = _num(options, "joint_limit_damping", 0.0)
+    materials = {}
+    for m in model.select("material"):
+        materials[m.get("name").value] = m
+    bodies, joints = {}, {}
+    order = []
+    for b in model.select("body"):
+        name = b.get("name").value
+        bodies[name] = b
+        order.append(name)
+        for j in b.select("joint"):
+            joints[name] = j
+    for j in model.select("joint"):
+        child = j.get("child")
+        if child is None:
+            raise j.error("a joint outside a body needs 'child'", at_key=True)
+        joints[child.value] = j
+    for key in ("joint_6dof",):
+        if model.get(key) is not None:
+            raise model.get(key).error(f"{key} is not supported by the importer", at_key=True)
+    parent_of = {c: j.get("parent").value for c, j in joints.items()}
+    children: dict[str, list[str]] = {}
+    for c in order:
+        if c in parent_of:
+            children.setdefault(parent_of[c], []).append(c)
+    ground = next((b for b in order if _num(bodies[b], "mass", 0.0) == 0.0 and b not in parent_of), None)
+    roots = [b for b in order if b not in parent_of and b != ground]
+    if len(roots) != 1:
+        raise SconeError(f"{p.name}: expected one root body (the pelvis), found {roots}")
+    root_body = roots[0]
+    # dofs
+    dofs = model.select("dof")
+    root_dofs, joint_dofs = {}, {}
+    for d in dofs:
+        dname, source = d.get("name").value, d.get("source").value
+        sign = -1.0 if source.startswith("-") else 1.0
+        source = source.lstrip("-")
+        if sign < 0:
+            raise d.error("inverted dof sources are not supported by the importer yet", at_key=True)
+        side = side_of(source)
+        base = without_side(source) if side in ("l", "r") else source
+        axis = base[-3:]
+        owner = base[:-3] + (f"_{side}" if side in ("l", "r") else "")
+        rng = d.get("range")
+        entry = (dname, axis, _range(rng.value) if rng is not None else (-90.0, 90.0),
+                 _num(d, "default", 0.0), d)
+        if owner == root_body:
+            root_dofs[axis] = entry
+        else:
+            joint_dofs[owner] = entry
+    # muscles and sites
+    sites: dict[str, list[tuple[str, tuple]]] = {}
+    tendons, actuators, numerics = [], [], []
+    for m in model.children:
+        if not m.key.endswith("muscle"):
+            continue
+        if m.key != "point_path_muscle":
+            raise m.error(f"{m.key} is not supported by the importer (point_path_muscle only)", at_key=True)
+        mname = m.get("name").value
+        path_node = m.get("path")
+        points = []
+        for i, pt in enumerate(path_node.children, start=1):
+            body = pt.get("body").value
+            if body not in bodies:
+                raise pt.get("body").error(f"muscle {mname}: unknown body '{body}'")
+            sname = f"{mname}-P{i}"
+            sites.setdefault(body, []).append((sname, _vec(pt.get("pos"))))
+            points.append(f'      <site site="{sname}"/>')
+        tendons.append(f'    <spatial name="{mname}">\n' + "\n".join(points) + "\n    </spatial>")
+        actuators.append(f'    <general name="{mname}" tendon="{mname}" gainprm="-1" biastype="none" '
+                         'ctrllimited="false"/>')
+        vals = (_num(m, "max_isometric_force"), _num(m, "optimal_fiber_length"), _num(m, "tendon_slack_length"),
+                _num(m, "pennation_angle", 0.0), 10.0, 0.01)
+        if vals[1] <= 0 or vals[0] <= 0 or vals[2] <= 0:
+            raise m.error(f"muscle {mname} needs positive max_isometric_force, optimal_fiber_length and "
+                          "tendon_slack_length", at_key=True)
+        numerics.append(f'    <numeric name="muscle:{mname}" data="{" ".join(_f(v) for v in vals)}"/>')
+    # contact geometry
+    geoms: dict[str, list[str]] = {}
+    contact_groups: dict[str, list[str]] = {}
+    contact_params: dict[str, tuple] = {}
+    plane_name = None
+    for g in model.select("geometry"):
+        gname, gtype = g.get("name").value, g.get("type").value
+        body = g.get("body").value
+        mat = materials.get(g.get("material").value if g.get("material") is not None else "default_material")
+        if gtype == "plane":
+            if body != ground:
+                raise g.error("only a static ground plane is supported", at_key=True)
+            plane_name = gname
+            continue
+        if gtype != "sphere":
+            raise g.error(f"contact geometry type '{gtype}' is not supported (spheres on a plane only)",
+                          at_key=True)
+        r = _num(g, "radius")
+        pos = _vec(g.get("pos"))
+        geoms.setdefault(body, []).append(
+            f'<geom name="{gname}" type="sphere" pos="{" ".join(_f(x) for x in pos)}" size="{_f(r)}" '
+            'class="contact"/>')
+        side = side_of(body)
+        force = f"foot_{side}" if side in ("l", "r") else f"contact_{body}"
+        contact_groups.setdefault(force, []).append(gname)
+        if mat is None:
+            raise g.error("contact geometry needs a material (or a default_material)", at_key=True)
+        k_hfd = _num(mat, "stiffness", 1e6)
+        # combined Hyfydy stiffness of two equal materials is k/2; OpenSim stores each surface's k
+        k_osim = 3.0 / (4.0 * math.sqrt(r)) * k_hfd ** 1.5
+        mu_s = _num(mat, "static_friction", 1.0)
+        mu_d = _num(mat, "dynamic_friction", mu_s)
+        contact_params[force] = (k_osim, _num(mat, "damping", 1.0), mu_s, mu_d, 0.0, transition_velocity)
+    if geoms and plane_name is None:
+        raise SconeError(f"{p.name}: contact spheres but no ground plane geometry")
+    # joint limits (Hyfydy law)
+    limits = []
+
+    def body_xml(name: str, indent: str) -> str:
+        b = bodies[name]
+        mass = _num(b, "mass")
+        inertia = _vec(b.get("inertia"))
+        lines = []
+        if name == root_body:
+            lines.append(f'{indent}<body name="{name}">')
+            for axis, jtype, ax in (("_tx", "slide", "1 0 0"), ("_ty", "slide", "0 1 0"), ("_rz", "hinge", "0 0 1")):
+                if axis not in root_dofs:
+                    raise SconeError(f"{p.name}: the root body needs a dof with source {root_body}{axis} "
+                                     "(planar models only)")
+                dname = root_dofs[axis][0]
+                lines.append(f'{indent}  <joint name="{dname}" type="{jtype}" axis="{ax}" limited="false"/>')
+        else:
+            j = joints[name]
+            pin = _vec(j.get("pos_in_parent"))
+            pic = _vec(j.get("pos_in_child"))
+            lim = j.get("limits")
+            ranges = {}
+            if lim is not None:
+                for ax in "xyz":
+                    c = lim.get(ax)
+                    ranges[ax] = _range(c.value) if c is not None else (0.0, 0.0)
+            free_axes = [ax for ax, (lo, hi) in ranges.items() if lo != hi] if ranges else ["z"]
+            lines.append(f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in _sub(pin, pic))}">')
+            if free_axes:
+                if free_axes != ["z"]:
+                    raise j.error(f"joint {j.get('name').value} rotates about {free_axes}; the importer supports "
+                                  "planar models (rotation about z only)", at_key=True)
+                jname = j.get("name").value
+                dof = joint_dofs.get(jname)
+                dname = dof[0] if dof else jname
+                lo, hi = ranges.get("z", (-180.0, 180.0))
+                lines.append(f'{indent}  <joint name="{dname}" pos="{" ".join(_f(x) for x in pic)}" axis="0 0 1" '
+                             f'range="{_f(math.radians(lo))} {_f(math.radians(hi))}"/>')
+                k = _num(j, "limit_stiffness", default_limit_k)
+                d = _num(j, "limit_damping", default_limit_d)
+                if k > 0:
+                    limits.append((jname, dname, lo, hi, k, d))
+        lines.append(f'{indent}  <inertial pos="0 0 0" mass="{_f(mass)}" diaginertia="'
+                     f'{" ".join(_f(max(x, 1e-9)) for x in inertia)}"/>')
+        for gx in geoms.get(name, []):
+            lines.append(f"{indent}  {gx}")
+        for sname, spos in sites.get(name, []):
+            lines.append(f'{indent}  <site name="{sname}" pos="{" ".join(_f(x) for x in spos)}"/>')
+        for c in children.get(name, []):
+            lines.append(body_xml(c, indent + "  "))
+        lines.append(f"{indent}</body>")
+        return "\n".join(lines)
+
+    world = body_xml(root_body, "    ")
+    custom = ['    <text name="scone-py:format" data="1"/>',
+              '    <text name="scone-py:source" data="' + p.name + '"/>',
+              '    <text name="scone-py:muscle_columns" data="max_isometric_force optimal_fiber_length '
+              'tendon_slack_length pennation_angle max_contraction_velocity minimum_activation"/>',
+              '    <text name="scone-py:muscle_curves" data="m2012fast"/>'] + numerics
+    custom.append('    <text name="scone-py:hunt_crossley_columns" data="stiffness dissipation static_friction '
+                  'dynamic_friction viscous_friction transition_velocity"/>')
+    for force, members in contact_groups.items():
+        custom.append(f'    <text name="hunt_crossley:{force}" data="{" ".join([plane_name] + members)}"/>')
+        custom.append(f'    <numeric name="hunt_crossley:{force}" '
+                      f'data="{" ".join(_f(x) for x in contact_params[force])}"/>')
+    custom.append('    <text name="scone-py:joint_limit_columns" data="lower_limit upper_limit limit_stiffness '
+                  'limit_damping"/>')
+    for jname, dname, lo, hi, k, d in limits:
+        custom.append(f'    <text name="joint_limit:{jname}" data="{dname}"/>')
+        custom.append(f'    <numeric name="joint_limit:{jname}" data="{_f(lo)} {_f(hi)} {_f(k)} {_f(d)}"/>')
+    gravity = _vec(model.get("gravity"), (0.0, -9.81, 0.0))
+    return f'''<!-- {model_name}: imported by scone-py from {p.name} (Hyfydy model). Body frames at the centres of mass,
+     as in Hyfydy. MuJoCo collisions off: scone-py computes contact and joint limits (see <custom>). -->
+<mujoco model="{model_name}">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{_f(timestep)}" gravity="{" ".join(_f(g) for g in gravity)}" integrator="Euler"/>
+  <default>
+    <joint type="hinge" limited="false" damping="0" armature="0"/>
+    <site size="0.004"/>
+    <default class="contact">
+      <geom contype="0" conaffinity="0" group="2" rgba="0.2 0.4 0.9 0.6" mass="0"/>
+    </default>
+  </default>
+  <worldbody>
+    <geom name="{plane_name or 'ground'}" type="plane" size="50 50 0.1" quat="0.7071067811865476 -0.7071067811865476 0 0" contype="0" conaffinity="0"/>
+{world}
+  </worldbody>
+  <tendon>
+{chr(10).join(tendons)}
+  </tendon>
+  <actuator>
+{chr(10).join(actuators)}
+  </actuator>
+  <custom>
+{chr(10).join(custom)}
+  </custom>
+</mujoco>
+'''

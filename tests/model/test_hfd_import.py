@@ -1,0 +1,100 @@
+"""Hyfydy .hfd import against scone-py's own MJCF models (same model, Hyfydy's COM-centred frames)."""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from scone_py.cli import main
+from scone_py.errors import SconeError
+from scone_py.model.hfd import hfd_to_mjcf
+from scone_py.model.mjcf import load_mjcf
+from tests.conftest import REPO, write
+
+MODELS = REPO / "scenarios" / "models"
+
+
+@pytest.mark.parametrize("name", ["H0918v3", "H0914v3"])
+def test_hfd_import_equals_the_own_model(scone_files, name):
+    imp = load_mjcf("x", xml=hfd_to_mjcf(scone_files / f"Tutorials3/models/{name}.hfd"))
+    own = load_mjcf(MODELS / f"{name}.xml")
+    a, b = imp.mj, own.mj
+    assert [a.joint(i).name for i in range(a.njnt)] == [b.joint(i).name for i in range(b.njnt)]
+    assert imp.muscles == own.muscles
+    # masses and inertias body by body
+    for i in range(1, b.nbody):
+        j = mujoco.mj_name2id(a, mujoco.mjtObj.mjOBJ_BODY, b.body(i).name)
+        assert a.body_mass[j] == pytest.approx(b.body_mass[i])
+        assert a.body_inertia[j] == pytest.approx(b.body_inertia[i])
+    # muscle parameters (the .hfd carries no max_contraction_velocity or minimum_activation: SCONE's 10 and 0.01)
+    assert np.allclose(imp.muscle_params, own.muscle_params)
+    # contact: Hyfydy's stiffness converted back to OpenSim's (model.md 2.3), friction coefficients equal
+    s_imp, s_own = imp.spheres[0], own.spheres[0]
+    assert s_imp.params[0] == pytest.approx(5e6, rel=1e-5) and s_imp.radius == s_own.radius
+    assert s_imp.params[2:4].tolist() == s_own.params[2:4].tolist() == [0.9, 0.6]
+    # the files really differ in: viscous friction (OpenSim 0.6, Hyfydy none) and transition velocity (0.15 / 0.1)
+    assert (s_imp.params[4], s_own.params[4]) == (0.0, 0.6)
+    # same MTU lengths at random poses: joint frames and path points agree
+    da, db = mujoco.MjData(a), mujoco.MjData(b)
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        for i in range(2, b.njnt):
+            v = rng.uniform(*b.jnt_range[i])
+            da.qpos[a.jnt_qposadr[i]] = db.qpos[b.jnt_qposadr[i]] = v
+        mujoco.mj_fwdPosition(a, da)
+        mujoco.mj_fwdPosition(b, db)
+        assert np.abs(da.actuator_length - db.actuator_length).max() < 1e-10
+    # joint limits: Hyfydy's law on hip, knee and ankle; the knee's 114.592 N m/rad is OpenSim's 2 N m/deg
+    knee = next(x for x in imp.limit_forces if x.coordinate == "knee_angle_r")
+    assert knee.params[:4].tolist() == [-120.0, -5.0, 114.592, 2.86479]
+    assert knee.params[2] == pytest.approx(2.0 * 180 / math.pi, rel=1e-5)
+    assert {x.coordinate for x in imp.limit_forces} >= {"hip_flexion_r", "ankle_angle_l"}
+
+
+def test_hyfydy_limit_torque():
+    from scone_py.model.limits import hyfydy_limit_torque
+
+    prm = np.array([-120.0, -5.0, 114.592, 2.86479, 0, 0])
+    q = math.radians(5.0)  # 10 degrees beyond the upper limit
+    assert hyfydy_limit_torque(q, 0.0, prm) == pytest.approx(-114.592 * math.radians(10))
+    # moving further out (+0.5 rad/s) increases the torque by (1 + 2.86479 * 0.5)
+    assert hyfydy_limit_torque(q, 0.5, prm) == pytest.approx(-114.592 * math.radians(10) * (1 + 2.86479 * 0.5))
+    q = math.radians(-125.0)  # below the lower limit, moving further down
+    assert hyfydy_limit_torque(q, -0.5, prm) == pytest.approx(114.592 * math.radians(5) * (1 + 2.86479 * 0.5))
+    assert hyfydy_limit_torque(math.radians(-60), 3.0, prm) == 0.0
+
+
+def test_convert_command(scone_files, tmp_path, capsys):
+    out = tmp_path / "h.xml"
+    assert main(["convert", str(scone_files / "Tutorials3/models/H0918v3.hfd"), "-o", str(out)]) == 0
+    m = mujoco.MjModel.from_xml_path(str(out))  # plain MuJoCo opens it
+    assert m.nu == 18 and sum(m.body_mass) == pytest.approx(74.5314)
+    assert main(["convert", str(scone_files / "Tutorials3/models/H0918v3.osim")]) == 2
+
+
+def test_unsupported_hfd_features_are_located_errors(tmp_path):
+    bad = write(tmp_path / "b.hfd", """model {
+        body { name = ground mass = 0 inertia { x = 0 y = 0 z = 0 } }
+        body { name = pelvis mass = 1 inertia { x = 1 y = 1 z = 1 } }
+        body { name = leg mass = 1 inertia { x = 1 y = 1 z = 1 }
+            joint { name = hip parent = pelvis pos_in_parent { x = 0 y = 0 z = 0 } pos_in_child { x = 0 y = 0 z = 0 }
+                    limits { x = -10..10 y = 0..0 z = -30..30 } } }
+        dof { name = tilt source = pelvis_rz } dof { name = tx source = pelvis_tx } dof { name = ty source = pelvis_ty }
+    }""")
+    with pytest.raises(SconeError) as e:
+        hfd_to_mjcf(bad)
+    assert "planar models" in e.value.message and e.value.loc.line == 5
+
+
+def test_scone_tutorial_hyfydy_scenario_runs_unedited(scone_files, tmp_path, capsys):
+    # Tutorial 4a (ModelHyfydy, H0918v3.hfd) with SCONE's optimised parameters: it simulates on scone-py's plant
+    import json
+
+    par = scone_files / "Tutorials3/init/H0918GaitRS2Hfd4.par"
+    scenario = scone_files / "Tutorials3/Tutorial 4a - Gait - Hyfydy.scone"
+    assert main(["evaluate", str(par), "--scenario", str(scenario), "--json", "--strict", "-r", str(tmp_path),
+                 "CmaOptimizer.SimulationObjective.max_duration=0.5"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["simulated_time"] > 0 and math.isfinite(out["fitness"])
