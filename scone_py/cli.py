@@ -99,11 +99,39 @@ def _print_check(sc, par_report) -> None:
 def cmd_optimize(args) -> int:
     from scone_py.optim.cmaes import optimize
 
-    log = (lambda *a: None) if args.quiet else (lambda msg: print(msg, flush=True))
-    folder = optimize(args.scenario, overrides=args.overrides, output_root=args.results, jobs=args.jobs,
-                      resume=args.resume, log=log)
-    print(f"results: {folder}")
-    return 0
+    if args.quiet:
+        result = optimize(args.scenario, overrides=args.overrides, output_root=args.results, jobs=args.jobs,
+                          resume=args.resume, log=lambda msg: None)
+    elif sys.stdout.isatty():
+        result = _optimize_with_progress_bar(args, optimize)
+    else:
+        result = optimize(args.scenario, overrides=args.overrides, output_root=args.results, jobs=args.jobs,
+                          resume=args.resume, log=lambda msg: print(msg, flush=True))
+    print(f"results: {result.folder}")
+    if result.error:
+        print(f"error: {result.stop_reason}", file=sys.stderr)
+        return 1
+    return 130 if result.stop_reason == "interrupted" else 0
+
+
+def _optimize_with_progress_bar(args, optimize):
+    """optimize() with a rich progress bar: generation, best, median, evaluations per second, elapsed, estimate."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    columns = (TextColumn("gen {task.completed:.0f}"), BarColumn(), TextColumn("{task.fields[info]}"),
+               TimeElapsedColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=_console()) as progress:
+        task = progress.add_task("optimize", total=None, info="starting")
+
+        def on_generation(info):
+            total = info["max_generations"] if info["max_generations"] < 10 ** 5 else None
+            progress.update(task, completed=info["generation"] + 1, total=total,
+                            info=f"best {info['all_time_best']:.4f} (gen {info['best']:.4f}, median "
+                                 f"{info['median']:.4f}) {info['evaluations_per_second']:.1f} eval/s")
+
+        return optimize(args.scenario, overrides=args.overrides, output_root=args.results, jobs=args.jobs,
+                        resume=args.resume, log=lambda msg: progress.console.print(msg, markup=False, highlight=False),
+                        on_generation=on_generation)
 
 
 def find_scenario_for(par: Path) -> Path:

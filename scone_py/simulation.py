@@ -117,6 +117,8 @@ class BatchSimulation:
         self.root_body = int(mj.jnt_bodyid[0]) if mj.njnt else 1
         self.rotational = [mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)]
         self.running = np.ones(nsim, dtype=bool)
+        #: simulations that became numerically unstable (an evaluation error in SCONE's terms, see errors())
+        self.failed = np.zeros(nsim, dtype=bool)
         self.end_time = np.full(nsim, self.max_duration)
         self._record()
         measure = next((c for c in objective.children if c.category == "Measure"), None)
@@ -175,8 +177,14 @@ class BatchSimulation:
                     m.finish(x, terminate)  # a terminated simulation's measures keep their state at termination
             self.running &= ~terminate
 
+    def errors(self) -> list[str | None]:
+        """Per simulation: why its evaluation failed (SCONE counts these against ``max_errors``), or None."""
+        return [f"simulation became numerically unstable at t = {t:.3f} s" if bad else None
+                for bad, t in zip(self.failed, self.end_time)]
+
     def fitness(self) -> np.ndarray:
-        """The weighted result of the top measure, per simulation (SCONE's fitness)."""
+        """The weighted result of the top measure, per simulation (SCONE's fitness); NaN where the simulation
+        failed (see errors())."""
         from scone_py.measures.runtime import walk
 
         final = self.inputs()
@@ -184,7 +192,8 @@ class BatchSimulation:
             if hasattr(m, "finish"):
                 m.finish(final, self.running)
         self.running[:] = False
-        return self.measure.weighted(self.end_time, self.max_duration)
+        f = np.asarray(self.measure.weighted(self.end_time, self.max_duration), dtype=float)
+        return np.where(self.failed | ~np.isfinite(f), np.nan, f)
 
     def control(self) -> np.ndarray:
         c = self.controller
@@ -203,8 +212,13 @@ class BatchSimulation:
     def step(self) -> None:
         """One control step for all simulations."""
         self.plant.excitation[:] = self.control()
-        self.plant.step(self.substeps)
+        self.plant.step(self.substeps, active=self.running)
         self.time += self.control_step
+        unstable = self.plant.diverged & self.running
+        if unstable.any():
+            self.failed |= unstable
+            self.running &= ~unstable
+            self.end_time[unstable] = self.time
         self._record()
         self.update_measures()
 

@@ -45,3 +45,20 @@ def test_search_point_values_reach_the_reflexes(means):
     rs = sim.controller.reflexes
     sol = [i for i in range(rs.target.size) if rs.kind[i] == 0 and rs.gain[0, i, 2] == 2.5]
     assert len(sol) == 2  # the left and right soleus force reflexes share the parameter
+
+
+def test_an_unstable_simulation_drops_out_as_an_error_and_the_others_carry_on(means):
+    # MuJoCo resets a simulation whose velocities stop being finite and carries on from the initial state; the
+    # plant must catch that, stop stepping it and report it, while the rest of the batch is unaffected
+    clean = BatchSimulation(SCENARIO, [means, means])
+    clean.run(0.1)
+    sim = BatchSimulation(SCENARIO, [means, means])
+    sim.run(0.05)
+    sim.plant.qvel[1, 3] = np.nan
+    sim.run(0.05)
+    assert sim.failed.tolist() == [False, True] and sim.running.tolist() == [True, False]
+    assert sim.end_time[1] == pytest.approx(0.055)
+    assert np.array_equal(sim.plant.qpos[0], clean.plant.qpos[0])
+    f = sim.fitness()
+    assert np.isfinite(f[0]) and np.isnan(f[1])
+    assert sim.errors()[0] is None and "numerically unstable at t = 0.055 s" in sim.errors()[1]

@@ -137,6 +137,8 @@ class Plant:
         self._lim_prm = np.array([x.params for x in lf]).reshape(-1, len(lim.PARAM_COLUMNS))
         self._ctrl_muscles = np.zeros((nsim, nm))
         self._tmp = np.zeros(7)
+        #: simulations that became unstable (see step); they are no longer stepped
+        self.diverged = np.zeros(nsim, dtype=bool)
 
     # -- state ----------------------------------------------------------------------------------------------------
     def set_state(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
@@ -189,11 +191,25 @@ class Plant:
         finally:
             self.dt = dt
 
-    def step(self, nstep: int = 1) -> None:
-        """Advance every simulation by nstep integration steps with the current excitations."""
+    def step(self, nstep: int = 1, active: np.ndarray | None = None) -> None:
+        """Advance the simulations by nstep integration steps with the current excitations: all of them, or those
+        where the boolean mask ``active`` is set (the others keep their state).
+
+        A simulation that MuJoCo finds unstable (a non-finite or huge acceleration or velocity makes it reset that
+        simulation to its initial state and carry on) is flagged in ``diverged`` and is not stepped again; so is one
+        whose muscle states stop being finite.
+        """
+        mask = ~self.diverged if active is None else np.asarray(active, dtype=bool) & ~self.diverged
+        ids = None if mask.all() else np.flatnonzero(mask)
+        if ids is not None and ids.size == 0:
+            return
+        expected = self.time + nstep * self.dt
         for _ in range(nstep):
             self.compute_forces()
-            self.batch.step(nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+            self.batch.step(ids=ids, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        reset = np.abs(self.time - expected) > 0.5 * self.dt
+        finite = np.isfinite(self.activation).all(axis=1) & np.isfinite(self.fiber_length).all(axis=1)
+        self.diverged |= mask & (reset | ~finite)
 
     # -- sensors --------------------------------------------------------------------------------------------------
     def muscle_channel(self, channel: int) -> np.ndarray:

@@ -26,7 +26,8 @@ import numpy as np
 
 from scone_py.dsl.writer import to_zml
 from scone_py.errors import SconeError
-from scone_py.optim.parfile import ParEntry, fmt8, format_par, rounded, write_atomic
+from scone_py.optim.parfile import ParEntry, format_par, rounded, write_atomic
+from scone_py.optim.progress import FitnessTracker
 from scone_py.scenario import Scenario, load_scenario
 
 HISTORY_HEADER = "generation\tbest_fitness\tmedian_fitness\tpredicted_fitness\tfitness_progress\n"
@@ -86,15 +87,95 @@ class OptimizerState:
     best_x: list = field(default_factory=list)
     history: list = field(default_factory=list)
     recent_files: list = field(default_factory=list)
+    tracker: FitnessTracker | None = None
+    last_output: int = -1
+    stop_reason: str | None = None
+
+
+@dataclass
+class OptimizationResult:
+    """What optimize() returns: the results folder, why the run stopped, and the best fitness found."""
+
+    folder: Path
+    stop_reason: str
+    generations: int
+    best: float
+    error: bool = False
+
+
+def versions() -> dict[str, str]:
+    """The versions a results folder records (optimization.log and the first line of config.scone)."""
+    import platform
+
+    import mujoco
+
+    from scone_py import __version__
+
+    return {"scone-py": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+            "python": platform.python_version(), "platform": platform.platform()}
 
 
 def _par_entries(sc: Scenario, best: np.ndarray, mean: np.ndarray, std: np.ndarray) -> list[ParEntry]:
     return [ParEntry(p.name, float(b), float(m), float(s)) for p, b, m, s in zip(sc.params, best, mean, std)]
 
 
-def optimize(scenario_file: str | Path, overrides: list[str] | None = None, output_root: str | Path | None = None,
-             jobs: int = 0, resume: str | Path | None = None, log=print) -> Path:
-    """Run CMA-ES on a scenario; returns the results folder."""
+class _Log:
+    """Messages to the caller's log and, time-stamped, to the folder's optimization.log."""
+
+    def __init__(self, folder: Path, log):
+        self.path = folder / "optimization.log"
+        self.log = log
+
+    def __call__(self, msg: str, echo: bool = True) -> None:
+        with open(self.path, "a") as f:
+            f.write(f"{datetime.now().strftime('%Y-%m-%d %H:%M:%S')} {msg}\n")
+        if echo:
+            self.log(msg)
+
+
+def _history_row(g: int, best: float, median: float, predicted: float, progress: float) -> str:
+    return f"{g}\t{best!r}\t{median!r}\t{predicted!r}\t{progress!r}\n"
+
+
+def _write_par(folder: Path, state: OptimizerState, sc: Scenario, g: int, gen_best: float, gen_median: float,
+               x_best: np.ndarray, es, lo, hi, min_improvement: float, cleanup: bool, log) -> None:
+    """Write GGGG_MEDIAN_BEST.par; after a new best, SCONE's clean-up: of the last three new-best files, the middle
+    one is deleted when both relative improvements are below min_improvement."""
+    lim = 999999.999
+    name = "%04d_%.3f_%.3f.par" % (g, min(max(gen_median, -lim), lim), min(max(gen_best, -lim), lim))
+    dist_mean = reflect(np.array(es.mean), lo, hi)
+    write_atomic(folder / name, format_par(_par_entries(sc, x_best, dist_mean, np.asarray(es.stds))))
+    state.last_output = g
+    if not cleanup:
+        return
+    state.recent_files.append((name, gen_best))
+    if len(state.recent_files) == 3:
+        (_, f1), (n2, f2), (_, f3) = state.recent_files
+        imp1, imp2 = -(f2 - f1) / abs(f1), -(f3 - f2) / abs(f2)
+        if imp1 < min_improvement and imp2 < min_improvement:
+            (folder / n2).unlink(missing_ok=True)
+            log(f"removed {n2} (improvement below min_improvement_for_file_output)", echo=False)
+            state.recent_files.pop(1)
+        else:
+            state.recent_files.pop(0)
+
+
+def _save_state(folder: Path, state: OptimizerState) -> None:
+    tmp = folder / "optimizer.state.tmp"
+    with open(tmp, "wb") as sf:
+        pickle.dump(state, sf)
+    os.replace(tmp, folder / "optimizer.state")
+
+
+def optimize(scenario_file: str | Path | None, overrides: list[str] | None = None,
+             output_root: str | Path | None = None, jobs: int = 0, resume: str | Path | None = None, log=print,
+             on_generation=None) -> OptimizationResult:
+    """Run CMA-ES on a scenario (or continue the run in folder ``resume``) until a stop condition holds.
+
+    ``log(msg)`` receives progress messages; ``on_generation(info)``, if given, a dict per generation with
+    ``generation``, ``best``, ``median``, ``all_time_best``, ``progress``, ``evaluations_per_second``, ``elapsed`` and
+    ``max_generations``. Ctrl-C stops after saving the last completed generation (resume with ``resume=folder``).
+    """
     import warnings
 
     with warnings.catch_warnings():
@@ -105,6 +186,9 @@ def optimize(scenario_file: str | Path, overrides: list[str] | None = None, outp
 
     resume_folder = Path(resume) if resume else None
     if resume_folder is not None:
+        if not (resume_folder / "optimizer.state").is_file():
+            raise SconeError(f"{resume_folder} holds no optimizer.state to resume from", None,
+                             "pass a results folder written by scone-py optimize")
         scenario_file = resume_folder / "config.scone"
     sc = load_scenario(scenario_file, overrides=overrides)
     opt = sc.optimizer
@@ -122,60 +206,108 @@ def optimize(scenario_file: str | Path, overrides: list[str] | None = None, outp
     sigma0 = math.sqrt(float(np.mean(std ** 2)))
     seed = int(v["random_seed"])
     threads = jobs or os.cpu_count() or 1
+    window = int(v["window_size"])
     if resume_folder is not None:
         folder = resume_folder
         with open(folder / "optimizer.state", "rb") as f:
             state: OptimizerState = pickle.load(f)
+        state.stop_reason = None  # the stop conditions are tested again against the (possibly edited) config
+        # drop rows of a generation that was running when the run stopped
+        write_atomic(folder / "history.txt", HISTORY_HEADER + "".join(_history_row(*r) for r in state.history))
+        out = _Log(folder, log)
+        out(f"resuming at generation {state.generation}")
     else:
         root = Path(output_root) if output_root else Path(v.get("output_root") or "results")
         folder = make_folder(root, signature(sc))
-        write_atomic(folder / "config.scone", to_zml(sc.root))
+        ver = versions()
+        write_atomic(folder / "config.scone", "# written by " + ", ".join(f"{k} {x}" for k, x in ver.items())
+                     + "\n" + to_zml(sc.root))
         _copy_resources(sc, folder)
         es = cma.CMAEvolutionStrategy(mean, sigma0, {
             "CMA_stds": std / sigma0, "popsize": lam, "seed": seed if seed > 0 else 0, "CMA_active": False,
             "verbose": -9, "tolx": 0, "tolfun": 0, "tolfunhist": 0, "tolstagnation": 10 ** 9, "tolflatfitness": 10 ** 9,
             "maxiter": 10 ** 9})
-        state = OptimizerState(es)
+        state = OptimizerState(es, tracker=FitnessTracker(window))
         write_atomic(folder / "history.txt", HISTORY_HEADER)
+        out = _Log(folder, log)
+        out("versions: " + ", ".join(f"{k} {x}" for k, x in ver.items()), echo=False)
+        out(f"optimizing {Path(scenario_file).name}: {n} parameters, lambda {lam}, sigma0 {sigma0:.6g}, seed {seed}, "
+            f"{threads} thread(s); results in {folder}")
     config = folder / "config.scone"
     max_gen = int(v["max_generations"])
     flat_eps = float(v["flat_fitness_epsilon"])
     target = v.get("target_fitness")
+    min_progress = float(v["min_progress"])
+    min_samples = int(v["min_progress_samples"] if v.get("min_progress_samples") is not None else window)
+    max_errors = int(v["max_errors"]) if int(v["max_errors"]) >= 0 else lam + int(v["max_errors"])
+    min_improvement = float(v["min_improvement_for_file_output"])
+    max_without_output = int(v["max_generations_without_file_output"])
     started = time.perf_counter()
-    while state.generation < max_gen:
-        es = state.es
-        X = np.array(es.ask())
-        Xe = np.array([[rounded(x) for x in row] for row in reflect(X, lo, hi)])
-        values = [dict(zip((p.name for p in sc.params), row)) for row in Xe]
-        sim = BatchSimulation(config, values, nthread=threads)
-        sim.run()
-        f = sim.fitness()
-        f = np.where(np.isfinite(f), f, 1e12)
-        es.tell(list(X), list(f))
-        g = state.generation
-        best_i = int(np.argmin(f))
-        gen_best, gen_median = float(f[best_i]), float(np.median(f))
-        state.history.append((g, gen_best, gen_median))
-        with open(folder / "history.txt", "a") as hf:
-            hf.write(f"{g}\t{gen_best!r}\t{gen_median!r}\t{gen_best!r}\t0\n")
-        if gen_best < state.best:
-            state.best, state.best_x = gen_best, Xe[best_i].tolist()
-            dist_mean = reflect(np.array(es.mean), lo, hi)
-            dist_std = np.asarray(es.stds)
-            name = "%04d_%.3f_%.3f.par" % (g, min(gen_median, 999999.999), min(gen_best, 999999.999))
-            write_atomic(folder / name, format_par(_par_entries(sc, Xe[best_i], dist_mean, dist_std)))
-            state.recent_files.append(name)
-        log(f"generation {g}: best {gen_best:.4f} median {gen_median:.4f} (all-time best {state.best:.4f}, "
-            f"{time.perf_counter() - started:.1f} s)")
-        state.generation += 1
-        tmp = folder / "optimizer.state.tmp"
-        with open(tmp, "wb") as sf:
-            pickle.dump(state, sf)
-        os.replace(tmp, folder / "optimizer.state")
-        if g >= 1 and float(np.max(f) - np.min(f)) < flat_eps:
-            log("stopped: flat fitness")
-            break
-        if target is not None and state.best <= float(target):
-            log("stopped: target fitness reached")
-            break
-    return folder
+    error = False
+    evaluated = 0
+    try:
+        while state.stop_reason is None:
+            if state.generation >= max_gen:
+                state.stop_reason = f"maximum number of generations ({max_gen}) reached"
+                break
+            es = state.es
+            X = np.array(es.ask())
+            Xe = np.array([[rounded(x) for x in row] for row in reflect(X, lo, hi)])
+            values = [dict(zip((p.name for p in sc.params), row)) for row in Xe]
+            sim = BatchSimulation(config, values, nthread=threads)
+            sim.run()
+            f = sim.fitness()
+            evaluated += len(f)
+            failed = ~np.isfinite(f)
+            if failed.sum() > max_errors:
+                msgs = sorted({m for m in sim.errors() if m} or {"the fitness is not a finite number"})
+                state.stop_reason = (f"errors found in {int(failed.sum())} of {len(f)} evaluations ({max_errors} "
+                                     f"allowed): " + "; ".join(msgs))
+                error = True
+                break
+            f = np.where(failed, 1e12, f)  # allowed errors rank last
+            es.tell(list(X), list(f))
+            g = state.generation
+            best_i = int(np.argmin(f))
+            gen_best, gen_median = float(f[best_i]), float(np.median(f))
+            new_best = gen_best < state.best
+            if new_best:
+                state.best, state.best_x = gen_best, Xe[best_i].tolist()
+                _write_par(folder, state, sc, g, gen_best, gen_median, Xe[best_i], es, lo, hi, min_improvement, True,
+                           out)
+            elif g - state.last_output >= max_without_output:
+                _write_par(folder, state, sc, g, gen_best, gen_median, Xe[best_i], es, lo, hi, min_improvement,
+                           False, out)
+            tracker = state.tracker
+            tracker.add(gen_best)
+            row = (g, gen_best, gen_median, tracker.predicted(g, window), tracker.progress())
+            state.history.append(row)
+            with open(folder / "history.txt", "a") as hf:
+                hf.write(_history_row(*row))
+            elapsed = time.perf_counter() - started
+            state.generation += 1
+            out(f"generation {g}: best {gen_best:.4f} median {gen_median:.4f} (all-time best {state.best:.4f}"
+                f"{', new best' if new_best else ''}; {int(failed.sum())} error(s); {elapsed:.1f} s)",
+                echo=on_generation is None)
+            if on_generation is not None:
+                on_generation({"generation": g, "best": gen_best, "median": gen_median, "all_time_best": state.best,
+                               "progress": row[4], "evaluations_per_second": evaluated / max(elapsed, 1e-9),
+                               "elapsed": elapsed, "max_generations": max_gen})
+            # SCONE's order: flat fitness, max generations, min progress, target fitness
+            if g >= 1 and float(np.max(f) - np.min(f)) < flat_eps:
+                state.stop_reason = f"flat fitness (range below {flat_eps:g})"
+            elif state.generation >= max_gen:
+                state.stop_reason = f"maximum number of generations ({max_gen}) reached"
+            elif state.generation >= min_samples and tracker.progress() < min_progress:
+                state.stop_reason = f"progress {tracker.progress():.3g} below min_progress {min_progress:g}"
+            elif target is not None and state.best <= float(target):
+                state.stop_reason = f"target fitness {float(target):g} reached"
+            _save_state(folder, state)
+    except KeyboardInterrupt:
+        out(f"interrupted after generation {state.generation - 1}; continue with: scone-py optimize --resume "
+            f"\"{folder}\"")
+        return OptimizationResult(folder, "interrupted", state.generation, state.best, error=False)
+    if error:
+        _save_state(folder, state)
+    out(("stopped with an error: " if error else "stopped: ") + state.stop_reason)
+    return OptimizationResult(folder, state.stop_reason, state.generation, state.best, error)

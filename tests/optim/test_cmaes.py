@@ -27,7 +27,8 @@ def history(folder):
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    return optimize(SCENARIO, overrides=SHORT, output_root=tmp_path_factory.mktemp("res"), jobs=1, log=lambda m: 0)
+    return optimize(SCENARIO, overrides=SHORT, output_root=tmp_path_factory.mktemp("res"), jobs=1,
+                    log=lambda m: 0).folder
 
 
 def test_results_folder_looks_like_scones(run):
@@ -53,14 +54,14 @@ def test_best_par_re_evaluates_to_the_recorded_fitness(run, tmp_path, capsys):
 
 
 def test_same_seed_same_run_and_resume_matches(run, tmp_path):
-    again = optimize(SCENARIO, overrides=SHORT, output_root=tmp_path / "a", jobs=2, log=lambda m: 0)
+    again = optimize(SCENARIO, overrides=SHORT, output_root=tmp_path / "a", jobs=2, log=lambda m: 0).folder
     assert history(again) == history(run)
     one = optimize(SCENARIO, overrides=[SHORT[0], "CmaOptimizer.max_generations=1"], output_root=tmp_path / "b",
-                   jobs=1, log=lambda m: 0)
+                   jobs=1, log=lambda m: 0).folder
     # continue the interrupted run to two generations
     cfg = one / "config.scone"
     cfg.write_text(cfg.read_text().replace("max_generations = 1", "max_generations = 2"))
-    resumed = optimize(None, resume=one, jobs=1, log=lambda m: 0)
+    resumed = optimize(None, resume=one, jobs=1, log=lambda m: 0).folder
     assert history(resumed) == history(run)
 
 
@@ -81,3 +82,64 @@ def test_evaluate_writes_the_sto_beside_the_par(run, capsys):
     lines = sto.read_text().splitlines()
     assert lines[1] == "version=1" and lines[5] == "endheader" and lines[6].startswith("time\tpelvis_tx")
     assert len(lines) == 7 + 61  # header, column names, a row at t = 0 and every 5 ms of 0.3 s
+
+
+def _rows(folder):
+    return [line.split("\t") for line in (folder / "history.txt").read_text().splitlines()]
+
+
+def test_history_has_scones_five_columns_and_the_log_records_the_versions(run):
+    rows = _rows(run)
+    assert rows[0] == ["generation", "best_fitness", "median_fitness", "predicted_fitness", "fitness_progress"]
+    assert all(len(r) == 5 for r in rows)
+    log = (run / "optimization.log").read_text()
+    assert "versions: scone-py" in log and "mujoco" in log and "stopped: maximum number of generations (2)" in log
+    assert (run / "config.scone").read_text().startswith("# written by scone-py")
+
+
+@pytest.mark.parametrize("extra, generations, reason", [
+    (["CmaOptimizer.min_progress=1e9", "CmaOptimizer.min_progress_samples=2"], 2, "below min_progress"),
+    (["CmaOptimizer.target_fitness=1e9"], 1, "target fitness"),
+])
+def test_stop_conditions_end_the_run(tmp_path, extra, generations, reason):
+    res = optimize(SCENARIO, overrides=[SHORT[0], "CmaOptimizer.max_generations=5"] + extra, output_root=tmp_path,
+                   jobs=1, log=lambda m: 0)
+    assert res.generations == generations and reason in res.stop_reason and not res.error
+    assert len(_rows(res.folder)) == 1 + generations
+
+
+def test_failed_evaluations_beyond_max_errors_stop_the_run_with_an_error(tmp_path, monkeypatch):
+    from scone_py import simulation
+
+    real = simulation.BatchSimulation.fitness
+
+    def one_fails(self):
+        f = real(self)
+        f[0] = np.nan
+        return f
+
+    monkeypatch.setattr(simulation.BatchSimulation, "fitness", one_fails)
+    res = optimize(SCENARIO, overrides=SHORT, output_root=tmp_path / "a", jobs=1, log=lambda m: 0)
+    assert res.error and res.generations == 0 and "errors found in 1 of 15 evaluations (0 allowed)" in res.stop_reason
+    allowed = optimize(SCENARIO, overrides=SHORT + ["CmaOptimizer.max_errors=1"], output_root=tmp_path / "b",
+                       jobs=1, log=lambda m: 0)
+    assert not allowed.error and allowed.generations == 2
+    negative = optimize(SCENARIO, overrides=SHORT + ["CmaOptimizer.max_errors=-14"], output_root=tmp_path / "c",
+                        jobs=1, log=lambda m: 0)  # lambda 15 - 14 = 1 allowed
+    assert not negative.error
+
+
+def test_par_clean_up_keeps_files_that_improved_enough(tmp_path):
+    from types import SimpleNamespace
+
+    from scone_py.optim.cmaes import OptimizerState, _write_par
+
+    sc = SimpleNamespace(params=[SimpleNamespace(name="a")])
+    es = SimpleNamespace(mean=[0.5], stds=[0.1])
+    state = OptimizerState(es)
+    lo, hi = np.array([0.0]), np.array([1.0])
+    for g, best in enumerate([10.0, 9.9, 9.85, 5.0]):  # 1% then 0.5%: the middle file (9.9) goes; then 49%
+        _write_par(tmp_path, state, sc, g, best, best + 1, np.array([0.5]), es, lo, hi, 0.05, True,
+                   lambda m, echo=True: None)
+    assert sorted(p.name for p in tmp_path.glob("*.par")) == [
+        "0000_11.000_10.000.par", "0002_10.850_9.850.par", "0003_6.000_5.000.par"]
