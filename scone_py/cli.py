@@ -147,75 +147,45 @@ def find_scenario_for(par: Path) -> Path:
 
 
 def cmd_evaluate(args) -> int:
-    import time as _time
-
-    from scone_py.optim.init import values_from_par
-    from scone_py.optim.parfile import read_par
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import BatchSimulation
+    from scone_py.analysis.storage import write_sto
+    from scone_py.api import evaluate
 
     par = Path(args.par)
-    entries = read_par(par)
     scenario = Path(args.scenario) if args.scenario else find_scenario_for(par)
-    sc = load_scenario(scenario, overrides=args.overrides)
-    vals = values_from_par(sc.params, entries, str(par), strict=args.strict)
-    for w in vals.warnings(str(par)):
+    ev = evaluate(scenario, par=par, overrides=args.overrides, strict=args.strict)
+    for w in ev.warnings:
         print(f"warning: {w}", file=sys.stderr)
-    values = dict(zip(sc.params.names(), vals.values))
-    start = _time.perf_counter()
-    sim = BatchSimulation(scenario, [values], nthread=1)
-    sim.run()
-    wall = _time.perf_counter() - start
-    fitness = float(sim.fitness()[0])
-    report = sim.measure.report(sim.end_time, sim.max_duration)[0]
     out_dir = Path(args.results) if args.results else par.parent
     sto = out_dir / (par.name + ".sto")
+    title = f"{par.parent.name}/{par.stem}"
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
-        write_sto(sto, sim)
+        write_sto(sto, ev.channels, title)
         where = f"wrote {sto}"
     except OSError:
         import tempfile
 
         sto = Path(tempfile.gettempdir()) / (par.name + ".sto")
-        write_sto(sto, sim)
+        write_sto(sto, ev.channels, title)
         where = f"{out_dir} is not writable; wrote {sto} (use -r DIR to choose)"
     if args.json:
-        print(json.dumps({"fitness": fitness, "report": report, "simulated_time": float(sim.end_time[0]),
-                          "wall_time": wall, "sto": str(sto)}, indent=2))
-        return 0
+        print(json.dumps(dict(ev.as_json(), sto=str(sto)), indent=2))
+        return 1 if ev.error else 0
 
-    def show(node, depth=0):
-        print("  " * depth + f"{node['name']}: {node['weighted'][0]:.6g} (raw {node['raw'][0]:.6g})")
-        for c in node["children"]:
-            show(c, depth + 1)
+    def show(name, node, depth=0):
+        print("  " * depth + f"{name}: {node['weighted']:.6g} (raw {node['raw']:.6g})")
+        for k, c in node["children"].items():
+            show(k, c, depth + 1)
 
-    show(report)
-    print(f"fitness {fitness:.8g}; simulated {sim.end_time[0]:.3f} s in {wall:.2f} s "
-          f"({sim.end_time[0] / wall:.1f}x real time)")
+    for name, node in ev.measures.items():
+        show(name, node)
+    if ev.error:
+        print(f"error: {ev.error}", file=sys.stderr)
+    print(f"fitness {ev.fitness:.8g}; simulated {ev.sim_time:.3f} s in {ev.wall_time:.2f} s "
+          f"({ev.sim_time / max(ev.wall_time, 1e-9):.1f}x real time); {'fell; ' if ev.fell else ''}"
+          f"distance {ev.distance:.3f} m, speed {ev.speed:.3f} m/s")
     print(where)
-    return 0
-
-
-def write_sto(path: Path, sim) -> None:
-    """A SCONE-style storage file: header, then time and the coordinates per control step."""
-    from scone_py.optim.parfile import write_atomic
-
-    tr = sim.trajectory.arrays()
-    q = tr["qpos"][:, 0, :]
-    names = ["time"] + sim.dofs
-    state = tr.get("leg_state")
-    if state is not None and state.size:
-        names += [f"leg{leg.index}_{leg.side}.state" for leg in sim.legs]
-    rows = []
-    for k, t in enumerate(tr["time"]):
-        row = [t] + list(q[k, sim.qpos_adr])
-        if state is not None and state.size:
-            row += list(state[k, 0])
-        rows.append("\t".join("%.8g" % x for x in row))
-    header = (f"{path.stem}\nversion=1\nnRows={len(rows)}\nnColumns={len(names)}\ninDegrees=no\nendheader\n"
-              + "\t".join(names) + "\n")
-    write_atomic(path, header + "\n".join(rows) + "\n")
+    return 1 if ev.error else 0
 
 
 def cmd_convert(args) -> int:

@@ -36,6 +36,7 @@ class Scenario:
     warnings: list[SconeWarning] = field(default_factory=list)
     included_files: list[Path] = field(default_factory=list)
     context: BuildContext | None = None
+    overrides: list[str] = field(default_factory=list)
 
     @property
     def optimizer(self) -> Component | None:
@@ -159,4 +160,4 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, lenient:
         ctx.warn("declared, not yet runnable in this version of scone-py: " + ", ".join(not_runnable),
                  None, "not-runnable", types=not_runnable)
     warnings = _dedupe(ctx.warnings)
-    return Scenario(file, root, components, ctx.params, warnings, included, ctx)
+    return Scenario(file, root, components, ctx.params, warnings, included, ctx, list(overrides or []))

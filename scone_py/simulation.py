@@ -48,8 +48,11 @@ class BatchSimulation:
     """``len(values)`` simulations of a scenario, one per parameter-value dict (name -> value)."""
 
     def __init__(self, scenario_file: str | Path, values: list[dict[str, float]], nthread: int = 1,
-                 integration_step: float | None = None):
-        self.scenarios = [load_scenario(scenario_file, values=v) for v in values]
+                 integration_step: float | None = None, record: float | None = None,
+                 overrides: list[str] | None = None):
+        """``record``: sample SCONE's channels (``scone_py.recording``) at this frequency [Hz] into
+        ``self.recorder``; None records only the coordinates in ``self.trajectory``."""
+        self.scenarios = [load_scenario(scenario_file, overrides=overrides, values=v) for v in values]
         objective, model, controller = _parts(self.scenarios[0])
         self.max_duration = float(objective.values["max_duration"])
         self.control_step = float(model.values["fixed_control_step_size"])
@@ -113,6 +116,8 @@ class BatchSimulation:
         nch = self.controller.channels.size if self.controller else 1
         self.history = SensorHistory(nsim, nch, self.control_step, max_delay)
         self.trajectory = Trajectory()
+        self.recorder = None
+        self._reflex_out = None
         self.subtree_com = self.plant.batch.bind("subtree_com")
         self.root_body = int(mj.jnt_bodyid[0]) if mj.njnt else 1
         self.rotational = [mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)]
@@ -120,6 +125,10 @@ class BatchSimulation:
         #: simulations that became numerically unstable (an evaluation error in SCONE's terms, see errors())
         self.failed = np.zeros(nsim, dtype=bool)
         self.end_time = np.full(nsim, self.max_duration)
+        if record:
+            from scone_py.recording import Recorder
+
+            self.recorder = Recorder(self, record)
         self._record()
         measure = next((c for c in objective.children if c.category == "Measure"), None)
         self.measure = None
@@ -148,9 +157,12 @@ class BatchSimulation:
                                  P[None, :, mus.FMAX], pl.activation, pl.qpos[:, self.qpos_adr],
                                  pl.qvel[:, self.dof_adr], self.qacc[:, self.dof_adr], self.leg_load())
             self.history.record(frame)
+        if self.recorder is not None:
+            self.recorder.sample(self._reflex_out)
         tr = self.trajectory
         tr.time.append(self.time)
         tr.qpos.append(pl.qpos.copy())
+        tr.com.append(self.subtree_com[:, self.root_body].copy())
         if self.controller is not None and self.controller.machine is not None:
             tr.leg_state.append(self.controller.machine.state.copy())
 
@@ -207,6 +219,7 @@ class BatchSimulation:
                               for i in range(len(self.legs))], axis=1)
             c.machine.update(loads, self.sagittal_pos())
         out = c.reflexes.outputs(self.history, c.gates(), self.delay_scale)
+        self._reflex_out = out
         return clamp_excitation(c.reflexes.excitation(out), self.amin, self.amax)
 
     def step(self) -> None:

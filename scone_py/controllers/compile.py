@@ -59,6 +59,7 @@ class CompiledController:
     channels: Channels
     leg_load_delay: float
     max_delay: float
+    reflex_names: list = None  # (R,) "<target>" or "<target>-<source>", for recorded channels
 
     def gates(self) -> np.ndarray:
         """(nsim, G) which conditional-controller instances are active in the current leg states."""
@@ -115,8 +116,11 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     offset = np.zeros((nsim, R, 5))
     C0, delay, lo, hi = (np.zeros((nsim, R)) for _ in range(4))
     cdelay, pmin, pmax = np.zeros((nsim, R)), np.full((nsim, R), -1e12), np.full((nsim, R), 1e12)
+    reflex_names = []
     for r in range(R):
         comp, g = per_sim_rows[0][r]
+        source = comp.source_dof if isinstance(comp, DofReflex) else comp.source_muscle
+        reflex_names.append(comp.target_muscle if source == comp.target_muscle else f"{comp.target_muscle}-{source}")
         gate[r] = g
         target[r] = model_names.index(comp.target_muscle)
         if isinstance(comp, DofReflex):
@@ -167,4 +171,4 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
         leg_delay = float(trees[0].values["leg_load_sensor_delay"])
     max_delay = float(max(delay.max(initial=0.0), cdelay.max(initial=0.0), leg_delay))
     return CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
-                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay)
+                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names)

@@ -97,4 +97,4 @@ def test_scone_tutorial_hyfydy_scenario_runs_unedited(scone_files, tmp_path, cap
     assert main(["evaluate", str(par), "--scenario", str(scenario), "--json", "--strict", "-r", str(tmp_path),
                  "CmaOptimizer.SimulationObjective.max_duration=0.5"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["simulated_time"] > 0 and math.isfinite(out["fitness"])
+    assert out["sim_time"] > 0 and math.isfinite(out["fitness"])

@@ -80,8 +80,16 @@ def test_evaluate_writes_the_sto_beside_the_par(run, capsys):
     assert main(["evaluate", str(par)]) == 0
     sto = par.with_name(par.name + ".sto")
     lines = sto.read_text().splitlines()
-    assert lines[1] == "version=1" and lines[5] == "endheader" and lines[6].startswith("time\tpelvis_tx")
-    assert len(lines) == 7 + 61  # header, column names, a row at t = 0 and every 5 ms of 0.3 s
+    assert lines[1] == "version=1" and lines[5] == "endheader" and lines[6].startswith("time\tpelvis_tx\tpelvis_tx_u\tpelvis_tx_acc")
+    assert len(lines) == 7 + 31  # header, column names, a row at t = 0 and every 10 ms (100 Hz) of 0.3 s
+    from scone_py.analysis.storage import read_sto
+
+    data = read_sto(sto)
+    for name in ("pelvis_tilt_u", "knee_angle_r_acc", "soleus_r.excitation", "soleus_r.fiber_length_norm",
+                 "soleus_r.force", "soleus_r.mtu_length", "leg0_l.grf_norm_y", "leg1_r.cop_x", "leg0_l.state",
+                 "com_x", "com_vel_x", "knee_angle_r.limit_torque", "soleus_r.reflex"):
+        assert name in data, name
+    assert data["time"][1] == pytest.approx(0.01)
 
 
 def _rows(folder):
@@ -143,3 +151,15 @@ def test_par_clean_up_keeps_files_that_improved_enough(tmp_path):
                    lambda m, echo=True: None)
     assert sorted(p.name for p in tmp_path.glob("*.par")) == [
         "0000_11.000_10.000.par", "0002_10.850_9.850.par", "0003_6.000_5.000.par"]
+
+
+def test_evaluate_json_has_the_documented_keys_and_overrides_reach_the_simulation(run, capsys):
+    import json
+
+    par = sorted(run.glob("*.par"))[-1]
+    assert main(["evaluate", str(par), "--json", "CmaOptimizer.SimulationObjective.max_duration=0.1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"fitness", "measures", "sim_time", "fell", "distance", "speed", "wall_time", "sto"} <= set(out)
+    assert out["sim_time"] == pytest.approx(0.1)
+    top = out["measures"]["CompositeMeasure"]
+    assert {"raw", "weighted", "children"} <= set(top) and "Effort" in top["children"]

@@ -1,0 +1,1 @@
+"""Reading and analysing simulation results: storage files and, later, gait analysis."""

@@ -1,0 +1,47 @@
+"""OpenSim storage files (``.sto``) as SCONE writes them: a short header, then a tab-separated table, time first.
+
+Header lines: a title, ``version=1``, ``nRows=``, ``nColumns=``, ``inDegrees=no``, ``endheader``; then the column
+names and one row per sample (values with 8 significant digits, as SCONE's storage writer). OpenSim's
+``Storage`` / ``TimeSeriesTable`` readers open these files.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from scone_py.errors import SconeError
+from scone_py.optim.parfile import write_atomic
+
+
+def format_sto(title: str, channels: dict[str, np.ndarray]) -> str:
+    """The text of a storage file; ``channels`` maps names to equal-length arrays, ``time`` first."""
+    names = list(channels)
+    if not names or names[0] != "time":
+        raise ValueError("a storage needs 'time' as its first channel")
+    data = np.column_stack([np.asarray(channels[n], dtype=float) for n in names])
+    rows = "\n".join("\t".join("%.8g" % x for x in row) for row in data)
+    header = (f"{title}\nversion=1\nnRows={data.shape[0]}\nnColumns={len(names)}\ninDegrees=no\nendheader\n"
+              + "\t".join(names) + "\n")
+    return header + rows + ("\n" if rows else "")
+
+
+def write_sto(path: str | Path, channels: dict[str, np.ndarray], title: str | None = None) -> Path:
+    """Write a storage file atomically; returns its path."""
+    path = Path(path)
+    write_atomic(path, format_sto(title or path.stem, channels))
+    return path
+
+
+def read_sto(path: str | Path) -> dict[str, np.ndarray]:
+    """Channel name -> column of a storage file written by SCONE, OpenSim or scone-py."""
+    path = Path(path)
+    lines = path.read_text().splitlines()
+    try:
+        end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
+    except StopIteration:
+        raise SconeError(f"{path.name} is not a storage file: it has no 'endheader' line") from None
+    names = lines[end + 1].split("\t")
+    rows = [line.split("\t") for line in lines[end + 2:] if line.strip()]
+    data = np.array(rows, dtype=float).reshape(-1, len(names))
+    return {n: data[:, k] for k, n in enumerate(names)}

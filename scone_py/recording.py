@@ -1,0 +1,122 @@
+"""Time series of a simulation under SCONE's channel names (what ``scone-py evaluate`` writes to the ``.sto``).
+
+A :class:`Recorder` samples a :class:`~scone_py.simulation.BatchSimulation` at ``frequency`` (SCONE's
+``data.frequency``, 100 Hz) after each control step and keeps, per simulation, one row per sample. The channels and
+their units are listed in ``docs/storage.md``:
+
+* per degree of freedom ``<dof>`` (position, m or rad), ``<dof>_u`` (velocity), ``<dof>_acc`` (acceleration) and,
+  for coordinates with a limit force, ``<dof>.limit_torque`` (N m or N);
+* per muscle ``<muscle>.excitation``, ``.activation``, ``.fiber_length`` [m], ``.fiber_length_norm`` [Lopt],
+  ``.fiber_velocity`` [m/s], ``.fiber_velocity_norm`` [Lopt/s], ``.force`` [N], ``.force_norm`` [Fmax],
+  ``.active_fiber_force`` [N], ``.tendon_length`` [m], ``.mtu_length`` [m];
+* per leg ``leg<i>_<side>.grf_x``, ``.grf_y`` [N], ``.grf_norm_y`` [body weight], ``.cop_x`` [m], ``.free_moment``
+  [N m] (about the vertical through the centre of pressure), ``.state`` (gait state, SCONE's numbering);
+* ``com_x``, ``com_y`` [m] and ``com_vel_x`` [m/s] of the whole body;
+* per reflex ``<target>[-<source>].reflex``: its clamped output (``#k`` appended where a name repeats).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from scone_py.model import muscles as mus
+
+MUSCLE_CHANNELS = ("excitation", "activation", "fiber_length", "fiber_length_norm", "fiber_velocity",
+                   "fiber_velocity_norm", "force", "force_norm", "active_fiber_force", "tendon_length", "mtu_length")
+LEG_CHANNELS = ("grf_x", "grf_y", "grf_norm_y", "cop_x", "free_moment", "state")
+
+
+class Recorder:
+    """Samples SCONE's channels of all simulations of a batch at ``frequency`` [Hz]."""
+
+    def __init__(self, sim, frequency: float = 100.0):
+        self.sim = sim
+        self.period = 1.0 / float(frequency)
+        self.next_time = 0.0
+        self.names = self._names()
+        self.rows: list[np.ndarray] = []  # each (nsim, n_channels)
+        self.times: list[float] = []
+
+    def _names(self) -> list[str]:
+        sim = self.sim
+        pm = sim.plant.model
+        names = []
+        for d in sim.dofs:
+            names += [d, f"{d}_u", f"{d}_acc"]
+        self.limit_dofs = [int(x.dof) for x in pm.limit_forces]
+        joint_of_dof = {int(a): j for j, a in enumerate(sim.dof_adr)}
+        names += [f"{sim.dofs[joint_of_dof[d]]}.limit_torque" for d in self.limit_dofs]
+        for m in pm.muscles:
+            names += [f"{m}.{c}" for c in MUSCLE_CHANNELS]
+        for leg in sim.legs:
+            names += [f"leg{leg.index}_{leg.side}.{c}" for c in LEG_CHANNELS]
+        names += ["com_x", "com_y"]
+        if sim.controller is not None:
+            seen: dict[str, int] = {}
+            for n in sim.controller.reflex_names:
+                k = seen.get(n, 0)
+                seen[n] = k + 1
+                names.append(f"{n}.reflex" if k == 0 else f"{n}.reflex#{k}")
+        return names
+
+    def sample(self, reflex_outputs: np.ndarray | None = None) -> None:
+        """Record a row if the simulation time has reached the next sample time."""
+        sim = self.sim
+        if sim.time < self.next_time - 1e-9:
+            return
+        self.next_time += self.period
+        pl = sim.plant
+        P = pl.muscle_params
+        nsim = pl.nsim
+        q, qd, qdd = pl.qpos[:, sim.qpos_adr], pl.qvel[:, sim.dof_adr], sim.qacc[:, sim.dof_adr]
+        cols = [np.stack([q, qd, qdd], axis=2).reshape(nsim, -1), pl.qfrc_applied[:, self.limit_dofs]]
+        nm = pl.n_muscles
+        L = pl.actuator_length[:, :nm]
+        ch = pl.muscle_channel
+        force = pl.tendon_force
+        muscle = [pl.excitation, pl.activation, pl.fiber_length, ch(mus.OUT_NORM_LENGTH), ch(mus.OUT_FIBER_VELOCITY),
+                  ch(mus.OUT_NORM_VELOCITY), force, force / P[None, :, mus.FMAX], ch(mus.OUT_ACTIVE_FORCE),
+                  ch(mus.OUT_TENDON_LENGTH), L]
+        cols.append(np.stack(muscle, axis=2).reshape(nsim, -1))
+        if sim.legs:
+            cols.append(self._legs().reshape(nsim, -1))
+        com = sim.subtree_com[:, sim.root_body]
+        cols.append(com[:, :2])
+        if sim.controller is not None:
+            R = len(sim.controller.reflex_names)
+            cols.append(reflex_outputs if reflex_outputs is not None else np.zeros((nsim, R)))
+        self.rows.append(np.concatenate(cols, axis=1))
+        self.times.append(sim.time)
+
+    def _legs(self) -> np.ndarray:
+        sim = self.sim
+        pl = sim.plant
+        out = np.zeros((pl.nsim, len(sim.legs), len(LEG_CHANNELS)))
+        c = pl.contact_out  # (nsim, spheres, 7): force xyz, point xyz, in contact
+        sphere_force = [s.force for s in pl.model.spheres]
+        names = pl.force_names
+        state = sim.controller.machine.state if sim.controller is not None and sim.controller.machine else None
+        for i, (leg, fi) in enumerate(zip(sim.legs, sim.leg_forces)):
+            idx = [k for k, f in enumerate(sphere_force) if f == names[fi]]
+            F = c[:, idx, 0:3]
+            r = c[:, idx, 3:6]
+            fx, fy = F[..., 0].sum(axis=1), F[..., 1].sum(axis=1)
+            safe = np.where(np.abs(fy) > 1e-9, fy, 1.0)
+            cop_x = np.where(np.abs(fy) > 1e-9, (r[..., 0] * F[..., 1]).sum(axis=1) / safe, 0.0)
+            cop_z = np.where(np.abs(fy) > 1e-9, (r[..., 2] * F[..., 1]).sum(axis=1) / safe, 0.0)
+            free = ((r[..., 2] - cop_z[:, None]) * F[..., 0] - (r[..., 0] - cop_x[:, None]) * F[..., 2]).sum(axis=1)
+            out[:, i, 0], out[:, i, 1], out[:, i, 2] = fx, fy, fy / sim.bw
+            out[:, i, 3], out[:, i, 4] = cop_x, free
+            out[:, i, 5] = state[:, i] if state is not None else -1
+        return out
+
+    def arrays(self, sim_index: int = 0) -> dict[str, np.ndarray]:
+        """Channel name -> samples of one simulation, with ``time`` first and ``com_vel_x`` (central differences of
+        ``com_x``)."""
+        data = np.array([r[sim_index] for r in self.rows]) if self.rows else np.zeros((0, len(self.names)))
+        t = np.array(self.times)
+        out = {"time": t}
+        for k, n in enumerate(self.names):
+            out[n] = data[:, k]
+        com_x = out["com_x"]
+        out["com_vel_x"] = np.gradient(com_x, t) if t.size > 1 else np.zeros_like(com_x)
+        return out
