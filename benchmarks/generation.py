@@ -1,11 +1,13 @@
-"""One CMA-ES generation of the shipped RS2 gait scenario against bare batched stepping, in the same run.
+"""One CMA-ES generation against bare batched stepping of the same model, in the same run.
 
-Simulates lambda = 15 copies of scenarios/gait/H0918v3_RS2.scone (the controller's initial parameters) for up to
-DURATION seconds on THREADS threads, then steps a bare mujoco.batch of the same model and size for the same number
-of integration steps. Prints medians of REPEATS runs: simulated seconds per wall second (total and per core) and the
-ratio to the bare stepping.
+By default SCONE's "Tutorial 4a - Gait - Hyfydy.scone" (ModelHyfydy, imported from H0918v3.hfd) with its optimised
+parameters (init/H0918GaitRS2Hfd4.par) from ../shared/scone; where that is absent, the shipped
+scenarios/gait/H0918v3_RS2.scone with its initial parameters. Simulates lambda = 15 copies, perturbed as a CMA-ES
+generation around the .par (its stds, fixed seed), for up to DURATION seconds on THREADS threads, then steps a bare
+mujoco.batch of the same model and size for the same number of integration steps. Prints medians of REPEATS runs:
+evaluations per second, simulated seconds per wall second (total and per core) and the ratio to the bare stepping.
 
-Run: python benchmarks/generation.py [--duration 5] [--threads 2] [--repeats 5]
+Run: python benchmarks/generation.py [--scenario S --par P] [--duration 5] [--threads 2] [--repeats 5]
 """
 from __future__ import annotations
 
@@ -19,42 +21,83 @@ import mujoco.batch
 from scone_py.scenario import load_scenario
 from scone_py.simulation import BatchSimulation
 
-SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "gait" / "H0918v3_RS2.scone"
+ROOT = Path(__file__).resolve().parents[1]
+TUTORIAL = ROOT.parent / "shared" / "scone" / "scenarios" / "Tutorials3"
+SCENARIO = ROOT / "scenarios" / "gait" / "H0918v3_RS2.scone"
 LAMBDA = 15
+
+
+def population(scenario: Path, par: Path | None, n: int) -> list[dict]:
+    """n parameter sets: the .par's best values (or the means) plus Gaussian noise with the parameter stds."""
+    import numpy as np
+
+    from scone_py.optim.init import values_from_par
+    from scone_py.optim.parfile import read_par
+
+    sc = load_scenario(scenario)
+    base = np.array(values_from_par(sc.params, read_par(par)).values if par else [p.mean for p in sc.params])
+    std = np.array([p.std for p in sc.params])
+    lo, hi = np.array([p.min for p in sc.params]), np.array([p.max for p in sc.params])
+    rng = np.random.default_rng(123)
+    names = sc.params.names()
+    return [dict(zip(names, np.clip(base + std * rng.standard_normal(base.size), lo, hi))) for _ in range(n)]
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenario", type=Path, default=None)
+    ap.add_argument("--par", type=Path, default=None)
     ap.add_argument("--duration", type=float, default=5.0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
-    sc = load_scenario(SCENARIO)
-    values = [{p.name: p.mean for p in sc.params}] * LAMBDA
+    scenario, par = args.scenario, args.par
+    if scenario is None:
+        tutorial = TUTORIAL / "Tutorial 4a - Gait - Hyfydy.scone"
+        if tutorial.is_file():
+            scenario, par = tutorial, TUTORIAL / "init" / "H0918GaitRS2Hfd4.par"
+        else:
+            scenario = SCENARIO
+    print(f"scenario: {scenario.name}; parameters: {par.name if par else 'initial means'}")
+    values = population(scenario, par, LAMBDA)
     walls, simulated = [], []
     for _ in range(args.repeats):
-        sim = BatchSimulation(SCENARIO, values, nthread=args.threads)
+        sim = BatchSimulation(scenario, values, nthread=args.threads)
         t = time.perf_counter()
         sim.run(args.duration)
         walls.append(time.perf_counter() - t)
-        simulated.append(sim.time)
-    sim_time = statistics.median(simulated)
-    steps = int(round(sim_time / sim.plant.dt))
+        simulated.append(float(sim.end_time.sum()))
+    total = statistics.median(simulated)  # simulated seconds over the whole population
+    steps = int(round(sim.time / sim.plant.dt))  # the batch ran until its last member ended
     bare = mujoco.batch.Batch(sim.plant.model.mj, LAMBDA, args.threads, persistent=True)
     bare.bind("qpos")[:, 1] = 0.94
-    bares = []
+    import numpy as np
+
+    # the same sim-steps as the generation: each simulation stops at the step where it ended
+    last = np.round(sim.end_time / sim.plant.dt).astype(int)
+    bares, bares_same = [], []
     for _ in range(args.repeats):
         t = time.perf_counter()
         for _ in range(steps):
             bare.step(nstep=1)
         bares.append(time.perf_counter() - t)
-    w, b = statistics.median(walls), statistics.median(bares)
-    rate = LAMBDA * sim_time / w
-    print(f"{LAMBDA} simulations, {sim_time:.2f} s simulated each (median; they end early when they fall), "
-          f"{args.threads} thread(s), median of {args.repeats}")
-    print(f"  scone-py generation: {w:.3f} s wall, {rate:.0f} simulated s per wall s ({rate / args.threads:.0f} "
-          f"per core)")
-    print(f"  bare mujoco.batch, same steps: {b:.3f} s; ratio {w / b:.2f}")
+        bare.bind("qpos")[:] = sim.plant.model.mj.qpos0
+        bare.bind("qpos")[:, 1] = 0.94
+        bare.bind("qvel")[:] = 0
+        t = time.perf_counter()
+        for k in range(steps):
+            ids = None if (last > k).all() else np.flatnonzero(last > k)
+            bare.step(ids=ids, nstep=1)
+        bares_same.append(time.perf_counter() - t)
+    w, b, bs = statistics.median(walls), statistics.median(bares), statistics.median(bares_same)
+    rate = total / w
+    print(f"{LAMBDA} simulations, {total / LAMBDA:.2f} s simulated on average (they end early when they fall; the "
+          f"batch ran {sim.time:.2f} s), {args.threads} thread(s), median of {args.repeats}")
+    print(f"  scone-py generation: {w:.3f} s wall, {LAMBDA / w:.1f} evaluations per s, {rate:.0f} simulated s per "
+          f"wall s ({rate / args.threads:.0f} per core)")
+    print(f"  bare mujoco.batch, {LAMBDA} simulations for all {steps} steps: {b:.3f} s; ratio {w / b:.2f}")
+    print(f"  bare mujoco.batch, each simulation for the steps it ran in the generation: {bs:.3f} s; "
+          f"ratio {w / bs:.2f}")
 
 
 if __name__ == "__main__":

@@ -118,6 +118,8 @@ class BatchSimulation:
         self.trajectory = Trajectory()
         self.recorder = None
         self._reflex_out = None
+        self._frame = 0  # number of frames recorded (the cache key of per-state quantities)
+        self._leg_load = None
         self.subtree_com = self.plant.batch.bind("subtree_com")
         self.root_body = int(mj.jnt_bodyid[0]) if mj.njnt else 1
         self.rotational = [mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)]
@@ -140,8 +142,14 @@ class BatchSimulation:
 
     # -- sensors ----------------------------------------------------------------------------------------------------
     def leg_load(self) -> np.ndarray:
-        grf = self.plant.ground_reaction()
-        return np.stack([np.linalg.norm(grf[:, i], axis=1) for i in self.leg_forces], axis=1) / self.bw
+        """Per simulation and leg: the norm of the leg's ground reaction force [body weight] at the current state
+        (computed once per control step)."""
+        if self._leg_load is not None and self._leg_load[0] == self._frame:
+            return self._leg_load[1]
+        grf = self.plant.ground_reaction()[:, self.leg_forces]
+        load = np.sqrt(np.einsum("slf,slf->sl", grf, grf)) / self.bw
+        self._leg_load = (self._frame, load)
+        return load
 
     def sagittal_pos(self) -> np.ndarray:
         x = self.plant.xipos
@@ -150,6 +158,7 @@ class BatchSimulation:
     def _record(self) -> None:
         pl = self.plant
         pl.update_sensors()
+        self._frame += 1
         if self.controller is not None:
             P = pl.muscle_params
             frame = sensor_frame(self.controller.channels, pl.muscle_channel(mus.OUT_NORM_LENGTH),

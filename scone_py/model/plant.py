@@ -61,14 +61,16 @@ def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qve
 
 @njit(cache=True)
 def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, site_xpos, sensordata, xipos, sph_idx, sph_prm,
-                 qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp):
+                 qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp, active):
     """Forces of all simulations for one step with m2012fast muscles; advances act and lm in place.
 
     sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters then radius.
-    lim_idx rows: (qpos address, dof address, rotational, law).
+    lim_idx rows: (qpos address, dof address, rotational, law). Simulations with active[s] == 0 are skipped.
     """
     nsim, nm = L.shape
     for s in range(nsim):
+        if not active[s]:
+            continue
         for m in range(nm):
             k = s * nm + m
             act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt, os_act,
@@ -80,10 +82,12 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, site_xpos, senso
 
 @njit(cache=True)
 def plant_forces_millard(L, u, act, lm, mparams, dt, os_act, tau, mout, tabs, hdrs, cidx, site_xpos, sensordata, xipos,
-                         sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp):
+                         sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp, active):
     """As plant_forces, with Millard muscles (tabulated curves tabs / hdrs per muscle)."""
     nsim, nm = L.shape
     for s in range(nsim):
+        if not active[s]:
+            continue
         for m in range(nm):
             k = s * nm + m
             act[s, m], lm[s, m] = mus.muscle_one_millard(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt,
@@ -139,6 +143,9 @@ class Plant:
         self._tmp = np.zeros(7)
         #: simulations that became unstable (see step); they are no longer stepped
         self.diverged = np.zeros(nsim, dtype=bool)
+        #: simulations the force kernel computes (1) or skips (0); set by step()
+        self.active = np.ones(nsim, dtype=np.uint8)
+        self._force_args = None
 
     # -- state ----------------------------------------------------------------------------------------------------
     def set_state(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
@@ -164,22 +171,27 @@ class Plant:
 
     # -- stepping -------------------------------------------------------------------------------------------------
     def compute_forces(self) -> None:
-        """Muscle, contact and limit forces at the current state; advances the muscle states by one step."""
-        nm = self.n_muscles
-        L = self.actuator_length[:, :nm] if self.actuator_length.shape[1] != nm else self.actuator_length
-        ctrl = self.ctrl if self.ctrl.shape[1] == nm else self._ctrl_muscles
-        common = (self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm, self.qpos, self.qvel,
-                  self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied, self.contact_out,
-                  self._tmp)
-        if self.family == mus.MILLARD:
-            plant_forces_millard(L, self.excitation, self.activation, self.fiber_length, self.muscle_params,
-                                 self.dt, self.opensim_activation, self.tau, self.muscle_out, *self.curve_tables,
-                                 *common)
-        else:
-            plant_forces(L, self.excitation, self.activation, self.fiber_length, self.muscle_params, self.dt,
-                         self.opensim_activation, self.tau, self.muscle_out, *common)
+        """Muscle, contact and limit forces at the current state of the simulations flagged in ``self.active``;
+        advances their muscle states by one step."""
+        if self._force_args is None:
+            nm = self.n_muscles
+            L = self.actuator_length[:, :nm] if self.actuator_length.shape[1] != nm else self.actuator_length
+            ctrl = self.ctrl if self.ctrl.shape[1] == nm else self._ctrl_muscles
+            common = (self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm, self.qpos,
+                      self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
+                      self.contact_out, self._tmp, self.active)
+            if self.family == mus.MILLARD:
+                head = (plant_forces_millard, L, self.excitation, self.activation, self.fiber_length,
+                        self.muscle_params)
+                tail = (self.opensim_activation, self.tau, self.muscle_out, *self.curve_tables, *common)
+            else:
+                head = (plant_forces, L, self.excitation, self.activation, self.fiber_length, self.muscle_params)
+                tail = (self.opensim_activation, self.tau, self.muscle_out, *common)
+            self._force_args = (head, tail, ctrl)
+        (kernel, *head), tail, ctrl = self._force_args
+        kernel(*head, self.dt, *tail)
         if ctrl is not self.ctrl:
-            self.ctrl[:, :nm] = ctrl
+            self.ctrl[:, :self.n_muscles] = ctrl
 
     def update_sensors(self) -> None:
         """Muscle, contact and limit outputs at the current state, without advancing anything (a zero-length step
@@ -203,6 +215,7 @@ class Plant:
         ids = None if mask.all() else np.flatnonzero(mask)
         if ids is not None and ids.size == 0:
             return
+        self.active[:] = mask
         expected = self.time + nstep * self.dt
         for _ in range(nstep):
             self.compute_forces()
@@ -210,6 +223,7 @@ class Plant:
         reset = np.abs(self.time - expected) > 0.5 * self.dt
         finite = np.isfinite(self.activation).all(axis=1) & np.isfinite(self.fiber_length).all(axis=1)
         self.diverged |= mask & (reset | ~finite)
+        self.active[:] = 1  # sensor updates (update_sensors) compute every simulation
 
     # -- sensors --------------------------------------------------------------------------------------------------
     def muscle_channel(self, channel: int) -> np.ndarray:
