@@ -147,7 +147,8 @@ class BatchSimulation:
         if self._leg_load is not None and self._leg_load[0] == self._frame:
             return self._leg_load[1]
         grf = self.plant.ground_reaction()[:, self.leg_forces]
-        load = np.sqrt(np.einsum("slf,slf->sl", grf, grf)) / self.bw
+        x, y, z = grf[..., 0], grf[..., 1], grf[..., 2]
+        load = np.sqrt(x * x + y * y + z * z) / self.bw  # elementwise: independent of the batch size
         self._leg_load = (self._frame, load)
         return load
 

@@ -62,3 +62,16 @@ def test_an_unstable_simulation_drops_out_as_an_error_and_the_others_carry_on(me
     f = sim.fitness()
     assert np.isfinite(f[0]) and np.isnan(f[1])
     assert sim.errors()[0] is None and "numerically unstable at t = 0.055 s" in sim.errors()[1]
+
+
+def test_a_simulation_alone_and_in_a_batch_gives_the_same_fitness_to_the_last_bit(means):
+    # evaluate runs one simulation, the optimizer a batch: NumPy picks summation orders from array shapes, so every
+    # reduction over muscles or spheres is written out term by term. (The discriminating regression test is
+    # tests/optim/test_cmaes.py's Tutorial 4a run, whose best .par re-evaluated 1 ulp away from history.txt.)
+    other = dict(means, **{"S00011.vasti.KF": 1.5})
+    alone = BatchSimulation(SCENARIO, [means])
+    alone.run(0.4)
+    batch = BatchSimulation(SCENARIO, [other, means, other, other], nthread=2)
+    batch.run(0.4)
+    assert alone.fitness()[0] == batch.fitness()[1]
+

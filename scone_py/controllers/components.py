@@ -98,6 +98,7 @@ class ConditionalController(SubBlock):
     """``ConditionalController { states = "..." <controller> }``: a controller active in the given gait states."""
 
     type_name = "ConditionalController"
+    runnable = True
     child_categories = ("Controller",)
     props = [
         Prop("states", "string", required=True,
@@ -144,6 +145,7 @@ class GaitStateController(Controller):
     controllers on and off."""
 
     type_name = "GaitStateController"
+    runnable = True
     container_keys = ("ConditionalControllers",)
     props = _BASE + _OPTIONS + [
         P("stance_load_threshold", 0.1, "BW", "leg load above which a leg is in stance (code default 0.1)"),
@@ -316,6 +318,7 @@ class MuscleReflex(Reflex):
     """Feedback from a muscle's length, velocity, force, spindle or activation to a target muscle."""
 
     type_name = "MuscleReflex"
+    runnable = True
     props = Reflex.props + _MUSCLE_REFLEX
 
     def build(self, ctx: BuildContext) -> None:
@@ -338,6 +341,7 @@ class ConditionalMuscleReflex(MuscleReflex):
     """A MuscleReflex that only outputs C0 while a coordinate is outside [pos_min, pos_max] and moving away."""
 
     type_name = "ConditionalMuscleReflex"
+    runnable = True
     props = MuscleReflex.props + [
         Prop("dof", "string", required=True, doc="coordinate whose position is tested (side from the location)"),
         P("pos_max", 1e12, "rad", "upper bound of the coordinate (parameter <reflex>-<dof>.pos_max)"),
@@ -374,6 +378,7 @@ class DofReflex(Reflex):
     (error = target - actual)."""
 
     type_name = "DofReflex"
+    runnable = True
     props = Reflex.props + [
         Prop("source", "string", required=True, doc="source coordinate (tried as written, then with the side)"),
         Prop("source_parent", "string", "", doc="coordinate added to the source (global orientation)"),
@@ -424,6 +429,7 @@ class ReflexController(Controller):
     """A set of reflexes, each adding to its target muscle's excitation every control step."""
 
     type_name = "ReflexController"
+    runnable = True
     child_categories = ("Reflex",)
     container_keys = ("Reflexes",)
     props = _BASE + _OPTIONS + [

@@ -88,6 +88,7 @@ class CompositeMeasure(Measure):
     """A weighted sum of child measures (created for both sides when dual_sided)."""
 
     type_name = "CompositeMeasure"
+    runnable = True
     child_categories = ("Measure",)
     container_keys = ("Measures",)
     props = _MEASURE + [
@@ -118,6 +119,7 @@ class GaitMeasure(Measure):
     """Walking without falling: 1 - the time-weighted share of steps within [min_velocity, max_velocity]."""
 
     type_name = "GaitMeasure"
+    runnable = True
     props = _MEASURE + [
         Prop("min_velocity", "number", 0.0, "m/s", doc="lowest step velocity scored fully"),
         Prop("max_velocity", "number", 299792458.0, "m/s", doc="highest step velocity scored fully"),
@@ -169,6 +171,7 @@ class EffortMeasure(Measure):
     """Energy or effort of the muscles (SCONE's metabolic and activation models), per second or per metre."""
 
     type_name = "EffortMeasure"
+    runnable = True
     props = _MEASURE + [
         Prop("measure_type", "enum", None, required=True, choices=EFFORT_TYPES + EFFORT_EXTENSIONS,
              doc="effort model (MechanicalWork, Umberger2003, Umberger2010, Bhargava2004: scone-py extensions)"),
@@ -211,6 +214,7 @@ class DofMeasure(Measure):
     """Penalties on a coordinate's position, velocity, acceleration and limit torque (degrees for rotations)."""
 
     type_name = "DofMeasure"
+    runnable = True
     props = _MEASURE + [
         Prop("dof", "string", required=True, doc="coordinate (side from the location)"),
         Prop("parent", "string", None, doc="coordinate added to dof"),
@@ -258,6 +262,7 @@ class ReactionForceMeasure(Measure):
     """A range penalty on the total ground reaction force in body weights."""
 
     type_name = "ReactionForceMeasure"
+    runnable = True
     props = _MEASURE + _PENALTY + [
         Prop("use_force_per_leg", "bool", False, doc="largest leg force instead of the sum"),
     ]

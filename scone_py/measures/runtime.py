@@ -203,8 +203,8 @@ class GaitRT(MeasureRT):
         self.termination_time = np.full(nsim, np.inf)
 
     def gait_dist(self, x: Inputs) -> np.ndarray:
-        d = np.stack([x.com @ self.direction, x.foot_com[:, 0] @ self.direction,
-                      x.foot_com[:, 1] @ self.direction], axis=1)
+        d = np.stack([_along(x.com, self.direction), _along(x.foot_com[:, 0], self.direction),
+                      _along(x.foot_com[:, 1], self.direction)], axis=1)
         d.sort(axis=1)
         return (d[:, 0] + d[:, 1]) / 2
 
@@ -307,10 +307,10 @@ class EffortRT(MeasureRT):
             return np.full(self.nsim, self.body_mass)
         out = x.muscle_out[:, i]
         if self.kind == "TotalForce":
-            return 1.0 + out[..., mus.OUT_TENDON_FORCE].sum(axis=1)
+            return 1.0 + row_sum(out[..., mus.OUT_TENDON_FORCE])
         if self.kind.endswith("MuscleActivation"):
             order = {"MuscleActivation": 1, "SquaredMuscleActivation": 2, "CubedMuscleActivation": 3}[self.kind]
-            return (x.activation[:, i] ** order).sum(axis=1)
+            return row_sum(x.activation[:, i] ** order)
         # Wang2012
         return _wang2012(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
                          np.ascontiguousarray(out[..., mus.OUT_NORM_LENGTH]),
@@ -379,6 +379,21 @@ class ReactionForceRT(MeasureRT):
 
     def raw(self, end_time, duration):
         return self.rp.result()
+
+
+def row_sum(a: np.ndarray) -> np.ndarray:
+    """Sum over the last axis of (nsim, k), term by term in index order: unlike ``a.sum(axis=1)``, whose summation
+    order (pairwise or sequential) NumPy picks from the array's shape and strides, the result of a simulation does
+    not depend on how many simulations share the batch."""
+    total = np.zeros(a.shape[0])
+    for j in range(a.shape[1]):
+        total += a[:, j]
+    return total
+
+
+def _along(p: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Positions (nsim, 3) projected on a direction, as explicit products (a matmul may sum in another order)."""
+    return p[:, 0] * direction[0] + p[:, 1] * direction[1] + p[:, 2] * direction[2]
 
 
 def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_mass) -> MeasureRT:

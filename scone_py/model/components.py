@@ -255,6 +255,7 @@ class ModelHyfydy(Model):
     """A Hyfydy model (.hfd) as SCONE runs it, here on scone-py's MuJoCo plant."""
 
     type_name = "ModelHyfydy"
+    runnable = True
     props = _backend([
         Prop("use_opensim_activation_dynamics", "bool", False, doc="OpenSim's activation dynamics instead of "
              "Hyfydy's"),
@@ -316,6 +317,7 @@ class ModelMuJoCo(Model):
     """A scone-py MJCF model (MuJoCo .xml with scone-py's muscle data)."""
 
     type_name = "ModelMuJoCo"
+    runnable = True
     extension = True
     props = _backend([])
 

@@ -236,15 +236,16 @@ class Plant:
 
     def ground_reaction(self) -> np.ndarray:
         """Total contact force per simulation and Hunt-Crossley force set (nsim, n_forces, 3), forces order as in
-        ``force_names``."""
-        if not hasattr(self, "_sphere_force"):
+        ``force_names``. Spheres are added one by one in model order, so each simulation's sum does not depend on
+        the batch size (a vectorised reduction may change its summation order with the array shape)."""
+        if not hasattr(self, "_sphere_of_force"):
             names = self.force_names
-            self._sphere_force = np.zeros((len(self.model.spheres), len(names)))
-            for i, s in enumerate(self.model.spheres):
-                self._sphere_force[i, names.index(s.force)] = 1.0
-        # einsum over at most a few spheres per force: the sums are exact in any order for 2 terms, and spheres
-        # are added in a fixed order
-        return np.einsum("sif,ij->sjf", self.contact_out[:, :, :3], self._sphere_force)
+            self._sphere_of_force = [[i for i, s in enumerate(self.model.spheres) if s.force == n] for n in names]
+        out = np.zeros((self.nsim, len(self._sphere_of_force), 3))
+        for j, spheres in enumerate(self._sphere_of_force):
+            for i in spheres:
+                out[:, j] += self.contact_out[:, i, :3]
+        return out
 
     @property
     def force_names(self) -> list[str]:

@@ -41,7 +41,8 @@ def reflect(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.where(inside, x, out)
 
 
-def signature(sc: Scenario) -> str:
+def signature(sc: Scenario, seed: int | None = None) -> str:
+    """SCONE's results-folder name; ``seed`` replaces the optimizer's random_seed (the runs of a pool)."""
     opt = sc.optimizer
     objective = opt.children[0]
     model = next(c for c in objective.children if c.category == "Model")
@@ -50,8 +51,9 @@ def signature(sc: Scenario) -> str:
     if controller is not None and controller.values.get("signature_postfix"):
         parts.append(controller.values["signature_postfix"])
     parts.append("D%.0f" % objective.values["max_duration"])
-    if opt.values.get("random_seed", 123) != 123:
-        parts.append(f"R{opt.values['random_seed']}")
+    seed = opt.values.get("random_seed", 123) if seed is None else seed
+    if seed != 123:
+        parts.append(f"R{seed}")
     auto = opt.values.get("signature") or ".".join(parts)
     prefix = opt.values.get("signature_prefix") or ""
     prefix = prefix.replace("DATE_TIME", datetime.now().strftime("%y%m%d.%H%M%S"))
@@ -167,6 +169,186 @@ def _save_state(folder: Path, state: OptimizerState) -> None:
     os.replace(tmp, folder / "optimizer.state")
 
 
+class _Randn:
+    """A run's own normal samples for pycma (its ``randn`` option): pycma's default draws from NumPy's global
+    generator, which several runs in one process (a pool) would share. Picklable, so a resumed run continues it."""
+
+    def __init__(self, seed: int):
+        self.rng = np.random.default_rng(seed if seed > 0 else None)
+
+    def __call__(self, *shape):
+        return self.rng.standard_normal(shape)
+
+
+def _new_es(mean, std, lam: int, seed: int):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # pycma warns when matplotlib is absent; scone-py does not plot with it
+        import cma
+
+    sigma0 = math.sqrt(float(np.mean(std ** 2)))
+    return cma.CMAEvolutionStrategy(mean, sigma0, {
+        "CMA_stds": std / sigma0, "popsize": lam, "seed": seed if seed > 0 else 0, "randn": _Randn(seed),
+        "CMA_active": False,
+        "verbose": -9, "tolx": 0, "tolfun": 0, "tolfunhist": 0, "tolstagnation": 10 ** 9, "tolflatfitness": 10 ** 9,
+        "maxiter": 10 ** 9}), sigma0
+
+
+#: the most simulations evaluated in one batch; larger populations (or pools) are split into batches of this size
+MAX_BATCH = 64
+
+
+def evaluate_population(config: Path, values: list[dict], threads: int,
+                        max_batch: int = MAX_BATCH) -> tuple[np.ndarray, list]:
+    """Fitness (NaN for failures) and error messages of each parameter set, in batches of at most max_batch."""
+    from scone_py.simulation import BatchSimulation
+
+    fit, errors = [], []
+    for i in range(0, len(values), max_batch):
+        sim = BatchSimulation(config, values[i:i + max_batch], nthread=threads)
+        sim.run()
+        fit.append(sim.fitness())
+        errors += sim.errors()
+    return np.concatenate(fit), errors
+
+
+class CmaRun:
+    """One CMA-ES run on a scenario writing its results folder: ask a population, tell its fitness, repeat until
+    ``stop_reason`` is set. Shared by ``optimize`` (one run) and ``optimize_pool`` (several seeds)."""
+
+    def __init__(self, sc: Scenario, folder: Path, seed: int, log, state: OptimizerState | None = None,
+                 scenario_name: str = ""):
+        self.sc, self.folder = sc, folder
+        v = sc.optimizer.values
+        self.v = v
+        n = len(sc.params)
+        if n == 0:
+            raise SconeError("the scenario has no free parameters to optimise")
+        mean = np.array([p.mean for p in sc.params])
+        std = np.array([p.std for p in sc.params])
+        self.lo = np.array([p.min for p in sc.params])
+        self.hi = np.array([p.max for p in sc.params])
+        self.lam = int(v["lambda"]) or 4 + int(math.floor(3 * math.log(n)))
+        self.window = int(v["window_size"])
+        self.seed = seed
+        if state is None:
+            es, sigma0 = _new_es(mean, std, self.lam, seed)
+            state = OptimizerState(es, tracker=FitnessTracker(self.window))
+            write_atomic(folder / "history.txt", HISTORY_HEADER)
+            self.out = _Log(folder, log)
+            ver = versions()
+            self.out("versions: " + ", ".join(f"{k} {x}" for k, x in ver.items()), echo=False)
+            self.out(f"optimizing {scenario_name}: {n} parameters, lambda {self.lam}, sigma0 {sigma0:.6g}, seed "
+                     f"{seed}; results in {folder}")
+        else:
+            state.stop_reason = None  # the stop conditions are tested again against the (possibly edited) config
+            if state.tracker is None:
+                state.tracker = FitnessTracker(self.window)
+            # drop rows of a generation that was running when the run stopped
+            write_atomic(folder / "history.txt", HISTORY_HEADER + "".join(_history_row(*r) for r in state.history))
+            self.out = _Log(folder, log)
+            self.out(f"resuming at generation {state.generation}")
+        self.state = state
+        self.max_gen = int(v["max_generations"])
+        self.error = False
+        self.evaluated = 0
+        self.started = time.perf_counter()
+        self._check_max_generations()
+
+    def _check_max_generations(self) -> None:
+        if self.state.stop_reason is None and self.state.generation >= self.max_gen:
+            self.state.stop_reason = f"maximum number of generations ({self.max_gen}) reached"
+
+    @property
+    def stopped(self) -> bool:
+        return self.state.stop_reason is not None
+
+    def ask(self) -> list[dict]:
+        """The next population as parameter dicts (reflected into the bounds, rounded to 8 digits)."""
+        X = np.array(self.state.es.ask())
+        self._X = X
+        self._Xe = np.array([[rounded(x) for x in row] for row in reflect(X, self.lo, self.hi)])
+        names = [p.name for p in self.sc.params]
+        return [dict(zip(names, row)) for row in self._Xe]
+
+    def tell(self, f: np.ndarray, errors: list, on_generation=None) -> None:
+        """Update with the population's fitness (NaN: failed), write the folder's files, test the stop conditions."""
+        v, state, X, Xe = self.v, self.state, self._X, self._Xe
+        f = np.asarray(f, dtype=float)
+        self.evaluated += len(f)
+        failed = ~np.isfinite(f)
+        max_errors = int(v["max_errors"]) if int(v["max_errors"]) >= 0 else self.lam + int(v["max_errors"])
+        if failed.sum() > max_errors:
+            msgs = sorted({m for m in errors if m} or {"the fitness is not a finite number"})
+            state.stop_reason = (f"errors found in {int(failed.sum())} of {len(f)} evaluations ({max_errors} "
+                                 f"allowed): " + "; ".join(msgs))
+            self.error = True
+            _save_state(self.folder, state)
+            return
+        f = np.where(failed, 1e12, f)  # allowed errors rank last
+        es = state.es
+        es.tell(list(X), list(f))
+        g = state.generation
+        best_i = int(np.argmin(f))
+        gen_best, gen_median = float(f[best_i]), float(np.median(f))
+        new_best = gen_best < state.best
+        min_improvement = float(v["min_improvement_for_file_output"])
+        if new_best:
+            state.best, state.best_x = gen_best, Xe[best_i].tolist()
+            _write_par(self.folder, state, self.sc, g, gen_best, gen_median, Xe[best_i], es, self.lo, self.hi,
+                       min_improvement, True, self.out)
+        elif g - state.last_output >= int(v["max_generations_without_file_output"]):
+            _write_par(self.folder, state, self.sc, g, gen_best, gen_median, Xe[best_i], es, self.lo, self.hi,
+                       min_improvement, False, self.out)
+        self.new_best = new_best
+        tracker = state.tracker
+        tracker.add(gen_best)
+        row = (g, gen_best, gen_median, tracker.predicted(g, self.window), tracker.progress())
+        state.history.append(row)
+        with open(self.folder / "history.txt", "a") as hf:
+            hf.write(_history_row(*row))
+        elapsed = time.perf_counter() - self.started
+        state.generation += 1
+        self.out(f"generation {g}: best {gen_best:.4f} median {gen_median:.4f} (all-time best {state.best:.4f}"
+                 f"{', new best' if new_best else ''}; {int(failed.sum())} error(s); {elapsed:.1f} s)",
+                 echo=on_generation is None)
+        if on_generation is not None:
+            on_generation({"generation": g, "best": gen_best, "median": gen_median, "all_time_best": state.best,
+                           "progress": row[4], "evaluations_per_second": self.evaluated / max(elapsed, 1e-9),
+                           "elapsed": elapsed, "max_generations": self.max_gen})
+        # SCONE's order: flat fitness, max generations, min progress, target fitness
+        flat_eps = float(v["flat_fitness_epsilon"])
+        min_progress = float(v["min_progress"])
+        min_samples = int(v["min_progress_samples"] if v.get("min_progress_samples") is not None else self.window)
+        target = v.get("target_fitness")
+        if g >= 1 and float(np.max(f) - np.min(f)) < flat_eps:
+            state.stop_reason = f"flat fitness (range below {flat_eps:g})"
+        elif state.generation >= self.max_gen:
+            state.stop_reason = f"maximum number of generations ({self.max_gen}) reached"
+        elif state.generation >= min_samples and tracker.progress() < min_progress:
+            state.stop_reason = f"progress {tracker.progress():.3g} below min_progress {min_progress:g}"
+        elif target is not None and state.best <= float(target):
+            state.stop_reason = f"target fitness {float(target):g} reached"
+        _save_state(self.folder, state)
+
+    def predicted_fitness(self, look_ahead: int) -> float:
+        return self.state.tracker.predicted(self.state.generation, look_ahead)
+
+    def result(self) -> OptimizationResult:
+        return OptimizationResult(self.folder, self.state.stop_reason or "interrupted", self.state.generation,
+                                  self.state.best, self.error)
+
+
+def _start_folder(sc: Scenario, root: Path, name: str) -> Path:
+    folder = make_folder(root, name)
+    ver = versions()
+    write_atomic(folder / "config.scone", "# written by " + ", ".join(f"{k} {x}" for k, x in ver.items())
+                 + "\n" + to_zml(sc.root))
+    _copy_resources(sc, folder)
+    return folder
+
+
 def optimize(scenario_file: str | Path | None, overrides: list[str] | None = None,
              output_root: str | Path | None = None, jobs: int = 0, resume: str | Path | None = None, log=print,
              on_generation=None) -> OptimizationResult:
@@ -175,139 +357,46 @@ def optimize(scenario_file: str | Path | None, overrides: list[str] | None = Non
     ``log(msg)`` receives progress messages; ``on_generation(info)``, if given, a dict per generation with
     ``generation``, ``best``, ``median``, ``all_time_best``, ``progress``, ``evaluations_per_second``, ``elapsed`` and
     ``max_generations``. Ctrl-C stops after saving the last completed generation (resume with ``resume=folder``).
+    A ``CmaPoolOptimizer`` scenario runs ``optimize_pool``.
     """
-    import warnings
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # pycma warns when matplotlib is absent; scone-py does not plot with it
-        import cma
-
-    from scone_py.simulation import BatchSimulation
-
     resume_folder = Path(resume) if resume else None
     if resume_folder is not None:
+        if (resume_folder / "pool.state").is_file():
+            from scone_py.optim.pool import optimize_pool
+
+            return optimize_pool(resume_folder / "config.scone", overrides, None, jobs, resume_folder, log,
+                                 on_generation)
         if not (resume_folder / "optimizer.state").is_file():
             raise SconeError(f"{resume_folder} holds no optimizer.state to resume from", None,
                              "pass a results folder written by scone-py optimize")
         scenario_file = resume_folder / "config.scone"
     sc = load_scenario(scenario_file, overrides=overrides)
     opt = sc.optimizer
+    if opt is not None and opt.type_name == "CmaPoolOptimizer":
+        from scone_py.optim.pool import optimize_pool
+
+        return optimize_pool(scenario_file, overrides, output_root, jobs, None, log, on_generation, sc=sc)
     if opt is None or opt.type_name not in ("CmaOptimizer", "CmaOptimizerSpot"):
-        raise SconeError(f"{Path(scenario_file).name}: scone-py optimises CmaOptimizer scenarios", None)
-    v = opt.values
-    n = len(sc.params)
-    if n == 0:
-        raise SconeError("the scenario has no free parameters to optimise")
-    mean = np.array([p.mean for p in sc.params])
-    std = np.array([p.std for p in sc.params])
-    lo = np.array([p.min for p in sc.params])
-    hi = np.array([p.max for p in sc.params])
-    lam = int(v["lambda"]) or 4 + int(math.floor(3 * math.log(n)))
-    sigma0 = math.sqrt(float(np.mean(std ** 2)))
-    seed = int(v["random_seed"])
+        raise SconeError(f"{Path(scenario_file).name}: scone-py optimises CmaOptimizer and CmaPoolOptimizer "
+                         "scenarios", None)
     threads = jobs or os.cpu_count() or 1
-    window = int(v["window_size"])
     if resume_folder is not None:
         folder = resume_folder
         with open(folder / "optimizer.state", "rb") as f:
             state: OptimizerState = pickle.load(f)
-        state.stop_reason = None  # the stop conditions are tested again against the (possibly edited) config
-        # drop rows of a generation that was running when the run stopped
-        write_atomic(folder / "history.txt", HISTORY_HEADER + "".join(_history_row(*r) for r in state.history))
-        out = _Log(folder, log)
-        out(f"resuming at generation {state.generation}")
     else:
-        root = Path(output_root) if output_root else Path(v.get("output_root") or "results")
-        folder = make_folder(root, signature(sc))
-        ver = versions()
-        write_atomic(folder / "config.scone", "# written by " + ", ".join(f"{k} {x}" for k, x in ver.items())
-                     + "\n" + to_zml(sc.root))
-        _copy_resources(sc, folder)
-        es = cma.CMAEvolutionStrategy(mean, sigma0, {
-            "CMA_stds": std / sigma0, "popsize": lam, "seed": seed if seed > 0 else 0, "CMA_active": False,
-            "verbose": -9, "tolx": 0, "tolfun": 0, "tolfunhist": 0, "tolstagnation": 10 ** 9, "tolflatfitness": 10 ** 9,
-            "maxiter": 10 ** 9})
-        state = OptimizerState(es, tracker=FitnessTracker(window))
-        write_atomic(folder / "history.txt", HISTORY_HEADER)
-        out = _Log(folder, log)
-        out("versions: " + ", ".join(f"{k} {x}" for k, x in ver.items()), echo=False)
-        out(f"optimizing {Path(scenario_file).name}: {n} parameters, lambda {lam}, sigma0 {sigma0:.6g}, seed {seed}, "
-            f"{threads} thread(s); results in {folder}")
+        root = Path(output_root) if output_root else Path(opt.values.get("output_root") or "results")
+        folder, state = _start_folder(sc, root, signature(sc)), None
+    run = CmaRun(sc, folder, int(opt.values["random_seed"]), log, state, Path(scenario_file).name)
     config = folder / "config.scone"
-    max_gen = int(v["max_generations"])
-    flat_eps = float(v["flat_fitness_epsilon"])
-    target = v.get("target_fitness")
-    min_progress = float(v["min_progress"])
-    min_samples = int(v["min_progress_samples"] if v.get("min_progress_samples") is not None else window)
-    max_errors = int(v["max_errors"]) if int(v["max_errors"]) >= 0 else lam + int(v["max_errors"])
-    min_improvement = float(v["min_improvement_for_file_output"])
-    max_without_output = int(v["max_generations_without_file_output"])
-    started = time.perf_counter()
-    error = False
-    evaluated = 0
     try:
-        while state.stop_reason is None:
-            if state.generation >= max_gen:
-                state.stop_reason = f"maximum number of generations ({max_gen}) reached"
-                break
-            es = state.es
-            X = np.array(es.ask())
-            Xe = np.array([[rounded(x) for x in row] for row in reflect(X, lo, hi)])
-            values = [dict(zip((p.name for p in sc.params), row)) for row in Xe]
-            sim = BatchSimulation(config, values, nthread=threads)
-            sim.run()
-            f = sim.fitness()
-            evaluated += len(f)
-            failed = ~np.isfinite(f)
-            if failed.sum() > max_errors:
-                msgs = sorted({m for m in sim.errors() if m} or {"the fitness is not a finite number"})
-                state.stop_reason = (f"errors found in {int(failed.sum())} of {len(f)} evaluations ({max_errors} "
-                                     f"allowed): " + "; ".join(msgs))
-                error = True
-                break
-            f = np.where(failed, 1e12, f)  # allowed errors rank last
-            es.tell(list(X), list(f))
-            g = state.generation
-            best_i = int(np.argmin(f))
-            gen_best, gen_median = float(f[best_i]), float(np.median(f))
-            new_best = gen_best < state.best
-            if new_best:
-                state.best, state.best_x = gen_best, Xe[best_i].tolist()
-                _write_par(folder, state, sc, g, gen_best, gen_median, Xe[best_i], es, lo, hi, min_improvement, True,
-                           out)
-            elif g - state.last_output >= max_without_output:
-                _write_par(folder, state, sc, g, gen_best, gen_median, Xe[best_i], es, lo, hi, min_improvement,
-                           False, out)
-            tracker = state.tracker
-            tracker.add(gen_best)
-            row = (g, gen_best, gen_median, tracker.predicted(g, window), tracker.progress())
-            state.history.append(row)
-            with open(folder / "history.txt", "a") as hf:
-                hf.write(_history_row(*row))
-            elapsed = time.perf_counter() - started
-            state.generation += 1
-            out(f"generation {g}: best {gen_best:.4f} median {gen_median:.4f} (all-time best {state.best:.4f}"
-                f"{', new best' if new_best else ''}; {int(failed.sum())} error(s); {elapsed:.1f} s)",
-                echo=on_generation is None)
-            if on_generation is not None:
-                on_generation({"generation": g, "best": gen_best, "median": gen_median, "all_time_best": state.best,
-                               "progress": row[4], "evaluations_per_second": evaluated / max(elapsed, 1e-9),
-                               "elapsed": elapsed, "max_generations": max_gen})
-            # SCONE's order: flat fitness, max generations, min progress, target fitness
-            if g >= 1 and float(np.max(f) - np.min(f)) < flat_eps:
-                state.stop_reason = f"flat fitness (range below {flat_eps:g})"
-            elif state.generation >= max_gen:
-                state.stop_reason = f"maximum number of generations ({max_gen}) reached"
-            elif state.generation >= min_samples and tracker.progress() < min_progress:
-                state.stop_reason = f"progress {tracker.progress():.3g} below min_progress {min_progress:g}"
-            elif target is not None and state.best <= float(target):
-                state.stop_reason = f"target fitness {float(target):g} reached"
-            _save_state(folder, state)
+        while not run.stopped:
+            values = run.ask()
+            f, errors = evaluate_population(config, values, threads)
+            run.tell(f, errors, on_generation)
     except KeyboardInterrupt:
-        out(f"interrupted after generation {state.generation - 1}; continue with: scone-py optimize --resume "
-            f"\"{folder}\"")
-        return OptimizationResult(folder, "interrupted", state.generation, state.best, error=False)
-    if error:
-        _save_state(folder, state)
-    out(("stopped with an error: " if error else "stopped: ") + state.stop_reason)
-    return OptimizationResult(folder, state.stop_reason, state.generation, state.best, error)
+        run.out(f"interrupted after generation {run.state.generation - 1}; continue with: scone-py optimize "
+                f"--resume \"{folder}\"")
+        return OptimizationResult(folder, "interrupted", run.state.generation, run.state.best, error=False)
+    run.out(("stopped with an error: " if run.error else "stopped: ") + run.state.stop_reason)
+    return run.result()

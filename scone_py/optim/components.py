@@ -136,22 +136,40 @@ class CmaOptimizer(Optimizer):
     """CMA-ES (Hansen's c-cmaes as ported in SCONE's spot library): the optimizer of SCONE scenarios."""
 
     type_name = "CmaOptimizer"
+    runnable = True
     aliases = ("CmaOptimizerSpot",)
     props = _CMA + Optimizer.props
 
 
+def _pool_props() -> list[Prop]:
+    """CmaOptimizer's properties with the pool's own defaults (CmaPoolOptimizer.cpp), then the pool's."""
+    own_defaults = {"random_seed": Prop("random_seed", "int", 1, doc="seed of the first optimization; the others "
+                                        "take the next seeds (random_seed + i)"),
+                    "max_generations_without_file_output": Prop("max_generations_without_file_output", "int",
+                                                                100000, doc="write a .par at least this often")}
+    base = [own_defaults.get(p.name, p) for p in _CMA + Optimizer.props]
+    return base + [
+        Prop("optimizations", "int", 6, doc="total number of optimizations (seeds)"),
+        Prop("active_optimizations", "int", 6, doc="optimizations competing for steps at any time"),
+        Prop("concurrent_optimizations", "int", 2, doc="optimizations stepped together (in one batch in scone-py)"),
+        Prop("prediction_window", "int", None, default_doc="= window_size",
+             doc="generations of fitness history used to predict an optimization's fitness"),
+        Prop("prediction_start", "int", None, default_doc="= prediction_window",
+             doc="generation from which an optimization is ranked by its prediction (before: first priority)"),
+        Prop("prediction_look_ahead", "int", None, default_doc="= prediction_window",
+             doc="generations ahead of the prediction"),
+        Prop("use_predicted_fitness_stop_condition", "bool", False,
+             doc="stop an optimization whose predicted fitness is worse than the pool's best"),
+    ]
+
+
 @register
 class CmaPoolOptimizer(Optimizer):
-    """Several CmaOptimizers with different seeds, keeping the most promising ones running."""
+    """Several CmaOptimizers with consecutive seeds; the most promising ones (by predicted fitness) are stepped."""
 
     type_name = "CmaPoolOptimizer"
-    props = _CMA + [
-        Prop("optimizations", "int", 6, doc="total number of optimizations"),
-        Prop("active_optimizations", "int", 6, doc="optimizations kept alive"),
-        Prop("concurrent_optimizations", "int", 2, doc="optimizations run at the same time"),
-        Prop("prediction_window", "int", None, default_doc="= window_size", doc="window for predicting fitness"),
-        Prop("prediction_look_ahead", "int", 1000, doc="generations ahead for predicting fitness"),
-    ] + Optimizer.props
+    runnable = True
+    props = _pool_props()
 
 
 class Objective(Component):
@@ -163,6 +181,7 @@ class SimulationObjective(Objective):
     """Simulate a model with its controller for max_duration and score it with its measure."""
 
     type_name = "SimulationObjective"
+    runnable = True
     child_categories = ("Model", "Controller", "Measure")
     props = [
         Prop("Parameters", "any", doc="global parameters (unprefixed), for reference by name"),

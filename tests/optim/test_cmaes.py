@@ -163,3 +163,80 @@ def test_evaluate_json_has_the_documented_keys_and_overrides_reach_the_simulatio
     assert out["sim_time"] == pytest.approx(0.1)
     top = out["measures"]["CompositeMeasure"]
     assert {"raw", "weighted", "children"} <= set(top) and "Effort" in top["children"]
+
+
+def test_pool_schedule_follows_spots_rule():
+    from scone_py.optim.pool import schedule
+
+    # before prediction_start every run ties (-inf): all are queued in seed order
+    assert schedule([-np.inf] * 3, [False] * 3, 2) == [0, 1, 2]
+    # ranked by prediction; stop once two are queued and the next one predicts worse
+    assert schedule([3.0, 1.0, 2.0, 5.0], [False] * 4, 2) == [1, 2]
+    # a stopped run (ranked last, +inf) ends the queue
+    assert schedule([1.0, np.inf], [False, True], 3) == [0]
+
+
+def test_cma_pool_runs_each_seed_as_a_cma_optimizer_would(tmp_path, capsys):
+    shutil.copytree(SCENARIO.parents[1], tmp_path / "scenarios")
+    pool_file = tmp_path / "scenarios" / "gait" / "pool.scone"
+    pool_file.write_text(SCENARIO.read_text().replace(
+        "CmaOptimizer {", "CmaPoolOptimizer {\n\toptimizations = 3\n\tconcurrent_optimizations = 2", 1))
+    overrides = ["CmaPoolOptimizer.SimulationObjective.max_duration=0.3", "CmaPoolOptimizer.max_generations=2"]
+    res = optimize(pool_file, overrides=overrides, output_root=tmp_path / "res", jobs=2, log=lambda m: 0)
+    subs = sorted(p for p in res.folder.iterdir() if p.is_dir())
+    assert [p.name.rsplit(".", 1)[-1] for p in subs] == ["R1", "R2", "R3"]
+    assert all(len(history(p)) == 2 for p in subs) and not res.error
+    assert res.best == min(min(r[1] for r in history(p)) for p in subs)
+    # the pool's run with seed 2 is the CmaOptimizer run with random_seed = 2
+    alone = optimize(SCENARIO, overrides=SHORT + ["CmaOptimizer.random_seed=2"], output_root=tmp_path / "alone",
+                     jobs=1, log=lambda m: 0).folder
+    assert history(alone) == history(subs[1])
+    # the pool's best .par re-evaluates to the pool's best fitness from the pool folder
+    import json
+
+    best_par = sorted(res.folder.glob("*.par"))[-1]
+    assert main(["evaluate", str(best_par), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["fitness"] == res.best
+    # interrupted after one generation per run and resumed: the same runs as the uninterrupted pool
+    short = optimize(pool_file, overrides=[overrides[0], "CmaPoolOptimizer.max_generations=1"],
+                     output_root=tmp_path / "short", jobs=1, log=lambda m: 0).folder
+    cfg = short / "config.scone"
+    cfg.write_text(cfg.read_text().replace("max_generations = 1", "max_generations = 2"))
+    resumed = optimize(None, resume=short, jobs=1, log=lambda m: 0)
+    assert [history(p) for p in sorted(q for q in resumed.folder.iterdir() if q.is_dir())] == [history(p) for p in subs]
+    assert resumed.best == res.best
+
+
+def test_a_population_split_into_batches_gives_the_same_fitness():
+    from scone_py.optim.cmaes import evaluate_population
+    from scone_py.scenario import load_scenario
+
+    cfg = SCENARIO
+    sc = load_scenario(cfg, overrides=[SHORT[0]])
+    rng = np.random.default_rng(5)
+    values = [{p.name: p.mean + 0.5 * p.std * rng.standard_normal() for p in sc.params} for _ in range(5)]
+    whole, _ = evaluate_population(cfg, values, threads=2)
+    split, _ = evaluate_population(cfg, values, threads=2, max_batch=2)
+    assert np.array_equal(whole, split) and len(set(whole.tolist())) == 5
+
+
+def test_scone_tutorial_4a_hyfydy_optimises_and_its_best_par_reproduces_history(scone_files, tmp_path, capsys):
+    # the acceptance run of the optimizer issue: SCONE's own scenario, unedited (durations shortened by override),
+    # five generations; the best .par re-evaluates to exactly the fitness history.txt recorded, also after moving
+    import json
+
+    scenario = scone_files / "Tutorials3" / "Tutorial 4a - Gait - Hyfydy.scone"
+    res = optimize(scenario, overrides=["CmaOptimizer.SimulationObjective.max_duration=0.5",
+                                        "CmaOptimizer.max_generations=5"], output_root=tmp_path, jobs=2,
+                   log=lambda m: 0)
+    names = {p.name for p in res.folder.iterdir()}
+    assert {"config.scone", "history.txt", "optimization.log", "H0918v3.hfd", "InitStateH0918Gait10ActA.zml"} <= names
+    rows = history(res.folder)
+    assert len(rows) == 5
+    best_gen, best, _ = min(rows, key=lambda r: r[1])
+    moved = tmp_path / "elsewhere" / "copy"
+    shutil.copytree(res.folder, moved)
+    for folder in (res.folder, moved):
+        par = next(folder.glob("%04d_*.par" % best_gen))
+        assert main(["evaluate", str(par), "--json"]) == 0
+        assert json.loads(capsys.readouterr().out)["fitness"] == best
