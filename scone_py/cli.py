@@ -96,8 +96,23 @@ def _print_check(sc, par_report) -> None:
     con.print(f"[green]ok[/green]: {sc.file.name} builds ({len(sc.warnings)} warning(s))")
 
 
+def _sigterm_as_interrupt() -> None:
+    """A batch scheduler's SIGTERM stops an optimisation as Ctrl-C does (state saved, --resume named)."""
+    import signal
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread (an embedding application): leave signals alone
+        pass
+
+
 def cmd_optimize(args) -> int:
     from scone_py.optim.cmaes import optimize
+
+    _sigterm_as_interrupt()
 
     if args.quiet:
         result = optimize(args.scenario, overrides=args.overrides, output_root=args.results, jobs=args.jobs,
@@ -298,6 +313,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.command:
         ap.print_help()
         return EXIT_USER_ERROR
+    if args.command == "optimize" and args.resume and args.scenario and "=" in args.scenario:
+        args.overrides = [args.scenario] + list(args.overrides or [])  # --resume FOLDER key=value ...
+        args.scenario = None
     if args.command == "optimize" and not (args.scenario or args.resume):
         ap.error("optimize needs a scenario (or --resume FOLDER)")
     try:

@@ -240,3 +240,10 @@ def test_scone_tutorial_4a_hyfydy_optimises_and_its_best_par_reproduces_history(
         par = next(folder.glob("%04d_*.par" % best_gen))
         assert main(["evaluate", str(par), "--json"]) == 0
         assert json.loads(capsys.readouterr().out)["fitness"] == best
+
+
+def test_resume_from_the_command_line_takes_overrides(tmp_path):
+    one = optimize(SCENARIO, overrides=[SHORT[0], "CmaOptimizer.max_generations=1"], output_root=tmp_path,
+                   jobs=1, log=lambda m: 0).folder
+    assert main(["optimize", "--resume", str(one), "CmaOptimizer.max_generations=2", "-q"]) == 0
+    assert len(history(one)) == 2

@@ -1,0 +1,61 @@
+"""Spatio-temporal gait parameters from recorded channels (``scone_py.recording`` names).
+
+Foot contact: a leg is in stance while its vertical ground reaction force ``leg<i>_<side>.grf_norm_y`` is at or
+above ``threshold`` body weights (default 0.05); unloaded gaps shorter than ``min_swing`` (0.1 s; contact chatter at
+push-off) count as stance. A heel strike is the first sample of a stance phase. Per leg, a
+stride runs from one heel strike to the next; over all strides that start at or after ``skip`` seconds:
+
+* ``stride_time`` [s] and ``cadence`` [steps/min] = 2 * 60 / stride_time (two steps per stride);
+* ``stride_length`` [m]: forward displacement of the centre of mass (``com_x``) over the stride;
+* ``duty_factor``: the fraction of the stride the leg is in stance;
+* ``speed`` [m/s]: stride_length / stride_time.
+
+Values are medians over the strides of both legs, with the number of strides.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def heel_strikes(t: np.ndarray, grf_norm_y: np.ndarray, threshold: float = 0.05,
+                 min_swing: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """(heel-strike times, stance mask) of one leg."""
+    t = np.asarray(t)
+    stance = np.asarray(grf_norm_y) >= threshold
+    # fill unloaded gaps shorter than min_swing that lie between two loaded samples
+    k = 0
+    n = stance.size
+    while k < n:
+        if stance[k]:
+            k += 1
+            continue
+        j = k
+        while j < n and not stance[j]:
+            j += 1
+        if 0 < k and j < n and t[j] - t[k - 1] < min_swing:
+            stance[k:j] = True
+        k = j
+    starts = np.flatnonzero(stance[1:] & ~stance[:-1]) + 1
+    return np.asarray(t)[starts], stance
+
+
+def gait_parameters(channels: dict[str, np.ndarray], threshold: float = 0.05, skip: float = 2.0,
+                    min_swing: float = 0.1) -> dict:
+    """Median stride time, cadence, stride length, duty factor and speed over the strides after ``skip`` seconds."""
+    t = np.asarray(channels["time"])
+    com_x = np.asarray(channels["com_x"])
+    legs = sorted({k.split(".")[0] for k in channels if k.endswith(".grf_norm_y")})
+    rows = []
+    for leg in legs:
+        strikes, stance = heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing)
+        for a, b in zip(strikes[:-1], strikes[1:]):
+            if a < skip:
+                continue
+            ia, ib = np.searchsorted(t, a), np.searchsorted(t, b)
+            stride_time = b - a
+            rows.append((stride_time, com_x[ib] - com_x[ia], stance[ia:ib].mean()))
+    if not rows:
+        return {"strides": 0}
+    st, sl, duty = (np.median([r[k] for r in rows]) for k in range(3))
+    return {"strides": len(rows), "stride_time": float(st), "cadence": float(120.0 / st),
+            "stride_length": float(sl), "duty_factor": float(duty), "speed": float(sl / st)}

@@ -1,0 +1,71 @@
+"""The shipped optimised gaits walk: scenarios/gait/init/<scenario>.par on scenarios/gait/<scenario>.scone.
+
+Each .par was produced by scone-py's own optimizer (how: docs/performance.md, "Shipped gaits"). Plausible-gait
+bands are wide bands around healthy adults walking at self-selected speed: cadence about 100-120 steps/min and
+stance about 60 % of the gait cycle (Perry & Burnfield, Gait Analysis, 2nd ed., 2010, ch. 1-2; Winter, The
+Biomechanics and Motor Control of Human Gait, 2nd ed., 1991), stride length about 1.2-1.6 m at 1.1-1.4 m/s (the
+same sources; shorter at the slower speeds these gaits walk).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import scone_py
+from scone_py.analysis.gait import gait_parameters
+from scone_py.optim.init import values_from_par
+from scone_py.optim.parfile import read_par
+from scone_py.simulation import BatchSimulation
+from tests.conftest import REPO
+
+GAITS = ["H0918v3_RS2"]
+CADENCE = (85.0, 135.0)  # steps/min
+STRIDE_LENGTH = (0.9, 1.7)  # m
+DUTY_FACTOR = (0.55, 0.70)  # stance fraction of the stride
+
+
+def files(name):
+    return REPO / "scenarios" / "gait" / f"{name}.scone", REPO / "scenarios" / "gait" / "init" / f"{name}.par"
+
+
+@pytest.fixture(scope="module", params=GAITS)
+def gait(request):
+    scenario, par = files(request.param)
+    sc = scone_py.load(scenario)
+    return request.param, sc, par, scone_py.evaluate(sc, par=par)
+
+
+def test_the_shipped_gait_walks_the_full_duration_at_the_measures_speed(gait):
+    name, sc, par, ev = gait
+    duration = float(sc.optimizer.children[0].values["max_duration"])
+    assert duration == 20 and ev.sim_time == pytest.approx(duration) and not ev.fell and ev.error is None
+    assert ev.speed >= 1.0  # GaitMeasure min_velocity = 1 in measures/gait_walk_1ms.scone
+    assert ev.measures["CompositeMeasure"]["children"]["Gait"]["weighted"] == 0.0  # no speed penalty at all
+
+
+def test_the_shipped_gait_has_a_plausible_cadence_stride_and_stance(gait):
+    g = gait_parameters(gait[3].channels)
+    assert g["strides"] >= 20
+    assert CADENCE[0] <= g["cadence"] <= CADENCE[1]
+    assert STRIDE_LENGTH[0] <= g["stride_length"] <= STRIDE_LENGTH[1]
+    assert DUTY_FACTOR[0] <= g["duty_factor"] <= DUTY_FACTOR[1]
+
+
+def perturbed_runs(scenario, par, trials=5, noise=0.005):
+    sc = scone_py.load(scenario)
+    base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
+    values = []
+    for seed in range(trials):
+        rng = np.random.default_rng(seed)
+        # every controller parameter times (1 + 0.5 % noise); the initial-state offsets stay
+        values.append({k: v if k.endswith(".offset") else v * (1 + noise * rng.standard_normal())
+                       for k, v in base.items()})
+    sim = BatchSimulation(scenario, values, nthread=2)
+    sim.run()
+    return sim.end_time, float(sim.max_duration)
+
+
+@pytest.mark.parametrize("name", GAITS)
+def test_the_shipped_gait_survives_half_a_percent_parameter_noise(name):
+    end, duration = perturbed_runs(*files(name))
+    assert (end >= duration - 1e-9).sum() >= 4, f"walked the full {duration:g} s in {end.tolist()}"
