@@ -203,6 +203,49 @@ def cmd_evaluate(args) -> int:
     return 1 if ev.error else 0
 
 
+def cmd_analyze(args) -> int:
+    from scone_py.analysis.report import analyze, plot
+
+    src = Path(args.input)
+    if src.suffix == ".sto":
+        from scone_py.analysis.storage import read_sto
+
+        if not src.is_file():
+            raise SconeError(f"{src} not found")
+        channels = read_sto(src)
+    else:
+        from scone_py.api import evaluate
+
+        scenario = Path(args.scenario) if args.scenario else find_scenario_for(src)
+        channels = evaluate(scenario, par=src, overrides=args.overrides).channels
+    norms = []
+    if args.norms:
+        from scone_py.analysis.norms import read_norms
+
+        norms = read_norms(args.norms)
+    result = analyze(channels, norms)
+    if args.plots:
+        out = plot(result, norms, Path(args.plots) / (src.name + ".gait.png"), src.name)
+        result["plot"] = str(out)
+    if args.json:
+        print(json.dumps({k: v for k, v in result.items()}, indent=2))
+        return 0
+    g = result["gait"]
+    if g.get("strides", 0) == 0:
+        print("no complete strides found (ground reaction force channels leg*.grf_norm_y)")
+    else:
+        print(f"{g['strides']} strides: speed {g['speed']:.3f} m/s, stride length {g['stride_length']:.3f} m, "
+              f"cadence {g['cadence']:.1f} steps/min, duty factor {g['duty_factor']:.3f}")
+    for name, c in result["curves"].items():
+        if "missing" in c:
+            print(f"{name}: missing {c['missing']}")
+        else:
+            print(f"{name}: r = {c['correlation']:.3f}, RMSE {c['rmse']:.3g} ({c['rmse_sd']:.2f} SD)")
+    if "plot" in result:
+        print(f"wrote {result['plot']}")
+    return 0
+
+
 def cmd_convert(args) -> int:
     from scone_py.model.hfd import hfd_to_mjcf
     from scone_py.optim.parfile import write_atomic
@@ -282,6 +325,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true", help="a .par that does not fit the scenario is an error")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("analyze", help="gait parameters and gait-cycle curves of a .par (simulated) or .sto")
+    p.add_argument("input", help=".par file (simulated first) or .sto file")
+    p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties (.par)")
+    p.add_argument("--scenario", help="scenario of the .par (default: as evaluate finds it)")
+    p.add_argument("--norms", metavar="FILE", help="normative curves, SCONE Studio's gaitanalysis .zml format")
+    p.add_argument("--plots", metavar="DIR", help="write a PNG of the curves against the norms here (needs the "
+                   "plot extra: matplotlib)")
+    p.add_argument("--json", action="store_true", help="print the analysis as JSON")
+    p.set_defaults(func=cmd_analyze)
 
     p = sub.add_parser("convert", help="write a .hfd model as a scone-py MJCF model file")
     p.add_argument("model", help=".hfd model file")

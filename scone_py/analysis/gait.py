@@ -10,7 +10,11 @@ stride runs from one heel strike to the next; over all strides that start at or 
 * ``duty_factor``: the fraction of the stride the leg is in stance;
 * ``speed`` [m/s]: stride_length / stride_time.
 
-Values are medians over the strides of both legs, with the number of strides.
+Values are medians over the strides of both legs, with the number of strides. As in gait labs (and scone-py's
+``analyze``), the first ``drop`` strides of each leg (default 2) are left out: the gait is still settling from its
+initial state.
+
+``cycle_curves`` time-normalises a channel over each stride to 0-100 % (101 samples) and averages over strides.
 """
 from __future__ import annotations
 
@@ -39,19 +43,38 @@ def heel_strikes(t: np.ndarray, grf_norm_y: np.ndarray, threshold: float = 0.05,
     return np.asarray(t)[starts], stance
 
 
-def gait_parameters(channels: dict[str, np.ndarray], threshold: float = 0.05, skip: float = 2.0,
-                    min_swing: float = 0.1) -> dict:
-    """Median stride time, cadence, stride length, duty factor and speed over the strides after ``skip`` seconds."""
+def legs_of(channels: dict) -> list[str]:
+    """The legs recorded in the channels (``leg0_l``, ``leg1_r``, ...)."""
+    return sorted({k.split(".")[0] for k in channels if k.endswith(".grf_norm_y")})
+
+
+def strides(channels: dict, leg: str, threshold: float = 0.05, min_swing: float = 0.1,
+            drop: int = 2) -> list[tuple[int, int]]:
+    """(start, end) sample indices of the leg's strides, heel strike to heel strike, the first ``drop`` left out."""
+    t = np.asarray(channels["time"])
+    strikes, _ = heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing)
+    idx = np.searchsorted(t, strikes)
+    return list(zip(idx[:-1].tolist(), idx[1:].tolist()))[drop:]
+
+
+def cycle_curves(channels: dict, leg: str, channel: str, factor: float = 1.0, **kw) -> np.ndarray:
+    """(n_strides, 101) curves of ``channel`` times ``factor`` over the leg's strides, 0-100 % of the cycle."""
+    t = np.asarray(channels["time"])
+    y = np.asarray(channels[channel]) * factor
+    out = [np.interp(np.linspace(t[a], t[b], 101), t[a:b + 1], y[a:b + 1]) for a, b in strides(channels, leg, **kw)]
+    return np.array(out).reshape(-1, 101)
+
+
+def gait_parameters(channels: dict[str, np.ndarray], threshold: float = 0.05, min_swing: float = 0.1,
+                    drop: int = 2) -> dict:
+    """Median stride time, cadence, stride length, duty factor and speed over the strides of both legs."""
     t = np.asarray(channels["time"])
     com_x = np.asarray(channels["com_x"])
-    legs = sorted({k.split(".")[0] for k in channels if k.endswith(".grf_norm_y")})
     rows = []
-    for leg in legs:
-        strikes, stance = heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing)
-        for a, b in zip(strikes[:-1], strikes[1:]):
-            if a < skip:
-                continue
-            ia, ib = np.searchsorted(t, a), np.searchsorted(t, b)
+    for leg in legs_of(channels):
+        _, stance = heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing)
+        for ia, ib in strides(channels, leg, threshold, min_swing, drop):
+            a, b = t[ia], t[ib]
             stride_time = b - a
             rows.append((stride_time, com_x[ib] - com_x[ia], stance[ia:ib].mean()))
     if not rows:

@@ -1,0 +1,88 @@
+"""``scone-py analyze``: gait parameters and joint-angle / GRF curves over the gait cycle, compared with norms.
+
+Per normative curve (``scone_py.analysis.norms``): the model's curve is the mean over the strides of both legs
+(each leg's own channel, times the curve's ``channel_multiply``), 101 samples over 0-100 % of the cycle. Against the
+norm: ``rmse`` (same unit), ``rmse_sd`` = rmse / the mean half-width of the norm band (the band is mean +- 1 SD in
+SCONE Studio's files), and ``correlation``, the normalised cross-correlation at zero lag (Pearson's r of the two
+curves).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from scone_py.analysis.gait import cycle_curves, gait_parameters, legs_of
+
+
+def model_curve(channels: dict, left: str, right: str, factor: float) -> np.ndarray | None:
+    """Mean over the strides of both legs, (101,); None when a channel or the strides are missing."""
+    curves = []
+    for leg in legs_of(channels):
+        ch = left if leg.endswith("_l") else right
+        if ch not in channels:
+            return None
+        curves.append(cycle_curves(channels, leg, ch, factor))
+    allc = np.concatenate(curves) if curves else np.zeros((0, 101))
+    return allc.mean(axis=0) if len(allc) else None
+
+
+def compare(model: np.ndarray, mean: np.ndarray, low: np.ndarray, high: np.ndarray) -> dict:
+    rmse = float(np.sqrt(np.mean((model - mean) ** 2)))
+    sd = float(np.mean((high - low) / 2))
+    a, b = model - model.mean(), mean - mean.mean()
+    denom = float(np.sqrt((a * a).sum() * (b * b).sum()))
+    return {"rmse": rmse, "rmse_sd": rmse / sd if sd > 0 else float("inf"),
+            "correlation": float((a * b).sum() / denom) if denom > 0 else 0.0}
+
+
+def analyze(channels: dict, norms: list | None = None) -> dict:
+    """Gait parameters and, per norm curve, the model curve and its comparison."""
+    out = {"gait": gait_parameters(channels), "curves": {}}
+    for n in norms or []:
+        m = model_curve(channels, n.left_channel, n.right_channel, n.multiply)
+        if m is None:
+            out["curves"][n.title] = {"missing": f"channels {n.left_channel} / {n.right_channel} or strides"}
+            continue
+        out["curves"][n.title] = dict(compare(m, n.mean, n.low, n.high), model=m.tolist())
+    return out
+
+
+def plot(result: dict, norms: list, path: str | Path, title: str = "") -> Path:
+    """One PNG with a panel per norm curve: the norm band (mean +- SD) and mean, and the model's curve."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        from scone_py.errors import SconeError
+
+        raise SconeError("plots need matplotlib", None, 'install it with: pip install "scone-py[plot]"') from None
+    path = Path(path)
+    x = np.arange(101)
+    fig, axes = plt.subplots(1, max(len(norms), 1), figsize=(3.2 * max(len(norms), 1), 3.0), squeeze=False)
+    for ax, n in zip(axes[0], norms):
+        ax.fill_between(x, n.low, n.high, color="0.85", label="norm (mean ± SD)")
+        ax.plot(x, n.mean, color="0.4", ls="--", lw=1)
+        c = result["curves"].get(n.title, {})
+        if "model" in c:
+            ax.plot(x, c["model"], color="C0", lw=1.8, label="scone-py")
+            ax.set_title(f"{n.title}\nr = {c['correlation']:.2f}, RMSE = {c['rmse_sd']:.1f} SD", fontsize=9)
+        else:
+            ax.set_title(n.title, fontsize=9)
+        ax.set_xlabel("gait cycle (%)", fontsize=8)
+        ax.set_ylabel(n.y_label, fontsize=8)
+        if n.y_range:
+            ax.set_ylim(*n.y_range)
+        ax.tick_params(labelsize=7)
+    axes[0][0].legend(fontsize=7, loc="best")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
