@@ -57,8 +57,17 @@ class Evaluation:
 
 
 def _measure_tree(node: dict) -> dict:
+    """{name: {raw, weighted, type, children}}; siblings with the same name get ``#1``, ``#2``, ... appended."""
+    children: dict = {}
+    for c in node["children"]:
+        (name, sub), = _measure_tree(c).items()
+        key, k = name, 0
+        while key in children:
+            k += 1
+            key = f"{name}#{k}"
+        children[key] = sub
     return {node["name"]: {"raw": node["raw"][0], "weighted": node["weighted"][0], "type": node["type"],
-                           "children": {k: v for c in node["children"] for k, v in _measure_tree(c).items()}}}
+                           "children": children}}
 
 
 def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,

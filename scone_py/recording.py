@@ -91,21 +91,14 @@ class Recorder:
         sim = self.sim
         pl = sim.plant
         out = np.zeros((pl.nsim, len(sim.legs), len(LEG_CHANNELS)))
-        c = pl.contact_out  # (nsim, spheres, 7): force xyz, point xyz, in contact
-        sphere_force = [s.force for s in pl.model.spheres]
-        names = pl.force_names
+        grf, cop = sim.leg_grf_cop()
+        c = pl.contact_out
         state = sim.controller.machine.state if sim.controller is not None and sim.controller.machine else None
-        for i, (leg, fi) in enumerate(zip(sim.legs, sim.leg_forces)):
-            idx = [k for k, f in enumerate(sphere_force) if f == names[fi]]
-            F = c[:, idx, 0:3]
-            r = c[:, idx, 3:6]
-            fx, fy = F[..., 0].sum(axis=1), F[..., 1].sum(axis=1)
-            safe = np.where(np.abs(fy) > 1e-9, fy, 1.0)
-            cop_x = np.where(np.abs(fy) > 1e-9, (r[..., 0] * F[..., 1]).sum(axis=1) / safe, 0.0)
-            cop_z = np.where(np.abs(fy) > 1e-9, (r[..., 2] * F[..., 1]).sum(axis=1) / safe, 0.0)
-            free = ((r[..., 2] - cop_z[:, None]) * F[..., 0] - (r[..., 0] - cop_x[:, None]) * F[..., 2]).sum(axis=1)
-            out[:, i, 0], out[:, i, 1], out[:, i, 2] = fx, fy, fy / sim.bw
-            out[:, i, 3], out[:, i, 4] = cop_x, free
+        for i, spheres in enumerate(sim._leg_spheres):
+            F, r = c[:, spheres, 0:3], c[:, spheres, 3:6]
+            free = ((r[..., 2] - cop[:, i, 2:3]) * F[..., 0] - (r[..., 0] - cop[:, i, 0:1]) * F[..., 2]).sum(axis=1)
+            out[:, i, 0], out[:, i, 1] = grf[:, i, 0] * sim.bw, grf[:, i, 1] * sim.bw
+            out[:, i, 2], out[:, i, 3], out[:, i, 4] = grf[:, i, 1], cop[:, i, 0], free
             out[:, i, 5] = state[:, i] if state is not None else -1
         return out
 

@@ -120,6 +120,7 @@ class BatchSimulation:
         self._reflex_out = None
         self._frame = 0  # number of frames recorded (the cache key of per-state quantities)
         self._leg_load = None
+        self._grf_cop = None
         self.subtree_com = self.plant.batch.bind("subtree_com")
         self.root_body = int(mj.jnt_bodyid[0]) if mj.njnt else 1
         self.rotational = [mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)]
@@ -152,6 +153,34 @@ class BatchSimulation:
         self._leg_load = (self._frame, load)
         return load
 
+    def leg_grf_cop(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per simulation and leg: the ground reaction force [body weight] (nsim, nlegs, 3) and its centre of
+        pressure [m] (nsim, nlegs, 3; zero without load), the sphere forces and points added in model order."""
+        if self._grf_cop is not None and self._grf_cop[0] == self._frame:
+            return self._grf_cop[1], self._grf_cop[2]
+        pl = self.plant
+        c = pl.contact_out  # (nsim, spheres, 7): force xyz, point xyz, in contact
+        if not hasattr(self, "_leg_spheres"):
+            names = pl.force_names
+            forces = [s.force for s in pl.model.spheres]
+            self._leg_spheres = [[k for k, f in enumerate(forces) if f == names[fi]] for fi in self.leg_forces]
+        grf = np.zeros((pl.nsim, len(self.legs), 3))
+        moment = np.zeros((pl.nsim, len(self.legs), 2))  # sums of x * fy and z * fy
+        for i, spheres in enumerate(self._leg_spheres):
+            for k in spheres:
+                grf[:, i] += c[:, k, 0:3]
+                moment[:, i, 0] += c[:, k, 3] * c[:, k, 1]
+                moment[:, i, 1] += c[:, k, 5] * c[:, k, 1]
+        fy = grf[..., 1]
+        loaded = np.abs(fy) > 1e-9
+        safe = np.where(loaded, fy, 1.0)
+        cop = np.zeros_like(grf)
+        cop[..., 0] = np.where(loaded, moment[..., 0] / safe, 0.0)
+        cop[..., 2] = np.where(loaded, moment[..., 1] / safe, 0.0)
+        grf /= self.bw
+        self._grf_cop = (self._frame, grf, cop)
+        return grf, cop
+
     def sagittal_pos(self) -> np.ndarray:
         x = self.plant.xipos
         return x[:, self.foot_bodies, 0] - x[:, self.pelvis, 0][:, None]
@@ -180,10 +209,11 @@ class BatchSimulation:
         from scone_py.measures.runtime import Inputs
 
         pl = self.plant
+        grf, cop = self.leg_grf_cop()
         return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
                       pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                       self.qacc[:, self.dof_adr], pl.qfrc_applied[:, self.dof_adr], pl.excitation.copy(),
-                      pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1))
+                      pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy())
 
     def update_measures(self) -> None:
         if self.measure is None or not self.measure.active(self.time):

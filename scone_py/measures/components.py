@@ -239,6 +239,7 @@ class StepMeasure(Measure):
     """Penalties on stride length, width, duration and velocity, one sample per gait cycle."""
 
     type_name = "StepMeasure"
+    runnable = True
     props = _MEASURE + [
         penalty("stride_length", "range of the stride length", "m"),
         penalty("stride_width", "range of the stride width", "m"),

@@ -6,8 +6,8 @@ stop_time`` when a stop time is set), from t = dt on, and computes its raw resul
 ``m (m - threshold) / threshold_transition`` within the transition (``Measure::GetWeightedResult``).
 
 Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (Constant, TotalForce, Wang2012, MuscleActivation,
-SquaredMuscleActivation, CubedMuscleActivation), DofMeasure (position, velocity, acceleration, force), and
-ReactionForceMeasure, with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
+SquaredMuscleActivation, CubedMuscleActivation), DofMeasure (position, velocity, acceleration, force),
+ReactionForceMeasure, and StepMeasure (stride length, duration, velocity), with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
 integration).
 """
 from __future__ import annotations
@@ -37,6 +37,8 @@ class Inputs:
     excitation: np.ndarray  # (nsim, nmus)
     activation: np.ndarray
     muscle_out: np.ndarray  # (nsim, nmus, N_OUT) from the muscle kernel
+    grf: np.ndarray | None = None  # (nsim, nlegs, 3) ground reaction force per leg [BW]
+    cop: np.ndarray | None = None  # (nsim, nlegs, 3) its centre of pressure [m]
 
 
 MODES = {"average": 0, "sum": 1, "highest": 2, "lowest": 3}
@@ -381,6 +383,132 @@ class ReactionForceRT(MeasureRT):
         return self.rp.result()
 
 
+@dataclass
+class GaitCycle:
+    """One stride of one leg (SCONE's ``GaitCycle``): touch-down, lift-off and next touch-down, and the centre of
+    pressure at both touch-downs."""
+
+    leg: int
+    begin: float
+    swing: float
+    end: float
+    begin_pos: np.ndarray
+    end_pos: np.ndarray
+
+    def duration(self) -> float:
+        return self.end - self.begin
+
+    def length(self) -> float:
+        return float(np.linalg.norm(self.end_pos - self.begin_pos))
+
+    def velocity(self) -> float:
+        return self.length() / self.duration()
+
+
+def extract_gait_cycles(t: np.ndarray, grf_y: np.ndarray, cop: np.ndarray, threshold: float,
+                        min_stance: float) -> list[GaitCycle]:
+    """SCONE's ``ExtractGaitCycles``: per leg, skip to the first touch-down after a flight (load above
+    ``threshold``), then cycle touch-down -> lift-off -> touch-down; a stance shorter than ``min_stance`` is a bump that
+    extends the leg's previous cycle. All cycles sorted by their start. grf_y: (T, legs) [BW]; cop: (T, legs, 3)."""
+    cycles: list[GaitCycle] = []
+    n = len(t)
+
+    def next_touch(i, leg):
+        while i < n and grf_y[i, leg] <= threshold:
+            i += 1
+        return i if i < n else -1
+
+    def next_flight(i, leg):
+        while i < n and grf_y[i, leg] > threshold:
+            i += 1
+        return i if i < n else -1
+
+    for leg in range(grf_y.shape[1]):
+        own: list[GaitCycle] = []
+        flight = next_flight(0, leg)
+        touch = next_touch(flight, leg) if flight >= 0 else -1
+        while touch >= 0:
+            begin, begin_pos = t[touch], cop[touch, leg].copy()
+            flight = next_flight(touch, leg)
+            if flight < 0:
+                break
+            swing = t[flight]
+            touch = next_touch(flight, leg)
+            if touch < 0:
+                break
+            end, end_pos = t[touch], cop[touch, leg].copy()
+            if swing - begin < min_stance:
+                if own:  # a bump: part of the previous cycle
+                    own[-1].end, own[-1].end_pos = end, end_pos
+            else:
+                own.append(GaitCycle(leg, begin, swing, end, begin_pos, end_pos))
+        cycles += own
+    cycles.sort(key=lambda c: c.begin)
+    return cycles
+
+
+def sample_penalty(values: dict, samples: list[float]) -> float:
+    """A range penalty over samples without time (RangePenalty::AddSample(value)): mean (mode average), sum,
+    highest or lowest of the samples' penalties; 0 without samples."""
+    if not samples:
+        return 0.0
+    v = np.array(samples)
+    e = np.where(v < values["min"], v - values["min"], np.where(v > values["max"], v - values["max"], 0.0))
+    p = values["abs_penalty"] * np.abs(e) + values["squared_penalty"] * e * e
+    mode = values["mode"]
+    return float({"average": p.mean, "sum": p.sum, "highest": p.max, "lowest": p.min}[mode]())
+
+
+class StepRT(MeasureRT):
+    """StepMeasure: range penalties on stride length, width, duration and velocity, over the gait cycles after the
+    first ``initiation_cycles`` (SCONE's StepMeasure.cpp), from the legs' vertical GRF and centre of pressure."""
+
+    KEYS = ("stride_length", "stride_width", "stride_duration", "stride_velocity")
+
+    def __init__(self, comp, nsim):
+        super().__init__(comp, nsim)
+        v = comp.values
+        self.penalties = {k: v[k].values for k in self.KEYS if v.get(k) is not None and not v[k].is_null}
+        if "stride_width" in self.penalties:
+            raise SconeError("StepMeasure stride_width is not runnable in scone-py yet (planar models)",
+                             comp.child_node("stride_width").loc)
+        self.threshold = float(v["load_threshold"])
+        self.min_stance = float(v["min_stance_duration_threshold"])
+        self.skip = int(v["initiation_cycles"])
+        self.t, self.grf_y, self.cop, self.mask = [], [], [], []
+        self._cache = None
+
+    def update(self, x, running):
+        self.t.append(x.time)
+        self.grf_y.append(x.grf[..., 1].copy())
+        self.cop.append(x.cop.copy())
+        self.mask.append(running.copy())
+        return np.zeros(self.nsim, dtype=bool)
+
+    def cycles(self, s: int) -> list[GaitCycle]:
+        """Gait cycles of simulation s, from the samples taken while it ran."""
+        keep = np.array([m[s] for m in self.mask], dtype=bool) if self.mask else np.zeros(0, dtype=bool)
+        t = np.array(self.t)[keep]
+        grf = np.array([g[s] for g in self.grf_y])[keep] if self.t else np.zeros((0, 0))
+        cop = np.array([c[s] for c in self.cop])[keep] if self.t else np.zeros((0, 0, 3))
+        return extract_gait_cycles(t, grf, cop, self.threshold, self.min_stance) if len(t) else []
+
+    def per_penalty(self) -> list[dict]:
+        if self._cache is None or self._cache[0] != len(self.t):
+            out = []
+            for s in range(self.nsim):
+                cyc = self.cycles(s)[self.skip:]
+                samples = {"stride_length": [c.length() for c in cyc],
+                           "stride_duration": [c.duration() for c in cyc],
+                           "stride_velocity": [c.velocity() for c in cyc]}
+                out.append({k: sample_penalty(vals, samples[k]) for k, vals in self.penalties.items()})
+            self._cache = (len(self.t), out)
+        return self._cache[1]
+
+    def raw(self, end_time, duration):
+        return np.array([sum(p.values()) for p in self.per_penalty()])
+
+
 def row_sum(a: np.ndarray) -> np.ndarray:
     """Sum over the last axis of (nsim, k), term by term in index order: unlike ``a.sum(axis=1)``, whose summation
     order (pairwise or sequential) NumPy picks from the array's shape and strides, the result of a simulation does
@@ -411,6 +539,8 @@ def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_m
         return DofRT(comp, nsim, dofs, rotational)
     if t == "ReactionForceMeasure":
         return ReactionForceRT(comp, nsim)
+    if t == "StepMeasure":
+        return StepRT(comp, nsim)
     raise SconeError(f"{t} is not runnable in this version of scone-py yet", comp.node.key_loc)
 
 
