@@ -304,6 +304,7 @@ class MuscleMeasure(Measure):
     """Penalties on a muscle's input, activation, length, velocity or force."""
 
     type_name = "MuscleMeasure"
+    runnable = True
     props = _MEASURE + [
         Prop("muscle", "string", required=True, doc="muscle (side from the location)"),
         penalty("input", "range of the excitation"),
@@ -314,8 +315,9 @@ class MuscleMeasure(Measure):
     ]
 
     def resolve_names(self, ctx: BuildContext) -> None:
+        self.muscle_name = None
         if ctx.model is not None:
-            self.resolve(ctx, "muscle", ctx.model.muscles, "muscle")
+            self.muscle_name = self.resolve(ctx, "muscle", ctx.model.muscles, "muscle")
 
 
 @register
@@ -339,6 +341,7 @@ class BalanceMeasure(Measure):
     """Standing: the fraction of the duration before the COM drops below termination_height."""
 
     type_name = "BalanceMeasure"
+    runnable = True
     props = _MEASURE + [Prop("termination_height", "number", 0.5, doc="fraction of the initial COM height")]
 
 

@@ -7,7 +7,7 @@ stop_time`` when a stop time is set), from t = dt on, and computes its raw resul
 
 Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (Constant, TotalForce, Wang2012, MuscleActivation,
 SquaredMuscleActivation, CubedMuscleActivation), DofMeasure (position, velocity, acceleration, force),
-ReactionForceMeasure, and StepMeasure (stride length, duration, velocity), with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
+ReactionForceMeasure, StepMeasure (stride length, duration, velocity), MuscleMeasure and BalanceMeasure, with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
 integration).
 """
 from __future__ import annotations
@@ -119,13 +119,27 @@ class RangePenalty:
                                                          self.prev_p))
 
 
+def default_name(comp) -> str:
+    """SCONE's default measure name: the measure type of an EffortMeasure, the coordinate of a DofMeasure, the
+    muscle of a MuscleMeasure, the body of a BodyMeasure, else the block type."""
+    t, v = comp.type_name, comp.values
+    if t == "EffortMeasure":
+        return str(v["measure_type"])
+    for kind, attr in (("DofMeasure", "dof_name"), ("MuscleMeasure", "muscle_name")):
+        if t == kind and getattr(comp, attr, None):
+            return getattr(comp, attr)
+    if t == "BodyMeasure" and v.get("body"):
+        return str(v["body"])
+    return t
+
+
 class MeasureRT:
     """Base: activity window, threshold and weight."""
 
     def __init__(self, comp, nsim: int):
         v = comp.values
         self.comp = comp
-        self.name = v.get("name") or comp.type_name
+        self.name = v.get("name") or default_name(comp)
         self.start, self.stop = float(v["start_time"]), float(v["stop_time"])
         self.weight = float(v["weight"])
         self.threshold = v.get("threshold")
@@ -509,6 +523,59 @@ class StepRT(MeasureRT):
         return np.array([sum(p.values()) for p in self.per_penalty()])
 
 
+class MuscleRT(MeasureRT):
+    """MuscleMeasure: range penalties on one muscle's input (excitation), activation, normalised fibre length,
+    normalised fibre velocity and normalised force; raw = their sum."""
+
+    def __init__(self, comp, nsim, muscles: list[str], params: np.ndarray):
+        super().__init__(comp, nsim)
+        v = comp.values
+        self.m = muscles.index(comp.muscle_name)
+        self.fmax = float(params[self.m, mus.FMAX])
+        self.penalties = [(k, RangePenalty(v[k].values, nsim)) for k in ("input", "activation", "length",
+                                                                          "velocity", "force")
+                          if v.get(k) is not None and not v[k].is_null]
+
+    def value(self, x, key: str) -> np.ndarray:
+        m = self.m
+        if key == "input":
+            return x.excitation[:, m]
+        if key == "activation":
+            return x.activation[:, m]
+        out = x.muscle_out[:, m]
+        if key == "length":
+            return out[:, mus.OUT_NORM_LENGTH]
+        if key == "velocity":
+            return out[:, mus.OUT_NORM_VELOCITY]
+        return out[:, mus.OUT_TENDON_FORCE] / self.fmax
+
+    def update(self, x, running):
+        for key, rp in self.penalties:
+            rp.add(x.time, self.value(x, key), running)
+        return np.zeros(self.nsim, dtype=bool)
+
+    def raw(self, end_time, duration):
+        total = np.zeros(self.nsim)
+        for _, rp in self.penalties:
+            total += rp.result()
+        return total
+
+
+class BalanceRT(MeasureRT):
+    """BalanceMeasure: terminates a simulation whose centre of mass drops below termination_height times its
+    initial height; raw = the fraction of max_duration not simulated (0 when it stood to the end)."""
+
+    def __init__(self, comp, nsim, inputs0):
+        super().__init__(comp, nsim)
+        self.limit = float(comp.values["termination_height"]) * inputs0.com[:, 1].copy()
+
+    def update(self, x, running):
+        return (x.com[:, 1] < self.limit) & running
+
+    def raw(self, end_time, duration):
+        return np.clip((duration - np.asarray(end_time, dtype=float)) / duration, 0.0, 1.0)
+
+
 def row_sum(a: np.ndarray) -> np.ndarray:
     """Sum over the last axis of (nsim, k), term by term in index order: unlike ``a.sum(axis=1)``, whose summation
     order (pairwise or sequential) NumPy picks from the array's shape and strides, the result of a simulation does
@@ -541,6 +608,10 @@ def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_m
         return ReactionForceRT(comp, nsim)
     if t == "StepMeasure":
         return StepRT(comp, nsim)
+    if t == "MuscleMeasure":
+        return MuscleRT(comp, nsim, muscles, params)
+    if t == "BalanceMeasure":
+        return BalanceRT(comp, nsim, inputs0)
     raise SconeError(f"{t} is not runnable in this version of scone-py yet", comp.node.key_loc)
 
 

@@ -121,3 +121,41 @@ def test_cost_of_transport_divides_by_mass_and_distance(tiny):
     e.finish(inputs(0.3, 2.5, 1.0, (1, 1), (0, 0), 4), np.array([True]))
     # effort = body mass (Constant); integral over [0.1, 0.3] = 70 * 0.2; distance 2.5 m
     assert e.raw(np.array([0.3]), 1.0)[0] == pytest.approx(70 * 0.2 / (70 * 2.5))
+
+
+def measure_comp(tiny, text):
+    return load_scenario(tiny(scenario_text(measure=text))).optimizer.children[0].children[1]
+
+
+def test_muscle_measure_penalises_activation_and_normalised_force(tiny):
+    comp = measure_comp(tiny, "MuscleMeasure { muscle = soleus_r activation { max = 0.5 abs_penalty = 1 } "
+                              "force { max = 0.2 abs_penalty = 10 mode = highest } }")
+    assert mr.default_name(comp) == "soleus_r"
+    muscles = ["soleus_r", "tib_ant_r", "soleus_l", "tib_ant_l"]
+    params = np.zeros((4, 8))  # muscle parameter table: FMAX, LOPT, ... (scone_py.model.muscles)
+    params[0, mus.FMAX] = 3549.0
+    m = mr.MuscleRT(comp, 1, muscles, params)
+    run = np.array([True])
+    for t, a, f in ((0.1, 0.4, 0.0), (0.2, 0.7, 709.8), (0.3, 0.7, 354.9)):
+        x = inputs(t, 0, 1, (1, 0), (0, 0), nmus=4)
+        x.activation[0, 0] = a
+        x.muscle_out[0, 0, mus.OUT_TENDON_FORCE] = f
+        m.update(x, run)
+    # activation (average): penalties 0, 0.2, 0.2 -> trapezoid (0.1*0.1 + 0.1*0.2) / 0.2 = 0.15
+    # force (highest): 709.8 N = 0.2 Fmax -> 0; so raw = 0.15
+    assert m.raw(np.array([0.3]), 1.0)[0] == pytest.approx(0.15)
+    x = inputs(0.4, 0, 1, (1, 0), (0, 0), nmus=4)
+    x.muscle_out[0, 0, mus.OUT_TENDON_FORCE] = 0.3 * 3549.0  # 0.1 above the max -> 10 * 0.1 = 1
+    m.update(x, run)
+    # activation is 0 again at t = 0.4: trapezoids over [0.1, 0.4]
+    act = (0.5 * (0 + 0.2) * 0.1 + 0.5 * (0.2 + 0.2) * 0.1 + 0.5 * (0.2 + 0.0) * 0.1) / 0.3
+    assert m.raw(np.array([0.4]), 1.0)[0] == pytest.approx(act + 1.0)
+
+
+def test_balance_measure_terminates_on_a_com_drop_and_scores_the_remaining_time(tiny):
+    comp = measure_comp(tiny, "BalanceMeasure { termination_height = 0.8 }")
+    b = mr.BalanceRT(comp, 2, mr.Inputs(0.0, np.array([[0, 1.0, 0], [0, 1.0, 0]]), *([None] * 9)))
+    run = np.array([True, True])
+    x = mr.Inputs(2.5, np.array([[0, 0.9, 0], [0, 0.75, 0]]), *([None] * 9))
+    assert b.update(x, run).tolist() == [False, True]
+    assert b.raw(np.array([10.0, 2.5]), 10.0).tolist() == pytest.approx([0.0, 0.75])
