@@ -181,6 +181,26 @@ class BatchSimulation:
         self._grf_cop = (self._frame, grf, cop)
         return grf, cop
 
+    def body_point(self, body: str, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World position [m], velocity [m/s] of the point ``offset`` (body frame) of ``body``, and the body's
+        angular velocity [rad/s], each (nsim, 3), from MuJoCo's velocity stage (cvel is the spatial velocity about
+        the subtree centre of mass of the body's tree root)."""
+        import mujoco
+
+        mj = self.plant.model.mj
+        b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)
+        if not hasattr(self, "_xpos"):
+            batch = self.plant.batch
+            self._xpos, self._xmat, self._cvel = batch.bind("xpos"), batch.bind("xmat"), batch.bind("cvel")
+        R = self._xmat[:, b].reshape(-1, 3, 3)
+        o = np.asarray(offset, dtype=float)
+        p = self._xpos[:, b] + R[:, :, 0] * o[0] + R[:, :, 1] * o[1] + R[:, :, 2] * o[2]  # term by term
+        root = int(mj.body_rootid[b])
+        w, v0 = self._cvel[:, b, :3], self._cvel[:, b, 3:]
+        r = p - self.subtree_com[:, root]
+        vel = v0 + np.cross(w, r)
+        return p, vel, w.copy()
+
     def sagittal_pos(self) -> np.ndarray:
         x = self.plant.xipos
         return x[:, self.foot_bodies, 0] - x[:, self.pelvis, 0][:, None]
@@ -213,7 +233,8 @@ class BatchSimulation:
         return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
                       pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                       self.qacc[:, self.dof_adr], pl.qfrc_applied[:, self.dof_adr], pl.excitation.copy(),
-                      pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy())
+                      pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy(),
+                      self.body_point)
 
     def update_measures(self) -> None:
         if self.measure is None or not self.measure.active(self.time):

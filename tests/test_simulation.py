@@ -75,3 +75,38 @@ def test_a_simulation_alone_and_in_a_batch_gives_the_same_fitness_to_the_last_bi
     batch.run(0.4)
     assert alone.fitness()[0] == batch.fitness()[1]
 
+
+
+def test_body_point_velocity_is_the_derivative_of_its_position(means):
+    # a point 0.5 m above the pelvis origin (head height on the torso): MuJoCo's spatial velocity, shifted to the
+    # point, against central differences of the point's position over one 0.5 ms integration step
+    sim = BatchSimulation(SCENARIO, [means])
+    sim.run(0.3)
+    offset = np.array([0.0, 0.5, 0.0])
+    p0, v0, _ = sim.body_point("pelvis", offset)
+    sim.plant.excitation[:] = sim.control()
+    sim.plant.step(1)
+    p1, v1, w1 = sim.body_point("pelvis", offset)
+    fd = (p1 - p0) / sim.plant.dt
+    assert np.allclose(fd, 0.5 * (v0 + v1), atol=2e-3 * max(1.0, np.abs(fd).max()))
+    assert abs(w1[0, 2] - sim.plant.qvel[0, 2]) < 1e-9  # planar: the pelvis spins about z at pelvis_tilt's rate
+
+
+def test_body_measure_scores_a_point_velocity(means, tmp_path):
+    import shutil
+
+    shutil.copytree(SCENARIO.parents[1], tmp_path / "scenarios")
+    sc = tmp_path / "scenarios" / "gait" / "H0918v3_RS2.scone"
+    sc.write_text(sc.read_text().replace("<< ../measures/gait_walk_1ms.scone >>",
+                                         "BodyMeasure { body = pelvis direction = [ 1 0 0 ] "
+                                         "velocity { min = 2 max = 3 abs_penalty = 1 mode = highest } }"))
+    sim = BatchSimulation(sc, [means])
+    sim.run(0.2)
+    vx = []
+    # the walking model moves at about 1 m/s, so the penalty is 2 - (lowest forward velocity) at its highest
+    sim2 = BatchSimulation(sc, [means])
+    for _ in range(40):
+        sim2.step()
+        vx.append(sim2.body_point("pelvis", np.zeros(3))[1][0, 0])
+    f = sim.fitness()[0]
+    assert f == pytest.approx(2.0 - min(vx), rel=1e-9) and f > 0.5

@@ -277,6 +277,7 @@ class BodyMeasure(Measure):
     """Penalties on the position, orientation, velocity or acceleration of a point on a body."""
 
     type_name = "BodyMeasure"
+    runnable = True
     props = _MEASURE + [
         Prop("body", "string", required=True, doc="body (side from the location)"),
         Prop("offset", "vec3", (0.0, 0.0, 0.0), "m", doc="point in body coordinates"),
@@ -295,8 +296,9 @@ class BodyMeasure(Measure):
     ]
 
     def resolve_names(self, ctx: BuildContext) -> None:
+        self.body_name = None
         if ctx.model is not None:
-            self.resolve(ctx, "body", ctx.model.bodies, "body")
+            self.body_name = self.resolve(ctx, "body", ctx.model.bodies, "body")
 
 
 @register

@@ -7,7 +7,8 @@ stop_time`` when a stop time is set), from t = dt on, and computes its raw resul
 
 Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (Constant, TotalForce, Wang2012, MuscleActivation,
 SquaredMuscleActivation, CubedMuscleActivation), DofMeasure (position, velocity, acceleration, force),
-ReactionForceMeasure, StepMeasure (stride length, duration, velocity), MuscleMeasure and BalanceMeasure, with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
+ReactionForceMeasure, StepMeasure (stride length, duration, velocity), MuscleMeasure, BalanceMeasure and BodyMeasure (position,
+velocity, acceleration, angular velocity), with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
 integration).
 """
 from __future__ import annotations
@@ -39,6 +40,7 @@ class Inputs:
     muscle_out: np.ndarray  # (nsim, nmus, N_OUT) from the muscle kernel
     grf: np.ndarray | None = None  # (nsim, nlegs, 3) ground reaction force per leg [BW]
     cop: np.ndarray | None = None  # (nsim, nlegs, 3) its centre of pressure [m]
+    body_point: object = None  # body_point(body, offset) -> (position, velocity, angular velocity), each (nsim, 3)
 
 
 MODES = {"average": 0, "sum": 1, "highest": 2, "lowest": 3}
@@ -561,6 +563,69 @@ class MuscleRT(MeasureRT):
         return total
 
 
+class BodyRT(MeasureRT):
+    """BodyMeasure: range penalties on a body point's position (minus target_position), velocity and acceleration
+    (finite differences of the velocity between measure samples) and on the body's angular velocity. A vector
+    becomes a value as |scale * v| when ``magnitude`` (the default for a zero ``direction``), else direction . v;
+    ``relative_to_model_com`` subtracts the model's centre of mass (position) and its velocity. Raw = sum of the
+    penalties."""
+
+    def __init__(self, comp, nsim):
+        super().__init__(comp, nsim)
+        v = comp.values
+        for key in ("orientation", "angular_acceleration"):
+            if v.get(key) is not None and not v[key].is_null:
+                raise SconeError(f"BodyMeasure {key} is not runnable in scone-py yet", comp.child_node(key).loc)
+        self.body = comp.body_name
+        self.offset = np.array(v["offset"], dtype=float)
+        self.target = np.array(v["target_position"], dtype=float)
+        self.direction = np.array(v["direction"], dtype=float)
+        mag = v.get("magnitude")
+        self.magnitude = bool(mag) if mag is not None else not self.direction.any()
+        self.scale = np.array(v["scale"], dtype=float)
+        self.relative = bool(v["relative_to_model_com"])
+        self.penalties = [(k, RangePenalty(v[k].values, nsim)) for k in ("position", "velocity", "acceleration",
+                                                                          "angular_velocity")
+                          if v.get(k) is not None and not v[k].is_null]
+        self.prev = None  # (time, velocity) of the last sample, for the acceleration
+        self.prev_com = None
+
+    def scalar(self, vec: np.ndarray) -> np.ndarray:
+        if self.magnitude:
+            w = vec * self.scale
+            return np.sqrt(w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1] + w[:, 2] * w[:, 2])
+        d = self.direction
+        return vec[:, 0] * d[0] + vec[:, 1] * d[1] + vec[:, 2] * d[2]
+
+    def update(self, x, running):
+        pos, vel, ang = x.body_point(self.body, self.offset)
+        if self.relative:
+            com_vel = np.zeros_like(x.com) if self.prev_com is None else (x.com - self.prev_com[1]) / max(
+                x.time - self.prev_com[0], 1e-12)
+            self.prev_com = (x.time, x.com.copy())
+            pos, vel = pos - x.com, vel - com_vel
+        acc = None
+        if self.prev is not None and x.time > self.prev[0]:
+            acc = (vel - self.prev[1]) / (x.time - self.prev[0])
+        self.prev = (x.time, vel.copy())
+        for key, rp in self.penalties:
+            if key == "position":
+                rp.add(x.time, self.scalar(pos - self.target), running)
+            elif key == "velocity":
+                rp.add(x.time, self.scalar(vel), running)
+            elif key == "angular_velocity":
+                rp.add(x.time, self.scalar(ang), running)
+            elif acc is not None:
+                rp.add(x.time, self.scalar(acc), running)
+        return np.zeros(self.nsim, dtype=bool)
+
+    def raw(self, end_time, duration):
+        total = np.zeros(self.nsim)
+        for _, rp in self.penalties:
+            total += rp.result()
+        return total
+
+
 class BalanceRT(MeasureRT):
     """BalanceMeasure: terminates a simulation whose centre of mass drops below termination_height times its
     initial height; raw = the fraction of max_duration not simulated (0 when it stood to the end)."""
@@ -612,6 +677,8 @@ def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_m
         return MuscleRT(comp, nsim, muscles, params)
     if t == "BalanceMeasure":
         return BalanceRT(comp, nsim, inputs0)
+    if t == "BodyMeasure":
+        return BodyRT(comp, nsim)
     raise SconeError(f"{t} is not runnable in this version of scone-py yet", comp.node.key_loc)
 
 
