@@ -121,6 +121,14 @@ class RangePenalty:
                                                          self.prev_p))
 
 
+def penalty_total(nsim: int, penalties) -> np.ndarray:
+    """Sum of range-penalty results, in order."""
+    total = np.zeros(nsim)
+    for rp in penalties:
+        total += rp.result()
+    return total
+
+
 def default_name(comp) -> str:
     """SCONE's default measure name: the measure type of an EffortMeasure, the coordinate of a DofMeasure, the
     muscle of a MuscleMeasure, the body of a BodyMeasure, else the block type."""
@@ -378,10 +386,7 @@ class DofRT(MeasureRT):
         return np.zeros(self.nsim, dtype=bool)
 
     def raw(self, end_time, duration):
-        total = np.zeros(self.nsim)
-        for _, _, rp in self.penalties:
-            total += rp.result()
-        return total
+        return penalty_total(self.nsim, (p[-1] for p in self.penalties))
 
 
 class ReactionForceRT(MeasureRT):
@@ -557,10 +562,7 @@ class MuscleRT(MeasureRT):
         return np.zeros(self.nsim, dtype=bool)
 
     def raw(self, end_time, duration):
-        total = np.zeros(self.nsim)
-        for _, rp in self.penalties:
-            total += rp.result()
-        return total
+        return penalty_total(self.nsim, (p[-1] for p in self.penalties))
 
 
 class BodyRT(MeasureRT):
@@ -620,10 +622,7 @@ class BodyRT(MeasureRT):
         return np.zeros(self.nsim, dtype=bool)
 
     def raw(self, end_time, duration):
-        total = np.zeros(self.nsim)
-        for _, rp in self.penalties:
-            total += rp.result()
-        return total
+        return penalty_total(self.nsim, (p[-1] for p in self.penalties))
 
 
 class BalanceRT(MeasureRT):
