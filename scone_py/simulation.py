@@ -140,6 +140,31 @@ class BatchSimulation:
 
             self.measure = build_measure(measure, nsim, self.inputs(), pm.muscle_params, pm.muscles, self.dofs,
                                          self.rotational, pm.mass)
+            self._add_substep_measures()
+
+    def _add_substep_measures(self) -> None:
+        """Measures that integrate over every integration step get a plant hook with their quantity."""
+        from scone_py.measures.runtime import walk
+
+        for m in walk(self.measure):
+            need = getattr(m, "needs", None)
+            if need == "grf":
+                self.leg_grf_cop()  # sets up the legs' sphere lists
+
+                def grf_hook(k, mask, m=m):
+                    c = self.plant.contact_out
+                    out = np.zeros((self.plant.nsim, 2 * len(self.legs)))
+                    for i, spheres in enumerate(self._leg_spheres):
+                        for s in spheres:
+                            out[:, 2 * i] += c[:, s, 0]
+                            out[:, 2 * i + 1] += c[:, s, 1]
+                    m.substep(self.time + k * self.plant.dt, out / self.bw, mask & self.running)
+                self.plant.substep_hooks.append(grf_hook)
+            elif need == "head":
+                def head_hook(k, mask, m=m):
+                    _, vel, _ = self.body_point(m.body, m.point)
+                    m.substep(self.time + k * self.plant.dt, vel[:, :2], mask & self.running)
+                self.plant.substep_hooks.append(head_hook)
 
     # -- sensors ----------------------------------------------------------------------------------------------------
     def leg_load(self) -> np.ndarray:

@@ -381,3 +381,38 @@ class HeightMeasure(Measure):
         Prop("upward_velocity_threshold", "number", 0.05, "m/s", doc="upward movement threshold"),
         Prop("ignore_time", "number", 0.05, "s", doc="initial time ignored"),
     ]
+
+
+@register
+class GrfRateMeasure(Measure):
+    """scone-py extension (seed 001's GRF-jerk term): the time integral of |dGRF/dt| over both legs and both
+    sagittal directions (x, y), in body weights, divided by the distance travelled. Computed at every integration
+    step as the total variation of the force, so it does not depend on a sampling rate."""
+
+    type_name = "GrfRateMeasure"
+    runnable = True
+    extension = True
+    props = _MEASURE + [
+        Prop("min_distance", "number", 1.0, "m", doc="the distance divided by is at least this"),
+    ]
+
+
+@register
+class HeadAccelerationMeasure(Measure):
+    """scone-py extension (seed 001's head-acceleration term): the time integral of |acceleration| of a point on
+    the upper body, in both sagittal directions (x, y), divided by the distance travelled. Computed at every
+    integration step as the total variation of the point's velocity."""
+
+    type_name = "HeadAccelerationMeasure"
+    runnable = True
+    extension = True
+    props = _MEASURE + [
+        Prop("body", "string", "torso", doc="body carrying the head point (H0918v3: torso, welded to the pelvis)"),
+        Prop("offset", "vec3", (0.0, 0.0, 0.0), "m", doc="the head point in body coordinates"),
+        Prop("min_distance", "number", 1.0, "m", doc="the distance divided by is at least this"),
+    ]
+
+    def resolve_names(self, ctx: BuildContext) -> None:
+        self.body_name = None
+        if ctx.model is not None:
+            self.body_name = self.resolve(ctx, "body", ctx.model.bodies, "body", sided=False)

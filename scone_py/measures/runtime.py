@@ -8,7 +8,8 @@ stop_time`` when a stop time is set), from t = dt on, and computes its raw resul
 Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (Constant, TotalForce, Wang2012, MuscleActivation,
 SquaredMuscleActivation, CubedMuscleActivation), DofMeasure (position, velocity, acceleration, force),
 ReactionForceMeasure, StepMeasure (stride length, duration, velocity), MuscleMeasure, BalanceMeasure and BodyMeasure (position,
-velocity, acceleration, angular velocity), with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
+velocity, acceleration, angular velocity), and scone-py's GrfRateMeasure and HeadAccelerationMeasure (computed at
+every integration step), with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
 integration).
 """
 from __future__ import annotations
@@ -579,7 +580,7 @@ class BodyRT(MeasureRT):
             if v.get(key) is not None and not v[key].is_null:
                 raise SconeError(f"BodyMeasure {key} is not runnable in scone-py yet", comp.child_node(key).loc)
         self.body = comp.body_name
-        self.offset = np.array(v["offset"], dtype=float)
+        self.point = np.array(v["offset"], dtype=float)  # (self.offset is the measure's result_offset)
         self.target = np.array(v["target_position"], dtype=float)
         self.direction = np.array(v["direction"], dtype=float)
         mag = v.get("magnitude")
@@ -600,7 +601,7 @@ class BodyRT(MeasureRT):
         return vec[:, 0] * d[0] + vec[:, 1] * d[1] + vec[:, 2] * d[2]
 
     def update(self, x, running):
-        pos, vel, ang = x.body_point(self.body, self.offset)
+        pos, vel, ang = x.body_point(self.body, self.point)
         if self.relative:
             com_vel = np.zeros_like(x.com) if self.prev_com is None else (x.com - self.prev_com[1]) / max(
                 x.time - self.prev_com[0], 1e-12)
@@ -623,6 +624,55 @@ class BodyRT(MeasureRT):
 
     def raw(self, end_time, duration):
         return penalty_total(self.nsim, (p[-1] for p in self.penalties))
+
+
+class _VariationRT(MeasureRT):
+    """Base of the integration-rate measures: sums |change| of a (nsim, k) quantity over every integration step
+    while a simulation runs (``substep``), divided at the end by the forward distance of the centre of mass."""
+
+    def __init__(self, comp, nsim, inputs0):
+        super().__init__(comp, nsim)
+        self.total = np.zeros(nsim)
+        self.prev = None
+        self.min_distance = float(comp.values["min_distance"])
+        self.start_x = inputs0.com[:, 0].copy()
+        self.last_x = inputs0.com[:, 0].copy()
+        self.t_now = 0.0
+
+    def substep(self, t: float, value: np.ndarray, active: np.ndarray) -> None:
+        """Called by the simulation after every integration step with the quantity at that step."""
+        if self.active(t) and self.prev is not None:
+            d = np.abs(value - self.prev)
+            inc = np.zeros(self.nsim)
+            for j in range(d.shape[1]):  # term by term: the same in any batch
+                inc += d[:, j]
+            self.total += np.where(active, inc, 0.0)
+        self.prev = value.copy()
+
+    def update(self, x, running):
+        self.last_x = np.where(running, x.com[:, 0], self.last_x)
+        return np.zeros(self.nsim, dtype=bool)
+
+    def raw(self, end_time, duration):
+        return self.total / np.maximum(self.last_x - self.start_x, self.min_distance)
+
+
+class GrfRateRT(_VariationRT):
+    """GrfRateMeasure: sum over integration steps of |change| of each leg's GRF x and y [BW], per metre."""
+
+    needs = "grf"
+
+
+class HeadAccelerationRT(_VariationRT):
+    """HeadAccelerationMeasure: sum over integration steps of |change| of the head point's velocity x and y
+    [m/s], per metre (the time integral of |acceleration| in both sagittal directions)."""
+
+    needs = "head"
+
+    def __init__(self, comp, nsim, inputs0):
+        super().__init__(comp, nsim, inputs0)
+        self.body = comp.body_name
+        self.point = np.array(comp.values["offset"], dtype=float)  # (self.offset is the result_offset)
 
 
 class BalanceRT(MeasureRT):
@@ -678,6 +728,10 @@ def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_m
         return BalanceRT(comp, nsim, inputs0)
     if t == "BodyMeasure":
         return BodyRT(comp, nsim)
+    if t == "GrfRateMeasure":
+        return GrfRateRT(comp, nsim, inputs0)
+    if t == "HeadAccelerationMeasure":
+        return HeadAccelerationRT(comp, nsim, inputs0)
     raise SconeError(f"{t} is not runnable in this version of scone-py yet", comp.node.key_loc)
 
 

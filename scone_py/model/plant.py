@@ -146,6 +146,9 @@ class Plant:
         #: simulations the force kernel computes (1) or skips (0); set by step()
         self.active = np.ones(nsim, dtype=np.uint8)
         self._force_args = None
+        #: callables hook(substep, stepped_mask) run after every integration step (measures that integrate at the
+        #: integration rate); empty by default
+        self.substep_hooks: list = []
 
     # -- state ----------------------------------------------------------------------------------------------------
     def set_state(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
@@ -217,9 +220,11 @@ class Plant:
             return
         self.active[:] = mask
         expected = self.time + nstep * self.dt
-        for _ in range(nstep):
+        for k in range(nstep):
             self.compute_forces()
             self.batch.step(ids=ids, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+            for hook in self.substep_hooks:
+                hook(k + 1, mask)
         reset = np.abs(self.time - expected) > 0.5 * self.dt
         finite = np.isfinite(self.activation).all(axis=1) & np.isfinite(self.fiber_length).all(axis=1)
         self.diverged |= mask & (reset | ~finite)
