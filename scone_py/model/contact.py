@@ -10,7 +10,9 @@ sharing one parameter set (Simbody ``HuntCrossleyForceImpl::calcForce``, referen
   positive;
 * friction with slip speed ``s = |v_t|`` and transition velocity ``v_t0``: ``r = s / v_t0``,
   ``F_t = f (min(r, 1)(mu_d + 2 (mu_s - mu_d) / (1 + r^2)) + mu_v s)`` against the slip. As in Simbody, ``f`` here
-  is the unclipped normal force.
+  is the unclipped normal force. scone-py's plant divides it by ``1 + (|F_t| / s) dt / m`` (m: the mass of the
+  sphere's body), the backward-Euler force of the equivalent damper: the explicit law chatters at a 0.5 ms step
+  (docs/fidelity.md); at slips above the transition velocity the factor is close to 1.
 """
 from __future__ import annotations
 
@@ -22,6 +24,9 @@ from numba import njit
 STIFFNESS, DISSIPATION, STATIC_FRICTION, DYNAMIC_FRICTION, VISCOUS_FRICTION, TRANSITION_VELOCITY = range(6)
 #: derived column: Simbody's effective stiffness k^(2/3) / 2 of two equal surfaces (see derived_table)
 EFFECTIVE_STIFFNESS = 6
+#: optional column (the plant's rows: after the radius): integration step / mass of the sphere's body [s/kg], for the
+#: semi-implicit friction; rows without it use the explicit law
+STEP_PER_MASS = 8
 PARAM_COLUMNS = ("stiffness", "dissipation", "static_friction", "dynamic_friction", "viscous_friction",
                  "transition_velocity")
 
@@ -66,6 +71,11 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
         us, ud, uv = prm[STATIC_FRICTION], prm[DYNAMIC_FRICTION], prm[VISCOUS_FRICTION]
         r = slip / prm[TRANSITION_VELOCITY]
         ff = f * (min(r, 1.0) * (ud + 2.0 * (us - ud) / (1.0 + r * r)) + uv * slip)
+        if prm.shape[0] > STEP_PER_MASS:
+            # semi-implicit friction: as a damper b = |ff| / slip on the contact point, the explicit force is
+            # unstable once b dt / m > 2 (below the transition velocity b ~ mu f / v_t0, thousands of N s/m);
+            # dividing by 1 + b dt / m is the backward-Euler force of that damper on mass m
+            ff = ff / (1.0 + abs(ff) / slip * prm[STEP_PER_MASS])
         fx = -ff * ux / slip
         fz = -ff * uz / slip
     out[0] = fx

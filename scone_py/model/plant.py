@@ -133,8 +133,9 @@ class Plant:
         sp = model.spheres
         self._sph_idx = np.array([[s.site, s.body, s.linvel_sensor, s.angvel_sensor] for s in sp],
                                  dtype=np.int64).reshape(-1, 4)
+        step_per_mass = [self.dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
         self._sph_prm = np.ascontiguousarray(np.column_stack(
-            [hc.derived_table([s.params for s in sp]), [s.radius for s in sp]])).reshape(-1, 8)
+            [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass])).reshape(-1, 9)
         lf = model.limit_forces
         self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational), x.law] for x in lf],
                                  dtype=np.int64).reshape(-1, 4)

@@ -57,7 +57,7 @@ def test_sample_penalties_follow_the_range_penalty_modes():
 
 def test_seed_002_objective_runs_on_the_shipped_gait(tmp_path):
     # seed 002's objective (verbatim in scenarios/measures) on the shipped RS2 gait: its stride-duration range
-    # (0.2-0.5 s) is exceeded by the gait's ~1.09 s strides, so the StepLength raw result is about 0.59
+    # (0.2-0.5 s) is exceeded by the gait's ~1.1 s strides, so the StepLength raw result is about stride time - 0.5
     import json
 
     from scone_py.cli import main
@@ -75,4 +75,11 @@ def test_seed_002_objective_runs_on_the_shipped_gait(tmp_path):
         assert main(["evaluate", str(par), "--scenario", str(sc), "--json", "-r", str(tmp_path)]) == 0
     out = json.loads(buf.getvalue())
     step = out["measures"]["CompositeMeasure"]["children"]["StepLength"]
-    assert step["raw"] == pytest.approx(1.09 - 0.5, abs=0.05) and step["weighted"] == pytest.approx(0.1 * step["raw"])
+    # independently: scone-py's gait analysis of the same simulation gives the median stride time
+    import scone_py
+    from scone_py.analysis.gait import gait_parameters
+
+    g = gait_parameters(scone_py.evaluate(sc, par=par).channels)
+    expected = max(g["stride_time"] - 0.5, 0.0)  # stride length is inside 0.8-1.3 m for this gait
+    assert 0.8 <= g["stride_length"] <= 1.3
+    assert step["raw"] == pytest.approx(expected, abs=0.05) and step["weighted"] == pytest.approx(0.1 * step["raw"])
