@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import mujoco.batch
+import numpy as np
 
 from scone_py.scenario import load_scenario
 from scone_py.simulation import BatchSimulation
@@ -66,15 +67,13 @@ def main():
         t = time.perf_counter()
         sim.run(args.duration)
         walls.append(time.perf_counter() - t)
-        simulated.append(float(sim.end_time.sum()))
+        simulated.append(float(np.minimum(sim.end_time, sim.time).sum()))  # still-running ones count to the cut
     total = statistics.median(simulated)  # simulated seconds over the whole population
     steps = int(round(sim.time / sim.plant.dt))  # the batch ran until its last member ended
     bare = mujoco.batch.Batch(sim.plant.model.mj, LAMBDA, args.threads, persistent=True)
     bare.bind("qpos")[:, 1] = 0.94
-    import numpy as np
-
     # the same sim-steps as the generation: each simulation stops at the step where it ended
-    last = np.round(sim.end_time / sim.plant.dt).astype(int)
+    last = np.round(np.minimum(sim.end_time, sim.time) / sim.plant.dt).astype(int)
     bares, bares_same = [], []
     for _ in range(args.repeats):
         t = time.perf_counter()
