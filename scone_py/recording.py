@@ -91,7 +91,7 @@ class Recorder:
         sim = self.sim
         pl = sim.plant
         out = np.zeros((pl.nsim, len(sim.legs), len(LEG_CHANNELS)))
-        grf, cop = sim.leg_grf_cop()
+        grf, cop, _ = sim.leg_grf_cop()
         c = pl.contact_out
         state = sim.controller.machine.state if sim.controller is not None and sim.controller.machine else None
         for i, spheres in enumerate(sim._leg_spheres):

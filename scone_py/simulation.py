@@ -119,7 +119,6 @@ class BatchSimulation:
         self.recorder = None
         self._reflex_out = None
         self._frame = 0  # number of frames recorded (the cache key of per-state quantities)
-        self._leg_load = None
         self._grf_cop = None
         self.subtree_com = self.plant.batch.bind("subtree_com")
         self.root_body = int(mj.jnt_bodyid[0]) if mj.njnt else 1
@@ -149,16 +148,9 @@ class BatchSimulation:
         for m in walk(self.measure):
             need = getattr(m, "needs", None)
             if need == "grf":
-                self.leg_grf_cop()  # sets up the legs' sphere lists
-
                 def grf_hook(k, mask, m=m):
-                    c = self.plant.contact_out
-                    out = np.zeros((self.plant.nsim, 2 * len(self.legs)))
-                    for i, spheres in enumerate(self._leg_spheres):
-                        for s in spheres:
-                            out[:, 2 * i] += c[:, s, 0]
-                            out[:, 2 * i + 1] += c[:, s, 1]
-                    m.substep(self.time + k * self.plant.dt, out / self.bw, mask & self.running)
+                    xy = self._leg_sums(moments=False)[0][..., :2].reshape(self.plant.nsim, -1)  # x, y per leg
+                    m.substep(self.time + k * self.plant.dt, xy / self.bw, mask & self.running)
                 self.plant.substep_hooks.append(grf_hook)
             elif need == "head":
                 def head_hook(k, mask, m=m):
@@ -168,21 +160,14 @@ class BatchSimulation:
 
     # -- sensors ----------------------------------------------------------------------------------------------------
     def leg_load(self) -> np.ndarray:
-        """Per simulation and leg: the norm of the leg's ground reaction force [body weight] at the current state
-        (computed once per control step)."""
-        if self._leg_load is not None and self._leg_load[0] == self._frame:
-            return self._leg_load[1]
-        grf = self.plant.ground_reaction()[:, self.leg_forces]
-        x, y, z = grf[..., 0], grf[..., 1], grf[..., 2]
-        load = np.sqrt(x * x + y * y + z * z) / self.bw  # elementwise: independent of the batch size
-        self._leg_load = (self._frame, load)
-        return load
+        """Per simulation and leg: the norm of the leg's ground reaction force [body weight] at the current state."""
+        raw = self.leg_grf_cop()[2]
+        x, y, z = raw[..., 0], raw[..., 1], raw[..., 2]
+        return np.sqrt(x * x + y * y + z * z) / self.bw  # elementwise: independent of the batch size
 
-    def leg_grf_cop(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per simulation and leg: the ground reaction force [body weight] (nsim, nlegs, 3) and its centre of
-        pressure [m] (nsim, nlegs, 3; zero without load), the sphere forces and points added in model order."""
-        if self._grf_cop is not None and self._grf_cop[0] == self._frame:
-            return self._grf_cop[1], self._grf_cop[2]
+    def _leg_sums(self, moments: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """Per simulation and leg, sums over the leg's contact spheres in model order (so a simulation's sums do
+        not depend on the batch): force [N] (nsim, nlegs, 3) and, with ``moments``, x * fy and z * fy."""
         pl = self.plant
         c = pl.contact_out  # (nsim, spheres, 7): force xyz, point xyz, in contact
         if not hasattr(self, "_leg_spheres"):
@@ -190,21 +175,30 @@ class BatchSimulation:
             forces = [s.force for s in pl.model.spheres]
             self._leg_spheres = [[k for k, f in enumerate(forces) if f == names[fi]] for fi in self.leg_forces]
         grf = np.zeros((pl.nsim, len(self.legs), 3))
-        moment = np.zeros((pl.nsim, len(self.legs), 2))  # sums of x * fy and z * fy
+        moment = np.zeros((pl.nsim, len(self.legs), 2)) if moments else None
         for i, spheres in enumerate(self._leg_spheres):
             for k in spheres:
                 grf[:, i] += c[:, k, 0:3]
-                moment[:, i, 0] += c[:, k, 3] * c[:, k, 1]
-                moment[:, i, 1] += c[:, k, 5] * c[:, k, 1]
-        fy = grf[..., 1]
+                if moments:
+                    moment[:, i, 0] += c[:, k, 3] * c[:, k, 1]
+                    moment[:, i, 1] += c[:, k, 5] * c[:, k, 1]
+        return grf, moment
+
+    def leg_grf_cop(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per simulation and leg at the current state (computed once per frame): the ground reaction force [body
+        weight] (nsim, nlegs, 3), its centre of pressure [m] (nsim, nlegs, 3; zero without load) and the force
+        [N]."""
+        if self._grf_cop is not None and self._grf_cop[0] == self._frame:
+            return self._grf_cop[1:]
+        raw, moment = self._leg_sums()
+        fy = raw[..., 1]
         loaded = np.abs(fy) > 1e-9
         safe = np.where(loaded, fy, 1.0)
-        cop = np.zeros_like(grf)
+        cop = np.zeros_like(raw)
         cop[..., 0] = np.where(loaded, moment[..., 0] / safe, 0.0)
         cop[..., 2] = np.where(loaded, moment[..., 1] / safe, 0.0)
-        grf /= self.bw
-        self._grf_cop = (self._frame, grf, cop)
-        return grf, cop
+        self._grf_cop = (self._frame, raw / self.bw, cop, raw)
+        return self._grf_cop[1:]
 
     def body_point(self, body: str, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World position [m], velocity [m/s] of the point ``offset`` (body frame) of ``body``, and the body's
@@ -213,7 +207,11 @@ class BatchSimulation:
         import mujoco
 
         mj = self.plant.model.mj
-        b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)
+        if not hasattr(self, "_body_ids"):
+            self._body_ids = {}
+        b = self._body_ids.get(body)
+        if b is None:
+            b = self._body_ids[body] = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)
         if not hasattr(self, "_xpos"):
             batch = self.plant.batch
             self._xpos, self._xmat, self._cvel = batch.bind("xpos"), batch.bind("xmat"), batch.bind("cvel")
@@ -254,7 +252,7 @@ class BatchSimulation:
         from scone_py.measures.runtime import Inputs
 
         pl = self.plant
-        grf, cop = self.leg_grf_cop()
+        grf, cop, _ = self.leg_grf_cop()
         return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
                       pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                       self.qacc[:, self.dof_adr], pl.qfrc_applied[:, self.dof_adr], pl.excitation.copy(),

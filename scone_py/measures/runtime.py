@@ -474,9 +474,7 @@ def sample_penalty(values: dict, samples: list[float]) -> float:
     highest or lowest of the samples' penalties; 0 without samples."""
     if not samples:
         return 0.0
-    v = np.array(samples)
-    e = np.where(v < values["min"], v - values["min"], np.where(v > values["max"], v - values["max"], 0.0))
-    p = values["abs_penalty"] * np.abs(e) + values["squared_penalty"] * e * e
+    p = RangePenalty(values, 1).penalty(np.array(samples))
     mode = values["mode"]
     return float({"average": p.mean, "sum": p.sum, "highest": p.max, "lowest": p.min}[mode]())
 
@@ -597,8 +595,7 @@ class BodyRT(MeasureRT):
         if self.magnitude:
             w = vec * self.scale
             return np.sqrt(w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1] + w[:, 2] * w[:, 2])
-        d = self.direction
-        return vec[:, 0] * d[0] + vec[:, 1] * d[1] + vec[:, 2] * d[2]
+        return _along(vec, self.direction)
 
     def update(self, x, running):
         pos, vel, ang = x.body_point(self.body, self.point)
@@ -642,11 +639,7 @@ class _VariationRT(MeasureRT):
     def substep(self, t: float, value: np.ndarray, active: np.ndarray) -> None:
         """Called by the simulation after every integration step with the quantity at that step."""
         if self.active(t) and self.prev is not None:
-            d = np.abs(value - self.prev)
-            inc = np.zeros(self.nsim)
-            for j in range(d.shape[1]):  # term by term: the same in any batch
-                inc += d[:, j]
-            self.total += np.where(active, inc, 0.0)
+            self.total += np.where(active, row_sum(np.abs(value - self.prev)), 0.0)
         self.prev = value.copy()
 
     def update(self, x, running):

@@ -202,6 +202,20 @@ def activation_step(a, u, amin, dt, opensim_activation, tau):
 
 
 @njit(cache=True)
+def _muscle_outputs(out, k, p, ft, A, fl, fv, v, a, u, lm, dt, opensim_activation, tau):
+    """Write the force and velocity channels of muscle k and return its state after dt (both curve families):
+    ft normalised tendon force, A = a * fl, v fibre velocity [vmax], lm fibre length [m]."""
+    vel = v * p[LOPT] * p[VMAX]
+    out[k, OUT_TENDON_FORCE] = ft * p[FMAX]
+    out[k, OUT_FIBER_VELOCITY] = vel
+    out[k, OUT_NORM_VELOCITY] = v * p[VMAX]
+    out[k, OUT_ACTIVE_FORCE] = p[FMAX] * A * fv
+    out[k, OUT_FL] = fl
+    out[k, OUT_FV] = fv
+    return activation_step(a, u, p[AMIN], dt, opensim_activation, tau), max(lm + dt * vel, p[LMIN])
+
+
+@njit(cache=True)
 def muscle_one(L, u, a, lm, p, dt, opensim_activation, tau, out, k):
     """One muscle for one step: writes the channels OUT_* into out[k] at the current state and returns the
     state (activation, fibre length) after dt by explicit Euler.
@@ -220,14 +234,7 @@ def muscle_one(L, u, a, lm, p, dt, opensim_activation, tau, out, k):
     if lm <= lmin and v < 0.0:
         v = 0.0
     fv = force_velocity(v)
-    vel = v * p[LOPT] * p[VMAX]
-    out[k, OUT_TENDON_FORCE] = ft * p[FMAX]
-    out[k, OUT_FIBER_VELOCITY] = vel
-    out[k, OUT_NORM_VELOCITY] = v * p[VMAX]
-    out[k, OUT_ACTIVE_FORCE] = p[FMAX] * A * fv
-    out[k, OUT_FL] = fl
-    out[k, OUT_FV] = fv
-    return activation_step(a, u, p[AMIN], dt, opensim_activation, tau), max(lm + dt * vel, lmin)
+    return _muscle_outputs(out, k, p, ft, A, fl, fv, v, a, u, lm, dt, opensim_activation, tau)
 
 
 @njit(cache=True)
@@ -288,14 +295,7 @@ def muscle_one_millard(L, u, a, lm, p, dt, opensim_activation, tau, out, k, tabs
     if lm <= lmin and v < 0.0:
         v = 0.0
     fv = curve_at(tabs, hdrs, m, 3, v)[0]
-    vel = v * p[LOPT] * p[VMAX]
-    out[k, OUT_TENDON_FORCE] = ft * p[FMAX]
-    out[k, OUT_FIBER_VELOCITY] = vel
-    out[k, OUT_NORM_VELOCITY] = v * p[VMAX]
-    out[k, OUT_ACTIVE_FORCE] = p[FMAX] * A * fv
-    out[k, OUT_FL] = fl
-    out[k, OUT_FV] = fv
-    return activation_step(a, u, p[AMIN], dt, opensim_activation, tau), max(lm + dt * vel, lmin)
+    return _muscle_outputs(out, k, p, ft, A, fl, fv, v, a, u, lm, dt, opensim_activation, tau)
 
 
 @njit(cache=True)

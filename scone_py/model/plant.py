@@ -60,11 +60,12 @@ def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qve
 
 
 @njit(cache=True)
-def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, site_xpos, sensordata, xipos, sph_idx, sph_prm,
-                 qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp, active):
-    """Forces of all simulations for one step with m2012fast muscles; advances act and lm in place.
+def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, hdrs, cidx, site_xpos, sensordata,
+                 xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp, active):
+    """Forces of all simulations for one step; advances act and lm in place. Muscles use the m2012fast
+    closed-form curves, or with ``millard`` the tabulated curves tabs / hdrs (set cidx[m] per muscle).
 
-    sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters then radius.
+    sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters, radius, dt / mass.
     lim_idx rows: (qpos address, dof address, rotational, law). Simulations with active[s] == 0 are skipped.
     """
     nsim, nm = L.shape
@@ -73,25 +74,12 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, site_xpos, senso
             continue
         for m in range(nm):
             k = s * nm + m
-            act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt, os_act,
-                                                  tau, mout, k)
-            ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
-        external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
-                        qfrc, cout, tmp)
-
-
-@njit(cache=True)
-def plant_forces_millard(L, u, act, lm, mparams, dt, os_act, tau, mout, tabs, hdrs, cidx, site_xpos, sensordata, xipos,
-                         sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp, active):
-    """As plant_forces, with Millard muscles (tabulated curves tabs / hdrs per muscle)."""
-    nsim, nm = L.shape
-    for s in range(nsim):
-        if not active[s]:
-            continue
-        for m in range(nm):
-            k = s * nm + m
-            act[s, m], lm[s, m] = mus.muscle_one_millard(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt,
-                                                          os_act, tau, mout, k, tabs, hdrs, cidx[m])
+            if millard:
+                act[s, m], lm[s, m] = mus.muscle_one_millard(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt,
+                                                              os_act, tau, mout, k, tabs, hdrs, cidx[m])
+            else:
+                act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt, os_act,
+                                                      tau, mout, k)
             ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
         external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
                         qfrc, cout, tmp)
@@ -181,19 +169,14 @@ class Plant:
             nm = self.n_muscles
             L = self.actuator_length[:, :nm] if self.actuator_length.shape[1] != nm else self.actuator_length
             ctrl = self.ctrl if self.ctrl.shape[1] == nm else self._ctrl_muscles
-            common = (self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm, self.qpos,
-                      self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
-                      self.contact_out, self._tmp, self.active)
-            if self.family == mus.MILLARD:
-                head = (plant_forces_millard, L, self.excitation, self.activation, self.fiber_length,
-                        self.muscle_params)
-                tail = (self.opensim_activation, self.tau, self.muscle_out, *self.curve_tables, *common)
-            else:
-                head = (plant_forces, L, self.excitation, self.activation, self.fiber_length, self.muscle_params)
-                tail = (self.opensim_activation, self.tau, self.muscle_out, *common)
+            head = (L, self.excitation, self.activation, self.fiber_length, self.muscle_params)
+            tail = (self.opensim_activation, self.tau, self.muscle_out, self.family == mus.MILLARD,
+                    *self.curve_tables, self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm,
+                    self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
+                    self.contact_out, self._tmp, self.active)
             self._force_args = (head, tail, ctrl)
-        (kernel, *head), tail, ctrl = self._force_args
-        kernel(*head, self.dt, *tail)
+        head, tail, ctrl = self._force_args
+        plant_forces(*head, self.dt, *tail)
         if ctrl is not self.ctrl:
             self.ctrl[:, :self.n_muscles] = ctrl
 
