@@ -262,6 +262,21 @@ def cmd_convert(args) -> int:
     return 0
 
 
+def cmd_device_curve(args) -> int:
+    from scone_py.devices.curve import device_curve, format_csv, parse_grid
+    from scone_py.optim.parfile import write_atomic
+
+    points = device_curve(args.scenario, parse_grid(args.angles, "angle"), parse_grid(args.velocities, "velocity"),
+                          device=args.device, overrides=args.overrides)
+    text = format_csv(points)
+    if args.output:
+        write_atomic(Path(args.output), text)
+        print(f"wrote {args.output} ({len(points)} points)")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def cmd_examples(args) -> int:
     from scone_py.resources import data_path
 
@@ -342,6 +357,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--transition-velocity", type=float, default=0.1,
                    help="friction transition velocity [m/s] (Hyfydy's contact_force_hunt_crossley_sb default 0.1)")
     p.set_defaults(func=cmd_convert)
+
+    p = sub.add_parser("device-curve", help="write a device's moment over a grid of angles and velocities as CSV")
+    p.add_argument("scenario", help=".scone file with the device in its model")
+    p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties")
+    p.add_argument("--device", help="device name, with or without side (default: all)")
+    p.add_argument("--angles", default="-30:30:1", help="angles [deg]: start:stop:step or a list; write --angles=-30:30:5 when it starts with a minus (default "
+                   "-30:30:1)")
+    p.add_argument("--velocities", default="-120,-30,-5,0,5,30,120", help="velocities [deg/s] (default "
+                   "-120,-30,-5,0,5,30,120)")
+    p.add_argument("-o", "--output", help="CSV file to write (default: print)")
+    p.set_defaults(func=cmd_device_curve)
 
     p = sub.add_parser("examples", help="copy the shipped scenarios into DIR for editing")
     p.add_argument("dir")

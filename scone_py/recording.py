@@ -12,6 +12,8 @@ their units are listed in ``docs/storage.md``:
 * per leg ``leg<i>_<side>.grf_x``, ``.grf_y`` [N], ``.grf_norm_y`` [body weight], ``.cop_x`` [m], ``.free_moment``
   [N m] (about the vertical through the centre of pressure), ``.state`` (gait state, SCONE's numbering);
 * ``com_x``, ``com_y`` [m] and ``com_vel_x`` [m/s] of the whole body;
+* per device ``<device>_<side>.moment`` [N m] (on its coordinate), ``.power`` [W] and ``.work`` [J] (cumulative),
+  and ``.force`` [N] for point-to-point devices;
 * per reflex ``<target>[-<source>].reflex``: its clamped output (``#k`` appended where a name repeats).
 """
 from __future__ import annotations
@@ -50,6 +52,13 @@ class Recorder:
         for leg in sim.legs:
             names += [f"leg{leg.index}_{leg.side}.{c}" for c in LEG_CHANNELS]
         names += ["com_x", "com_y"]
+        devices = sim.plant.devices
+        self.device_channels = []
+        for i, (name, kind) in enumerate(zip(devices.names, devices.types)):
+            outs = ("moment", "power", "work") + (("force",) if kind == "PointToPointAfo" else ())
+            for c in outs:
+                names.append(f"{name}.{c}")
+                self.device_channels.append((i, ("moment", "power", "work", "force").index(c)))
         if sim.controller is not None:
             seen: dict[str, int] = {}
             for n in sim.controller.reflex_names:
@@ -68,7 +77,7 @@ class Recorder:
         P = pl.muscle_params
         nsim = pl.nsim
         q, qd, qdd = pl.qpos[:, sim.qpos_adr], pl.qvel[:, sim.dof_adr], sim.qacc[:, sim.dof_adr]
-        cols = [np.stack([q, qd, qdd], axis=2).reshape(nsim, -1), pl.qfrc_applied[:, self.limit_dofs]]
+        cols = [np.stack([q, qd, qdd], axis=2).reshape(nsim, -1), pl.limit_torque()[:, self.limit_dofs]]
         nm = pl.n_muscles
         L = pl.actuator_length[:, :nm]
         ch = pl.muscle_channel
@@ -81,6 +90,8 @@ class Recorder:
             cols.append(self._legs().reshape(nsim, -1))
         com = sim.subtree_com[:, sim.root_body]
         cols.append(com[:, :2])
+        if self.device_channels:
+            cols.append(np.stack([pl.device_out[:, i, c] for i, c in self.device_channels], axis=1))
         if sim.controller is not None:
             R = len(sim.controller.reflex_names)
             cols.append(reflex_outputs if reflex_outputs is not None else np.zeros((nsim, R)))

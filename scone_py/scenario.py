@@ -12,6 +12,7 @@ from pathlib import Path
 
 # importing the component modules registers their block types
 import scone_py.controllers.components  # noqa: F401
+import scone_py.devices.components  # noqa: F401
 import scone_py.measures.components  # noqa: F401
 import scone_py.model.components  # noqa: F401
 import scone_py.optim.components  # noqa: F401

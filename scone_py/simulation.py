@@ -64,8 +64,11 @@ class BatchSimulation:
                                  "supported by the batched plant yet")
         nsim = len(values)
         hyfydy_dynamics = model.type_name == "ModelHyfydy" and not model.values.get("use_opensim_activation_dynamics")
+        from scone_py.devices.compile import compile_devices
+
+        devices = compile_devices([_parts(sc)[1] for sc in self.scenarios], pm)
         self.plant = Plant(pm, nsim=nsim, nthread=nthread, dt=integration_step,
-                           opensim_activation=not hyfydy_dynamics)
+                           opensim_activation=not hyfydy_dynamics, devices=devices)
         steps = self.control_step / self.plant.dt
         if abs(steps - round(steps)) > 1e-9:
             raise SconeError(f"fixed_control_step_size {self.control_step:g} s is not a multiple of the integration "
@@ -255,7 +258,7 @@ class BatchSimulation:
         grf, cop, _ = self.leg_grf_cop()
         return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
                       pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
-                      self.qacc[:, self.dof_adr], pl.qfrc_applied[:, self.dof_adr], pl.excitation.copy(),
+                      self.qacc[:, self.dof_adr], pl.limit_torque()[:, self.dof_adr], pl.excitation.copy(),
                       pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy(),
                       self.body_point)
 

@@ -68,6 +68,17 @@ def apply_properties(pm: PlantModel, values) -> PlantModel:
     return out
 
 
+def scale_body_masses(pm: PlantModel, factor: float) -> None:
+    """Multiply every segment's mass and inertia by ``factor`` (in place): body-mass scaling at constant
+    segment geometry and density distribution (seed 004's +10 % / +30 % body mass)."""
+    if factor == 1.0:
+        return
+    m = pm.mj
+    m.body_mass[1:] *= factor
+    m.body_inertia[1:] *= factor
+    mujoco.mj_setConst(m, mujoco.MjData(m))
+
+
 def read_state_file(path) -> dict[str, dict[str, float]]:
     from scone_py.dsl.parser import load_file
 
@@ -164,13 +175,17 @@ def hyfydy_transition_velocity(block) -> float:
 
 
 def load_plant_model(block) -> PlantModel:
-    """The PlantModel of a model block's file: scone-py MJCF as is, Hyfydy .hfd imported."""
+    """The PlantModel of a model block's file: scone-py MJCF as is, Hyfydy .hfd imported; with a site per explicit
+    device attachment point."""
+    from scone_py.devices.compile import device_site_requests, site_name
+
     path = Path(block.model_path)
+    sites = list(dict.fromkeys((b, p, site_name(b, p)) for b, p in device_site_requests(block)))
     if block.type_name == "ModelMuJoCo":
-        return load_mjcf(path)
+        return load_mjcf(path, extra_sites=sites)
     if block.type_name == "ModelHyfydy":
         xml = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block))
-        return load_mjcf(path, xml=xml)
+        return load_mjcf(path, xml=xml, extra_sites=sites)
     raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py yet "
                      "(importing .osim onto the plant comes next)", block.node.key_loc,
                      "use ModelHyfydy with a .hfd model, or ModelMuJoCo with scone-py's own models")
@@ -183,6 +198,10 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     if v.get("muscle_curves"):
         pm.muscle_curves = v["muscle_curves"]
     pm = apply_properties(pm, block.property_values)
+    scale_body_masses(pm, v.get("mass_scale") or 1.0)
+    from scone_py.devices.compile import add_masses
+
+    add_masses(pm, block)
     m = pm.mj
     qpos, qvel = m.qpos0.copy(), np.zeros(m.nv)
     act = np.full(len(pm.muscles), float(v["initial_equilibration_activation"]))

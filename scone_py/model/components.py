@@ -35,7 +35,7 @@ class Model(Component):
     """Base of the model blocks: initial state, control step, activation limits and property overrides."""
 
     category = "Model"
-    child_categories = ("Controller", "Measure")
+    child_categories = ("Controller", "Measure", "Device")
     props = [
         Prop("model_file", "path", required=True, doc="model file (.hfd, .osim or MuJoCo .xml)"),
         Prop("state_init_file", "path", "", doc="initial state: .zml with values / velocities / activations, or .sto"),
@@ -84,6 +84,8 @@ class Model(Component):
         Prop("muscle_curves", "enum", None, choices=("m2012fast", "millard2012"), extension=True,
              default_doc="the model's (OpenSim models: millard2012, Hyfydy models: m2012fast)",
              doc="muscle curve family of scone-py's plant"),
+        Prop("mass_scale", "number", 1.0, extension=True,
+             doc="factor on the mass and inertia of every segment (body-mass scaling)"),
     ]
     #: props that only the backend reads (declared by subclasses), read after the base ones
     backend_props: list[Prop] = []
@@ -114,6 +116,7 @@ class Model(Component):
         self.build_properties(ctx, names)
         self.build_muscle_limits(ctx, names)
         self.build_initial_state_offsets(ctx, names)
+        self.build_devices(ctx)
         for cat in ("Controller", "Measure"):
             nodes = [c for c in self.node.children if is_block_of(c, (cat,))]
             if nodes:
@@ -123,6 +126,14 @@ class Model(Component):
 
     def check_model_file(self, path, node) -> None:
         pass
+
+    def build_devices(self, ctx: BuildContext) -> None:
+        """Device blocks (orthoses, added parts), in file order; their parameters follow the model's own."""
+        for node in self.node.children:
+            if is_block_of(node, ("Device",)):
+                self.children.append(create(node, ctx, ("Device",)))
+        if not self.values["mass_scale"] > 0:
+            raise self.child_node("mass_scale").error("mass_scale must be positive")
 
     # -- initial state --------------------------------------------------------------------------------------------
     def check_state_init_file(self, ctx: BuildContext) -> None:

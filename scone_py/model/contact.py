@@ -86,3 +86,16 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
     out[5] = cz
     out[6] = depth
     return True
+
+
+@njit(cache=True)
+def add_point_force(xfrc, s, b, xipos, px, py, pz, fx, fy, fz):
+    """Add the force (fx, fy, fz) [N] applied at world point p to body b's xfrc_applied of simulation s (force,
+    and its moment about the body's centre of mass)."""
+    rx, ry, rz = px - xipos[s, b, 0], py - xipos[s, b, 1], pz - xipos[s, b, 2]
+    xfrc[s, b, 0] += fx
+    xfrc[s, b, 1] += fy
+    xfrc[s, b, 2] += fz
+    xfrc[s, b, 3] += ry * fz - rz * fy
+    xfrc[s, b, 4] += rz * fx - rx * fz
+    xfrc[s, b, 5] += rx * fy - ry * fx

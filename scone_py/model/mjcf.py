@@ -104,8 +104,9 @@ def _text(spec, name):
     return None
 
 
-def load_mjcf(path: str | Path, xml: str | None = None) -> PlantModel:
-    """Load a scone-py MJCF model file (or its text, ``xml``), adding the sites and sensors the plant reads."""
+def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=()) -> PlantModel:
+    """Load a scone-py MJCF model file (or its text, ``xml``), adding the sites and sensors the plant reads, and a
+    site per (body name, point, site name) in ``extra_sites`` (device attachment points)."""
     p = Path(path)
     try:
         spec = mujoco.MjSpec.from_string(xml) if xml is not None else mujoco.MjSpec.from_file(str(p))
@@ -147,6 +148,11 @@ def load_mjcf(path: str | Path, xml: str | None = None) -> PlantModel:
                                  objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
             s2 = spec.add_sensor(name=f"{gname}__angvel", type=mujoco.mjtSensor.mjSENS_FRAMEANGVEL,
                                  objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+    bodies = {b.name: b for b in spec.bodies}
+    for body, point, name in extra_sites:
+        if body not in bodies:
+            raise SconeError(f"{p.name} has no body '{body}'")
+        bodies[body].add_site(name=name, pos=list(point), size=[0.005, 0, 0])
     m = spec.compile()
     muscles, rows = [], []
     for i in range(m.nu):

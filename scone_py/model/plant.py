@@ -14,6 +14,7 @@ import mujoco.batch
 import numpy as np
 from numba import njit
 
+from scone_py.devices import laws as dev
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
@@ -27,8 +28,9 @@ HYFYDY_RATES = (100.0, 25.0)
 
 @njit(cache=True)
 def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc, qfrc,
-                    cout, tmp):
-    """Contact forces (into xfrc_applied) and limit forces (into qfrc_applied) of simulation s."""
+                    cout, lout, tmp):
+    """Contact forces (into xfrc_applied) and limit forces (into qfrc_applied, and each one into lout) of
+    simulation s."""
     for b in range(xfrc.shape[1]):
         for i in range(6):
             xfrc[s, b, i] = 0.0
@@ -41,32 +43,29 @@ def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qve
         for j in range(7):
             cout[s, i, j] = tmp[j]
         if tmp[6] > 0.0:
-            fx, fy, fz = tmp[0], tmp[1], tmp[2]
-            rx, ry, rz = tmp[3] - xipos[s, b, 0], tmp[4] - xipos[s, b, 1], tmp[5] - xipos[s, b, 2]
-            xfrc[s, b, 0] += fx
-            xfrc[s, b, 1] += fy
-            xfrc[s, b, 2] += fz
-            xfrc[s, b, 3] += ry * fz - rz * fy
-            xfrc[s, b, 4] += rz * fx - rx * fz
-            xfrc[s, b, 5] += rx * fy - ry * fx
+            hc.add_point_force(xfrc, s, b, xipos, tmp[3], tmp[4], tmp[5], tmp[0], tmp[1], tmp[2])
     for d in range(qfrc.shape[1]):
         qfrc[s, d] = 0.0
     for i in range(lim_idx.shape[0]):
         q, qd = qpos[s, lim_idx[i, 0]], qvel[s, lim_idx[i, 1]]
         if lim_idx[i, 3] == lim.HYFYDY:
-            qfrc[s, lim_idx[i, 1]] += lim.hyfydy_limit_torque(q, qd, lim_params[i])
+            t = lim.hyfydy_limit_torque(q, qd, lim_params[i])
         else:
-            qfrc[s, lim_idx[i, 1]] += lim.limit_torque(q, qd, lim_params[i], lim_idx[i, 2] != 0)
+            t = lim.limit_torque(q, qd, lim_params[i], lim_idx[i, 2] != 0)
+        lout[s, i] = t
+        qfrc[s, lim_idx[i, 1]] += t
 
 
 @njit(cache=True)
 def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, hdrs, cidx, site_xpos, sensordata,
-                 xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, tmp, active):
+                 xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, lout, tmp, active,
+                 dev_idx, dev_prm, xanchor, xaxis, dev_out):
     """Forces of all simulations for one step; advances act and lm in place. Muscles use the m2012fast
     closed-form curves, or with ``millard`` the tabulated curves tabs / hdrs (set cidx[m] per muscle).
 
     sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters, radius, dt / mass.
-    lim_idx rows: (qpos address, dof address, rotational, law). Simulations with active[s] == 0 are skipped.
+    lim_idx rows: (qpos address, dof address, rotational, law). Devices (scone_py.devices.laws) act last.
+    Simulations with active[s] == 0 are skipped.
     """
     nsim, nm = L.shape
     for s in range(nsim):
@@ -82,7 +81,10 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
                                                       tau, mout, k)
             ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
         external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
-                        qfrc, cout, tmp)
+                        qfrc, cout, lout, tmp)
+        if dev_idx.shape[0]:
+            dev.device_forces(s, dev_idx, dev_prm, qpos, qvel, site_xpos, xipos, xanchor, xaxis, lm, xfrc, qfrc,
+                              dev_out)
 
 
 class Plant:
@@ -93,7 +95,7 @@ class Plant:
     """
 
     def __init__(self, model: PlantModel, nsim: int = 1, nthread: int = 1, dt: float | None = None,
-                 opensim_activation: bool = True):
+                 opensim_activation: bool = True, devices=None):
         self.model = model
         mj = model.mj
         if dt is not None:
@@ -128,6 +130,18 @@ class Plant:
         self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational), x.law] for x in lf],
                                  dtype=np.int64).reshape(-1, 4)
         self._lim_prm = np.array([x.params for x in lf]).reshape(-1, len(lim.PARAM_COLUMNS))
+        #: torque of each limit force at the last computed step (nsim, n_limits)
+        self.limit_out = np.zeros((nsim, len(lf)))
+        from scone_py.devices.compile import DeviceTable
+
+        #: the orthoses (scone_py.devices.compile.DeviceTable) and their outputs (nsim, n_devices, laws.N_OUT):
+        #: moment [N m], power [W], cumulative work [J], force [N] (then the work integrator's state)
+        self.devices = devices if devices is not None else DeviceTable(params=np.zeros((nsim, 0, dev.N_PARAMS)))
+        if self.devices.params.shape[0] != nsim:
+            raise ValueError("device parameters need one row per simulation")
+        self.device_out = np.zeros((nsim, len(self.devices), dev.N_OUT))
+        self.device_out[:, :, dev.LAST_X] = np.nan
+        self.xanchor, self.xaxis = b.bind("xanchor"), b.bind("xaxis")
         self._ctrl_muscles = np.zeros((nsim, nm))
         self._tmp = np.zeros(7)
         #: simulations that became unstable (see step); they are no longer stepped
@@ -173,7 +187,8 @@ class Plant:
             tail = (self.opensim_activation, self.tau, self.muscle_out, self.family == mus.MILLARD,
                     *self.curve_tables, self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm,
                     self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
-                    self.contact_out, self._tmp, self.active)
+                    self.contact_out, self.limit_out, self._tmp, self.active, self.devices.index,
+                    np.ascontiguousarray(self.devices.params), self.xanchor, self.xaxis, self.device_out)
             self._force_args = (head, tail, ctrl)
         head, tail, ctrl = self._force_args
         plant_forces(*head, self.dt, *tail)
@@ -218,6 +233,14 @@ class Plant:
     def muscle_channel(self, channel: int) -> np.ndarray:
         """A muscle output channel (muscles.OUT_*) as (nsim, n_muscles), from the last computed step."""
         return self.muscle_out[:, channel].reshape(self.nsim, self.n_muscles)
+
+    def limit_torque(self) -> np.ndarray:
+        """Generalised force of the limit forces per simulation and degree of freedom (nsim, nv), from the last
+        computed step (devices excluded)."""
+        out = np.zeros((self.nsim, self.model.mj.nv))
+        for i, x in enumerate(self.model.limit_forces):
+            out[:, x.dof] += self.limit_out[:, i]
+        return out
 
     @property
     def tendon_force(self) -> np.ndarray:

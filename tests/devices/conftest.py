@@ -1,0 +1,38 @@
+"""A walking scenario (scone-py's shipped RS2 gait on H0918v3) with orthoses added to its model."""
+from __future__ import annotations
+
+import pytest
+
+from tests.conftest import REPO
+
+GAIT = REPO / "scenarios" / "gait"
+PAR = GAIT / "init" / "H0918v3_RS2.par"
+
+
+def scenario_with(tmp_path, devices: str, duration: float = 1.0, name: str = "afo.scone"):
+    """Write the shipped RS2 scenario with ``devices`` inside its model block; returns the file."""
+    text = f"""CmaOptimizer {{
+	SimulationObjective {{
+		max_duration = {duration}
+		ModelMuJoCo {{
+			model_file = {REPO / 'scenarios/models/H0918v3.xml'}
+			state_init_file = {GAIT / 'init/H0918v3_walk_state.zml'}
+			initial_state_offset = 0~0.01<-0.5,0.5>
+			initial_state_offset_exclude = "*_tx;*_ty;*_u"
+			initial_load = 1
+			fixed_control_step_size = 0.005
+{devices}
+		}}
+		<< {REPO / 'scenarios/controllers/H0918v3_RS2.scone'} >>
+		<< {REPO / 'scenarios/measures/gait_walk_1ms.scone'} >>
+	}}
+}}
+"""
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture
+def write_scenario(tmp_path):
+    return lambda devices, **kw: scenario_with(tmp_path, devices, **kw)
