@@ -5,7 +5,7 @@ stop_time`` when a stop time is set), from t = dt on, and computes its raw resul
 ``weight * m`` with ``m = raw + result_offset``, and for minimised measures with a threshold: ``m = 0`` below it and
 ``m (m - threshold) / threshold_transition`` within the transition (``Measure::GetWeightedResult``).
 
-Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (Constant, TotalForce, Wang2012, MuscleActivation,
+Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (Constant, TotalForce, Wang2012, Uchida2016, MuscleActivation,
 SquaredMuscleActivation, CubedMuscleActivation), DofMeasure (position, velocity, acceleration, force),
 ReactionForceMeasure, StepMeasure (stride length, duration, velocity), MuscleMeasure, BalanceMeasure and BodyMeasure (position,
 velocity, acceleration, angular velocity), and scone-py's GrfRateMeasure and HeadAccelerationMeasure (computed at
@@ -85,6 +85,47 @@ def _wang2012(u, a, lnorm, vel, force, active_force, mass, slow, basal):
             g = 0.5 if ln < 0.5 else (ln if ln < 1.0 else (-2 * ln + 3 if ln < 1.5 else 0.0))
             v = vel[s, i]
             e += mass[i] * fa + mass[i] * g * fm + max(0.0, 0.25 * force[s, i] * -v) + max(0.0, active_force[s, i] * -v)
+        out[s] = e
+    return out
+
+
+@njit(cache=True)
+def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal):
+    """SCONE's Uchida2016 effort [W] per simulation (EffortMeasure::GetUchida2016: Umberger 2003/2010 with
+    Uchida et al. 2016's orderly recruitment, aerobic factor 1.5, slow-twitch shortening heat capped at 100 W/kg,
+    negative total power absorbed in the shortening heat, total heat rate at least 1 W/kg)."""
+    nsim, nm = u.shape
+    out = np.empty(nsim)
+    h = math.pi / 2
+    S = 1.5
+    for s in range(nsim):
+        e = basal
+        for i in range(nm):
+            ui, ai = u[s, i], a[s, i]
+            A = ui if ui > ai else 0.5 * (ui + ai)
+            us = slow[i] * math.sin(h * ui)
+            uf = (1.0 - slow[i]) * (1.0 - math.cos(h * ui))
+            r = 1.0 if ui == 0.0 else us / (us + uf)
+            am = 128.0 * (1.0 - r) + 25.0
+            f_iso = fl[s, i]
+            long_fibre = lnorm[s, i] > 1.0
+            AMdot = S * A ** 0.6 * ((0.4 * am + 0.6 * am * f_iso) if long_fibre else am)
+            a_fast = 153.0 / vmax[i]
+            a_slow = 100.0 / (vmax[i] / 2.5)
+            vn = vel[s, i] / lopt[i]
+            if vn <= 0.0:
+                slow_heat = min(-a_slow * vn, 100.0)
+                Sdot = S * A * A * (slow_heat * r - a_fast * vn * (1.0 - r))
+            else:
+                Sdot = S * A * 4.0 * a_slow * vn
+            if long_fibre:
+                Sdot *= f_iso
+            Wdot = -max(active_force[s, i], 0.0) * vel[s, i] / mass[i]
+            total = AMdot + Sdot + Wdot
+            if total < 0.0:
+                Sdot -= total
+            heat = max(AMdot + Sdot, 1.0)
+            e += (heat + Wdot) * mass[i]
         out[s] = e
     return out
 
@@ -304,13 +345,14 @@ class EffortRT(MeasureRT):
         if self.idx.size == 0:
             raise SconeError("no muscles included in EffortMeasure", comp.node.key_loc)
         self.kind = v["measure_type"]
-        supported = ("Constant", "TotalForce", "Wang2012", "MuscleActivation", "SquaredMuscleActivation",
-                     "CubedMuscleActivation")
+        supported = ("Constant", "TotalForce", "Wang2012", "Uchida2016", "MuscleActivation",
+                     "SquaredMuscleActivation", "CubedMuscleActivation")
         if self.kind not in supported:
             raise SconeError(f"EffortMeasure measure_type {self.kind} is not runnable in scone-py yet",
                              comp.child_node("measure_type").loc, "runnable: " + ", ".join(supported))
         p = params[self.idx]
         self.mass = p[:, mus.FMAX] / v["specific_tension"] * v["muscle_density"] * p[:, mus.LOPT]
+        self.lopt, self.vmax = p[:, mus.LOPT].copy(), p[:, mus.VMAX].copy()
         ratio = np.full(self.idx.size, float(v["default_muscle_slow_twitch_ratio"]))
         for block in getattr(comp, "fibre_types", []):
             pats = split_patterns(block.values["muscle"])
@@ -338,6 +380,11 @@ class EffortRT(MeasureRT):
         if self.kind.endswith("MuscleActivation"):
             order = {"MuscleActivation": 1, "SquaredMuscleActivation": 2, "CubedMuscleActivation": 3}[self.kind]
             return row_sum(x.activation[:, i] ** order)
+        c = lambda k: np.ascontiguousarray(out[..., k])
+        if self.kind == "Uchida2016":
+            return _uchida2016(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
+                               c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY), c(mus.OUT_ACTIVE_FORCE),
+                               self.lopt, self.vmax, self.mass, self.slow, 1.2 * self.body_mass)
         # Wang2012
         return _wang2012(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
                          np.ascontiguousarray(out[..., mus.OUT_NORM_LENGTH]),

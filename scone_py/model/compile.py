@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,17 +45,45 @@ class InitialState:
     load_fixed: bool | None = None  # None: initial_load not applied
 
 
+def _limit_property(out: PlantModel, obj, prop, qualifier, value, node) -> None:
+    from scone_py.model import limits as lim
+
+    i = [x.name for x in out.limit_forces].index(obj)
+    x = out.limit_forces[i]
+    if x.law != lim.OPENSIM or prop not in lim.PARAM_COLUMNS:
+        raise node.error(f"unknown property '{prop}' of limit force {obj}",
+                         did_you_mean(prop, lim.PARAM_COLUMNS) or "limit force properties (OpenSim's "
+                         "CoordinateLimitForce): " + ", ".join(lim.PARAM_COLUMNS), at_key=True)
+    params = x.params.copy()
+    c = lim.PARAM_COLUMNS.index(prop)
+    params[c] = params[c] * value if qualifier == "factor" else value
+    if prop == "transition" and not params[c] > 0:
+        raise node.error(f"{obj}.transition must be positive (it would become {params[c]:g})")
+    out.limit_forces[i] = dataclasses.replace(x, params=params)
+
+
 def apply_properties(pm: PlantModel, values) -> PlantModel:
-    """A copy of pm with ``Properties`` overrides (object, key, value, node) applied to its muscle table."""
+    """A copy of pm with ``Properties`` overrides (object, key, value, node) applied to its muscle table, its
+    Millard curves (``scone_py.model.millard``) and its limit forces (OpenSim's CoordinateLimitForce keys)."""
     out = copy.copy(pm)
     out.muscle_params = pm.muscle_params.copy()
+    out.limit_forces = list(pm.limit_forces)
+    curve_values: dict[int, dict] = {}
     for obj, key, value, node in values:
         prop, _, qualifier = key.rpartition(".")
         if not prop:
             prop, qualifier = key, ""
+        if obj in [x.name for x in out.limit_forces]:
+            _limit_property(out, obj, prop, qualifier, value, node)
+            continue
         if obj not in pm.muscles:
-            raise node.error(f"Properties of '{obj}' are not supported by scone-py's plant yet (only muscles)",
-                             at_key=True)
+            raise node.error(f"Properties of '{obj}' are not supported by scone-py's plant yet (muscles and limit "
+                             "forces)", at_key=True)
+        if prop in CURVE_PROPERTIES:
+            if qualifier == "factor":
+                raise node.error(f"'{prop}' takes a value, not a factor", "write the new value", at_key=True)
+            curve_values.setdefault(pm.muscles.index(obj), {})[prop] = (value, node)
+            continue
         col = MUSCLE_PROPERTIES.get(prop)
         if col is None:
             raise node.error(f"unknown muscle property '{prop}' for {obj}",
@@ -65,7 +94,73 @@ def apply_properties(pm: PlantModel, values) -> PlantModel:
         if col in (mus.FMAX, mus.LOPT, mus.LSLACK) and new <= 0:
             raise node.error(f"{obj}.{prop} must stay positive (it would become {new:g})")
         out.muscle_params[i, col] = new
+    if curve_values:
+        _apply_curves(out, curve_values)
     return out
+
+
+#: Properties that re-parameterise a muscle's Millard curves (OpenSim's FiberForceLengthCurve and
+#: TendonForceLengthCurve property names, prefixed with the curve): seed 001 Appendix B, seed 002's passive strain
+CURVE_PROPERTIES = {
+    "fiber_strain_at_zero_force": ("passive", "e_zero"), "fiber_strain_at_one_norm_force": ("passive", "e_iso"),
+    "fiber_stiffness_at_low_force": ("passive", "k_low"),
+    "fiber_stiffness_at_one_norm_force": ("passive", "k_iso"), "fiber_curviness": ("passive", "curviness"),
+    "tendon_strain_at_one_norm_force": ("tendon", "e_iso"),
+    "tendon_stiffness_at_one_norm_force": ("tendon", "k_iso"),
+    "tendon_norm_force_at_toe_end": ("tendon", "f_toe"), "tendon_curviness": ("tendon", "curviness"),
+}
+
+
+def _apply_curves(out: PlantModel, curve_values: dict[int, dict]) -> None:
+    """Rebuild the Millard passive-fibre and tendon curves of the muscles named in curve_values. Keys not given
+    keep OpenSim's defaults, the stiffnesses and curviness as OpenSim fits them to the strains when none of them is
+    given."""
+    from scone_py.model import millard
+
+    if out.muscle_curves != "millard2012":
+        node = next(iter(next(iter(curve_values.values())).values()))[1]
+        raise node.error("fibre and tendon curve properties need Millard's curves",
+                         "add muscle_curves = millard2012 to the model block", at_key=True)
+    curves = list(out.millard) + [None] * (len(out.muscles) - len(out.millard))
+    for i, given in curve_values.items():
+        base = curves[i] or millard.MillardCurves()
+        kwargs = {"passive": {}, "tendon": {}}
+        for prop, (value, node) in given.items():
+            curve, arg = CURVE_PROPERTIES[prop]
+            kwargs[curve][arg] = value
+        new = dataclasses.replace(base)
+        try:
+            if kwargs["passive"]:
+                new.passive = _fiber_curve(kwargs["passive"])
+            if kwargs["tendon"]:
+                new.tendon = _tendon_curve(kwargs["tendon"])
+        except ValueError as e:
+            node = next(iter(given.values()))[1]
+            raise node.error(f"{out.muscles[i]}: {e}", at_key=True) from None
+        curves[i] = new
+    out.millard = curves
+
+
+def _fiber_curve(kw: dict):
+    """OpenSim's FiberForceLengthCurve: the optional stiffnesses and curviness default to its fitted values."""
+    from scone_py.model import millard
+
+    e_zero, e_iso = kw.get("e_zero", 0.0), kw.get("e_iso", 0.7)
+    if e_iso <= e_zero:
+        raise ValueError(f"fibre strain at one norm force ({e_iso:g}) must exceed the strain at zero force "
+                         f"({e_zero:g})")
+    k_iso = kw.get("k_iso", 2.0 / (e_iso - e_zero))
+    return millard.fiber_force_length(e_zero, e_iso, kw.get("k_low", 0.2), k_iso, kw.get("curviness", 0.75))
+
+
+def _tendon_curve(kw: dict):
+    from scone_py.model import millard
+
+    e_iso = kw.get("e_iso", 0.049)
+    if e_iso <= 0:
+        raise ValueError(f"tendon strain at one norm force must be positive, not {e_iso:g}")
+    return millard.tendon_force_length(e_iso, kw.get("k_iso", 1.375 / e_iso), kw.get("f_toe", 2.0 / 3.0),
+                                       kw.get("curviness", 0.5))
 
 
 def scale_body_masses(pm: PlantModel, factor: float) -> None:

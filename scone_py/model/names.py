@@ -206,6 +206,12 @@ def _mjcf_names(path: Path) -> ModelNames:
         for a in actuator:
             if a.get("tendon") and a.get("name"):
                 names.muscles.append(a.get("name"))
+    custom = root.find("custom")
+    if custom is not None:  # limit forces are <text name="limit_force:NAME"> (scone_py.model.mjcf)
+        for t in custom.findall("text"):
+            key = t.get("name") or ""
+            if key.startswith(("limit_force:", "joint_limit:")):
+                names.forces.append(key.split(":", 1)[1])
     return names
 
 
