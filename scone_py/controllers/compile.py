@@ -78,6 +78,36 @@ def _walk(comp, gate, out):
         _walk(c, gate, out)
 
 
+def _collect(root, s: int, rows: list, gate_leg: list, gate_mask: list, counter: list):
+    """Reflex rows of one simulation's controller tree: a GaitStateController (its conditional controllers become
+    gates), a ReflexController (always active), or a CompositeController of these (outputs add up). Returns the
+    GaitStateController found, if any."""
+    from scone_py.controllers.components import CompositeController, SequentialController
+
+    if isinstance(root, GaitStateController):
+        for cc in root.children:
+            for child in cc.children:
+                if s == 0:
+                    gate_leg.append(child.leg.index)
+                    gate_mask.append(int(child.state_mask, 2))
+                _walk(child, counter[0], rows)
+                counter[0] += 1
+        return root
+    if isinstance(root, ReflexController):
+        _walk(root, -1, rows)
+        return None
+    if isinstance(root, CompositeController) and not isinstance(root, SequentialController):
+        found = None
+        for child in root.children:
+            gait = _collect(child, s, rows, gate_leg, gate_mask, counter)
+            if gait is not None:
+                if found is not None:
+                    raise SconeError("scone-py runs one GaitStateController per scenario", gait.node.key_loc)
+                found = gait
+        return found
+    raise SconeError(f"{root.type_name} is not runnable in this version of scone-py yet", root.node.key_loc)
+
+
 def compile_controller(trees: list, model_names: list[str], muscle_params: np.ndarray, dofs: list[str],
                        legs: list, leg_lengths: np.ndarray) -> CompiledController:
     """Compile one controller component tree per simulation (same structure, different parameter values)."""
@@ -86,22 +116,14 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     per_sim_rows = []
     gate_leg, gate_mask = [], []
     machines = []
+    gait_roots = []
     for s, root in enumerate(trees):
         rows = []
-        if isinstance(root, GaitStateController):
-            g = 0
-            for cc in root.children:
-                for child in cc.children:
-                    if s == 0:
-                        gate_leg.append(child.leg.index)
-                        gate_mask.append(int(child.state_mask, 2))
-                    _walk(child, g, rows)
-                    g += 1
-            machines.append(root.leg_thresholds)
-        elif isinstance(root, ReflexController):
-            _walk(root, -1, rows)
-        else:
-            raise SconeError(f"{root.type_name} is not runnable in this version of scone-py yet", root.node.key_loc)
+        gait = _collect(root, s, rows, gate_leg, gate_mask, [0])
+        if gait is not None:
+            machines.append(gait.leg_thresholds)
+            if s == 0:
+                gait_roots.append(gait)
         per_sim_rows.append(rows)
     R = len(per_sim_rows[0])
     if any(len(r) != R for r in per_sim_rows):
@@ -167,8 +189,8 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
         machine = rt.GaitStateMachine(rt.LegThresholds(
             th["stance_load_threshold"], th["swing_load_threshold"], th["landing_threshold"],
             th["late_stance_threshold"], th["liftoff_threshold"]), leg_lengths,
-            bool(trees[0].values["allow_stance_swing_transition"]))
-        leg_delay = float(trees[0].values["leg_load_sensor_delay"])
+            bool(gait_roots[0].values["allow_stance_swing_transition"]))
+        leg_delay = float(gait_roots[0].values["leg_load_sensor_delay"])
     max_delay = float(max(delay.max(initial=0.0), cdelay.max(initial=0.0), leg_delay))
     return CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
                               np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names)

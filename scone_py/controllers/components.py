@@ -503,6 +503,7 @@ class CompositeController(Controller):
     """Several controllers whose outputs add up."""
 
     type_name = "CompositeController"
+    runnable = True
     child_categories = ("Controller",)
     container_keys = ("Controllers",)
     props = _BASE + _OPTIONS + [
@@ -543,6 +544,7 @@ class SequentialController(CompositeController):
     """Child controllers that take over one after the other, after the given intervals."""
 
     type_name = "SequentialController"
+    runnable = False
     props = CompositeController.props + [
         Prop("transition_intervals", "any", None, required=True,
              doc="[ intervals ] between successive children (parameters transition1, transition2, ...)"),

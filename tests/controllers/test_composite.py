@@ -1,0 +1,74 @@
+"""CompositeController: a gait controller plus an always-active ReflexController, outputs added (seed 002's
+spasticity: extra velocity, length or force feedback on the right soleus and gastrocnemius, 20 ms delay)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import scone_py
+from tests.conftest import REPO
+
+SC = REPO / "scenarios"
+
+
+def scenario(tmp_path, extra: str | None, name: str):
+    controller = f"<< {SC / 'controllers/H0918v3_RS2.scone'} >>"
+    if extra is not None:
+        controller = f"CompositeController {{\n{controller}\n{extra}\n}}"
+    text = f"""CmaOptimizer {{ SimulationObjective {{
+	max_duration = 0.6
+	ModelMuJoCo {{
+		model_file = {SC / 'models/H0918v3.xml'}
+		state_init_file = {SC / 'gait/init/H0918v3_walk_state.zml'}
+		initial_state_offset = 0~0.01<-0.5,0.5>
+		initial_state_offset_exclude = "*_tx;*_ty;*_u"
+		initial_load = 1
+		fixed_control_step_size = 0.005
+	}}
+	{controller}
+	<< {SC / 'measures/gait_walk_1ms.scone'} >>
+}} }}
+"""
+    f = tmp_path / name
+    f.write_text(text)
+    return f
+
+
+PAR = SC / "gait" / "init" / "H0918v3_RS2.par"
+
+
+def test_a_zero_gain_extra_reflex_changes_nothing(tmp_path):
+    plain = scone_py.evaluate(scenario(tmp_path, None, "plain.scone"), par=PAR)
+    zero = scone_py.evaluate(scenario(tmp_path, "ReflexController { name = spastic dual_sided = 0 "
+                                      "MuscleReflex { target = soleus_r delay = 0.02 KV = 0 } }", "zero.scone"), par=PAR)
+    assert zero.fitness == plain.fitness
+    assert np.array_equal(zero.channels["soleus_r.excitation"], plain.channels["soleus_r.excitation"])
+
+
+def test_a_right_side_velocity_reflex_adds_to_the_right_soleus_only(tmp_path):
+    plain = scone_py.evaluate(scenario(tmp_path, None, "plain.scone"), par=PAR)
+    f = scenario(tmp_path, "ReflexController { name = spastic dual_sided = 0 "
+                 "MuscleReflex { target = soleus_r delay = 0.02 KV = 0.8 } }", "spastic.scone")
+    # a fixed gain (a level of Table 2.2) adds no optimisation parameter; an optimised one is named after it
+    assert len(scone_py.parameters(scone_py.load(f))) == 53
+    g = scenario(tmp_path, "ReflexController { name = spastic dual_sided = 0 "
+                 "MuscleReflex { target = soleus_r delay = 0.02 KV = ~0.8<0,2> } }", "optimised.scone")
+    assert [p["name"] for p in scone_py.parameters(scone_py.load(g))][-1] == "spastic.soleus.KV"  # SCONE drops the side at a symmetric location
+    ev = scone_py.evaluate(f, par=PAR)
+    ch = ev.channels
+    extra = [k for k in ch if k.startswith("soleus_r.reflex")][-1]
+    assert np.all(ch[extra] >= 0) and ch[extra].max() > 0.01  # KV (V - 0)+, no negative feedback by default
+    # the left leg's first 50 ms (before any feedback of the changed right leg reaches it) are unchanged
+    early = ch["time"] <= 0.05
+    assert np.array_equal(ch["soleus_l.excitation"][early], plain.channels["soleus_l.excitation"][early])
+    assert not np.array_equal(ch["soleus_r.excitation"], plain.channels["soleus_r.excitation"])
+
+
+def test_sequential_controller_is_still_reported_as_not_runnable(tmp_path):
+    from scone_py.errors import SconeError
+
+    f = scenario(tmp_path, "ReflexController { dual_sided = 0 MuscleReflex { target = soleus_r KV = 0.1 } }",
+                 "seq.scone")
+    f.write_text(f.read_text().replace("CompositeController {", "SequentialController { transition_intervals = [ 1 ]"))
+    with pytest.raises(SconeError, match="not runnable"):
+        scone_py.evaluate(f, par=PAR)
