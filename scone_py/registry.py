@@ -128,6 +128,8 @@ def to_vec3(node: PropNode) -> tuple[float, float, float]:
     if node.children:
         if node.is_array:
             vals = [c.value for c in node.children]
+            for c in node.children:
+                c.accessed = True
         else:
             vals = []
             for k in "xyz":
@@ -149,6 +151,8 @@ def to_vec3(node: PropNode) -> tuple[float, float, float]:
 
 def to_list(node: PropNode) -> list[float]:
     vals = [c.value for c in node.children] if node.children else node.value.split()
+    for c in node.children:
+        c.accessed = True
     try:
         return [float(v) for v in vals]
     except ValueError:

@@ -131,3 +131,15 @@ def test_device_curve_command_writes_csv(write_scenario, tmp_path):
     device, angle, vel, moment, _ = rows[-1].split(",")
     assert device == "afo_r" and float(angle) == 10 and float(vel) == 30
     assert float(moment) == pytest.approx(7.351 * np.exp(0.089 * (10 - 6.617)), rel=1e-9)
+
+
+def test_vector_properties_of_devices_count_as_read(write_scenario):
+    """A position written as an array is used: no 'unused property' warnings."""
+    f = write_scenario("AddedMass { body = tibia side = right mass = 0.5 position = [0 -0.35 0] }\n"
+                       "PointToPointAfo { side = right a = 1 b = 1 length = distance body1 = tibia point1 = [0 -0.1 0] "
+                       "body2 = calcn point2 = [0.1 0 0] }")
+    sc = scone_py.load(f)
+    assert [w for w in sc.warnings if "unused" in str(w)] == []
+    ev = scone_py.evaluate(scone_py.load(f, ["CmaOptimizer.SimulationObjective.max_duration=0.05"]))
+    # tension e^d with d the distance between the two explicit points (about 0.4 m on the shank and heel)
+    assert ev.error is None and np.all((ev.channels["afo_r.force"] > 1.2) & (ev.channels["afo_r.force"] < 1.8))
