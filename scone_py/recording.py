@@ -74,7 +74,7 @@ class Recorder:
             return
         self.next_time += self.period
         pl = sim.plant
-        P = pl.muscle_params
+        P = pl.muscle_table
         nsim = pl.nsim
         q, qd, qdd = pl.qpos[:, sim.qpos_adr], pl.qvel[:, sim.dof_adr], sim.qacc[:, sim.dof_adr]
         cols = [np.stack([q, qd, qdd], axis=2).reshape(nsim, -1), pl.limit_torque()[:, self.limit_dofs]]
@@ -83,7 +83,7 @@ class Recorder:
         ch = pl.muscle_channel
         force = pl.tendon_force
         muscle = [pl.excitation, pl.activation, pl.fiber_length, ch(mus.OUT_NORM_LENGTH), ch(mus.OUT_FIBER_VELOCITY),
-                  ch(mus.OUT_NORM_VELOCITY), force, force / P[None, :, mus.FMAX], ch(mus.OUT_ACTIVE_FORCE),
+                  ch(mus.OUT_NORM_VELOCITY), force, force / P[:, :, mus.FMAX], ch(mus.OUT_ACTIVE_FORCE),
                   ch(mus.OUT_TENDON_LENGTH), L]
         cols.append(np.stack(muscle, axis=2).reshape(nsim, -1))
         if sim.legs:

@@ -44,6 +44,27 @@ def _parts(scenario):
     return objective, model, controller
 
 
+def _check_one_plant(models: list, block) -> None:
+    """The simulations of a batch share one MuJoCo model: only the muscle table may differ between them."""
+    first = models[0]
+    curves = lambda pm: [t for t in pm.curve_tables()[:2]] if any(c is not None for c in pm.millard) else None
+    first_curves = curves(first)
+    for other in models[1:]:
+        oc = curves(other)
+        same_curves = (oc is None and first_curves is None) or (
+            oc is not None and first_curves is not None and all(a.shape == b.shape and np.array_equal(a, b)
+                                                                  for a, b in zip(oc, first_curves)))
+        same = (same_curves and len(other.limit_forces) == len(first.limit_forces)
+                and all(np.array_equal(a.params, b.params) for a, b in zip(other.limit_forces, first.limit_forces))
+                and np.array_equal(other.mj.body_mass, first.mj.body_mass))
+        if not same:
+            raise SconeError("optimised Properties of curves, limit forces or segment masses differ between the "
+                             "simulations of a batch; scone-py optimises muscle table properties (max_isometric_force, "
+                             "optimal_fiber_length, tendon_slack_length, pennation_angle, max_contraction_velocity, "
+                             "minimum_activation) only", block.node.key_loc,
+                             "give the other Properties fixed values (no ~ std)")
+
+
 class BatchSimulation:
     """``len(values)`` simulations of a scenario, one per parameter-value dict (name -> value)."""
 
@@ -58,17 +79,15 @@ class BatchSimulation:
         self.control_step = float(model.values["fixed_control_step_size"])
         compiled = [compile_model(_parts(sc)[1]) for sc in self.scenarios]
         pm = compiled[0][0]
-        for other, _ in compiled[1:]:
-            if not np.array_equal(other.muscle_params, pm.muscle_params):
-                raise SconeError("optimised Properties (different muscle parameters per simulation) are not "
-                                 "supported by the batched plant yet")
+        _check_one_plant([c[0] for c in compiled], model)
         nsim = len(values)
         hyfydy_dynamics = model.type_name == "ModelHyfydy" and not model.values.get("use_opensim_activation_dynamics")
         from scone_py.devices.compile import compile_devices
 
         devices = compile_devices([_parts(sc)[1] for sc in self.scenarios], pm)
         self.plant = Plant(pm, nsim=nsim, nthread=nthread, dt=integration_step,
-                           opensim_activation=not hyfydy_dynamics, devices=devices)
+                           opensim_activation=not hyfydy_dynamics, devices=devices,
+                           muscle_params=np.stack([c[0].muscle_params for c in compiled]))
         steps = self.control_step / self.plant.dt
         if abs(steps - round(steps)) > 1e-9:
             raise SconeError(f"fixed_control_step_size {self.control_step:g} s is not a multiple of the integration "
@@ -106,7 +125,7 @@ class BatchSimulation:
                                                  self.leg_lengths)
         self.delay_scale = np.array([float(_parts(sc)[1].values["sensor_delay_scaling_factor"])
                                      for sc in self.scenarios])[:, None]
-        self.amin = pm.muscle_params[:, mus.AMIN][None, :]
+        self.amin = self.plant.muscle_table[:, :, mus.AMIN]
         self.amax = np.array([float(_parts(sc)[1].values["max_muscle_activation"]) for sc in self.scenarios])[:, None]
         self.bw = pm.mass * abs(mj.opt.gravity[1])
         self.qacc = self.plant.batch.bind("qacc")
@@ -140,7 +159,7 @@ class BatchSimulation:
         if measure is not None:
             from scone_py.measures.runtime import build_measure
 
-            self.measure = build_measure(measure, nsim, self.inputs(), pm.muscle_params, pm.muscles, self.dofs,
+            self.measure = build_measure(measure, nsim, self.inputs(), self.plant.muscle_table, pm.muscles, self.dofs,
                                          self.rotational, pm.mass)
             self._add_substep_measures()
 
@@ -236,10 +255,10 @@ class BatchSimulation:
         pl.update_sensors()
         self._frame += 1
         if self.controller is not None:
-            P = pl.muscle_params
+            P = pl.muscle_table
             frame = sensor_frame(self.controller.channels, pl.muscle_channel(mus.OUT_NORM_LENGTH),
-                                 pl.muscle_channel(mus.OUT_FIBER_VELOCITY), P[None, :, mus.LOPT], pl.tendon_force,
-                                 P[None, :, mus.FMAX], pl.activation, pl.qpos[:, self.qpos_adr],
+                                 pl.muscle_channel(mus.OUT_FIBER_VELOCITY), P[:, :, mus.LOPT], pl.tendon_force,
+                                 P[:, :, mus.FMAX], pl.activation, pl.qpos[:, self.qpos_adr],
                                  pl.qvel[:, self.dof_adr], self.qacc[:, self.dof_adr], self.leg_load())
             self.history.record(frame)
         if self.recorder is not None:

@@ -84,7 +84,7 @@ def _wang2012(u, a, lnorm, vel, force, active_force, mass, slow, basal):
             ln = lnorm[s, i]
             g = 0.5 if ln < 0.5 else (ln if ln < 1.0 else (-2 * ln + 3 if ln < 1.5 else 0.0))
             v = vel[s, i]
-            e += mass[i] * fa + mass[i] * g * fm + max(0.0, 0.25 * force[s, i] * -v) + max(0.0, active_force[s, i] * -v)
+            e += mass[s, i] * fa + mass[s, i] * g * fm + max(0.0, 0.25 * force[s, i] * -v) + max(0.0, active_force[s, i] * -v)
         out[s] = e
     return out
 
@@ -110,9 +110,9 @@ def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basa
             f_iso = fl[s, i]
             long_fibre = lnorm[s, i] > 1.0
             AMdot = S * A ** 0.6 * ((0.4 * am + 0.6 * am * f_iso) if long_fibre else am)
-            a_fast = 153.0 / vmax[i]
-            a_slow = 100.0 / (vmax[i] / 2.5)
-            vn = vel[s, i] / lopt[i]
+            a_fast = 153.0 / vmax[s, i]
+            a_slow = 100.0 / (vmax[s, i] / 2.5)
+            vn = vel[s, i] / lopt[s, i]
             if vn <= 0.0:
                 slow_heat = min(-a_slow * vn, 100.0)
                 Sdot = S * A * A * (slow_heat * r - a_fast * vn * (1.0 - r))
@@ -120,12 +120,12 @@ def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basa
                 Sdot = S * A * 4.0 * a_slow * vn
             if long_fibre:
                 Sdot *= f_iso
-            Wdot = -max(active_force[s, i], 0.0) * vel[s, i] / mass[i]
+            Wdot = -max(active_force[s, i], 0.0) * vel[s, i] / mass[s, i]
             total = AMdot + Sdot + Wdot
             if total < 0.0:
                 Sdot -= total
             heat = max(AMdot + Sdot, 1.0)
-            e += (heat + Wdot) * mass[i]
+            e += (heat + Wdot) * mass[s, i]
         out[s] = e
     return out
 
@@ -350,9 +350,10 @@ class EffortRT(MeasureRT):
         if self.kind not in supported:
             raise SconeError(f"EffortMeasure measure_type {self.kind} is not runnable in scone-py yet",
                              comp.child_node("measure_type").loc, "runnable: " + ", ".join(supported))
-        p = params[self.idx]
-        self.mass = p[:, mus.FMAX] / v["specific_tension"] * v["muscle_density"] * p[:, mus.LOPT]
-        self.lopt, self.vmax = p[:, mus.LOPT].copy(), p[:, mus.VMAX].copy()
+        p = params[:, self.idx]  # each simulation's muscle table (nsim, n, columns)
+        self.mass = np.ascontiguousarray(p[..., mus.FMAX] / v["specific_tension"] * v["muscle_density"]
+                                         * p[..., mus.LOPT])
+        self.lopt, self.vmax = np.ascontiguousarray(p[..., mus.LOPT]), np.ascontiguousarray(p[..., mus.VMAX])
         ratio = np.full(self.idx.size, float(v["default_muscle_slow_twitch_ratio"]))
         for block in getattr(comp, "fibre_types", []):
             pats = split_patterns(block.values["muscle"])
@@ -584,7 +585,7 @@ class MuscleRT(MeasureRT):
         super().__init__(comp, nsim)
         v = comp.values
         self.m = muscles.index(comp.muscle_name)
-        self.fmax = float(params[self.m, mus.FMAX])
+        self.fmax = params[:, self.m, mus.FMAX].copy()  # per simulation
         self.penalties = [(k, RangePenalty(v[k].values, nsim)) for k in ("input", "activation", "length",
                                                                           "velocity", "force")
                           if v.get(k) is not None and not v[k].is_null]

@@ -314,7 +314,7 @@ def equilibrate_millard(L, act, params, lm_out, tabs, hdrs, cidx, iterations=60)
     scratch = np.zeros((1, N_OUT))
     for k in range(L.shape[0]):
         p = params[k % nm]
-        m = cidx[k % nm]
+        m = cidx[k % cidx.shape[0]]  # params may hold one row per simulation and muscle, cidx one per muscle
         lo = p[LMIN]
         hi = max(L[k], lo * 1.0001)
         for _ in range(iterations):

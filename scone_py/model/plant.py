@@ -60,7 +60,8 @@ def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qve
 def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, hdrs, cidx, site_xpos, sensordata,
                  xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, lout, tmp, active,
                  dev_idx, dev_prm, xanchor, xaxis, dev_out):
-    """Forces of all simulations for one step; advances act and lm in place. Muscles use the m2012fast
+    """Forces of all simulations for one step; advances act and lm in place. mparams holds one muscle table row per
+    simulation and muscle (row s * n_muscles + m). Muscles use the m2012fast
     closed-form curves, or with ``millard`` the tabulated curves tabs / hdrs (set cidx[m] per muscle).
 
     sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters, radius, dt / mass.
@@ -74,10 +75,10 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
         for m in range(nm):
             k = s * nm + m
             if millard:
-                act[s, m], lm[s, m] = mus.muscle_one_millard(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt,
+                act[s, m], lm[s, m] = mus.muscle_one_millard(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[k], dt,
                                                               os_act, tau, mout, k, tabs, hdrs, cidx[m])
             else:
-                act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[m], dt, os_act,
+                act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[k], dt, os_act,
                                                       tau, mout, k)
             ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
         external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
@@ -95,7 +96,7 @@ class Plant:
     """
 
     def __init__(self, model: PlantModel, nsim: int = 1, nthread: int = 1, dt: float | None = None,
-                 opensim_activation: bool = True, devices=None):
+                 opensim_activation: bool = True, devices=None, muscle_params: np.ndarray | None = None):
         self.model = model
         mj = model.mj
         if dt is not None:
@@ -117,7 +118,14 @@ class Plant:
         self.contact_out = np.zeros((nsim, len(model.spheres), 7))
         self.opensim_activation = opensim_activation
         self.tau = np.array(OPENSIM_TAU if opensim_activation else HYFYDY_RATES)
+        #: the model's muscle table (n_muscles, 8), and each simulation's (nsim, n_muscles, 8): they differ where a
+        #: scenario optimises muscle Properties (``muscle_params``: (nsim, n_muscles, 6) per simulation)
         self.muscle_params = mus.derived_table(model.muscle_params)
+        per_sim = np.broadcast_to(model.muscle_params, (nsim, nm, model.muscle_params.shape[1])) \
+            if muscle_params is None else np.asarray(muscle_params, dtype=float)
+        if per_sim.shape[:2] != (nsim, nm):
+            raise ValueError("muscle_params needs one table per simulation")
+        self.sim_muscle_params = mus.derived_table(per_sim.reshape(nsim * nm, -1))  # row s * nm + m
         self.family = mus.CURVE_FAMILIES[model.muscle_curves]
         self.curve_tables = model.curve_tables()
         sp = model.spheres
@@ -171,7 +179,7 @@ class Plant:
     def equilibrate(self) -> None:
         L = np.ascontiguousarray(self.actuator_length[:, :self.n_muscles]).reshape(-1)
         lm = np.empty_like(L)
-        mus.equilibrate_family(L, np.ascontiguousarray(self.activation).reshape(-1), self.muscle_params, lm,
+        mus.equilibrate_family(L, np.ascontiguousarray(self.activation).reshape(-1), self.sim_muscle_params, lm,
                                self.family, self.curve_tables)
         self.fiber_length[:] = lm.reshape(self.nsim, self.n_muscles)
 
@@ -183,7 +191,7 @@ class Plant:
             nm = self.n_muscles
             L = self.actuator_length[:, :nm] if self.actuator_length.shape[1] != nm else self.actuator_length
             ctrl = self.ctrl if self.ctrl.shape[1] == nm else self._ctrl_muscles
-            head = (L, self.excitation, self.activation, self.fiber_length, self.muscle_params)
+            head = (L, self.excitation, self.activation, self.fiber_length, self.sim_muscle_params)
             tail = (self.opensim_activation, self.tau, self.muscle_out, self.family == mus.MILLARD,
                     *self.curve_tables, self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm,
                     self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
@@ -230,6 +238,11 @@ class Plant:
         self.active[:] = 1  # sensor updates (update_sensors) compute every simulation
 
     # -- sensors --------------------------------------------------------------------------------------------------
+    @property
+    def muscle_table(self) -> np.ndarray:
+        """Each simulation's muscle table (nsim, n_muscles, 8), columns muscles.FMAX, LOPT, ..."""
+        return self.sim_muscle_params.reshape(self.nsim, self.n_muscles, -1)
+
     def muscle_channel(self, channel: int) -> np.ndarray:
         """A muscle output channel (muscles.OUT_*) as (nsim, n_muscles), from the last computed step."""
         return self.muscle_out[:, channel].reshape(self.nsim, self.n_muscles)

@@ -113,7 +113,7 @@ def test_gait_measure_fall_adds_the_remaining_time(tiny):
 def test_cost_of_transport_divides_by_mass_and_distance(tiny):
     text = scenario_text(measure="EffortMeasure { measure_type = Constant use_cost_of_transport = 1 }")
     comp = load_scenario(tiny(text)).optimizer.children[0].children[1]
-    params = np.array([[1000, 0.1, 0.2, 0, 10, 0.01]] * 4, dtype=float)
+    params = np.array([[[1000, 0.1, 0.2, 0, 10, 0.01]] * 4], dtype=float)  # one simulation's muscle table
     e = mr.EffortRT(comp, 1, inputs(0.0, 0.0, 1.0, (1, 1), (0, 0), 4), params, ["a", "b", "c", "d"], 70.0)
     run = np.array([True])
     for t in (0.1, 0.2, 0.3):
@@ -132,8 +132,8 @@ def test_muscle_measure_penalises_activation_and_normalised_force(tiny):
                               "force { max = 0.2 abs_penalty = 10 mode = highest } }")
     assert mr.default_name(comp) == "soleus_r"
     muscles = ["soleus_r", "tib_ant_r", "soleus_l", "tib_ant_l"]
-    params = np.zeros((4, 8))  # muscle parameter table: FMAX, LOPT, ... (scone_py.model.muscles)
-    params[0, mus.FMAX] = 3549.0
+    params = np.zeros((1, 4, 8))  # one simulation's muscle table: FMAX, LOPT, ... (scone_py.model.muscles)
+    params[0, 0, mus.FMAX] = 3549.0
     m = mr.MuscleRT(comp, 1, muscles, params)
     run = np.array([True])
     for t, a, f in ((0.1, 0.4, 0.0), (0.2, 0.7, 709.8), (0.3, 0.7, 354.9)):

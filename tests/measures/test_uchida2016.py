@@ -50,7 +50,9 @@ def test_uchida2016_matches_the_published_model_on_every_branch():
     mass = np.array([1.0, 0.4, 0.3, 2.5, 1.2, 0.8])
     r = np.array([0.721, 0.759, 0.546, 0.484, 0.5, 0.55])  # seed 001 Appendix A slow-twitch ratios
     body_mass = 75.0
-    got = _uchida2016(u, a, lnorm, f_iso, v, f_active, lopt, vmax, mass, r, 1.2 * body_mass)
+    per_sim = lambda x: np.ascontiguousarray(np.broadcast_to(x, (nsim, nm)))  # each simulation's muscle table
+    got = _uchida2016(u, a, lnorm, f_iso, v, f_active, per_sim(lopt), per_sim(vmax), per_sim(mass), r,
+                      1.2 * body_mass)
     for s in range(nsim):
         expected = 1.2 * body_mass + sum(uchida_muscle(u[s, i], a[s, i], lnorm[s, i], f_iso[s, i], v[s, i],
                                                        f_active[s, i], lopt[i], vmax[i], mass[i], r[i])
@@ -61,8 +63,8 @@ def test_uchida2016_matches_the_published_model_on_every_branch():
 def test_a_resting_muscle_costs_its_heat_floor():
     """Zero excitation and activation, no motion: 1 W/kg per muscle plus the 1.2 W/kg basal rate."""
     z = np.zeros((1, 2))
-    got = _uchida2016(z, z, np.ones((1, 2)), np.ones((1, 2)), z, z, np.array([0.1, 0.1]), np.array([10.0, 10.0]),
-                      np.array([0.5, 2.0]), np.array([0.5, 0.5]), 1.2 * 80)
+    got = _uchida2016(z, z, np.ones((1, 2)), np.ones((1, 2)), z, z, np.array([[0.1, 0.1]]), np.array([[10.0, 10.0]]),
+                      np.array([[0.5, 2.0]]), np.array([0.5, 0.5]), 1.2 * 80)
     assert got[0] == pytest.approx(1.2 * 80 + 0.5 + 2.0)
 
 

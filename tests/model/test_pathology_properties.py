@@ -77,3 +77,43 @@ def test_bad_pathology_properties_are_located_errors(tmp_path, block, message):
     with pytest.raises(SconeError) as e:
         scone_py.evaluate(scone_py.load(f, ["CmaOptimizer.SimulationObjective.max_duration=0.01"]))
     assert message in e.value.message and e.value.loc is not None and e.value.loc.line >= 10
+
+
+def test_optimised_muscle_properties_differ_per_simulation_of_a_batch(tmp_path):
+    """Weakness and overactivity as optimisation parameters: a batch of two simulations gives each the result a
+    simulation of its own gives."""
+    import numpy as np
+
+    from scone_py.simulation import BatchSimulation
+
+    f = scenario_with(tmp_path, "Properties { soleus_r { max_isometric_force.factor = 0.5~0.1<0.1,1> "
+                                "minimum_activation = 0.02~0.01<0,0.2> } }", duration=0.3)
+    names = [p["name"] for p in scone_py.parameters(scone_py.load(f))]
+    assert "soleus_r.max_isometric_force.factor" in names and "soleus_r.minimum_activation" in names
+    base = {p.name: p.mean for p in scone_py.load(f).params}
+    points = [dict(base, **{"soleus_r.max_isometric_force.factor": 0.3, "soleus_r.minimum_activation": 0.1}),
+              dict(base, **{"soleus_r.max_isometric_force.factor": 0.9, "soleus_r.minimum_activation": 0.01})]
+    batch = BatchSimulation(f, points, record=100)
+    P = batch.plant.muscle_table
+    sol = batch.plant.model.muscles.index("soleus_r")
+    assert P[0, sol, mus.FMAX] == pytest.approx(0.3 * SOLEUS_FMAX) and P[1, sol, mus.FMAX] == pytest.approx(0.9 * SOLEUS_FMAX)
+    batch.run()
+    both = batch.fitness()
+    assert np.all(batch.recorder.arrays(0)["soleus_r.activation"] >= 0.1 - 1e-12)
+    for k, point in enumerate(points):
+        alone = BatchSimulation(f, [point])
+        alone.run()
+        assert alone.fitness()[0] == both[k]
+    assert both[0] != both[1]
+
+
+def test_optimised_curve_properties_that_differ_in_a_batch_are_an_error(tmp_path):
+    from scone_py.simulation import BatchSimulation
+
+    f = scenario_with(tmp_path, "muscle_curves = millard2012\nProperties { soleus_r { "
+                                "fiber_strain_at_one_norm_force = 0.6~0.05<0.3,0.9> } }", duration=0.1)
+    base = {p.name: p.mean for p in scone_py.load(f).params}
+    points = [dict(base, **{"soleus_r.fiber_strain_at_one_norm_force": x}) for x in (0.5, 0.7)]
+    with pytest.raises(SconeError, match="differ between the simulations of a batch"):
+        BatchSimulation(f, points)
+    BatchSimulation(f, [points[0], points[0]])  # equal values are one plant
