@@ -25,12 +25,17 @@ def run(tmp_path_factory):
 
 
 def viscoelastic(theta, w, size):
+    """Eq. 1 beyond +-5 deg/s; inside, the documented blend: stiffness linear in w between its values at -5 and
+    +5 deg/s, damping term of the side of w at 5 deg/s scaled by |w| / 5."""
     neg, pos = TABLE_1[size]
     if w <= -5:
         return -eq1(theta, w, *neg)
     if w >= 5:
         return -eq1(theta, w, *pos)
-    return None  # the blend: checked in test_laws
+    k = lambda a, b: -a * math.log(5.0) - b
+    t = (w + 5.0) / 10.0
+    a, b, c, d = neg if w < 0 else pos
+    return -(((1 - t) * k(*neg[:2]) + t * k(*pos[:2])) * theta + c * 5.0 ** d * abs(w) / 5.0)
 
 
 def test_moment_channels_follow_the_device_laws_at_every_frame(run):
@@ -50,8 +55,6 @@ def test_moment_channels_follow_the_device_laws_at_every_frame(run):
             moment = ch[f"{name}.moment"]
             for k in range(moment.size):
                 expected = law(q[k], qd[k])
-                if expected is None:
-                    continue
                 assert abs(moment[k] - expected) <= 1e-6 + 1e-6 * abs(expected), (name, k)
                 checked += 1
             # power is moment times angular velocity
@@ -65,6 +68,7 @@ def test_moment_channels_follow_the_device_laws_at_every_frame(run):
     # the viscoelastic AFO dissipates: over the run it takes energy out of the walk
     assert ch["pp_r.work"][-1] < 0
     assert checked > 400
+    assert np.any(np.abs(ch["ankle_angle_r_u"] * deg) < 5)  # frames inside the blend band were checked too
     # the devices act: the linear AFO's moment is non-zero somewhere, and zero inside its neutral range
     afo = ch["afo_r.moment"]
     inside = (ch["ankle_angle_r"] * deg > -4.4) & (ch["ankle_angle_r"] * deg < 1.9)
