@@ -1,0 +1,51 @@
+"""The seed studies as ready scenarios (scenarios/studies): every scenario builds, and every baseline walks the
+10 s of the studies from the init .par it ships."""
+from __future__ import annotations
+
+import re
+
+import pytest
+
+import scone_py
+from scone_py.cli import main
+from tests.conftest import REPO
+
+STUDIES = REPO / "scenarios" / "studies"
+SCENARIOS = sorted(STUDIES.rglob("*.scone"))
+#: baseline scenario -> the .par it starts from (the init block's file)
+BASELINES = {
+    "equinus_negative_stiffness_afo/unimpaired.scone": "equinus_negative_stiffness_afo/init/unimpaired.par",
+    "afo_stiffness_pf_weakness/pf_weakness_afo.scone": "afo_stiffness_pf_weakness/init/pf_weakness_afo.par",
+    "pathophysiology_afo/baseline.scone": "pathophysiology_afo/init/baseline.par",
+    "viscoelastic_afo/healthy.scone": "../gait/init/H0918v3_RS2.par",
+}
+
+
+def test_every_study_has_a_readme_and_scenarios():
+    folders = sorted(p for p in STUDIES.iterdir() if p.is_dir())
+    assert [f.name for f in folders] == ["afo_stiffness_pf_weakness", "equinus_negative_stiffness_afo",
+                                         "pathophysiology_afo", "viscoelastic_afo"]
+    for f in folders:
+        readme = (f / "README.md").read_text()
+        assert "seed" in readme.lower() and list(f.glob("*.scone"))
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=lambda p: str(p.relative_to(STUDIES)))
+def test_every_study_scenario_passes_check_without_warnings(scenario, capsys):
+    assert main(["check", str(scenario)]) == 0
+    out = capsys.readouterr()
+    assert "warning" not in out.err and "(0 warning(s))" in out.out
+
+
+@pytest.mark.parametrize("scenario", sorted(BASELINES))
+def test_each_baseline_walks_10_s_from_its_init_par(scenario):
+    path = STUDIES / scenario
+    sc = scone_py.load(path)
+    par = (STUDIES / BASELINES[scenario]).resolve()
+    # the scenario's own init block starts the optimisation from this .par
+    init = re.search(r"init \{ file = (\S+)", path.read_text()).group(1)
+    assert (path.parent / init).resolve() == par and par.is_file()
+    ev = scone_py.evaluate(sc, par=par, strict=True)
+    assert ev.error is None and not ev.fell
+    # 10 s without falling, at least at the slowest study's minimum speed (0.3 m/s, seed 004)
+    assert ev.sim_time == pytest.approx(10.0) and ev.distance > 3.0, (ev.sim_time, ev.distance)
