@@ -49,3 +49,23 @@ def test_each_baseline_walks_10_s_from_its_init_par(scenario):
     assert ev.error is None and not ev.fell
     # 10 s without falling, at least at the slowest study's minimum speed (0.3 m/s, seed 004)
     assert ev.sim_time == pytest.approx(10.0) and ev.distance > 3.0, (ev.sim_time, ev.distance)
+
+
+def test_the_equinus_alterations_are_reachable_as_overrides():
+    """Table 2.2's levels are command-line overrides of altered.scone: a Properties value and a spasticity gain."""
+    f = STUDIES / "equinus_negative_stiffness_afo" / "altered.scone"
+    par = STUDIES / "equinus_negative_stiffness_afo" / "init" / "unimpaired.par"
+    short = "CmaOptimizer.SimulationObjective.max_duration=0.5"
+    base = scone_py.evaluate(scone_py.load(f, [short]), par=par)
+    weak = scone_py.evaluate(scone_py.load(f, [short, "CmaOptimizer.SimulationObjective.ModelMuJoCo.Properties."
+                                                      "tib_ant_r.max_isometric_force=553"]), par=par)
+    spastic = scone_py.evaluate(scone_py.load(f, [short, "CmaOptimizer.SimulationObjective.CompositeController."
+                                                         "ReflexController.#3.KV=0.3"]), par=par)
+    # at their unimpaired values the alterations change nothing: the baseline's own scenario gives the same
+    same = scone_py.evaluate(scone_py.load(STUDIES / "equinus_negative_stiffness_afo" / "unimpaired.scone", [short]),
+                             par=par)
+    assert base.fitness == same.fitness
+    assert weak.fitness != base.fitness and spastic.fitness != base.fitness
+    assert not (weak.channels["tib_ant_r.force"] == base.channels["tib_ant_r.force"]).all()
+    sp, b = spastic.channels["soleus_r.excitation"], base.channels["soleus_r.excitation"]
+    assert not (sp == b).all() and (sp[:2] == b[:2]).all()  # the 20 ms delay: no change in the first frames
