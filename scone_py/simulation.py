@@ -161,6 +161,10 @@ class BatchSimulation:
 
             self.measure = build_measure(measure, nsim, self.inputs(), self.plant.muscle_table, pm.muscles, self.dofs,
                                          self.rotational, pm.mass)
+            from scone_py.measures.runtime import walk
+
+            self._needs_muscle_moment = any(getattr(m, "kind", "") in ("MechnicalWork", "MechanicalWork")
+                                            for m in walk(self.measure))
             self._add_substep_measures()
 
     def _add_substep_measures(self) -> None:
@@ -279,7 +283,8 @@ class BatchSimulation:
                       pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                       self.qacc[:, self.dof_adr], pl.limit_torque()[:, self.dof_adr], pl.excitation.copy(),
                       pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy(),
-                      self.body_point)
+                      self.body_point,
+                      pl.muscle_moment()[:, self.dof_adr] if getattr(self, "_needs_muscle_moment", False) else None)
 
     def update_measures(self) -> None:
         if self.measure is None or not self.measure.active(self.time):

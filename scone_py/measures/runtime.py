@@ -5,8 +5,8 @@ stop_time`` when a stop time is set), from t = dt on, and computes its raw resul
 ``weight * m`` with ``m = raw + result_offset``, and for minimised measures with a threshold: ``m = 0`` below it and
 ``m (m - threshold) / threshold_transition`` within the transition (``Measure::GetWeightedResult``).
 
-Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (Constant, TotalForce, Wang2012, Uchida2016, MuscleActivation,
-SquaredMuscleActivation, CubedMuscleActivation), DofMeasure (position, velocity, acceleration, force),
+Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (every SCONE measure_type, and scone-py's Umberger2003,
+Umberger2010 and Bhargava2004), DofMeasure (position, velocity, acceleration, force),
 ReactionForceMeasure, StepMeasure (stride length, duration, velocity), MuscleMeasure, BalanceMeasure and BodyMeasure (position,
 velocity, acceleration, angular velocity), and scone-py's GrfRateMeasure and HeadAccelerationMeasure (computed at
 every integration step), with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
@@ -42,6 +42,7 @@ class Inputs:
     grf: np.ndarray | None = None  # (nsim, nlegs, 3) ground reaction force per leg [BW]
     cop: np.ndarray | None = None  # (nsim, nlegs, 3) its centre of pressure [m]
     body_point: object = None  # body_point(body, offset) -> (position, velocity, angular velocity), each (nsim, 3)
+    muscle_moment: np.ndarray | None = None  # (nsim, ndofs) generalised force of all muscles on each coordinate
 
 
 MODES = {"average": 0, "sum": 1, "highest": 2, "lowest": 3}
@@ -69,20 +70,30 @@ def _penalty_add(t, v, mask, lo, hi, a, sq, mode, integral, prev_t, prev_p, firs
 
 
 @njit(cache=True)
+def _recruitment(r, x, slow_rate, fast_rate):
+    """Bhargava's recruitment-weighted heat rate [W/kg]: slow fibres by sin(pi x / 2), fast by 1 - cos(pi x / 2)."""
+    h = math.pi / 2
+    return slow_rate * r * math.sin(h * x) + fast_rate * (1 - r) * (1 - math.cos(h * x))
+
+
+@njit(cache=True)
+def _length_factor(ln):
+    """Maintenance heat's dependence on the normalised fibre length (SCONE's Wang2012 curve, metabolics.md 6.6)."""
+    return 0.5 if ln < 0.5 else (ln if ln < 1.0 else (-2 * ln + 3 if ln < 1.5 else 0.0))
+
+
+@njit(cache=True)
 def _wang2012(u, a, lnorm, vel, force, active_force, mass, slow, basal):
     """SCONE's Wang2012 effort [W] per simulation (EffortMeasure::GetWang2012)."""
     nsim, nm = u.shape
     out = np.empty(nsim)
-    h = math.pi / 2
     for s in range(nsim):
         e = basal
         for i in range(nm):
             r = slow[i]
-            ui = min(max(u[s, i], 0.0), 1.0)
-            fa = 40 * r * math.sin(h * ui) + 133 * (1 - r) * (1 - math.cos(h * ui))
-            fm = 74 * r * math.sin(h * a[s, i]) + 111 * (1 - r) * (1 - math.cos(h * a[s, i]))
-            ln = lnorm[s, i]
-            g = 0.5 if ln < 0.5 else (ln if ln < 1.0 else (-2 * ln + 3 if ln < 1.5 else 0.0))
+            fa = _recruitment(r, min(max(u[s, i], 0.0), 1.0), 40.0, 133.0)
+            fm = _recruitment(r, a[s, i], 74.0, 111.0)
+            g = _length_factor(lnorm[s, i])
             v = vel[s, i]
             e += mass[s, i] * fa + mass[s, i] * g * fm + max(0.0, 0.25 * force[s, i] * -v) + max(0.0, active_force[s, i] * -v)
         out[s] = e
@@ -126,6 +137,71 @@ def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basa
                 Sdot -= total
             heat = max(AMdot + Sdot, 1.0)
             e += (heat + Wdot) * mass[s, i]
+        out[s] = e
+    return out
+
+
+@njit(cache=True)
+def _umberger(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal, version):
+    """Umberger, Gerritsen & Martin 2003 (version 2003) or Umberger 2010 (version 2010) metabolic rate [W] per
+    simulation (metabolics.md 6.2, 6.3): aerobic factor 1.5; 2010 has the smaller lengthening coefficient and counts
+    positive work only. OpenSim's clamps: a negative total is absorbed in the shortening heat, and the total heat
+    rate is at least 1 W/kg."""
+    nsim, nm = u.shape
+    out = np.empty(nsim)
+    S = 1.5
+    for s in range(nsim):
+        e = basal
+        for i in range(nm):
+            ui, ai, r = u[s, i], a[s, i], slow[i]
+            A = ui if ui > ai else 0.5 * (ui + ai)
+            h = 128.0 * (1.0 - r) + 25.0
+            long_fibre = lnorm[s, i] > 1.0
+            AM = (0.4 * h + 0.6 * h * fl[s, i] if long_fibre else h) * A ** 0.6 * S
+            a_st = 100.0 / (vmax[s, i] / 2.5)
+            a_ft = 153.0 / vmax[s, i]
+            a_l = 4.0 * a_st if version == 2003 else 0.3 * a_st
+            vn = vel[s, i] / lopt[s, i]
+            if vn < 0.0:
+                Sh = -(a_st * vn * r + a_ft * vn * (1.0 - r)) * A * A * S
+            else:
+                Sh = a_l * vn * A * S
+            if long_fibre:
+                Sh *= fl[s, i]
+            W = -active_force[s, i] * vel[s, i] / mass[s, i]
+            if version == 2010 and vel[s, i] >= 0.0:
+                W = 0.0
+            if AM + Sh + W < 0.0:
+                Sh -= AM + Sh + W
+            e += (max(AM + Sh, 1.0) + W) * mass[s, i]
+        out[s] = e
+    return out
+
+
+@njit(cache=True)
+def _bhargava2004(u, a, lnorm, fl, vel, active_force, fmax, mass, slow, basal):
+    """Bhargava, Pandy & Anderson 2004 metabolic rate [W] per simulation (metabolics.md 6.5): activation and
+    maintenance heat with the decay function 1 and the piecewise-linear length dependence of 6.6, force-dependent
+    shortening heat, mechanical work including negative work; total at least 0 (through the shortening heat), heat
+    at least 1 W/kg."""
+    nsim, nm = u.shape
+    out = np.empty(nsim)
+    for s in range(nsim):
+        e = basal
+        for i in range(nm):
+            ui, r, m = min(max(u[s, i], 0.0), 1.0), slow[i], mass[s, i]
+            Adot = m * _recruitment(r, ui, 40.0, 133.0)
+            Mdot = m * _length_factor(lnorm[s, i]) * _recruitment(r, ui, 74.0, 111.0)
+            v, F = vel[s, i], active_force[s, i]
+            if v < 0.0:
+                alpha = 0.16 * a[s, i] * fl[s, i] * fmax[s, i] + 0.18 * F
+            else:
+                alpha = 0.157 * F
+            Sdot = -alpha * v
+            Wdot = -F * v
+            if Adot + Mdot + Sdot + Wdot < 0.0:
+                Sdot -= Adot + Mdot + Sdot + Wdot
+            e += max(Adot + Mdot + Sdot, m) + Wdot
         out[s] = e
     return out
 
@@ -346,7 +422,9 @@ class EffortRT(MeasureRT):
             raise SconeError("no muscles included in EffortMeasure", comp.node.key_loc)
         self.kind = v["measure_type"]
         supported = ("Constant", "TotalForce", "Wang2012", "Uchida2016", "MuscleActivation",
-                     "SquaredMuscleActivation", "CubedMuscleActivation")
+                     "SquaredMuscleActivation", "CubedMuscleActivation", "SquaredMuscleStress", "CubedMuscleStress",
+                     "MechnicalWork", "MechanicalWork", "MotorTorque", "Umberger2003", "Umberger2010",
+                     "Bhargava2004")
         if self.kind not in supported:
             raise SconeError(f"EffortMeasure measure_type {self.kind} is not runnable in scone-py yet",
                              comp.child_node("measure_type").loc, "runnable: " + ", ".join(supported))
@@ -354,6 +432,14 @@ class EffortRT(MeasureRT):
         self.mass = np.ascontiguousarray(p[..., mus.FMAX] / v["specific_tension"] * v["muscle_density"]
                                          * p[..., mus.LOPT])
         self.lopt, self.vmax = np.ascontiguousarray(p[..., mus.LOPT]), np.ascontiguousarray(p[..., mus.VMAX])
+        self.fmax = np.ascontiguousarray(p[..., mus.FMAX])
+        self.pcsa = self.fmax / v["specific_tension"]  # SCONE's Muscle::GetPCSA [m^2]
+        self.volume = self.pcsa * self.lopt  # Muscle::GetVolume [m^3]
+        self.volume_weighting = bool(v["use_muscle_volume_weighting"])
+        if self.volume_weighting and v["use_average_per_muscle"]:
+            raise SconeError("cannot use both use_average_per_muscle and use_muscle_volume_weighting",
+                             comp.child_node("use_muscle_volume_weighting").loc, "choose one (as SCONE requires)")
+        self.order = float(v["mechanical_work_order"])
         ratio = np.full(self.idx.size, float(v["default_muscle_slow_twitch_ratio"]))
         for block in getattr(comp, "fibre_types", []):
             pats = split_patterns(block.values["muscle"])
@@ -380,12 +466,31 @@ class EffortRT(MeasureRT):
             return 1.0 + row_sum(out[..., mus.OUT_TENDON_FORCE])
         if self.kind.endswith("MuscleActivation"):
             order = {"MuscleActivation": 1, "SquaredMuscleActivation": 2, "CubedMuscleActivation": 3}[self.kind]
+            if self.volume_weighting:
+                return row_sum(self.volume * x.activation[:, i] ** order) / row_sum(self.volume)
             return row_sum(x.activation[:, i] ** order)
+        if self.kind.endswith("MuscleStress"):
+            order = 2 if self.kind == "SquaredMuscleStress" else 3
+            return row_sum((out[..., mus.OUT_TENDON_FORCE] / self.pcsa) ** order)
+        if self.kind in ("MechnicalWork", "MechanicalWork"):
+            # Afschrift et al. 2016: sum over the coordinates of |muscle moment x velocity| ^ order
+            return row_sum(np.abs(x.muscle_moment * x.dof_vel) ** self.order)
+        if self.kind == "MotorTorque":
+            # sum over actuated coordinates of |actuator torque| ^ order; scone-py's models have no motors
+            return np.zeros(self.nsim)
         c = lambda k: np.ascontiguousarray(out[..., k])
         if self.kind == "Uchida2016":
             return _uchida2016(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
                                c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY), c(mus.OUT_ACTIVE_FORCE),
                                self.lopt, self.vmax, self.mass, self.slow, 1.2 * self.body_mass)
+        if self.kind in ("Umberger2003", "Umberger2010"):
+            return _umberger(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
+                             c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY), c(mus.OUT_ACTIVE_FORCE),
+                             self.lopt, self.vmax, self.mass, self.slow, 1.2 * self.body_mass, int(self.kind[-4:]))
+        if self.kind == "Bhargava2004":
+            return _bhargava2004(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
+                                 c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
+                                 c(mus.OUT_ACTIVE_FORCE), self.fmax, self.mass, self.slow, 1.2 * self.body_mass)
         # Wang2012
         return _wang2012(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
                          np.ascontiguousarray(out[..., mus.OUT_NORM_LENGTH]),

@@ -238,6 +238,28 @@ class Plant:
         self.active[:] = 1  # sensor updates (update_sensors) compute every simulation
 
     # -- sensors --------------------------------------------------------------------------------------------------
+    def muscle_moment(self) -> np.ndarray:
+        """Generalised force of all muscles on each degree of freedom (nsim, nv) [N m or N], from the tendon
+        Jacobians of the current position stage and the last computed tendon forces: ``-sum_m F_m dL_m/dq``."""
+        if not hasattr(self, "_tendon_nz"):
+            mj = self.model.mj
+            cols, owners, adrs = [], [], []
+            for m in range(self.n_muscles):
+                t = int(mj.actuator_trnid[m, 0])
+                adr, nnz = int(mj.ten_J_rowadr[t]), int(mj.ten_J_rownnz[t])
+                cols += [int(mj.ten_J_colind[adr + k]) for k in range(nnz)]
+                owners += [m] * nnz
+                adrs += list(range(adr, adr + nnz))
+            self._tendon_nz = (np.array(cols, dtype=np.int64), np.array(owners, dtype=np.int64),
+                               np.array(adrs, dtype=np.int64))
+            self._ten_J = self.batch.bind("ten_J")
+        cols, owners, adrs = self._tendon_nz
+        contrib = -self.tendon_force[:, owners] * self._ten_J[:, adrs]
+        out = np.zeros((self.nsim, self.model.mj.nv))
+        for k in range(cols.size):  # fixed order: each simulation's sum is independent of the batch
+            out[:, cols[k]] += contrib[:, k]
+        return out
+
     @property
     def muscle_table(self) -> np.ndarray:
         """Each simulation's muscle table (nsim, n_muscles, 8), columns muscles.FMAX, LOPT, ..."""
