@@ -71,6 +71,7 @@ class Prop:
     repeat: bool = False  # may appear more than once (each one counts)
     extension: bool = False  # a scone-py extension, not in SCONE
     default_doc: str | None = None  # how to print a computed default
+    fixed_reason: str | None = None  # why a number cannot be an optimisation parameter (default: SCONE's rule)
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -99,7 +100,7 @@ def to_bool(node: PropNode) -> bool:
     raise node.error(f"'{node.key}' must be a boolean (1 or 0, true or false, yes or no), not {v!r}")
 
 
-def to_number(node: PropNode, integer: bool = False) -> float | int:
+def to_number(node: PropNode, integer: bool = False, fixed_reason: str | None = None) -> float | int:
     v = node.value
     if node.children:
         raise node.error(f"'{node.key}' must be a {'whole ' if integer else ''}number, not a block", at_key=True)
@@ -112,8 +113,8 @@ def to_number(node: PropNode, integer: bool = False) -> float | int:
         try:
             if looks_like_param:
                 parse_spec(v)
-                raise node.error(f"'{node.key}' cannot be optimised: SCONE reads it as a plain value, not {v!r}",
-                                 "write a plain number")
+                why = fixed_reason or "SCONE reads it as a plain value"
+                raise node.error(f"'{node.key}' cannot be optimised: {why}, not {v!r}", "write a plain number")
         except ParamSpecError:
             pass
         raise node.error(f"'{node.key}' must be a number, not {v!r}")
@@ -265,7 +266,7 @@ class Component:
         if prop.param:
             return ctx.params.get(param_name or prop.name, node)
         if kind == "number":
-            return to_number(node)
+            return to_number(node, fixed_reason=prop.fixed_reason)
         if kind == "int":
             return to_number(node, integer=True)
         if kind == "bool":

@@ -13,6 +13,7 @@ from scone_py.registry import P, BuildContext, Component, Prop, register
 from scone_py.errors import did_you_mean
 
 SIDES = {"left": ("l",), "right": ("r",), "both": ("l", "r")}
+SHARED_MODEL = "every simulation of a batch shares one MuJoCo model, so segment masses are fixed values"
 SIDE_PROP = Prop("side", "enum", "both", choices=tuple(SIDES), doc="the side(s) the device is worn on")
 
 
@@ -297,7 +298,8 @@ class AddedMass(Device):
     default_name = "added_mass"
     props = Device.common_props + [
         Prop("body", "string", required=True, doc="segment, without its side suffix (tibia, calcn, ...)"),
-        Prop("mass", "number", required=True, unit="kg", doc="mass of the part"),
+        Prop("mass", "number", required=True, unit="kg", doc="mass of the part (a fixed value: the simulations of "
+             "a batch share one MuJoCo model)", fixed_reason=SHARED_MODEL),
         Prop("position", "vec3", None, "m", default_doc="the segment's centre of mass",
              doc="the part's centre of mass in the segment's frame"),
         Prop("inertia", "vec3", (0.0, 0.0, 0.0), "kg m^2", doc="the part's principal inertia about its centre of "

@@ -85,7 +85,8 @@ class Model(Component):
              default_doc="the model's (OpenSim models: millard2012, Hyfydy models: m2012fast)",
              doc="muscle curve family of scone-py's plant"),
         Prop("mass_scale", "number", 1.0, extension=True,
-             doc="factor on the mass and inertia of every segment (body-mass scaling)"),
+             doc="factor on the mass and inertia of every segment (body-mass scaling; a fixed value)",
+             fixed_reason="every simulation of a batch shares one MuJoCo model, so segment masses are fixed values"),
     ]
     #: props that only the backend reads (declared by subclasses), read after the base ones
     backend_props: list[Prop] = []

@@ -42,6 +42,8 @@ BAD = [
     ("ExponentialAfo { c2 = 0.1 }", "needs 'c1' or a preset", "ExponentialAfo"),
     ("ViscoelasticAfo { size = XL }", "'size' must be one of", "size"),
     ("LinearAfo { stiffnes = 3 }", "unknown key 'stiffnes' in LinearAfo", "stiffnes"),
+    ("AddedMass { body = tibia mass = 0.5~0.1<0,1> }", "'mass' cannot be optimised: every simulation", "mass"),
+    ("mass_scale = 1.1~0.1<1,2>", "'mass_scale' cannot be optimised: every simulation", "mass_scale"),
 ]
 
 
