@@ -12,8 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from scone_py.controllers import runtime as rt
-from scone_py.controllers.components import DofReflex, GaitStateController, MuscleReflex, ReflexController
+from scone_py.controllers.components import (NOT_RUNNABLE_DOF_REFLEX_KEYS, DofReflex, GaitStateController,
+                                             MuscleReflex, ReflexController)
 from scone_py.errors import SconeError
+from scone_py.model.sides import side_of
 from scone_py.model import muscles as mus
 
 SPINDLE_VELOCITY_FACTOR = 65.0 / 200.0
@@ -134,6 +136,8 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     channels = np.full((R, 5), -1, dtype=np.int64)
     allow = np.zeros((R, 5), dtype=bool)
     cond_ch = np.full((R, 2), -1, dtype=np.int64)
+    parent_ch = np.full((R, 5), -1, dtype=np.int64)
+    parent_sign, mirror = np.ones(R), np.ones(R)
     gain = np.zeros((nsim, R, 5))
     offset = np.zeros((nsim, R, 5))
     C0, delay, lo, hi = (np.zeros((nsim, R)) for _ in range(4))
@@ -146,14 +150,26 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
         gate[r] = g
         target[r] = model_names.index(comp.target_muscle)
         if isinstance(comp, DofReflex):
+            for key in NOT_RUNNABLE_DOF_REFLEX_KEYS:
+                if comp.values[key]:
+                    raise SconeError(f"DofReflex {key} is not runnable in scone-py yet", (comp.child_node(key)
+                                     or comp.node).loc, f"remove {key} (SCONE's default is 0)")
             kind[r] = 1
             d = dofs.index(comp.source_dof)
             keys = (("P0", "KP", "allow_neg_P", "P"), ("V0", "KV", "allow_neg_V", "V"),
                     ("A0", "KA", "allow_neg_A", "A"))
+            parent = getattr(comp, "source_parent_dof", None)
             for j, (ofs, k, neg, sensor) in enumerate(keys):
                 if any(per_sim_rows[s][r][0].values[k] != 0 for s in range(nsim)):
                     channels[r, j] = ch.dof(sensor, d)
+                    if parent:
+                        parent_ch[r, j] = ch.dof(sensor, dofs.index(parent))
                 allow[r, j] = comp.values[neg]
+            if parent:
+                # SCONE (DofReflex, since 2025-06): a left-side coordinate subtracts an unsided parent
+                parent_sign[r] = -1.0 if side_of(comp.source_dof) == "l" and side_of(parent) is None else 1.0
+            if comp.values["mirror_left"] and comp.side == "l":
+                mirror[r] = -1.0
         else:
             kind[r] = 2 if hasattr(comp, "condition_dof") else 0
             m = model_names.index(comp.source_muscle)
@@ -181,7 +197,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                 cdelay[s, r], pmin[s, r], pmax[s, r] = c.condition["delay"], c.condition["pos_min"], \
                     c.condition["pos_max"]
     reflexes = rt.ReflexSet(target, kind, gate, channels, allow, gain, offset, C0, delay, lo, hi, cond_ch, cdelay,
-                            pmin, pmax, len(model_names))
+                            pmin, pmax, len(model_names), parent_ch, parent_sign, mirror)
     machine = None
     leg_delay = 0.0
     if machines:

@@ -412,10 +412,16 @@ class DofReflex(Reflex):
         with ctx.params.scoped_prefix(self.base_name + "."):
             self.read_all(ctx)
         self.check_delay()
+        if any(self.values[k] for k in NOT_RUNNABLE_DOF_REFLEX_KEYS):
+            ctx.used_types["DofReflex"] = False  # scone-py check lists it among the blocks not runnable yet
 
     @property
     def label(self) -> str:
         return f"{self.type_name} {self.base_name} ({self.side})"
+
+
+#: DofReflex keys scone-py's runtime does not implement yet: a scenario that sets them is refused, not approximated
+NOT_RUNNABLE_DOF_REFLEX_KEYS = ("filter_cutoff_frequency", "condition")
 
 
 def create_reflex(node: PropNode, ctx: BuildContext, loc: Location) -> Component:

@@ -166,8 +166,10 @@ def _delayed_value(frames, count, capacity, dt, s, ch, delay):
 
 @njit(cache=True)
 def _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset,
-                   gain, C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, out):
-    """ReflexSet.outputs for every simulation (see the module docstring for the rules)."""
+                   gain, C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, fpch, fpsign,
+                   fmirror, out):
+    """ReflexSet.outputs for every simulation (see the module docstring for the rules). A DofReflex's sensor value
+    is (source + parent_sign x parent) x mirror, with the parent channel fpch (-1: none)."""
     nsim, R = C0.shape
     for s in range(nsim):
         for r in range(R):
@@ -175,6 +177,9 @@ def _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, cl
         for k in range(fr.shape[0]):
             r, j = fr[k], fj[k]
             x = _delayed_value(frames, count, capacity, dt, s, fch[k], delay[s, r] * scale[s])
+            if fpch[k] >= 0:
+                x += fpsign[k] * _delayed_value(frames, count, capacity, dt, s, fpch[k], delay[s, r] * scale[s])
+            x *= fmirror[k]
             err = sign[k] * (x - offset[s, r, j])
             if clamp_err[k] and err < 0.0:
                 err = 0.0
@@ -236,6 +241,11 @@ class ReflexSet:
     pos_min: np.ndarray
     pos_max: np.ndarray
     n_muscles: int
+    #: DofReflex source_parent: the parent coordinate's channels (R, 5; -1 none) and the sign it is added with (R,);
+    #: mirror_left: -1 for a left-side reflex whose source is negated (R,)
+    parent_channels: np.ndarray | None = None
+    parent_sign: np.ndarray | None = None
+    mirror: np.ndarray | None = None
 
     def _gather(self):
         """Flat list of the (reflex, column) pairs that read a sensor, built once."""
@@ -247,6 +257,11 @@ class ReflexSet:
             self._clamp_err = muscle & ~self.allow_neg[r, j]
             self._clamp_term = ~muscle & ~self.allow_neg[r, j]
             self._cond = np.nonzero(self.kind == 2)[0].astype(np.int64)
+            R = self.target.size
+            pch = self.parent_channels if self.parent_channels is not None else np.full((R, 5), -1)
+            psign = self.parent_sign if self.parent_sign is not None else np.ones(R)
+            mirror = self.mirror if self.mirror is not None else np.ones(R)
+            self._parent = (pch[r, j].astype(np.int64), psign[r].astype(float), mirror[r].astype(float))
         return self._flat
 
     def outputs(self, history: SensorHistory, active: np.ndarray, delay_scale: np.ndarray | float = 1.0) -> np.ndarray:
@@ -262,7 +277,7 @@ class ReflexSet:
         _reflex_kernel(history.frames, history.count, history.capacity, history.dt, r, j, ch, self._flat_sign,
                        self._clamp_err, self._clamp_term, self.delay, scale, self.offset, self.gain, self.C0,
                        self.min_u, self.max_u, self.gate, np.ascontiguousarray(active), self._cond,
-                       self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, out)
+                       self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, *self._parent, out)
         return out
 
     def excitation(self, outputs: np.ndarray) -> np.ndarray:

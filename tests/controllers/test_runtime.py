@@ -174,3 +174,55 @@ def test_outputs_are_clamped_gated_and_summed_per_muscle():
     # the muscle's activation range clamps the sum
     assert rt.clamp_excitation(rs.excitation(out), 0.01, 1.0)[0].tolist() == pytest.approx([0.8, 0.2])
     assert rt.clamp_excitation(np.array([[1.4, -0.3]]), 0.01, 1.0)[0].tolist() == [1.0, 0.01]
+
+
+def test_dof_reflex_source_parent_and_mirror_left():
+    """DofReflex: the sensor value is source + parent (SCONE's source_parent, a global orientation), negated for a
+    left-side reflex with mirror_left; error = target - value."""
+    h = history(FRAMES)  # newest frame: knee angle 0.05 (channel 3), knee velocity -1.0 (channel 4)
+    base = dict(target=0, kind=1, channels=[3, -1, -1, -1, -1], gain=[2, 0, 0, 0, 0], offset=[0.1, 0, 0, 0, 0],
+                allow_neg=[True, True, True, False, False])
+    rows = [dict(base), dict(base), dict(base), dict(base)]
+    rs = reflexes(rows)
+    # reflex 1: parent = channel 4 added; reflex 2: the same parent subtracted (a left coordinate with an unsided
+    # parent); reflex 3: mirrored (left side, mirror_left)
+    rs.parent_channels = np.array([[-1] * 5, [4, -1, -1, -1, -1], [4, -1, -1, -1, -1], [-1] * 5])
+    rs.parent_sign = np.array([1.0, 1.0, -1.0, 1.0])
+    rs.mirror = np.array([1.0, 1.0, 1.0, -1.0])
+    u = rs.outputs(h, np.ones((1, 0), dtype=bool))[0]
+    assert u.tolist() == pytest.approx([2 * (0.1 - 0.05), 2 * (0.1 - (0.05 - 1.0)), 2 * (0.1 - (0.05 + 1.0)),
+                                        2 * (0.1 + 0.05)])
+
+
+def test_dof_reflex_options_compile_from_a_scenario(tmp_path):
+    """source_parent and mirror_left reach the compiled reflexes; filter_cutoff_frequency (not implemented) is a
+    located refusal, not a silent approximation."""
+    from scone_py.errors import SconeError
+    from scone_py.simulation import BatchSimulation
+    from tests.conftest import REPO
+
+    def scenario(reflex: str):
+        models = REPO / "scenarios" / "models"
+        f = tmp_path / "dof.scone"
+        f.write_text(f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 0.1
+	ModelMuJoCo {{ model_file = {models / 'H0918v3.xml'} }}
+	ReflexController {{ {reflex} }}
+	GaitMeasure {{ min_velocity = 1 }}
+}} }}""")
+        return f
+
+    reflex = "DofReflex { target = hamstrings source = hip_flexion source_parent = pelvis_tilt mirror_left = 1 KP = 1 }"
+    sim = BatchSimulation(scenario(reflex), [{}])
+    rs = sim.controller.reflexes
+    rs._gather()
+    pch, psign, mirror = rs._parent
+    names = sim.controller.reflex_names
+    assert (pch >= 0).all() and len(names) == 2
+    # the left reflex (hip_flexion_l, unsided parent) subtracts the parent and is mirrored; the right one is not
+    rows = rs._flat[0]
+    left = [k for k, r in enumerate(rows) if names[r].endswith("_l")]
+    right = [k for k, r in enumerate(rows) if names[r].endswith("_r")]
+    assert psign[left].tolist() == [-1.0] and mirror[left].tolist() == [-1.0]
+    assert psign[right].tolist() == [1.0] and mirror[right].tolist() == [1.0]
+    with pytest.raises(SconeError, match="filter_cutoff_frequency is not runnable"):
+        BatchSimulation(scenario(reflex.replace("KP = 1", "KP = 1 filter_cutoff_frequency = 10")), [{}])
