@@ -330,8 +330,14 @@ class BatchSimulation:
                               for i in range(len(self.legs))], axis=1)
             c.machine.update(loads, self.sagittal_pos())
         out = c.reflexes.outputs(self.history, c.gates(), self.delay_scale)
+        active = c.reflexes.in_window(self.time)
+        if active is not None:
+            out = np.where(active, out, 0.0)
         self._reflex_out = out
-        return clamp_excitation(c.reflexes.excitation(out), self.amin, self.amax)
+        u = c.reflexes.excitation(out)
+        if c.feed_forward is not None:
+            u = u + c.feed_forward.excitation(self.time)
+        return clamp_excitation(u, self.amin, self.amax)
 
     def step(self) -> None:
         """One control step for all simulations."""

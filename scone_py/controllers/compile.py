@@ -62,6 +62,7 @@ class CompiledController:
     leg_load_delay: float
     max_delay: float
     reflex_names: list = None  # (R,) "<target>" or "<target>-<source>", for recorded channels
+    feed_forward: object = None  # rt.FeedForwardSet of the FeedForwardControllers, or None
 
     def gates(self) -> np.ndarray:
         """(nsim, G) which conditional-controller instances are active in the current leg states."""
@@ -71,37 +72,70 @@ class CompiledController:
         return (state >= 0) & ((self.gate_mask[None, :] >> np.maximum(state, 0)) & 1).astype(bool)
 
 
-def _walk(comp, gate, out):
-    """(reflex component, gate index) pairs in creation order."""
+#: an always-open time window: (from [s], until [s], time offset of the controller's clock [s])
+ALWAYS = (-np.inf, np.inf, 0.0)
+
+
+def _active_window(comp, window):
+    """A controller's own start_time / stop_time (on its own clock) narrowed into its parent's window."""
+    lo, hi, offset = window
+    start, stop = comp.values.get("start_time") or 0.0, comp.values.get("stop_time") or 0.0
+    lo = max(lo, offset + start) if start else lo
+    hi = min(hi, offset + stop) if stop else hi
+    return lo, hi, offset
+
+
+def _walk(comp, gate, out, window=ALWAYS):
+    """(reflex component, gate index, time window) triples in creation order."""
     if isinstance(comp, (MuscleReflex, DofReflex)):
-        out.append((comp, gate))
+        out.append((comp, gate, window))
         return
     for c in comp.children:
-        _walk(c, gate, out)
+        _walk(c, gate, out, window)
 
 
-def _collect(root, s: int, rows: list, gate_leg: list, gate_mask: list, counter: list):
-    """Reflex rows of one simulation's controller tree: a GaitStateController (its conditional controllers become
-    gates), a ReflexController (always active), or a CompositeController of these (outputs add up). Returns the
+def _collect(root, s: int, rows: list, gate_leg: list, gate_mask: list, counter: list, feed: list,
+             window=ALWAYS):
+    """Reflex rows and feed-forward functions of one simulation's controller tree. A GaitStateController (its
+    conditional controllers become gates), a ReflexController (always active), a FeedForwardController, and
+    Composite / Sequential controllers of these (outputs add up; a Sequential one gives each child its time window
+    and a clock that starts at the child's start, as SCONE's SequentialController). Returns the
     GaitStateController found, if any."""
-    from scone_py.controllers.components import CompositeController, SequentialController
+    from scone_py.controllers.components import CompositeController, FeedForwardController, SequentialController
 
+    window = _active_window(root, window)
     if isinstance(root, GaitStateController):
         for cc in root.children:
             for child in cc.children:
+                if isinstance(child, FeedForwardController) or any(
+                        isinstance(c, FeedForwardController) for c in child.children):
+                    raise SconeError("a FeedForwardController inside a GaitStateController (its clock starts at each "
+                                     "state change) is not runnable in scone-py yet", child.node.key_loc)
                 if s == 0:
                     gate_leg.append(child.leg.index)
                     gate_mask.append(int(child.state_mask, 2))
-                _walk(child, counter[0], rows)
+                _walk(child, counter[0], rows, window)
                 counter[0] += 1
         return root
     if isinstance(root, ReflexController):
-        _walk(root, -1, rows)
+        _walk(root, -1, rows, window)
         return None
-    if isinstance(root, CompositeController) and not isinstance(root, SequentialController):
+    if isinstance(root, FeedForwardController):
+        for fn, targets in zip(root.children, root.function_targets):
+            feed.append((fn, targets, window))
+        return None
+    if isinstance(root, CompositeController):
         found = None
-        for child in root.children:
-            gait = _collect(child, s, rows, gate_leg, gate_mask, counter)
+        starts = None
+        if isinstance(root, SequentialController):
+            starts = np.concatenate([[0.0], np.cumsum(root.intervals)])
+        for k, child in enumerate(root.children):
+            w = window
+            if starts is not None:  # child k runs from starts[k] (the first from -inf) to starts[k + 1]
+                lo = -np.inf if k == 0 else max(window[0], window[2] + starts[k])
+                hi = np.inf if k == len(root.children) - 1 else min(window[1], window[2] + starts[k + 1])
+                w = (lo, hi, window[2] + starts[k])
+            gait = _collect(child, s, rows, gate_leg, gate_mask, counter, feed, w)
             if gait is not None:
                 if found is not None:
                     raise SconeError("scone-py runs one GaitStateController per scenario", gait.node.key_loc)
@@ -119,9 +153,11 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     gate_leg, gate_mask = [], []
     machines = []
     gait_roots = []
+    per_sim_feed = []
     for s, root in enumerate(trees):
-        rows = []
-        gait = _collect(root, s, rows, gate_leg, gate_mask, [0])
+        rows, feed = [], []
+        gait = _collect(root, s, rows, gate_leg, gate_mask, [0], feed)
+        per_sim_feed.append(feed)
         if gait is not None:
             machines.append(gait.leg_thresholds)
             if s == 0:
@@ -138,13 +174,14 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     cond_ch = np.full((R, 2), -1, dtype=np.int64)
     parent_ch = np.full((R, 5), -1, dtype=np.int64)
     parent_sign, mirror = np.ones(R), np.ones(R)
+    window = np.zeros((nsim, R, 2))
     gain = np.zeros((nsim, R, 5))
     offset = np.zeros((nsim, R, 5))
     C0, delay, lo, hi = (np.zeros((nsim, R)) for _ in range(4))
     cdelay, pmin, pmax = np.zeros((nsim, R)), np.full((nsim, R), -1e12), np.full((nsim, R), 1e12)
     reflex_names = []
     for r in range(R):
-        comp, g = per_sim_rows[0][r]
+        comp, g, _ = per_sim_rows[0][r]
         source = comp.source_dof if isinstance(comp, DofReflex) else comp.source_muscle
         reflex_names.append(comp.target_muscle if source == comp.target_muscle else f"{comp.target_muscle}-{source}")
         gate[r] = g
@@ -184,7 +221,8 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                 d = dofs.index(comp.condition_dof)
                 cond_ch[r] = ch.dof("P", d), ch.dof("V", d)
         for s in range(nsim):
-            c, _ = per_sim_rows[s][r]
+            c, _, (lo_t, hi_t, _) = per_sim_rows[s][r]
+            window[s, r] = lo_t, hi_t
             v = c.values
             names = ("P0", "V0", "A0") if kind[r] == 1 else ("L0", "V0", "F0", "S0", "A0")
             gains = ("KP", "KV", "KA") if kind[r] == 1 else ("KL", "KV", "KF", "KS", "KA")
@@ -208,5 +246,40 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
             bool(gait_roots[0].values["allow_stance_swing_transition"]))
         leg_delay = float(gait_roots[0].values["leg_load_sensor_delay"])
     max_delay = float(max(delay.max(initial=0.0), cdelay.max(initial=0.0), leg_delay))
+    reflexes.window = window
     return CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
-                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names)
+                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names,
+                              compile_feed_forward(per_sim_feed, model_names))
+
+
+def compile_feed_forward(per_sim_feed: list, model_names: list[str]):
+    """The feed-forward functions of a batch as one rt.FeedForwardSet (None without any)."""
+    first = per_sim_feed[0]
+    if not first:
+        return None
+    nsim, F = len(per_sim_feed), len(first)
+    kinds = np.array([rt.FUNCTION_KINDS.index(fn.type_name) for fn, _, _ in first], dtype=np.int64)
+    npts = max(len(getattr(fn, "points", ())) or len(getattr(fn, "coefficients", ())) or 4 for fn, _, _ in first)
+    x, y = np.zeros((nsim, F, npts)), np.zeros((nsim, F, npts))
+    count = np.zeros(F, dtype=np.int64)
+    flat = np.zeros(F, dtype=bool)
+    win = np.zeros((nsim, F, 3))
+    targets = []
+    for f, (fn, names, _) in enumerate(first):
+        targets.append([model_names.index(m) for m in names])
+        flat[f] = bool(fn.values.get("flat_extrapolation", False))
+    for s, feed in enumerate(per_sim_feed):
+        for f, (fn, _, w) in enumerate(feed):
+            win[s, f] = w
+            if hasattr(fn, "points"):
+                pts = fn.points
+                count[f] = len(pts)
+                x[s, f, :len(pts)] = [p[0] for p in pts]
+                y[s, f, :len(pts)] = [p[1] for p in pts]
+            elif hasattr(fn, "coefficients"):
+                count[f] = len(fn.coefficients)
+                y[s, f, :count[f]] = fn.coefficients
+            else:  # SineWave
+                count[f] = 4
+                y[s, f, :4] = [fn.values[k] for k in ("amplitude", "frequency", "phase", "offset")]
+    return rt.FeedForwardSet(kinds, count, flat, x, y, win, targets, len(model_names))

@@ -475,6 +475,7 @@ class FeedForwardController(Controller):
     """Open-loop excitation: one function of time per muscle (shared by both sides when symmetric)."""
 
     type_name = "FeedForwardController"
+    runnable = True
     child_categories = ("Function",)
     props = _BASE + _OPTIONS + [
         Prop("symmetric", "bool", None, default_doc="the location's", doc="one function per muscle pair"),
@@ -494,14 +495,18 @@ class FeedForwardController(Controller):
             raise self.node.error(f"no matching actuators (include={self.values['include']!r}, "
                                   f"exclude={self.values['exclude']!r})", at_key=True)
         fnode = first_block(self.node, "Function", "FeedForwardController")
-        done: set[str] = set()
+        done: dict[str, list[str]] = {}
+        #: per function (child), the muscles it drives: both sides of a muscle when symmetric
+        self.function_targets: list[list[str]] = []
         for m in acts:
             base = without_side(m)
             if symmetric and base in done:
+                done[base].append(m)
                 continue
-            done.add(base)
             with ctx.params.scoped_prefix((base if symmetric else m) + "."):
                 self.children.append(create(fnode, ctx, ("Function",)))
+            self.function_targets.append([m])
+            done[base] = self.function_targets[-1]
 
 
 @register
@@ -550,7 +555,7 @@ class SequentialController(CompositeController):
     """Child controllers that take over one after the other, after the given intervals."""
 
     type_name = "SequentialController"
-    runnable = False
+    runnable = True
     props = CompositeController.props + [
         Prop("transition_intervals", "any", None, required=True,
              doc="[ intervals ] between successive children (parameters transition1, transition2, ...)"),
@@ -571,6 +576,7 @@ class SequentialController(CompositeController):
 
 class Function(Component):
     category = "Function"
+    runnable = True
 
 
 class _ControlPoints(Function):

@@ -246,6 +246,14 @@ class ReflexSet:
     parent_channels: np.ndarray | None = None
     parent_sign: np.ndarray | None = None
     mirror: np.ndarray | None = None
+    #: per simulation and reflex, the time window [from, until) in which its controller is active (nsim, R, 2)
+    window: np.ndarray | None = None
+
+    def in_window(self, t: float) -> np.ndarray | None:
+        """(nsim, R) whether each reflex's controller is active at time t; None when all always are."""
+        if self.window is None or (np.isneginf(self.window[..., 0]).all() and np.isposinf(self.window[..., 1]).all()):
+            return None
+        return (t >= self.window[..., 0]) & (t < self.window[..., 1])
 
     def _gather(self):
         """Flat list of the (reflex, column) pairs that read a sensor, built once."""
@@ -285,6 +293,84 @@ class ReflexSet:
         every simulation's result independent of the batch size; a matrix product would not)."""
         out = np.zeros((outputs.shape[0], self.n_muscles))
         np.add.at(out.T, self.target, outputs.T)
+        return out
+
+
+# -- feed-forward functions -------------------------------------------------------------------------------------------
+
+#: function types, in the order of FeedForwardSet.kind
+FUNCTION_KINDS = ("PieceWiseConstant", "PieceWiseLinear", "Polynomial", "SineWave")
+
+
+@njit(cache=True)
+def _function_value(kind, n, flat, x, y, t):
+    """One function of time: SCONE's PieceWiseConstant (the value of the last point at or before t; the first
+    before it), PieceWiseLinear (interpolated; extrapolated along the first / last segment, or clamped to the
+    points' range with flat_extrapolation), Polynomial (y holds the coefficients, lowest order first) and SineWave
+    (y = amplitude, frequency [Hz], phase [rad], offset)."""
+    if kind == 0:
+        v = y[0]
+        for k in range(n):
+            if x[k] <= t:
+                v = y[k]
+        return v
+    if kind == 1:
+        if n == 1:
+            return y[0]
+        if flat:
+            t = min(max(t, x[0]), x[n - 1])
+        k = 1
+        while k < n - 1 and x[k] < t:
+            k += 1
+        return y[k - 1] + (t - x[k - 1]) / (x[k] - x[k - 1]) * (y[k] - y[k - 1])
+    if kind == 2:
+        v = 0.0
+        for k in range(n - 1, -1, -1):
+            v = v * t + y[k]
+        return v
+    return y[3] + y[0] * math.sin(2.0 * math.pi * y[1] * t + y[2])
+
+
+@njit(cache=True)
+def _feed_forward_kernel(kind, count, flat, x, y, window, t, out):
+    nsim, F = out.shape
+    for s in range(nsim):
+        for f in range(F):
+            lo, hi, offset = window[s, f, 0], window[s, f, 1], window[s, f, 2]
+            if t < lo or t >= hi:
+                out[s, f] = 0.0
+            else:
+                out[s, f] = _function_value(kind[f], count[f], flat[f], x[s, f], y[s, f], t - offset)
+
+
+@dataclass
+class FeedForwardSet:
+    """F functions of time for nsim simulations (FeedForwardController): per function its kind, point count and
+    flat_extrapolation flag, per simulation its points x, y (nsim, F, n) and time window (from, until, clock
+    offset) (nsim, F, 3); targets[f] lists the muscles it drives (both sides for a symmetric controller)."""
+
+    kind: np.ndarray
+    count: np.ndarray
+    flat: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    window: np.ndarray
+    targets: list
+    n_muscles: int
+
+    def values(self, t: float) -> np.ndarray:
+        """Each function's value at time t [s] (nsim, F); 0 outside its window."""
+        out = np.empty(self.window.shape[:2])
+        _feed_forward_kernel(self.kind, self.count, self.flat, self.x, self.y, self.window, float(t), out)
+        return out
+
+    def excitation(self, t: float) -> np.ndarray:
+        """The feed-forward input per muscle (nsim, n_muscles), added in function order."""
+        v = self.values(t)
+        out = np.zeros((v.shape[0], self.n_muscles))
+        for f, muscles in enumerate(self.targets):
+            for m in muscles:
+                out[:, m] += v[:, f]
         return out
 
 

@@ -62,13 +62,3 @@ def test_a_right_side_velocity_reflex_adds_to_the_right_soleus_only(tmp_path):
     early = ch["time"] <= 0.05
     assert np.array_equal(ch["soleus_l.excitation"][early], plain.channels["soleus_l.excitation"][early])
     assert not np.array_equal(ch["soleus_r.excitation"], plain.channels["soleus_r.excitation"])
-
-
-def test_sequential_controller_is_still_reported_as_not_runnable(tmp_path):
-    from scone_py.errors import SconeError
-
-    f = scenario(tmp_path, "ReflexController { dual_sided = 0 MuscleReflex { target = soleus_r KV = 0.1 } }",
-                 "seq.scone")
-    f.write_text(f.read_text().replace("CompositeController {", "SequentialController { transition_intervals = [ 1 ]"))
-    with pytest.raises(SconeError, match="not runnable"):
-        scone_py.evaluate(f, par=PAR)
