@@ -4,6 +4,8 @@ Prints medians of REPEATS runs (machines are noisy: compare the ratios, measured
 
 * microseconds per batch step for batch sizes 1, 16, 64: the full plant step (muscles, contact, limits, sensors)
   next to a bare ``mujoco.batch`` step of the same MJCF with the same number of simulations and threads;
+* the controller's and the measures' cost per integration step at batch 16 (the shipped RS2 gait), next to the
+  plant step;
 * simulated seconds per wall second per core: scone-py simulating one H0918v3 from a standing state under constant
   excitations, next to OpenSim 4.6 simulating SCONE's H0918v3.osim from the same state under the same excitations,
   integrated as SCONE integrates OpenSim models (SemiExplicitEuler2, accuracy 0.001). Needs `pip install
@@ -68,6 +70,45 @@ def bench_batch(pm, threads, repeats, steps=400):
         print(f"{nsim:>5} {t_plant * 1e6:>14.1f} {t_bare * 1e6:>13.1f} {t_plant / t_bare:>6.2f}")
 
 
+def bench_control_and_measures(threads, repeats, nsim=16, control_steps=100):
+    """Controller and measure update costs of the shipped gait at batch 16, per integration step (they run once per
+    control step), next to the plant step of the same batch."""
+    from scone_py.optim.init import values_from_par
+    from scone_py.optim.parfile import read_par
+    from scone_py.scenario import load_scenario
+    from scone_py.simulation import BatchSimulation
+
+    scenario = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
+    par = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par"
+    sc = load_scenario(scenario)
+    point = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par), str(par)).values))
+    ctrl, meas, plant = [], [], []
+    for _ in range(repeats):
+        sim = BatchSimulation(scenario, [point] * nsim, nthread=threads)
+        sim.run(0.05)  # warm up (compilation)
+        tc = tm = tp = 0.0
+        for _ in range(control_steps):
+            t0 = time.perf_counter()
+            u = sim.control()
+            t1 = time.perf_counter()
+            sim.plant.excitation[:] = u
+            sim.plant.step(sim.substeps, active=sim.running)
+            sim.time += sim.control_step
+            sim._record()
+            t2 = time.perf_counter()
+            sim.update_measures()
+            t3 = time.perf_counter()
+            tc, tp, tm = tc + t1 - t0, tp + t2 - t1, tm + t3 - t2
+        n = control_steps * sim.substeps
+        ctrl.append(tc / n)
+        meas.append(tm / n)
+        plant.append(tp / n)
+    c, m, p = (statistics.median(x) * 1e6 for x in (ctrl, meas, plant))
+    print(f"batch {nsim}, per integration step (the controller and measures run once per control step of "
+          f"{sim.substeps} integration steps): plant step with sensor frame {p:.1f} us, controller {c:.1f} us "
+          f"({c / p:.2f} of the plant step), measures {m:.1f} us ({m / p:.2f})")
+
+
 def bench_opensim(pm, repeats, duration=0.5):
     try:
         import opensim as osim
@@ -116,6 +157,7 @@ def main():
     print(f"model {MODEL.name}, integration step {pm.mj.opt.timestep * 1000:g} ms, {args.threads} thread(s), "
           f"median of {args.repeats}")
     bench_batch(pm, args.threads, args.repeats)
+    bench_control_and_measures(args.threads, args.repeats)
     bench_opensim(pm, args.repeats)
 
 
