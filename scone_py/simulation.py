@@ -329,14 +329,23 @@ class BatchSimulation:
                                                    * self.delay_scale)[:, 0]
                               for i in range(len(self.legs))], axis=1)
             c.machine.update(loads, self.sagittal_pos())
-        out = c.reflexes.outputs(self.history, c.gates(), self.delay_scale)
+        gates = c.gates()
+        out = c.reflexes.outputs(self.history, gates, self.delay_scale)
+        if c.feed_forward is not None and gates.shape[1]:
+            # the time each conditional-controller instance became active (its children's clocks start there)
+            if not hasattr(self, "_gate_since"):
+                self._gate_since = np.zeros(gates.shape)
+                self._gate_was = np.zeros(gates.shape, dtype=bool)
+            started = gates & ~self._gate_was
+            self._gate_since[started] = self.time
+            self._gate_was = gates.copy()
         active = c.reflexes.in_window(self.time)
         if active is not None:
             out = np.where(active, out, 0.0)
         self._reflex_out = out
         u = c.reflexes.excitation(out)
         if c.feed_forward is not None:
-            u = u + c.feed_forward.excitation(self.time)
+            u = u + c.feed_forward.excitation(self.time, gates, getattr(self, "_gate_since", None))
         return clamp_excitation(u, self.amin, self.amax)
 
     def step(self) -> None:

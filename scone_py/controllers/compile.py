@@ -95,34 +95,32 @@ def _walk(comp, gate, out, window=ALWAYS):
 
 
 def _collect(root, s: int, rows: list, gate_leg: list, gate_mask: list, counter: list, feed: list,
-             window=ALWAYS):
+             window=ALWAYS, gate: int = -1):
     """Reflex rows and feed-forward functions of one simulation's controller tree. A GaitStateController (its
-    conditional controllers become gates), a ReflexController (always active), a FeedForwardController, and
-    Composite / Sequential controllers of these (outputs add up; a Sequential one gives each child its time window
-    and a clock that starts at the child's start, as SCONE's SequentialController). Returns the
-    GaitStateController found, if any."""
+    conditional controllers become gates, and their children run on a clock that starts when their state becomes
+    active), a ReflexController, a FeedForwardController, and Composite / Sequential controllers of these (outputs
+    add up; a Sequential one gives each child its time window and a clock that starts at the child's start, as
+    SCONE's SequentialController). Returns the GaitStateController found, if any."""
     from scone_py.controllers.components import CompositeController, FeedForwardController, SequentialController
 
     window = _active_window(root, window)
     if isinstance(root, GaitStateController):
+        if gate >= 0:
+            raise SconeError("a GaitStateController inside a GaitStateController is not runnable", root.node.key_loc)
         for cc in root.children:
             for child in cc.children:
-                if isinstance(child, FeedForwardController) or any(
-                        isinstance(c, FeedForwardController) for c in child.children):
-                    raise SconeError("a FeedForwardController inside a GaitStateController (its clock starts at each "
-                                     "state change) is not runnable in scone-py yet", child.node.key_loc)
                 if s == 0:
                     gate_leg.append(child.leg.index)
                     gate_mask.append(int(child.state_mask, 2))
-                _walk(child, counter[0], rows, window)
+                _collect(child, s, rows, gate_leg, gate_mask, counter, feed, window, gate=counter[0])
                 counter[0] += 1
         return root
     if isinstance(root, ReflexController):
-        _walk(root, -1, rows, window)
+        _walk(root, gate, rows, window)
         return None
     if isinstance(root, FeedForwardController):
         for fn, targets in zip(root.children, root.function_targets):
-            feed.append((fn, targets, window))
+            feed.append((fn, targets, window, gate))
         return None
     if isinstance(root, CompositeController):
         found = None
@@ -135,7 +133,7 @@ def _collect(root, s: int, rows: list, gate_leg: list, gate_mask: list, counter:
                 lo = -np.inf if k == 0 else max(window[0], window[2] + starts[k])
                 hi = np.inf if k == len(root.children) - 1 else min(window[1], window[2] + starts[k + 1])
                 w = (lo, hi, window[2] + starts[k])
-            gait = _collect(child, s, rows, gate_leg, gate_mask, counter, feed, w)
+            gait = _collect(child, s, rows, gate_leg, gate_mask, counter, feed, w, gate)
             if gait is not None:
                 if found is not None:
                     raise SconeError("scone-py runs one GaitStateController per scenario", gait.node.key_loc)
@@ -258,18 +256,19 @@ def compile_feed_forward(per_sim_feed: list, model_names: list[str]):
     if not first:
         return None
     nsim, F = len(per_sim_feed), len(first)
-    kinds = np.array([rt.FUNCTION_KINDS.index(fn.type_name) for fn, _, _ in first], dtype=np.int64)
-    npts = max(len(getattr(fn, "points", ())) or len(getattr(fn, "coefficients", ())) or 4 for fn, _, _ in first)
+    kinds = np.array([rt.FUNCTION_KINDS.index(fn.type_name) for fn, _, _, _ in first], dtype=np.int64)
+    gates = np.array([g for _, _, _, g in first], dtype=np.int64)
+    npts = max(len(getattr(fn, "points", ())) or len(getattr(fn, "coefficients", ())) or 4 for fn, _, _, _ in first)
     x, y = np.zeros((nsim, F, npts)), np.zeros((nsim, F, npts))
     count = np.zeros(F, dtype=np.int64)
     flat = np.zeros(F, dtype=bool)
     win = np.zeros((nsim, F, 3))
     targets = []
-    for f, (fn, names, _) in enumerate(first):
+    for f, (fn, names, _, _) in enumerate(first):
         targets.append([model_names.index(m) for m in names])
         flat[f] = bool(fn.values.get("flat_extrapolation", False))
     for s, feed in enumerate(per_sim_feed):
-        for f, (fn, _, w) in enumerate(feed):
+        for f, (fn, _, w, _) in enumerate(feed):
             win[s, f] = w
             if hasattr(fn, "points"):
                 pts = fn.points
@@ -282,4 +281,4 @@ def compile_feed_forward(per_sim_feed: list, model_names: list[str]):
             else:  # SineWave
                 count[f] = 4
                 y[s, f, :4] = [fn.values[k] for k in ("amplitude", "frequency", "phase", "offset")]
-    return rt.FeedForwardSet(kinds, count, flat, x, y, win, targets, len(model_names))
+    return rt.FeedForwardSet(kinds, count, flat, x, y, win, targets, len(model_names), gates)

@@ -332,15 +332,19 @@ def _function_value(kind, n, flat, x, y, t):
 
 
 @njit(cache=True)
-def _feed_forward_kernel(kind, count, flat, x, y, window, t, out):
+def _feed_forward_kernel(kind, count, flat, x, y, window, t, gate, active, since, out):
+    """Each function's value (nsim, F): zero outside its time window or while its gate (a conditional controller
+    instance, -1 for none) is inactive; a gated function's clock starts when its gate became active."""
     nsim, F = out.shape
     for s in range(nsim):
         for f in range(F):
             lo, hi, offset = window[s, f, 0], window[s, f, 1], window[s, f, 2]
-            if t < lo or t >= hi:
+            g = gate[f]
+            if t < lo or t >= hi or (g >= 0 and not active[s, g]):
                 out[s, f] = 0.0
-            else:
-                out[s, f] = _function_value(kind[f], count[f], flat[f], x[s, f], y[s, f], t - offset)
+                continue
+            local = t - since[s, g] if g >= 0 else t - offset
+            out[s, f] = _function_value(kind[f], count[f], flat[f], x[s, f], y[s, f], local)
 
 
 @dataclass
@@ -357,16 +361,23 @@ class FeedForwardSet:
     window: np.ndarray
     targets: list
     n_muscles: int
+    gate: np.ndarray | None = None  # (F,) conditional-controller instance of each function, -1 for none
 
-    def values(self, t: float) -> np.ndarray:
-        """Each function's value at time t [s] (nsim, F); 0 outside its window."""
-        out = np.empty(self.window.shape[:2])
-        _feed_forward_kernel(self.kind, self.count, self.flat, self.x, self.y, self.window, float(t), out)
+    def values(self, t: float, active: np.ndarray | None = None, since: np.ndarray | None = None) -> np.ndarray:
+        """Each function's value at time t [s] (nsim, F); 0 outside its window or while its gate is inactive.
+        active, since: (nsim, G) gate states and the times they became active."""
+        nsim, F = self.window.shape[:2]
+        gate = self.gate if self.gate is not None else np.full(F, -1, dtype=np.int64)
+        if active is None or active.shape[1] == 0:
+            active, since = np.zeros((nsim, 1), dtype=bool), np.zeros((nsim, 1))
+        out = np.empty((nsim, F))
+        _feed_forward_kernel(self.kind, self.count, self.flat, self.x, self.y, self.window, float(t), gate,
+                             np.ascontiguousarray(active), np.ascontiguousarray(since, dtype=float), out)
         return out
 
-    def excitation(self, t: float) -> np.ndarray:
+    def excitation(self, t: float, active: np.ndarray | None = None, since: np.ndarray | None = None) -> np.ndarray:
         """The feed-forward input per muscle (nsim, n_muscles), added in function order."""
-        v = self.values(t)
+        v = self.values(t, active, since)
         out = np.zeros((v.shape[0], self.n_muscles))
         for f, muscles in enumerate(self.targets):
             for m in muscles:

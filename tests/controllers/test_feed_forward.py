@@ -99,3 +99,43 @@ def test_controller_start_and_stop_time(tmp_path):
     on = (t >= 0.1 - 1e-9) & (t < 0.4 - 1e-9)
     assert ch["vasti_r.excitation"][on] == pytest.approx(0.5)
     assert ch["vasti_r.excitation"][(t >= 0) & ~on] == pytest.approx(0.01)
+
+
+def test_feed_forward_in_a_gait_state_runs_on_the_time_since_its_state_began(tmp_path):
+    """SCONE's ConditionalController children see the time since their state became active."""
+    from scone_py.controllers.runtime import SWING
+    from scone_py.simulation import BatchSimulation
+
+    gait = REPO / "scenarios" / "gait" / "init" / "H0918v3_walk_state.zml"
+    f = scenario(tmp_path, """GaitStateController { symmetric = 1 ConditionalControllers {
+		ConditionalController { states = "Swing" FeedForwardController { include = "tib_ant*" PieceWiseLinear {
+			control_points = 2 control_point_y = 0.2~0.01<0,1> control_point_dt = 0.1~0.01<0.01,1>
+			flat_extrapolation = 1 } } }
+	} }""", duration=1.0)
+    f.write_text(f.read_text().replace("fixed_control_step_size = 0.005",
+                                       f"fixed_control_step_size = 0.005 state_init_file = {gait} initial_load = 1"))
+    sc = scone_py.load(f)
+    names = [p.name for p in sc.params]
+    assert [n.split(".", 1)[1] for n in names] == ["tib_ant.Y0", "tib_ant.DT0", "tib_ant.Y1"]
+    values = dict(zip(names, (0.2, 0.1, 0.8)))
+    sim = BatchSimulation(f, [values])
+    legs = [leg.side for leg in sim.legs]
+    tib = [sim.plant.model.muscles.index(f"tib_ant_{side}") for side in legs]
+    since, was = [None, None], [False, False]
+    checked = 0
+    for _ in range(180):
+        u = sim.control()
+        for i in range(2):
+            swing = sim.controller.machine.state[0, i] == SWING
+            if swing and not was[i]:
+                since[i] = sim.time
+            was[i] = swing
+            # 0.2 when the swing begins, rising to 0.8 over 0.1 s, then flat (flat_extrapolation)
+            expected = min(0.2 + 6.0 * (sim.time - since[i]), 0.8) if swing else 0.01
+            assert u[0, tib[i]] == pytest.approx(expected), (sim.time, i)
+            checked += swing
+        sim.plant.excitation[:] = u
+        sim.plant.step(sim.substeps)
+        sim.time += sim.control_step
+        sim._record()
+    assert checked > 10 and all(s is not None for s in since)
