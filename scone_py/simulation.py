@@ -122,7 +122,7 @@ class BatchSimulation:
         if controller is not None:
             trees = [_parts(sc)[2] for sc in self.scenarios]
             self.controller = compile_controller(trees, pm.muscles, pm.muscle_params, self.dofs, legs,
-                                                 self.leg_lengths)
+                                                 self.leg_lengths, self.control_step)
         self.delay_scale = np.array([float(_parts(sc)[1].values["sensor_delay_scaling_factor"])
                                      for sc in self.scenarios])[:, None]
         self.amin = self.plant.muscle_table[:, :, mus.AMIN]

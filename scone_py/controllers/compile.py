@@ -143,7 +143,7 @@ def _collect(root, s: int, rows: list, gate_leg: list, gate_mask: list, counter:
 
 
 def compile_controller(trees: list, model_names: list[str], muscle_params: np.ndarray, dofs: list[str],
-                       legs: list, leg_lengths: np.ndarray) -> CompiledController:
+                       legs: list, leg_lengths: np.ndarray, control_step: float = 0.005) -> CompiledController:
     """Compile one controller component tree per simulation (same structure, different parameter values)."""
     nsim = len(trees)
     ch = Channels(len(model_names), dofs, len(legs))
@@ -173,6 +173,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     parent_ch = np.full((R, 5), -1, dtype=np.int64)
     parent_sign, mirror = np.ones(R), np.ones(R)
     window = np.zeros((nsim, R, 2))
+    filter_cutoff = np.zeros(R)
     gain = np.zeros((nsim, R, 5))
     offset = np.zeros((nsim, R, 5))
     C0, delay, lo, hi = (np.zeros((nsim, R)) for _ in range(4))
@@ -205,6 +206,17 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                 parent_sign[r] = -1.0 if side_of(comp.source_dof) == "l" and side_of(parent) is None else 1.0
             if comp.values["mirror_left"] and comp.side == "l":
                 mirror[r] = -1.0
+            fc = float(comp.values["filter_cutoff_frequency"])
+            if fc:
+                filter_cutoff[r] = fc * control_step
+                if not 0 < filter_cutoff[r] < 0.5:
+                    raise SconeError(f"DofReflex filter_cutoff_frequency {fc:g} Hz must be between 0 and half the "
+                                     f"control rate ({0.5 / control_step:g} Hz)",
+                                     comp.child_node("filter_cutoff_frequency").loc)
+                if channels[r, 0] < 0:  # the filter reads the position even when only KV is set
+                    channels[r, 0] = ch.dof("P", d)
+                    if parent:
+                        parent_ch[r, 0] = ch.dof("P", dofs.index(parent))
         else:
             kind[r] = 2 if hasattr(comp, "condition_dof") else 0
             m = model_names.index(comp.source_muscle)
@@ -245,6 +257,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
         leg_delay = float(gait_roots[0].values["leg_load_sensor_delay"])
     max_delay = float(max(delay.max(initial=0.0), cdelay.max(initial=0.0), leg_delay))
     reflexes.window = window
+    reflexes.filter_cutoff = filter_cutoff
     return CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
                               np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names,
                               compile_feed_forward(per_sim_feed, model_names))

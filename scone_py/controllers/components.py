@@ -421,7 +421,7 @@ class DofReflex(Reflex):
 
 
 #: DofReflex keys scone-py's runtime does not implement yet: a scenario that sets them is refused, not approximated
-NOT_RUNNABLE_DOF_REFLEX_KEYS = ("filter_cutoff_frequency", "condition")
+NOT_RUNNABLE_DOF_REFLEX_KEYS = ("condition",)
 
 
 def create_reflex(node: PropNode, ctx: BuildContext, loc: Location) -> Component:

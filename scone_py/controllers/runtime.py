@@ -167,19 +167,22 @@ def _delayed_value(frames, count, capacity, dt, s, ch, delay):
 @njit(cache=True)
 def _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset,
                    gain, C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, fpch, fpsign,
-                   fmirror, out):
+                   fmirror, override, out):
     """ReflexSet.outputs for every simulation (see the module docstring for the rules). A DofReflex's sensor value
-    is (source + parent_sign x parent) x mirror, with the parent channel fpch (-1: none)."""
+    is (source + parent_sign x parent) x mirror, with the parent channel fpch (-1: none); a non-NaN
+    override[s, r, j] replaces it (the filtered position and velocity of a filtered DofReflex)."""
     nsim, R = C0.shape
     for s in range(nsim):
         for r in range(R):
             out[s, r] = C0[s, r]
         for k in range(fr.shape[0]):
             r, j = fr[k], fj[k]
-            x = _delayed_value(frames, count, capacity, dt, s, fch[k], delay[s, r] * scale[s])
-            if fpch[k] >= 0:
-                x += fpsign[k] * _delayed_value(frames, count, capacity, dt, s, fpch[k], delay[s, r] * scale[s])
-            x *= fmirror[k]
+            x = override[s, r, j]
+            if x != x:  # NaN: no override
+                x = _delayed_value(frames, count, capacity, dt, s, fch[k], delay[s, r] * scale[s])
+                if fpch[k] >= 0:
+                    x += fpsign[k] * _delayed_value(frames, count, capacity, dt, s, fpch[k], delay[s, r] * scale[s])
+                x *= fmirror[k]
             err = sign[k] * (x - offset[s, r, j])
             if clamp_err[k] and err < 0.0:
                 err = 0.0
@@ -248,6 +251,43 @@ class ReflexSet:
     mirror: np.ndarray | None = None
     #: per simulation and reflex, the time window [from, until) in which its controller is active (nsim, R, 2)
     window: np.ndarray | None = None
+    #: DofReflex filter_cutoff_frequency as a fraction of the control rate (R,; 0 = no filter)
+    filter_cutoff: np.ndarray | None = None
+
+    def _filtered(self, history: SensorHistory, scale: np.ndarray) -> np.ndarray:
+        """Override values (nsim, R, 5) for filtered DofReflexes, NaN elsewhere: the delayed source position through
+        a 2nd-order Butterworth low-pass (bilinear transform, normalised cutoff = control step x frequency), and as
+        velocity the filtered position's change per control step, as SCONE's DofReflex computes them."""
+        nsim, R = self.C0.shape
+        out = np.full((nsim, R, 5), np.nan)
+        rows = np.flatnonzero(self.filter_cutoff) if self.filter_cutoff is not None else np.zeros(0, dtype=int)
+        if rows.size == 0:
+            return out
+        if not hasattr(self, "_filter_state"):
+            K = np.tan(np.pi * self.filter_cutoff[rows])
+            norm = 1.0 / (1.0 + math.sqrt(2.0) * K + K * K)
+            b0 = K * K * norm
+            self._filter_coef = (b0, 2 * b0, b0, 2 * (K * K - 1) * norm, (1 - math.sqrt(2.0) * K + K * K) * norm)
+            self._filter_state = None
+        P = self.channels[rows, 0]
+        delays = self.delay[:, rows] * scale[:, None]
+        x = history.delayed(P, delays)
+        pch = self.parent_channels[rows, 0] if self.parent_channels is not None else np.full(rows.size, -1)
+        if (pch >= 0).any():
+            parent = history.delayed(np.maximum(pch, 0), delays)
+            psign = self.parent_sign[rows] if self.parent_sign is not None else np.ones(rows.size)
+            x = x + np.where(pch >= 0, psign * parent, 0.0)
+        if self.mirror is not None:
+            x = x * self.mirror[rows]
+        b0, b1, b2, a1, a2 = self._filter_coef
+        if self._filter_state is None:  # start at rest on the first input
+            self._filter_state = [x.copy(), x.copy(), x.copy(), x.copy()]
+        x1, x2, y1, y2 = self._filter_state
+        y = b0 * x + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2
+        self._filter_state = [x, x1, y, y1]
+        out[:, rows, 0] = y
+        out[:, rows, 1] = y - y1
+        return out
 
     def in_window(self, t: float) -> np.ndarray | None:
         """(nsim, R) whether each reflex's controller is active at time t; None when all always are."""
@@ -285,7 +325,8 @@ class ReflexSet:
         _reflex_kernel(history.frames, history.count, history.capacity, history.dt, r, j, ch, self._flat_sign,
                        self._clamp_err, self._clamp_term, self.delay, scale, self.offset, self.gain, self.C0,
                        self.min_u, self.max_u, self.gate, np.ascontiguousarray(active), self._cond,
-                       self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, *self._parent, out)
+                       self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, *self._parent,
+                       self._filtered(history, scale), out)
         return out
 
     def excitation(self, outputs: np.ndarray) -> np.ndarray:

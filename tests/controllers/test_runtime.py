@@ -195,8 +195,8 @@ def test_dof_reflex_source_parent_and_mirror_left():
 
 
 def test_dof_reflex_options_compile_from_a_scenario(tmp_path):
-    """source_parent and mirror_left reach the compiled reflexes; filter_cutoff_frequency (not implemented) is a
-    located refusal, not a silent approximation."""
+    """source_parent, mirror_left and filter_cutoff_frequency reach the compiled reflexes; the deprecated condition
+    (not implemented) is a located refusal, not a silent approximation."""
     from scone_py.errors import SconeError
     from scone_py.simulation import BatchSimulation
     from tests.conftest import REPO
@@ -224,5 +224,33 @@ def test_dof_reflex_options_compile_from_a_scenario(tmp_path):
     right = [k for k, r in enumerate(rows) if names[r].endswith("_r")]
     assert psign[left].tolist() == [-1.0] and mirror[left].tolist() == [-1.0]
     assert psign[right].tolist() == [1.0] and mirror[right].tolist() == [1.0]
-    with pytest.raises(SconeError, match="filter_cutoff_frequency is not runnable"):
-        BatchSimulation(scenario(reflex.replace("KP = 1", "KP = 1 filter_cutoff_frequency = 10")), [{}])
+    filtered = BatchSimulation(scenario(reflex.replace("KP = 1", "KP = 1 filter_cutoff_frequency = 10")), [{}])
+    assert filtered.controller.reflexes.filter_cutoff.tolist() == pytest.approx([0.01, 0.01])  # 10 Hz x 1 ms
+    filtered.run()
+    with pytest.raises(SconeError, match="condition is not runnable"):
+        BatchSimulation(scenario(reflex.replace("KP = 1", "KP = 1 condition = 1")), [{}])
+    with pytest.raises(SconeError, match="half the control rate"):
+        BatchSimulation(scenario(reflex.replace("KP = 1", "KP = 1 filter_cutoff_frequency = 600")), [{}])
+
+
+def test_filtered_dof_reflex_is_a_butterworth_low_pass_at_the_control_rate():
+    """filter_cutoff_frequency: the position through a 2nd-order Butterworth low-pass with normalised cutoff
+    (control step x frequency), starting at rest on the first input, and the velocity as the filtered position's
+    change per control step (SCONE's DofReflex); compared with scipy.signal's Butterworth design."""
+    from scipy import signal
+
+    fc = 10.0 * 0.005  # 10 Hz at the 5 ms control step
+    rng = np.random.default_rng(5)
+    pos = np.concatenate([np.full(5, 0.2), 0.2 + np.cumsum(rng.normal(0, 0.05, 40))])
+    b, a = signal.butter(2, 2 * fc)  # scipy normalises to the Nyquist frequency
+    expected = signal.lfilter(b, a, pos, zi=signal.lfilter_zi(b, a) * pos[0])[0]
+    rs = reflexes([dict(target=0, kind=1, channels=[0, 0, -1, -1, -1], gain=[1.0, 0.5, 0, 0, 0],
+                        offset=[0.1, 0.0, 0, 0, 0], allow_neg=[True, True, True, False, False])], n_muscles=1)
+    rs.filter_cutoff = np.array([fc])
+    h = rt.SensorHistory(1, 1, 0.005, 0.1)
+    got = []
+    for k, p in enumerate(pos):
+        h.record(np.array([[p]]))
+        got.append(rs.outputs(h, np.ones((1, 0), dtype=bool))[0, 0])
+    vel = np.diff(np.concatenate([[expected[0]], expected]))
+    assert np.array(got) == pytest.approx(1.0 * (0.1 - expected) + 0.5 * (0.0 - vel), abs=1e-12)
