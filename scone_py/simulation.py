@@ -165,6 +165,7 @@ class BatchSimulation:
 
             self._needs_muscle_moment = any(getattr(m, "kind", "") in ("MechnicalWork", "MechanicalWork")
                                             for m in walk(self.measure))
+            self._needs_com_velocity = any(getattr(m, "needs", "") == "com_velocity" for m in walk(self.measure))
             self._add_substep_measures()
 
     def _add_substep_measures(self) -> None:
@@ -250,6 +251,28 @@ class BatchSimulation:
         vel = v0 + np.cross(w, r)
         return p, vel, w.copy()
 
+    def body_com_offset(self, body: str) -> np.ndarray:
+        """A body's centre of mass in its own frame [m]."""
+        import mujoco
+
+        mj = self.plant.model.mj
+        return mj.body_ipos[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)].copy()
+
+    def com_velocity(self) -> np.ndarray:
+        """Velocity of the model's centre of mass (nsim, 3) [m/s]: the mass-weighted velocities of the bodies'
+        centres of mass, from MuJoCo's velocity stage."""
+        mj = self.plant.model.mj
+        if not hasattr(self, "_xpos"):
+            batch = self.plant.batch
+            self._xpos, self._xmat, self._cvel = batch.bind("xpos"), batch.bind("xmat"), batch.bind("cvel")
+        xipos = self.plant.xipos
+        roots = mj.body_rootid
+        out = np.zeros((self.plant.nsim, 3))
+        for b in range(1, mj.nbody):  # body by body: each simulation's sum is independent of the batch
+            w, v0 = self._cvel[:, b, :3], self._cvel[:, b, 3:]
+            out += mj.body_mass[b] * (v0 + np.cross(w, xipos[:, b] - self.subtree_com[:, roots[b]]))
+        return out / float(mj.body_mass[1:].sum())
+
     def sagittal_pos(self) -> np.ndarray:
         x = self.plant.xipos
         return x[:, self.foot_bodies, 0] - x[:, self.pelvis, 0][:, None]
@@ -284,7 +307,9 @@ class BatchSimulation:
                       self.qacc[:, self.dof_adr], pl.limit_torque()[:, self.dof_adr], pl.excitation.copy(),
                       pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy(),
                       self.body_point,
-                      pl.muscle_moment()[:, self.dof_adr] if getattr(self, "_needs_muscle_moment", False) else None)
+                      pl.muscle_moment()[:, self.dof_adr] if getattr(self, "_needs_muscle_moment", False) else None,
+                      self.com_velocity() if getattr(self, "_needs_com_velocity", False) else None,
+                      self.body_com_offset)
 
     def update_measures(self) -> None:
         if self.measure is None or not self.measure.active(self.time):

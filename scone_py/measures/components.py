@@ -370,6 +370,7 @@ class HeightMeasure(Measure):
     """Peak height of a body (legacy jump measure)."""
 
     type_name = "HeightMeasure"
+    runnable = True
     props = _MEASURE + [
         Prop("target_body", "string", "", doc="body (empty: the COM)"),
         Prop("use_average_height", "bool", False, doc="average instead of peak"),
@@ -381,6 +382,11 @@ class HeightMeasure(Measure):
         Prop("upward_velocity_threshold", "number", 0.05, "m/s", doc="upward movement threshold"),
         Prop("ignore_time", "number", 0.05, "s", doc="initial time ignored"),
     ]
+
+    def resolve_names(self, ctx: BuildContext) -> None:
+        self.body_name = None
+        if ctx.model is not None and self.values.get("target_body"):
+            self.body_name = self.resolve(ctx, "target_body", ctx.model.bodies, "body")
 
 
 @register

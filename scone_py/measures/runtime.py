@@ -43,6 +43,8 @@ class Inputs:
     cop: np.ndarray | None = None  # (nsim, nlegs, 3) its centre of pressure [m]
     body_point: object = None  # body_point(body, offset) -> (position, velocity, angular velocity), each (nsim, 3)
     muscle_moment: np.ndarray | None = None  # (nsim, ndofs) generalised force of all muscles on each coordinate
+    com_velocity: np.ndarray | None = None  # (nsim, 3) velocity of the model's centre of mass [m/s]
+    body_com_offset: object = None  # body_com_offset(body) -> the body's centre of mass in its frame [m]
 
 
 MODES = {"average": 0, "sum": 1, "highest": 2, "lowest": 3}
@@ -836,6 +838,68 @@ class BalanceRT(MeasureRT):
         return np.clip((duration - np.asarray(end_time, dtype=float)) / duration, 0.0, 1.0)
 
 
+class HeightRT(MeasureRT):
+    """HeightMeasure (SCONE's HeightMeasure.cpp): the height gained by the model's (or a body's) centre of mass in
+    a jump, in cm. Terminates when the height falls below termination_height times its first sample, and with
+    terminate_on_peak when the jump's upward phase ends (after ignore_time: initial -> down (velocity below
+    downward_velocity_threshold) -> up (above upward_velocity_threshold); an early rise ends it when
+    require_downward_movement). Result: 100 (highest or latest - max(initial - max_admitted_counter_height,
+    lowest)); a model that never moved scores as a fall, 100 (termination_height - 1) initial."""
+
+    needs = "com_velocity"
+
+    def __init__(self, comp, nsim, inputs0):
+        super().__init__(comp, nsim)
+        v = comp.values
+        self.body = getattr(comp, "body_name", None)
+        self.initial_height = self._height(inputs0)[0].copy()
+        self.state = np.zeros(nsim, dtype=np.int64)  # 0 initial, 1 down, 2 up
+        self.first = np.full(nsim, np.nan)
+        self.lowest, self.highest = np.full(nsim, np.inf), np.full(nsim, -np.inf)
+        self.latest = np.zeros(nsim)
+        self.avg = RangePenalty({"min": 0.0, "max": 0.0, "abs_penalty": 1.0, "squared_penalty": 0.0,
+                                 "mode": "average"}, nsim)
+        self.v = v
+
+    def _height(self, x):
+        if self.body:
+            p, vel, _ = x.body_point(self.body, x.body_com_offset(self.body))
+            return p[:, 1], vel[:, 1]
+        vel = x.com_velocity[:, 1] if x.com_velocity is not None else np.zeros(x.com.shape[0])
+        return x.com[:, 1], vel
+
+    def update(self, x, running):
+        v = self.v
+        pos, vel = self._height(x)
+        run = running
+        self.first = np.where(run & np.isnan(self.first), pos, self.first)
+        self.lowest = np.where(run, np.minimum(self.lowest, pos), self.lowest)
+        self.highest = np.where(run, np.maximum(self.highest, pos), self.highest)
+        self.latest = np.where(run, pos, self.latest)
+        self.avg.add(x.time, np.abs(pos), run)  # heights are positive: |pos| is pos
+        terminate = pos < v["termination_height"] * self.first
+        if x.time > v["ignore_time"]:
+            down, up = vel <= v["downward_velocity_threshold"], vel >= v["upward_velocity_threshold"]
+            initial = self.state == 0
+            if v["require_downward_movement"]:
+                terminate |= initial & ~down & up
+            self.state = np.where(initial & down, 1, np.where(initial & up & ~down, 2, self.state))
+            self.state = np.where((self.state == 1) & up, 2, self.state)
+            if v["terminate_on_peak"]:
+                terminate |= (self.state == 2) & (vel < 0.0) & ~(initial & up)
+        return terminate & running
+
+    def raw(self, end_time, duration):
+        v = self.v
+        if v["use_average_height"]:
+            result = 100.0 * self.avg.result()
+        else:
+            lo = np.maximum(self.initial_height - v["max_admitted_counter_height"], self.lowest)
+            hi = self.latest if v["terminate_on_peak"] else self.highest
+            result = 100.0 * (hi - lo)
+        return np.where(self.state == 0, 100.0 * (v["termination_height"] - 1.0) * self.initial_height, result)
+
+
 def row_sum(a: np.ndarray) -> np.ndarray:
     """Sum over the last axis of (nsim, k), term by term in index order: unlike ``a.sum(axis=1)``, whose summation
     order (pairwise or sequential) NumPy picks from the array's shape and strides, the result of a simulation does
@@ -872,6 +936,8 @@ def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_m
         return MuscleRT(comp, nsim, muscles, params)
     if t == "BalanceMeasure":
         return BalanceRT(comp, nsim, inputs0)
+    if t == "HeightMeasure":
+        return HeightRT(comp, nsim, inputs0)
     if t == "BodyMeasure":
         return BodyRT(comp, nsim)
     if t == "GrfRateMeasure":

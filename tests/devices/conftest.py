@@ -36,3 +36,13 @@ def scenario_with(tmp_path, devices: str, duration: float = 1.0, name: str = "af
 @pytest.fixture
 def write_scenario(tmp_path):
     return lambda devices, **kw: scenario_with(tmp_path, devices, **kw)
+
+
+def scenario_with_measure(tmp_path, measure: str, duration: float = 0.3):
+    """The shipped RS2 scenario with its objective replaced by ``measure`` (the text of a measure block)."""
+    f = scenario_with(tmp_path, "", duration=duration)
+    path = tmp_path / "measure.scone"
+    path.write_text(measure + "\n")
+    lines = [line if "gait_walk_1ms" not in line else f"\t\t<< {path} >>" for line in f.read_text().splitlines()]
+    f.write_text("\n".join(lines) + "\n")
+    return f

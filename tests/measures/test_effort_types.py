@@ -171,13 +171,10 @@ def test_volume_weighting_and_average_per_muscle_exclude_each_other(tiny):
                                   "SquaredMuscleStress", "MotorTorque"])
 def test_effort_types_run_in_a_scenario(tmp_path, kind):
     import scone_py
-    from tests.devices.conftest import PAR, scenario_with
+    from tests.devices.conftest import PAR, scenario_with_measure
 
-    f = scenario_with(tmp_path, "", duration=0.2)
-    measure = tmp_path / "effort.scone"
-    measure.write_text(f"CompositeMeasure {{ EffortMeasure {{ name = E measure_type = {kind} }} }}\n")
-    lines = [line if "gait_walk_1ms" not in line else f"\t\t<< {measure} >>" for line in f.read_text().splitlines()]
-    f.write_text("\n".join(lines) + "\n")
+    f = scenario_with_measure(tmp_path, f"CompositeMeasure {{ EffortMeasure {{ name = E measure_type = {kind} }} }}",
+                              duration=0.2)
     ev = scone_py.evaluate(f, par=PAR)
     raw = ev.measures["CompositeMeasure"]["children"]["E"]["raw"]
     assert ev.error is None

@@ -70,15 +70,11 @@ def test_a_resting_muscle_costs_its_heat_floor():
 
 def test_uchida2016_runs_in_a_scenario(tmp_path):
     import scone_py
-    from tests.devices.conftest import PAR, scenario_with
+    from tests.devices.conftest import PAR, scenario_with_measure
 
-    f = scenario_with(tmp_path, "", duration=0.3)
-    measure = tmp_path / "uchida.scone"
-    measure.write_text("CompositeMeasure {\n GaitMeasure { name = Gait weight = 100 min_velocity = 1 }\n"
-                       " EffortMeasure { name = Effort weight = 1.5 measure_type = Uchida2016 "
-                       "use_cost_of_transport = 1 }\n}\n")
-    lines = [line if "gait_walk_1ms" not in line else f"\t\t<< {measure} >>" for line in f.read_text().splitlines()]
-    f.write_text("\n".join(lines) + "\n")
+    f = scenario_with_measure(tmp_path, "CompositeMeasure {\n GaitMeasure { name = Gait weight = 100 min_velocity = 1 }\n"
+                                        " EffortMeasure { name = Effort weight = 1.5 measure_type = Uchida2016 "
+                                        "use_cost_of_transport = 1 }\n}")
     ev = scone_py.evaluate(f, par=PAR)
     effort = ev.measures["CompositeMeasure"]["children"]["Effort"]
     # cost of transport of walking: a few J/(kg m) (0.3 s of gait starting from a push-off, with the 1 m minimum)

@@ -1,0 +1,107 @@
+"""HeightMeasure (SCONE's HeightMeasure.cpp) on scripted centre-of-mass trajectories, and the centre-of-mass
+velocity it reads."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scone_py.measures import runtime as mr
+from scone_py.model import muscles as mus
+from scone_py.scenario import load_scenario
+from tests.conftest import scenario_text
+
+
+def x(t, y, vy):
+    return mr.Inputs(t, np.array([[0.0, y, 0.0]]), np.zeros((1, 2)), np.zeros((1, 2, 3)), np.zeros((1, 3)),
+                     np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 2)),
+                     np.zeros((1, 2, mus.N_OUT)), com_velocity=np.array([[0.0, vy, 0.0]]))
+
+
+def height(tiny, keys=""):
+    comp = load_scenario(tiny(scenario_text(measure=f"HeightMeasure {{ {keys} }}"))).optimizer.children[0].children[1]
+    return mr.HeightRT(comp, 1, x(0.0, 1.0, 0.0))
+
+
+def run(m, samples):
+    running = np.array([True])
+    for t, y, vy in samples:
+        if m.update(x(t, y, vy), running)[0]:
+            return t
+    return None
+
+
+def test_a_jump_scores_the_height_gained_at_its_peak(tiny):
+    m = height(tiny)
+    # counter-movement down to 0.95 m, push-off up to 1.2 m, and the first falling sample at 1.19 m ends it
+    ended = run(m, [(0.01, 1.0, 0.0), (0.1, 0.97, -0.2), (0.2, 0.95, -0.1), (0.3, 1.05, 0.6), (0.4, 1.2, 0.2),
+                    (0.5, 1.19, -0.1), (0.6, 1.0, -1.0)])
+    assert ended == 0.5
+    # lo = max(initial - max_admitted_counter_height (0), lowest 0.95) = 1.0; hi = the latest sample (peak)
+    assert m.raw(np.array([0.5]), 2.0)[0] == pytest.approx(100 * (1.19 - 1.0))
+
+
+def test_counter_movement_allowance_and_the_highest_sample(tiny):
+    m = height(tiny, "terminate_on_peak = 0 max_admitted_counter_height = 0.03")
+    assert run(m, [(0.01, 1.0, 0.0), (0.1, 0.95, -0.2), (0.3, 1.05, 0.6), (0.4, 1.2, 0.2), (0.5, 1.1, -0.5)]) is None
+    # lo = max(1.0 - 0.03, 0.95) = 0.97; hi = highest 1.2
+    assert m.raw(np.array([0.5]), 2.0)[0] == pytest.approx(100 * (1.2 - 0.97))
+
+
+def test_no_movement_scores_as_a_fall_and_a_fall_terminates(tiny):
+    m = height(tiny)
+    assert run(m, [(0.01, 1.0, 0.0), (0.1, 1.0, 0.0), (0.2, 1.0, 0.01)]) is None
+    assert m.raw(np.array([0.2]), 2.0)[0] == pytest.approx(100 * (0.5 - 1) * 1.0)
+    m = height(tiny)
+    assert run(m, [(0.01, 1.0, 0.0), (0.1, 0.6, -1.0), (0.2, 0.45, -1.0)]) == 0.2  # below 0.5 x the first sample
+
+
+def test_require_downward_movement_ends_an_early_rise(tiny):
+    m = height(tiny, "require_downward_movement = 1")
+    assert run(m, [(0.01, 1.0, 0.0), (0.1, 1.01, 0.2)]) == 0.1
+
+
+def test_centre_of_mass_velocity_matches_its_change():
+    from tests.devices.conftest import PAR, scenario_with
+    import tempfile
+    from pathlib import Path
+
+    import scone_py
+    from scone_py.optim.init import values_from_par
+    from scone_py.optim.parfile import read_par
+    from scone_py.simulation import BatchSimulation
+
+    f = scenario_with(Path(tempfile.mkdtemp()), "", duration=0.2)
+    sc = scone_py.load(f)
+    point = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(PAR)).values))
+    sim = BatchSimulation(f, [point])
+    sim.run(0.1)
+    pl = sim.plant
+    v = sim.com_velocity()[0]
+    c0 = sim.subtree_com[0, sim.root_body].copy()
+    pl.step(1)
+    c1 = sim.subtree_com[0, sim.root_body].copy()
+    v1 = sim.com_velocity()[0]
+    # semi-implicit Euler moves the coordinates with the new velocities; the centre of mass of rotating segments
+    # moves with them to first order: (c1 - c0) / dt equals the velocity after the step within 0.2 %
+    assert (c1 - c0) / pl.dt == pytest.approx(v1, rel=2e-3, abs=5e-4)
+    assert np.abs(v[0]) > 0.5  # it walks forward
+
+
+@pytest.mark.parametrize("body", ["", "pelvis"])
+def test_height_measure_runs_in_a_scenario(tmp_path, body):
+    """The first 0.3 s of the shipped gait raise the centre of mass by about 2.5 cm: the measure, on the model's
+    centre of mass or on the pelvis, scores that rise (highest minus the higher of the initial and lowest height)."""
+    import scone_py
+    from tests.devices.conftest import PAR, scenario_with_measure
+
+    key = f"target_body = {body}" if body else ""
+    f = scenario_with_measure(tmp_path, f"CompositeMeasure {{ HeightMeasure {{ name = H minimize = 0 "
+                                        f"terminate_on_peak = 0 {key} }} }}")
+    ev = scone_py.evaluate(f, par=PAR)
+    raw = ev.measures["CompositeMeasure"]["children"]["H"]["raw"]
+    assert ev.error is None
+    if not body:
+        y = ev.channels["com_y"]  # recorded at 100 Hz; the measure samples every 5 ms control step
+        assert raw == pytest.approx(100 * (y.max() - max(y[0], y[1:].min())), abs=0.1)
+    else:
+        assert 1.0 < raw < 5.0
