@@ -39,10 +39,8 @@ def test_the_shipped_gait_walks_the_full_duration_at_the_measures_speed(gait):
     name, sc, par, ev = gait
     duration = float(sc.optimizer.children[0].values["max_duration"])
     assert duration == 20 and ev.sim_time == pytest.approx(duration) and not ev.fell and ev.error is None
-    # GaitMeasure min_velocity = 1 with threshold 0.05 in measures/gait_walk_1ms.scone: no speed penalty at all,
-    # which allows up to 5 % below the minimum
-    assert ev.speed >= 0.95
-    assert ev.measures["CompositeMeasure"]["children"]["Gait"]["weighted"] == 0.0
+    assert ev.speed >= 1.0  # GaitMeasure min_velocity = 1 in measures/gait_walk_1ms.scone
+    assert ev.measures["CompositeMeasure"]["children"]["Gait"]["weighted"] == 0.0  # no speed penalty at all
 
 
 def test_the_shipped_gait_has_a_plausible_cadence_stride_and_stance(gait):
