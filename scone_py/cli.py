@@ -207,17 +207,7 @@ def cmd_analyze(args) -> int:
     from scone_py.analysis.report import analyze, plot
 
     src = Path(args.input)
-    if src.suffix == ".sto":
-        from scone_py.analysis.storage import read_sto
-
-        if not src.is_file():
-            raise SconeError(f"{src} not found")
-        channels = read_sto(src)
-    else:
-        from scone_py.api import evaluate
-
-        scenario = Path(args.scenario) if args.scenario else find_scenario_for(src)
-        channels = evaluate(scenario, par=src, overrides=args.overrides).channels
+    channels, _ = _recording(src, args.scenario, args.overrides)
     norms = []
     if args.norms:
         from scone_py.analysis.norms import read_norms
@@ -243,6 +233,39 @@ def cmd_analyze(args) -> int:
             print(f"{name}: r = {c['correlation']:.3f}, RMSE {c['rmse']:.3g} ({c['rmse_sd']:.2f} SD)")
     if "plot" in result:
         print(f"wrote {result['plot']}")
+    return 0
+
+
+def _recording(src: Path, scenario_arg, overrides):
+    """The channels of a .sto, or of a .par simulated on its scenario; and for a .par the rotational flags of the
+    model's coordinates (None for a .sto)."""
+    if src.suffix == ".sto":
+        from scone_py.analysis.storage import read_sto
+
+        if not src.is_file():
+            raise SconeError(f"{src} not found")
+        return read_sto(src), None
+    import mujoco
+
+    from scone_py.api import evaluate
+    from scone_py.model.compile import compile_model
+    from scone_py.scenario import load_scenario
+    from scone_py.simulation import _parts
+
+    scenario = Path(scenario_arg) if scenario_arg else find_scenario_for(src)
+    channels = evaluate(scenario, par=src, overrides=overrides).channels
+    mj = compile_model(_parts(load_scenario(scenario, overrides=overrides))[1])[0].mj
+    rotational = {mj.joint(i).name: mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)}
+    return channels, rotational
+
+
+def cmd_export(args) -> int:
+    from scone_py.analysis.motion import write_mot
+
+    src = Path(args.input)
+    channels, rotational = _recording(src, args.scenario, args.overrides)
+    out = write_mot(args.mot, channels, rotational, title=src.stem)
+    print(f"wrote {out} ({len(channels['time'])} frames)")
     return 0
 
 
@@ -350,6 +373,13 @@ def build_parser() -> argparse.ArgumentParser:
                    "plot extra: matplotlib)")
     p.add_argument("--json", action="store_true", help="print the analysis as JSON")
     p.set_defaults(func=cmd_analyze)
+
+    p = sub.add_parser("export", help="write the coordinates of a .par (simulated first) or .sto as an OpenSim .mot")
+    p.add_argument("input", help=".par file (simulated first) or .sto file")
+    p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties (.par)")
+    p.add_argument("--scenario", help="scenario of the .par (default: as evaluate finds it)")
+    p.add_argument("--mot", required=True, metavar="FILE", help="motion file to write (rotations in degrees)")
+    p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("convert", help="write a .hfd model as a scone-py MJCF model file")
     p.add_argument("model", help=".hfd model file")

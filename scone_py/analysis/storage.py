@@ -14,14 +14,16 @@ from scone_py.errors import SconeError
 from scone_py.optim.parfile import write_atomic
 
 
-def format_sto(title: str, channels: dict[str, np.ndarray]) -> str:
-    """The text of a storage file; ``channels`` maps names to equal-length arrays, ``time`` first."""
+def format_sto(title: str, channels: dict[str, np.ndarray], in_degrees: bool = False) -> str:
+    """The text of a storage file; ``channels`` maps names to equal-length arrays, ``time`` first. ``in_degrees``
+    marks rotations in degrees (an OpenSim motion file)."""
     names = list(channels)
     if not names or names[0] != "time":
         raise ValueError("a storage needs 'time' as its first channel")
     data = np.column_stack([np.asarray(channels[n], dtype=float) for n in names])
     rows = "\n".join("\t".join("%.8g" % x for x in row) for row in data)
-    header = (f"{title}\nversion=1\nnRows={data.shape[0]}\nnColumns={len(names)}\ninDegrees=no\nendheader\n"
+    degrees = "yes" if in_degrees else "no"
+    header = (f"{title}\nversion=1\nnRows={data.shape[0]}\nnColumns={len(names)}\ninDegrees={degrees}\nendheader\n"
               + "\t".join(names) + "\n")
     return header + rows + ("\n" if rows else "")
 
