@@ -161,10 +161,42 @@ def find_scenario_for(par: Path) -> Path:
                      f"looked for {same.name} and config.scone in {par.parent}; pass --scenario FILE")
 
 
+def cmd_evaluate_all(args) -> int:
+    """scone-py evaluate FOLDER --all: every .par of a results folder, in file order."""
+    from scone_py.analysis.storage import write_sto
+    from scone_py.api import evaluate
+
+    folder = Path(args.par)
+    pars = sorted(folder.glob("*.par"))
+    if not pars:
+        raise SconeError(f"no .par files in {folder}")
+    scenario = Path(args.scenario) if args.scenario else find_scenario_for(pars[0])
+    out_dir = Path(args.results) if args.results else folder
+    rows, failed = [], 0
+    for par in pars:
+        ev = evaluate(scenario, par=par, overrides=args.overrides, strict=args.strict)
+        sto = write_sto(out_dir / (par.name + ".sto"), ev.channels, f"{folder.name}/{par.stem}")
+        failed += ev.error is not None
+        rows.append(dict(ev.as_json(), par=str(par), sto=str(sto)))
+        if not args.json:
+            print(f"{par.name}: fitness {ev.fitness:.8g}; {ev.sim_time:.3f} s{' (fell)' if ev.fell else ''}, "
+                  f"{ev.speed:.3f} m/s" + (f"; error: {ev.error}" if ev.error else ""))
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        print(f"evaluated {len(pars)} .par files of {folder}; .sto files in {out_dir}")
+    return 1 if failed else 0
+
+
 def cmd_evaluate(args) -> int:
     from scone_py.analysis.storage import write_sto
     from scone_py.api import evaluate
 
+    if Path(args.par).is_dir():
+        if not args.all:
+            raise SconeError(f"'{args.par}' is a folder", hint="add --all to evaluate every .par in it, or name "
+                             "one .par file")
+        return cmd_evaluate_all(args)
     par = Path(args.par)
     scenario = Path(args.scenario) if args.scenario else find_scenario_for(par)
     ev = evaluate(scenario, par=par, overrides=args.overrides, strict=args.strict)
@@ -257,6 +289,34 @@ def _recording(src: Path, scenario_arg, overrides):
     mj = compile_model(_parts(load_scenario(scenario, overrides=overrides))[1])[0].mj
     rotational = {mj.joint(i).name: mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)}
     return channels, rotational
+
+
+def cmd_results(args) -> int:
+    from scone_py.optim.results import scan
+
+    root = Path(args.root)
+    if not root.is_dir():
+        raise SconeError(f"'{root}' is not a folder", hint="give the results root (scone-py optimize -r ROOT)")
+    folders = scan(root)
+    if args.json:
+        print(json.dumps([f.as_dict() for f in folders], indent=2))
+        return 0
+    if not folders:
+        print(f"no results folders in {root}")
+        return 0
+    con = _console()
+    from rich.table import Table
+
+    table = Table(title=f"results in {root}")
+    for col in ("folder", "scenario", "generations", "best fitness", "last improvement", "status"):
+        table.add_column(col)
+    for f in folders:
+        best = "" if f.best_fitness is None else _fmt(f.best_fitness)
+        improved = "" if f.best_generation is None else f"generation {f.best_generation}"
+        table.add_row(f.folder, f.scenario, str(f.generations), best, improved,
+                      f.status + (f" ({f.reason})" if f.reason else ""))
+    con.print(table)
+    return 0
 
 
 def cmd_export(args) -> int:
@@ -355,13 +415,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=cmd_optimize)
 
-    p = sub.add_parser("evaluate", help="simulate a .par file and report its measures")
-    p.add_argument("par", help=".par file")
+    p = sub.add_parser("evaluate", help="simulate a .par file (or with --all every .par of a folder) and report")
+    p.add_argument("par", help=".par file, or a results folder with --all")
     p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties")
     p.add_argument("--scenario", help="scenario file (default: same name .scone, or config.scone beside the .par)")
     p.add_argument("-r", "--results", metavar="DIR", help="where to write the .sto (default: beside the .par)")
     p.add_argument("--strict", action="store_true", help="a .par that does not fit the scenario is an error")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--all", action="store_true", help="PAR is a results folder: evaluate every .par in it")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("analyze", help="gait parameters and gait-cycle curves of a .par (simulated) or .sto")
@@ -373,6 +434,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "plot extra: matplotlib)")
     p.add_argument("--json", action="store_true", help="print the analysis as JSON")
     p.set_defaults(func=cmd_analyze)
+
+    p = sub.add_parser("results", help="a table of results folders: scenario, generations, best fitness, status")
+    p.add_argument("root", nargs="?", default="results", help="results root folder (default: ./results)")
+    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    p.set_defaults(func=cmd_results)
 
     p = sub.add_parser("export", help="write the coordinates of a .par (simulated first) or .sto as an OpenSim .mot")
     p.add_argument("input", help=".par file (simulated first) or .sto file")
