@@ -319,6 +319,50 @@ def cmd_results(args) -> int:
     return 0
 
 
+def _playback(args):
+    """The Replay of a .par (simulated first) or .sto on its scenario's model."""
+    from scone_py.model.compile import compile_model
+    from scone_py.playback import Replay
+    from scone_py.scenario import load_scenario
+    from scone_py.simulation import _parts
+
+    src = Path(args.input)
+    channels, _ = _recording(src, args.scenario, args.overrides)
+    if args.scenario:
+        scenario = Path(args.scenario)
+    elif src.suffix == ".sto":  # X.par.sto beside X.par: the .par's scenario
+        scenario = find_scenario_for(src.with_suffix("") if src.name.endswith(".par.sto") else src)
+    else:
+        scenario = find_scenario_for(src)
+    mj = compile_model(_parts(load_scenario(scenario, overrides=args.overrides))[1])[0].mj
+    return Replay(mj, channels)
+
+
+def cmd_render(args) -> int:
+    from scone_py.playback import frame_times, render_frames, write_video
+
+    replay = _playback(args)
+    end = replay.duration if args.end is None else min(args.end, replay.duration)
+    times = frame_times(args.start, end, args.fps)
+    out = Path(args.output)
+    from rich.progress import Progress
+
+    with Progress(transient=True, disable=args.quiet) as bar:
+        task = bar.add_task(f"rendering {len(times)} frames", total=len(times))
+        frames = render_frames(replay, times, args.width, args.height,
+                               progress=lambda k, n: bar.update(task, completed=k))
+        count = write_video(out, frames, args.fps, (args.width, args.height))
+    print(f"wrote {out}: {count} frames, {count / args.fps:.2f} s at {args.fps:g} fps")
+    return 0
+
+
+def cmd_view(args) -> int:
+    from scone_py.playback import view
+
+    view(_playback(args), speed=args.speed)
+    return 0
+
+
 def cmd_export(args) -> int:
     from scone_py.analysis.motion import write_mot
 
@@ -435,6 +479,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the analysis as JSON")
     p.set_defaults(func=cmd_analyze)
 
+    for name, helptext in (("render", "write a video (.mp4 or .gif) of a .par (simulated first) or .sto, offscreen"),
+                           ("view", "play a .par (simulated first) or .sto back in MuJoCo's viewer")):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument("input", help=".par file (simulated first) or .sto file")
+        p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties")
+        p.add_argument("--scenario", help="scenario (default: as evaluate finds it)")
+        if name == "render":
+            p.add_argument("-o", "--output", required=True, metavar="FILE", help="video file: .mp4 or .gif")
+            p.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+            p.add_argument("--width", type=int, default=640, help="frame width in pixels (default 640)")
+            p.add_argument("--height", type=int, default=360, help="frame height in pixels (default 360)")
+            p.add_argument("--start", type=float, default=0.0, help="start time [s] (default 0)")
+            p.add_argument("--end", type=float, default=None, help="end time [s] (default: the whole recording)")
+            p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+            p.set_defaults(func=cmd_render)
+        else:
+            p.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1; + and - change it)")
+            p.set_defaults(func=cmd_view)
+
     p = sub.add_parser("results", help="a table of results folders: scenario, generations, best fitness, status")
     p.add_argument("root", nargs="?", default="results", help="results root folder (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
@@ -477,6 +540,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from scone_py.playback import choose_gl_backend
+
+    choose_gl_backend()  # before mujoco is imported: headless rendering needs EGL when there is no display
     ap = build_parser()
     args, extra = ap.parse_known_args(argv)
     # key.path=value overrides may come after options (argparse stops collecting positionals at an option)
