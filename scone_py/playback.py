@@ -3,8 +3,8 @@
 Both replay the recorded coordinates (the ``.sto`` channels, 100 Hz) on the scenario's MuJoCo model: a camera that
 follows the pelvis from the side, muscles coloured from blue (inactive) to red (fully active), and the ground
 reaction force of each leg drawn as an arrow from its centre of pressure (1 m per body weight). Rendering needs an
-OpenGL back end without a display: MuJoCo's EGL (the default chosen here when there is no display) or OSMesa
-(``MUJOCO_GL=osmesa``, Debian package ``libosmesa6``). Videos are written as ``.gif`` (Pillow) or ``.mp4``
+OpenGL back end without a display: MuJoCo's EGL or OSMesa, chosen automatically in that order from the libraries
+installed (Debian packages ``libegl1`` or ``libosmesa6``), unless ``MUJOCO_GL`` is set. Videos are written as ``.gif`` (Pillow) or ``.mp4``
 (imageio-ffmpeg): ``pip install "scone-py[video]"``.
 """
 from __future__ import annotations
@@ -27,10 +27,16 @@ def has_display() -> bool:
 
 
 def choose_gl_backend() -> None:
-    """Pick MuJoCo's headless EGL back end when there is no display and the user chose none (call before mujoco is
-    imported for rendering)."""
-    if "MUJOCO_GL" not in os.environ and not has_display():
+    """Pick a headless OpenGL back end for MuJoCo when there is no display and the user chose none (call before
+    mujoco is imported): EGL where its library is installed, else OSMesa where that is."""
+    if "MUJOCO_GL" in os.environ or has_display():
+        return
+    from ctypes.util import find_library
+
+    if find_library("EGL"):
         os.environ["MUJOCO_GL"] = "egl"
+    elif find_library("OSMesa"):
+        os.environ["MUJOCO_GL"] = "osmesa"
 
 
 class Replay:
@@ -209,5 +215,7 @@ def view(replay: Replay, speed: float = 1.0) -> None:
             replay.set_time(state["t"])
             cam = replay.camera()
             v.cam.lookat[:] = cam.lookat
+            v.user_scn.ngeom = 0
+            replay.add_grf_arrows(v.user_scn, state["t"])
             v.sync()
             time.sleep(1 / 60)
