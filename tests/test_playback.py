@@ -77,3 +77,60 @@ def test_bad_video_format_is_a_clear_error(tmp_path):
     if "cannot create an OpenGL context" in p.stderr:
         pytest.skip("no headless OpenGL on this machine")
     assert p.returncode == 2 and "unknown video format '.avi'" in p.stderr
+
+
+def test_view_loop_with_a_stand_in_viewer(monkeypatch):
+    """view() on a display: the loop poses the model at the playback time, follows the pelvis, draws the GRF arrows
+    into the viewer's scene, and its keys pause, restart and change the speed (MuJoCo's viewer replaced by a stand-in
+    that runs a few frames)."""
+    import mujoco
+    import mujoco.viewer
+
+    import scone_py
+    from scone_py import playback
+    from scone_py.model.compile import compile_model
+    from scone_py.scenario import load_scenario
+    from scone_py.simulation import _parts
+
+    sc = load_scenario(GAIT / "H0918v3_RS2.scone", overrides=["CmaOptimizer.SimulationObjective.max_duration=1"])
+    ev = scone_py.evaluate(sc, par=GAIT / "init" / "H0918v3_RS2.par")
+    replay = playback.Replay(compile_model(_parts(sc)[1])[0].mj, ev.channels)
+
+    class StandIn:
+        def __init__(self, model, data, key_callback):
+            self.key, self.frames, self.cam = key_callback, 0, mujoco.MjvCamera()
+            self.user_scn = mujoco.MjvScene(model, maxgeom=100)
+            self.arrows = []
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def is_running(self):
+            return self.frames < 12
+
+        def sync(self):
+            self.frames += 1
+            self.arrows.append(self.user_scn.ngeom)
+            if self.frames == 4:
+                self.key(ord(" "))  # pause
+            if self.frames == 8:
+                self.key(ord("R"))  # restart
+                self.key(ord("+"))  # and double the speed
+
+    stand_in = {}
+    monkeypatch.setattr(playback, "has_display", lambda: True)
+    monkeypatch.setattr(mujoco.viewer, "launch_passive",
+                        lambda m, d, key_callback: stand_in.setdefault("v", StandIn(m, d, key_callback)))
+    times = []
+    real_set_time = replay.set_time
+    monkeypatch.setattr(replay, "set_time", lambda t: (times.append(t), real_set_time(t)))
+    playback.view(replay)
+    v = stand_in["v"]
+    assert len(times) == 12 and times[0] >= 0.0
+    assert times[3] == times[4] == times[6]  # paused after the 4th frame (time held)
+    assert times[8] < times[7]  # restarted
+    assert v.cam.lookat[0] == pytest.approx(replay.data.xpos[replay.pelvis, 0])  # following the pelvis
+    assert max(v.arrows) >= 1  # a loaded leg's GRF arrow
