@@ -70,9 +70,9 @@ def test_generic_type_key(tiny):
 
 def test_not_yet_runnable_blocks_are_listed_and_runnable_ones_are_not(tiny):
     sc = load_scenario(tiny(scenario_text(measure="CompositeMeasure { GaitMeasure { min_velocity = 1 } "
-                                                  "JumpMeasure { } }")))
+                                                  "JointLoadMeasure { joint = knee_r } }")))
     w = [w for w in sc.warnings if w.category == "not-runnable"]
-    assert w and w[0].data["types"] == ["JumpMeasure"]  # CmaOptimizer, ModelHyfydy, GaitMeasure... do run
+    assert w and w[0].data["types"] == ["JointLoadMeasure"]  # CmaOptimizer, ModelHyfydy, GaitMeasure... do run
 
 
 def test_scone_only_types_get_a_clear_error(tiny):

@@ -349,20 +349,29 @@ class BalanceMeasure(Measure):
 
 @register
 class JumpMeasure(Measure):
-    """Jump height or distance of a body."""
+    """Jump height (jump_type 1) or distance (jump_type 2) of the model's centre of mass or a body point."""
 
     type_name = "JumpMeasure"
-    props = _MEASURE + [
-        Prop("body", "string", None, aliases=("target_body",), doc="body whose height counts"),
+    runnable = True
+    props = [p if p.name != "minimize" else Prop("minimize", "bool", False, doc="lower is better (SCONE: false "
+             "for jumps)") for p in _MEASURE] + [
+        Prop("body", "string", None, aliases=("target_body",), doc="body whose point counts (default: the COM)"),
         Prop("jump_type", "int", 1, doc="1 = high jump, 2 = long jump"),
         Prop("offset", "vec3", (0.0, 0.0, 0.0), "m", doc="point on the body"),
-        Prop("jump_angle", "number", 0.0, "deg", doc="long-jump direction"),
+        Prop("jump_angle", "number", 0.0, "deg", doc="direction of the jump from the vertical, towards forward"),
         Prop("prepare_time", "number", 0.2, "s", doc="time before the jump"),
-        Prop("recover_time", "number", 1e9, "s", doc="time after the peak"),
+        Prop("recover_time", "number", 1.0, "s", doc="time after landing"),
         Prop("terminate_on_peak", "bool", True, doc="stop at the peak"),
-        Prop("termination_height", "number", 0.5, doc="fall threshold"),
+        Prop("termination_height", "number", 0.5, doc="fall threshold (fraction of the initial COM height)"),
         Prop("negate_result", "bool", False, doc="negate the result"),
     ]
+
+    def resolve_names(self, ctx: BuildContext) -> None:
+        self.body_name = None
+        if self.values["jump_type"] not in (1, 2):
+            raise self.child_node("jump_type").error("jump_type must be 1 (high jump) or 2 (long jump)")
+        if ctx.model is not None and self.values.get("body"):
+            self.body_name = self.resolve(ctx, "body", ctx.model.bodies, "body")
 
 
 @register

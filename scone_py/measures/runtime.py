@@ -900,6 +900,76 @@ class HeightRT(MeasureRT):
         return np.where(self.state == 0, 100.0 * (v["termination_height"] - 1.0) * self.initial_height, result)
 
 
+class JumpRT(MeasureRT):
+    """JumpMeasure, high jump (SCONE's JumpMeasure.cpp): states prepare -> takeoff (after prepare_time, once the COM
+    rises or the feet leave the ground) -> flight (no ground contact) -> landing (the COM descends or the feet touch;
+    the end with terminate_on_peak) -> recover (ground contact; the end after recover_time). A takeoff that sinks
+    without leaving the ground recovers at once. Terminates when the COM drops below termination_height times its
+    initial height. Result in cm: the highest point reached along the jump direction, minus 100 x any rise of the
+    COM before the takeoff; still preparing: the COM height projected to 1 s."""
+
+    needs = "com_velocity"
+    PREPARE, TAKEOFF, FLIGHT, LANDING, RECOVER = range(5)
+
+    def __init__(self, comp, nsim, inputs0):
+        super().__init__(comp, nsim)
+        v = comp.values
+        if v["jump_type"] != 1:
+            raise SconeError("JumpMeasure jump_type 2 (long jump) is not runnable in scone-py yet",
+                             comp.child_node("jump_type").loc, "use jump_type = 1 (high jump)")
+        self.v = v
+        self.body, self.offset = getattr(comp, "body_name", None), np.asarray(v["offset"], dtype=float)
+        a = math.radians(v["jump_angle"])
+        self.direction = np.array([math.sin(a), math.cos(a), 0.0])  # unit y rotated by -jump_angle about z
+        self.init_com = inputs0.com.copy()
+        self.prepare_com = self.init_com.copy()
+        self.current = self._target(inputs0)
+        self.peak = _along(self.current, self.direction)
+        self.state = np.zeros(nsim, dtype=np.int64)
+        self.recover_start = np.zeros(nsim)
+        self.time = 0.0
+
+    def _target(self, x):
+        if self.body:
+            return x.body_point(self.body, self.offset)[0]
+        return x.com.copy()
+
+    def update(self, x, running):
+        v, s = self.v, self.state
+        com, vel = x.com, x.com_velocity if x.com_velocity is not None else np.zeros_like(x.com)
+        grf = x.leg_load.sum(axis=1)  # total contact force [BW]: only its sign is used
+        self.time = x.time
+        terminate = com[:, 1] < v["termination_height"] * self.init_com[:, 1]
+        self.current = np.where(running[:, None], self._target(x), self.current)
+        self.peak = np.where(running, np.maximum(self.peak, _along(self.current, self.direction)), self.peak)
+        up, airborne = vel[:, 1] > 0, grf <= 0
+        new = s.copy()
+        start = (s == self.PREPARE) & (x.time >= v["prepare_time"]) & (up | airborne)
+        new[start] = self.TAKEOFF
+        self.prepare_com = np.where(start[:, None], com, self.prepare_com)
+        takeoff = s == self.TAKEOFF
+        new[takeoff & airborne] = self.FLIGHT
+        sink = takeoff & ~airborne & (vel[:, 1] < 0)  # unsuccessful take-off
+        new[sink] = self.RECOVER
+        flight = (s == self.FLIGHT) & ((vel[:, 1] < 0) | ~airborne)
+        new[flight] = self.LANDING
+        if v["terminate_on_peak"]:
+            terminate |= sink | flight
+        land = (s == self.LANDING) & ~airborne
+        new[land] = self.RECOVER
+        self.recover_start = np.where(land, x.time, self.recover_start)
+        terminate |= (s == self.RECOVER) & (x.time - self.recover_start >= v["recover_time"])
+        self.state = np.where(running, new, s)
+        return terminate & running
+
+    def raw(self, end_time, duration):
+        early = 100 * np.maximum(0.0, self.prepare_com[:, 1] - self.init_com[:, 1])
+        t = np.maximum(np.asarray(end_time, dtype=float), 1e-9)
+        preparing = 100 * (self.init_com[:, 1] + (self.current[:, 1] - self.init_com[:, 1]) / t)
+        result = np.where(self.state == self.PREPARE, preparing, 100 * self.peak - early)
+        return -result if self.v["negate_result"] else result
+
+
 def row_sum(a: np.ndarray) -> np.ndarray:
     """Sum over the last axis of (nsim, k), term by term in index order: unlike ``a.sum(axis=1)``, whose summation
     order (pairwise or sequential) NumPy picks from the array's shape and strides, the result of a simulation does
@@ -938,6 +1008,8 @@ def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_m
         return BalanceRT(comp, nsim, inputs0)
     if t == "HeightMeasure":
         return HeightRT(comp, nsim, inputs0)
+    if t == "JumpMeasure":
+        return JumpRT(comp, nsim, inputs0)
     if t == "BodyMeasure":
         return BodyRT(comp, nsim)
     if t == "GrfRateMeasure":

@@ -105,3 +105,60 @@ def test_height_measure_runs_in_a_scenario(tmp_path, body):
         assert raw == pytest.approx(100 * (y.max() - max(y[0], y[1:].min())), abs=0.1)
     else:
         assert 1.0 < raw < 5.0
+
+
+def jx(t, y, vy, load):
+    out = x(t, y, vy)
+    out.leg_load = np.array([[load, load]])
+    return out
+
+
+def jump(tiny, keys=""):
+    comp = load_scenario(tiny(scenario_text(measure=f"JumpMeasure {{ {keys} }}"))).optimizer.children[0].children[1]
+    assert comp.values["minimize"] is False  # SCONE: jumps are maximised by default
+    return mr.JumpRT(comp, 1, jx(0.0, 1.0, 0.0, 0.5))
+
+
+def run_jump(m, samples):
+    running = np.array([True])
+    for t, y, vy, load in samples:
+        if m.update(jx(t, y, vy, load), running)[0]:
+            return t
+    return None
+
+
+# prepare (crouch), push off after prepare_time, leave the ground at 1.1 m, peak at 1.3 m
+JUMP = [(0.1, 0.95, -0.3, 0.6), (0.2, 0.9, 0.0, 0.8), (0.25, 0.95, 1.5, 1.5), (0.3, 1.1, 2.0, 0.0),
+        (0.4, 1.25, 0.8, 0.0), (0.45, 1.3, 0.1, 0.0), (0.5, 1.29, -0.3, 0.0), (0.7, 1.0, -2.0, 0.0), (0.8, 0.95, -1, 1.0)]
+
+
+def test_high_jump_scores_the_peak_in_cm(tiny):
+    m = jump(tiny)
+    assert run_jump(m, JUMP) == 0.5  # terminate_on_peak: the first falling sample in flight
+    # highest point 1.3 m; no early rise (the COM was at 0.9 m when the takeoff began)
+    assert m.raw(np.array([0.5]), 2.0)[0] == pytest.approx(100 * 1.3)
+
+
+def test_high_jump_through_landing_and_recovery(tiny):
+    m = jump(tiny, "terminate_on_peak = 0 recover_time = 0.1")
+    assert run_jump(m, JUMP + [(0.85, 0.95, 0.0, 1.0), (0.95, 0.95, 0.0, 1.0)]) == 0.95  # 0.1 s after landing
+    assert m.state[0] == mr.JumpRT.RECOVER
+    assert m.raw(np.array([0.95]), 2.0)[0] == pytest.approx(130.0)
+
+
+def test_an_early_rise_is_penalised_and_preparing_projects_to_1_s(tiny):
+    m = jump(tiny, "prepare_time = 0.3")
+    # the COM rises to 1.05 m before the takeoff may start: penalty 100 x (1.05 - 1.0)
+    run_jump(m, [(0.1, 1.02, 0.2, 0.5), (0.3, 1.05, 0.5, 0.5), (0.35, 1.2, 1.0, 0.0), (0.4, 1.22, -0.1, 0.0)])
+    assert m.raw(np.array([0.4]), 2.0)[0] == pytest.approx(100 * 1.22 - 100 * 0.05)
+    m = jump(tiny)
+    run_jump(m, [(0.1, 0.98, -0.1, 0.5)])  # still preparing: 100 (y0 + (y - y0) / t)
+    assert m.raw(np.array([0.1]), 2.0)[0] == pytest.approx(100 * (1.0 + (0.98 - 1.0) / 0.1))
+
+
+def test_long_jump_is_refused_clearly(tiny):
+    from scone_py.errors import SconeError
+
+    comp = load_scenario(tiny(scenario_text(measure="JumpMeasure { jump_type = 2 }"))).optimizer.children[0].children[1]
+    with pytest.raises(SconeError, match="long jump"):
+        mr.JumpRT(comp, 1, jx(0.0, 1.0, 0.0, 0.5))
