@@ -8,7 +8,7 @@ stop_time`` when a stop time is set), from t = dt on, and computes its raw resul
 Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (every SCONE measure_type, and scone-py's Umberger2003,
 Umberger2010 and Bhargava2004), DofMeasure (position, velocity, acceleration, force),
 ReactionForceMeasure, StepMeasure (stride length, duration, velocity), MuscleMeasure, BalanceMeasure and BodyMeasure (position,
-velocity, acceleration, angular velocity), and scone-py's GrfRateMeasure and HeadAccelerationMeasure (computed at
+velocity, acceleration, angular velocity), HeightMeasure, JumpMeasure (high jump), and scone-py's GrfRateMeasure and HeadAccelerationMeasure (computed at
 every integration step), with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
 integration).
 """
