@@ -258,6 +258,12 @@ def cmd_analyze(args) -> int:
     else:
         print(f"{g['strides']} strides: speed {g['speed']:.3f} m/s, stride length {g['stride_length']:.3f} m, "
               f"cadence {g['cadence']:.1f} steps/min, duty factor {g['duty_factor']:.3f}")
+    for name, d in result["devices"].items():
+        if "missing" in d:
+            print(f"device {name}: {d['missing']}")
+        else:
+            print(f"device {name}: peak moment {d['peak_moment']:.3g} N m, peak power {d['peak_power']:.3g} W, work "
+                  f"per stride +{d['positive_work']:.3g} / {d['negative_work']:.3g} J ({d['strides']} strides)")
     for name, c in result["curves"].items():
         if "missing" in c:
             print(f"{name}: missing {c['missing']}")

@@ -36,9 +36,40 @@ def compare(model: np.ndarray, mean: np.ndarray, low: np.ndarray, high: np.ndarr
             "correlation": float((a * b).sum() / denom) if denom > 0 else 0.0}
 
 
+def device_summary(channels: dict) -> dict:
+    """Per device channel set ``<device>_<side>.moment/.power``: over the strides of the leg on that side (first two
+    dropped), the mean moment [N m] and power [W] curves over the cycle (0-100 %), their peaks, and the median
+    positive and negative work per stride [J] (trapezoidal integrals of the power's positive and negative parts)."""
+    from scone_py.analysis.gait import strides
+
+    legs = {leg.rsplit("_", 1)[-1]: leg for leg in legs_of(channels)}
+    t = np.asarray(channels["time"])
+    out = {}
+    for key in channels:
+        if not key.endswith(".moment") or f"{key[:-7]}.power" not in channels:
+            continue
+        name = key[:-7]
+        leg = legs.get(name.rsplit("_", 1)[-1])
+        cycles = strides(channels, leg) if leg else []
+        if not cycles:
+            out[name] = {"missing": "no complete strides of the leg on the device's side"}
+            continue
+        power = np.asarray(channels[f"{name}.power"], dtype=float)
+        work = [(np.trapezoid(np.maximum(power[a:b + 1], 0), t[a:b + 1]),
+                 np.trapezoid(np.minimum(power[a:b + 1], 0), t[a:b + 1])) for a, b in cycles]
+        m = cycle_curves(channels, leg, key).mean(axis=0)
+        p = cycle_curves(channels, leg, f"{name}.power").mean(axis=0)
+        out[name] = {"strides": len(cycles), "moment": m.tolist(), "power": p.tolist(),
+                     "peak_moment": float(m[np.argmax(np.abs(m))]), "peak_power": float(p[np.argmax(np.abs(p))]),
+                     "positive_work": float(np.median([w[0] for w in work])),
+                     "negative_work": float(np.median([w[1] for w in work]))}
+    return out
+
+
 def analyze(channels: dict, norms: list | None = None) -> dict:
-    """Gait parameters and, per norm curve, the model curve and its comparison."""
-    out = {"gait": gait_parameters(channels), "curves": {}}
+    """Gait parameters, the devices' moment, power and work per stride, and per norm curve the model curve and its
+    comparison."""
+    out = {"gait": gait_parameters(channels), "curves": {}, "devices": device_summary(channels)}
     for n in norms or []:
         m = model_curve(channels, n.left_channel, n.right_channel, n.multiply)
         if m is None:

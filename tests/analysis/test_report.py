@@ -68,3 +68,25 @@ def test_analyze_reads_a_storage_file_as_well(tmp_path, capsys):
     assert main(["analyze", str(tmp_path / "H0918v3_RS2.par.sto"), "--json"]) == 0
     g = json.loads(capsys.readouterr().out)["gait"]
     assert g["strides"] >= 20 and 1.0 <= g["speed"] <= 1.1
+
+
+def test_device_moment_power_and_work_per_stride():
+    """analyze() reports each device over the strides of its side's leg: the seed 000 M orthosis on the right ankle
+    of the shipped gait absorbs energy every stride (a viscoelastic, dissipating device)."""
+    import scone_py
+    from scone_py.analysis.gait import strides
+    from scone_py.analysis.report import analyze
+    from tests.conftest import REPO
+
+    sc = scone_py.load(REPO / "scenarios" / "studies" / "viscoelastic_afo" / "afo.scone",
+                       ["CmaOptimizer.SimulationObjective.max_duration=6"])
+    ch = scone_py.evaluate(sc, par=REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par").channels
+    d = analyze(ch)["devices"]["afo_r"]
+    leg = [k.split(".")[0] for k in ch if k.endswith("_r.grf_norm_y")][0]
+    cycles = strides(ch, leg)
+    t, p = ch["time"], ch["afo_r.power"]
+    negative = [np.trapezoid(np.minimum(p[a:b + 1], 0), t[a:b + 1]) for a, b in cycles]
+    assert d["strides"] == len(cycles) >= 2
+    assert d["negative_work"] == pytest.approx(np.median(negative)) and d["negative_work"] < -1.0
+    assert 0 <= d["positive_work"] < 0.1 * -d["negative_work"]
+    assert len(d["moment"]) == 101 and abs(d["peak_moment"]) > 2.0
