@@ -239,7 +239,7 @@ def cmd_analyze(args) -> int:
     from scone_py.analysis.report import analyze, plot
 
     src = Path(args.input)
-    channels, _ = _recording(src, args.scenario, args.overrides)
+    channels = _recording(src, args.scenario, args.overrides)
     norms = []
     if args.norms:
         from scone_py.analysis.norms import read_norms
@@ -274,27 +274,35 @@ def cmd_analyze(args) -> int:
     return 0
 
 
-def _recording(src: Path, scenario_arg, overrides):
-    """The channels of a .sto, or of a .par simulated on its scenario; and for a .par the rotational flags of the
-    model's coordinates (None for a .sto)."""
+def _scenario_of(src: Path, scenario_arg) -> Path:
+    """The scenario of a .par, or of a .sto that evaluate wrote beside its .par (X.par.sto)."""
+    if scenario_arg:
+        return Path(scenario_arg)
+    if src.name.endswith(".par.sto"):
+        return find_scenario_for(src.with_suffix(""))
+    return find_scenario_for(src)
+
+
+def _recording(src: Path, scenario_arg, overrides) -> dict:
+    """The channels of a .sto, or of a .par simulated on its scenario."""
     if src.suffix == ".sto":
         from scone_py.analysis.storage import read_sto
 
         if not src.is_file():
             raise SconeError(f"{src} not found")
-        return read_sto(src), None
-    import mujoco
-
+        return read_sto(src)
     from scone_py.api import evaluate
+
+    return evaluate(_scenario_of(src, scenario_arg), par=src, overrides=overrides).channels
+
+
+def _plant_model(src: Path, scenario_arg, overrides):
+    """The MuJoCo model of the scenario of a .par or .sto."""
     from scone_py.model.compile import compile_model
     from scone_py.scenario import load_scenario
     from scone_py.simulation import _parts
 
-    scenario = Path(scenario_arg) if scenario_arg else find_scenario_for(src)
-    channels = evaluate(scenario, par=src, overrides=overrides).channels
-    mj = compile_model(_parts(load_scenario(scenario, overrides=overrides))[1])[0].mj
-    rotational = {mj.joint(i).name: mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)}
-    return channels, rotational
+    return compile_model(_parts(load_scenario(_scenario_of(src, scenario_arg), overrides=overrides))[1])[0].mj
 
 
 def cmd_results(args) -> int:
@@ -327,21 +335,11 @@ def cmd_results(args) -> int:
 
 def _playback(args):
     """The Replay of a .par (simulated first) or .sto on its scenario's model."""
-    from scone_py.model.compile import compile_model
     from scone_py.playback import Replay
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import _parts
 
     src = Path(args.input)
-    channels, _ = _recording(src, args.scenario, args.overrides)
-    if args.scenario:
-        scenario = Path(args.scenario)
-    elif src.suffix == ".sto":  # X.par.sto beside X.par: the .par's scenario
-        scenario = find_scenario_for(src.with_suffix("") if src.name.endswith(".par.sto") else src)
-    else:
-        scenario = find_scenario_for(src)
-    mj = compile_model(_parts(load_scenario(scenario, overrides=args.overrides))[1])[0].mj
-    return Replay(mj, channels)
+    channels = _recording(src, args.scenario, args.overrides)
+    return Replay(_plant_model(src, args.scenario, args.overrides), channels)
 
 
 def cmd_render(args) -> int:
@@ -373,7 +371,13 @@ def cmd_export(args) -> int:
     from scone_py.analysis.motion import write_mot
 
     src = Path(args.input)
-    channels, rotational = _recording(src, args.scenario, args.overrides)
+    channels = _recording(src, args.scenario, args.overrides)
+    rotational = None  # a .sto alone: OpenSim's naming tells the translations
+    if src.suffix != ".sto":
+        import mujoco
+
+        mj = _plant_model(src, args.scenario, args.overrides)
+        rotational = {mj.joint(i).name: mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)}
     out = write_mot(args.mot, channels, rotational, title=src.stem)
     print(f"wrote {out} ({len(channels['time'])} frames)")
     return 0

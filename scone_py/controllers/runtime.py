@@ -259,10 +259,12 @@ class ReflexSet:
         a 2nd-order Butterworth low-pass (bilinear transform, normalised cutoff = control step x frequency), and as
         velocity the filtered position's change per control step, as SCONE's DofReflex computes them."""
         nsim, R = self.C0.shape
-        out = np.full((nsim, R, 5), np.nan)
         rows = np.flatnonzero(self.filter_cutoff) if self.filter_cutoff is not None else np.zeros(0, dtype=int)
-        if rows.size == 0:
-            return out
+        if rows.size == 0:  # no filtered reflex: one all-NaN array, made once (the kernel only reads it)
+            if not hasattr(self, "_no_override"):
+                self._no_override = np.full((nsim, R, 5), np.nan)
+            return self._no_override
+        out = np.full((nsim, R, 5), np.nan)
         if not hasattr(self, "_filter_state"):
             K = np.tan(np.pi * self.filter_cutoff[rows])
             norm = 1.0 / (1.0 + math.sqrt(2.0) * K + K * K)
@@ -291,7 +293,10 @@ class ReflexSet:
 
     def in_window(self, t: float) -> np.ndarray | None:
         """(nsim, R) whether each reflex's controller is active at time t; None when all always are."""
-        if self.window is None or (np.isneginf(self.window[..., 0]).all() and np.isposinf(self.window[..., 1]).all()):
+        if not hasattr(self, "_timed"):  # decided once: most controllers have no time windows
+            w = self.window
+            self._timed = w is not None and not (np.isneginf(w[..., 0]).all() and np.isposinf(w[..., 1]).all())
+        if not self._timed:
             return None
         return (t >= self.window[..., 0]) & (t < self.window[..., 1])
 

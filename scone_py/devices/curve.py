@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scone_py.devices import laws
+from scone_py.model import muscles as mus
 from scone_py.errors import SconeError
 
 
@@ -63,7 +64,7 @@ def device_curve(scenario_file, angles, velocities, device: str | None = None,
             for w in velocities:
                 qpos, qvel = init.qpos.copy(), np.zeros_like(init.qvel)
                 qpos[q_adr], qvel[v_adr] = np.deg2rad(a), np.deg2rad(w)
-                act = pm.muscle_params[:, 5].copy()
+                act = pm.muscle_params[:, mus.AMIN].copy()
                 plant.set_state(qpos=qpos[None], qvel=qvel[None], activation=act[None])
                 plant.update_sensors()
                 o = plant.device_out[0, i]

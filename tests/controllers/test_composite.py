@@ -12,26 +12,13 @@ SC = REPO / "scenarios"
 
 
 def scenario(tmp_path, extra: str | None, name: str):
-    controller = f"<< {SC / 'controllers/H0918v3_RS2.scone'} >>"
+    """The shipped RS2 scenario (0.6 s), its controller wrapped with ``extra`` in a CompositeController."""
+    from tests.devices.conftest import scenario_with
+
+    controller = None
     if extra is not None:
-        controller = f"CompositeController {{\n{controller}\n{extra}\n}}"
-    text = f"""CmaOptimizer {{ SimulationObjective {{
-	max_duration = 0.6
-	ModelMuJoCo {{
-		model_file = {SC / 'models/H0918v3.xml'}
-		state_init_file = {SC / 'gait/init/H0918v3_walk_state.zml'}
-		initial_state_offset = 0~0.01<-0.5,0.5>
-		initial_state_offset_exclude = "*_tx;*_ty;*_u"
-		initial_load = 1
-		fixed_control_step_size = 0.005
-	}}
-	{controller}
-	<< {SC / 'measures/gait_walk_1ms.scone'} >>
-}} }}
-"""
-    f = tmp_path / name
-    f.write_text(text)
-    return f
+        controller = f"CompositeController {{\n<< {SC / 'controllers/H0918v3_RS2.scone'} >>\n{extra}\n}}"
+    return scenario_with(tmp_path, "", duration=0.6, name=name, controller=controller)
 
 
 PAR = SC / "gait" / "init" / "H0918v3_RS2.par"

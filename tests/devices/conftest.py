@@ -9,8 +9,12 @@ GAIT = REPO / "scenarios" / "gait"
 PAR = GAIT / "init" / "H0918v3_RS2.par"
 
 
-def scenario_with(tmp_path, devices: str, duration: float = 1.0, name: str = "afo.scone"):
-    """Write the shipped RS2 scenario with ``devices`` inside its model block; returns the file."""
+def scenario_with(tmp_path, devices: str, duration: float = 1.0, name: str = "afo.scone",
+                  controller: str | None = None):
+    """Write the shipped RS2 scenario with ``devices`` inside its model block (and ``controller`` instead of the RS2
+    controller include, if given); returns the file."""
+    if controller is None:
+        controller = f"<< {REPO / 'scenarios/controllers/H0918v3_RS2.scone'} >>"
     text = f"""CmaOptimizer {{
 	SimulationObjective {{
 		max_duration = {duration}
@@ -23,7 +27,7 @@ def scenario_with(tmp_path, devices: str, duration: float = 1.0, name: str = "af
 			fixed_control_step_size = 0.005
 {devices}
 		}}
-		<< {REPO / 'scenarios/controllers/H0918v3_RS2.scone'} >>
+		{controller}
 		<< {REPO / 'scenarios/measures/gait_walk_1ms.scone'} >>
 	}}
 }}
