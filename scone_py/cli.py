@@ -236,22 +236,36 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_analyze(args) -> int:
-    from scone_py.analysis.report import analyze, plot
+    from scone_py.analysis.report import analyze
 
     src = Path(args.input)
     channels = _recording(src, args.scenario, args.overrides)
     norms = []
     if args.norms:
-        from scone_py.analysis.norms import read_norms
+        from scone_py.analysis.norms import load_norms
 
-        norms = read_norms(args.norms)
-    result = analyze(channels, norms)
+        norms = load_norms(args.norms)
+    info, no_model = None, ""
+    try:
+        from scone_py.analysis.inverse_dynamics import model_info
+
+        info = model_info(_scenario_of(src, args.scenario), args.overrides)
+    except SconeError as e:
+        if src.suffix != ".sto":
+            raise
+        no_model = f"joint kinetics, energetics and features need the scenario ({e.message}); pass --scenario"
+    induced = [n for n in (args.induced or "").split(",") if n]
+    if induced and info is None:
+        raise SconeError("--induced needs the scenario's model", None, "pass --scenario")
+    result = analyze(channels, norms, info, induced)
     if args.plots:
-        out = plot(result, norms, Path(args.plots) / (src.name + ".gait.png"), src.name)
-        result["plot"] = str(out)
+        result["plots"] = _analysis_plots(result, channels, norms, info, Path(args.plots), src.name,
+                                          args.device_curve)
     if args.json:
-        print(json.dumps({k: v for k, v in result.items()}, indent=2))
+        print(json.dumps(result, indent=2))
         return 0
+    if no_model:
+        print(no_model)
     g = result["gait"]
     if g.get("strides", 0) == 0:
         print("no complete strides found (ground reaction force channels leg*.grf_norm_y)")
@@ -269,9 +283,37 @@ def cmd_analyze(args) -> int:
             print(f"{name}: missing {c['missing']}")
         else:
             print(f"{name}: r = {c['correlation']:.3f}, RMSE {c['rmse']:.3g} ({c['rmse_sd']:.2f} SD)")
-    if "plot" in result:
-        print(f"wrote {result['plot']}")
+    if "features" in result:
+        cot = result["gait"].get("cost_of_transport")
+        if cot is not None:
+            print(f"cost of transport {cot:.3f} J/(kg m) ({info.mass:.1f} kg)")
+        for side, f in result["features"].items():
+            shown = ", ".join(f"{k} {v:.3g}" for k, v in f.items() if isinstance(v, float))
+            print(f"features {side}: {shown}")
+        for dof, j in result["joints"].items():
+            w = j["work_per_phase"]
+            print(f"{dof}: peak moment {j['peak_moment']:.3g} N m, work per stride {j['net_work_per_stride']:.3g} J ("
+                  + ", ".join(f"{p.replace('_', ' ')} +{v['positive']:.2g}/{v['negative']:.2g}" for p, v in w.items())
+                  + ")")
+    for path in result.get("plots", []):
+        print(f"wrote {path}")
     return 0
+
+
+def _analysis_plots(result, channels, norms, info, folder: Path, name: str, device_curve) -> list[str]:
+    """Every figure the analysis can draw: norm curves, joint curves, muscle energy, device loops."""
+    from scone_py.analysis import plots
+
+    out = []
+    if norms:
+        out.append(plots.gait_curves(result, norms, folder / f"{name}.gait.png", name))
+    if result.get("joints"):
+        out.append(plots.joint_curves(result, folder / f"{name}.joints.png", info.mass, norms, name))
+    if result.get("muscles"):
+        out.append(plots.muscle_energy(result, folder / f"{name}.muscle_energy.png", name))
+    if result.get("devices"):
+        out.append(plots.device_loops(channels, folder / f"{name}.devices.png", device_curve, name))
+    return [str(p) for p in out]
 
 
 def _scenario_of(src: Path, scenario_arg) -> Path:
@@ -483,9 +525,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("input", help=".par file (simulated first) or .sto file")
     p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties (.par)")
     p.add_argument("--scenario", help="scenario of the .par (default: as evaluate finds it)")
-    p.add_argument("--norms", metavar="FILE", help="normative curves, SCONE Studio's gaitanalysis .zml format")
-    p.add_argument("--plots", metavar="DIR", help="write a PNG of the curves against the norms here (needs the "
-                   "plot extra: matplotlib)")
+    p.add_argument("--norms", metavar="FILE", help="normative curves: SCONE Studio's gaitanalysis .zml, or a CSV "
+                   "(percent, '<channel> mean', '<channel> sd' columns)")
+    p.add_argument("--plots", metavar="DIR", help="write the figures here: norm curves, joint angles / moments / "
+                   "powers, muscle energy, device loops (needs the plot extra: matplotlib)")
+    p.add_argument("--induced", metavar="NAMES", help="comma-separated muscles or devices (afo_r) whose induced "
+                   "accelerations M(q)^-1 T to report")
+    p.add_argument("--device-curve", metavar="CSV", help="scone-py device-curve output to draw in the device loops")
     p.add_argument("--json", action="store_true", help="print the analysis as JSON")
     p.set_defaults(func=cmd_analyze)
 

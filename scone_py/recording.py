@@ -4,27 +4,60 @@ A :class:`Recorder` samples a :class:`~scone_py.simulation.BatchSimulation` at `
 ``data.frequency``, 100 Hz) after each control step and keeps, per simulation, one row per sample. The channels and
 their units are listed in ``docs/storage.md``:
 
-* per degree of freedom ``<dof>`` (position, m or rad), ``<dof>_u`` (velocity), ``<dof>_acc`` (acceleration) and,
-  for coordinates with a limit force, ``<dof>.limit_torque`` (N m or N);
+* per degree of freedom ``<dof>`` (position, m or rad), ``<dof>_u`` (velocity), ``<dof>_acc`` (acceleration, at the
+  recorded state and forces), for coordinates with a limit force ``<dof>.limit_torque`` (N m or N), per joint
+  coordinate (not the root's) ``<dof>.muscle_moment`` (the muscles' generalised force) and, where a device acts,
+  ``<dof>.device_moment`` (the sum of its devices' moments);
 * per muscle ``<muscle>.excitation``, ``.activation``, ``.fiber_length`` [m], ``.fiber_length_norm`` [Lopt],
   ``.fiber_velocity`` [m/s], ``.fiber_velocity_norm`` [Lopt/s], ``.force`` [N], ``.force_norm`` [Fmax],
   ``.active_fiber_force`` [N], ``.tendon_length`` [m], ``.mtu_length`` [m];
 * per leg ``leg<i>_<side>.grf_x``, ``.grf_y`` [N], ``.grf_norm_y`` [body weight], ``.cop_x`` [m], ``.free_moment``
-  [N m] (about the vertical through the centre of pressure), ``.state`` (gait state, SCONE's numbering);
+  [N m] (about the vertical through the centre of pressure), ``.state`` (gait state, SCONE's numbering),
+  ``.moment_z`` [N m] (the sagittal moment of the leg's contact forces about the floor point below the centre of
+  pressure: the contact points lie half the penetration below the floor);
 * ``com_x``, ``com_y`` [m] and ``com_vel_x`` [m/s] of the whole body;
 * per device ``<device>_<side>.moment`` [N m] (on its coordinate), ``.power`` [W] and ``.work`` [J] (cumulative),
   and ``.force`` [N] for point-to-point devices;
-* per reflex ``<target>[-<source>].reflex``: its clamped output (``#k`` appended where a name repeats).
+* per reflex ``<target>[-<source>].reflex``: its clamped output (``#k`` appended where a name repeats);
+* per muscle ``<muscle>.metabolic_power`` [W] and the total ``metabolic_power`` [W] (muscles plus the basal rate),
+  in the energy model of the scenario's first metabolic EffortMeasure (``energy_model``), else Uchida2016 with
+  SCONE's defaults.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from scone_py.devices.laws import OUT_MOMENT
 from scone_py.model import muscles as mus
 
 MUSCLE_CHANNELS = ("excitation", "activation", "fiber_length", "fiber_length_norm", "fiber_velocity",
                    "fiber_velocity_norm", "force", "force_norm", "active_fiber_force", "tendon_length", "mtu_length")
-LEG_CHANNELS = ("grf_x", "grf_y", "grf_norm_y", "cop_x", "free_moment", "state")
+LEG_CHANNELS = ("grf_x", "grf_y", "grf_norm_y", "cop_x", "free_moment", "state", "moment_z")
+
+
+def energy_measure(sim):
+    """The runtime EffortMeasure that gives the metabolic channels: the scenario's first EffortMeasure with a
+    metabolic energy model, else Uchida2016 with SCONE's EffortMeasure defaults over all muscles."""
+    from types import SimpleNamespace
+
+    from scone_py.measures.components import EffortMeasure
+    from scone_py.measures.runtime import METABOLIC_MODELS, EffortRT
+
+    def efforts(comp):
+        if comp.type_name == "EffortMeasure":
+            yield comp
+        for c in getattr(comp, "children", []):
+            yield from efforts(c)
+
+    objective = sim.scenarios[0].optimizer.children[0]
+    comp = next((c for c in efforts(objective) if c.values.get("measure_type") in METABOLIC_MODELS), None)
+    if comp is None:
+        values = {p.name: p.default for p in EffortMeasure.props}
+        values.update(measure_type="Uchida2016", weight=1.0, start_time=0.0, stop_time=0.0)
+        comp = SimpleNamespace(values=values, fibre_types=[], type_name="EffortMeasure", node=None,
+                               child_node=lambda key: None)
+    pl = sim.plant
+    return EffortRT(comp, pl.nsim, sim.inputs(), pl.muscle_table, pl.model.muscles, pl.model.mass)
 
 
 class Recorder:
@@ -47,18 +80,29 @@ class Recorder:
         self.limit_dofs = [int(x.dof) for x in pm.limit_forces]
         joint_of_dof = {int(a): j for j, a in enumerate(sim.dof_adr)}
         names += [f"{sim.dofs[joint_of_dof[d]]}.limit_torque" for d in self.limit_dofs]
+        mj = pm.mj
+        #: joint coordinates (not the root body's) and the dofs that devices act on, for the moment channels
+        self.joint_dofs = [j for j in range(mj.njnt) if int(mj.jnt_bodyid[j]) != sim.root_body]
+        names += [f"{sim.dofs[j]}.muscle_moment" for j in self.joint_dofs]
+        devices = sim.plant.devices
+        self.device_dofs = sorted({sim.dofs.index(d) for d in devices.dofs if d in sim.dofs})
+        self.device_on_dof = np.array([[float(d == sim.dofs[j]) for j in self.device_dofs] for d in devices.dofs]
+                                      ).reshape(len(devices), len(self.device_dofs))
+        names += [f"{sim.dofs[j]}.device_moment" for j in self.device_dofs]
         for m in pm.muscles:
             names += [f"{m}.{c}" for c in MUSCLE_CHANNELS]
         for leg in sim.legs:
             names += [f"leg{leg.index}_{leg.side}.{c}" for c in LEG_CHANNELS]
         names += ["com_x", "com_y"]
-        devices = sim.plant.devices
         self.device_channels = []
         for i, (name, kind) in enumerate(zip(devices.names, devices.types)):
             outs = ("moment", "power", "work") + (("force",) if kind == "PointToPointAfo" else ())
             for c in outs:
                 names.append(f"{name}.{c}")
                 self.device_channels.append((i, ("moment", "power", "work", "force").index(c)))
+        self.energy = energy_measure(sim)
+        self.energy_model = self.energy.kind
+        names += [f"{pm.muscles[i]}.metabolic_power" for i in self.energy.idx] + ["metabolic_power"]
         if sim.controller is not None:
             seen: dict[str, int] = {}
             for n in sim.controller.reflex_names:
@@ -76,8 +120,14 @@ class Recorder:
         pl = sim.plant
         P = pl.muscle_table
         nsim = pl.nsim
-        q, qd, qdd = pl.qpos[:, sim.qpos_adr], pl.qvel[:, sim.dof_adr], sim.qacc[:, sim.dof_adr]
-        cols = [np.stack([q, qd, qdd], axis=2).reshape(nsim, -1), pl.limit_torque()[:, self.limit_dofs]]
+        q, qd = pl.qpos[:, sim.qpos_adr], pl.qvel[:, sim.dof_adr]
+        # the acceleration at this state and its forces (the integrator's qacc is one step older); the simulation's
+        # own qacc, which controllers and measures read, is left as it was
+        qdd = self._acceleration()[:, sim.dof_adr]
+        dof_of = sim.dof_adr
+        cols = [np.stack([q, qd, qdd], axis=2).reshape(nsim, -1), pl.limit_torque()[:, self.limit_dofs],
+                pl.muscle_moment()[:, dof_of[self.joint_dofs]],
+                pl.device_out[:, :, OUT_MOMENT] @ self.device_on_dof]
         nm = pl.n_muscles
         L = pl.actuator_length[:, :nm]
         ch = pl.muscle_channel
@@ -92,11 +142,32 @@ class Recorder:
         cols.append(com[:, :2])
         if self.device_channels:
             cols.append(np.stack([pl.device_out[:, i, c] for i, c in self.device_channels], axis=1))
+        x = sim.inputs()
+        power = self.energy.muscle_power(x)
+        cols += [power, power.sum(axis=1, keepdims=True) + self.energy.basal]
         if sim.controller is not None:
             R = len(sim.controller.reflex_names)
             cols.append(reflex_outputs if reflex_outputs is not None else np.zeros((nsim, R)))
         self.rows.append(np.concatenate(cols, axis=1))
         self.times.append(sim.time)
+
+    def _acceleration(self) -> np.ndarray:
+        """(nsim, nv) accelerations of MuJoCo's forward dynamics at the current state with the current applied
+        forces, on a scratch MjData (the batch's own qacc stays as the integrator left it)."""
+        import mujoco
+
+        pl = self.sim.plant
+        mj = pl.model.mj
+        if not hasattr(self, "_scratch"):
+            self._scratch = mujoco.MjData(mj)
+        d = self._scratch
+        out = np.empty((pl.nsim, mj.nv))
+        for s in range(pl.nsim):
+            d.qpos[:], d.qvel[:], d.ctrl[:] = pl.qpos[s], pl.qvel[s], pl.ctrl[s]
+            d.xfrc_applied[:], d.qfrc_applied[:] = pl.xfrc_applied[s], pl.qfrc_applied[s]
+            mujoco.mj_forward(mj, d)
+            out[s] = d.qacc
+        return out
 
     def _legs(self) -> np.ndarray:
         sim = self.sim
@@ -111,6 +182,7 @@ class Recorder:
             out[:, i, 0], out[:, i, 1] = grf[:, i, 0] * sim.bw, grf[:, i, 1] * sim.bw
             out[:, i, 2], out[:, i, 3], out[:, i, 4] = grf[:, i, 1], cop[:, i, 0], free
             out[:, i, 5] = state[:, i] if state is not None else -1
+            out[:, i, 6] = -(r[..., 1] * F[..., 0]).sum(axis=1)
         return out
 
     def arrays(self, sim_index: int = 0) -> dict[str, np.ndarray]:

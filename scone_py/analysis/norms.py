@@ -8,6 +8,7 @@ the gait cycle, 0-100), ``norm_offset`` (added to the norm values), ``y_label``,
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,3 +57,54 @@ def read_norms(path: str | Path) -> list[NormCurve]:
                                 val("right_channel").split(";")[0].strip(), float(val("channel_multiply", 1) or 1),
                                 mean, lo, hi, val("y_label"), yr))
     return curves
+
+
+def read_csv_norms(path: str | Path) -> list[NormCurve]:
+    """Normative curves from a plain CSV: a ``percent`` column (0-100, resampled to every percent) and per curve two
+    columns ``<channel> mean`` and ``<channel> sd``. ``<channel>`` is a recorded channel name with ``{side}`` where
+    the side goes (``ankle_angle_{side}``) and ``*`` for a leg's index (``leg*_{side}.grf_norm_y``), optionally
+    followed by ``*factor`` for a factor on the model's channel (``knee_angle_{side}*-57.3``). The band is mean +- SD.
+    """
+    import csv
+
+    path = Path(path)
+    if not path.is_file():
+        raise SconeError(f"norms file {path} not found", None, "pass --norms FILE (.zml or .csv)")
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    where = lambda line, col: f"{path}:{line}:{col}"
+    if not rows or not rows[0] or rows[0][0].strip().lower() != "percent":
+        raise SconeError(f"{where(1, 1)}: the first column of a CSV norms file must be 'percent'", None,
+                         "write a header: percent,<channel> mean,<channel> sd,...")
+    header = [h.strip() for h in rows[0]]
+    try:
+        data = np.array([[float(x) for x in r] for r in rows[1:] if any(c.strip() for c in r)])
+    except ValueError as e:
+        raise SconeError(f"{path}: a value is not a number ({e})", None, "every cell below the header is a number")
+    if data.ndim != 2 or data.shape[1] != len(header) or len(data) < 2:
+        raise SconeError(f"{path}: every row needs {len(header)} numbers, and at least two rows", None)
+    pct = data[:, 0]
+    grid = np.arange(101.0)
+    curves = []
+    for col, name in enumerate(header[1:], start=1):
+        if not name.endswith(" mean"):
+            continue
+        base = name[:-5].strip()
+        if f"{base} sd" not in header:
+            raise SconeError(f"{where(1, col + 1)}: column '{name}' has no '{base} sd' column", None)
+        sd_col = header.index(f"{base} sd")
+        m = re.match(r"^(.*?)\*([-+]?[0-9.]+(?:[eE][-+]?[0-9]+)?)$", base)
+        channel, factor = (m.group(1), float(m.group(2))) if m else (base, 1.0)
+        mean = np.interp(grid, pct, data[:, col])
+        sd = np.interp(grid, pct, data[:, sd_col])
+        curves.append(NormCurve(channel.replace("{side}", "").strip("_"), channel.replace("{side}", "l"),
+                                channel.replace("{side}", "r"), factor, mean, mean - sd, mean + sd))
+    if not curves:
+        raise SconeError(f"{path}: no '<channel> mean' columns", None, "name columns '<channel> mean' and "
+                         "'<channel> sd'")
+    return curves
+
+
+def load_norms(path: str | Path) -> list[NormCurve]:
+    """SCONE Studio's .zml gait-analysis file, or a CSV (``read_csv_norms``), by the file's extension."""
+    return read_csv_norms(path) if str(path).lower().endswith(".csv") else read_norms(path)

@@ -17,9 +17,13 @@ from scone_py.analysis.gait import cycle_curves, gait_parameters, legs_of
 
 def model_curve(channels: dict, left: str, right: str, factor: float) -> np.ndarray | None:
     """Mean over the strides of both legs, (101,); None when a channel or the strides are missing."""
+    from fnmatch import fnmatchcase
+
     curves = []
     for leg in legs_of(channels):
         ch = left if leg.endswith("_l") else right
+        if "*" in ch:  # a leg index pattern (CSV norms): this leg's channel
+            ch = next((k for k in channels if k.startswith(leg + ".") and fnmatchcase(k, ch)), ch)
         if ch not in channels:
             return None
         curves.append(cycle_curves(channels, leg, ch, factor))
@@ -66,10 +70,24 @@ def device_summary(channels: dict) -> dict:
     return out
 
 
-def analyze(channels: dict, norms: list | None = None) -> dict:
+def analyze(channels: dict, norms: list | None = None, info=None, induced: list[str] | tuple = ()) -> dict:
     """Gait parameters, the devices' moment, power and work per stride, and per norm curve the model curve and its
-    comparison."""
+    comparison. With the model (``info``, ``inverse_dynamics.ModelInfo``) also: inverse-dynamics joint moments,
+    powers and work per Whittle phase, phase timing, per-muscle metabolic energy and net excitation, the cost of
+    transport, the seed features per side, and the induced accelerations of the ``induced`` muscles / devices."""
     out = {"gait": gait_parameters(channels), "curves": {}, "devices": device_summary(channels)}
+    if info is not None:
+        from scone_py.analysis import features, kinetics
+
+        channels = kinetics.with_inverse_dynamics(info, channels)
+        out["gait"]["cost_of_transport"] = kinetics.cost_of_transport(info, channels)
+        out["phases"] = kinetics.phase_timing(channels)
+        out["joints"] = kinetics.joint_summary(info, channels)
+        out["muscles"] = kinetics.muscle_summary(info, channels)
+        out["features"] = {leg.rsplit("_", 1)[-1]: features.side_features(channels, leg, info.mass)
+                           for leg in legs_of(channels)}
+        if induced:
+            out["induced_accelerations"] = kinetics.induced_accelerations(info, channels, list(induced))
     for n in norms or []:
         m = model_curve(channels, n.left_channel, n.right_channel, n.multiply)
         if m is None:
@@ -80,40 +98,7 @@ def analyze(channels: dict, norms: list | None = None) -> dict:
 
 
 def plot(result: dict, norms: list, path: str | Path, title: str = "") -> Path:
-    """One PNG with a panel per norm curve: the norm band (mean +- SD) and mean, and the model's curve."""
-    try:
-        import matplotlib
+    """The norm-curve figure (``scone_py.analysis.plots.gait_curves``)."""
+    from scone_py.analysis.plots import gait_curves
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        from scone_py.errors import SconeError
-
-        raise SconeError("plots need matplotlib", None, 'install it with: pip install "scone-py[plot]"') from None
-    path = Path(path)
-    x = np.arange(101)
-    fig, axes = plt.subplots(1, max(len(norms), 1), figsize=(3.2 * max(len(norms), 1), 3.0), squeeze=False)
-    for ax, n in zip(axes[0], norms):
-        ax.fill_between(x, n.low, n.high, color="0.85", label="norm (mean ± SD)")
-        ax.plot(x, n.mean, color="0.4", ls="--", lw=1)
-        c = result["curves"].get(n.title, {})
-        if "model" in c:
-            ax.plot(x, c["model"], color="C0", lw=1.8, label="scone-py")
-            ax.set_title(f"{n.title}\nr = {c['correlation']:.2f}, RMSE = {c['rmse_sd']:.1f} SD", fontsize=9)
-        else:
-            ax.set_title(n.title, fontsize=9)
-        ax.set_xlabel("gait cycle (%)", fontsize=8)
-        ax.set_ylabel(n.y_label, fontsize=8)
-        if n.y_range:
-            ax.set_ylim(*n.y_range)
-        ax.tick_params(labelsize=7)
-    axes[0][0].legend(fontsize=7, loc="best")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return gait_curves(result, norms, path, title)

@@ -410,6 +410,10 @@ class GaitRT(MeasureRT):
         self._final_dist[mask] = self.gait_dist(x)[mask]
 
 
+#: the EffortMeasure types that are metabolic energy models (their muscle terms sum to a power in W)
+METABOLIC_MODELS = ("Wang2012", "Uchida2016", "Umberger2003", "Umberger2010", "Bhargava2004")
+
+
 class EffortRT(MeasureRT):
     """EffortMeasure: time integral (cost of transport) or time average of the instantaneous effort."""
 
@@ -480,26 +484,38 @@ class EffortRT(MeasureRT):
         if self.kind == "MotorTorque":
             # sum over actuated coordinates of |actuator torque| ^ order; scone-py's models have no motors
             return np.zeros(self.nsim)
+        return self._metabolic(x, slice(None), self.basal)
+
+    @property
+    def basal(self) -> float:
+        """The basal metabolic rate [W] SCONE adds to the muscles' heat and work: 1.51 W/kg for Wang2012, 1.2 W/kg
+        for the others."""
+        return (1.51 if self.kind == "Wang2012" else 1.2) * self.body_mass
+
+    def muscle_power(self, x: Inputs) -> np.ndarray:
+        """(nsim, n_included) metabolic power [W] of each included muscle (no basal rate): the effort's terms, which
+        sum with ``basal`` to ``effort(x)``. Only for the metabolic energy models (METABOLIC_MODELS)."""
+        return np.stack([self._metabolic(x, slice(j, j + 1), 0.0) for j in range(self.idx.size)], axis=1)
+
+    def _metabolic(self, x: Inputs, cols: slice, basal: float) -> np.ndarray:
+        i = self.idx[cols]
+        out = x.muscle_out[:, i]
         c = lambda k: np.ascontiguousarray(out[..., k])
+        u, a = np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i])
+        mass, slow = np.ascontiguousarray(self.mass[:, cols]), np.ascontiguousarray(self.slow[cols])
+        lopt, vmax = np.ascontiguousarray(self.lopt[:, cols]), np.ascontiguousarray(self.vmax[:, cols])
         if self.kind == "Uchida2016":
-            return _uchida2016(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
-                               c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY), c(mus.OUT_ACTIVE_FORCE),
-                               self.lopt, self.vmax, self.mass, self.slow, 1.2 * self.body_mass)
+            return _uchida2016(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
+                               c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal)
         if self.kind in ("Umberger2003", "Umberger2010"):
-            return _umberger(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
-                             c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY), c(mus.OUT_ACTIVE_FORCE),
-                             self.lopt, self.vmax, self.mass, self.slow, 1.2 * self.body_mass, int(self.kind[-4:]))
+            return _umberger(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
+                             c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, int(self.kind[-4:]))
         if self.kind == "Bhargava2004":
-            return _bhargava2004(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
-                                 c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                                 c(mus.OUT_ACTIVE_FORCE), self.fmax, self.mass, self.slow, 1.2 * self.body_mass)
+            return _bhargava2004(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
+                                 c(mus.OUT_ACTIVE_FORCE), np.ascontiguousarray(self.fmax[:, cols]), mass, slow, basal)
         # Wang2012
-        return _wang2012(np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i]),
-                         np.ascontiguousarray(out[..., mus.OUT_NORM_LENGTH]),
-                         np.ascontiguousarray(out[..., mus.OUT_FIBER_VELOCITY]),
-                         np.ascontiguousarray(out[..., mus.OUT_TENDON_FORCE]),
-                         np.ascontiguousarray(out[..., mus.OUT_ACTIVE_FORCE]), self.mass, self.slow,
-                         1.51 * self.body_mass)
+        return _wang2012(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FIBER_VELOCITY), c(mus.OUT_TENDON_FORCE),
+                         c(mus.OUT_ACTIVE_FORCE), mass, slow, basal)
 
     def update(self, x, running):
         self.stat.add(x.time, self.effort(x), running)

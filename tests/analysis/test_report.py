@@ -57,7 +57,7 @@ def test_the_shipped_gait_follows_the_norms_and_is_plotted(norms, tmp_path, caps
     assert curves["Knee angle"]["correlation"] > 0.93 and curves["GRF"]["correlation"] > 0.8
     assert curves["Hip angle"]["correlation"] > 0.8 and curves["Ankle angle"]["correlation"] > 0.6
     png = tmp_path / "H0918v3_RS2.par.gait.png"
-    assert out["plot"] == str(png) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert str(png) in out["plots"] and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_analyze_reads_a_storage_file_as_well(tmp_path, capsys):
