@@ -347,6 +347,37 @@ def _plant_model(src: Path, scenario_arg, overrides):
     return compile_model(_parts(load_scenario(_scenario_of(src, scenario_arg), overrides=overrides))[1])[0].mj
 
 
+def cmd_sweep(args) -> int:
+    from scone_py.optim.sweep import load_spec, run_sweep
+
+    spec = load_spec(args.spec)
+    log = (lambda m: None) if args.json else print
+    try:
+        out = run_sweep(spec, args.output, args.backend, args.cores, args.address, log)
+    except KeyboardInterrupt:
+        print("interrupted; run the same command again to continue (finished runs are kept, interrupted rounds "
+              "resume)")
+        return 130
+    if args.json:
+        print(json.dumps({k: (str(v) if isinstance(v, Path) else v) for k, v in out.items()}, indent=2))
+    else:
+        print(f"{out['finished']} of {out['runs']} runs finished; summary {out['summary']}")
+        for f in out["fits"]:
+            if f.get("error"):
+                print(f"fit {f['y']} ~ {f['x']}: {f['error']}")
+                continue
+            extra = f", optimum {f['x']} = {f['optimum']:.4g}" if f.get("optimum") is not None else ""
+            extra += f", slope {f['slope']:.4g}" if "slope" in f else ""
+            if "reaches_target_at" in f:
+                extra += f", reaches {f['target']:g} at {', '.join(f'{x:.4g}' for x in f['reaches_target_at']) or 'no x in range'}"
+            print(f"fit {f['y']} ~ {f['x']} (degree {f['degree']}, {f['use']} runs): R^2 = {f['r2']:.3f}{extra}")
+        for p in out["plots"]:
+            print(f"wrote {p}")
+    for run, message in out["failed"]:
+        print(f"run {run} failed: {message}", file=sys.stderr)
+    return 1 if out["failed"] else 0
+
+
 def cmd_results(args) -> int:
     from scone_py.optim.results import scan
 
@@ -553,6 +584,18 @@ def build_parser() -> argparse.ArgumentParser:
         else:
             p.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1; + and - change it)")
             p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("sweep", help="optimise a scenario for every combination of varied properties, seeds and "
+                       "rounds; summary table, fits and plots (re-run to resume)")
+    p.add_argument("spec", help="sweep file: a Sweep { scenario = ... Vary { ... } } block (docs/sweeps.md)")
+    p.add_argument("-o", "--output", metavar="DIR", help="sweep folder (default: <spec name>_sweep beside the spec)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool (default) or "
+                   "a Ray cluster (the ray extra)")
+    p.add_argument("--address", help="ray: address of a running cluster (default: start a local one)")
+    p.add_argument("--cores", type=int, default=0, help="cores the runs may use (default: all of this machine; "
+                   "runs at once = cores / threads_per_run)")
+    p.add_argument("--json", action="store_true", help="print the result (fits, failures) as JSON")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("results", help="a table of results folders: scenario, generations, best fitness, status")
     p.add_argument("root", nargs="?", default="results", help="results root folder (default: ./results)")

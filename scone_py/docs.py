@@ -85,8 +85,9 @@ def _sub_blocks() -> list[type[Component]]:
                 found.setdefault(p.block.type_name, p.block)
     from scone_py.controllers.components import ConditionalController
     from scone_py.measures.components import MuscleFibreBlock
+    from scone_py.optim.sweep import FitBlock, SweepBlock, VaryBlock
 
-    for extra in (ConditionalController, MuscleFibreBlock):
+    for extra in (ConditionalController, MuscleFibreBlock, SweepBlock, VaryBlock, FitBlock):
         found.setdefault(extra.type_name, extra)
     return [found[k] for k in sorted(found)]
 

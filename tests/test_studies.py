@@ -37,6 +37,18 @@ def test_every_study_scenario_passes_check_without_warnings(scenario, capsys):
     assert "warning" not in out.err and "(0 warning(s))" in out.out
 
 
+@pytest.mark.parametrize("sweep", sorted(STUDIES.rglob("*.sweep")), ids=lambda p: str(p.relative_to(STUDIES)))
+def test_the_study_sweeps_load_and_every_run_builds(sweep):
+    """The sweeps of seeds 001/003 (8 stiffnesses x 5 seeds x 2 rounds) and 004 (7 x 6): load_spec builds the
+    scenario with every run's overrides before anything runs."""
+    from scone_py.optim.sweep import load_spec
+
+    spec = load_spec(sweep)
+    sizes = {"afo_stiffness_pf_weakness": (40, 2, "cost_of_transport", 2), "pathophysiology_afo": (42, 1,
+             "cost_of_transport", 3)}[sweep.parent.name]
+    assert (len(spec.runs()), spec.rounds, spec.fits[0]["y"], spec.fits[0]["degree"]) == sizes
+
+
 @pytest.mark.parametrize("scenario", sorted(BASELINES))
 def test_each_baseline_walks_10_s_from_its_init_par(scenario):
     path = STUDIES / scenario

@@ -31,6 +31,13 @@ from scone_py.analysis.kinetics import DEG, mean_curve
 from scone_py.analysis.phases import stride_phases
 
 
+#: the unit of each feature (for tables and plot labels)
+UNITS = {"peak_ankle_dorsiflexion": "deg", "peak_ankle_moment": "N m/kg", "peak_biological_ankle_moment": "N m/kg",
+         "peak_afo_ankle_moment": "N m/kg", "peak_ankle_power": "W/kg", "peak_biological_ankle_power": "W/kg",
+         "peak_afo_ankle_power": "W/kg", "peak_knee_extension_stance": "deg", "peak_knee_flexion_stance": "deg",
+         "peak_knee_flexion_moment_35_50": "N m/kg", "loading_rate": "BW/s", "stance_percent": "%"}
+
+
 def _stance_percent(channels: dict, leg: str) -> float | None:
     t = np.asarray(channels["time"])
     _, stance = heel_strikes(t, channels[f"{leg}.grf_norm_y"])

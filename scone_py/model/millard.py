@@ -65,6 +65,9 @@ def _bezier_du(u, pts):
     return np.sum(b4 * (1 - u) ** (4 - i) * u ** i * d, axis=-1)
 
 
+_TABLES: dict = {}  # Curve.tabulate's tables by the curve's numbers
+
+
 @dataclass
 class Curve:
     """A smooth segmented curve y(x): Bezier corner segments plus linear extrapolation."""
@@ -116,13 +119,22 @@ class Curve:
         return float(self.evaluate(x)[1][0])
 
     def tabulate(self, n: int = TABLE_POINTS) -> np.ndarray:
-        """(n, 2) values and slopes on a uniform grid over [x_start, x_end] (see :meth:`table_header`)."""
+        """(n, 2) values and slopes on a uniform grid over [x_start, x_end] (see :meth:`table_header`). Tables
+        are kept per curve (its numbers, not the object): every simulation of every generation builds its model
+        anew, and tabulating takes about 13 ms a curve."""
+        key = (n, self.x_start, self.x_end, self.y_start, self.y_end, self.slope_start, self.slope_end,
+               tuple(np.asarray(xs).tobytes() + np.asarray(ys).tobytes() for xs, ys in self.segments))
+        hit = _TABLES.get(key)
+        if hit is not None:
+            return hit.copy()
         grid = np.linspace(self.x_start, self.x_end, n)
         y, d = self.evaluate(grid[1:-1])
         out = np.empty((n, 2))
         out[0] = self.y_start, self.slope_start
         out[-1] = self.y_end, self.slope_end
         out[1:-1, 0], out[1:-1, 1] = y, d
+        if len(_TABLES) < 4096:
+            _TABLES[key] = out.copy()
         return out
 
     def table_header(self, n: int = TABLE_POINTS) -> np.ndarray:

@@ -1,0 +1,145 @@
+"""Where the runs of a sweep execute: a local process pool (the default) or a Ray cluster (the ``ray`` extra).
+
+Both run each sweep run (all its rounds) as one task, ``threads_per_run`` simulation threads each, and never more
+tasks at once than the cores they were given allow: the local pool has ``cores // threads_per_run`` worker
+processes; on Ray each task asks for ``threads_per_run`` CPUs, so the cluster's scheduler keeps concurrent runs x
+threads within its CPUs. Worker processes are long-lived: numba's kernels are compiled (or loaded from its cache)
+once per worker, not once per run. A task that raises is retried up to ``retries`` times and then reported to the
+caller as failed with its message; none is dropped.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import traceback
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+
+from scone_py.errors import SconeError
+
+
+def execute(spec, run, runs_dir: Path) -> dict:
+    """One sweep run, in a worker: every round, then the summary row."""
+    from scone_py.optim.sweep import run_rounds
+
+    run_dir = Path(runs_dir) / run.id
+    run_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        return run_rounds(spec, run, run_dir)
+    except SconeError as e:
+        raise RuntimeError(str(e)) from None
+    except KeyboardInterrupt:
+        raise
+    except Exception as e:  # a message the manifest can hold, with where it came from
+        tb = traceback.extract_tb(e.__traceback__)[-1]
+        raise RuntimeError(f"{type(e).__name__}: {e} ({Path(tb.filename).name}:{tb.lineno})") from None
+
+
+class LocalBackend:
+    """A pool of ``cores // threads_per_run`` worker processes (spawned: no state shared with the caller); with one
+    worker the runs execute in this process, one after the other."""
+
+    def __init__(self, cores: int, threads_per_run: int, log=print):
+        self.jobs = max(1, cores // max(1, threads_per_run))
+        if threads_per_run > cores:
+            log(f"threads_per_run {threads_per_run} is more than the {cores} cores given: one run at a time")
+        self.log = log
+
+    def run_all(self, spec, runs: list, runs_dir: Path, retries: int, done) -> None:
+        if self.jobs == 1 or len(runs) <= 1:
+            for run in runs:
+                for attempt in range(1, retries + 2):
+                    try:
+                        row = execute(spec, run, runs_dir)
+                    except RuntimeError as e:
+                        if attempt <= retries:
+                            self.log(f"run {run.id} failed ({e}); retrying")
+                            continue
+                        done(run, None, str(e), attempt)
+                        break
+                    done(run, row, None, attempt)
+                    break
+            return
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(self.jobs, len(runs)), mp_context=ctx) as pool:
+            pending = {pool.submit(execute, spec, run, runs_dir): (run, 1) for run in runs}
+            try:
+                while pending:
+                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        run, attempt = pending.pop(fut)
+                        try:
+                            row = fut.result()
+                        except Exception as e:  # the worker's RuntimeError, or a worker that died
+                            if attempt <= retries:
+                                self.log(f"run {run.id} failed ({e}); retrying")
+                                pending[pool.submit(execute, spec, run, runs_dir)] = (run, attempt + 1)
+                                continue
+                            done(run, None, str(e), attempt)
+                            continue
+                        done(run, row, None, attempt)
+            except KeyboardInterrupt:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+
+    def close(self) -> None:
+        pass
+
+
+class RayBackend:
+    """Each run a Ray task asking for ``threads_per_run`` CPUs; ``address`` joins a running cluster (``auto``, or
+    ``ray://host:10001``), none starts a local one with ``cores`` CPUs."""
+
+    def __init__(self, cores: int, threads_per_run: int, address: str | None = None, log=print):
+        try:
+            import ray
+        except ImportError:
+            raise SconeError("the ray backend needs Ray", None, 'install it with: pip install "scone-py[ray]"') \
+                from None
+        self.ray = ray
+        self.started = not ray.is_initialized()
+        if self.started:
+            kw = {"address": address} if address else {"num_cpus": cores}
+            ray.init(include_dashboard=False, log_to_driver=False, **kw)
+        self.remote = ray.remote(num_cpus=threads_per_run, max_retries=0)(execute)
+        total = int(ray.cluster_resources().get("CPU", 0))
+        log(f"ray cluster with {total} CPUs: up to {max(1, total // max(1, threads_per_run))} runs at once")
+        self.log = log
+
+    def run_all(self, spec, runs: list, runs_dir: Path, retries: int, done) -> None:
+        ray = self.ray
+        pending = {self.remote.remote(spec, run, str(runs_dir)): (run, 1) for run in runs}
+        try:
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                for ref in ready:
+                    run, attempt = pending.pop(ref)
+                    try:
+                        row = ray.get(ref)
+                    except Exception as e:  # RayTaskError wrapping the worker's error, or a lost worker
+                        message = str(getattr(e, "cause", None) or e).strip().splitlines()[-1]
+                        if attempt <= retries:
+                            self.log(f"run {run.id} failed ({message}); retrying")
+                            pending[self.remote.remote(spec, run, str(runs_dir))] = (run, attempt + 1)
+                            continue
+                        done(run, None, message, attempt)
+                        continue
+                    done(run, row, None, attempt)
+        except KeyboardInterrupt:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+
+    def close(self) -> None:
+        if self.started:
+            self.ray.shutdown()
+
+
+def make_backend(name: str, cores: int = 0, threads_per_run: int = 1, address: str | None = None, log=print):
+    from scone_py.optim.sweep import default_cores
+
+    cores = cores or default_cores()
+    if name == "local":
+        return LocalBackend(cores, threads_per_run, log)
+    if name == "ray":
+        return RayBackend(cores, threads_per_run, address, log)
+    raise SconeError(f"unknown backend '{name}'", None, "use --backend local or --backend ray")

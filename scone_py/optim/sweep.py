@@ -1,0 +1,493 @@
+"""Parameter sweeps (``scone-py sweep SPEC``): one scenario optimised for every combination of the varied
+properties, random seeds and chained rounds, each run an ordinary results folder.
+
+A sweep is written in the scenario language::
+
+    Sweep {
+        scenario = ../studies/afo_stiffness_pf_weakness/pf_weakness_afo.scone
+        random_seeds = [1 2 3 4 5]
+        rounds = 2                      # round k+1 starts from round k's best (seeds 001 and 003)
+        overrides { CmaOptimizer.max_generations = 3000 }
+        Vary { name = stiffness property = CmaOptimizer.SimulationObjective.ModelMuJoCo.LinearAfo.stiffness
+               values = [0 2 4 6 8] }   # or range = "0:2:8"
+        Fit { y = cost_of_transport degree = 2 }
+        Fit { y = r.peak_ankle_dorsiflexion degree = 3 target = 17.2 }
+    }
+
+The sweep folder (default: ``<spec name>_sweep`` beside the spec) holds ``manifest.json`` (the plan and each run's
+status), ``runs/<run>/round<k>/<results folder>``, ``runs/<run>/summary.json`` (the evaluation of the run's final
+best), ``summary.csv`` (a row per run: the varied values, seed, status, fitness, generations, every measure's raw
+value, the gait parameters, the cost of transport and the seed features), ``fits.json`` and ``plots/``.
+
+Running the command again skips finished runs, resumes interrupted rounds from their ``optimizer.state`` and
+restarts rounds that were killed before their first generation.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import os
+import re
+import shutil
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from scone_py.errors import SconeError
+from scone_py.registry import BuildContext, Prop, SubBlock, check_keys
+
+
+class VaryBlock(SubBlock):
+    """``Vary { property = key.path values = [...] }``: a property every run sets to one of these values."""
+
+    type_name = "Vary"
+    props = [
+        Prop("property", "string", required=True, doc="full dotted path of the property (as a command-line "
+             "override: CmaOptimizer.SimulationObjective...)"),
+        Prop("values", "any", None, doc="the values: numbers or words (preset names)"),
+        Prop("range", "string", "", doc="start:stop:step (inclusive), instead of values"),
+        Prop("name", "string", "", doc="column name in the summary (default: the property's last key)"),
+        Prop("unit", "string", "", doc="unit of the values, for plot labels (N m/deg)"),
+    ]
+
+
+class FitBlock(SubBlock):
+    """``Fit { y = cost_of_transport degree = 2 }``: a polynomial of a summary column against a varied property."""
+
+    type_name = "Fit"
+    props = [
+        Prop("y", "string", required=True, doc="summary column: fitness, a measure (measure.Effort), a gait "
+             "parameter (speed, cost_of_transport) or a side's feature (r.peak_ankle_dorsiflexion)"),
+        Prop("x", "string", "", doc="the varied property's name (default: the first Vary)"),
+        Prop("degree", "int", 2, doc="polynomial degree: 2 (seeds 001/003), 3 (seed 004), 1 (slopes)"),
+        Prop("target", "number", None, doc="report where the fit reaches this value (seed 004's normative "
+             "values)"),
+        Prop("use", "enum", "best", choices=("best", "all"), doc="best: per varied value the run with the lowest "
+             "fitness; all: every run"),
+    ]
+
+
+class SweepBlock(SubBlock):
+    """A parameter sweep: a scenario optimised for each combination of varied properties, random seed and round."""
+
+    type_name = "Sweep"
+    extension = True
+    props = [
+        Prop("scenario", "path", required=True, doc="scenario file (relative to the sweep file)"),
+        Prop("random_seeds", "list", [1.0], doc="CmaOptimizer.random_seed of the runs, one run per seed"),
+        Prop("rounds", "int", 1, doc="chained optimisations per run; round k+1 starts from round k's best (its "
+             "best values as means, its stds)"),
+        Prop("threads_per_run", "int", 1, doc="simulation threads of each run"),
+        Prop("retries", "int", 1, doc="how often a failed run is retried before it is reported as failed"),
+        Prop("overrides", "any", None, doc="{ key.path = value ... } for every run"),
+        Prop("Vary", "block", block=VaryBlock, repeat=True, doc="a varied property; several: every combination"),
+        Prop("Fit", "block", block=FitBlock, repeat=True, doc="a fit of a summary column (default: quadratic "
+             "cost of transport against the first varied property)"),
+    ]
+
+
+@dataclass
+class Run:
+    """One run of a sweep: its values of the varied properties and its seed."""
+
+    id: str
+    values: dict  # name -> value (float or str)
+    seed: int
+    overrides: list = field(default_factory=list)  # key.path=value for the scenario
+
+
+@dataclass
+class SweepSpec:
+    file: Path
+    scenario: Path
+    seeds: list
+    rounds: int
+    threads_per_run: int
+    retries: int
+    overrides: list
+    varied: list  # [(name, property, [values])]
+    units: dict  # varied name -> unit
+    fits: list  # [dict(x, y, degree, target, use)]
+
+    def runs(self) -> list[Run]:
+        out = []
+        names = [v[0] for v in self.varied]
+        for combo in itertools.product(*[v[2] for v in self.varied]) if self.varied else [()]:
+            for seed in self.seeds:
+                values = dict(zip(names, combo))
+                label = "_".join(f"{n}={_fmt(v)}" for n, v in values.items())
+                rid = re.sub(r"[^A-Za-z0-9_.=+-]", "-", f"{label + '_' if label else ''}seed{seed}")
+                ov = list(self.overrides) + [f"{prop}={_fmt(v)}" for (_, prop, _), v in zip(self.varied, combo)]
+                ov.append(f"{self.optimizer_key}.random_seed={seed}")
+                out.append(Run(rid, values, seed, ov))
+        return out
+
+    optimizer_key: str = "CmaOptimizer"
+
+
+def _fmt(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _values(block: VaryBlock) -> list:
+    v = block.values
+    node = block.child_node("values")
+    if v["range"]:
+        from scone_py.devices.curve import parse_grid
+
+        if node is not None:
+            raise node.error("give values or range, not both", at_key=True)
+        return [float(x) for x in parse_grid(v["range"], f"range of {v['property']}")]
+    if node is None or not node.children:
+        raise block.node.error(f"Vary {v['property']} needs values = [ ... ] or range = start:stop:step",
+                               at_key=True)
+    out = []
+    for c in node.children:
+        try:
+            out.append(float(c.value))
+        except ValueError:
+            out.append(c.value)
+    return out
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and check a sweep file; SconeError with file, line and column on bad input."""
+    from scone_py.dsl.parser import load_file
+    from scone_py.optim.params import ParamSet
+
+    path = Path(path)
+    if not path.is_file():
+        raise SconeError(f"sweep file {path} not found", None, "give the path of a file with a Sweep { ... } block")
+    root = load_file(path)
+    blocks = [c for c in root.children if c.key == "Sweep"]
+    if len(blocks) != 1:
+        where = root.children[0] if root.children else None
+        raise (where.error("a sweep file holds exactly one Sweep { ... } block", at_key=True) if where is not None
+               else SconeError(f"{path} is empty", None, "write a Sweep { ... } block"))
+    ctx = BuildContext(ParamSet(), path.parent)
+    sweep = SweepBlock(blocks[0])
+    sweep.build(ctx)
+    check_keys(ctx, sweep)
+    v = sweep.values
+    scenario = ctx.find_file(v["scenario"], sweep.child_node("scenario"))
+    overrides = []
+    if v["overrides"] is not None:
+        for c in v["overrides"].children:
+            overrides += _flatten(c, c.key)
+    varied, units = [], {}
+    for block in v["Vary"] or []:
+        name = block.values["name"] or block.values["property"].rsplit(".", 1)[-1]
+        if any(name == n for n, _, _ in varied):
+            raise block.node.error(f"two Vary blocks are named {name}", "give each a distinct name", at_key=True)
+        varied.append((name, block.values["property"], _values(block)))
+        units[name] = block.values["unit"]
+    fits = []
+    for block in v["Fit"] or []:
+        f = dict(block.values)
+        f["x"] = f["x"] or (varied[0][0] if varied else "")
+        var = next((x for x in varied if x[0] == f["x"]), None)
+        if var is None:
+            raise block.node.error(f"Fit x = {f['x'] or '?'} is not a varied property",
+                                   "name one of the Vary blocks (their name, or the property's last key)",
+                                   at_key=True)
+        if not all(isinstance(x, float) for x in var[2]):
+            raise block.node.error(f"Fit x = {f['x']}: the values are not numbers", at_key=True)
+        fits.append(f)
+    if not fits and varied and all(isinstance(x, float) for x in varied[0][2]):
+        fits.append({"x": varied[0][0], "y": "cost_of_transport", "degree": 2, "target": None, "use": "best"})
+    seeds = [int(s) for s in v["random_seeds"]]
+    if not seeds:
+        raise sweep.child_node("random_seeds").error("random_seeds is empty", at_key=True)
+    if v["rounds"] < 1:
+        raise sweep.child_node("rounds").error("rounds must be at least 1", at_key=True)
+    # the scenario must load with every run's overrides: fail before anything runs
+    from scone_py.scenario import load_scenario
+
+    spec = SweepSpec(path, scenario, seeds, int(v["rounds"]), max(1, int(v["threads_per_run"])),
+                     max(0, int(v["retries"])), overrides, varied, units, fits)
+    probe = load_scenario(scenario, overrides=spec.runs()[0].overrides)
+    spec.optimizer_key = probe.optimizer.node.key if probe.optimizer is not None else "CmaOptimizer"
+    for run in spec.runs():
+        load_scenario(scenario, overrides=run.overrides)
+    return spec
+
+
+def _flatten(node, prefix: str) -> list[str]:
+    if node.children:
+        return [x for c in node.children for x in _flatten(c, f"{prefix}.{c.key}")]
+    return [f"{prefix}={node.value}"]
+
+
+# -- one run ------------------------------------------------------------------------------------------------------
+def results_folder(root: Path) -> Path | None:
+    """The results folder an optimisation wrote under ``root`` (the newest, if several)."""
+    if not root.is_dir():
+        return None
+    found = sorted((p for p in root.iterdir() if p.is_dir() and (p / "config.scone").is_file()),
+                   key=lambda p: p.stat().st_mtime)
+    return found[-1] if found else None
+
+
+def best_par(folder: Path) -> Path | None:
+    """The .par of the generation with the lowest best fitness in history.txt (full precision; the file names
+    GGGG_MEDIAN_BEST.par clip large values), else the lowest best in the file names."""
+    pars = {}
+    for p in folder.glob("*.par"):
+        m = re.fullmatch(r"(\d+)_([-0-9.e+]+)_([-0-9.e+]+)\.par", p.name)
+        if m:
+            pars[int(m.group(1))] = (float(m.group(3)), p)
+    if not pars:
+        return None
+    history = []
+    if (folder / "history.txt").is_file():
+        for line in (folder / "history.txt").read_text().splitlines()[1:]:
+            parts = line.split("\t")
+            try:
+                history.append((float(parts[1]), int(parts[0])))
+            except (ValueError, IndexError):
+                continue
+    for _, g in sorted(history):
+        if g in pars:
+            return pars[g][1]
+    return min(pars.values(), key=lambda x: x[0])[1]
+
+
+def _chain_overrides(scenario: Path, opt_key: str, par: Path) -> list[str]:
+    """Overrides that make a round start from the previous round's best: the first init block's file, or the
+    optimizer's init_file when it has no init block."""
+    from scone_py.dsl.parser import load_file
+
+    root = load_file(scenario)
+    if root.query(f"{opt_key}.init") is not None:
+        return [f"{opt_key}.init.file={par}", f"{opt_key}.init.use_best_as_mean=1", f"{opt_key}.init.use_std=1",
+                f"{opt_key}.init.std_factor=1", f"{opt_key}.init.std_offset=0"]
+    return [f"{opt_key}.init_file={par}", f"{opt_key}.use_init_file=1", f"{opt_key}.use_init_file_best_as_mean=1"]
+
+
+def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
+    """Carry out (or continue) every round of one run, then evaluate its final best: the run's summary row."""
+    from scone_py.optim.cmaes import optimize
+    from scone_py.optim.results import read_folder
+
+    quiet = log or (lambda msg: None)
+    previous = None
+    for k in range(1, spec.rounds + 1):
+        root = run_dir / f"round{k}"
+        folder = results_folder(root)
+        status = read_folder(folder).status if folder is not None and (folder / "history.txt").is_file() else None
+        if status == "finished":
+            previous = folder
+            continue
+        if status == "error":
+            raise RuntimeError(f"round {k} stopped with an error: {read_folder(folder).reason}")
+        if folder is not None and (folder / "optimizer.state").is_file():
+            result = optimize(None, output_root=root, jobs=spec.threads_per_run, resume=folder, log=quiet)
+        else:
+            if folder is not None:
+                shutil.rmtree(folder)  # killed before its first generation: start it again
+            overrides = list(run.overrides)
+            if previous is not None:
+                par = best_par(previous)
+                if par is None:
+                    raise RuntimeError(f"round {k - 1} wrote no .par to start round {k} from")
+                overrides += _chain_overrides(spec.scenario, spec.optimizer_key, par.resolve())
+            result = optimize(spec.scenario, overrides, output_root=root, jobs=spec.threads_per_run, log=quiet)
+        if result.stop_reason == "interrupted":
+            raise KeyboardInterrupt
+        if result.error:
+            raise RuntimeError(f"round {k}: {result.stop_reason}")
+        previous = result.folder
+    return summarize_run(spec, run, run_dir, previous)
+
+
+def summarize_run(spec: SweepSpec, run: Run, run_dir: Path, folder: Path) -> dict:
+    """Evaluate the final best .par (with recording) and keep what the summary table needs in summary.json."""
+    from scone_py.analysis.inverse_dynamics import model_info
+    from scone_py.analysis.report import analyze
+    from scone_py.api import evaluate
+    from scone_py.optim.parfile import write_atomic
+    from scone_py.optim.results import read_folder
+
+    cached = run_dir / "summary.json"
+    if cached.is_file():
+        return json.loads(cached.read_text())
+    par = best_par(folder)
+    config = folder / "config.scone"
+    ev = evaluate(config, par=par)
+    row = {"run": run.id, **run.values, "seed": run.seed, "status": "finished", "fitness": ev.fitness,
+           "generations": sum(read_folder(results_folder(run_dir / f"round{k}")).generations
+                              for k in range(1, spec.rounds + 1)),
+           "par": str(par), "error": ""}
+    (top, tree), = ev.measures.items()
+    row["measure." + top] = tree["raw"]
+    row.update(_flat_measures(tree["children"]))
+    result = analyze(ev.channels, None, model_info(config))
+    for key, value in result["gait"].items():
+        row[key] = value
+    for side, feats in result.get("features", {}).items():
+        for key, value in feats.items():
+            row[f"{side}.{key}"] = value
+    write_atomic(cached, json.dumps(row, indent=1))
+    return row
+
+
+def _flat_measures(tree: dict, prefix: str = "measure.") -> dict:
+    out = {}
+    for name, node in tree.items():
+        key = prefix + name
+        out[key] = node["raw"]
+        out.update(_flat_measures(node["children"], key + "."))
+    return out
+
+
+# -- the whole sweep ----------------------------------------------------------------------------------------------
+def sweep_folder(spec: SweepSpec, output: str | Path | None) -> Path:
+    return Path(output) if output else spec.file.with_name(spec.file.stem + "_sweep")
+
+
+def _write_manifest(folder: Path, spec: SweepSpec, runs: list[Run], status: dict) -> None:
+    from scone_py.optim.parfile import write_atomic
+
+    doc = {"sweep": str(spec.file), "scenario": str(spec.scenario), "rounds": spec.rounds, "seeds": spec.seeds,
+           "varied": [{"name": n, "property": p, "values": v} for n, p, v in spec.varied],
+           "overrides": spec.overrides, "fits": spec.fits,
+           "runs": [{**asdict(r), **status.get(r.id, {"status": "pending"})} for r in runs]}
+    write_atomic(folder / "manifest.json", json.dumps(doc, indent=1))
+
+
+def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = "local", cores: int = 0,
+              address: str | None = None, log=print) -> dict:
+    """Run (or continue) every run of the sweep on a backend, then write the summary, fits and plots. Returns
+    {"folder", "runs", "finished", "failed": [(run, message)], "summary", "fits"}."""
+    from scone_py.optim.backends import make_backend
+
+    folder = sweep_folder(spec, output)
+    (folder / "runs").mkdir(parents=True, exist_ok=True)
+    runs = spec.runs()
+    status: dict = {}
+    todo = []
+    for r in runs:
+        if (folder / "runs" / r.id / "summary.json").is_file():
+            status[r.id] = {"status": "finished"}
+        else:
+            todo.append(r)
+    _write_manifest(folder, spec, runs, status)
+    skipped = len(runs) - len(todo)
+    log(f"sweep {spec.file.name}: {len(runs)} runs ({skipped} finished before), {spec.rounds} round(s) each; "
+        f"folder {folder}")
+    be = make_backend(backend, cores=cores, threads_per_run=spec.threads_per_run, address=address, log=log)
+
+    def done(run: Run, row: dict | None, error: str | None, attempts: int) -> None:
+        status[run.id] = ({"status": "finished", "attempts": attempts} if error is None
+                          else {"status": "failed", "error": error, "attempts": attempts})
+        _write_manifest(folder, spec, runs, status)
+        log(f"run {run.id}: " + ("finished" if error is None else f"FAILED after {attempts} attempt(s): {error}"))
+
+    try:
+        be.run_all(spec, todo, folder / "runs", spec.retries, done)
+    finally:
+        be.close()
+    return write_results(spec, folder, runs, status, log)
+
+
+def _columns(rows: list[dict], spec: SweepSpec) -> list[str]:
+    first = ["run", *[n for n, _, _ in spec.varied], "seed", "status", "fitness", "generations"]
+    rest = []
+    for r in rows:
+        for k in r:
+            if k not in first and k not in rest and k not in ("par", "error"):
+                rest.append(k)
+    return first + rest + ["error", "par"]
+
+
+def write_results(spec: SweepSpec, folder: Path, runs: list[Run], status: dict, log=print) -> dict:
+    """summary.csv, fits.json and plots/ from the finished runs' summary.json files."""
+    from scone_py.analysis.fits import fit
+    from scone_py.optim.parfile import write_atomic
+
+    rows = []
+    for r in runs:
+        f = folder / "runs" / r.id / "summary.json"
+        if f.is_file():
+            rows.append(json.loads(f.read_text()))
+        else:
+            st = status.get(r.id, {})
+            rows.append({"run": r.id, **r.values, "seed": r.seed, "status": st.get("status", "pending"),
+                         "error": st.get("error", "")})
+    cols = _columns(rows, spec)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, cols, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for row in rows:
+        w.writerow({k: ("" if row.get(k) is None else row.get(k, "")) for k in cols})
+    write_atomic(folder / "summary.csv", buf.getvalue())
+    finished = [r for r in rows if r.get("status") == "finished"]
+    fits = []
+    for f in spec.fits:
+        use = finished
+        if f["use"] == "best":
+            best: dict = {}
+            for r in finished:
+                key = r[f["x"]]
+                if key not in best or r["fitness"] < best[key]["fitness"]:
+                    best[key] = r
+            use = list(best.values())
+        xs = np.array([float(r[f["x"]]) for r in use])
+        ys = np.array([float(r[f["y"]]) if isinstance(r.get(f["y"]), (int, float)) else np.nan for r in use])
+        result = {"x": f["x"], "y": f["y"], "use": f["use"], **fit(xs, ys, int(f["degree"]), f.get("target"))}
+        result["points"] = [[float(a), float(b)] for a, b in zip(xs, ys)]
+        fits.append(result)
+    write_atomic(folder / "fits.json", json.dumps(fits, indent=1))
+    plots = _plots(spec, folder, finished, fits, log)
+    failed = [(r.id, status[r.id].get("error", "")) for r in runs if status.get(r.id, {}).get("status") == "failed"]
+    return {"folder": folder, "runs": len(runs), "finished": len(finished), "failed": failed,
+            "summary": folder / "summary.csv", "fits": fits, "plots": plots}
+
+
+GAIT_UNITS = {"speed": "m/s", "stride_length": "m", "stride_time": "s", "cadence": "steps/min",
+              "duty_factor": "fraction of the stride", "cost_of_transport": "J/(kg m)"}
+
+
+def label(column: str, units: dict) -> str:
+    """A summary column with its unit, for axes: ``cost_of_transport (J/(kg m))``, ``r.peak_ankle_moment (N m/kg)``."""
+    from scone_py.analysis.features import UNITS
+
+    unit = units.get(column) or GAIT_UNITS.get(column) or UNITS.get(column.split(".", 1)[-1], "")
+    return f"{column} ({unit})" if unit else column
+
+
+def _plots(spec: SweepSpec, folder: Path, finished: list[dict], fits: list[dict], log) -> list[str]:
+    try:
+        from scone_py.analysis import plots
+        plots.pyplot()
+    except SconeError as e:
+        log(f"no plots: {e.message} ({e.hint})")
+        return []
+    out = []
+    for k, f in enumerate(fits):
+        if not f["points"]:
+            continue
+        pts = np.array(f["points"])
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", f"{f['y']}_vs_{f['x']}")
+        seeds = None
+        if f["use"] == "all":
+            seeds = np.array([r["seed"] for r in finished])
+        out.append(str(plots.sweep_trends(pts[:, 0], pts[:, 1], folder / "plots" / f"{name}.png",
+                                          label(f["x"], spec.units), label(f["y"], spec.units),
+                                          f if f.get("coefficients") else None, seeds,
+                                          f"{spec.file.stem}: {f['y']} ({f['use']} runs)")))
+    last = [results_folder(folder / "runs" / r["run"] / f"round{spec.rounds}") for r in finished]
+    last = [p for p in last if p is not None]
+    if last:
+        out.append(str(plots.optimization_history(last, folder / "plots" / "history.png", spec.file.stem)))
+    return out
+
+
+def default_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1

@@ -1,0 +1,146 @@
+"""scone-py sweep: spec checking, the tiny sweep of issue 10 (3 stiffness values x 2 seeds x 2 rounds) end to end on
+the local backend, interrupted and resumed, and the same sweep on a local Ray cluster."""
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from scone_py.errors import SconeError
+from scone_py.optim import cmaes
+from scone_py.optim.backends import LocalBackend
+from scone_py.optim.sweep import best_par, load_spec, results_folder, run_sweep
+from tests.conftest import REPO, write
+
+STUDY = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness" / "pf_weakness_afo.scone"
+STIFFNESS = "CmaOptimizer.SimulationObjective.ModelMuJoCo.LinearAfo.stiffness"
+
+TINY = f"""Sweep {{
+	scenario = {STUDY}
+	random_seeds = [1 2]
+	rounds = 2
+	overrides {{
+		CmaOptimizer.max_generations = 2
+		CmaOptimizer.lambda = 4
+		CmaOptimizer.SimulationObjective.max_duration = 0.5
+	}}
+	Vary {{ name = stiffness unit = "N m/deg" property = {STIFFNESS} values = [2 4 6] }}
+	Fit {{ y = measure.Effort degree = 2 use = all }}
+	Fit {{ y = fitness degree = 1 }}
+}}
+"""
+
+
+def rows(folder):
+    with open(folder / "summary.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def check_finished(folder, out):
+    assert out["runs"] == 6 and out["finished"] == 6 and out["failed"] == []
+    table = rows(folder)
+    assert [(r["stiffness"], r["seed"]) for r in table] == [(s, k) for s in ("2.0", "4.0", "6.0") for k in "12"]
+    for r in table:
+        assert r["status"] == "finished" and int(r["generations"]) == 4  # 2 rounds x 2 generations
+        assert float(r["measure.Effort"]) > 0 and r["par"].endswith(".par")
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert [r["status"] for r in manifest["runs"]] == ["finished"] * 6
+    fits = json.loads((folder / "fits.json").read_text())
+    assert [f["y"] for f in fits] == ["measure.Effort", "fitness"]
+    assert len(fits[0]["points"]) == 6 and len(fits[1]["points"]) == 3  # all runs; the best run per stiffness
+    assert 0.0 <= fits[0]["r2"] <= 1.0 and "slope" in fits[1]
+    for name in ("measure.Effort_vs_stiffness.png", "fitness_vs_stiffness.png", "history.png"):
+        assert (folder / "plots" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_round_two_starts_from_round_one_best(tmp_path):
+    spec = load_spec(write(tmp_path / "tiny.scone", TINY.replace("values = [2 4 6]", "values = [4]")
+                           .replace("random_seeds = [1 2]", "random_seeds = [1]")))
+    out = run_sweep(spec, tmp_path / "out", cores=1, log=lambda m: None)
+    assert out["finished"] == 1
+    run = tmp_path / "out" / "runs" / "stiffness=4_seed1"
+    first, second = results_folder(run / "round1"), results_folder(run / "round2")
+    config = (second / "config.scone").read_text()
+    assert f'file = "{best_par(first).resolve()}"' in config and "use_best_as_mean = 1" in config
+
+
+def test_tiny_sweep_is_interrupted_and_resumed(tmp_path, monkeypatch):
+    """Ctrl-C during round 2 of the second run (the 8th population evaluation: 4 per run): the first run is
+    finished, the second's round 2 has saved its first generation. Running again keeps the finished run, resumes
+    the interrupted round from its optimizer.state, and does the rest."""
+    spec = load_spec(write(tmp_path / "tiny.scone", TINY))
+    real = cmaes.evaluate_population
+    calls = []
+
+    def interrupting(*args, **kw):
+        calls.append(1)
+        if len(calls) == 8:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(cmaes, "evaluate_population", interrupting)
+    folder = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, folder, cores=1, log=lambda m: None)
+    first = folder / "runs" / "stiffness=2_seed1" / "summary.json"
+    assert first.is_file() and not (folder / "runs" / "stiffness=2_seed2" / "summary.json").exists()
+    interrupted = results_folder(folder / "runs" / "stiffness=2_seed2" / "round2")
+    assert (interrupted / "optimizer.state").is_file()
+    before = first.stat().st_mtime_ns
+    monkeypatch.setattr(cmaes, "evaluate_population", real)
+    messages = []
+    out = run_sweep(spec, folder, cores=1, log=messages.append)
+    assert "6 runs (1 finished before)" in messages[0]
+    assert first.stat().st_mtime_ns == before  # not run again
+    assert "resuming at generation 1" in (interrupted / "optimization.log").read_text()
+    assert results_folder(folder / "runs" / "stiffness=2_seed2" / "round2") == interrupted  # no second folder
+    check_finished(folder, out)
+
+
+def test_the_tiny_sweep_on_a_local_ray_cluster(tmp_path):
+    pytest.importorskip("ray", reason="the ray extra is not installed (pip install 'scone-py[ray]')")
+    spec = load_spec(write(tmp_path / "tiny.scone", TINY))
+    out = run_sweep(spec, tmp_path / "out", backend="ray", cores=2, log=lambda m: None)
+    check_finished(tmp_path / "out", out)
+
+
+def test_runs_at_once_times_threads_never_exceed_the_cores():
+    assert LocalBackend(8, 3, log=lambda m: None).jobs == 2
+    assert LocalBackend(2, 1, log=lambda m: None).jobs == 2
+    assert LocalBackend(2, 4, log=lambda m: None).jobs == 1
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("rounds = 2", "rounds = 2\n\tround = 3"), "unknown key 'round' in Sweep"),
+    (("values = [2 4 6]", ""), "needs values"),
+    (("Fit { y = fitness degree = 1 }", "Fit { x = mass y = fitness }"), "not a varied property"),
+    ((STIFFNESS, "CmaOptimizer.SimulationObjective.NoModel.stiffness"), "the scenario has no"),
+    (("random_seeds = [1 2]", "random_seeds = [1 2]\n\tscenario = none.scone"), "duplicate"),
+])
+def test_bad_sweep_files_are_located_errors(tmp_path, edit, message):
+    text = TINY.replace(*edit)
+    path = write(tmp_path / "bad.scone", text)
+    if message == "duplicate":  # a second scenario key: SCONE would take the first, scone-py warns; still loads
+        load_spec(path)
+        return
+    with pytest.raises(SconeError, match=message) as e:
+        load_spec(path)
+    if "unknown key" in message:
+        assert (e.value.loc.line, e.value.loc.column) == (5, 2)  # the line after "rounds = 2"
+
+
+def test_a_missing_sweep_file_or_scenario_is_a_clear_error(tmp_path):
+    with pytest.raises(SconeError, match="sweep file"):
+        load_spec(tmp_path / "none.scone")
+    with pytest.raises(SconeError, match="cannot find file"):
+        load_spec(write(tmp_path / "s.scone", TINY.replace(str(STUDY), "missing.scone")))
+
+
+def test_the_command_line_reports_a_bad_sweep_file_without_a_traceback(tmp_path, capsys):
+    from scone_py.cli import main
+
+    path = write(tmp_path / "bad.sweep", TINY.replace("rounds = 2", "rounds = two"))
+    assert main(["sweep", str(path)]) != 0
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and f"{path}:4" in err and "rounds" in err
