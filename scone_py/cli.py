@@ -385,6 +385,15 @@ def cmd_results(args) -> int:
     if not root.is_dir():
         raise SconeError(f"'{root}' is not a folder", hint="give the results root (scone-py optimize -r ROOT)")
     folders = scan(root)
+    if args.plot:
+        from scone_py.analysis.plots import optimization_history
+
+        paths = [root] if (root / "history.txt").is_file() else [root / f.folder for f in folders]
+        if not paths:
+            raise SconeError(f"no results folders in {root} to plot")
+        out = optimization_history(paths, args.plot, str(root))
+        if not args.json:
+            print(f"wrote {out}")
     if args.json:
         print(json.dumps([f.as_dict() for f in folders], indent=2))
         return 0
@@ -600,6 +609,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("results", help="a table of results folders: scenario, generations, best fitness, status")
     p.add_argument("root", nargs="?", default="results", help="results root folder (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
+    p.add_argument("--plot", metavar="PNG", help="also draw the best and median fitness per generation of the folders "
+                   "(needs the plot extra)")
     p.set_defaults(func=cmd_results)
 
     p = sub.add_parser("export", help="write the coordinates of a .par (simulated first) or .sto as an OpenSim .mot")

@@ -36,6 +36,13 @@ def test_results_table_reads_the_folders(results_root, capsys):
     assert f.folder in capsys.readouterr().out
 
 
+def test_results_plot_the_optimisation_history(results_root, tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    png = tmp_path / "history.png"
+    assert main(["results", str(results_root), "--plot", str(png)]) == 0
+    assert f"wrote {png}" in capsys.readouterr().out and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_status_of_unfinished_folders(results_root, tmp_path):
     import shutil
 
