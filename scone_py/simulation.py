@@ -179,6 +179,14 @@ class BatchSimulation:
                     xy = self._leg_sums(moments=False)[0][..., :2].reshape(self.plant.nsim, -1)  # x, y per leg
                     m.substep(self.time + k * self.plant.dt, xy / self.bw, mask & self.running)
                 self.plant.substep_hooks.append(grf_hook)
+            elif need == "joint_load":
+                m.setup(self.plant, self.bw)
+                cvel = self.plant.batch.bind("cvel")
+
+                def load_hook(k, mask, m=m, cvel=cvel):
+                    m.substep(k, self.substeps, self.plant, self.subtree_com, cvel, self.plant.dt,
+                              mask & self.running)
+                self.plant.substep_hooks.append(load_hook)
             elif need == "head":
                 def head_hook(k, mask, m=m):
                     _, vel, _ = self.body_point(m.body, m.point)

@@ -239,6 +239,7 @@
   </actuator>
   <custom>
     <text name="scone-py:format" data="1"/>
+    <text name="scone-py:joints" data="hip_r femur_r knee_r tibia_r ankle_r calcn_r hip_l femur_l knee_l tibia_l ankle_l calcn_l"/>
     <text name="scone-py:muscle_columns" data="max_isometric_force optimal_fiber_length tendon_slack_length pennation_angle max_contraction_velocity minimum_activation"/>
     <text name="scone-py:muscle_curves" data="m2012fast"/>
     <numeric name="muscle:hamstrings_r" data="2594 0.0976 0.319 0.2025 10 0.01"/>

@@ -327,6 +327,7 @@ class JointLoadMeasure(Measure):
     """A range penalty on a joint's reaction force in body weights."""
 
     type_name = "JointLoadMeasure"
+    runnable = True
     props = _MEASURE + _PENALTY + [
         Prop("joint", "string", required=True, doc="joint (side from the location)"),
         Prop("method", "int", 1, doc="load computation method"),
@@ -334,8 +335,10 @@ class JointLoadMeasure(Measure):
 
     def resolve_names(self, ctx: BuildContext) -> None:
         check_range(self)
+        self.joint_name = self.joint_body = None
         if ctx.model is not None:
-            self.resolve(ctx, "joint", ctx.model.joints, "joint")
+            self.joint_name = self.resolve(ctx, "joint", ctx.model.joints, "joint")
+            self.joint_body = ctx.model.joint_bodies.get(self.joint_name)
 
 
 @register

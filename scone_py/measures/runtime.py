@@ -839,6 +839,102 @@ class HeadAccelerationRT(_VariationRT):
         self.point = np.array(comp.values["offset"], dtype=float)  # (self.offset is the result_offset)
 
 
+class JointLoadRT(MeasureRT):
+    """JointLoadMeasure: a range penalty on the joint's load, |reaction force| / body weight (SCONE's
+    Joint::GetLoad; ``method`` is read but, as in SCONE, not used).
+
+    The reaction force is the force the parent body applies to the child body through the joint, muscles not
+    included (they act on the bodies at their path points, as in Hyfydy): Newton's law for the subtree below the
+    joint, F = m a_com - m g - (external forces on the subtree: contact, point-to-point devices) - (the forces of the
+    muscles whose path crosses the joint, along the crossing path segment). a_com comes from the subtree's centre of
+    mass velocity over the control step's last integration step, with the forces and muscle geometry of that step
+    (``substep``, called by the simulation after every integration step)."""
+
+    needs = "joint_load"
+
+    def __init__(self, comp, nsim):
+        super().__init__(comp, nsim)
+        self.rp = RangePenalty(comp.values, nsim)
+        self.joint, self.child = comp.joint_name, comp.joint_body
+        self.load = np.zeros(nsim)
+        self.prev = None
+
+    def setup(self, plant, bw: float) -> None:
+        """Subtree, masses and the muscle path segments that cross the joint, from the plant's MuJoCo model."""
+        import mujoco
+
+        mj = plant.model.mj
+        child = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, self.child)
+        sub = [b for b in range(mj.nbody) if _descends(mj, b, child)]
+        self.bodies = np.array(sub, dtype=np.int64)
+        self.mass = mj.body_mass[self.bodies].copy()
+        self.total_mass = float(self.mass.sum())
+        self.gravity = np.asarray(mj.opt.gravity, dtype=float).copy()
+        self.bw = bw
+        inside, outside, owner = [], [], []
+        for m in range(plant.n_muscles):
+            t = int(mj.actuator_trnid[m, 0])
+            adr, num = int(mj.tendon_adr[t]), int(mj.tendon_num[t])
+            types = mj.wrap_type[adr:adr + num]
+            if any(w != mujoco.mjtWrap.mjWRAP_SITE for w in types):
+                raise SconeError(f"JointLoadMeasure: muscle {plant.model.muscles[m]}'s path wraps over geometry; "
+                                 "scone-py computes joint loads for paths of via points only", self.comp.node.key_loc)
+            sites = mj.wrap_objid[adr:adr + num]
+            for a, b in zip(sites[:-1], sites[1:]):
+                ia, ib = _descends(mj, int(mj.site_bodyid[a]), child), _descends(mj, int(mj.site_bodyid[b]), child)
+                if ia != ib:
+                    inside.append(a if ia else b)
+                    outside.append(b if ia else a)
+                    owner.append(m)
+        self.inside = np.array(inside, dtype=np.int64)
+        self.outside = np.array(outside, dtype=np.int64)
+        self.owner = np.array(owner, dtype=np.int64)
+
+    def _velocity(self, plant, subtree_com, cvel) -> np.ndarray:
+        """The subtree's centre-of-mass velocity (nsim, 3) at the plant's current state."""
+        b = self.bodies
+        roots = plant.model.mj.body_rootid[b]
+        w, v0 = cvel[:, b, :3], cvel[:, b, 3:]
+        r = plant.xipos[:, b] - subtree_com[:, roots]
+        return np.einsum("k,skj->sj", self.mass, v0 + np.cross(w, r)) / self.total_mass
+
+    def _directions(self, plant) -> np.ndarray:
+        """Unit vectors (nsim, crossings, 3) of the crossing path segments, from the subtree's side outwards."""
+        d = plant.site_xpos[:, self.outside] - plant.site_xpos[:, self.inside]
+        return d / np.linalg.norm(d, axis=2, keepdims=True)
+
+    def substep(self, k: int, n: int, plant, subtree_com, cvel, dt: float, active: np.ndarray) -> None:
+        """After integration step k of n of a control step. At step n: the step from state n-1 to n used the
+        forces computed at state n-1 (still in xfrc_applied and the muscle outputs) and the geometry of state
+        n-1 (kept at step n-1); the acceleration is the change of the subtree's COM velocity over that step."""
+        if k < n - 1:
+            return
+        vel = self._velocity(plant, subtree_com, cvel)
+        if k == n and self.prev is not None:
+            prev_vel, prev_dirs = self.prev
+            force = plant.xfrc_applied[:, self.bodies, :3].sum(axis=1)
+            if self.owner.size:
+                force = force + np.einsum("sk,skj->sj", plant.tendon_force[:, self.owner], prev_dirs)
+            reaction = self.total_mass * ((vel - prev_vel) / dt - self.gravity) - force
+            self.load = np.where(active, np.linalg.norm(reaction, axis=1) / self.bw, self.load)
+        self.prev = (vel, self._directions(plant) if self.owner.size else None)
+
+    def update(self, x, running):
+        self.rp.add(x.time, self.load, running)
+        return np.zeros(self.nsim, dtype=bool)
+
+    def raw(self, end_time, duration):
+        return self.rp.result()
+
+
+def _descends(mj, body: int, ancestor: int) -> bool:
+    while body > 0:
+        if body == ancestor:
+            return True
+        body = int(mj.body_parentid[body])
+    return ancestor == 0
+
+
 class BalanceRT(MeasureRT):
     """BalanceMeasure: terminates a simulation whose centre of mass drops below termination_height times its
     initial height; raw = the fraction of max_duration not simulated (0 when it stood to the end)."""
@@ -917,23 +1013,31 @@ class HeightRT(MeasureRT):
 
 
 class JumpRT(MeasureRT):
-    """JumpMeasure, high jump (SCONE's JumpMeasure.cpp): states prepare -> takeoff (after prepare_time, once the COM
-    rises or the feet leave the ground) -> flight (no ground contact) -> landing (the COM descends or the feet touch;
-    the end with terminate_on_peak) -> recover (ground contact; the end after recover_time). A takeoff that sinks
-    without leaving the ground recovers at once. Terminates when the COM drops below termination_height times its
-    initial height. Result in cm: the highest point reached along the jump direction, minus 100 x any rise of the
-    COM before the takeoff; still preparing: the COM height projected to 1 s."""
+    """JumpMeasure (SCONE's JumpMeasure.cpp): states prepare -> takeoff (after prepare_time, once the COM rises or
+    the feet leave the ground) -> flight (no ground contact) -> landing (the COM descends or the feet touch; the end
+    with terminate_on_peak) -> recover (ground contact; the end after recover_time). A takeoff that sinks without
+    leaving the ground recovers at once. Terminates when the COM drops below termination_height times its initial
+    height.
+
+    High jump (jump_type 1), in cm: the highest point reached along the jump direction, minus 100 x any rise of the
+    COM before the takeoff; still preparing: the COM height projected to 1 s.
+
+    Long jump (jump_type 2), in m and m/s, from the state at the end: still preparing, the COM's vertical velocity;
+    taking off, its mean rise rate since prepare_time minus the early-jump penalty (the COM's rise before the
+    takeoff divided by prepare_time); after the takeoff, 10 + (50 + 50 x time since landing / recover_time) x (the
+    least of: where the COM's ballistic path from its final position and velocity meets the floor, the same for the
+    body's centre of mass when a body is given, and the rearmost x of leg 0's foot while recovering; 1000 m each when
+    absent) minus the early-jump penalty."""
 
     needs = "com_velocity"
     PREPARE, TAKEOFF, FLIGHT, LANDING, RECOVER = range(5)
+    G = -9.81  # SCONE's GetLandingDist
 
     def __init__(self, comp, nsim, inputs0):
         super().__init__(comp, nsim)
         v = comp.values
-        if v["jump_type"] != 1:
-            raise SconeError("JumpMeasure jump_type 2 (long jump) is not runnable in scone-py yet",
-                             comp.child_node("jump_type").loc, "use jump_type = 1 (high jump)")
         self.v = v
+        self.long_jump = v["jump_type"] == 2
         self.body, self.offset = getattr(comp, "body_name", None), np.asarray(v["offset"], dtype=float)
         a = math.radians(v["jump_angle"])
         self.direction = np.array([math.sin(a), math.cos(a), 0.0])  # unit y rotated by -jump_angle about z
@@ -943,7 +1047,11 @@ class JumpRT(MeasureRT):
         self.peak = _along(self.current, self.direction)
         self.state = np.zeros(nsim, dtype=np.int64)
         self.recover_start = np.zeros(nsim)
+        self.recover_cop = np.full(nsim, 1000.0)
         self.time = 0.0
+        self.last_com = inputs0.com.copy()
+        self.last_vel = np.zeros_like(self.last_com)
+        self.last_body = None  # (position, velocity) of the body's centre of mass, long jump with a body
 
     def _target(self, x):
         if self.body:
@@ -974,11 +1082,50 @@ class JumpRT(MeasureRT):
         land = (s == self.LANDING) & ~airborne
         new[land] = self.RECOVER
         self.recover_start = np.where(land, x.time, self.recover_start)
+        if self.long_jump:
+            recovering = running & (s == self.RECOVER)
+            if recovering.any() and x.foot_com is not None and x.foot_com.shape[1]:
+                self.recover_cop = np.where(recovering, np.minimum(self.recover_cop, x.foot_com[:, 0, 0]),
+                                            self.recover_cop)
+            self.last_com = np.where(running[:, None], com, self.last_com)
+            self.last_vel = np.where(running[:, None], vel, self.last_vel)
+            if self.body:
+                pos, bvel, _ = x.body_point(self.body, x.body_com_offset(self.body))
+                if self.last_body is None:
+                    self.last_body = (pos.copy(), bvel.copy())
+                self.last_body = (np.where(running[:, None], pos, self.last_body[0]),
+                                  np.where(running[:, None], bvel, self.last_body[1]))
         terminate |= (s == self.RECOVER) & (x.time - self.recover_start >= v["recover_time"])
         self.state = np.where(running, new, s)
         return terminate & running
 
+    @classmethod
+    def landing_distance(cls, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
+        """x where a ballistic path from (pos, vel) meets the floor (y = 0), SCONE's GetLandingDist (whose other
+        branch, for a negative discriminant, takes the root with +2 g y0)."""
+        y0, vy = pos[:, 1], vel[:, 1]
+        disc = vy * vy - 2 * cls.G * y0
+        root = np.sqrt(np.where(disc > 0, disc, vy * vy + 2 * cls.G * y0).clip(min=0.0))
+        return pos[:, 0] + (-vy - root) / cls.G * vel[:, 0]
+
+    def _long_jump(self, end_time: np.ndarray) -> np.ndarray:
+        v = self.v
+        t = np.asarray(end_time, dtype=float)
+        early = np.maximum(0.0, self.prepare_com[:, 1] - self.init_com[:, 1]) / v["prepare_time"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            takeoff = (self.last_com[:, 1] - self.prepare_com[:, 1]) / (t - v["prepare_time"]) - early
+        com_land = self.landing_distance(self.last_com, self.last_vel)
+        body_land = (self.landing_distance(*self.last_body) if self.last_body is not None
+                     else np.full(self.nsim, 1000.0))
+        bonus = 50 + 50 * (t - self.recover_start) / v["recover_time"]
+        jumped = 10 + bonus * (np.minimum(np.minimum(com_land, body_land), self.recover_cop) - early)
+        return np.select([self.state == self.PREPARE, self.state == self.TAKEOFF], [self.last_vel[:, 1], takeoff],
+                         jumped)
+
     def raw(self, end_time, duration):
+        if self.long_jump:
+            result = self._long_jump(end_time)
+            return -result if self.v["negate_result"] else result
         early = 100 * np.maximum(0.0, self.prepare_com[:, 1] - self.init_com[:, 1])
         t = np.maximum(np.asarray(end_time, dtype=float), 1e-9)
         preparing = 100 * (self.init_com[:, 1] + (self.current[:, 1] - self.init_com[:, 1]) / t)
@@ -1028,6 +1175,8 @@ def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_m
         return JumpRT(comp, nsim, inputs0)
     if t == "BodyMeasure":
         return BodyRT(comp, nsim)
+    if t == "JointLoadMeasure":
+        return JointLoadRT(comp, nsim)
     if t == "GrfRateMeasure":
         return GrfRateRT(comp, nsim, inputs0)
     if t == "HeadAccelerationMeasure":

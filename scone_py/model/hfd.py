@@ -244,8 +244,10 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         return "\n".join(lines)
 
     world = body_xml(root_body, "    ")
+    joint_names = " ".join(f"{j.get('name').value} {child}" for child, j in joints.items() if j.get("name") is not None)
     custom = ['    <text name="scone-py:format" data="1"/>',
               '    <text name="scone-py:source" data="' + p.name + '"/>',
+              '    <text name="scone-py:joints" data="' + joint_names + '"/>',
               '    <text name="scone-py:muscle_columns" data="max_isometric_force optimal_fiber_length '
               'tendon_slack_length pennation_angle max_contraction_velocity minimum_activation"/>',
               '    <text name="scone-py:muscle_curves" data="m2012fast"/>'] + numerics

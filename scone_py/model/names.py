@@ -45,6 +45,8 @@ class ModelNames:
     contact_geometries: list[str] = field(default_factory=list)
     forces: list[str] = field(default_factory=list)
     body_parents: dict[str, str] = field(default_factory=dict)
+    #: joint name -> the body it moves (its child body)
+    joint_bodies: dict[str, str] = field(default_factory=dict)
 
     def state_names(self) -> list[str]:
         """State variables in order: coordinate positions, velocities (``<dof>_u``), then per muscle
@@ -101,12 +103,15 @@ def _hfd_names(path: Path) -> ModelNames:
             names.bodies.append(body)
             for joint in node.select("joint"):
                 names.joints.append(name_of(joint))
+                names.joint_bodies[name_of(joint)] = body
                 parent = joint.get("parent")
                 if parent is not None:
                     names.body_parents[body] = parent.value
         elif node.key == "joint":
             names.joints.append(name_of(node))
             child, parent = node.get("child"), node.get("parent")
+            if child is not None:
+                names.joint_bodies[name_of(node)] = child.value
             if child is not None and parent is not None:
                 names.body_parents[child.value] = parent.value
         elif node.key.endswith("muscle"):
@@ -212,6 +217,11 @@ def _mjcf_names(path: Path) -> ModelNames:
             key = t.get("name") or ""
             if key.startswith(("limit_force:", "joint_limit:")):
                 names.forces.append(key.split(":", 1)[1])
+            if key == "scone-py:joints":  # SCONE's joint names: "hip_r femur_r knee_r tibia_r ..." (joint, body)
+                words = (t.get("data") or "").split()
+                for joint, body in zip(words[::2], words[1::2]):
+                    names.joints.append(joint)
+                    names.joint_bodies[joint] = body
     return names
 
 

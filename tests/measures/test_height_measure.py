@@ -156,9 +156,55 @@ def test_an_early_rise_is_penalised_and_preparing_projects_to_1_s(tiny):
     assert m.raw(np.array([0.1]), 2.0)[0] == pytest.approx(100 * (1.0 + (0.98 - 1.0) / 0.1))
 
 
-def test_long_jump_is_refused_clearly(tiny):
-    from scone_py.errors import SconeError
+def lx(t, px, y, vx, vy, load, foot_x=0.0):
+    out = jx(t, y, vy, load)
+    out.com[0, 0], out.com_velocity[0, 0] = px, vx
+    out.foot_com[0, 0, 0] = foot_x
+    return out
 
-    comp = load_scenario(tiny(scenario_text(measure="JumpMeasure { jump_type = 2 }"))).optimizer.children[0].children[1]
-    with pytest.raises(SconeError, match="long jump"):
-        mr.JumpRT(comp, 1, jx(0.0, 1.0, 0.0, 0.5))
+
+def long_jump(tiny, keys, samples):
+    comp = load_scenario(tiny(scenario_text(measure=f"JumpMeasure {{ jump_type = 2 {keys} }}"))
+                         ).optimizer.children[0].children[1]
+    m = mr.JumpRT(comp, 1, lx(0.0, 0.0, 1.0, 0.0, 0.0, 0.5))
+    running = np.array([True])
+    for sample in samples:
+        if m.update(lx(*sample), running)[0]:
+            return m, sample[0]
+    return m, None
+
+
+# (t, com x, com y, vx, vy, load, foot x): crouch, push off at 0.25 s, fly from 0.3 s, land at 0.8 s, recover
+LONG = [(0.1, 0.0, 0.95, 0.0, -0.3, 0.6), (0.25, 0.1, 0.95, 1.5, 1.5, 1.5), (0.3, 0.3, 1.1, 2.0, 1.0, 0.0),
+        (0.5, 0.7, 1.15, 2.0, -0.5, 0.0), (0.8, 1.2, 0.95, 1.5, -1.0, 1.0, 1.25),
+        (0.9, 1.4, 0.95, 1.2, 0.0, 1.0, 1.3), (1.0, 1.5, 0.95, 1.0, 0.0, 1.0, 1.35)]
+
+
+def test_long_jump_scores_the_landing_distance_with_the_recovery_bonus(tiny):
+    """SCONE's GetLongJumpResult after landing: 10 + (50 + 50 (t - landing) / recover_time) x (the least of the
+    COM's ballistic landing x and the foot's rearmost x while recovering - early-jump penalty)."""
+    m, ended = long_jump(tiny, "terminate_on_peak = 0 recover_time = 1", LONG)
+    assert ended is None and m.state[0] == mr.JumpRT.RECOVER
+    # ballistic landing from (1.5, 0.95) at (1.0, 0): t = sqrt(2 * 0.95 / 9.81) = 0.440 s -> x = 1.940 m; the foot's
+    # rearmost x while recovering (samples after the landing sample) is 1.3 m
+    t_fall = np.sqrt(2 * 0.95 / 9.81)
+    assert mr.JumpRT.landing_distance(np.array([[1.5, 0.95, 0]]), np.array([[1.0, 0.0, 0]]))[0] == \
+        pytest.approx(1.5 + t_fall)
+    bonus = 50 + 50 * (1.0 - 0.8) / 1.0
+    assert m.raw(np.array([1.0]), 2.0)[0] == pytest.approx(10 + bonus * 1.3)
+    # without the recovery, the COM's landing point counts: the jump ends at the peak (vy < 0 in flight)
+    m, ended = long_jump(tiny, "", LONG)
+    assert ended == 0.5
+    land = 0.7 + (np.sqrt(0.25 + 2 * 9.81 * 1.15) - 0.5) / 9.81 * 2.0  # falling at 0.5 m/s from 1.15 m
+    assert m.raw(np.array([0.5]), 2.0)[0] == pytest.approx(10 + (50 + 50 * 0.5 / 1.0) * land)
+
+
+def test_long_jump_before_the_flight(tiny):
+    """Still preparing: the COM's vertical velocity at the end; taking off: its rise rate since prepare_time minus
+    the early-rise penalty (rise above the initial height before the takeoff / prepare_time)."""
+    m, _ = long_jump(tiny, "", LONG[:1])
+    assert m.raw(np.array([0.1]), 2.0)[0] == pytest.approx(-0.3)
+    m, _ = long_jump(tiny, "prepare_time = 0.2", [(0.1, 0.0, 1.02, 0.0, 0.2, 0.6), (0.2, 0.0, 1.04, 0.0, 0.3, 0.8),
+                                                 (0.3, 0.1, 1.1, 1.0, 0.5, 1.0)])
+    assert m.state[0] == mr.JumpRT.TAKEOFF
+    assert m.raw(np.array([0.3]), 2.0)[0] == pytest.approx((1.1 - 1.04) / (0.3 - 0.2) - 0.04 / 0.2)
