@@ -259,6 +259,16 @@ class BatchSimulation:
         vel = v0 + np.cross(w, r)
         return p, vel, w.copy()
 
+    def body_rotation(self, body: str) -> np.ndarray:
+        """(nsim, 3, 3) rotation matrices of a body's frame (body to world)."""
+        import mujoco
+
+        mj = self.plant.model.mj
+        if not hasattr(self, "_xmat"):
+            self._xpos, self._xmat, self._cvel = (self.plant.batch.bind(k) for k in ("xpos", "xmat", "cvel"))
+        b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)
+        return self._xmat[:, b].reshape(-1, 3, 3).copy()
+
     def body_com_offset(self, body: str) -> np.ndarray:
         """A body's centre of mass in its own frame [m]."""
         import mujoco
@@ -317,7 +327,7 @@ class BatchSimulation:
                       self.body_point,
                       pl.muscle_moment()[:, self.dof_adr] if getattr(self, "_needs_muscle_moment", False) else None,
                       self.com_velocity() if getattr(self, "_needs_com_velocity", False) else None,
-                      self.body_com_offset)
+                      self.body_com_offset, self.body_rotation)
 
     def update_measures(self) -> None:
         if self.measure is None or not self.measure.active(self.time):

@@ -110,3 +110,30 @@ def test_body_measure_scores_a_point_velocity(means, tmp_path):
         vx.append(sim2.body_point("pelvis", np.zeros(3))[1][0, 0])
     f = sim.fitness()[0]
     assert f == pytest.approx(2.0 - min(vx), rel=1e-9) and f > 0.5
+
+
+def test_body_measure_orientation_and_angular_acceleration(means, tmp_path):
+    """SCONE's orientation penalty is on the rotation vector of ori^-1 * target: for the planar pelvis, with a
+    target of 10 deg about z, |10 deg - pelvis_tilt| in rad; the angular acceleration is the change of the
+    angular velocity between measure samples (the 5 ms control steps)."""
+    import shutil
+
+    shutil.copytree(SCENARIO.parents[1], tmp_path / "scenarios")
+    sc = tmp_path / "scenarios" / "gait" / "H0918v3_RS2.scone"
+    sc.write_text(sc.read_text().replace(
+        "<< ../measures/gait_walk_1ms.scone >>",
+        "CompositeMeasure { BodyMeasure { name = Ori body = pelvis target_orientation = [ 0 0 10 ] "
+        "orientation { max = 0 abs_penalty = 1 mode = highest } } "
+        "BodyMeasure { name = AngAcc body = pelvis direction = [ 0 0 1 ] "
+        "angular_acceleration { min = 0 max = 0 abs_penalty = 1 mode = highest } } }"))
+    sim = BatchSimulation(sc, [means])
+    tilt, omega = [sim.plant.qpos[0, 2]], [sim.plant.qvel[0, 2]]
+    for _ in range(40):
+        sim.step()
+        tilt.append(sim.plant.qpos[0, 2])
+        omega.append(sim.plant.qvel[0, 2])
+    rt = {m.name: m for m in sim.measure.children}
+    ori = rt["Ori"].raw(np.array([0.2]), 1.0)[0]
+    assert ori == pytest.approx(max(abs(np.radians(10) - t) for t in tilt), rel=1e-9)
+    alpha = np.abs(np.diff(omega)) / 0.005
+    assert rt["AngAcc"].raw(np.array([0.2]), 1.0)[0] == pytest.approx(alpha.max(), rel=1e-6)

@@ -45,6 +45,7 @@ class Inputs:
     muscle_moment: np.ndarray | None = None  # (nsim, ndofs) generalised force of all muscles on each coordinate
     com_velocity: np.ndarray | None = None  # (nsim, 3) velocity of the model's centre of mass [m/s]
     body_com_offset: object = None  # body_com_offset(body) -> the body's centre of mass in its frame [m]
+    body_rotation: object = None  # body_rotation(body) -> (nsim, 3, 3) the body frame's rotation to world
 
 
 MODES = {"average": 0, "sum": 1, "highest": 2, "lowest": 3}
@@ -737,57 +738,79 @@ class MuscleRT(MeasureRT):
 
 class BodyRT(MeasureRT):
     """BodyMeasure: range penalties on a body point's position (minus target_position), velocity and acceleration
-    (finite differences of the velocity between measure samples) and on the body's angular velocity. A vector
-    becomes a value as |scale * v| when ``magnitude`` (the default for a zero ``direction``), else direction . v;
-    ``relative_to_model_com`` subtracts the model's centre of mass (position) and its velocity. Raw = sum of the
-    penalties."""
+    (finite differences of the velocity between measure samples), and on the body's orientation, angular velocity
+    and angular acceleration (finite differences likewise). The orientation is SCONE's rotation vector of
+    ori^-1 * target_orientation (target_orientation: Euler angles x, y, z in degrees; for a planar model the angle
+    from the body's to the target's about z) [rad]. A vector becomes a value as |scale * v| when ``magnitude`` (the
+    default for a zero ``direction``), else direction . v, with the direction in the body's frame when
+    ``use_local_direction``; ``relative_to_model_com`` subtracts the model's centre of mass (position) and its
+    velocity. Raw = sum of the penalties."""
 
     def __init__(self, comp, nsim):
         super().__init__(comp, nsim)
         v = comp.values
-        for key in ("orientation", "angular_acceleration"):
-            if v.get(key) is not None and not v[key].is_null:
-                raise SconeError(f"BodyMeasure {key} is not runnable in scone-py yet", comp.child_node(key).loc)
         self.body = comp.body_name
+        self.local = bool(v.get("use_local_direction"))
+        from scipy.spatial.transform import Rotation
+
+        target = v.get("target_orientation")
+        self.target = None if target is None else Rotation.from_euler("xyz", target, degrees=True).as_matrix()
         self.point = np.array(v["offset"], dtype=float)  # (self.offset is the measure's result_offset)
-        self.target = np.array(v["target_position"], dtype=float)
+        self.target_position = np.array(v["target_position"], dtype=float)
         self.direction = np.array(v["direction"], dtype=float)
         mag = v.get("magnitude")
         self.magnitude = bool(mag) if mag is not None else not self.direction.any()
         self.scale = np.array(v["scale"], dtype=float)
         self.relative = bool(v["relative_to_model_com"])
-        self.penalties = [(k, RangePenalty(v[k].values, nsim)) for k in ("position", "velocity", "acceleration",
-                                                                          "angular_velocity")
+        self.penalties = [(k, RangePenalty(v[k].values, nsim)) for k in ("position", "orientation", "velocity",
+                                                                          "angular_velocity", "acceleration",
+                                                                          "angular_acceleration")
                           if v.get(k) is not None and not v[k].is_null]
-        self.prev = None  # (time, velocity) of the last sample, for the acceleration
+        self.prev = None  # (time, velocity, angular velocity) of the last sample, for the accelerations
         self.prev_com = None
 
-    def scalar(self, vec: np.ndarray) -> np.ndarray:
+    def scalar(self, vec: np.ndarray, rotation: np.ndarray | None = None) -> np.ndarray:
         if self.magnitude:
             w = vec * self.scale
             return np.sqrt(w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1] + w[:, 2] * w[:, 2])
+        if self.local and rotation is not None:
+            d = np.einsum("sij,j->si", rotation, self.direction)
+            return vec[:, 0] * d[:, 0] + vec[:, 1] * d[:, 1] + vec[:, 2] * d[:, 2]
         return _along(vec, self.direction)
+
+    def orientation_error(self, rotation: np.ndarray) -> np.ndarray:
+        """Rotation vectors (nsim, 3) of ori^-1 * target [rad] (the identity target when none is given)."""
+        from scipy.spatial.transform import Rotation
+
+        target = np.eye(3) if self.target is None else self.target
+        return Rotation.from_matrix(np.einsum("sji,jk->sik", rotation, target)).as_rotvec()
 
     def update(self, x, running):
         pos, vel, ang = x.body_point(self.body, self.point)
+        rotation = x.body_rotation(self.body) if x.body_rotation is not None else None
         if self.relative:
             com_vel = np.zeros_like(x.com) if self.prev_com is None else (x.com - self.prev_com[1]) / max(
                 x.time - self.prev_com[0], 1e-12)
             self.prev_com = (x.time, x.com.copy())
             pos, vel = pos - x.com, vel - com_vel
-        acc = None
+        acc = ang_acc = None
         if self.prev is not None and x.time > self.prev[0]:
             acc = (vel - self.prev[1]) / (x.time - self.prev[0])
-        self.prev = (x.time, vel.copy())
+            ang_acc = (ang - self.prev[2]) / (x.time - self.prev[0])
+        self.prev = (x.time, vel.copy(), ang.copy())
         for key, rp in self.penalties:
             if key == "position":
-                rp.add(x.time, self.scalar(pos - self.target), running)
+                rp.add(x.time, self.scalar(pos - self.target_position, rotation), running)
+            elif key == "orientation":
+                rp.add(x.time, self.scalar(self.orientation_error(rotation), rotation), running)
             elif key == "velocity":
-                rp.add(x.time, self.scalar(vel), running)
+                rp.add(x.time, self.scalar(vel, rotation), running)
             elif key == "angular_velocity":
-                rp.add(x.time, self.scalar(ang), running)
-            elif acc is not None:
-                rp.add(x.time, self.scalar(acc), running)
+                rp.add(x.time, self.scalar(ang, rotation), running)
+            elif key == "acceleration" and acc is not None:
+                rp.add(x.time, self.scalar(acc, rotation), running)
+            elif key == "angular_acceleration" and ang_acc is not None:
+                rp.add(x.time, self.scalar(ang_acc, rotation), running)
         return np.zeros(self.nsim, dtype=bool)
 
     def raw(self, end_time, duration):
