@@ -118,6 +118,7 @@ def bench_opensim(pm, repeats, duration=0.5):
     if not OSIM.is_file():
         print(f"OpenSim comparison skipped: {OSIM} not found")
         return
+    osim.Logger.removeFileSink()  # OpenSim enters the model's folder while loading: no opensim.log there
     osim.Logger.setLevelString("error")
     pl = standing_plant(pm, 1, 1)
     pl.step(10)

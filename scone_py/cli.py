@@ -472,11 +472,19 @@ def cmd_convert(args) -> int:
     src = Path(args.model)
     if not src.is_file():
         raise SconeError(f"cannot find model file '{src}'")
-    if src.suffix.lower() != ".hfd":
-        raise SconeError(f"scone-py converts Hyfydy .hfd models so far, not '{src.suffix}'",
-                         hint=".osim import comes with the model-import work")
+    ext = src.suffix.lower()
+    if ext not in (".hfd", ".osim"):
+        raise SconeError(f"scone-py converts Hyfydy .hfd and OpenSim .osim models, not '{src.suffix}'")
     out = Path(args.output) if args.output else src.with_suffix(".xml")
-    write_atomic(out, hfd_to_mjcf(src, args.transition_velocity))
+    if ext == ".hfd":
+        xml, notes = hfd_to_mjcf(src, args.transition_velocity), []
+    else:
+        from scone_py.model.osim import osim_to_mjcf
+
+        xml, notes = osim_to_mjcf(src)
+    write_atomic(out, xml)
+    for note in notes:
+        print(f"note: {note}")
     print(f"wrote {out}")
     return 0
 
@@ -620,8 +628,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mot", required=True, metavar="FILE", help="motion file to write (rotations in degrees)")
     p.set_defaults(func=cmd_export)
 
-    p = sub.add_parser("convert", help="write a .hfd model as a scone-py MJCF model file")
-    p.add_argument("model", help=".hfd model file")
+    p = sub.add_parser("convert", help="write a .hfd or .osim model as a scone-py MJCF model file")
+    p.add_argument("model", help=".hfd (Hyfydy) or .osim (OpenSim 3 or 4) model file")
     p.add_argument("-o", "--output", help="MJCF file to write (default: the model's name with .xml)")
     p.add_argument("--transition-velocity", type=float, default=0.1,
                    help="friction transition velocity [m/s] (Hyfydy's contact_force_hunt_crossley_sb default 0.1)")

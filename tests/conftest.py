@@ -80,3 +80,12 @@ def tiny(tmp_path):
         return write(tmp_path / name, text)
 
     return make
+
+
+def opensim_or_skip():
+    """The opensim module, with its log file off (OpenSim changes into a model's folder while loading it and would
+    write opensim.log beside SCONE's read-only files); skips the test when OpenSim is not installed."""
+    osim = pytest.importorskip("opensim", reason="OpenSim 4.6 is not installed (pip install opensim==4.6)")
+    osim.Logger.removeFileSink()
+    osim.Logger.setLevelString("error")
+    return osim

@@ -68,15 +68,17 @@ def test_generic_type_key(tiny):
                                                                         "GaitMeasure"]
 
 
-def test_not_yet_runnable_blocks_are_listed_and_runnable_ones_are_not(tiny, scone_files):
-    osim = next(scone_files.glob("*/models/H0918v3.osim"))
+def test_not_yet_runnable_blocks_are_listed_and_runnable_ones_are_not(tiny, monkeypatch):
+    """Every declared block type runs now; a type declared as not runnable (here JointLoadMeasure, patched) is
+    listed in the warning, the runnable ones (CmaOptimizer, ModelHyfydy, GaitMeasure...) are not."""
+    from scone_py.measures.components import JointLoadMeasure
+
     text = scenario_text(measure="CompositeMeasure { GaitMeasure { min_velocity = 1 } "
                                  "JointLoadMeasure { joint = knee_r } }")
-    sc = load_scenario(tiny(text.replace("ModelHyfydy", "ModelOpenSim4").replace("tiny.hfd", str(osim))))
-    w = [w for w in sc.warnings if w.category == "not-runnable"]
-    # CmaOptimizer, GaitMeasure, JointLoadMeasure... run; OpenSim models are read (names) but not simulated
-    assert w and w[0].data["types"] == ["ModelOpenSim4"]
     assert not [w for w in load_scenario(tiny(text)).warnings if w.category == "not-runnable"]
+    monkeypatch.setattr(JointLoadMeasure, "runnable", False)
+    w = [w for w in load_scenario(tiny(text)).warnings if w.category == "not-runnable"]
+    assert w and w[0].data["types"] == ["JointLoadMeasure"]
 
 
 def test_scone_only_types_get_a_clear_error(tiny):

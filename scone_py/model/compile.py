@@ -281,9 +281,18 @@ def load_plant_model(block) -> PlantModel:
     if block.type_name == "ModelHyfydy":
         xml = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block))
         return load_mjcf(path, xml=xml, extra_sites=sites)
-    raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py yet "
-                     "(importing .osim onto the plant comes next)", block.node.key_loc,
-                     "use ModelHyfydy with a .hfd model, or ModelMuJoCo with scone-py's own models")
+    if block.type_name in ("ModelOpenSim3", "ModelOpenSim4"):
+        xml, _ = _imported_osim(str(path), path.stat().st_mtime)
+        return load_mjcf(path, xml=xml, extra_sites=sites)
+    raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py", block.node.key_loc,
+                     "use ModelHyfydy (.hfd), ModelOpenSim3 / ModelOpenSim4 (.osim) or ModelMuJoCo (.xml)")
+
+
+@functools.lru_cache(maxsize=16)
+def _imported_osim(path: str, mtime: float) -> tuple[str, list[str]]:
+    from scone_py.model.osim import osim_to_mjcf
+
+    return osim_to_mjcf(path)
 
 
 def compile_model(block) -> tuple[PlantModel, InitialState]:
@@ -298,7 +307,9 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
 
     add_masses(pm, block)
     m = pm.mj
-    qpos, qvel = m.qpos0.copy(), np.zeros(m.nv)
+    # the model's default pose: an imported .osim's coordinate defaults (keyframe "default"), else qpos0
+    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")
+    qpos, qvel = (m.key_qpos[key].copy() if key >= 0 else m.qpos0.copy()), np.zeros(m.nv)
     act = np.full(len(pm.muscles), float(v["initial_equilibration_activation"]))
     warnings: list[SconeWarning] = []
     joints = {m.joint(i).name: i for i in range(m.njnt)}

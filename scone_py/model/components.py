@@ -301,6 +301,8 @@ _OPENSIM = [
 
 
 class _OpenSimModel(Model):
+    runnable = True
+
     def check_model_file(self, path, node) -> None:
         if path.suffix.lower() != ".osim":
             raise node.error(f"{self.type_name} needs an .osim model file, not '{path.name}'",

@@ -24,6 +24,7 @@ from pathlib import Path
 from scone_py.dsl.parser import load_file
 from scone_py.dsl.propnode import PropNode
 from scone_py.errors import SconeError
+from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
 from scone_py.model.sides import side_of, without_side
 
 #: what SCONE's default Hyfydy contact force uses when the scenario does not set it
@@ -234,10 +235,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
                     limits.append((jname, dname, lo, hi, k, d))
         lines.append(f'{indent}  <inertial pos="0 0 0" mass="{_f(mass)}" diaginertia="'
                      f'{" ".join(_f(max(x, 1e-9)) for x in inertia)}"/>')
-        for gx in geoms.get(name, []):
-            lines.append(f"{indent}  {gx}")
-        for sname, spos in sites.get(name, []):
-            lines.append(f'{indent}  <site name="{sname}" pos="{" ".join(_f(x) for x in spos)}"/>')
+        lines += geom_and_site_lines(indent, geoms.get(name, []), sites.get(name, []))
         for c in children.get(name, []):
             lines.append(body_xml(c, indent + "  "))
         lines.append(f"{indent}</body>")
@@ -263,30 +261,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         custom.append(f'    <text name="joint_limit:{jname}" data="{dname}"/>')
         custom.append(f'    <numeric name="joint_limit:{jname}" data="{_f(lo)} {_f(hi)} {_f(k)} {_f(d)}"/>')
     gravity = _vec(model.get("gravity"), (0.0, -9.81, 0.0))
-    return f'''<!-- {model_name}: imported by scone-py from {p.name} (Hyfydy model). Body frames at the centres of mass,
-     as in Hyfydy. MuJoCo collisions off: scone-py computes contact and joint limits (see <custom>). -->
-<mujoco model="{model_name}">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep="{_f(timestep)}" gravity="{" ".join(_f(g) for g in gravity)}" integrator="Euler"/>
-  <default>
-    <joint type="hinge" limited="false" damping="0" armature="0"/>
-    <site size="0.004"/>
-    <default class="contact">
-      <geom contype="0" conaffinity="0" group="2" rgba="0.2 0.4 0.9 0.6" mass="0"/>
-    </default>
-  </default>
-  <worldbody>
-    <geom name="{plane_name or 'ground'}" type="plane" size="50 50 0.1" quat="0.7071067811865476 -0.7071067811865476 0 0" contype="0" conaffinity="0"/>
-{world}
-  </worldbody>
-  <tendon>
-{chr(10).join(tendons)}
-  </tendon>
-  <actuator>
-{chr(10).join(actuators)}
-  </actuator>
-  <custom>
-{chr(10).join(custom)}
-  </custom>
-</mujoco>
-'''
+
+    return mjcf_text(model_name, f"{model_name}: imported by scone-py from {p.name} (Hyfydy model). Body frames at "
+                     "the centres of mass,\n     as in Hyfydy. MuJoCo collisions off: scone-py computes contact and "
+                     "joint limits (see <custom>).", timestep, gravity, plane_name, world, tendons, actuators, custom)

@@ -230,3 +230,55 @@ class MillardCurves:
         FORCE_VELOCITY."""
         curves = (self.active, self.passive, self.tendon, self.velocity)
         return np.stack([c.tabulate(n) for c in curves]), np.stack([c.table_header(n) for c in curves])
+
+
+#: OpenSim's curve property names (``<block>.<property>``) and their defaults
+OPENSIM_CURVE_DEFAULTS = {
+    "ActiveForceLengthCurve": {"min_norm_active_fiber_length": 0.4441, "transition_norm_fiber_length": 0.73,
+                               "max_norm_active_fiber_length": 1.8123, "shallow_ascending_slope": 0.8616,
+                               "minimum_value": 0.1},
+    "ForceVelocityCurve": {"concentric_slope_at_vmax": 0.0, "concentric_slope_near_vmax": 0.25,
+                           "isometric_slope": 5.0, "eccentric_slope_at_vmax": 0.0, "eccentric_slope_near_vmax": 0.15,
+                           "max_eccentric_velocity_force_multiplier": 1.4},
+    "FiberForceLengthCurve": {"strain_at_zero_force": 0.0, "strain_at_one_norm_force": 0.7},
+    "TendonForceLengthCurve": {"strain_at_one_norm_force": 0.049},
+}
+
+
+def curves_from_opensim(props: dict) -> MillardCurves:
+    """A muscle's curves from OpenSim property values (``{"ActiveForceLengthCurve.minimum_value": "0", ...}``);
+    properties not given take OpenSim's defaults, the passive and tendon stiffnesses and curviness its fitted values
+    when none of them is given (as in scone_py.model.compile's Properties)."""
+    known = {f"{b}.{k}" for b, keys in OPENSIM_CURVE_DEFAULTS.items() for k in keys} | {
+        "FiberForceLengthCurve.stiffness_at_low_force", "FiberForceLengthCurve.stiffness_at_one_norm_force",
+        "FiberForceLengthCurve.curviness", "TendonForceLengthCurve.stiffness_at_one_norm_force",
+        "TendonForceLengthCurve.norm_force_at_toe_end", "TendonForceLengthCurve.curviness"}
+    unknown = sorted(set(props) - known)
+    if unknown:
+        raise KeyError(f"unknown curve properties {', '.join(unknown)}")
+
+    def get(block, key, default=None):
+        v = props.get(f"{block}.{key}")
+        return float(v) if v is not None else (OPENSIM_CURVE_DEFAULTS[block].get(key) if default is None else default)
+
+    a, v, f, t = "ActiveForceLengthCurve", "ForceVelocityCurve", "FiberForceLengthCurve", "TendonForceLengthCurve"
+    active = active_force_length(get(a, "min_norm_active_fiber_length"), get(a, "transition_norm_fiber_length"),
+                                 get(a, "max_norm_active_fiber_length"), get(a, "shallow_ascending_slope"),
+                                 get(a, "minimum_value"))
+    velocity = force_velocity(get(v, "concentric_slope_at_vmax"), get(v, "concentric_slope_near_vmax"),
+                              get(v, "isometric_slope"), get(v, "eccentric_slope_at_vmax"),
+                              get(v, "eccentric_slope_near_vmax"), get(v, "max_eccentric_velocity_force_multiplier"))
+    e_zero, e_iso = get(f, "strain_at_zero_force"), get(f, "strain_at_one_norm_force")
+    if any(f"{f}.{k}" in props for k in ("stiffness_at_low_force", "stiffness_at_one_norm_force", "curviness")):
+        passive = fiber_force_length(e_zero, e_iso, get(f, "stiffness_at_low_force", 0.2),
+                                     get(f, "stiffness_at_one_norm_force", 2.0 / (e_iso - e_zero)),
+                                     get(f, "curviness", 0.75))
+    else:
+        passive = fiber_force_length(e_zero, e_iso)
+    te = get(t, "strain_at_one_norm_force")
+    if any(f"{t}.{k}" in props for k in ("stiffness_at_one_norm_force", "norm_force_at_toe_end", "curviness")):
+        tendon = tendon_force_length(te, get(t, "stiffness_at_one_norm_force", 1.375 / te),
+                                     get(t, "norm_force_at_toe_end", 2.0 / 3.0), get(t, "curviness", 0.5))
+    else:
+        tendon = tendon_force_length(te)
+    return MillardCurves(active, passive, tendon, velocity)

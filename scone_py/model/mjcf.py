@@ -195,4 +195,62 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=()) -> Plant
         prm = np.concatenate([prm, np.zeros(len(lim.PARAM_COLUMNS) - prm.size)])
         limits.append(LimitForce(name, coord.strip(), int(m.jnt_dofadr[j]), int(m.jnt_qposadr[j]),
                                  m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE, prm, law))
-    return PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits)
+    pm = PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits)
+    given = {k.split(":", 1)[1]: v for k, v in texts.items() if k.startswith("millard_curves:")}
+    if given:
+        from scone_py.model.millard import curves_from_opensim
+
+        unknown = sorted(set(given) - set(muscles))
+        if unknown:
+            raise SconeError(f"{p.name}: millard_curves for unknown muscles {', '.join(unknown)}")
+        try:
+            pm.millard = [curves_from_opensim(dict(kv.split("=", 1) for kv in given[mn].split()))
+                          if mn in given else None for mn in muscles]
+        except (ValueError, KeyError) as e:
+            raise SconeError(f"{p.name}: cannot read the millard_curves of a muscle: {e}") from None
+    return pm
+
+
+def _num_text(x: float) -> str:
+    return "0" if x == 0 else "%.10g" % x
+
+
+def mjcf_text(model_name: str, comment: str, timestep: float, gravity, plane: str | None, world: str,
+              tendons: list[str], actuators: list[str], custom: list[str], extra: str = "") -> str:
+    """An imported model's MJCF in scone-py's format: Euler integration, MuJoCo's collisions off (scone-py computes
+    contact and limit forces), the ground plane, the bodies, spatial tendons and their force actuators, ``extra``
+    sections and the ``<custom>`` data (docs/models.md)."""
+    f = _num_text
+    return f'''<!-- {comment} -->
+<mujoco model="{model_name}">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{f(timestep)}" gravity="{" ".join(f(g) for g in gravity)}" integrator="Euler"/>
+  <default>
+    <joint type="hinge" limited="false" damping="0" armature="0"/>
+    <site size="0.004"/>
+    <default class="contact">
+      <geom contype="0" conaffinity="0" group="2" rgba="0.2 0.4 0.9 0.6" mass="0"/>
+    </default>
+  </default>
+  <worldbody>
+    <geom name="{plane or 'ground'}" type="plane" size="50 50 0.1" quat="0.7071067811865476 -0.7071067811865476 0 0" contype="0" conaffinity="0"/>
+{world}
+  </worldbody>
+  <tendon>
+{chr(10).join(tendons)}
+  </tendon>
+  <actuator>
+{chr(10).join(actuators)}
+  </actuator>
+{extra}  <custom>
+{chr(10).join(custom)}
+  </custom>
+</mujoco>
+'''
+
+
+def geom_and_site_lines(indent: str, geoms: list[str], sites: list[tuple[str, object]]) -> list[str]:
+    """A body's contact geometry elements and its path-point sites (name, position), for imported models."""
+    out = [f"{indent}  {g}" for g in geoms]
+    out += [f'{indent}  <site name="{n}" pos="{" ".join(_num_text(x) for x in pos)}"/>' for n, pos in sites]
+    return out

@@ -10,7 +10,7 @@ import pytest
 from scone_py.analysis.motion import motion_channels
 from scone_py.analysis.storage import read_sto
 from scone_py.cli import main
-from tests.conftest import REPO
+from tests.conftest import REPO, opensim_or_skip
 
 GAIT = REPO / "scenarios" / "gait"
 
@@ -26,8 +26,7 @@ def test_rotations_are_degrees_and_translations_metres():
 
 
 def test_exported_motion_loads_in_opensim_with_the_sto_muscle_lengths(tmp_path, scone_files):
-    osim = pytest.importorskip("opensim", reason="OpenSim 4.6 is not installed (pip install opensim==4.6)")
-    osim.Logger.setLevelString("error")
+    osim = opensim_or_skip()
     par, scenario = GAIT / "init" / "H0918v3_RS2.par", GAIT / "H0918v3_RS2.scone"
     short = "CmaOptimizer.SimulationObjective.max_duration=2"
     mot, out = tmp_path / "gait.mot", tmp_path / "out"

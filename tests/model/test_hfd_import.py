@@ -71,7 +71,8 @@ def test_convert_command(scone_files, tmp_path, capsys):
     assert main(["convert", str(scone_files / "Tutorials3/models/H0918v3.hfd"), "-o", str(out)]) == 0
     m = mujoco.MjModel.from_xml_path(str(out))  # plain MuJoCo opens it
     assert m.nu == 18 and sum(m.body_mass) == pytest.approx(74.5314)
-    assert main(["convert", str(scone_files / "Tutorials3/models/H0918v3.osim")]) == 2
+    assert main(["convert", str(scone_files / "Tutorials3/models/H0918v3.hfd").replace(".hfd", ".par"),
+                 "-o", str(out)]) == 2  # neither .hfd nor .osim (and never a file beside SCONE's)
 
 
 def test_unsupported_hfd_features_are_located_errors(tmp_path):

@@ -8,7 +8,7 @@ import pytest
 
 from scone_py.model.mjcf import load_mjcf
 from scone_py.model.names import read_model_names
-from tests.conftest import REPO
+from tests.conftest import REPO, opensim_or_skip
 
 MODELS = REPO / "scenarios" / "models"
 
@@ -39,7 +39,7 @@ def test_names_reader_understands_scone_py_mjcf():
 
 @pytest.fixture(scope="module")
 def opensim():
-    osim = pytest.importorskip("opensim", reason="OpenSim 4.6 is not installed (pip install opensim==4.6)")
+    osim = opensim_or_skip()
     osim.Logger.setLevelString("error")
     return osim
 

@@ -1,0 +1,451 @@
+"""Importing OpenSim ``.osim`` models (OpenSim 3, file version 30000, and OpenSim 4, 40000 and later) onto
+scone-py's plant, as scone-py MJCF, without OpenSim.
+
+What is read (OpenSim's own property names and units):
+
+* bodies: ``mass``, ``mass_center``, inertia (``inertia_xx`` ... in OpenSim 3, six values ``inertia`` in 4); the
+  MJCF body frame is the OpenSim body frame;
+* joints: ``PinJoint`` (a hinge about the joint frame's z axis), ``WeldJoint`` (fixed), ``CustomJoint`` whose
+  transform axes are the identity of one coordinate each (``LinearFunction`` 1 0) or constant zero; the joint
+  frames are ``location_in_parent`` / ``orientation_in_parent`` and ``location`` / ``orientation`` in OpenSim 3,
+  ``PhysicalOffsetFrame``s in 4 (orientations: body-fixed x-y-z rotations in rad); translations come first, in the
+  parent frame, then the rotations, as OpenSim applies them;
+* coordinates: ``range`` (rad or m) and ``default_value`` (the model's default pose, an MJCF keyframe ``default``);
+* muscles: ``Millard2012EquilibriumMuscle`` and ``Thelen2003Muscle`` with ``PathPoint`` paths:
+  ``max_isometric_force``, ``optimal_fiber_length``, ``tendon_slack_length``, ``pennation_angle_at_optimal``,
+  ``max_contraction_velocity`` (default 10), ``minimum_activation`` (default 0.01); Millard curve properties given
+  in the file (``ActiveForceLengthCurve``, ``ForceVelocityCurve``, ``FiberForceLengthCurve``,
+  ``TendonForceLengthCurve``) go to ``<text name="millard_curves:MUSCLE">``; the plant uses Millard's curves
+  (``muscle_curves = millard2012``); a Thelen muscle runs on them too (reported: the importer's one approximation);
+* contact: ``ContactHalfSpace`` on the ground (normal +y), ``ContactSphere``s, ``HuntCrossleyForce`` parameters in
+  OpenSim's units (the plant's law is Simbody's);
+* ``CoordinateLimitForce``.
+
+``ConditionalPathPoint``, ``MovingPathPoint``, wrap objects, spline or scaled joint functions, locked coordinates
+and other joint or force types are a located error naming the element (file, line, column). Display geometry is
+ignored.
+"""
+from __future__ import annotations
+
+import math
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from xml.parsers import expat
+
+import numpy as np
+
+from scone_py.errors import Location, SconeError
+from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
+
+MUSCLES = ("Millard2012EquilibriumMuscle", "Thelen2003Muscle")
+IGNORED_FORCES = ()
+#: Millard curve properties (OpenSim names) the plant reads, per curve block
+CURVE_KEYS = {
+    "ActiveForceLengthCurve": ("min_norm_active_fiber_length", "transition_norm_fiber_length",
+                               "max_norm_active_fiber_length", "shallow_ascending_slope", "minimum_value"),
+    "ForceVelocityCurve": ("concentric_slope_at_vmax", "concentric_slope_near_vmax", "isometric_slope",
+                           "eccentric_slope_at_vmax", "eccentric_slope_near_vmax",
+                           "max_eccentric_velocity_force_multiplier"),
+    "FiberForceLengthCurve": ("strain_at_zero_force", "strain_at_one_norm_force", "stiffness_at_low_force",
+                              "stiffness_at_one_norm_force", "curviness"),
+    "TendonForceLengthCurve": ("strain_at_one_norm_force", "stiffness_at_one_norm_force", "norm_force_at_toe_end",
+                               "curviness"),
+}
+
+
+def _f(x: float) -> str:
+    return "0" if x == 0 else "%.10g" % x
+
+
+class OsimDocument:
+    """An .osim file's elements with their line numbers (for located errors)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as e:
+            raise SconeError(f"cannot read model file '{path}': {e.strerror}") from None
+        text = re.sub(r"(</?[\w.]+)::", r"\1__", text)
+        self.lines: dict[int, tuple[int, int]] = {}
+        stack: list[ET.Element] = []
+        parser = expat.ParserCreate()
+        root = []
+
+        def start(tag, attrs):
+            el = ET.Element(tag, attrs)
+            self.lines[id(el)] = (parser.CurrentLineNumber, parser.CurrentColumnNumber + 1)
+            if stack:
+                stack[-1].append(el)
+            else:
+                root.append(el)
+            stack.append(el)
+
+        def end(tag):
+            stack.pop()
+
+        def data(text):
+            if stack:
+                stack[-1].text = (stack[-1].text or "") + text
+
+        parser.StartElementHandler, parser.EndElementHandler, parser.CharacterDataHandler = start, end, data
+        try:
+            parser.Parse(text, True)
+        except expat.ExpatError as e:
+            raise SconeError(f"malformed OpenSim model: {expat.ErrorString(e.code)}",
+                             Location(str(path), e.lineno, e.offset + 1)) from None
+        self.root = root[0]
+        self.version = int(self.root.get("Version", "30000") or 30000)
+        model = self.root.find("Model")
+        if model is None:
+            raise self.error(self.root, "no <Model> element", "an .osim file holds <OpenSimDocument><Model>")
+        self.model = model
+
+    def error(self, el: ET.Element, message: str, hint: str | None = None) -> SconeError:
+        line, col = self.lines.get(id(el), (1, 1))
+        return SconeError(message, Location(str(self.path), line, col), hint)
+
+    def text(self, el: ET.Element, key: str, default: str | None = None) -> str:
+        c = el.find(key)
+        if c is None or c.text is None or not c.text.strip():
+            if default is None:
+                raise self.error(el, f"<{el.tag} name=\"{el.get('name', '')}\"> has no <{key}>")
+            return default
+        return c.text.strip()
+
+    def number(self, el: ET.Element, key: str, default: float | None = None) -> float:
+        raw = self.text(el, key, None if default is None else repr(default))
+        try:
+            return float(raw)
+        except ValueError:
+            raise self.error(el.find(key) if el.find(key) is not None else el,
+                             f"<{key}> of {el.get('name', el.tag)} must be a number, not {raw!r}") from None
+
+    def vector(self, el: ET.Element, key: str, n: int = 3, default=None) -> np.ndarray:
+        raw = self.text(el, key, None if default is None else " ".join(map(str, default)))
+        parts = raw.split()
+        if len(parts) != n:
+            raise self.error(el.find(key) if el.find(key) is not None else el,
+                             f"<{key}> of {el.get('name', el.tag)} needs {n} numbers, not {raw!r}")
+        return np.array([float(x) for x in parts])
+
+    def objects(self, parent: ET.Element | None, set_tag: str) -> list[ET.Element]:
+        s = parent.find(set_tag) if parent is not None else None
+        objs = s.find("objects") if s is not None else None
+        return list(objs) if objs is not None else []
+
+
+def _rotation(xyz: np.ndarray) -> np.ndarray:
+    """OpenSim's body-fixed x-y-z rotation (rad) as a matrix."""
+    cx, cy, cz = np.cos(xyz)
+    sx, sy, sz = np.sin(xyz)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rx @ ry @ rz
+
+
+def _quat(R: np.ndarray) -> np.ndarray:
+    import mujoco
+
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, R.reshape(-1))
+    return q
+
+
+def _frame_of(doc: OsimDocument, joint: ET.Element, socket: str) -> tuple[str, np.ndarray, np.ndarray]:
+    """OpenSim 4: (body, translation, rotation matrix) of a joint's parent or child frame."""
+    ref = doc.text(joint, socket).split("/")[-1]
+    frames = {f.get("name"): f for f in (joint.find("frames") or [])}
+    if ref in frames:
+        f = frames[ref]
+        body = doc.text(f, "socket_parent").split("/")[-1]
+        return body, doc.vector(f, "translation", default=(0, 0, 0)), _rotation(
+            doc.vector(f, "orientation", default=(0, 0, 0)))
+    return ref, np.zeros(3), np.eye(3)
+
+
+class _Joint:
+    def __init__(self, name, kind, parent, child, t_p, r_p, t_c, r_c, coords, axes, el):
+        self.name, self.kind, self.parent, self.child = name, kind, parent, child
+        self.t_p, self.r_p, self.t_c, self.r_c = t_p, r_p, t_c, r_c
+        self.coords, self.axes, self.el = coords, axes, el
+
+
+def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
+    els = doc.objects(joint, "CoordinateSet") if doc.version < 40000 else list(joint.find("coordinates") or [])
+    out = {}
+    for c in els:
+        if doc.text(c, "locked", "false").lower() == "true":
+            raise doc.error(c, f"coordinate {c.get('name')} is locked; the importer does not support locked "
+                            "coordinates", "unlock it, or weld the joint")
+        out[c.get("name")] = c
+    return out
+
+
+def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict) -> list[tuple[str, str, np.ndarray]]:
+    """CustomJoint: (slide or hinge, coordinate, axis in the joint frame), translations first."""
+    st = joint.find("SpatialTransform")
+    if st is None:
+        raise doc.error(joint, f"CustomJoint {joint.get('name')} has no SpatialTransform")
+    out = {"translation": [], "rotation": []}
+    for ta in st.findall("TransformAxis"):
+        kind = "rotation" if ta.get("name", "").startswith("rotation") else "translation"
+        names = (doc.text(ta, "coordinates", "")).split()
+        fn = ta.find("function")
+        fn = fn[0] if fn is not None and len(fn) else (ta.find("LinearFunction") or ta.find("Constant"))
+        if not names:
+            if fn is not None and fn.tag == "Constant" and float(doc.text(fn, "value", "0")) != 0.0:
+                raise doc.error(fn, f"{joint.get('name')} {ta.get('name')}: a non-zero constant transform is not "
+                                "supported by the importer")
+            continue
+        if len(names) != 1 or fn is None or fn.tag != "LinearFunction" or [
+                float(x) for x in doc.text(fn, "coefficients").split()] != [1.0, 0.0]:
+            raise doc.error(fn if fn is not None else ta,
+                            f"{joint.get('name')} {ta.get('name')}: the importer supports transform axes that are "
+                            f"one coordinate itself (LinearFunction 1 0), not {fn.tag if fn is not None else 'this'}",
+                            "spline or scaled joint functions cannot be represented by MuJoCo's hinge and slide "
+                            "joints")
+        if names[0] not in coords:
+            raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: unknown coordinate {names[0]}")
+        axis = doc.vector(ta, "axis")
+        out[kind].append(("slide" if kind == "translation" else "hinge", names[0], axis / np.linalg.norm(axis)))
+    return out["translation"] + out["rotation"]
+
+
+def _joints(doc: OsimDocument) -> list[_Joint]:
+    out = []
+    if doc.version < 40000:
+        for body in doc.objects(doc.model, "BodySet"):
+            holder = body.find("Joint") if body.find("Joint") is not None else body.find("joint")
+            if holder is None or not len(holder):
+                continue
+            j = holder[0]
+            parent = doc.text(j, "parent_body")
+            t_p, r_p = doc.vector(j, "location_in_parent"), _rotation(doc.vector(j, "orientation_in_parent"))
+            t_c, r_c = doc.vector(j, "location"), _rotation(doc.vector(j, "orientation"))
+            out.append((j, parent, body.get("name"), t_p, r_p, t_c, r_c))
+    else:
+        for j in doc.objects(doc.model, "JointSet"):
+            parent, t_p, r_p = _frame_of(doc, j, "socket_parent_frame")
+            child, t_c, r_c = _frame_of(doc, j, "socket_child_frame")
+            out.append((j, parent, child, t_p, r_p, t_c, r_c))
+    joints = []
+    for j, parent, child, t_p, r_p, t_c, r_c in out:
+        coords = _coordinates(doc, j)
+        if j.tag == "PinJoint":
+            if len(coords) != 1:
+                raise doc.error(j, f"PinJoint {j.get('name')} needs one coordinate")
+            axes = [("hinge", next(iter(coords)), np.array([0.0, 0.0, 1.0]))]
+        elif j.tag == "WeldJoint":
+            axes = []
+        elif j.tag == "CustomJoint":
+            axes = _transform_axes(doc, j, coords)
+        else:
+            raise doc.error(j, f"{j.tag} {j.get('name')} is not supported by the importer",
+                            "PinJoint, WeldJoint and CustomJoint (identity transform axes) are")
+        if doc.text(j, "reverse", "false").lower() == "true":
+            raise doc.error(j, f"joint {j.get('name')} is reversed; the importer does not support reversed joints")
+        joints.append(_Joint(j.get("name"), j.tag, parent, child, t_p, r_p, t_c, r_c, coords, axes, j))
+    return joints
+
+
+def _body_of(doc: OsimDocument, el: ET.Element) -> str:
+    if doc.version < 40000:
+        return doc.text(el, "body") if el.find("body") is not None else doc.text(el, "body_name")
+    key = "socket_parent_frame" if el.find("socket_parent_frame") is not None else "socket_frame"
+    return doc.text(el, key).split("/")[-1]
+
+
+def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[str]]:
+    """MJCF text (scone-py format) of a planar OpenSim model, and the approximations made (reported)."""
+    p = Path(path)
+    doc = OsimDocument(p)
+    model = doc.model
+    notes: list[str] = []
+    bodies = {}
+    for b in doc.objects(model, "BodySet"):
+        name = b.get("name")
+        if name == "ground":
+            continue
+        if doc.version < 40000:
+            inertia = [doc.number(b, f"inertia_{k}", 0.0) for k in ("xx", "yy", "zz", "xy", "xz", "yz")]
+        else:
+            inertia = list(doc.vector(b, "inertia", 6, default=(0, 0, 0, 0, 0, 0)))
+        bodies[name] = (doc.number(b, "mass"), doc.vector(b, "mass_center", default=(0, 0, 0)), inertia, b)
+    joints = _joints(doc)
+    by_child = {j.child: j for j in joints}
+    children: dict[str, list[str]] = {}
+    for j in joints:
+        children.setdefault(j.parent, []).append(j.child)
+    roots = children.get("ground", [])
+    for name, (_, _, _, el) in bodies.items():
+        if name not in by_child:
+            raise doc.error(el, f"body {name} has no joint to a parent", "every body needs a joint")
+    # muscles
+    sites: dict[str, list[tuple[str, np.ndarray]]] = {}
+    tendons, actuators, numerics, curve_texts = [], [], [], []
+    forces = doc.objects(model, "ForceSet")
+    for m in forces:
+        if m.tag not in MUSCLES:
+            continue
+        name = m.get("name")
+        gp = m.find("GeometryPath")
+        if gp is None:
+            raise doc.error(m, f"muscle {name} has no GeometryPath")
+        wraps = doc.objects(gp, "PathWrapSet")
+        if wraps:
+            raise doc.error(wraps[0], f"muscle {name} wraps over {doc.text(wraps[0], 'wrap_object', '?')}; the "
+                            "importer supports paths of fixed via points only")
+        points = []
+        for i, pt in enumerate(doc.objects(gp, "PathPointSet"), start=1):
+            if pt.tag != "PathPoint":
+                raise doc.error(pt, f"muscle {name}: {pt.tag} {pt.get('name')} is not supported by the importer",
+                                "conditional and moving path points depend on the coordinates; use fixed "
+                                "PathPoints")
+            body = _body_of(doc, pt)
+            if body not in bodies:
+                raise doc.error(pt, f"muscle {name}: path point on unknown body '{body}'")
+            sname = f"{name}-P{i}"
+            sites.setdefault(body, []).append((sname, doc.vector(pt, "location")))
+            points.append(f'      <site site="{sname}"/>')
+        if len(points) < 2:
+            raise doc.error(gp, f"muscle {name} needs at least two path points")
+        tendons.append(f'    <spatial name="{name}">\n' + "\n".join(points) + "\n    </spatial>")
+        actuators.append(f'    <general name="{name}" tendon="{name}" gainprm="-1" biastype="none" '
+                         'ctrllimited="false"/>')
+        vals = (doc.number(m, "max_isometric_force"), doc.number(m, "optimal_fiber_length"),
+                doc.number(m, "tendon_slack_length"), doc.number(m, "pennation_angle_at_optimal", 0.0),
+                doc.number(m, "max_contraction_velocity", 10.0), doc.number(m, "minimum_activation", 0.01))
+        if min(vals[:3]) <= 0:
+            raise doc.error(m, f"muscle {name} needs positive max_isometric_force, optimal_fiber_length and "
+                            "tendon_slack_length")
+        numerics.append(f'    <numeric name="muscle:{name}" data="{" ".join(_f(v) for v in vals)}"/>')
+        if m.tag == "Thelen2003Muscle":
+            notes.append(f"{name} is a Thelen2003Muscle; scone-py runs it with Millard 2012 curves")
+            continue
+        given = []
+        for block, keys in CURVE_KEYS.items():
+            c = m.find(block)
+            for k in keys if c is not None else ():
+                if c.find(k) is not None and (c.find(k).text or "").strip():
+                    given.append(f"{block}.{k}={_f(doc.number(c, k))}")
+        if given:
+            curve_texts.append(f'    <text name="millard_curves:{name}" data="{" ".join(given)}"/>')
+    # contact
+    geoms: dict[str, list[str]] = {}
+    plane = None
+    spheres = {}
+    for g in doc.objects(model, "ContactGeometrySet"):
+        name, body = g.get("name"), _body_of(doc, g)
+        loc = doc.vector(g, "location", default=(0, 0, 0))
+        if g.tag == "ContactHalfSpace":
+            ori = doc.vector(g, "orientation", default=(0, 0, 0))
+            normal = _rotation(ori) @ np.array([1.0, 0.0, 0.0])  # a half-space's normal is its frame's -x... +x
+            if body != "ground" or abs(abs(normal[1]) - 1.0) > 1e-6 or np.abs(loc).max() > 0:
+                raise doc.error(g, f"contact half-space {name} must be the ground plane through the origin with a "
+                                "vertical normal (orientation 0 0 -pi/2)")
+            plane = name
+        elif g.tag == "ContactSphere":
+            if body not in bodies:
+                raise doc.error(g, f"contact sphere {name} on unknown body '{body}'")
+            r = doc.number(g, "radius")
+            spheres[name] = body
+            geoms.setdefault(body, []).append(f'<geom name="{name}" type="sphere" pos="{" ".join(_f(x) for x in loc)}"'
+                                              f' size="{_f(r)}" class="contact"/>')
+        else:
+            raise doc.error(g, f"contact geometry {g.tag} {name} is not supported (spheres on a half-space only)")
+    hunt_crossley, limits = [], []
+    for f in forces:
+        if f.tag in MUSCLES:
+            continue
+        if doc.text(f, "isDisabled", "false").lower() == "true" or doc.text(f, "appliesForce", "true").lower() == \
+                "false":
+            notes.append(f"{f.tag} {f.get('name')} is disabled in the file and not imported")
+            continue
+        if f.tag == "HuntCrossleyForce":
+            cps = f.find("HuntCrossleyForce__ContactParametersSet")
+            if cps is None:
+                cps_holder = f.find("contact_parameters")
+                cps = cps_holder.find("HuntCrossleyForce__ContactParametersSet") if cps_holder is not None else None
+            params = list(cps.find("objects")) if cps is not None and cps.find("objects") is not None else []
+            if len(params) != 1:
+                raise doc.error(f, f"HuntCrossleyForce {f.get('name')} needs one ContactParameters")
+            cp = params[0]
+            members = doc.text(cp, "geometry").split()
+            unknown = [g for g in members if g != plane and g not in spheres]
+            if unknown or plane not in members:
+                raise doc.error(cp, f"HuntCrossleyForce {f.get('name')}: geometry {' '.join(members)} must be the "
+                                f"ground half-space and contact spheres" + (f" (unknown: {unknown})" if unknown else ""))
+            vals = (doc.number(cp, "stiffness"), doc.number(cp, "dissipation"), doc.number(cp, "static_friction"),
+                    doc.number(cp, "dynamic_friction"), doc.number(cp, "viscous_friction"),
+                    doc.number(f, "transition_velocity", 0.01))
+            hunt_crossley.append((f.get("name"), [plane] + [g for g in members if g != plane], vals))
+        elif f.tag == "CoordinateLimitForce":
+            vals = tuple(doc.number(f, k) for k in ("upper_limit", "upper_stiffness", "lower_limit",
+                                                     "lower_stiffness", "damping", "transition"))
+            limits.append((f.get("name"), doc.text(f, "coordinate"), vals))
+        else:
+            raise doc.error(f, f"{f.tag} {f.get('name')} is not supported by the importer",
+                            "muscles (Millard2012EquilibriumMuscle, Thelen2003Muscle), HuntCrossleyForce and "
+                            "CoordinateLimitForce are")
+    coord_names = [c for j in joints for c in j.coords]
+    for _, coord, _ in limits:
+        if coord not in coord_names:
+            raise SconeError(f"{p.name}: CoordinateLimitForce on unknown coordinate {coord}")
+
+    defaults = []
+
+    def body_xml(name: str, indent: str) -> str:
+        mass, com, inertia, _ = bodies[name]
+        j = by_child[name]
+        rel = j.r_p @ j.r_c.T  # child body frame in the parent body frame at zero coordinates
+        pos = j.t_p - rel @ j.t_c
+        q = _quat(rel)
+        quat = "" if np.allclose(q, [1, 0, 0, 0]) else f' quat="{" ".join(_f(x) for x in q)}"'
+        lines = [f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in pos)}"{quat}>']
+        for kind, cname, axis in j.axes:
+            c = j.coords[cname]
+            lo, hi = doc.vector(c, "range", 2, default=(-math.pi, math.pi))
+            defaults.append((cname, doc.number(c, "default_value", 0.0)))
+            ax = j.r_c @ axis  # joint-frame axis in the child body frame
+            lines.append(f'{indent}  <joint name="{cname}" type="{kind}" pos="{" ".join(_f(x) for x in j.t_c)}" '
+                         f'axis="{" ".join(_f(x) for x in ax)}" range="{_f(lo)} {_f(hi)}" limited="false"/>')
+        full = inertia[3:] != [0, 0, 0]
+        ine = (f'fullinertia="{" ".join(_f(x) for x in inertia)}"' if full else
+               f'diaginertia="{" ".join(_f(max(x, 1e-9)) for x in inertia[:3])}"')
+        lines.append(f'{indent}  <inertial pos="{" ".join(_f(x) for x in com)}" mass="{_f(mass)}" {ine}/>')
+        lines += geom_and_site_lines(indent, geoms.get(name, []), sites.get(name, []))
+        for c in children.get(name, []):
+            lines.append(body_xml(c, indent + "  "))
+        lines.append(f"{indent}</body>")
+        return "\n".join(lines)
+
+    world = "\n".join(body_xml(r, "    ") for r in roots)
+    model_name = model.get("name") or p.stem
+    joint_names = " ".join(f"{j.name} {j.child}" for j in joints)
+    custom = ['    <text name="scone-py:format" data="1"/>',
+              f'    <text name="scone-py:source" data="{p.name}"/>',
+              f'    <text name="scone-py:joints" data="{joint_names}"/>',
+              '    <text name="scone-py:muscle_columns" data="max_isometric_force optimal_fiber_length '
+              'tendon_slack_length pennation_angle max_contraction_velocity minimum_activation"/>',
+              '    <text name="scone-py:muscle_curves" data="millard2012"/>'] + numerics + curve_texts
+    custom.append('    <text name="scone-py:hunt_crossley_columns" data="stiffness dissipation static_friction '
+                  'dynamic_friction viscous_friction transition_velocity"/>')
+    for force, members, vals in hunt_crossley:
+        custom.append(f'    <text name="hunt_crossley:{force}" data="{" ".join(members)}"/>')
+        custom.append(f'    <numeric name="hunt_crossley:{force}" data="{" ".join(_f(x) for x in vals)}"/>')
+    custom.append('    <text name="scone-py:limit_force_columns" data="upper_limit upper_stiffness lower_limit '
+                  'lower_stiffness damping transition"/>')
+    for name, coord, vals in limits:
+        custom.append(f'    <text name="limit_force:{name}" data="{coord}"/>')
+        custom.append(f'    <numeric name="limit_force:{name}" data="{" ".join(_f(x) for x in vals)}"/>')
+    gravity = doc.vector(model, "gravity", default=(0, -9.80665, 0))
+    qpos = " ".join(_f(v) for _, v in defaults)
+
+    xml = mjcf_text(model_name, f"{model_name}: imported by scone-py from {p.name} (OpenSim model, file version "
+                    f"{doc.version}). Body\n     frames are OpenSim's body frames. MuJoCo collisions off: scone-py "
+                    "computes contact and limit forces.", timestep, gravity, plane, world, tendons, actuators, custom,
+                    extra=f'  <keyframe>\n    <key name="default" qpos="{qpos}"/>\n  </keyframe>\n')
+    return xml, notes

@@ -1,0 +1,135 @@
+"""OpenSim .osim import against scone-py's own MJCF models (built from the same OpenSim model), in OpenSim 3's file
+format (SCONE's shared files) and OpenSim 4's (as OpenSim 4.6 writes the same model), and its located errors."""
+from __future__ import annotations
+
+import re
+
+import mujoco
+import numpy as np
+import pytest
+
+from scone_py.cli import main
+from scone_py.errors import SconeError
+from scone_py.model.mjcf import load_mjcf
+from scone_py.model.osim import osim_to_mjcf
+from tests.conftest import REPO, opensim_or_skip
+
+MODELS = REPO / "scenarios" / "models"
+
+
+def assert_same_model(imported, own):
+    a, b = imported.mj, own.mj
+    assert [a.joint(i).name for i in range(a.njnt)] == [b.joint(i).name for i in range(b.njnt)]
+    assert imported.muscles == own.muscles
+    assert a.nbody == b.nbody
+    for i in range(1, b.nbody):  # body frames, masses, COMs, inertias
+        j = mujoco.mj_name2id(a, mujoco.mjtObj.mjOBJ_BODY, b.body(i).name)
+        for field in ("body_pos", "body_quat", "body_mass", "body_ipos", "body_inertia"):
+            np.testing.assert_allclose(getattr(a, field)[j], getattr(b, field)[i], atol=1e-12, err_msg=field)
+    for field in ("jnt_pos", "jnt_axis", "jnt_range", "jnt_type"):  # joint frames and ranges
+        np.testing.assert_allclose(getattr(a, field), getattr(b, field), atol=1e-9, err_msg=field)
+    np.testing.assert_array_equal(imported.muscle_params, own.muscle_params)
+    assert [(s.name, s.radius, s.params.tolist()) for s in imported.spheres] == \
+        [(s.name, s.radius, s.params.tolist()) for s in own.spheres]
+    assert [(x.name, x.coordinate, x.params.tolist()) for x in imported.limit_forces] == \
+        [(x.name, x.coordinate, x.params.tolist()) for x in own.limit_forces]
+    # the same MTU lengths at random poses
+    da, db = mujoco.MjData(a), mujoco.MjData(b)
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        for i in range(2, b.njnt):
+            da.qpos[a.jnt_qposadr[i]] = db.qpos[b.jnt_qposadr[i]] = rng.uniform(*b.jnt_range[i])
+        mujoco.mj_fwdPosition(a, da)
+        mujoco.mj_fwdPosition(b, db)
+        assert np.abs(da.actuator_length - db.actuator_length).max() < 1e-12
+
+
+@pytest.mark.parametrize("name", ["H0918v3", "H0914v3"])
+def test_osim_import_equals_the_own_model(scone_files, name):
+    """Field by field. Where the import differs on purpose: the .osim's muscles are OpenSim's
+    Millard2012EquilibriumMuscle, so the import runs Millard's curves with the file's curve properties
+    (ActiveForceLengthCurve minimum_value 0 instead of OpenSim's default 0.1), where scone-py's own MJCF models use
+    the fast m2012 family; and the .osim's coordinate defaults (pelvis_ty 1 m) become the default pose."""
+    src = scone_files / f"Tutorials3/models/{name}.osim"
+    xml, notes = osim_to_mjcf(src)
+    imported = load_mjcf(src, xml=xml)
+    assert notes == []
+    assert_same_model(imported, load_mjcf(MODELS / f"{name}.xml"))
+    assert (imported.muscle_curves, load_mjcf(MODELS / f"{name}.xml").muscle_curves) == ("millard2012", "m2012fast")
+    assert all(c.active.y_start == 0.0 for c in imported.millard)  # minimum_value 0 from the file
+    key = mujoco.mj_name2id(imported.mj, mujoco.mjtObj.mjOBJ_KEY, "default")
+    assert imported.mj.key_qpos[key].tolist() == [0.0, 1.0] + [0.0] * 7  # pelvis_tx, pelvis_ty, pelvis_tilt, ...
+    # both copies of each model in SCONE's folders are the same file
+    assert osim_to_mjcf(scone_files / f"Examples3/models/{name}.osim")[0] == xml
+
+
+def test_the_opensim4_format_imports_the_same(scone_files, tmp_path):
+    """The same model written by OpenSim 4.6 itself (PhysicalOffsetFrames, sockets, six-number inertias)."""
+    opensim = opensim_or_skip()
+    out = tmp_path / "H0918v3_40.osim"
+    opensim.Model(str(scone_files / "Tutorials3/models/H0918v3.osim")).printToXML(str(out))
+    assert int(re.search(r'Version="(\d+)"', out.read_text()).group(1)) >= 40000
+    xml, _ = osim_to_mjcf(out)
+    assert_same_model(load_mjcf(out, xml=xml), load_mjcf(MODELS / "H0918v3.xml"))
+
+
+def test_scone_opensim_scenarios_build_and_run(scone_files):
+    """SCONE's OpenSim 3 tutorial runs unedited on the imported model (1 s)."""
+    import scone_py
+
+    scenario = scone_files / "Tutorials3" / "Tutorial 4a - Gait - OpenSim.scone"
+    ev = scone_py.evaluate(scenario, overrides=["CmaOptimizer.SimulationObjective.max_duration=1"])
+    assert ev.error is None and np.isfinite(ev.fitness) and ev.sim_time == pytest.approx(1.0)
+
+
+def test_convert_writes_an_mjcf_that_plain_mujoco_loads(scone_files, tmp_path, capsys):
+    out = tmp_path / "H0914v3.xml"
+    assert main(["convert", str(scone_files / "Tutorials3/models/H0914v3.osim"), "-o", str(out)]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    m = mujoco.MjModel.from_xml_path(str(out))  # plain MuJoCo, no scone-py
+    assert m.nu == 14 and m.njnt == 9
+    converted = load_mjcf(out)
+    src = scone_files / "Tutorials3/models/H0914v3.osim"
+    assert_same_model(converted, load_mjcf(src, xml=osim_to_mjcf(src)[0]))
+
+
+def edited(scone_files, tmp_path, old: str, new: str, count: int = 1):
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    assert old in text
+    out = tmp_path / "edited.osim"
+    out.write_text(text.replace(old, new, count))
+    return out, text[:text.index(old)].count("\n") + 1
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ('<PathPoint name="bifemlh_r-P2">', '<ConditionalPathPoint name="bifemlh_r-P2">', "ConditionalPathPoint"),
+    ("<coefficients> 1 0</coefficients>", "<coefficients> 2 0</coefficients>", "LinearFunction 1 0"),
+    ('<PinJoint name="knee_r">', '<BallJoint name="knee_r">', "BallJoint knee_r is not supported"),
+])
+def test_features_the_importer_cannot_represent_are_located_errors(scone_files, tmp_path, old, new, message):
+    path, line = edited(scone_files, tmp_path, old, new)
+    if new.startswith("<ConditionalPathPoint"):  # close the element under its new name
+        text = path.read_text()
+        start = text.index(new)
+        end = text.index("</PathPoint>", start)
+        path.write_text(text[:end] + "</ConditionalPathPoint>" + text[end + len("</PathPoint>"):])
+    if new.startswith("<BallJoint"):
+        text = path.read_text()
+        start = text.index(new)
+        end = text.index("</PinJoint>", start)
+        path.write_text(text[:end] + "</BallJoint>" + text[end + len("</PinJoint>"):])
+    with pytest.raises(SconeError, match=message) as e:
+        osim_to_mjcf(path)
+    assert e.value.loc is not None and e.value.loc.file == str(path) and e.value.loc.line >= line - 1
+
+
+def test_a_wrap_object_is_a_located_error(scone_files, tmp_path):
+    old = "<PathWrapSet>\n\t\t\t\t\t\t\t<objects />"
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    assert old in text
+    path = tmp_path / "wrap.osim"
+    path.write_text(text.replace(old, "<PathWrapSet>\n<objects><PathWrap name=\"w\"><wrap_object>knee_cyl"
+                                      "</wrap_object></PathWrap></objects>", 1))
+    with pytest.raises(SconeError, match="wraps over knee_cyl") as e:
+        osim_to_mjcf(path)
+    assert e.value.loc.line == text[:text.index(old)].count("\n") + 2
