@@ -133,3 +133,17 @@ def test_a_wrap_object_is_a_located_error(scone_files, tmp_path):
     with pytest.raises(SconeError, match="wraps over knee_cyl") as e:
         osim_to_mjcf(path)
     assert e.value.loc.line == text[:text.index(old)].count("\n") + 2
+
+
+def test_every_model_in_scones_folders_imports(scone_files):
+    """All of SCONE's shared .hfd and .osim models load onto the plant (and their MTU lengths are positive)."""
+    from scone_py.model.hfd import hfd_to_mjcf
+
+    models = sorted(scone_files.rglob("*.hfd")) + sorted(scone_files.rglob("*.osim"))
+    assert len(models) >= 7
+    for path in models:
+        xml = hfd_to_mjcf(path) if path.suffix == ".hfd" else osim_to_mjcf(path)[0]
+        pm = load_mjcf(path, xml=xml)
+        d = mujoco.MjData(pm.mj)
+        mujoco.mj_forward(pm.mj, d)
+        assert len(pm.muscles) in (14, 18) and (d.ten_length > 0).all(), path.name
