@@ -429,4 +429,31 @@ def load_file(path: str | Path, included_files: list[Path] | None = None) -> Pro
                          "check the path (it is relative to the current directory)")
     p = Path(os.path.normpath(p.absolute()))
     included = included_files if included_files is not None else []
-    return _load_with_legacy(p, 0, included)
+    hit = _LOADED.get(p)
+    if hit is not None and hit[0] == _stamps([p, *hit[2]]):
+        included.extend(hit[2])
+        return hit[1].copy()
+    mine: list[Path] = []
+    root = _load_with_legacy(p, 0, mine)
+    included.extend(mine)
+    if len(_LOADED) >= 256:
+        _LOADED.clear()
+    _LOADED[p] = (_stamps([p, *mine]), root.copy(), list(mine))
+    return root
+
+
+#: load_file's parsed trees by file: (modification stamps of the file and its includes, a pristine copy, the
+#: included files). An optimisation builds every simulation of every generation from the same files; parsing them
+#: took most of a generation's set-up time.
+_LOADED: dict[Path, tuple] = {}
+
+
+def _stamps(paths: list[Path]) -> tuple:
+    out = []
+    for f in paths:
+        try:
+            st = f.stat()
+            out.append((str(f), st.st_mtime_ns, st.st_size))
+        except OSError:
+            out.append((str(f), None, None))
+    return tuple(out)

@@ -7,7 +7,6 @@ that unread keys can be reported as SCONE does.
 """
 from __future__ import annotations
 
-import copy
 from typing import Iterator
 
 from scone_py.errors import Location, SconeError
@@ -90,7 +89,12 @@ class PropNode:
         return node
 
     def copy(self) -> PropNode:
-        return copy.deepcopy(self)
+        """A deep copy of the tree; locations (immutable) are shared."""
+        out = PropNode.__new__(PropNode)
+        out.key, out.value, out.key_loc, out.value_loc = self.key, self.value, self.key_loc, self.value_loc
+        out.accessed, out.origin = self.accessed, self.origin
+        out.children = [c.copy() for c in self.children]
+        return out
 
     def mark_accessed(self, recursive: bool = False) -> None:
         self.accessed = True
