@@ -223,10 +223,16 @@ class Component:
     # -- declarations ---------------------------------------------------------------------------------------------
     @classmethod
     def prop_map(cls) -> dict[str, Prop]:
+        """key (name or alias) -> Prop; kept per class while ``props`` is the same list (reading a scenario asks for
+        it for every key of every block)."""
+        cached = cls.__dict__.get("_prop_map")
+        if cached is not None and cached[0] is cls.props and cached[1] == len(cls.props):
+            return cached[2]
         out = {}
         for p in cls.props:
             for k in p.keys:
                 out[k] = p
+        cls._prop_map = (cls.props, len(cls.props), out)
         return out
 
     @classmethod
