@@ -70,6 +70,7 @@ def main():
         simulated.append(float(np.minimum(sim.end_time, sim.time).sum()))  # still-running ones count to the cut
     total = statistics.median(simulated)  # simulated seconds over the whole population
     steps = int(round(sim.time / sim.plant.dt))  # the batch ran until its last member ended
+    substeps = sim.substeps
     bare = mujoco.batch.Batch(sim.plant.model.mj, LAMBDA, args.threads, persistent=True)
     bare.bind("qpos")[:, 1] = 0.94
     # the same sim-steps as the generation: each simulation stops at the step where it ended
@@ -77,16 +78,15 @@ def main():
     bares, bares_same = [], []
     for _ in range(args.repeats):
         t = time.perf_counter()
-        for _ in range(steps):
-            bare.step(nstep=1)
+        bare.step(nstep=steps)  # MuJoCo's best: one call, no Python between the steps
         bares.append(time.perf_counter() - t)
         bare.bind("qpos")[:] = sim.plant.model.mj.qpos0
         bare.bind("qpos")[:, 1] = 0.94
         bare.bind("qvel")[:] = 0
         t = time.perf_counter()
-        for k in range(steps):
+        for k in range(0, steps, substeps):  # one call per control step, as the generation makes
             ids = None if (last > k).all() else np.flatnonzero(last > k)
-            bare.step(ids=ids, nstep=1)
+            bare.step(ids=ids, nstep=min(substeps, steps - k))
         bares_same.append(time.perf_counter() - t)
     w, b, bs = statistics.median(walls), statistics.median(bares), statistics.median(bares_same)
     rate = total / w

@@ -61,9 +61,8 @@ def bench_batch(pm, threads, repeats, steps=400):
         bare.bind("qpos")[:, 1] = STANDING_TY
         bare.step(nstep=10)
 
-        def bare_steps(n):
-            for _ in range(n):
-                bare.step(nstep=1)
+        def bare_steps(n):  # MuJoCo's best: all steps in one call, no Python between them
+            bare.step(nstep=n)
 
         t_plant = median_time(pl.step, steps, repeats)
         t_bare = median_time(bare_steps, steps, repeats)

@@ -113,6 +113,7 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=()) -> Plant
     except Exception as e:  # MuJoCo reports XML problems as ValueError with the line
         raise SconeError(f"cannot load MuJoCo model {p.name}: {e}", hint="check the MJCF file") from None
     numerics = {n.name: np.array(n.data, dtype=float) for n in spec.numerics}
+    spec.nuserdata = max(spec.nuserdata, 3)  # the plant's control callback finds each simulation there (callback.py)
     texts = {t.name: _text(spec, t.name) for t in spec.texts}
     columns = (texts.get("scone-py:muscle_columns") or " ".join(mus.PARAM_COLUMNS)).split()
     if tuple(columns) != mus.PARAM_COLUMNS:

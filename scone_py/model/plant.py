@@ -1,11 +1,13 @@
 """The batched plant: a population of simulations of one model, stepped in lockstep on MuJoCo.
 
-Each integration step, one compiled kernel computes for all simulations the muscle forces (elastic-tendon
+Each integration step, one compiled kernel computes for each simulation the muscle forces (elastic-tendon
 equilibrium, ``scone_py.model.muscles``), the Hunt-Crossley foot contact (``contact``) and the coordinate limit
-forces (``limits``) from the position- and velocity-stage quantities MuJoCo has just computed, writes them into
-``ctrl`` (tendon forces), ``xfrc_applied`` (contact) and ``qfrc_applied`` (limits), and advances the muscle states;
-then ``mujoco.batch`` advances all simulations one step and recomputes the velocity stage (``mjSTAGE_VEL``), which a
-persistent batch carries into the next step at no extra cost.
+forces (``limits``) from the position- and velocity-stage quantities of the state being stepped, writes them into
+``ctrl`` (tendon forces), ``xfrc_applied`` (contact) and ``qfrc_applied`` (limits), and advances the muscle states.
+It runs as MuJoCo's control callback inside ``mj_step`` (``scone_py.model.callback``), on the batch's threads, so
+that ``mujoco.batch`` steps a whole control step in one call; or, with ``Plant(callback=False)``, from Python
+before each one-step ``Batch.step`` (the same numbers). Each call ends with the velocity stage (``mjSTAGE_VEL``) at
+the new state, which a persistent batch carries into the next step at no extra cost.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from scone_py.devices import laws as dev
+from scone_py.model import callback as cb
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
@@ -24,6 +27,9 @@ from scone_py.model.mjcf import PlantModel
 OPENSIM_TAU = (0.01, 0.04)
 #: Hyfydy's activation and deactivation rates [1/s]
 HYFYDY_RATES = (100.0, 25.0)
+#: default of Plant(callback=...): forces computed in MuJoCo's control callback (True) or by the kernel called from
+#: Python before each integration step (False); both give the same numbers, the callback is faster
+USE_CALLBACK = True
 
 
 @njit(cache=True)
@@ -96,7 +102,8 @@ class Plant:
     """
 
     def __init__(self, model: PlantModel, nsim: int = 1, nthread: int = 1, dt: float | None = None,
-                 opensim_activation: bool = True, devices=None, muscle_params: np.ndarray | None = None):
+                 opensim_activation: bool = True, devices=None, muscle_params: np.ndarray | None = None,
+                 callback: bool | None = None):
         self.model = model
         mj = model.mj
         if dt is not None:
@@ -149,6 +156,7 @@ class Plant:
             raise ValueError("device parameters need one row per simulation")
         self.device_out = np.zeros((nsim, len(self.devices), dev.N_OUT))
         self.device_out[:, :, dev.LAST_X] = np.nan
+        self._device_params = np.ascontiguousarray(self.devices.params, dtype=float)
         self.xanchor, self.xaxis = b.bind("xanchor"), b.bind("xaxis")
         self._ctrl_muscles = np.zeros((nsim, nm))
         self._tmp = np.zeros(7)
@@ -157,9 +165,31 @@ class Plant:
         #: simulations the force kernel computes (1) or skips (0); set by step()
         self.active = np.ones(nsim, dtype=np.uint8)
         self._force_args = None
+        self.family_is_millard = self.family == mus.MILLARD
+        #: forces computed inside MuJoCo's step by the compiled control callback (scone_py.model.callback), on the
+        #: batch's threads, rather than by the kernel called from Python before each integration step; the two give
+        #: the same numbers
+        self.callback = bool(USE_CALLBACK if callback is None else callback) and cb.fits(mj)
+        self._tmp_rows = np.zeros((nsim, 7))
+        if self.callback:
+            self._context = cb.context(self)
+            ud = b.bind("userdata")
+            ud[:, 0] = cb.MARKER
+            ud[:, 1] = np.array([self._context.ctypes.data], dtype=np.int64).view(np.float64)[0]
+            ud[:, 2] = np.arange(nsim)
         #: callables hook(substep, stepped_mask) run after every integration step (measures that integrate at the
         #: integration rate); empty by default
         self.substep_hooks: list = []
+
+    def callback_arrays(self) -> dict[str, np.ndarray]:
+        """The arrays the control callback reads and writes (scone_py.model.callback.ARRAYS)."""
+        tabs, hdrs, cidx = self.curve_tables
+        return dict(excitation=self.excitation, activation=self.activation, fiber_length=self.fiber_length,
+                    muscle_params=self.sim_muscle_params, muscle_out=self.muscle_out, tau=self.tau, tabs=tabs,
+                    hdrs=hdrs, cidx=cidx, sph_idx=self._sph_idx, sph_prm=self._sph_prm, lim_idx=self._lim_idx,
+                    lim_prm=self._lim_prm, contact_out=self.contact_out, limit_out=self.limit_out,
+                    tmp=self._tmp_rows, active=self.active, dev_idx=self.devices.index,
+                    dev_prm=self._device_params, dev_out=self.device_out)
 
     # -- state ----------------------------------------------------------------------------------------------------
     def set_state(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
@@ -196,7 +226,7 @@ class Plant:
                     *self.curve_tables, self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm,
                     self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
                     self.contact_out, self.limit_out, self._tmp, self.active, self.devices.index,
-                    np.ascontiguousarray(self.devices.params), self.xanchor, self.xaxis, self.device_out)
+                    self._device_params, self.xanchor, self.xaxis, self.device_out)
             self._force_args = (head, tail, ctrl)
         head, tail, ctrl = self._force_args
         plant_forces(*head, self.dt, *tail)
@@ -227,11 +257,21 @@ class Plant:
             return
         self.active[:] = mask
         expected = self.time + nstep * self.dt
-        for k in range(nstep):
-            self.compute_forces()
-            self.batch.step(ids=ids, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
-            for hook in self.substep_hooks:
-                hook(k + 1, mask)
+        if self.callback:
+            with cb.installed():
+                if self.substep_hooks:
+                    for k in range(nstep):
+                        self.batch.step(ids=ids, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+                        for hook in self.substep_hooks:
+                            hook(k + 1, mask)
+                else:
+                    self.batch.step(ids=ids, nstep=nstep, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        else:
+            for k in range(nstep):
+                self.compute_forces()
+                self.batch.step(ids=ids, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+                for hook in self.substep_hooks:
+                    hook(k + 1, mask)
         reset = np.abs(self.time - expected) > 0.5 * self.dt
         finite = np.isfinite(self.activation).all(axis=1) & np.isfinite(self.fiber_length).all(axis=1)
         self.diverged |= mask & (reset | ~finite)

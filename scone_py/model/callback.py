@@ -1,0 +1,232 @@
+"""The plant's forces as a MuJoCo control callback: muscles, contact, limits and devices computed inside ``mj_step``.
+
+Installed as ``mjcb_control`` while a :class:`~scone_py.model.plant.Plant` steps, the compiled callback runs the same
+kernel as :func:`~scone_py.model.plant.plant_forces` for one simulation, on the batch's own worker threads, between
+MuJoCo's velocity stage and its actuation stage: exactly where the Python loop computed them (from the position and
+velocity stages of the state being stepped). A control step of many integration steps is then one ``Batch.step``
+call with no Python per integration step, and the force computation runs in parallel with the rest of the batch.
+
+How a callback finds its simulation: each simulation's ``userdata`` (the models get ``nuserdata = 3``) holds a
+marker, the address of its plant's context array and its row in the plant's arrays (see :func:`context`). MuJoCo's
+``mjData`` fields are read through their pointers, whose places in the ``mjData`` struct are found once per process
+by matching the pointers of a live ``MjData`` (:func:`mjdata_offsets`). Another ``mjData`` (a scratch one made for
+recording or analysis) lacks the marker and is left alone.
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+
+import mujoco
+import numpy as np
+from numba import carray, cfunc, njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+#: userdata[0] of a simulation the callback computes (any value a model could not hold by chance)
+MARKER = 7.3810583e17
+#: userdata slots the plant needs
+N_USERDATA = 3
+
+#: mjData fields the callback reads or writes, in context order
+FIELDS = ("qpos", "qvel", "ctrl", "xfrc_applied", "qfrc_applied", "actuator_length", "site_xpos", "sensordata",
+          "xipos", "xanchor", "xaxis", "userdata")
+#: plant arrays in context order: (name, number of dimensions)
+ARRAYS = (("excitation", 2), ("activation", 2), ("fiber_length", 2), ("muscle_params", 2), ("muscle_out", 2),
+          ("tau", 1), ("tabs", 4), ("hdrs", 3), ("cidx", 1), ("sph_idx", 2), ("sph_prm", 2), ("lim_idx", 2),
+          ("lim_prm", 2), ("contact_out", 3), ("limit_out", 2), ("tmp", 2), ("active", 1), ("dev_idx", 2),
+          ("dev_prm", 3), ("dev_out", 3))
+#: context layout: field offsets, model sizes, then per array its address and four dimensions, then flags
+_NF = len(FIELDS)
+SIZES = ("nq", "nv", "nu", "nbody", "nsite", "nsensordata", "njnt", "n_muscles")
+_SZ = _NF
+_ARR = _SZ + len(SIZES)
+_FLAGS = _ARR + 5 * len(ARRAYS)
+FLAGS = ("dt_bits", "opensim_activation", "millard")
+CONTEXT_LENGTH = _FLAGS + len(FLAGS)
+
+_SCAN_WORDS = 1 << 17  # the mjData struct holds the pointers within its first megabyte (MuJoCo 3 and 4: ~160 kB)
+
+
+_PROBE = """<mujoco><size nuserdata="3"/><worldbody><body mocap="true"><geom size=".1" contype="0" conaffinity="0"/>
+</body><body><joint name="j" type="slide"/><joint name="k" type="hinge"/><geom size=".1"/><site name="s"/></body>
+</worldbody><actuator><motor joint="j"/><general joint="k" dyntype="filter" dynprm="0.1"/></actuator>
+<sensor><framepos objtype="site" objname="s"/></sensor></mujoco>"""
+
+
+def _pointer_slots(d: mujoco.MjData, name: str) -> np.ndarray:
+    """Word offsets in d's struct that hold the pointer of field name."""
+    words = np.ctypeslib.as_array((ctypes.c_int64 * _SCAN_WORDS).from_address(d._address))
+    return np.flatnonzero(words == getattr(d, name).ctypes.data)
+
+
+@functools.cache
+def mjdata_offsets() -> tuple[int, ...]:
+    """Word offsets (8 bytes) of the FIELDS' pointers inside MuJoCo's ``mjData`` struct.
+
+    Found in a live ``MjData`` of a model where every field and its neighbours are non-empty: a field's pointer is
+    also held by the slots of empty fields just before it (they point where it starts) and by the struct's arena
+    base pointers, which all come earlier in the struct, so the field's own slot is the last one holding it."""
+    d = mujoco.MjData(mujoco.MjModel.from_xml_string(_PROBE))
+    offs = []
+    for name in FIELDS:
+        hits = _pointer_slots(d, name)
+        if hits.size == 0:
+            raise RuntimeError(f"mjData.{name} not found in the mjData struct")
+        offs.append(int(hits[-1]))
+    return tuple(offs)
+
+
+def fits(mj: mujoco.MjModel) -> bool:
+    """Whether the callback can compute simulations of this model: enough userdata, and every field's pointer
+    where :func:`mjdata_offsets` says (checked on a live MjData of the model)."""
+    if mj.nuserdata < N_USERDATA or mj.nu == 0:
+        return False
+    try:
+        offs = mjdata_offsets()
+    except RuntimeError:
+        return False
+    d = mujoco.MjData(mj)
+    return all(off in _pointer_slots(d, name) for name, off in zip(FIELDS, offs))
+
+
+def context(plant) -> np.ndarray:
+    """The context array of a plant: what the callback needs to compute one of its simulations. The plant keeps it
+    (and every array it points to) alive while the callback may run."""
+    ctx = np.zeros(CONTEXT_LENGTH, dtype=np.int64)
+    ctx[:_NF] = mjdata_offsets()
+    mj = plant.model.mj
+    ctx[_SZ:_ARR] = [mj.nq, mj.nv, mj.nu, mj.nbody, mj.nsite, mj.nsensordata, mj.njnt, plant.n_muscles]
+    arrays = plant.callback_arrays()
+    for i, (name, ndim) in enumerate(ARRAYS):
+        a = arrays[name]
+        if not a.flags.c_contiguous or a.ndim != ndim:
+            raise ValueError(f"callback array {name} must be C-contiguous with {ndim} dimensions")
+        expect = np.uint8 if name == "active" else np.int64 if name in ("cidx", "sph_idx", "lim_idx", "dev_idx") \
+            else np.float64
+        if a.dtype != expect:
+            raise ValueError(f"callback array {name} must be {np.dtype(expect).name}")
+        ctx[_ARR + 5 * i] = a.ctypes.data
+        ctx[_ARR + 5 * i + 1:_ARR + 5 * i + 1 + ndim] = a.shape
+    ctx[_FLAGS] = np.float64(plant.dt).view(np.int64)
+    ctx[_FLAGS + 1] = int(plant.opensim_activation)
+    ctx[_FLAGS + 2] = int(plant.family_is_millard)
+    return ctx
+
+
+@intrinsic
+def _pointer(typingctx, address):
+    """An int64 address as a void pointer (for numba.carray)."""
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+    return types.voidptr(types.int64), codegen
+
+
+@njit(cache=True)
+def _field(d_words, ctx, f, n1, n2):
+    """mjData field f (index in FIELDS) as a (1, n1, n2) float64 array."""
+    return carray(_pointer(d_words[ctx[f]]), (1, n1, n2), dtype=np.float64)
+
+
+@njit(cache=True)
+def _address(ctx, i, row_bytes):
+    return ctx[_ARR + 5 * i] + row_bytes
+
+
+@njit(cache=True)
+def _dim(ctx, i, k):
+    return ctx[_ARR + 5 * i + 1 + k]
+
+
+@njit(cache=True)
+def _rows2(ctx, i, first, n):
+    """Rows first .. first+n-1 of the 2-D float64 array i."""
+    c = _dim(ctx, i, 1)
+    return carray(_pointer(_address(ctx, i, first * c * 8)), (n, c), dtype=np.float64)
+
+
+@njit(cache=True)
+def _rows3(ctx, i, first, n):
+    """Rows first .. first+n-1 of the 3-D float64 array i."""
+    b, c = _dim(ctx, i, 1), _dim(ctx, i, 2)
+    return carray(_pointer(_address(ctx, i, first * b * c * 8)), (n, b, c), dtype=np.float64)
+
+
+@njit(cache=True)
+def _whole2i(ctx, i):
+    return carray(_pointer(_address(ctx, i, 0)), (_dim(ctx, i, 0), _dim(ctx, i, 1)), dtype=np.int64)
+
+
+def _make_callback():
+    from scone_py.model.plant import plant_forces  # the kernel the Python loop runs
+
+    i_u, i_act, i_lm, i_mp, i_mout, i_tau, i_tabs, i_hdrs, i_cidx, i_sidx, i_sprm, i_lidx, i_lprm, i_cout, \
+        i_lout, i_tmp, i_active, i_didx, i_dprm, i_dout = range(len(ARRAYS))
+    f_qpos, f_qvel, f_ctrl, f_xfrc, f_qfrc, f_len, f_site, f_sens, f_xipos, f_xanchor, f_xaxis, f_ud = range(_NF)
+
+    ud_offset = mjdata_offsets()[FIELDS.index("userdata")]  # frozen into the compiled code: not cached on disk
+
+    @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
+    def plant_control(m, d):
+        words = carray(d, (_SCAN_WORDS,), dtype=np.int64)
+        # userdata: [marker, context address (int64 bits), row]; a model without it has a null or short array
+        ud_ptr = words[ud_offset]
+        if ud_ptr == 0:
+            return
+        ud = carray(_pointer(ud_ptr), (N_USERDATA,), dtype=np.float64)
+        if ud[0] != MARKER:
+            return
+        ctx_address = carray(_pointer(ud_ptr), (N_USERDATA,), dtype=np.int64)[1]
+        ctx = carray(_pointer(ctx_address), (CONTEXT_LENGTH,), dtype=np.int64)
+        s = np.int64(ud[2])
+        nq, nv, nu, nbody, nsite, nsens, njnt, nm = ctx[_SZ], ctx[_SZ + 1], ctx[_SZ + 2], ctx[_SZ + 3], \
+            ctx[_SZ + 4], ctx[_SZ + 5], ctx[_SZ + 6], ctx[_SZ + 7]
+        qpos = _field(words, ctx, f_qpos, nq, 1)[:, :, 0]
+        qvel = _field(words, ctx, f_qvel, nv, 1)[:, :, 0]
+        ctrl = _field(words, ctx, f_ctrl, nu, 1)[:, :nm, 0]
+        length = _field(words, ctx, f_len, nu, 1)[:, :nm, 0]
+        xfrc = _field(words, ctx, f_xfrc, nbody, 6)
+        qfrc = _field(words, ctx, f_qfrc, nv, 1)[:, :, 0]
+        site_xpos = _field(words, ctx, f_site, nsite, 3)
+        sens = _field(words, ctx, f_sens, nsens, 1)[:, :, 0]
+        xipos = _field(words, ctx, f_xipos, nbody, 3)
+        xanchor = _field(words, ctx, f_xanchor, njnt, 3)
+        xaxis = _field(words, ctx, f_xaxis, njnt, 3)
+        tabs = carray(_pointer(_address(ctx, i_tabs, 0)), (_dim(ctx, i_tabs, 0), _dim(ctx, i_tabs, 1),
+                                                           _dim(ctx, i_tabs, 2), _dim(ctx, i_tabs, 3)),
+                      dtype=np.float64)
+        hdrs = carray(_pointer(_address(ctx, i_hdrs, 0)), (_dim(ctx, i_hdrs, 0), _dim(ctx, i_hdrs, 1),
+                                                           _dim(ctx, i_hdrs, 2)), dtype=np.float64)
+        cidx = carray(_pointer(_address(ctx, i_cidx, 0)), (_dim(ctx, i_cidx, 0),), dtype=np.int64)
+        tau = carray(_pointer(_address(ctx, i_tau, 0)), (_dim(ctx, i_tau, 0),), dtype=np.float64)
+        active = carray(_pointer(_address(ctx, i_active, s)), (1,), dtype=np.uint8)
+        tmp = _rows2(ctx, i_tmp, s, 1)[0]
+        dt = carray(_pointer(ctx_address + 8 * _FLAGS), (1,), dtype=np.float64)[0]
+        plant_forces(length, _rows2(ctx, i_u, s, 1), _rows2(ctx, i_act, s, 1), _rows2(ctx, i_lm, s, 1),
+                     _rows2(ctx, i_mp, s * nm, nm), dt, ctx[_FLAGS + 1] != 0, tau, _rows2(ctx, i_mout, s * nm, nm),
+                     ctx[_FLAGS + 2] != 0, tabs, hdrs, cidx, site_xpos, sens, xipos, _whole2i(ctx, i_sidx),
+                     _rows2(ctx, i_sprm, 0, _dim(ctx, i_sprm, 0)), qpos, qvel, _whole2i(ctx, i_lidx),
+                     _rows2(ctx, i_lprm, 0, _dim(ctx, i_lprm, 0)), ctrl, xfrc, qfrc, _rows3(ctx, i_cout, s, 1),
+                     _rows2(ctx, i_lout, s, 1), tmp, active, _whole2i(ctx, i_didx), _rows3(ctx, i_dprm, s, 1),
+                     xanchor, xaxis, _rows3(ctx, i_dout, s, 1))
+
+    return plant_control
+
+
+@functools.cache
+def plant_callback():
+    """The compiled ``mjcb_control`` callback, compiled on first use in each process (the kernels it calls are
+    cached on disk by numba; the callback itself holds this MuJoCo's struct layout, so it is not)."""
+    return _make_callback()
+
+
+class installed:
+    """Context manager: the plant callback is MuJoCo's ``mjcb_control`` inside the block, and nothing outside it."""
+
+    def __enter__(self):
+        mujoco.set_mjcb_control(plant_callback().ctypes)
+        return self
+
+    def __exit__(self, *exc):
+        mujoco.set_mjcb_control(None)
+        return False

@@ -1,0 +1,97 @@
+"""The plant's forces computed in MuJoCo's control callback give exactly the numbers of the kernel called from Python
+(scone_py/model/callback.py)."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from scone_py.model import callback as cb
+from scone_py.model import plant as plant_module
+from scone_py.model.mjcf import load_mjcf
+from scone_py.model.plant import Plant
+from scone_py.simulation import BatchSimulation
+from tests.conftest import REPO
+
+MODEL = REPO / "scenarios" / "models" / "H0918v3.xml"
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_mjcf(MODEL)
+
+
+def _run(model, callback, nsim=3, control_steps=60, substeps=10, active_from=None):
+    """Random excitations from a standing pose (the model falls onto the ground: contact and limits act)."""
+    rng = np.random.default_rng(7)
+    pl = Plant(model, nsim=nsim, nthread=2, callback=callback)
+    assert pl.callback == callback
+    q = np.zeros(model.mj.nq)
+    q[1] = 0.94
+    pl.set_state(qpos=np.tile(q, (nsim, 1)), activation=np.full((nsim, pl.n_muscles), 0.1))
+    out = []
+    for k in range(control_steps):
+        pl.excitation[:] = rng.uniform(0.01, 0.8, size=pl.excitation.shape)
+        active = None if active_from is None or k < active_from else np.arange(nsim) != 1
+        pl.step(substeps, active=active)
+        out.append(np.concatenate([pl.qpos.ravel(), pl.qvel.ravel(), pl.activation.ravel(), pl.fiber_length.ravel(),
+                                   pl.muscle_out.ravel(), pl.contact_out.ravel(), pl.limit_out.ravel()]))
+    return np.array(out), pl
+
+
+def test_callback_equals_the_python_loop_bit_for_bit(model):
+    a, _ = _run(model, False)
+    b, pl = _run(model, True)
+    assert np.isfinite(a).all()
+    assert np.abs(pl.contact_out[:, :, :3]).max() > 100  # the feet are loaded: contact is part of the comparison
+    assert np.array_equal(a, b)
+
+
+def test_a_simulation_left_out_keeps_its_state_with_the_callback(model):
+    a, _ = _run(model, False, active_from=30)
+    b, pl = _run(model, True, active_from=30)
+    assert np.array_equal(a, b)
+    n = model.mj.nq * 3
+    held = b[30:, :n].reshape(-1, 3, model.mj.nq)[:, 1]  # simulation 1's positions after it was left out
+    assert np.array_equal(held, np.repeat(held[:1], len(held), axis=0))
+
+
+def test_another_mjdata_stepped_while_the_callback_is_installed_is_left_alone(model):
+    d1, d2 = mujoco.MjData(model.mj), mujoco.MjData(model.mj)
+    for d in (d1, d2):
+        d.qpos[1] = 0.94
+        d.ctrl[:] = 50.0
+    mujoco.mj_step(model.mj, d1, nstep=200)
+    with cb.installed():
+        mujoco.mj_step(model.mj, d2, nstep=200)
+    assert np.array_equal(d1.qpos, d2.qpos)
+    assert np.all(d2.ctrl == 50.0)
+
+
+def test_field_offsets_hold_this_models_pointers(model):
+    assert cb.fits(model.mj)
+    d = mujoco.MjData(model.mj)
+    words = np.ctypeslib.as_array((__import__("ctypes").c_int64 * cb._SCAN_WORDS).from_address(d._address))
+    for name, off in zip(cb.FIELDS, cb.mjdata_offsets()):
+        assert words[off] == getattr(d, name).ctypes.data, name
+
+
+def test_a_model_without_userdata_runs_the_python_loop(model):
+    mj = mujoco.MjModel.from_xml_path(str(MODEL))  # loaded without scone-py's load_mjcf: nuserdata 0
+    assert mj.nuserdata == 0 and not cb.fits(mj)
+
+
+def test_gait_with_an_orthosis_is_the_same_with_and_without_the_callback(monkeypatch):
+    """A whole simulation (controller, measures, an AFO device) with the callback and with the Python loop."""
+    scenario = REPO / "scenarios" / "studies" / "viscoelastic_afo" / "afo.scone"
+    runs = []
+    for use in (False, True):
+        monkeypatch.setattr(plant_module, "USE_CALLBACK", use)
+        sim = BatchSimulation(scenario, [{}, {}])
+        assert sim.plant.callback == use and len(sim.plant.devices) > 0
+        sim.run(0.6)
+        runs.append((sim.plant.qpos.copy(), sim.plant.device_out.copy(), sim.fitness()))
+    assert np.array_equal(runs[0][0], runs[1][0])
+    assert np.array_equal(runs[0][1], runs[1][1])
+    assert np.abs(runs[1][1][..., 0]).max() > 0  # the orthosis acted
+    assert np.array_equal(runs[0][2], runs[1][2])
