@@ -195,10 +195,16 @@ class BatchSimulation:
 
     # -- sensors ----------------------------------------------------------------------------------------------------
     def leg_load(self) -> np.ndarray:
-        """Per simulation and leg: the norm of the leg's ground reaction force [body weight] at the current state."""
+        """Per simulation and leg: the norm of the leg's ground reaction force [body weight] at the current state
+        (computed once per frame; do not modify the array)."""
+        cached = getattr(self, "_leg_load", None)
+        if cached is not None and cached[0] == self._frame:
+            return cached[1]
         raw = self.leg_grf_cop()[2]
         x, y, z = raw[..., 0], raw[..., 1], raw[..., 2]
-        return np.sqrt(x * x + y * y + z * z) / self.bw  # elementwise: independent of the batch size
+        load = np.sqrt(x * x + y * y + z * z) / self.bw  # elementwise: independent of the batch size
+        self._leg_load = (self._frame, load)
+        return load
 
     def _leg_sums(self, moments: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """Per simulation and leg, sums over the leg's contact spheres in model order (so a simulation's sums do
@@ -320,7 +326,7 @@ class BatchSimulation:
 
         pl = self.plant
         grf, cop, _ = self.leg_grf_cop()
-        return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
+        return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load().copy(),
                       pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                       self.qacc[:, self.dof_adr], pl.limit_torque()[:, self.dof_adr], pl.excitation.copy(),
                       pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy(),
@@ -367,10 +373,9 @@ class BatchSimulation:
             return np.zeros_like(self.plant.excitation)
         if c.machine is not None:
             ch = c.channels
-            loads = np.stack([self.history.delayed(np.array([ch.leg_load(i)]),
-                                                   np.full((self.plant.nsim, 1), c.leg_load_delay)
-                                                   * self.delay_scale)[:, 0]
-                              for i in range(len(self.legs))], axis=1)
+            legs = len(self.legs)
+            loads = self.history.delayed(np.array([ch.leg_load(i) for i in range(legs)]),
+                                         np.full((self.plant.nsim, legs), c.leg_load_delay) * self.delay_scale)
             c.machine.update(loads, self.sagittal_pos())
         gates = c.gates()
         out = c.reflexes.outputs(self.history, gates, self.delay_scale)
