@@ -45,7 +45,7 @@ _FLAGS = _ARR + 5 * len(ARRAYS)
 FLAGS = ("dt_bits", "opensim_activation", "millard")
 CONTEXT_LENGTH = _FLAGS + len(FLAGS)
 
-_SCAN_WORDS = 1 << 17  # the mjData struct holds the pointers within its first megabyte (MuJoCo 3 and 4: ~160 kB)
+_SCAN_WORDS = 1 << 17  # at most this many words are searched (MuJoCo 4.0's pointers sit about 160 kB in)
 
 
 _PROBE = """<mujoco><size nuserdata="3"/><worldbody><body mocap="true"><geom size=".1" contype="0" conaffinity="0"/>
@@ -54,10 +54,24 @@ _PROBE = """<mujoco><size nuserdata="3"/><worldbody><body mocap="true"><geom siz
 <sensor><framepos objtype="site" objname="s"/></sensor></mujoco>"""
 
 
-def _pointer_slots(d: mujoco.MjData, name: str) -> np.ndarray:
-    """Word offsets in d's struct that hold the pointer of field name."""
-    words = np.ctypeslib.as_array((ctypes.c_int64 * _SCAN_WORDS).from_address(d._address))
-    return np.flatnonzero(words == getattr(d, name).ctypes.data)
+def _pointer_slots(d: mujoco.MjData, names) -> dict[str, np.ndarray]:
+    """Word offsets in d's struct that hold the pointer of each field in names.
+
+    Reads the struct in chunks and stops 64 words past the last field found: the pointer block goes on well past
+    these fields, so nothing is read beyond the struct."""
+    targets = {name: getattr(d, name).ctypes.data for name in names}
+    hits = {name: [] for name in names}
+    end, chunk = _SCAN_WORDS, 1024
+    start = 0
+    while start < end:
+        n = min(chunk, end - start)
+        words = np.ctypeslib.as_array((ctypes.c_int64 * n).from_address(d._address + 8 * start))
+        for name, ptr in targets.items():
+            hits[name].extend((np.flatnonzero(words == ptr) + start).tolist())
+        if all(hits.values()):
+            end = min(end, max(h[-1] for h in hits.values()) + 64)
+        start += n
+    return {name: np.array(h, dtype=np.int64) for name, h in hits.items()}
 
 
 @functools.cache
@@ -68,9 +82,10 @@ def mjdata_offsets() -> tuple[int, ...]:
     also held by the slots of empty fields just before it (they point where it starts) and by the struct's arena
     base pointers, which all come earlier in the struct, so the field's own slot is the last one holding it."""
     d = mujoco.MjData(mujoco.MjModel.from_xml_string(_PROBE))
+    slots = _pointer_slots(d, FIELDS)
     offs = []
     for name in FIELDS:
-        hits = _pointer_slots(d, name)
+        hits = slots[name]
         if hits.size == 0:
             raise RuntimeError(f"mjData.{name} not found in the mjData struct")
         offs.append(int(hits[-1]))
@@ -86,8 +101,8 @@ def fits(mj: mujoco.MjModel) -> bool:
         offs = mjdata_offsets()
     except RuntimeError:
         return False
-    d = mujoco.MjData(mj)
-    return all(off in _pointer_slots(d, name) for name, off in zip(FIELDS, offs))
+    slots = _pointer_slots(mujoco.MjData(mj), FIELDS)
+    return all(off in slots[name] for name, off in zip(FIELDS, offs))
 
 
 def context(plant) -> np.ndarray:

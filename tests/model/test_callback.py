@@ -2,6 +2,8 @@
 (scone_py/model/callback.py)."""
 from __future__ import annotations
 
+import ctypes
+
 import mujoco
 import numpy as np
 import pytest
@@ -71,9 +73,9 @@ def test_another_mjdata_stepped_while_the_callback_is_installed_is_left_alone(mo
 def test_field_offsets_hold_this_models_pointers(model):
     assert cb.fits(model.mj)
     d = mujoco.MjData(model.mj)
-    words = np.ctypeslib.as_array((__import__("ctypes").c_int64 * cb._SCAN_WORDS).from_address(d._address))
     for name, off in zip(cb.FIELDS, cb.mjdata_offsets()):
-        assert words[off] == getattr(d, name).ctypes.data, name
+        word = np.ctypeslib.as_array((ctypes.c_int64 * 1).from_address(d._address + 8 * off))[0]
+        assert word == getattr(d, name).ctypes.data, name
 
 
 def test_a_model_without_userdata_runs_the_python_loop(model):
