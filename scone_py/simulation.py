@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from scone_py.controllers.compile import compile_controller, sensor_frame
 from scone_py.controllers.runtime import SensorHistory, clamp_excitation
@@ -32,6 +33,32 @@ class Trajectory:
 
     def arrays(self):
         return {k: np.array(v) for k, v in self.__dict__.items()}
+
+
+@njit(cache=True)
+def leg_contact(contact_out, spheres, first, bw, grf, cop, raw, load):
+    """Per simulation and leg, from the contact spheres' outputs (nsim, spheres, 7: force xyz, point xyz, in
+    contact): the ground reaction force raw [N] and grf [body weight], its centre of pressure cop [m] (x and z from
+    the moments about the y axis; zero without vertical load) and the load |F| [body weight]. Leg i owns spheres
+    spheres[first[i]:first[i + 1]], summed in that order, so each simulation's sums do not depend on the batch."""
+    nsim, nlegs = raw.shape[0], raw.shape[1]
+    for s in range(nsim):
+        for i in range(nlegs):
+            fx = fy = fz = mx = mz = 0.0
+            for j in range(first[i], first[i + 1]):
+                k = spheres[j]
+                fx += contact_out[s, k, 0]
+                fy += contact_out[s, k, 1]
+                fz += contact_out[s, k, 2]
+                mx += contact_out[s, k, 3] * contact_out[s, k, 1]
+                mz += contact_out[s, k, 5] * contact_out[s, k, 1]
+            raw[s, i, 0], raw[s, i, 1], raw[s, i, 2] = fx, fy, fz
+            grf[s, i, 0], grf[s, i, 1], grf[s, i, 2] = fx / bw, fy / bw, fz / bw
+            loaded = abs(fy) > 1e-9
+            cop[s, i, 0] = mx / fy if loaded else 0.0
+            cop[s, i, 1] = 0.0
+            cop[s, i, 2] = mz / fy if loaded else 0.0
+            load[s, i] = np.sqrt(fx * fx + fy * fy + fz * fz) / bw
 
 
 def _parts(scenario):
@@ -196,29 +223,38 @@ class BatchSimulation:
     # -- sensors ----------------------------------------------------------------------------------------------------
     def leg_load(self) -> np.ndarray:
         """Per simulation and leg: the norm of the leg's ground reaction force [body weight] at the current state
-        (computed once per frame; do not modify the array)."""
-        cached = getattr(self, "_leg_load", None)
-        if cached is not None and cached[0] == self._frame:
-            return cached[1]
-        raw = self.leg_grf_cop()[2]
-        x, y, z = raw[..., 0], raw[..., 1], raw[..., 2]
-        load = np.sqrt(x * x + y * y + z * z) / self.bw  # elementwise: independent of the batch size
-        self._leg_load = (self._frame, load)
-        return load
+        (computed once per frame with leg_grf_cop; do not modify the array)."""
+        self.leg_grf_cop()
+        return self._grf_cop[4]
+
+    @property
+    def _leg_spheres(self) -> list[list[int]]:
+        """Per leg, its contact spheres (indices into the plant's spheres) in model order."""
+        if not hasattr(self, "_leg_sphere_lists"):
+            pl = self.plant
+            names = pl.force_names
+            forces = [s.force for s in pl.model.spheres]
+            self._leg_sphere_lists = [[k for k, f in enumerate(forces) if f == names[fi]] for fi in self.leg_forces]
+        return self._leg_sphere_lists
+
+    def _leg_spheres_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """The legs' spheres flat, and where each leg's start (leg_contact's spheres and first)."""
+        if not hasattr(self, "_leg_sphere_table"):
+            per_leg = self._leg_spheres
+            self._leg_sphere_table = (np.array([k for leg in per_leg for k in leg], dtype=np.int64),
+                                      np.cumsum([0] + [len(leg) for leg in per_leg]).astype(np.int64))
+        return self._leg_sphere_table
 
     def _leg_sums(self, moments: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """Per simulation and leg, sums over the leg's contact spheres in model order (so a simulation's sums do
         not depend on the batch): force [N] (nsim, nlegs, 3) and, with ``moments``, x * fy and z * fy."""
         pl = self.plant
         c = pl.contact_out  # (nsim, spheres, 7): force xyz, point xyz, in contact
-        if not hasattr(self, "_leg_spheres"):
-            names = pl.force_names
-            forces = [s.force for s in pl.model.spheres]
-            self._leg_spheres = [[k for k, f in enumerate(forces) if f == names[fi]] for fi in self.leg_forces]
+        spheres, first = self._leg_spheres_table()
         grf = np.zeros((pl.nsim, len(self.legs), 3))
         moment = np.zeros((pl.nsim, len(self.legs), 2)) if moments else None
-        for i, spheres in enumerate(self._leg_spheres):
-            for k in spheres:
+        for i in range(len(self.legs)):
+            for k in spheres[first[i]:first[i + 1]]:
                 grf[:, i] += c[:, k, 0:3]
                 if moments:
                     moment[:, i, 0] += c[:, k, 3] * c[:, k, 1]
@@ -230,16 +266,13 @@ class BatchSimulation:
         weight] (nsim, nlegs, 3), its centre of pressure [m] (nsim, nlegs, 3; zero without load) and the force
         [N]."""
         if self._grf_cop is not None and self._grf_cop[0] == self._frame:
-            return self._grf_cop[1:]
-        raw, moment = self._leg_sums()
-        fy = raw[..., 1]
-        loaded = np.abs(fy) > 1e-9
-        safe = np.where(loaded, fy, 1.0)
-        cop = np.zeros_like(raw)
-        cop[..., 0] = np.where(loaded, moment[..., 0] / safe, 0.0)
-        cop[..., 2] = np.where(loaded, moment[..., 1] / safe, 0.0)
-        self._grf_cop = (self._frame, raw / self.bw, cop, raw)
-        return self._grf_cop[1:]
+            return self._grf_cop[1:4]
+        shape = (self.plant.nsim, len(self.legs))
+        grf, cop, raw, load = np.empty(shape + (3,)), np.empty(shape + (3,)), np.empty(shape + (3,)), np.empty(shape)
+        spheres, first = self._leg_spheres_table()
+        leg_contact(self.plant.contact_out, spheres, first, float(self.bw), grf, cop, raw, load)
+        self._grf_cop = (self._frame, grf, cop, raw, load)
+        return self._grf_cop[1:4]
 
     def body_point(self, body: str, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World position [m], velocity [m/s] of the point ``offset`` (body frame) of ``body``, and the body's

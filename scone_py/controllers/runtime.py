@@ -53,16 +53,29 @@ class SensorHistory:
         """Values of ``channels`` (R,) delayed by ``delays`` (nsim, R) [s] at the newest frame's time."""
         if self.count == 0:
             raise RuntimeError("no sensor frame recorded yet")
-        pos = (self.time - delays) / self.dt
-        oldest = max(0, self.count - self.capacity)
-        pos = np.clip(pos, oldest, self.count - 1)
-        i0 = np.floor(pos).astype(np.int64)
-        i1 = np.minimum(i0 + 1, self.count - 1)
-        w = pos - i0
-        sims = np.arange(self.frames.shape[1])[:, None]
-        f0 = self.frames[i0 % self.capacity, sims, channels[None, :]]
-        f1 = self.frames[i1 % self.capacity, sims, channels[None, :]]
-        return f0 + w * (f1 - f0)
+        shape = (self.frames.shape[1], len(channels))
+        if delays.shape != shape or delays.dtype != np.float64 or not delays.flags.c_contiguous:
+            delays = np.ascontiguousarray(np.broadcast_to(delays, shape), dtype=float)
+        out = np.empty(shape)
+        _delayed(self.frames, self.count, self.capacity, self.time, self.dt,
+                 np.ascontiguousarray(channels, dtype=np.int64), delays, out)
+        return out
+
+
+@njit(cache=True)
+def _delayed(frames, count, capacity, t, dt, channels, delays, out):
+    """out[s, r] = channel channels[r] of simulation s at t - delays[s, r], linearly interpolated between frames
+    (frame k at k * dt) and clamped to the oldest and newest frame kept."""
+    oldest = max(0, count - capacity)
+    for s in range(out.shape[0]):
+        for r in range(out.shape[1]):
+            pos = min(max((t - delays[s, r]) / dt, float(oldest)), float(count - 1))
+            i0 = np.int64(np.floor(pos))
+            i1 = min(i0 + 1, count - 1)
+            w = pos - i0
+            f0 = frames[i0 % capacity, s, channels[r]]
+            f1 = frames[i1 % capacity, s, channels[r]]
+            out[s, r] = f0 + w * (f1 - f0)
 
 
 @dataclass

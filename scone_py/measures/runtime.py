@@ -503,8 +503,13 @@ class EffortRT(MeasureRT):
         out = x.muscle_out[:, i]
         c = lambda k: np.ascontiguousarray(out[..., k])
         u, a = np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i])
-        mass, slow = np.ascontiguousarray(self.mass[:, cols]), np.ascontiguousarray(self.slow[cols])
-        lopt, vmax = np.ascontiguousarray(self.lopt[:, cols]), np.ascontiguousarray(self.vmax[:, cols])
+        key = (cols.start, cols.stop)
+        static = self.__dict__.setdefault("_static_columns", {}).get(key)
+        if static is None:  # the muscles' fixed properties, contiguous, once per column range
+            static = self._static_columns[key] = tuple(
+                np.ascontiguousarray(arr) for arr in (self.mass[:, cols], self.slow[cols], self.lopt[:, cols],
+                                                      self.vmax[:, cols], self.fmax[:, cols]))
+        mass, slow, lopt, vmax, fmax = static
         if self.kind == "Uchida2016":
             return _uchida2016(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
                                c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal)
@@ -513,7 +518,7 @@ class EffortRT(MeasureRT):
                              c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, int(self.kind[-4:]))
         if self.kind == "Bhargava2004":
             return _bhargava2004(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                                 c(mus.OUT_ACTIVE_FORCE), np.ascontiguousarray(self.fmax[:, cols]), mass, slow, basal)
+                                 c(mus.OUT_ACTIVE_FORCE), fmax, mass, slow, basal)
         # Wang2012
         return _wang2012(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FIBER_VELOCITY), c(mus.OUT_TENDON_FORCE),
                          c(mus.OUT_ACTIVE_FORCE), mass, slow, basal)
