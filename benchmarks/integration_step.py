@@ -2,10 +2,11 @@
 else the controller's initial guess) simulated for 0.5 s at several integration steps, each compared with a step
 four times smaller: the largest joint-angle and pelvis-height differences over the first 0.1, 0.25 and 0.5 s.
 
-Run: python benchmarks/integration_step.py
+Run: python benchmarks/integration_step.py [--contact mujoco] [--steps DT DT ...]
 """
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,15 @@ STEPS = (0.0000625, 0.000125, 0.00025, 0.0005, 0.001)
 
 
 def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--contact", choices=("hunt_crossley", "mujoco"), default="hunt_crossley")
+    ap.add_argument("--steps", type=float, nargs="+", default=None,
+                    help="steps compared with a step four times smaller (default 0.25, 0.5 and 1 ms)")
+    args = ap.parse_args()
+    compared = args.steps or list(STEPS[2:])
+    steps = sorted(set(compared) | {dt / 4 for dt in compared})
+    overrides = [f"CmaOptimizer.SimulationObjective.ModelMuJoCo.contact_model={args.contact}"]
+    print(f"contact: {args.contact}")
     if PAR.is_file():
         values = {e.name: e.best for e in read_par(PAR)}
         print(f"parameters: {PAR.name}")
@@ -28,11 +38,11 @@ def main():
         values = {p.name: p.mean for p in load_scenario(SCENARIO).params}
         print("parameters: the controller's initial guess")
     runs = {}
-    for dt in STEPS:
-        sim = BatchSimulation(SCENARIO, [values], nthread=1, integration_step=dt)
+    for dt in steps:
+        sim = BatchSimulation(SCENARIO, [values], nthread=1, integration_step=dt, overrides=overrides)
         sim.run(0.5)
         runs[dt] = np.array(sim.trajectory.qpos)[:, 0, :]
-    for dt in STEPS[2:]:
+    for dt in compared:
         q, ref = runs[dt], runs[dt / 4]
         for T in (0.1, 0.25, 0.5):
             n = int(round(T / 0.005)) + 1

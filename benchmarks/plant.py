@@ -4,6 +4,7 @@ Prints medians of REPEATS runs (machines are noisy: compare the ratios, measured
 
 * microseconds per batch step for batch sizes 1, 16, 64: the full plant step (muscles, contact, limits, sensors)
   next to a bare ``mujoco.batch`` step of the same MJCF with the same number of simulations and threads;
+* the plant step with MuJoCo's own contact (``contact_model = mujoco``) against the default Hunt-Crossley one;
 * the controller's and the measures' cost per integration step at batch 16 (the shipped RS2 gait), next to the
   plant step;
 * simulated seconds per wall second per core: scone-py simulating one H0918v3 from a standing state under constant
@@ -11,7 +12,7 @@ Prints medians of REPEATS runs (machines are noisy: compare the ratios, measured
   integrated as SCONE integrates OpenSim models (SemiExplicitEuler2, accuracy 0.001). Needs `pip install
   opensim==4.6` and SCONE's files in ../shared (skipped otherwise).
 
-Run: python benchmarks/plant.py [--threads N] [--repeats R]
+Run: python benchmarks/plant.py [--threads N] [--repeats R] [--contact mujoco] [--step DT]
 """
 from __future__ import annotations
 
@@ -67,6 +68,18 @@ def bench_batch(pm, threads, repeats, steps=400):
         t_plant = median_time(pl.step, steps, repeats)
         t_bare = median_time(bare_steps, steps, repeats)
         print(f"{nsim:>5} {t_plant * 1e6:>14.1f} {t_bare * 1e6:>13.1f} {t_plant / t_bare:>6.2f}")
+
+
+def bench_contact_models(threads, repeats, nsim=16, steps=400):
+    """The plant step at batch 16 with MuJoCo's own contact (contact_model = mujoco) against the default
+    Hunt-Crossley contact, both from the same standing state (the model sinks onto its feet)."""
+    times = {}
+    for contact in ("hunt_crossley", "mujoco"):
+        pl = standing_plant(load_mjcf(MODEL, contact_model=contact), nsim, threads)
+        pl.step(10)
+        times[contact] = median_time(pl.step, steps, repeats)
+    print(f"batch {nsim}, plant step with MuJoCo's contact {times['mujoco'] * 1e6:.1f} us, with Hunt-Crossley "
+          f"{times['hunt_crossley'] * 1e6:.1f} us: ratio {times['mujoco'] / times['hunt_crossley']:.2f}")
 
 
 def bench_control_and_measures(threads, repeats, nsim=16, control_steps=100):
@@ -152,11 +165,18 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--threads", type=int, default=2, help="threads of the batched runs (default 2)")
     ap.add_argument("--repeats", type=int, default=5, help="repeats per measurement (median; default 5)")
+    ap.add_argument("--contact", choices=("hunt_crossley", "mujoco"), default="hunt_crossley",
+                    help="foot contact of the plant measured (default: hunt_crossley, the plant's default)")
+    ap.add_argument("--step", type=float, default=None, help="integration step [s] (default: the model's, 0.5 ms)")
     args = ap.parse_args()
-    pm = load_mjcf(MODEL)
+    pm = load_mjcf(MODEL, contact_model=args.contact)
+    if args.step:
+        pm.mj.opt.timestep = args.step
+    print(f"contact: {args.contact}")
     print(f"model {MODEL.name}, integration step {pm.mj.opt.timestep * 1000:g} ms, {args.threads} thread(s), "
           f"median of {args.repeats}")
     bench_batch(pm, args.threads, args.repeats)
+    bench_contact_models(args.threads, args.repeats)
     bench_control_and_measures(args.threads, args.repeats)
     bench_opensim(pm, args.repeats)
 

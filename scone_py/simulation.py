@@ -112,6 +112,10 @@ class BatchSimulation:
         from scone_py.devices.compile import compile_devices
 
         devices = compile_devices([_parts(sc)[1] for sc in self.scenarios], pm)
+        if integration_step is None and model.values.get("integration_step"):
+            integration_step = float(model.values["integration_step"])
+            if integration_step <= 0:
+                raise SconeError("integration_step must be positive", model.child_node("integration_step").loc)
         self.plant = Plant(pm, nsim=nsim, nthread=nthread, dt=integration_step,
                            opensim_activation=not hyfydy_dynamics, devices=devices,
                            muscle_params=np.stack([c[0].muscle_params for c in compiled]))

@@ -193,7 +193,17 @@ def read_state_file(path) -> dict[str, dict[str, float]]:
 
 
 def total_contact_force(pm: PlantModel, data: mujoco.MjData) -> float:
-    """Sum over the Hunt-Crossley forces of the length of each force's total vector (Model::GetTotalContactForce)."""
+    """Sum over the Hunt-Crossley forces of the length of each force's total vector (Model::GetTotalContactForce).
+    With MuJoCo's contact (contact_model mujoco), the forces its constraint solver finds at this state with no
+    muscle forces."""
+    if pm.contact_model == "mujoco":
+        mujoco.mj_forward(pm.mj, data)
+        totals: dict[str, np.ndarray] = {}
+        for s in pm.spheres:
+            a = s.contact_sensor
+            f, n, t = data.sensordata[a + 1:a + 4], data.sensordata[a + 7:a + 10], data.sensordata[a + 10:a + 13]
+            totals[s.force] = totals.get(s.force, np.zeros(3)) + f[0] * n + f[1] * t + f[2] * np.cross(n, t)
+        return float(sum(np.linalg.norm(f) for f in totals.values()))
     mujoco.mj_fwdPosition(pm.mj, data)
     mujoco.mj_fwdVelocity(pm.mj, data)
     mujoco.mj_sensorVel(pm.mj, data)
@@ -276,14 +286,15 @@ def load_plant_model(block) -> PlantModel:
 
     path = Path(block.model_path)
     sites = list(dict.fromkeys((b, p, site_name(b, p)) for b, p in device_site_requests(block)))
+    contact = block.values.get("contact_model") or "hunt_crossley"
     if block.type_name == "ModelMuJoCo":
-        return load_mjcf(path, extra_sites=sites)
+        return load_mjcf(path, extra_sites=sites, contact_model=contact)
     if block.type_name == "ModelHyfydy":
         xml = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block))
-        return load_mjcf(path, xml=xml, extra_sites=sites)
+        return load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
     if block.type_name in ("ModelOpenSim3", "ModelOpenSim4"):
         xml, _ = _imported_osim(str(path), path.stat().st_mtime)
-        return load_mjcf(path, xml=xml, extra_sites=sites)
+        return load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
     raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py", block.node.key_loc,
                      "use ModelHyfydy (.hfd), ModelOpenSim3 / ModelOpenSim4 (.osim) or ModelMuJoCo (.xml)")
 

@@ -84,6 +84,15 @@ class Model(Component):
         Prop("muscle_curves", "enum", None, choices=("m2012fast", "millard2012"), extension=True,
              default_doc="the model's (OpenSim models: millard2012, Hyfydy models: m2012fast)",
              doc="muscle curve family of scone-py's plant"),
+        Prop("contact_model", "enum", "hunt_crossley", choices=("hunt_crossley", "mujoco"), extension=True,
+             doc="foot contact: Simbody's Hunt-Crossley law computed by scone-py, or MuJoCo's own soft contact "
+                 "between the contact spheres and the ground (the force's dynamic friction; MuJoCo's solref / "
+                 "solimp as the model file sets them)"),
+        Prop("integration_step", "number", None, "s", extension=True,
+             default_doc="the model file's timestep (0.5 ms in scone-py's models and imports)",
+             doc="fixed integration step of scone-py's plant; fixed_control_step_size must be a multiple of it "
+                 "(docs/models.md: 0.5 ms for the Hunt-Crossley contact, up to 2.5 ms with contact_model = mujoco)",
+             fixed_reason="every simulation of a batch steps with one integration step"),
         Prop("mass_scale", "number", 1.0, extension=True,
              doc="factor on the mass and inertia of every segment (body-mass scaling; a fixed value)",
              fixed_reason="every simulation of a batch shares one MuJoCo model, so segment masses are fixed values"),

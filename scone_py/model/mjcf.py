@@ -36,6 +36,7 @@ class ContactSphere:
     site: int = -1  # site at the sphere centre (added on load)
     linvel_sensor: int = -1  # sensordata offset of the centre's linear velocity
     angvel_sensor: int = -1  # sensordata offset of the body's angular velocity
+    contact_sensor: int = -1  # sensordata offset of MuJoCo's contact sensor with the ground (contact_model mujoco)
 
 
 @dataclass
@@ -63,6 +64,8 @@ class PlantModel:
 
     #: per-muscle Millard curve parameters (None: OpenSim's defaults); see scone_py.model.millard
     millard: list = field(default_factory=list)
+    #: foot contact: "hunt_crossley" (scone-py's kernel, Simbody's law) or "mujoco" (MuJoCo's own soft contact)
+    contact_model: str = "hunt_crossley"
 
     def curve_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Curve tables for the kernel: (sets, 4, N, 2) values and slopes, (sets, 4, 8) headers, and per muscle
@@ -104,9 +107,34 @@ def _text(spec, name):
     return None
 
 
-def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=()) -> PlantModel:
+#: foot contact models (the model block's ``contact_model``)
+CONTACT_MODELS = ("hunt_crossley", "mujoco")
+#: MuJoCo contact sensor data per sphere: found, force (3, contact frame), point (3), normal (3), first tangent (3)
+CONTACT_SENSOR_DATA = (mujoco.mjtConDataField.mjCONDATA_FOUND, mujoco.mjtConDataField.mjCONDATA_FORCE,
+                       mujoco.mjtConDataField.mjCONDATA_POS, mujoco.mjtConDataField.mjCONDATA_NORMAL,
+                       mujoco.mjtConDataField.mjCONDATA_TANGENT)
+
+
+def _use_mujoco_contact(spec, sphere_geom, plane_geom, friction: float) -> None:
+    """Make MuJoCo collide a contact sphere with the ground (spheres never with each other), with the Hunt-Crossley
+    force's dynamic friction, and add a contact sensor: the sphere's net contact force and point."""
+    sphere_geom.contype, sphere_geom.conaffinity, sphere_geom.condim = 1, 0, 3
+    sphere_geom.friction[0] = friction
+    plane_geom.contype, plane_geom.conaffinity = 0, 1
+    plane_geom.friction[0] = friction  # MuJoCo takes the larger of the two geoms' friction
+    sensor = spec.add_sensor(name=f"{sphere_geom.name}__contact", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                             objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=sphere_geom.name,
+                             reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=plane_geom.name)
+    sensor.intprm[0] = sum(1 << int(f) for f in CONTACT_SENSOR_DATA)
+    sensor.intprm[1] = 3  # reduce="netforce": the net force of all the sphere's contacts, in the world frame
+    sensor.intprm[2] = 1
+
+
+def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
+              contact_model: str = "hunt_crossley") -> PlantModel:
     """Load a scone-py MJCF model file (or its text, ``xml``), adding the sites and sensors the plant reads, and a
-    site per (body name, point, site name) in ``extra_sites`` (device attachment points)."""
+    site per (body name, point, site name) in ``extra_sites`` (device attachment points). ``contact_model`` (one of
+    CONTACT_MODELS) chooses who computes the foot contact."""
     p = Path(path)
     try:
         spec = mujoco.MjSpec.from_string(xml) if xml is not None else mujoco.MjSpec.from_file(str(p))
@@ -134,6 +162,9 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=()) -> Plant
         if prm is None or prm.size != len(hc.PARAM_COLUMNS):
             raise SconeError(f"{p.name}: hunt_crossley:{force} needs a numeric with {len(hc.PARAM_COLUMNS)} values "
                              f"({' '.join(hc.PARAM_COLUMNS)})")
+        planes = [geoms[n] for n in text.split() if n in geoms and geoms[n].type == mujoco.mjtGeom.mjGEOM_PLANE]
+        if contact_model == "mujoco" and not planes:
+            raise SconeError(f"{p.name}: hunt_crossley:{force} has no ground plane for MuJoCo's contact")
         for gname in text.split():
             g = geoms.get(gname)
             if g is None:
@@ -149,6 +180,8 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=()) -> Plant
                                  objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
             s2 = spec.add_sensor(name=f"{gname}__angvel", type=mujoco.mjtSensor.mjSENS_FRAMEANGVEL,
                                  objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+            if contact_model == "mujoco":
+                _use_mujoco_contact(spec, g, planes[0], float(prm[hc.PARAM_COLUMNS.index("dynamic_friction")]))
     bodies = {b.name: b for b in spec.bodies}
     for body, point, name in extra_sites:
         if body not in bodies:
@@ -177,6 +210,8 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=()) -> Plant
         sph.site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{gname}__contact")
         sph.linvel_sensor = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{gname}__linvel")]
         sph.angvel_sensor = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{gname}__angvel")]
+        if contact_model == "mujoco":
+            sph.contact_sensor = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{gname}__contact")]
         spheres.append(sph)
     limits = []
     for key, coord in texts.items():
@@ -196,7 +231,8 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=()) -> Plant
         prm = np.concatenate([prm, np.zeros(len(lim.PARAM_COLUMNS) - prm.size)])
         limits.append(LimitForce(name, coord.strip(), int(m.jnt_dofadr[j]), int(m.jnt_qposadr[j]),
                                  m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE, prm, law))
-    pm = PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits)
+    pm = PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits,
+                    contact_model=contact_model)
     given = {k.split(":", 1)[1]: v for k, v in texts.items() if k.startswith("millard_curves:")}
     if given:
         from scone_py.model.millard import curves_from_opensim

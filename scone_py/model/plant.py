@@ -141,6 +141,12 @@ class Plant:
         step_per_mass = [self.dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
         self._sph_prm = np.ascontiguousarray(np.column_stack(
             [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass])).reshape(-1, 9)
+        #: sensordata offsets of MuJoCo's contact sensors, one per sphere, when MuJoCo computes the foot contact (the
+        #: kernel then computes none; contact_out is read from the sensors, see read_mujoco_contact)
+        self.mujoco_contact = model.contact_model == "mujoco"
+        if self.mujoco_contact:
+            self._contact_sensors = [s.contact_sensor for s in sp]
+            self._sph_idx, self._sph_prm = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 9))
         lf = model.limit_forces
         self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational), x.law] for x in lf],
                                  dtype=np.int64).reshape(-1, 4)
@@ -202,9 +208,13 @@ class Plant:
             self.qvel[:] = qvel
         if activation is not None:
             self.activation[:] = activation
+        if self.mujoco_contact:  # the contact sensors are computed with the accelerations
+            self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_ACC)
         self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
         if equilibrate:
             self.equilibrate()
+        if self.mujoco_contact:
+            self.read_mujoco_contact()
 
     def equilibrate(self) -> None:
         L = np.ascontiguousarray(self.actuator_length[:, :self.n_muscles]).reshape(-1)
@@ -242,6 +252,21 @@ class Plant:
             self.compute_forces()
         finally:
             self.dt = dt
+        if self.mujoco_contact:
+            self.read_mujoco_contact()
+
+    def read_mujoco_contact(self) -> None:
+        """contact_out from MuJoCo's contact sensors (contact_model mujoco): per sphere the ground's force on it
+        [N] (minus the sensor's net force, which is the sphere's force on the ground), the contact point [m] and
+        whether it touches. MuJoCo computes them with the accelerations, so after a step they belong to the state
+        at the start of its last integration step (0.5 ms earlier)."""
+        sd = self.sensordata
+        for i, a in enumerate(self._contact_sensors):
+            f, n, t = sd[:, a + 1:a + 4], sd[:, a + 7:a + 10], sd[:, a + 10:a + 13]
+            world = f[:, 0:1] * n + f[:, 1:2] * t + f[:, 2:3] * np.cross(n, t)
+            self.contact_out[:, i, 0:3] = -world
+            self.contact_out[:, i, 3:6] = sd[:, a + 4:a + 7]
+            self.contact_out[:, i, 6] = sd[:, a] > 0
 
     def step(self, nstep: int = 1, active: np.ndarray | None = None) -> None:
         """Advance the simulations by nstep integration steps with the current excitations: all of them, or those
