@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import threading
 
 import mujoco
 import numpy as np
@@ -57,11 +58,11 @@ _PROBE = """<mujoco><size nuserdata="3"/><worldbody><body mocap="true"><geom siz
 def _pointer_slots(d: mujoco.MjData, names) -> dict[str, np.ndarray]:
     """Word offsets in d's struct that hold the pointer of each field in names.
 
-    Reads the struct in chunks and stops 64 words past the last field found: the pointer block goes on well past
-    these fields, so nothing is read beyond the struct."""
+    Reads the struct 32 words at a time and stops within 64 words past the last of the fields: more than a hundred
+    pointer fields follow them in ``mjData`` (MuJoCo's ``mjdata.h``), so nothing beyond the struct is read."""
     targets = {name: getattr(d, name).ctypes.data for name in names}
     hits = {name: [] for name in names}
-    end, chunk = _SCAN_WORDS, 1024
+    end, chunk, margin = _SCAN_WORDS, 32, 32
     start = 0
     while start < end:
         n = min(chunk, end - start)
@@ -69,19 +70,20 @@ def _pointer_slots(d: mujoco.MjData, names) -> dict[str, np.ndarray]:
         for name, ptr in targets.items():
             hits[name].extend((np.flatnonzero(words == ptr) + start).tolist())
         if all(hits.values()):
-            end = min(end, max(h[-1] for h in hits.values()) + 64)
+            end = min(end, max(h[-1] for h in hits.values()) + margin)
         start += n
     return {name: np.array(h, dtype=np.int64) for name, h in hits.items()}
 
 
-@functools.cache
-def mjdata_offsets() -> tuple[int, ...]:
+@functools.lru_cache(maxsize=1)
+def _mjdata_offsets() -> tuple[int, ...]:
     """Word offsets (8 bytes) of the FIELDS' pointers inside MuJoCo's ``mjData`` struct.
 
     Found in a live ``MjData`` of a model where every field and its neighbours are non-empty: a field's pointer is
     also held by the slots of empty fields just before it (they point where it starts) and by the struct's arena
     base pointers, which all come earlier in the struct, so the field's own slot is the last one holding it."""
-    d = mujoco.MjData(mujoco.MjModel.from_xml_string(_PROBE))
+    probe = mujoco.MjModel.from_xml_string(_PROBE)
+    d = mujoco.MjData(probe)
     slots = _pointer_slots(d, FIELDS)
     offs = []
     for name in FIELDS:
@@ -90,6 +92,15 @@ def mjdata_offsets() -> tuple[int, ...]:
             raise RuntimeError(f"mjData.{name} not found in the mjData struct")
         offs.append(int(hits[-1]))
     return tuple(offs)
+
+
+_offsets_lock = threading.Lock()
+
+
+def mjdata_offsets() -> tuple[int, ...]:
+    """Word offsets (8 bytes) of the FIELDS' pointers inside MuJoCo's ``mjData`` struct (found once per process)."""
+    with _offsets_lock:
+        return _mjdata_offsets()
 
 
 def fits(mj: mujoco.MjModel) -> bool:
@@ -228,20 +239,44 @@ def _make_callback():
     return plant_control
 
 
-@functools.cache
+_compile_lock = threading.Lock()
+
+
 def plant_callback():
     """The compiled ``mjcb_control`` callback, compiled on first use in each process (the kernels it calls are
     cached on disk by numba; the callback itself holds this MuJoCo's struct layout, so it is not)."""
-    return _make_callback()
+    global _callback
+    with _compile_lock:  # plants made in several threads compile it once
+        if _callback is None:
+            _callback = _make_callback()
+        return _callback
+
+
+_callback = None
+
+
+_install_lock = threading.Lock()
+_installed_count = 0
 
 
 class installed:
-    """Context manager: the plant callback is MuJoCo's ``mjcb_control`` inside the block, and nothing outside it."""
+    """Context manager: the plant callback is MuJoCo's ``mjcb_control`` inside the block, and nothing outside it.
+    MuJoCo's callback is one for the process: plants stepping in several threads share the installation, which is
+    removed when the last of them leaves."""
 
     def __enter__(self):
-        mujoco.set_mjcb_control(plant_callback().ctypes)
+        global _installed_count
+        callback = plant_callback()
+        with _install_lock:
+            if _installed_count == 0:
+                mujoco.set_mjcb_control(callback.ctypes)
+            _installed_count += 1
         return self
 
     def __exit__(self, *exc):
-        mujoco.set_mjcb_control(None)
+        global _installed_count
+        with _install_lock:
+            _installed_count -= 1
+            if _installed_count == 0:
+                mujoco.set_mjcb_control(None)
         return False

@@ -97,3 +97,21 @@ def test_gait_with_an_orthosis_is_the_same_with_and_without_the_callback(monkeyp
     assert np.array_equal(runs[0][1], runs[1][1])
     assert np.abs(runs[1][1][..., 0]).max() > 0  # the orthosis acted
     assert np.array_equal(runs[0][2], runs[1][2])
+
+
+def test_plants_stepping_in_two_threads_get_their_forces(model):
+    """MuJoCo's callback is global: one thread leaving the block must not remove it under another's step."""
+    import threading
+
+    reference, _ = _run(model, False, control_steps=6, substeps=200)  # long steps: the threads' steps overlap
+    results = [None] * 3
+
+    def work(k):
+        results[k] = _run(model, True, control_steps=6, substeps=200)[0]
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(np.array_equal(r, reference) for r in results)
