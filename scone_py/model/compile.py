@@ -310,6 +310,7 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     """The plant model and initial state of a built model block (scone_py.model.components.Model)."""
     v = block.values
     pm = load_plant_model(block)
+    pm.contact_damping = v.get("contact_damping") or "explicit"
     if v.get("muscle_curves"):
         pm.muscle_curves = v["muscle_curves"]
     pm = apply_properties(pm, block.property_values)

@@ -27,6 +27,8 @@ EFFECTIVE_STIFFNESS = 6
 #: optional column (the plant's rows: after the radius): integration step / mass of the sphere's body [s/kg], for the
 #: semi-implicit friction; rows without it use the explicit law
 STEP_PER_MASS = 8
+#: plant table column: dt / m for the semi-implicit normal damping (contact_damping = semi_implicit), 0 for explicit
+DAMPING_STEP_PER_MASS = 9
 PARAM_COLUMNS = ("stiffness", "dissipation", "static_friction", "dynamic_friction", "viscous_friction",
                  "transition_velocity")
 
@@ -62,7 +64,13 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
     c = prm[DISSIPATION]
     f_hertz = (4.0 / 3.0) * k * depth * math.sqrt(radius * k * depth)
     rate = -uy  # penetration rate (ground minus sphere velocity, along the normal)
-    f = f_hertz * (1.0 + 1.5 * c * rate)
+    if prm.shape[0] > DAMPING_STEP_PER_MASS and prm[DAMPING_STEP_PER_MASS] > 0.0:
+        # semi-implicit normal damping: the dissipation term is a damper b = 1.5 c f_hertz on the penetration rate;
+        # dividing it by 1 + b dt / m is the backward-Euler force of that damper on mass m (as for the friction)
+        b = 1.5 * c * f_hertz
+        f = f_hertz + b * rate / (1.0 + b * prm[DAMPING_STEP_PER_MASS])
+    else:
+        f = f_hertz * (1.0 + 1.5 * c * rate)
     fy = f if f > 0.0 else 0.0
     fx = 0.0
     fz = 0.0

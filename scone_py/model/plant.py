@@ -139,14 +139,16 @@ class Plant:
         self._sph_idx = np.array([[s.site, s.body, s.linvel_sensor, s.angvel_sensor] for s in sp],
                                  dtype=np.int64).reshape(-1, 4)
         step_per_mass = [self.dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
+        damping_step = step_per_mass if model.contact_damping == "semi_implicit" else [0.0] * len(sp)
         self._sph_prm = np.ascontiguousarray(np.column_stack(
-            [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass])).reshape(-1, 9)
+            [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass,
+             damping_step])).reshape(-1, 10)
         #: sensordata offsets of MuJoCo's contact sensors, one per sphere, when MuJoCo computes the foot contact (the
         #: kernel then computes none; contact_out is read from the sensors, see read_mujoco_contact)
         self.mujoco_contact = model.contact_model == "mujoco"
         if self.mujoco_contact:
             self._contact_sensors = [s.contact_sensor for s in sp]
-            self._sph_idx, self._sph_prm = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 9))
+            self._sph_idx, self._sph_prm = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 10))
         lf = model.limit_forces
         self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational), x.law] for x in lf],
                                  dtype=np.int64).reshape(-1, 4)
