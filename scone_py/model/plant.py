@@ -189,6 +189,18 @@ class Plant:
         #: integration rate); empty by default
         self.substep_hooks: list = []
 
+    #: attributes the control callback holds the addresses of: assign into them (``plant.excitation[:] = u``), never
+    #: replace them
+    _CALLBACK_ATTRIBUTES = frozenset({"excitation", "activation", "fiber_length", "sim_muscle_params", "muscle_out",
+                                      "tau", "curve_tables", "_sph_idx", "_sph_prm", "_lim_idx", "_lim_prm",
+                                      "contact_out", "limit_out", "_tmp_rows", "active", "_device_params",
+                                      "device_out"})
+
+    def __setattr__(self, name, value):
+        if name in Plant._CALLBACK_ATTRIBUTES and "_context" in self.__dict__:
+            raise AttributeError(f"Plant.{name} is read by the control callback: assign into it ({name}[...] = ...)")
+        super().__setattr__(name, value)
+
     def callback_arrays(self) -> dict[str, np.ndarray]:
         """The arrays the control callback reads and writes (scone_py.model.callback.ARRAYS)."""
         tabs, hdrs, cidx = self.curve_tables

@@ -115,3 +115,10 @@ def test_plants_stepping_in_two_threads_get_their_forces(model):
     for t in threads:
         t.join()
     assert all(np.array_equal(r, reference) for r in results)
+
+
+def test_replacing_an_array_the_callback_reads_is_refused(model):
+    pl = Plant(model, nsim=2, callback=True)
+    pl.excitation[:] = 0.2  # assigning into it is how inputs change
+    with pytest.raises(AttributeError, match="assign into it"):
+        pl.excitation = np.zeros((2, pl.n_muscles))
