@@ -8,6 +8,7 @@ mujoco.batch of the same model and size for the same number of integration steps
 evaluations per second, simulated seconds per wall second (total and per core) and the ratio to the bare stepping.
 
 Run: python benchmarks/generation.py [--scenario S --par P] [--duration 5] [--threads 2] [--repeats 5]
+     [key.path=value ...]   (scenario overrides, e.g. CmaOptimizer.SimulationObjective.ModelMuJoCo.contact_model=mujoco)
 """
 from __future__ import annotations
 
@@ -51,6 +52,7 @@ def main():
     ap.add_argument("--duration", type=float, default=5.0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("overrides", nargs="*", help="scenario properties, key.path=value")
     args = ap.parse_args()
     scenario, par = args.scenario, args.par
     if scenario is None:
@@ -59,11 +61,12 @@ def main():
             scenario, par = tutorial, TUTORIAL / "init" / "H0918GaitRS2Hfd4.par"
         else:
             scenario = SCENARIO
-    print(f"scenario: {scenario.name}; parameters: {par.name if par else 'initial means'}")
+    print(f"scenario: {scenario.name}; parameters: {par.name if par else 'initial means'}; "
+          f"overrides: {' '.join(args.overrides) or 'none'}")
     values = population(scenario, par, LAMBDA)
     walls, simulated = [], []
     for _ in range(args.repeats):
-        sim = BatchSimulation(scenario, values, nthread=args.threads)
+        sim = BatchSimulation(scenario, values, nthread=args.threads, overrides=args.overrides)
         t = time.perf_counter()
         sim.run(args.duration)
         walls.append(time.perf_counter() - t)
