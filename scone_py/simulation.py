@@ -449,8 +449,15 @@ class BatchSimulation:
     def run(self, duration: float | None = None) -> Trajectory:
         end = self.max_duration if duration is None else duration
         n = int(round(end / self.control_step))
-        for _ in range(n):
-            if not self.running.any():
-                break
-            self.step()
+        from contextlib import nullcontext
+
+        from scone_py.model.callback import installed
+
+        # the plant's control callback stays installed for the whole run (each plant step would otherwise install
+        # and remove it: about 10 us per control step)
+        with installed() if self.plant.callback else nullcontext():
+            for _ in range(n):
+                if not self.running.any():
+                    break
+                self.step()
         return self.trajectory

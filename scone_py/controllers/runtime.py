@@ -336,7 +336,12 @@ class ReflexSet:
             raise RuntimeError("no sensor frame recorded yet")
         r, j, ch = self._gather()
         nsim = self.C0.shape[0]
-        scale = np.broadcast_to(np.asarray(delay_scale, dtype=float).reshape(-1), (nsim,)).copy()
+        cached = getattr(self, "_scale", None)
+        if cached is not None and cached[0] is delay_scale:  # the same array every control step of a simulation
+            scale = cached[1]
+        else:
+            scale = np.broadcast_to(np.asarray(delay_scale, dtype=float).reshape(-1), (nsim,)).copy()
+            self._scale = (delay_scale, scale)
         if active.shape[1] == 0:
             active = np.ones((nsim, 1), dtype=bool)
         out = np.empty_like(self.C0)
