@@ -2,7 +2,7 @@
 else the controller's initial guess) simulated for 0.5 s at several integration steps, each compared with a step
 four times smaller: the largest joint-angle and pelvis-height differences over the first 0.1, 0.25 and 0.5 s.
 
-Run: python benchmarks/integration_step.py [--contact mujoco] [--damping semi_implicit] [--steps DT DT ...]
+Run: python benchmarks/integration_step.py [--contact mujoco] [--damping explicit] [--steps DT DT ...]
 """
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ STEPS = (0.0000625, 0.000125, 0.00025, 0.0005, 0.001)
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--contact", choices=("hunt_crossley", "mujoco"), default="hunt_crossley")
-    ap.add_argument("--damping", choices=("explicit", "semi_implicit"), default="explicit",
+    ap.add_argument("--damping", choices=("explicit", "semi_implicit"), default="semi_implicit",
                     help="the Hunt-Crossley dissipation's integration (contact_damping)")
     ap.add_argument("--steps", type=float, nargs="+", default=None,
                     help="steps compared with a step four times smaller (default 0.25, 0.5 and 1 ms)")

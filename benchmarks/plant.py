@@ -12,7 +12,7 @@ Prints medians of REPEATS runs (machines are noisy: compare the ratios, measured
   integrated as SCONE integrates OpenSim models (SemiExplicitEuler2, accuracy 0.001). Needs `pip install
   opensim==4.6` and SCONE's files in ../shared (skipped otherwise).
 
-Run: python benchmarks/plant.py [--threads N] [--repeats R] [--contact mujoco] [--damping semi_implicit] [--step DT]
+Run: python benchmarks/plant.py [--threads N] [--repeats R] [--contact mujoco] [--damping explicit] [--step DT]
 """
 from __future__ import annotations
 
@@ -167,8 +167,8 @@ def main():
     ap.add_argument("--repeats", type=int, default=5, help="repeats per measurement (median; default 5)")
     ap.add_argument("--contact", choices=("hunt_crossley", "mujoco"), default="hunt_crossley",
                     help="foot contact of the plant measured (default: hunt_crossley, the plant's default)")
-    ap.add_argument("--damping", choices=("explicit", "semi_implicit"), default="explicit",
-                    help="the Hunt-Crossley dissipation's integration (contact_damping; default explicit)")
+    ap.add_argument("--damping", choices=("explicit", "semi_implicit"), default="semi_implicit",
+                    help="the Hunt-Crossley dissipation's integration (contact_damping; default semi_implicit)")
     ap.add_argument("--step", type=float, default=None, help="integration step [s] (default: the model's, 0.5 ms)")
     args = ap.parse_args()
     pm = load_mjcf(MODEL, contact_model=args.contact)

@@ -208,7 +208,9 @@ def total_contact_force(pm: PlantModel, data: mujoco.MjData) -> float:
     mujoco.mj_fwdVelocity(pm.mj, data)
     mujoco.mj_sensorVel(pm.mj, data)
     per_force: dict[str, np.ndarray] = {}
-    prm = hc.derived_table([s.params for s in pm.spheres])
+    from scone_py.model.plant import sphere_table
+
+    prm = sphere_table(pm, float(pm.mj.opt.timestep))  # the plant's rows: the same damping and friction
     out = np.zeros(7)
     for i, s in enumerate(pm.spheres):
         p = data.site_xpos[s.site]
@@ -310,7 +312,7 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     """The plant model and initial state of a built model block (scone_py.model.components.Model)."""
     v = block.values
     pm = load_plant_model(block)
-    pm.contact_damping = v.get("contact_damping") or "explicit"
+    pm.contact_damping = v.get("contact_damping") or "semi_implicit"
     if v.get("muscle_curves"):
         pm.muscle_curves = v["muscle_curves"]
     pm = apply_properties(pm, block.property_values)

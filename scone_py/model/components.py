@@ -88,9 +88,10 @@ class Model(Component):
              doc="foot contact: Simbody's Hunt-Crossley law computed by scone-py, or MuJoCo's own soft contact "
                  "between the contact spheres and the ground (the force's dynamic friction; MuJoCo's solref / "
                  "solimp as the model file sets them)"),
-        Prop("contact_damping", "enum", "explicit", choices=("explicit", "semi_implicit"), extension=True,
-             doc="integration of the Hunt-Crossley dissipation: explicit, or semi-implicit (the backward-Euler "
-                 "force of the damper on the sphere's body), which allows a 1 ms integration_step (docs/models.md)"),
+        Prop("contact_damping", "enum", "semi_implicit", choices=("explicit", "semi_implicit"), extension=True,
+             doc="integration of the Hunt-Crossley dissipation: semi-implicit (the backward-Euler force of the "
+                 "damper on the sphere's body; more accurate, and allows a 1 ms integration_step) or explicit "
+                 "(scone-py before 2026-12-15; docs/models.md)"),
         Prop("integration_step", "number", None, "s", extension=True,
              default_doc="the model file's timestep (0.5 ms in scone-py's models and imports)",
              doc="fixed integration step of scone-py's plant; fixed_control_step_size must be a multiple of it "

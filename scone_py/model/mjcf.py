@@ -66,8 +66,8 @@ class PlantModel:
     millard: list = field(default_factory=list)
     #: foot contact: "hunt_crossley" (scone-py's kernel, Simbody's law) or "mujoco" (MuJoCo's own soft contact)
     contact_model: str = "hunt_crossley"
-    #: the Hunt-Crossley dissipation integrated "explicit" (default) or "semi_implicit" (backward-Euler damper)
-    contact_damping: str = "explicit"
+    #: the Hunt-Crossley dissipation integrated "semi_implicit" (default: a backward-Euler damper) or "explicit"
+    contact_damping: str = "semi_implicit"
 
     def curve_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Curve tables for the kernel: (sets, 4, N, 2) values and slopes, (sets, 4, 8) headers, and per muscle

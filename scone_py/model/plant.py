@@ -94,6 +94,18 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
                               dev_out)
 
 
+def sphere_table(model: PlantModel, dt: float) -> np.ndarray:
+    """The kernel's contact rows (n_spheres, 10): Hunt-Crossley parameters with the effective stiffness, radius,
+    dt / m for the semi-implicit friction and, with ``contact_damping = semi_implicit``, for the semi-implicit
+    normal damping (else 0: explicit); m is the subtree mass of the sphere's body."""
+    mj, sp = model.mj, model.spheres
+    step_per_mass = [dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
+    damping_step = step_per_mass if model.contact_damping == "semi_implicit" else [0.0] * len(sp)
+    return np.ascontiguousarray(np.column_stack(
+        [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass,
+         damping_step])).reshape(-1, 10)
+
+
 class Plant:
     """``nsim`` simulations of a :class:`PlantModel` on ``nthread`` threads (0: all cores).
 
@@ -138,11 +150,7 @@ class Plant:
         sp = model.spheres
         self._sph_idx = np.array([[s.site, s.body, s.linvel_sensor, s.angvel_sensor] for s in sp],
                                  dtype=np.int64).reshape(-1, 4)
-        step_per_mass = [self.dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
-        damping_step = step_per_mass if model.contact_damping == "semi_implicit" else [0.0] * len(sp)
-        self._sph_prm = np.ascontiguousarray(np.column_stack(
-            [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass,
-             damping_step])).reshape(-1, 10)
+        self._sph_prm = sphere_table(model, self.dt)
         #: sensordata offsets of MuJoCo's contact sensors, one per sphere, when MuJoCo computes the foot contact (the
         #: kernel then computes none; contact_out is read from the sensors, see read_mujoco_contact)
         self.mujoco_contact = model.contact_model == "mujoco"

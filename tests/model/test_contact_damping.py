@@ -1,6 +1,6 @@
-"""The Hunt-Crossley dissipation integrated semi-implicitly (``contact_damping = semi_implicit``, a scone-py
-extension): the backward-Euler force of the damper b = 1.5 c f_H on the sphere's body, which lets the plant step
-at 1 ms (docs/models.md)."""
+"""The Hunt-Crossley dissipation integrated semi-implicitly (``contact_damping = semi_implicit``, the default since
+2026-12-15, a scone-py extension): the backward-Euler force of the damper b = 1.5 c f_H on the sphere's body, which
+is more accurate at 0.5 ms and lets the plant step at 1 ms (docs/models.md)."""
 from __future__ import annotations
 
 import math
@@ -54,5 +54,5 @@ def _shipped_rs2(overrides):
 def test_at_1_ms_the_shipped_gait_walks_only_with_the_semi_implicit_damping():
     semi = _shipped_rs2([MODEL + "contact_damping=semi_implicit", MODEL + "integration_step=0.001"])
     assert semi.plant.dt == 0.001 and semi.running[0] and semi.time >= 8.0 - 1e-9
-    explicit = _shipped_rs2([MODEL + "integration_step=0.001"])
+    explicit = _shipped_rs2([MODEL + "contact_damping=explicit", MODEL + "integration_step=0.001"])
     assert not explicit.running[0] and explicit.end_time[0] < 2.0  # falls (docs/models.md: 1.2 s)
