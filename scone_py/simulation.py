@@ -340,7 +340,7 @@ class BatchSimulation:
 
     def _record(self) -> None:
         pl = self.plant
-        pl.update_sensors()
+        pl.update_sensors(stepped_only=True)
         self._frame += 1
         if self.controller is not None:
             P = pl.muscle_table

@@ -181,6 +181,7 @@ class Plant:
         #: simulations the force kernel computes (1) or skips (0); set by step()
         self.active = np.ones(nsim, dtype=np.uint8)
         self._force_args = None
+        self._last_stepped = None  # the simulations the last step advanced (update_sensors(stepped_only=True))
         self.family_is_millard = self.family == mus.MILLARD
         #: forces computed inside MuJoCo's step by the compiled control callback (scone_py.model.callback), on the
         #: batch's threads, rather than by the kernel called from Python before each integration step; the two give
@@ -265,15 +266,19 @@ class Plant:
         if ctrl is not self.ctrl:
             self.ctrl[:, :self.n_muscles] = ctrl
 
-    def update_sensors(self) -> None:
+    def update_sensors(self, stepped_only: bool = False) -> None:
         """Muscle, contact and limit outputs at the current state, without advancing anything (a zero-length step
-        of the force kernel)."""
+        of the force kernel). With ``stepped_only``, only for the simulations the last ``step`` advanced: the
+        others' states, and so their outputs, have not changed since they were last computed."""
+        if stepped_only and self._last_stepped is not None:
+            self.active[:] = self._last_stepped
         dt = self.dt
         self.dt = 0.0
         try:
             self.compute_forces()
         finally:
             self.dt = dt
+            self.active[:] = 1
         if self.mujoco_contact:
             self.read_mujoco_contact()
 
@@ -319,6 +324,7 @@ class Plant:
                 self.batch.step(ids=ids, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
                 for hook in self.substep_hooks:
                     hook(k + 1, mask)
+        self._last_stepped = mask.copy()
         reset = np.abs(self.time - expected) > 0.5 * self.dt
         finite = np.isfinite(self.activation).all(axis=1) & np.isfinite(self.fiber_length).all(axis=1)
         self.diverged |= mask & (reset | ~finite)
