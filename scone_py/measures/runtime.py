@@ -370,12 +370,13 @@ class GaitRT(MeasureRT):
             return terminate
         new = (contact & ~self.prev_contact).any(axis=1)
         self.prev_contact = contact
-        dist = self.gait_dist(x)
-        for s in np.nonzero(new & running & ~terminate)[0]:
-            last = self.steps[s][-1][0] if self.steps[s] else 0.0
-            if t - last > self.min_step:
-                self.add_step(s, t, dist[s])
-        self._last_dist = dist
+        stepping = np.nonzero(new & running & ~terminate)[0]
+        if stepping.size:  # the gait distance only where a foot has just landed
+            dist = self.gait_dist(x)
+            for s in stepping:
+                last = self.steps[s][-1][0] if self.steps[s] else 0.0
+                if t - last > self.min_step:
+                    self.add_step(s, t, dist[s])
         return terminate
 
     def norm_vel(self, p: float) -> float:
@@ -427,6 +428,8 @@ class EffortRT(MeasureRT):
         self.idx = np.array([i for i, m in enumerate(muscles) if matches(m, inc) and not (exc and matches(m, exc))])
         if self.idx.size == 0:
             raise SconeError("no muscles included in EffortMeasure", comp.node.key_loc)
+        #: the included muscles as an index: a slice (a view, no copy) when they are all the muscles in order
+        self._cols = slice(None) if np.array_equal(self.idx, np.arange(len(muscles))) else self.idx
         self.kind = v["measure_type"]
         supported = ("Constant", "TotalForce", "Wang2012", "Uchida2016", "MuscleActivation",
                      "SquaredMuscleActivation", "CubedMuscleActivation", "SquaredMuscleStress", "CubedMuscleStress",
@@ -465,7 +468,7 @@ class EffortRT(MeasureRT):
                                   "mode": "average"}, nsim)
 
     def effort(self, x: Inputs) -> np.ndarray:
-        i = self.idx
+        i = self._cols
         if self.kind == "Constant":
             return np.full(self.nsim, self.body_mass)
         out = x.muscle_out[:, i]
@@ -499,7 +502,7 @@ class EffortRT(MeasureRT):
         return np.stack([self._metabolic(x, slice(j, j + 1), 0.0) for j in range(self.idx.size)], axis=1)
 
     def _metabolic(self, x: Inputs, cols: slice, basal: float) -> np.ndarray:
-        i = self.idx[cols]
+        i = self._cols if cols == slice(None) else self.idx[cols]
         out = x.muscle_out[:, i]
         c = lambda k: np.ascontiguousarray(out[..., k])
         u, a = np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i])
