@@ -207,7 +207,7 @@ class BatchSimulation:
             need = getattr(m, "needs", None)
             if need == "grf":
                 def grf_hook(k, mask, m=m):
-                    xy = self._leg_sums(moments=False)[0][..., :2].reshape(self.plant.nsim, -1)  # x, y per leg
+                    xy = self._leg_contact()[2][..., :2].reshape(self.plant.nsim, -1)  # x, y per leg
                     m.substep(self.time + k * self.plant.dt, xy / self.bw, mask & self.running)
                 self.plant.substep_hooks.append(grf_hook)
             elif need == "joint_load":
@@ -249,34 +249,22 @@ class BatchSimulation:
                                       np.cumsum([0] + [len(leg) for leg in per_leg]).astype(np.int64))
         return self._leg_sphere_table
 
-    def _leg_sums(self, moments: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-        """Per simulation and leg, sums over the leg's contact spheres in model order (so a simulation's sums do
-        not depend on the batch): force [N] (nsim, nlegs, 3) and, with ``moments``, x * fy and z * fy."""
-        pl = self.plant
-        c = pl.contact_out  # (nsim, spheres, 7): force xyz, point xyz, in contact
-        spheres, first = self._leg_spheres_table()
-        grf = np.zeros((pl.nsim, len(self.legs), 3))
-        moment = np.zeros((pl.nsim, len(self.legs), 2)) if moments else None
-        for i in range(len(self.legs)):
-            for k in spheres[first[i]:first[i + 1]]:
-                grf[:, i] += c[:, k, 0:3]
-                if moments:
-                    moment[:, i, 0] += c[:, k, 3] * c[:, k, 1]
-                    moment[:, i, 1] += c[:, k, 5] * c[:, k, 1]
-        return grf, moment
-
     def leg_grf_cop(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per simulation and leg at the current state (computed once per frame): the ground reaction force [body
         weight] (nsim, nlegs, 3), its centre of pressure [m] (nsim, nlegs, 3; zero without load) and the force
         [N]."""
         if self._grf_cop is not None and self._grf_cop[0] == self._frame:
             return self._grf_cop[1:4]
+        self._grf_cop = (self._frame, *self._leg_contact())
+        return self._grf_cop[1:4]
+
+    def _leg_contact(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """leg_contact at the current contact outputs: grf [body weight], cop [m], raw force [N], load [body weight]."""
         shape = (self.plant.nsim, len(self.legs))
         grf, cop, raw, load = np.empty(shape + (3,)), np.empty(shape + (3,)), np.empty(shape + (3,)), np.empty(shape)
         spheres, first = self._leg_spheres_table()
         leg_contact(self.plant.contact_out, spheres, first, float(self.bw), grf, cop, raw, load)
-        self._grf_cop = (self._frame, grf, cop, raw, load)
-        return self._grf_cop[1:4]
+        return grf, cop, raw, load
 
     def body_point(self, body: str, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World position [m], velocity [m/s] of the point ``offset`` (body frame) of ``body``, and the body's

@@ -430,6 +430,7 @@ class EffortRT(MeasureRT):
             raise SconeError("no muscles included in EffortMeasure", comp.node.key_loc)
         #: the included muscles as an index: a slice (a view, no copy) when they are all the muscles in order
         self._cols = slice(None) if np.array_equal(self.idx, np.arange(len(muscles))) else self.idx
+        self._static_columns: dict = {}  # column range -> the muscles' fixed properties, contiguous (_metabolic)
         self.kind = v["measure_type"]
         supported = ("Constant", "TotalForce", "Wang2012", "Uchida2016", "MuscleActivation",
                      "SquaredMuscleActivation", "CubedMuscleActivation", "SquaredMuscleStress", "CubedMuscleStress",
@@ -507,7 +508,7 @@ class EffortRT(MeasureRT):
         c = lambda k: np.ascontiguousarray(out[..., k])
         u, a = np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i])
         key = (cols.start, cols.stop)
-        static = self.__dict__.setdefault("_static_columns", {}).get(key)
+        static = self._static_columns.get(key)
         if static is None:  # the muscles' fixed properties, contiguous, once per column range
             static = self._static_columns[key] = tuple(
                 np.ascontiguousarray(arr) for arr in (self.mass[:, cols], self.slow[cols], self.lopt[:, cols],

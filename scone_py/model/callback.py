@@ -112,8 +112,13 @@ def fits(mj: mujoco.MjModel) -> bool:
         offs = mjdata_offsets()
     except RuntimeError:
         return False
-    slots = _pointer_slots(mujoco.MjData(mj), FIELDS)
-    return all(off in slots[name] for name, off in zip(FIELDS, offs))
+    d = mujoco.MjData(mj)
+    return all(_word(d, off) == getattr(d, name).ctypes.data for name, off in zip(FIELDS, offs))
+
+
+def _word(d: mujoco.MjData, offset: int) -> int:
+    """The 8-byte word at ``offset`` words into d's struct."""
+    return int(ctypes.c_int64.from_address(d._address + 8 * offset).value)
 
 
 def context(plant) -> np.ndarray:

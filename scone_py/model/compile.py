@@ -24,7 +24,7 @@ import numpy as np
 from scone_py.errors import SconeError, SconeWarning, did_you_mean
 from scone_py.model import contact as hc
 from scone_py.model import muscles as mus
-from scone_py.model.mjcf import PlantModel, load_mjcf
+from scone_py.model.mjcf import PlantModel, contact_sensor_force, load_mjcf
 
 #: Properties of a muscle that scone-py applies, and their column in the muscle table
 MUSCLE_PROPERTIES = {
@@ -200,9 +200,8 @@ def total_contact_force(pm: PlantModel, data: mujoco.MjData) -> float:
         mujoco.mj_forward(pm.mj, data)
         totals: dict[str, np.ndarray] = {}
         for s in pm.spheres:
-            a = s.contact_sensor
-            f, n, t = data.sensordata[a + 1:a + 4], data.sensordata[a + 7:a + 10], data.sensordata[a + 10:a + 13]
-            totals[s.force] = totals.get(s.force, np.zeros(3)) + f[0] * n + f[1] * t + f[2] * np.cross(n, t)
+            force = contact_sensor_force(data.sensordata, s.contact_sensor)[0]
+            totals[s.force] = totals.get(s.force, np.zeros(3)) + force
         return float(sum(np.linalg.norm(f) for f in totals.values()))
     mujoco.mj_fwdPosition(pm.mj, data)
     mujoco.mj_fwdVelocity(pm.mj, data)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from scone_py.dsl.propnode import PropNode
 from scone_py.errors import did_you_mean
+from scone_py.model.contact import CONTACT_MODELS
 from scone_py.model.names import ModelNames, read_model_names
 from scone_py.model.sides import without_side
 from scone_py.optim.init import matches, split_patterns
@@ -84,7 +85,7 @@ class Model(Component):
         Prop("muscle_curves", "enum", None, choices=("m2012fast", "millard2012"), extension=True,
              default_doc="the model's (OpenSim models: millard2012, Hyfydy models: m2012fast)",
              doc="muscle curve family of scone-py's plant"),
-        Prop("contact_model", "enum", "hunt_crossley", choices=("hunt_crossley", "mujoco"), extension=True,
+        Prop("contact_model", "enum", "hunt_crossley", choices=CONTACT_MODELS, extension=True,
              doc="foot contact: Simbody's Hunt-Crossley law computed by scone-py, or MuJoCo's own soft contact "
                  "between the contact spheres and the ground (the force's dynamic friction; MuJoCo's solref / "
                  "solimp as the model file sets them)"),

@@ -29,6 +29,8 @@ EFFECTIVE_STIFFNESS = 6
 STEP_PER_MASS = 8
 #: plant table column: dt / m for the semi-implicit normal damping (contact_damping = semi_implicit), 0 for explicit
 DAMPING_STEP_PER_MASS = 9
+#: foot contact models (the model block's ``contact_model``): scone-py's Hunt-Crossley kernel, or MuJoCo's own contact
+CONTACT_MODELS = ("hunt_crossley", "mujoco")
 PARAM_COLUMNS = ("stiffness", "dissipation", "static_friction", "dynamic_friction", "viscous_friction",
                  "transition_velocity")
 

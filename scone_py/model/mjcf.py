@@ -109,12 +109,20 @@ def _text(spec, name):
     return None
 
 
-#: foot contact models (the model block's ``contact_model``)
-CONTACT_MODELS = ("hunt_crossley", "mujoco")
 #: MuJoCo contact sensor data per sphere: found, force (3, contact frame), point (3), normal (3), first tangent (3)
 CONTACT_SENSOR_DATA = (mujoco.mjtConDataField.mjCONDATA_FOUND, mujoco.mjtConDataField.mjCONDATA_FORCE,
                        mujoco.mjtConDataField.mjCONDATA_POS, mujoco.mjtConDataField.mjCONDATA_NORMAL,
                        mujoco.mjtConDataField.mjCONDATA_TANGENT)
+
+
+def contact_sensor_force(sensordata: np.ndarray, adr: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """From MuJoCo's contact sensor of a sphere at sensordata offset ``adr`` (the last axis; any leading axes, e.g.
+    simulations): the ground's force on the sphere [N] (world; minus the sensor's net force, which is the sphere's
+    force on the ground), the contact point [m] and whether it touches."""
+    f = sensordata[..., adr + 1:adr + 4]
+    n, t = sensordata[..., adr + 7:adr + 10], sensordata[..., adr + 10:adr + 13]
+    world = f[..., 0:1] * n + f[..., 1:2] * t + f[..., 2:3] * np.cross(n, t)
+    return -world, sensordata[..., adr + 4:adr + 7], sensordata[..., adr] > 0
 
 
 def _use_mujoco_contact(spec, sphere_geom, plane_geom, friction: float) -> None:
@@ -136,7 +144,7 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
               contact_model: str = "hunt_crossley") -> PlantModel:
     """Load a scone-py MJCF model file (or its text, ``xml``), adding the sites and sensors the plant reads, and a
     site per (body name, point, site name) in ``extra_sites`` (device attachment points). ``contact_model`` (one of
-    CONTACT_MODELS) chooses who computes the foot contact."""
+    contact.CONTACT_MODELS) chooses who computes the foot contact."""
     p = Path(path)
     try:
         spec = mujoco.MjSpec.from_string(xml) if xml is not None else mujoco.MjSpec.from_file(str(p))

@@ -21,7 +21,7 @@ from scone_py.model import callback as cb
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
-from scone_py.model.mjcf import PlantModel
+from scone_py.model.mjcf import PlantModel, contact_sensor_force
 
 #: OpenSim's activation and deactivation time constants [s] (Millard2012EquilibriumMuscle defaults)
 OPENSIM_TAU = (0.01, 0.04)
@@ -175,7 +175,6 @@ class Plant:
         self._device_params = np.ascontiguousarray(self.devices.params, dtype=float)
         self.xanchor, self.xaxis = b.bind("xanchor"), b.bind("xaxis")
         self._ctrl_muscles = np.zeros((nsim, nm))
-        self._tmp = np.zeros(7)
         #: simulations that became unstable (see step); they are no longer stepped
         self.diverged = np.zeros(nsim, dtype=bool)
         #: simulations the force kernel computes (1) or skips (0); set by step()
@@ -258,7 +257,7 @@ class Plant:
             tail = (self.opensim_activation, self.tau, self.muscle_out, self.family == mus.MILLARD,
                     *self.curve_tables, self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm,
                     self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
-                    self.contact_out, self.limit_out, self._tmp, self.active, self.devices.index,
+                    self.contact_out, self.limit_out, self._tmp_rows[0], self.active, self.devices.index,
                     self._device_params, self.xanchor, self.xaxis, self.device_out)
             self._force_args = (head, tail, ctrl)
         head, tail, ctrl = self._force_args
@@ -287,13 +286,11 @@ class Plant:
         [N] (minus the sensor's net force, which is the sphere's force on the ground), the contact point [m] and
         whether it touches. MuJoCo computes them with the accelerations, so after a step they belong to the state
         at the start of its last integration step (0.5 ms earlier)."""
-        sd = self.sensordata
         for i, a in enumerate(self._contact_sensors):
-            f, n, t = sd[:, a + 1:a + 4], sd[:, a + 7:a + 10], sd[:, a + 10:a + 13]
-            world = f[:, 0:1] * n + f[:, 1:2] * t + f[:, 2:3] * np.cross(n, t)
-            self.contact_out[:, i, 0:3] = -world
-            self.contact_out[:, i, 3:6] = sd[:, a + 4:a + 7]
-            self.contact_out[:, i, 6] = sd[:, a] > 0
+            force, point, touching = contact_sensor_force(self.sensordata, a)
+            self.contact_out[:, i, 0:3] = force
+            self.contact_out[:, i, 3:6] = point
+            self.contact_out[:, i, 6] = touching
 
     def step(self, nstep: int = 1, active: np.ndarray | None = None) -> None:
         """Advance the simulations by nstep integration steps with the current excitations: all of them, or those
