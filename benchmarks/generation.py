@@ -78,20 +78,36 @@ def main():
     bare.bind("qpos")[:, 1] = 0.94
     # the same sim-steps as the generation: each simulation stops at the step where it ended
     last = np.round(np.minimum(sim.end_time, sim.time) / sim.plant.dt).astype(int)
-    bares, bares_same = [], []
-    for _ in range(args.repeats):
-        t = time.perf_counter()
-        bare.step(nstep=steps)  # MuJoCo's best: one call, no Python between the steps
-        bares.append(time.perf_counter() - t)
+    def reset():
         bare.bind("qpos")[:] = sim.plant.model.mj.qpos0
         bare.bind("qpos")[:, 1] = 0.94
         bare.bind("qvel")[:] = 0
+
+    bares, bares_same, per_step, per_step_same = [], [], [], []
+    for _ in range(args.repeats):
+        reset()
+        t = time.perf_counter()
+        bare.step(nstep=steps)  # MuJoCo's best: one call, no Python between the steps
+        bares.append(time.perf_counter() - t)
+        reset()
         t = time.perf_counter()
         for k in range(0, steps, substeps):  # one call per control step, as the generation makes
             ids = None if (last > k).all() else np.flatnonzero(last > k)
             bare.step(ids=ids, nstep=min(substeps, steps - k))
         bares_same.append(time.perf_counter() - t)
+        reset()
+        t = time.perf_counter()
+        for k in range(steps):  # the baseline: one batch step per integration step
+            bare.step(nstep=1)
+        per_step.append(time.perf_counter() - t)
+        reset()
+        t = time.perf_counter()
+        for k in range(steps):  # the same, stepping only the simulations still running at step k
+            ids = None if (last > k).all() else np.flatnonzero(last > k)
+            bare.step(ids=ids, nstep=1)
+        per_step_same.append(time.perf_counter() - t)
     w, b, bs = statistics.median(walls), statistics.median(bares), statistics.median(bares_same)
+    ps, pss = statistics.median(per_step), statistics.median(per_step_same)
     rate = total / w
     print(f"{LAMBDA} simulations, {total / LAMBDA:.2f} s simulated on average (they end early when they fall; the "
           f"batch ran {sim.time:.2f} s), {args.threads} thread(s), median of {args.repeats}")
@@ -100,6 +116,10 @@ def main():
     print(f"  bare mujoco.batch, {LAMBDA} simulations for all {steps} steps: {b:.3f} s; ratio {w / b:.2f}")
     print(f"  bare mujoco.batch, each simulation for the steps it ran in the generation: {bs:.3f} s; "
           f"ratio {w / bs:.2f}")
+    print(f"  bare mujoco.batch, one batch step per integration step, {LAMBDA} simulations for all {steps} steps: "
+          f"{ps:.3f} s; ratio {w / ps:.2f}")
+    print(f"  bare mujoco.batch, one batch step per integration step, each simulation for the steps it ran: "
+          f"{pss:.3f} s; ratio {w / pss:.2f}")
 
 
 if __name__ == "__main__":

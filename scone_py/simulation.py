@@ -332,11 +332,11 @@ class BatchSimulation:
         self._frame += 1
         if self.controller is not None:
             P = pl.muscle_table
-            frame = sensor_frame(self.controller.channels, pl.muscle_channel(mus.OUT_NORM_LENGTH),
-                                 pl.muscle_channel(mus.OUT_FIBER_VELOCITY), P[:, :, mus.LOPT], pl.tendon_force,
-                                 P[:, :, mus.FMAX], pl.activation, pl.qpos[:, self.qpos_adr],
-                                 pl.qvel[:, self.dof_adr], self.qacc[:, self.dof_adr], self.leg_load())
-            self.history.record(frame)
+            sensor_frame(self.controller.channels, pl.muscle_channel(mus.OUT_NORM_LENGTH),
+                         pl.muscle_channel(mus.OUT_FIBER_VELOCITY), P[:, :, mus.LOPT], pl.tendon_force,
+                         P[:, :, mus.FMAX], pl.activation, pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
+                         self.qacc[:, self.dof_adr], self.leg_load(), out=self.history.next_slot())
+            self.history.commit()
         if self.recorder is not None:
             self.recorder.sample(self._reflex_out)
         tr = self.trajectory
@@ -351,11 +351,12 @@ class BatchSimulation:
 
         pl = self.plant
         grf, cop, _ = self.leg_grf_cop()
+        # the limit-force moments only where a measure reads them (an unset flag: the measures are being built)
+        limit = pl.limit_torque()[:, self.dof_adr] if getattr(self, "_needs_limit_torque", True) else None
         return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load().copy(),
                       pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
-                      self.qacc[:, self.dof_adr], pl.limit_torque()[:, self.dof_adr], pl.excitation.copy(),
-                      pl.activation.copy(), pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy(),
-                      self.body_point,
+                      self.qacc[:, self.dof_adr], limit, pl.excitation.copy(), pl.activation.copy(),
+                      pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy(), self.body_point,
                       pl.muscle_moment()[:, self.dof_adr] if getattr(self, "_needs_muscle_moment", False) else None,
                       self.com_velocity() if getattr(self, "_needs_com_velocity", False) else None,
                       self.body_com_offset, self.body_rotation)

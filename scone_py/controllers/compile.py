@@ -7,9 +7,11 @@ acceleration; for each leg its load (|ground reaction force| / body weight).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from scone_py.controllers import runtime as rt
 from scone_py.controllers.components import (NOT_RUNNABLE_DOF_REFLEX_KEYS, DofReflex, GaitStateController,
@@ -42,12 +44,39 @@ class Channels:
 
 
 def sensor_frame(ch: Channels, norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos,
-                 dof_vel, dof_acc, leg_load) -> np.ndarray:
-    """One history frame (nsim, channels) from plant quantities (each (nsim, n))."""
-    V = fiber_velocity / lopt
-    spindle = np.maximum(0.0, norm_length + SPINDLE_VELOCITY_FACTOR * np.sign(V) * np.sqrt(np.abs(V)))
-    return np.concatenate([norm_length, V, tendon_force / fmax, spindle, activation, dof_pos, dof_vel, dof_acc,
-                           leg_load], axis=1)
+                 dof_vel, dof_acc, leg_load, out: np.ndarray | None = None) -> np.ndarray:
+    """One history frame (nsim, channels) from plant quantities (each (nsim, n)), written into ``out`` when given
+    (a history slot, SensorHistory.next_slot): per muscle the normalised fibre length, fibre velocity [l_opt/s],
+    tendon force [F_max], spindle rate and activation; per DOF position, velocity and acceleration; per leg load."""
+    if out is None:
+        out = np.empty((norm_length.shape[0], ch.size))
+    _sensor_frame(norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos, dof_vel, dof_acc,
+                  leg_load, SPINDLE_VELOCITY_FACTOR, out)
+    return out
+
+
+@njit(cache=True)
+def _sensor_frame(norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos, dof_vel, dof_acc,
+                  leg_load, spindle_factor, out):
+    nsim, nm = norm_length.shape
+    nd, nl = dof_pos.shape[1], leg_load.shape[1]
+    for s in range(nsim):
+        for m in range(nm):
+            v = fiber_velocity[s, m] / lopt[s, m]
+            sign = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+            out[s, m] = norm_length[s, m]
+            out[s, nm + m] = v
+            out[s, 2 * nm + m] = tendon_force[s, m] / fmax[s, m]
+            out[s, 3 * nm + m] = max(0.0, norm_length[s, m] + spindle_factor * sign * math.sqrt(abs(v)))
+            out[s, 4 * nm + m] = activation[s, m]
+        k = 5 * nm
+        for d in range(nd):
+            out[s, k + d] = dof_pos[s, d]
+            out[s, k + nd + d] = dof_vel[s, d]
+            out[s, k + 2 * nd + d] = dof_acc[s, d]
+        k += 3 * nd
+        for i in range(nl):
+            out[s, k + i] = leg_load[s, i]
 
 
 @dataclass

@@ -49,6 +49,14 @@ class SensorHistory:
         self.frames[self.count % self.capacity] = values
         self.count += 1
 
+    def next_slot(self) -> np.ndarray:
+        """The (nsim, nchannels) frame the next record fills, to be written in place; commit() records it."""
+        return self.frames[self.count % self.capacity]
+
+    def commit(self) -> None:
+        """Record the frame written into next_slot()."""
+        self.count += 1
+
     def delayed(self, channels: np.ndarray, delays: np.ndarray) -> np.ndarray:
         """Values of ``channels`` (R,) delayed by ``delays`` (nsim, R) [s] at the newest frame's time."""
         if self.count == 0:
@@ -223,6 +231,14 @@ def _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, cl
             out[s, r] = v
 
 
+@njit(cache=True)
+def _sum_by_target(outputs, target, out):
+    """out[s, target[r]] += outputs[s, r], reflex by reflex in index order (np.add.at's order, compiled)."""
+    for s in range(outputs.shape[0]):
+        for r in range(outputs.shape[1]):
+            out[s, target[r]] += outputs[s, r]
+
+
 # -- reflexes ---------------------------------------------------------------------------------------------------------
 
 #: sensor kinds of a muscle reflex, in the order of its gain columns
@@ -356,7 +372,7 @@ class ReflexSet:
         """Summed reflex outputs per target muscle (nsim, n_muscles), added in reflex order (a fixed order keeps
         every simulation's result independent of the batch size; a matrix product would not)."""
         out = np.zeros((outputs.shape[0], self.n_muscles))
-        np.add.at(out.T, self.target, outputs.T)
+        _sum_by_target(np.ascontiguousarray(outputs), self.target.astype(np.int64, copy=False), out)
         return out
 
 

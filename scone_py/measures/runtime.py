@@ -86,19 +86,24 @@ def _length_factor(ln):
 
 
 @njit(cache=True)
-def _wang2012(u, a, lnorm, vel, force, active_force, mass, slow, basal):
-    """SCONE's Wang2012 effort [W] per simulation (EffortMeasure::GetWang2012)."""
-    nsim, nm = u.shape
+def _wang2012(u, a, muscle_out, cols, lnorm_ch, vel_ch, force_ch, active_ch, mass, slow, basal):
+    """SCONE's Wang2012 effort [W] per simulation (EffortMeasure::GetWang2012) of the muscles ``cols``: excitation
+    and activation (nsim, n_muscles), the muscle kernel's outputs (nsim, n_muscles, N_OUT) read at the given
+    channels; mass (nsim, len(cols)) [kg] and slow-twitch ratio (len(cols),) per included muscle."""
+    nsim = u.shape[0]
     out = np.empty(nsim)
     for s in range(nsim):
         e = basal
-        for i in range(nm):
-            r = slow[i]
+        for k in range(cols.shape[0]):
+            i = cols[k]
+            r = slow[k]
             fa = _recruitment(r, min(max(u[s, i], 0.0), 1.0), 40.0, 133.0)
             fm = _recruitment(r, a[s, i], 74.0, 111.0)
-            g = _length_factor(lnorm[s, i])
-            v = vel[s, i]
-            e += mass[s, i] * fa + mass[s, i] * g * fm + max(0.0, 0.25 * force[s, i] * -v) + max(0.0, active_force[s, i] * -v)
+            g = _length_factor(muscle_out[s, i, lnorm_ch])
+            v = muscle_out[s, i, vel_ch]
+            m = mass[s, k]
+            e += (m * fa + m * g * fm + max(0.0, 0.25 * muscle_out[s, i, force_ch] * -v)
+                  + max(0.0, muscle_out[s, i, active_ch] * -v))
         out[s] = e
     return out
 
@@ -503,29 +508,28 @@ class EffortRT(MeasureRT):
         return np.stack([self._metabolic(x, slice(j, j + 1), 0.0) for j in range(self.idx.size)], axis=1)
 
     def _metabolic(self, x: Inputs, cols: slice, basal: float) -> np.ndarray:
-        i = self._cols if cols == slice(None) else self.idx[cols]
+        key = (cols.start, cols.stop)
+        static = self._static_columns.get(key)
+        if static is None:  # the muscles' indices and fixed properties, contiguous, once per column range
+            static = self._static_columns[key] = (self.idx[cols].astype(np.int64),) + tuple(
+                np.ascontiguousarray(arr) for arr in (self.mass[:, cols], self.slow[cols], self.lopt[:, cols],
+                                                      self.vmax[:, cols], self.fmax[:, cols]))
+        idx, mass, slow, lopt, vmax, fmax = static
+        if self.kind == "Wang2012":  # reads the muscle outputs in place
+            return _wang2012(x.excitation, x.activation, x.muscle_out, idx, mus.OUT_NORM_LENGTH,
+                             mus.OUT_FIBER_VELOCITY, mus.OUT_TENDON_FORCE, mus.OUT_ACTIVE_FORCE, mass, slow, basal)
+        i = self._cols if cols == slice(None) else idx
         out = x.muscle_out[:, i]
         c = lambda k: np.ascontiguousarray(out[..., k])
         u, a = np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i])
-        key = (cols.start, cols.stop)
-        static = self._static_columns.get(key)
-        if static is None:  # the muscles' fixed properties, contiguous, once per column range
-            static = self._static_columns[key] = tuple(
-                np.ascontiguousarray(arr) for arr in (self.mass[:, cols], self.slow[cols], self.lopt[:, cols],
-                                                      self.vmax[:, cols], self.fmax[:, cols]))
-        mass, slow, lopt, vmax, fmax = static
         if self.kind == "Uchida2016":
             return _uchida2016(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
                                c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal)
         if self.kind in ("Umberger2003", "Umberger2010"):
             return _umberger(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
                              c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, int(self.kind[-4:]))
-        if self.kind == "Bhargava2004":
-            return _bhargava2004(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                                 c(mus.OUT_ACTIVE_FORCE), fmax, mass, slow, basal)
-        # Wang2012
-        return _wang2012(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FIBER_VELOCITY), c(mus.OUT_TENDON_FORCE),
-                         c(mus.OUT_ACTIVE_FORCE), mass, slow, basal)
+        return _bhargava2004(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
+                             c(mus.OUT_ACTIVE_FORCE), fmax, mass, slow, basal)
 
     def update(self, x, running):
         self.stat.add(x.time, self.effort(x), running)
@@ -1170,9 +1174,17 @@ def row_sum(a: np.ndarray) -> np.ndarray:
     order (pairwise or sequential) NumPy picks from the array's shape and strides, the result of a simulation does
     not depend on how many simulations share the batch."""
     total = np.zeros(a.shape[0])
-    for j in range(a.shape[1]):
-        total += a[:, j]
+    _row_sum(a, total)
     return total
+
+
+@njit(cache=True)
+def _row_sum(a, total):
+    for s in range(a.shape[0]):
+        acc = total[s]
+        for j in range(a.shape[1]):
+            acc += a[s, j]
+        total[s] = acc
 
 
 def _along(p: np.ndarray, direction: np.ndarray) -> np.ndarray:
