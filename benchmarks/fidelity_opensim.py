@@ -28,13 +28,11 @@ def scone_py_run(scenario: Path, par: Path, duration: float, overrides: list[str
     from scone_py.simulation import BatchSimulation
 
     ov = [f"CmaOptimizer.SimulationObjective.max_duration={duration}", *overrides]
+    if explicit_friction:  # Simbody's friction force as it is
+        ov.append("CmaOptimizer.SimulationObjective.ModelOpenSim3.friction_integration=explicit")
     sc = load_scenario(scenario, overrides=ov)
     values = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
     sim = BatchSimulation(scenario, [values], record=200.0, overrides=ov, integration_step=dt)  # a row per 5 ms
-    if explicit_friction:  # Simbody's friction force as it is, not its backward-Euler damper form
-        from scone_py.model import contact as hc
-
-        sim.plant._sph_prm[:, hc.STEP_PER_MASS] = 0.0
     sim.run()
     return sim, sim.recorder.arrays(0)
 
@@ -90,8 +88,9 @@ def opensim_run(osim_path: Path, ch: dict, muscles: list[str], dofs: list[str], 
 
 def closed_loop_on_opensim(scenario: Path, par: Path, osim_path: Path, duration: float, overrides: list[str]):
     """scone-py's controller driving OpenSim 4.6: every control step the controller reads scone-py's sensors computed
-    at OpenSim's state (coordinates, speeds, activations, fibre lengths copied into the plant), and OpenSim integrates
-    the step with the resulting excitations held. Returns (time the gait lasted, final fitness)."""
+    at OpenSim's state (coordinates, speeds, activations, fibre lengths copied into the plant; the feet's ground
+    reaction forces, which the leg loads come from, are OpenSim's own), and OpenSim integrates the step with the
+    resulting excitations held. Returns (time the gait lasted, final fitness)."""
     import opensim as osim
 
     from scone_py.optim.init import values_from_par
@@ -127,12 +126,31 @@ def closed_loop_on_opensim(scenario: Path, par: Path, osim_path: Path, duration:
     manager.setIntegratorMethod(osim.Manager.IntegratorMethod_SemiExplicitEuler2)
     manager.setIntegratorAccuracy(1e-3)
     manager.initialize(state)
+    # the legs' ground reaction forces from OpenSim's contact forces: each foot's total on the leg's first sphere
+    contact = {leg.side: model.getForceSet().get(f"{sim.model_block.values['leg_contact_force']}_{leg.side}")
+               for leg in sim.legs}
+    first_sphere = {leg.side: spheres[0] for leg, spheres in zip(sim.legs, sim._leg_spheres)}
+    plant_update = pl.update_sensors
+    current = {"state": state}
+
+    def update_sensors(stepped_only=False):
+        plant_update(stepped_only)
+        model.realizeDynamics(current["state"])
+        pl.contact_out[0, :, :7] = 0.0
+        for side, force in contact.items():
+            rv = force.getRecordValues(current["state"])
+            i = first_sphere[side]
+            pl.contact_out[0, i, 0:3] = [-rv.get(0), -rv.get(1), -rv.get(2)]  # the ground's force on the foot
+            pl.contact_out[0, i, 6] = 1.0 if rv.get(1) != 0.0 else 0.0
+
+    pl.update_sensors = update_sensors
     n = int(round(duration / sim.control_step))
     for _ in range(n):
         u = sim.control()[0]
         for fn, x in zip(fns, u):
             fn.setValue(float(x))
         state = manager.integrate(sim.time + sim.control_step)
+        current["state"] = state
         qpos, qvel = pl.qpos.copy(), pl.qvel.copy()
         for j, d in enumerate(dofs):
             qpos[0, sim.qpos_adr[j]] = coords.get(d).getValue(state)

@@ -116,6 +116,10 @@ class BatchSimulation:
             integration_step = float(model.values["integration_step"])
             if integration_step <= 0:
                 raise SconeError("integration_step must be positive", model.child_node("integration_step").loc)
+        if integration_step is None:
+            from scone_py.model.compile import default_integration_step
+
+            integration_step = default_integration_step(model)
         self.plant = Plant(pm, nsim=nsim, nthread=nthread, dt=integration_step,
                            opensim_activation=not hyfydy_dynamics, devices=devices,
                            muscle_params=np.stack([c[0].muscle_params for c in compiled]))
@@ -180,6 +184,9 @@ class BatchSimulation:
         #: simulations that became numerically unstable (an evaluation error in SCONE's terms, see errors())
         self.failed = np.zeros(nsim, dtype=bool)
         self.end_time = np.full(nsim, self.max_duration)
+        self._initialize_activations(np.array([c[1].activations_from_controller for c in compiled]),
+                                     np.array([float(_parts(sc)[1].values["initial_equilibration_activation"])
+                                               for sc in self.scenarios]))
         if record:
             from scone_py.recording import Recorder
 
@@ -197,7 +204,29 @@ class BatchSimulation:
             self._needs_muscle_moment = any(getattr(m, "kind", "") in ("MechnicalWork", "MechanicalWork")
                                             for m in walk(self.measure))
             self._needs_com_velocity = any(getattr(m, "needs", "") == "com_velocity" for m in walk(self.measure))
+            self._needs_limit_torque = any(p[0] == "limit_torque" for m in walk(self.measure)
+                                           for p in getattr(m, "penalties", ()) if isinstance(p, tuple))
             self._add_substep_measures()
+
+    def _initialize_activations(self, from_controller: np.ndarray, equilibration_activation: np.ndarray) -> None:
+        """SCONE's muscle initialisation (``ModelOpenSim3::InitializeController``) for the simulations flagged in
+        ``from_controller``: equilibrate the muscles at ``equilibration_activation``, sample the sensors, compute
+        the controls at t = 0, set each activation to its muscle's excitation and equilibrate again. The sensor
+        history then starts afresh; the gait state machine keeps the leg states of this first update, as SCONE's
+        does (and updates them again in the first control step)."""
+        if self.controller is None or not from_controller.any():
+            return
+        pl = self.plant
+        kept = pl.activation.copy()
+        pl.set_state(activation=np.where(from_controller[:, None], equilibration_activation[:, None], kept))
+        self._record()
+        u = self.control()
+        pl.set_state(activation=np.where(from_controller[:, None], u, kept))
+        self.history.count = 0
+        self.trajectory = Trajectory()
+        self._reflex_out = None
+        if hasattr(self, "_gate_since"):
+            del self._gate_since, self._gate_was
 
     def _add_substep_measures(self) -> None:
         """Measures that integrate over every integration step get a plant hook with their quantity."""

@@ -137,3 +137,25 @@ def test_body_measure_orientation_and_angular_acceleration(means, tmp_path):
     assert ori == pytest.approx(max(abs(np.radians(10) - t) for t in tilt), rel=1e-9)
     alpha = np.abs(np.diff(omega)) / 0.005
     assert rt["AngAcc"].raw(np.array([0.2]), 1.0)[0] == pytest.approx(alpha.max(), rel=1e-6)
+
+
+def test_activations_from_the_controller_are_its_excitations_at_the_equilibrated_start():
+    """SCONE's InitializeController: equilibrate at initial_equilibration_activation (0.05), compute the controls,
+    start from them. So the initial activations equal the first excitations of a simulation that starts at 0.05
+    everywhere (the state file's activations ignored) from the same pose."""
+    scenario = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
+    par = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par"
+    from scone_py.optim.init import values_from_par
+    from scone_py.optim.parfile import read_par
+
+    params = load_scenario(scenario).params
+    values = dict(zip(params.names(), values_from_par(params, read_par(par)).values))
+    key = "CmaOptimizer.SimulationObjective.ModelMuJoCo."
+    at_05 = BatchSimulation(scenario, [values], overrides=[key + "state_init_file_ignore_activations=1",
+                                                            key + "initialize_activations_from_controller=0"])
+    assert np.all(at_05.plant.activation == 0.05)
+    first = at_05.control()
+    sim = BatchSimulation(scenario, [values], overrides=[key + "initialize_activations_from_controller=1"])
+    assert np.array_equal(sim.plant.activation, first)
+    assert not np.allclose(first, 0.05)
+    assert sim.history.count == 1  # the sensor history restarts at the initialised state

@@ -43,6 +43,9 @@ class InitialState:
     activation: np.ndarray
     warnings: list[SconeWarning] = field(default_factory=list)
     load_fixed: bool | None = None  # None: initial_load not applied
+    #: start from the controller's excitations at t = 0 (SCONE's InitializeController step 2), see
+    #: activations_from_controller
+    activations_from_controller: bool = True
 
 
 def _limit_property(out: PlantModel, obj, prop, qualifier, value, node) -> None:
@@ -209,14 +212,14 @@ def total_contact_force(pm: PlantModel, data: mujoco.MjData) -> float:
     per_force: dict[str, np.ndarray] = {}
     from scone_py.model.plant import sphere_table
 
+    from scone_py.model.plant import contact_forces, sphere_index
+
     prm = sphere_table(pm, float(pm.mj.opt.timestep))  # the plant's rows: the same damping and friction
-    out = np.zeros(7)
+    cout = np.zeros((1, len(pm.spheres), hc.N_OUT))
+    contact_forces(0, data.site_xpos[None], data.sensordata[None], sphere_index(pm), prm, cout, np.zeros(hc.N_OUT),
+                   False)
     for i, s in enumerate(pm.spheres):
-        p = data.site_xpos[s.site]
-        v = data.sensordata[s.linvel_sensor:s.linvel_sensor + 3]
-        w = data.sensordata[s.angvel_sensor:s.angvel_sensor + 3]
-        hc.sphere_force(p[0], p[1], p[2], v[0], v[1], v[2], w[0], w[1], w[2], s.radius, prm[i], out)
-        per_force[s.force] = per_force.get(s.force, np.zeros(3)) + out[:3]
+        per_force[s.force] = per_force.get(s.force, np.zeros(3)) + cout[0, i, :3]
     return float(sum(np.linalg.norm(f) for f in per_force.values()))
 
 
@@ -307,11 +310,50 @@ def _imported_osim(path: str, mtime: float) -> tuple[str, list[str]]:
     return osim_to_mjcf(path)
 
 
+#: the model blocks that import an OpenSim model: their plant defaults follow OpenSim's integration (below)
+OPENSIM_MODELS = ("ModelOpenSim3", "ModelOpenSim4")
+#: integration step [s] of the OpenSim models' plant by default: SCONE's OpenSim gait follows OpenSim 4.6 through the
+#: heel strikes at 0.25 ms, not at 0.5 ms (docs/fidelity.md)
+OPENSIM_INTEGRATION_STEP = 0.00025
+
+
+def default_friction_integration(block) -> str:
+    """``implicit`` for the OpenSim models (with their 0.25 ms step: Simbody's friction law integrated without
+    chatter and without the per-sphere damper's too fast slip), ``semi_implicit`` for the others (the scheme
+    scone-py's own gaits were optimised with)."""
+    return "implicit" if block.type_name in OPENSIM_MODELS else "semi_implicit"
+
+
+def default_integration_step(block) -> float | None:
+    """The plant's integration step when the model block sets none: OPENSIM_INTEGRATION_STEP for the OpenSim
+    models, else None (the model file's timestep)."""
+    return OPENSIM_INTEGRATION_STEP if block.type_name in OPENSIM_MODELS else None
+
+
+def activations_from_controller(block) -> bool:
+    """Whether the simulation starts from the controller's excitations at t = 0, as SCONE initialises muscles
+    (``ModelOpenSim3::InitializeController``): equilibrate at ``initial_equilibration_activation``, sample the
+    sensors, compute the controls, set each activation to its muscle's excitation and equilibrate again.
+
+    SCONE's OpenSim backends always do (they read no activations from a state file); for the others SCONE documents
+    ``initialize_activations_from_controller`` as "default = true unless state_init_file contains activations"
+    (``scone/model/Model.h``)."""
+    v = block.values
+    if block.type_name in OPENSIM_MODELS:
+        return True
+    if v.get("initialize_activations_from_controller") is not None:
+        return bool(v["initialize_activations_from_controller"])
+    if v.get("state_init_file") and not v.get("state_init_file_ignore_activations"):
+        return not read_state_file(v["state_init_file"])["activations"]
+    return True
+
+
 def compile_model(block) -> tuple[PlantModel, InitialState]:
     """The plant model and initial state of a built model block (scone_py.model.components.Model)."""
     v = block.values
     pm = load_plant_model(block)
     pm.contact_damping = v.get("contact_damping") or "semi_implicit"
+    pm.friction_integration = v.get("friction_integration") or default_friction_integration(block)
     if v.get("muscle_curves"):
         pm.muscle_curves = v["muscle_curves"]
     pm = apply_properties(pm, block.property_values)
@@ -334,7 +376,8 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
         for name, x in state["velocities"].items():
             if name in joints:
                 qvel[m.jnt_dofadr[joints[name]]] = x
-        if not v.get("state_init_file_ignore_activations"):
+        # SCONE's OpenSim backends read no activations from a state file (ModelOpenSim3::ReadState)
+        if not v.get("state_init_file_ignore_activations") and block.type_name not in OPENSIM_MODELS:
             for name, x in state["activations"].items():
                 if name in pm.muscles:
                     act[pm.muscles.index(name)] = x
@@ -343,7 +386,7 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
             qvel[m.jnt_dofadr[joints[state[:-2]]]] += offset
         elif state in joints:
             qpos[m.jnt_qposadr[joints[state]]] += offset
-    init = InitialState(qpos, qvel, act, warnings)
+    init = InitialState(qpos, qvel, act, warnings, activations_from_controller=activations_from_controller(block))
     if v.get("initial_load", 0) > 0 and v.get("initial_load_dof") and pm.spheres:
         qpos2, ok = fix_initial_load(pm, qpos, qvel, v["initial_load_dof"], v["initial_load"])
         init.qpos, init.load_fixed = qpos2, ok

@@ -29,6 +29,20 @@ EFFECTIVE_STIFFNESS = 6
 STEP_PER_MASS = 8
 #: plant table column: dt / m for the semi-implicit normal damping (contact_damping = semi_implicit), 0 for explicit
 DAMPING_STEP_PER_MASS = 9
+#: plant table column: the friction integration (FRICTION_SCHEMES index)
+FRICTION_SCHEME = 10
+#: integration of the friction law (the model block's ``friction_integration``): ``implicit``, backward Euler of the
+#: friction's damper on each foot with the contact point's other accelerations predicted from the last step
+#: (scone-py's default since 2026-12-15); ``semi_implicit``, the per-sphere damper without that prediction (the
+#: default before); ``explicit``, Simbody's law as it is (stable at a 0.1 ms step)
+FRICTION_SCHEMES = ("explicit", "semi_implicit", "implicit", "exponential")
+#: contact_out columns after force (0-2), point (3-5) and depth (6): the contact point's tangential velocity x, z
+#: at the state [m/s] (7, 8), then the friction's step state, written by each integration step: the friction force
+#: applied x, z [N] (9, 10), the tangential velocity x, z it was computed at (11, 12), and 1 once they are set (13);
+#: 14-16 are implicit_friction's scratch
+OUT_SLIP_X, OUT_SLIP_Z, OUT_LAST_FX, OUT_LAST_FZ, OUT_LAST_UX, OUT_LAST_UZ, OUT_VALID = range(7, 14)
+_DAMPER, _PRED_X, _PRED_Z = range(14, 17)
+N_OUT = 17
 #: foot contact models (the model block's ``contact_model``): scone-py's Hunt-Crossley kernel, or MuJoCo's own contact
 CONTACT_MODELS = ("hunt_crossley", "mujoco")
 PARAM_COLUMNS = ("stiffness", "dissipation", "static_friction", "dynamic_friction", "viscous_friction",
@@ -53,8 +67,6 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
     depth = radius - py
     for i in range(7):
         out[i] = 0.0
-    if depth <= 0.0:
-        return False
     # contact point halfway into the penetration
     cx, cy, cz = px, -0.5 * depth, pz
     rx, ry, rz = cx - px, cy - py, cz - pz
@@ -62,6 +74,11 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
     ux = vx + wy * rz - wz * ry
     uy = vy + wz * rx - wx * rz
     uz = vz + wx * ry - wy * rx
+    if out.shape[0] > OUT_SLIP_Z:
+        out[OUT_SLIP_X] = ux
+        out[OUT_SLIP_Z] = uz
+    if depth <= 0.0:
+        return False
     k = prm[EFFECTIVE_STIFFNESS]
     c = prm[DISSIPATION]
     f_hertz = (4.0 / 3.0) * k * depth * math.sqrt(radius * k * depth)
@@ -77,11 +94,10 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
     fx = 0.0
     fz = 0.0
     slip = math.sqrt(ux * ux + uz * uz)
-    if slip != 0.0:
-        us, ud, uv = prm[STATIC_FRICTION], prm[DYNAMIC_FRICTION], prm[VISCOUS_FRICTION]
-        r = slip / prm[TRANSITION_VELOCITY]
-        ff = f * (min(r, 1.0) * (ud + 2.0 * (us - ud) / (1.0 + r * r)) + uv * slip)
-        if prm.shape[0] > STEP_PER_MASS:
+    implicit = prm.shape[0] > FRICTION_SCHEME and prm[FRICTION_SCHEME] >= 2.0
+    if slip != 0.0 and not implicit:  # implicit: computed for the whole body afterwards (implicit_friction)
+        ff = friction_magnitude(f, slip, prm)
+        if prm.shape[0] > STEP_PER_MASS and not (prm.shape[0] > FRICTION_SCHEME and prm[FRICTION_SCHEME] == 0.0):
             # semi-implicit friction: as a damper b = |ff| / slip on the contact point, the explicit force is
             # unstable once b dt / m > 2 (below the transition velocity b ~ mu f / v_t0, thousands of N s/m);
             # dividing by 1 + b dt / m is the backward-Euler force of that damper on mass m
@@ -96,6 +112,96 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
     out[5] = cz
     out[6] = depth
     return True
+
+
+@njit(cache=True)
+def friction_magnitude(f, slip, prm):
+    """Simbody's friction force magnitude [N] at slip speed ``slip`` [m/s] under normal force f [N]."""
+    us, ud, uv = prm[STATIC_FRICTION], prm[DYNAMIC_FRICTION], prm[VISCOUS_FRICTION]
+    r = slip / prm[TRANSITION_VELOCITY]
+    return f * (min(r, 1.0) * (ud + 2.0 * (us - ud) / (1.0 + r * r)) + uv * slip)
+
+
+@njit(cache=True)
+def implicit_friction(s, sph_idx, prm, cout, body, exponential):
+    """Friction of the spheres on ``body`` (sph_idx[i, 1] == body) of simulation s by backward Euler, into
+    cout[s, i, 0] and [2].
+
+    Per sphere the friction is a damper ``c_i`` = (Simbody's friction force / slip) at the current slip u_i (the
+    contact point's tangential velocity), acting on the velocity at the end of the step. That is predicted as
+    ``w_i`` = u_i + dt a_i, where dt a_i is what the body's other forces add over the step, estimated from the last
+    step: the velocity change minus what the friction applied then gave (dt / m times the body's total friction, m
+    the body's subtree mass). The spheres of a body share its mass: backward Euler gives their total S = -sum_i c_i
+    (w_i + dt S / m), and F_i = -c_i (w_i + dt S / m). ``exponential`` replaces backward Euler's decay factor
+    1 / (1 + C dt / m) of the damper-weighted mean velocity by the exact (1 - exp(-C dt / m)) / (C dt / m), C = sum
+    c_i. Under a steady load both give the explicit law's force and slip at any step; the explicit law itself is
+    unstable once c dt / m > 2 (docs/fidelity.md)."""
+    tx = 0.0
+    tz = 0.0
+    for i in range(sph_idx.shape[0]):
+        if sph_idx[i, 1] != body:
+            continue
+        if cout[s, i, OUT_VALID] > 0.0:
+            tx += cout[s, i, OUT_LAST_FX]
+            tz += cout[s, i, OUT_LAST_FZ]
+    dtm = 0.0
+    for i in range(sph_idx.shape[0]):
+        if sph_idx[i, 1] == body:
+            dtm = prm[i, STEP_PER_MASS]
+    csum = 0.0
+    px = 0.0
+    pz = 0.0
+    for i in range(sph_idx.shape[0]):
+        if sph_idx[i, 1] != body:
+            continue
+        wx, wz = cout[s, i, OUT_SLIP_X], cout[s, i, OUT_SLIP_Z]
+        if cout[s, i, OUT_VALID] > 0.0:
+            wx += (cout[s, i, OUT_SLIP_X] - cout[s, i, OUT_LAST_UX]) - dtm * tx
+            wz += (cout[s, i, OUT_SLIP_Z] - cout[s, i, OUT_LAST_UZ]) - dtm * tz
+        c = 0.0
+        f = cout[s, i, 1]
+        if cout[s, i, 6] > 0.0 and f > 0.0:
+            # the law's secant damping at the current slip: at a steady slip the step's end velocity is that slip,
+            # so the force is the law's (the secant at the predicted velocity would be too small once the
+            # prediction passes the transition velocity)
+            slip = math.sqrt(cout[s, i, OUT_SLIP_X] ** 2 + cout[s, i, OUT_SLIP_Z] ** 2)
+            if slip > 0.0:
+                c = friction_magnitude(f, slip, prm[i]) / slip
+            else:  # the slope at zero slip
+                c = f * ((2.0 * prm[i, STATIC_FRICTION] - prm[i, DYNAMIC_FRICTION]) / prm[i, TRANSITION_VELOCITY]
+                         + prm[i, VISCOUS_FRICTION])
+        cout[s, i, _DAMPER] = c
+        cout[s, i, _PRED_X] = wx
+        cout[s, i, _PRED_Z] = wz
+        csum += c
+        px += c * wx
+        pz += c * wz
+    if csum <= 0.0:
+        for i in range(sph_idx.shape[0]):
+            if sph_idx[i, 1] == body:
+                cout[s, i, 0] = 0.0
+                cout[s, i, 2] = 0.0
+        return
+    x = csum * dtm
+    if exponential:
+        phi = (1.0 - math.exp(-x)) / x if x > 1e-8 else 1.0 - 0.5 * x
+    else:
+        phi = 1.0 / (1.0 + x)
+    ux = 0.0
+    uz = 0.0
+    for i in range(sph_idx.shape[0]):
+        if sph_idx[i, 1] == body:
+            ux += cout[s, i, _DAMPER] * cout[s, i, OUT_SLIP_X]
+            uz += cout[s, i, _DAMPER] * cout[s, i, OUT_SLIP_Z]
+    wx, wz, ux, uz = px / csum, pz / csum, ux / csum, uz / csum  # damper-weighted means: predicted, current
+    sx = -csum * phi * ux - (1.0 - phi) * (wx - ux) / dtm
+    sz = -csum * phi * uz - (1.0 - phi) * (wz - uz) / dtm
+    for i in range(sph_idx.shape[0]):
+        if sph_idx[i, 1] != body:
+            continue
+        c = cout[s, i, _DAMPER]
+        cout[s, i, 0] = -c * (cout[s, i, _PRED_X] - wx) + c / csum * sx
+        cout[s, i, 2] = -c * (cout[s, i, _PRED_Z] - wz) + c / csum * sz
 
 
 @njit(cache=True)

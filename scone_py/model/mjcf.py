@@ -68,6 +68,8 @@ class PlantModel:
     contact_model: str = "hunt_crossley"
     #: the Hunt-Crossley dissipation integrated "semi_implicit" (default: a backward-Euler damper) or "explicit"
     contact_damping: str = "semi_implicit"
+    #: the friction law integrated "implicit" (default), "semi_implicit" or "explicit" (contact.FRICTION_SCHEMES)
+    friction_integration: str = "implicit"
 
     def curve_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Curve tables for the kernel: (sets, 4, N, 2) values and slopes, (sets, 4, 8) headers, and per muscle

@@ -33,23 +33,51 @@ USE_CALLBACK = True
 
 
 @njit(cache=True)
+def contact_forces(s, site_xpos, sensordata, sph_idx, sph_prm, cout, tmp, stepping):
+    """Each sphere's contact force of simulation s into cout[s] (contact.N_OUT columns: force, point, depth, the
+    contact point's tangential velocity, the implicit friction's step state). With the implicit friction
+    (contact.FRICTION_SCHEME 2) the friction is solved per body (contact.implicit_friction); ``stepping`` (an
+    integration step follows, not a sensor update) then keeps it as the step state."""
+    n = sph_idx.shape[0]
+    for i in range(n):
+        site, la, aa = sph_idx[i, 0], sph_idx[i, 2], sph_idx[i, 3]
+        px, py, pz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
+        hc.sphere_force(px, py, pz, sensordata[s, la], sensordata[s, la + 1], sensordata[s, la + 2],
+                        sensordata[s, aa], sensordata[s, aa + 1], sensordata[s, aa + 2], sph_prm[i, 7], sph_prm[i],
+                        tmp)
+        for j in range(min(tmp.shape[0], cout.shape[2], hc.OUT_SLIP_Z + 1)):
+            cout[s, i, j] = tmp[j]
+    if n == 0 or sph_prm.shape[1] <= hc.FRICTION_SCHEME or sph_prm[0, hc.FRICTION_SCHEME] < 2.0:
+        return
+    for i in range(n):
+        first = True  # solve each body once, at its first sphere
+        for k in range(i):
+            if sph_idx[k, 1] == sph_idx[i, 1]:
+                first = False
+        if first:
+            hc.implicit_friction(s, sph_idx, sph_prm, cout, sph_idx[i, 1], sph_prm[0, hc.FRICTION_SCHEME] == 3.0)
+    if stepping:
+        for i in range(n):
+            cout[s, i, hc.OUT_LAST_FX] = cout[s, i, 0]
+            cout[s, i, hc.OUT_LAST_FZ] = cout[s, i, 2]
+            cout[s, i, hc.OUT_LAST_UX] = cout[s, i, hc.OUT_SLIP_X]
+            cout[s, i, hc.OUT_LAST_UZ] = cout[s, i, hc.OUT_SLIP_Z]
+            cout[s, i, hc.OUT_VALID] = 1.0
+
+
+@njit(cache=True)
 def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc, qfrc,
-                    cout, lout, tmp):
+                    cout, lout, tmp, stepping):
     """Contact forces (into xfrc_applied) and limit forces (into qfrc_applied, and each one into lout) of
     simulation s."""
     for b in range(xfrc.shape[1]):
         for i in range(6):
             xfrc[s, b, i] = 0.0
+    contact_forces(s, site_xpos, sensordata, sph_idx, sph_prm, cout, tmp, stepping)
     for i in range(sph_idx.shape[0]):
-        site, b, la, aa = sph_idx[i, 0], sph_idx[i, 1], sph_idx[i, 2], sph_idx[i, 3]
-        px, py, pz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
-        hc.sphere_force(px, py, pz, sensordata[s, la], sensordata[s, la + 1], sensordata[s, la + 2],
-                        sensordata[s, aa], sensordata[s, aa + 1], sensordata[s, aa + 2], sph_prm[i, 7], sph_prm[i],
-                        tmp)
-        for j in range(7):
-            cout[s, i, j] = tmp[j]
-        if tmp[6] > 0.0:
-            hc.add_point_force(xfrc, s, b, xipos, tmp[3], tmp[4], tmp[5], tmp[0], tmp[1], tmp[2])
+        if cout[s, i, 6] > 0.0:
+            hc.add_point_force(xfrc, s, sph_idx[i, 1], xipos, cout[s, i, 3], cout[s, i, 4], cout[s, i, 5],
+                               cout[s, i, 0], cout[s, i, 1], cout[s, i, 2])
     for d in range(qfrc.shape[1]):
         qfrc[s, d] = 0.0
     for i in range(lim_idx.shape[0]):
@@ -88,22 +116,30 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
                                                       tau, mout, k)
             ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
         external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
-                        qfrc, cout, lout, tmp)
+                        qfrc, cout, lout, tmp, dt > 0.0)
         if dev_idx.shape[0]:
             dev.device_forces(s, dev_idx, dev_prm, qpos, qvel, site_xpos, xipos, xanchor, xaxis, lm, xfrc, qfrc,
                               dev_out)
 
 
+def sphere_index(model: PlantModel) -> np.ndarray:
+    """The kernel's sphere rows (n_spheres, 4): site, body, linear and angular velocity sensor addresses."""
+    return np.array([[s.site, s.body, s.linvel_sensor, s.angvel_sensor] for s in model.spheres],
+                    dtype=np.int64).reshape(-1, 4)
+
+
 def sphere_table(model: PlantModel, dt: float) -> np.ndarray:
-    """The kernel's contact rows (n_spheres, 10): Hunt-Crossley parameters with the effective stiffness, radius,
-    dt / m for the semi-implicit friction and, with ``contact_damping = semi_implicit``, for the semi-implicit
-    normal damping (else 0: explicit); m is the subtree mass of the sphere's body."""
+    """The kernel's contact rows (n_spheres, 11): Hunt-Crossley parameters with the effective stiffness, radius,
+    dt / m for the semi-implicit and implicit friction and, with ``contact_damping = semi_implicit``, for the
+    semi-implicit normal damping (else 0: explicit), and the friction integration (contact.FRICTION_SCHEMES
+    index); m is the subtree mass of the sphere's body."""
     mj, sp = model.mj, model.spheres
     step_per_mass = [dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
     damping_step = step_per_mass if model.contact_damping == "semi_implicit" else [0.0] * len(sp)
+    scheme = [float(hc.FRICTION_SCHEMES.index(model.friction_integration))] * len(sp)
     return np.ascontiguousarray(np.column_stack(
         [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass,
-         damping_step])).reshape(-1, 10)
+         damping_step, scheme])).reshape(-1, 11)
 
 
 class Plant:
@@ -134,7 +170,7 @@ class Plant:
         self.activation = np.full((nsim, nm), 0.05)
         self.fiber_length = np.zeros((nsim, nm))
         self.muscle_out = np.zeros((nsim * nm, mus.N_OUT))
-        self.contact_out = np.zeros((nsim, len(model.spheres), 7))
+        self.contact_out = np.zeros((nsim, len(model.spheres), hc.N_OUT))
         self.opensim_activation = opensim_activation
         self.tau = np.array(OPENSIM_TAU if opensim_activation else HYFYDY_RATES)
         #: the model's muscle table (n_muscles, 8), and each simulation's (nsim, n_muscles, 8): they differ where a
@@ -148,15 +184,14 @@ class Plant:
         self.family = mus.CURVE_FAMILIES[model.muscle_curves]
         self.curve_tables = model.curve_tables()
         sp = model.spheres
-        self._sph_idx = np.array([[s.site, s.body, s.linvel_sensor, s.angvel_sensor] for s in sp],
-                                 dtype=np.int64).reshape(-1, 4)
+        self._sph_idx = sphere_index(model)
         self._sph_prm = sphere_table(model, self.dt)
         #: sensordata offsets of MuJoCo's contact sensors, one per sphere, when MuJoCo computes the foot contact (the
         #: kernel then computes none; contact_out is read from the sensors, see read_mujoco_contact)
         self.mujoco_contact = model.contact_model == "mujoco"
         if self.mujoco_contact:
             self._contact_sensors = [s.contact_sensor for s in sp]
-            self._sph_idx, self._sph_prm = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 10))
+            self._sph_idx, self._sph_prm = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 11))
         lf = model.limit_forces
         self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational), x.law] for x in lf],
                                  dtype=np.int64).reshape(-1, 4)
@@ -186,7 +221,7 @@ class Plant:
         #: batch's threads, rather than by the kernel called from Python before each integration step; the two give
         #: the same numbers
         self.callback = bool(USE_CALLBACK if callback is None else callback) and cb.fits(mj)
-        self._tmp_rows = np.zeros((nsim, 7))
+        self._tmp_rows = np.zeros((nsim, hc.N_OUT))
         if self.callback:
             self._context = cb.context(self)
             ud = b.bind("userdata")
@@ -230,6 +265,7 @@ class Plant:
             self.qvel[:] = qvel
         if activation is not None:
             self.activation[:] = activation
+        self.contact_out[..., hc.OUT_VALID] = 0.0  # the implicit friction starts without a last step
         if self.mujoco_contact:  # the contact sensors are computed with the accelerations
             self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_ACC)
         self.batch.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)

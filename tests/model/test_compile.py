@@ -76,3 +76,48 @@ def test_negative_fibre_length_is_rejected(tmp_path):
 def test_curve_family_can_be_chosen_per_scenario(tmp_path):
     pm, _ = compile_model(scenario(tmp_path, "muscle_curves = millard2012"))
     assert pm.muscle_curves == "millard2012" and pm.curve_tables()[0].shape[1:] == (4, 2001, 2)
+
+
+def _model_block(tmp_path, model_type, model_file, extra=""):
+    text = f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 1
+        {model_type} {{ model_file = "{model_file}" state_init_file = init.zml {extra} }}
+        GaitMeasure {{ min_velocity = 1 }} }} }}"""
+    return load_scenario(write(tmp_path / "s.scone", text)).optimizer.children[0].children[0]
+
+
+@pytest.mark.parametrize("extra, expected", [
+    ("", False),  # the state file has activations: they are the initial ones (scone/model/Model.h)
+    ("state_init_file_ignore_activations = 1", True),
+    ("initialize_activations_from_controller = 1", True),
+])
+def test_initial_activations_come_from_the_controller_unless_the_state_file_has_them(tmp_path, extra, expected):
+    from scone_py.model.compile import activations_from_controller
+
+    scenario(tmp_path)  # writes init.zml, with activations
+    assert activations_from_controller(_model_block(tmp_path, "ModelMuJoCo", MODELS / "H0918v3.xml", extra)) \
+        is expected
+
+
+def test_without_activations_in_the_state_file_they_come_from_the_controller(tmp_path):
+    from scone_py.model.compile import activations_from_controller
+
+    write(tmp_path / "init.zml", "values { pelvis_ty = 0.95 }\n")
+    assert activations_from_controller(_model_block(tmp_path, "ModelMuJoCo", MODELS / "H0918v3.xml")) is True
+
+
+def test_opensim_models_always_start_from_the_controller_and_read_no_activations(tmp_path, scone_files):
+    """ModelOpenSim3::ReadState reads values and velocities only, and InitializeController always sets the
+    activations to the controller's first excitations; the plant of an OpenSim model steps at 0.25 ms with the
+    implicit friction unless the scenario says otherwise (docs/fidelity.md)."""
+    from scone_py.model.compile import activations_from_controller, default_integration_step
+
+    scenario(tmp_path)
+    osim = scone_files / "Examples3" / "models" / "H0918v3.osim"
+    block = _model_block(tmp_path, "ModelOpenSim3", osim, "initialize_activations_from_controller = 0")
+    assert activations_from_controller(block) is True
+    pm, init = compile_model(block)
+    assert init.activation[pm.muscles.index("soleus_r")] == 0.05  # not the file's 0.3
+    assert default_integration_step(block) == 0.00025 and pm.friction_integration == "implicit"
+    mujoco_block = _model_block(tmp_path, "ModelMuJoCo", MODELS / "H0918v3.xml")
+    assert default_integration_step(mujoco_block) is None
+    assert compile_model(mujoco_block)[0].friction_integration == "semi_implicit"
