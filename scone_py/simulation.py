@@ -382,10 +382,11 @@ class BatchSimulation:
         grf, cop, _ = self.leg_grf_cop()
         # the limit-force moments only where a measure reads them (an unset flag: the measures are being built)
         limit = pl.limit_torque()[:, self.dof_adr] if getattr(self, "_needs_limit_torque", True) else None
-        return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load().copy(),
-                      pl.xipos[:, self.foot_bodies].copy(), pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
+        # leg loads, GRF and COP are new arrays every frame, and fancy indexing copies the foot positions
+        return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
+                      pl.xipos[:, self.foot_bodies], pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                       self.qacc[:, self.dof_adr], limit, pl.excitation.copy(), pl.activation.copy(),
-                      pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf.copy(), cop.copy(), self.body_point,
+                      pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf, cop, self.body_point,
                       pl.muscle_moment()[:, self.dof_adr] if getattr(self, "_needs_muscle_moment", False) else None,
                       self.com_velocity() if getattr(self, "_needs_com_velocity", False) else None,
                       self.body_com_offset, self.body_rotation)
@@ -427,10 +428,12 @@ class BatchSimulation:
         if c is None:
             return np.zeros_like(self.plant.excitation)
         if c.machine is not None:
-            ch = c.channels
-            legs = len(self.legs)
-            loads = self.history.delayed(np.array([ch.leg_load(i) for i in range(legs)]),
-                                         np.full((self.plant.nsim, legs), c.leg_load_delay) * self.delay_scale)
+            if not hasattr(self, "_leg_load_read"):  # the leg-load channels and their delays, once
+                legs = len(self.legs)
+                self._leg_load_read = (np.array([c.channels.leg_load(i) for i in range(legs)], dtype=np.int64),
+                                       np.ascontiguousarray(np.full((self.plant.nsim, legs), c.leg_load_delay)
+                                                            * self.delay_scale))
+            loads = self.history.delayed(*self._leg_load_read)
             c.machine.update(loads, self.sagittal_pos())
         gates = c.gates()
         out = c.reflexes.outputs(self.history, gates, self.delay_scale)

@@ -97,8 +97,19 @@ class CompiledController:
         """(nsim, G) which conditional-controller instances are active in the current leg states."""
         if self.machine is None or self.gate_leg.size == 0:
             return np.zeros((self.reflexes.C0.shape[0], 0), dtype=bool)
-        state = self.machine.state[:, self.gate_leg]
-        return (state >= 0) & ((self.gate_mask[None, :] >> np.maximum(state, 0)) & 1).astype(bool)
+        out = np.empty((self.machine.state.shape[0], self.gate_leg.size), dtype=np.bool_)
+        _gates(self.machine.state, self.gate_leg.astype(np.int64, copy=False),
+               self.gate_mask.astype(np.int64, copy=False), out)
+        return out
+
+
+@njit(cache=True)
+def _gates(state, gate_leg, gate_mask, out):
+    """out[s, g]: leg gate_leg[g]'s state (-1: unknown) is one of the states in bitmask gate_mask[g]."""
+    for s in range(state.shape[0]):
+        for g in range(gate_leg.shape[0]):
+            st = state[s, gate_leg[g]]
+            out[s, g] = st >= 0 and ((gate_mask[g] >> st) & 1) == 1
 
 
 #: an always-open time window: (from [s], until [s], time offset of the controller's clock [s])

@@ -467,4 +467,4 @@ class FeedForwardSet:
 
 def clamp_excitation(u: np.ndarray, min_activation: np.ndarray, max_activation: np.ndarray | float = 1.0):
     """The excitation sent to the muscles: the summed inputs clamped to each muscle's activation range."""
-    return np.clip(u, min_activation, max_activation)
+    return np.minimum(np.maximum(u, min_activation), max_activation)  # np.clip's result, without its dispatch

@@ -233,9 +233,12 @@ class RangePenalty:
         return self.abs * np.abs(e) + self.sq * e * e
 
     def add(self, t: float, v: np.ndarray, mask: np.ndarray) -> None:
-        _penalty_add(float(t), np.ascontiguousarray(v, dtype=float), mask, float(self.lo), float(self.hi),
-                     float(self.abs), float(self.sq), MODES[self.mode], self.integral, self.prev_t, self.prev_p,
-                     self.first_t, self.extreme, self.count)
+        if not hasattr(self, "_constants"):
+            self._constants = (float(self.lo), float(self.hi), float(self.abs), float(self.sq), MODES[self.mode])
+        if v.dtype != np.float64:
+            v = v.astype(float)
+        _penalty_add(float(t), v, mask, *self._constants, self.integral, self.prev_t, self.prev_p, self.first_t,
+                     self.extreme, self.count)
 
     def result(self) -> np.ndarray:
         if self.mode in ("highest", "lowest"):
@@ -329,6 +332,24 @@ class CompositeRT(MeasureRT):
         return total
 
 
+@njit(cache=True)
+def _gait_update(t, com, leg_load, running, height, continue_after_fall, load_threshold, termination_time,
+                 prev_contact, terminate, new):
+    """GaitRT.update's per-simulation part: schedule the termination of simulations whose centre of mass fell below
+    ``height`` (nsim,), flag those due to terminate, and mark where a leg's load newly reached the threshold
+    (prev_contact, the legs' contact flags, is updated in place)."""
+    for s in range(com.shape[0]):
+        if com[s, 1] < height[s] and math.isinf(termination_time[s]) and running[s]:
+            termination_time[s] = t + continue_after_fall
+        terminate[s] = running[s] and t >= termination_time[s]
+        new[s] = False
+        for leg in range(leg_load.shape[1]):
+            contact = leg_load[s, leg] >= load_threshold
+            if contact and not prev_contact[s, leg]:
+                new[s] = True
+            prev_contact[s, leg] = contact
+
+
 class GaitRT(MeasureRT):
     """GaitMeasure: steps at new foot contacts; 1 - time-weighted normalised step velocity."""
 
@@ -366,15 +387,16 @@ class GaitRT(MeasureRT):
 
     def update(self, x, running):
         t = x.time
-        fell = (x.com[:, 1] < self.termination_height * self.init_height) & np.isinf(self.termination_time)
-        self.termination_time[fell & running] = t + self.continue_after_fall
-        terminate = running & (t >= self.termination_time)
-        contact = x.leg_load >= self.load_threshold
-        if self.prev_contact is None:
-            self.prev_contact = contact
+        terminate = np.empty(self.nsim, dtype=np.bool_)
+        first = self.prev_contact is None
+        if first:
+            self.prev_contact = np.zeros(x.leg_load.shape, dtype=np.bool_)
+        new = np.empty(self.nsim, dtype=np.bool_)
+        _gait_update(t, x.com, x.leg_load, running, self.termination_height * self.init_height,
+                     self.continue_after_fall, self.load_threshold, self.termination_time, self.prev_contact,
+                     terminate, new)
+        if first:
             return terminate
-        new = (contact & ~self.prev_contact).any(axis=1)
-        self.prev_contact = contact
         stepping = np.nonzero(new & running & ~terminate)[0]
         if stepping.size:  # the gait distance only where a foot has just landed
             dist = self.gait_dist(x)

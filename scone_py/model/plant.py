@@ -11,6 +11,8 @@ the new state, which a persistent batch carries into the next step at no extra c
 """
 from __future__ import annotations
 
+import math
+
 import mujoco
 import mujoco.batch
 import numpy as np
@@ -120,6 +122,29 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
         if dev_idx.shape[0]:
             dev.device_forces(s, dev_idx, dev_prm, qpos, qvel, site_xpos, xipos, xanchor, xaxis, lm, xfrc, qfrc,
                               dev_out)
+
+
+@njit(cache=True)
+def _add_by_column(values, columns, out):
+    """out[s, columns[i]] += values[s, i], i in order."""
+    for s in range(values.shape[0]):
+        for i in range(columns.shape[0]):
+            out[s, columns[i]] += values[s, i]
+
+
+@njit(cache=True)
+def _flag_diverged(diverged, stepped, time, expected, tolerance, activation, fiber_length):
+    """Flag the stepped simulations whose clock MuJoCo reset (it found them unstable) or whose muscle states are
+    no longer finite."""
+    for s in range(diverged.shape[0]):
+        if not stepped[s]:
+            continue
+        bad = abs(time[s] - expected[s]) > tolerance
+        for m in range(activation.shape[1]):
+            if not (math.isfinite(activation[s, m]) and math.isfinite(fiber_length[s, m])):
+                bad = True
+        if bad:
+            diverged[s] = True
 
 
 def sphere_index(model: PlantModel) -> np.ndarray:
@@ -357,10 +382,8 @@ class Plant:
                 self.batch.step(ids=ids, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
                 for hook in self.substep_hooks:
                     hook(k + 1, mask)
-        self._last_stepped = mask.copy()
-        reset = np.abs(self.time - expected) > 0.5 * self.dt
-        finite = np.isfinite(self.activation).all(axis=1) & np.isfinite(self.fiber_length).all(axis=1)
-        self.diverged |= mask & (reset | ~finite)
+        self._last_stepped = mask
+        _flag_diverged(self.diverged, mask, self.time, expected, 0.5 * self.dt, self.activation, self.fiber_length)
         self.active[:] = 1  # sensor updates (update_sensors) compute every simulation
 
     # -- sensors --------------------------------------------------------------------------------------------------
@@ -399,8 +422,9 @@ class Plant:
         """Generalised force of the limit forces per simulation and degree of freedom (nsim, nv), from the last
         computed step (devices excluded)."""
         out = np.zeros((self.nsim, self.model.mj.nv))
-        for i, x in enumerate(self.model.limit_forces):
-            out[:, x.dof] += self.limit_out[:, i]
+        if not hasattr(self, "_limit_dofs"):
+            self._limit_dofs = np.array([x.dof for x in self.model.limit_forces], dtype=np.int64)
+        _add_by_column(self.limit_out, self._limit_dofs, out)
         return out
 
     @property
