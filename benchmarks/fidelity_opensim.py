@@ -86,11 +86,13 @@ def opensim_run(osim_path: Path, ch: dict, muscles: list[str], dofs: list[str], 
     return times, {k: np.array(v) for k, v in out.items()}, wall
 
 
-def closed_loop_on_opensim(scenario: Path, par: Path, osim_path: Path, duration: float, overrides: list[str]):
+def closed_loop_on_opensim(scenario: Path, par: Path, osim_path: Path, duration: float, overrides: list[str],
+                           values: dict | None = None):
     """scone-py's controller driving OpenSim 4.6: every control step the controller reads scone-py's sensors computed
     at OpenSim's state (coordinates, speeds, activations, fibre lengths copied into the plant; the feet's ground
     reaction forces, which the leg loads come from, are OpenSim's own), and OpenSim integrates the step with the
-    resulting excitations held. Returns (time the gait lasted, final fitness)."""
+    resulting excitations held. ``values``: the parameter values (default: the .par's best). Returns (time the
+    gait lasted, final fitness)."""
     import opensim as osim
 
     from scone_py.optim.init import values_from_par
@@ -100,7 +102,8 @@ def closed_loop_on_opensim(scenario: Path, par: Path, osim_path: Path, duration:
 
     ov = [f"CmaOptimizer.SimulationObjective.max_duration={duration}", *overrides]
     sc = load_scenario(scenario, overrides=ov)
-    values = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
+    if values is None:
+        values = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
     sim = BatchSimulation(scenario, [values], overrides=ov)
     pl = sim.plant
     muscles, dofs = list(pl.model.muscles), sim.dofs

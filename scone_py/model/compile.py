@@ -318,10 +318,10 @@ OPENSIM_INTEGRATION_STEP = 0.00025
 
 
 def default_friction_integration(block) -> str:
-    """``implicit`` for the OpenSim models (with their 0.25 ms step: Simbody's friction law integrated without
-    chatter and without the per-sphere damper's too fast slip), ``semi_implicit`` for the others (the scheme
-    scone-py's own gaits were optimised with)."""
-    return "implicit" if block.type_name in OPENSIM_MODELS else "semi_implicit"
+    """``exponential`` for the OpenSim models (with their 0.25 ms step: Simbody's friction law integrated without
+    chatter at any load and without the per-sphere damper's too fast slip), ``semi_implicit`` for the others (the
+    scheme scone-py's own gaits were optimised with)."""
+    return "exponential" if block.type_name in OPENSIM_MODELS else "semi_implicit"
 
 
 def default_integration_step(block) -> float | None:

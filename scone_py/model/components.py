@@ -94,7 +94,7 @@ class Model(Component):
                  "damper on the sphere's body; more accurate, and allows a 1 ms integration_step) or explicit "
                  "(scone-py before 2026-12-15; docs/models.md)"),
         Prop("friction_integration", "enum", None, choices=("explicit", "semi_implicit", "implicit", "exponential"),
-             extension=True, default_doc="implicit for ModelOpenSim3 / ModelOpenSim4, else semi_implicit",
+             extension=True, default_doc="exponential for ModelOpenSim3 / ModelOpenSim4, else semi_implicit",
              doc="integration of the Hunt-Crossley friction law: semi_implicit (per sphere the backward-Euler "
                  "force of the law's damper on the sphere's body), implicit (backward Euler per body, the body's "
                  "other accelerations predicted from the last step: the steady slip of the explicit law at any "

@@ -108,7 +108,7 @@ def test_without_activations_in_the_state_file_they_come_from_the_controller(tmp
 def test_opensim_models_always_start_from_the_controller_and_read_no_activations(tmp_path, scone_files):
     """ModelOpenSim3::ReadState reads values and velocities only, and InitializeController always sets the
     activations to the controller's first excitations; the plant of an OpenSim model steps at 0.25 ms with the
-    implicit friction unless the scenario says otherwise (docs/fidelity.md)."""
+    exponential friction unless the scenario says otherwise (docs/fidelity.md)."""
     from scone_py.model.compile import activations_from_controller, default_integration_step
 
     scenario(tmp_path)
@@ -117,7 +117,7 @@ def test_opensim_models_always_start_from_the_controller_and_read_no_activations
     assert activations_from_controller(block) is True
     pm, init = compile_model(block)
     assert init.activation[pm.muscles.index("soleus_r")] == 0.05  # not the file's 0.3
-    assert default_integration_step(block) == 0.00025 and pm.friction_integration == "implicit"
+    assert default_integration_step(block) == 0.00025 and pm.friction_integration == "exponential"
     mujoco_block = _model_block(tmp_path, "ModelMuJoCo", MODELS / "H0918v3.xml")
     assert default_integration_step(mujoco_block) is None
     assert compile_model(mujoco_block)[0].friction_integration == "semi_implicit"
