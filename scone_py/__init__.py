@@ -4,6 +4,41 @@ The Python API (``scone_py.api``): ``load``, ``parameters``, ``evaluate``, ``opt
 """
 __version__ = "0.1.0"
 
+
+def _numba_cache_dir() -> None:
+    """Point numba's cache at a folder named by a hash of this package's sources (unless NUMBA_CACHE_DIR is set).
+
+    Numba keys a cached kernel on its own file only: a kernel that calls a kernel of another module keeps the old
+    callee's machine code after that module changes. One cache per source state rules that out, and it also works
+    where the installed package's folders are read-only. The four most recent cache folders are kept."""
+    import hashlib
+    import os
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    if "NUMBA_CACHE_DIR" in os.environ:
+        return
+    digest = hashlib.sha1()
+    for path in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(path.read_bytes())
+    for root in (Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")), Path(tempfile.gettempdir())):
+        base = root / "scone-py" / "numba"
+        try:
+            folder = base / digest.hexdigest()[:16]
+            folder.mkdir(parents=True, exist_ok=True)
+            folder.touch()
+        except OSError:
+            continue
+        os.environ["NUMBA_CACHE_DIR"] = str(folder)
+        old = sorted((p for p in base.iterdir() if p.is_dir()), key=lambda p: p.stat().st_mtime)[:-4]
+        for p in old:
+            shutil.rmtree(p, ignore_errors=True)
+        return
+
+
+_numba_cache_dir()
+
 from scone_py.api import Evaluation, evaluate, load, optimize, parameters  # noqa: E402
 
 __all__ = ["Evaluation", "evaluate", "load", "optimize", "parameters", "__version__"]
