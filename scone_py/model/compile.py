@@ -310,24 +310,27 @@ def _imported_osim(path: str, mtime: float) -> tuple[str, list[str]]:
     return osim_to_mjcf(path)
 
 
-#: the model blocks that import an OpenSim model: their plant defaults follow OpenSim's integration (below)
+#: the model blocks that import an OpenSim model (they read no activations from a state file)
 OPENSIM_MODELS = ("ModelOpenSim3", "ModelOpenSim4")
-#: integration step [s] of the OpenSim models' plant by default: SCONE's OpenSim gait follows OpenSim 4.6 through the
-#: heel strikes at 0.25 ms, not at 0.5 ms (docs/fidelity.md)
-OPENSIM_INTEGRATION_STEP = 0.00025
+#: the model blocks of engines that integrate with error control (OpenSim, Hyfydy): their plant defaults to
+#: IMPORT_INTEGRATION_STEP and the exponential friction, which follow such an engine through the heel strikes
+IMPORTED_MODELS = OPENSIM_MODELS + ("ModelHyfydy",)
+#: integration step [s] of the imported models' plant by default: SCONE's OpenSim gait follows OpenSim 4.6 through
+#: the heel strikes at 0.25 ms, not at 0.5 ms (docs/fidelity.md)
+IMPORT_INTEGRATION_STEP = 0.00025
 
 
 def default_friction_integration(block) -> str:
-    """``exponential`` for the OpenSim models (with their 0.25 ms step: Simbody's friction law integrated without
-    chatter at any load and without the per-sphere damper's too fast slip), ``semi_implicit`` for the others (the
-    scheme scone-py's own gaits were optimised with)."""
-    return "exponential" if block.type_name in OPENSIM_MODELS else "semi_implicit"
+    """``exponential`` for the imported models (with their 0.25 ms step: Simbody's friction law integrated without
+    chatter at any load and without the per-sphere damper's too fast slip), ``semi_implicit`` for scone-py's own
+    (the scheme its shipped gaits were optimised with)."""
+    return "exponential" if block.type_name in IMPORTED_MODELS else "semi_implicit"
 
 
 def default_integration_step(block) -> float | None:
-    """The plant's integration step when the model block sets none: OPENSIM_INTEGRATION_STEP for the OpenSim
+    """The plant's integration step when the model block sets none: IMPORT_INTEGRATION_STEP for the imported
     models, else None (the model file's timestep)."""
-    return OPENSIM_INTEGRATION_STEP if block.type_name in OPENSIM_MODELS else None
+    return IMPORT_INTEGRATION_STEP if block.type_name in IMPORTED_MODELS else None
 
 
 def activations_from_controller(block) -> bool:

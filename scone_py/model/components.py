@@ -94,15 +94,16 @@ class Model(Component):
                  "damper on the sphere's body; more accurate, and allows a 1 ms integration_step) or explicit "
                  "(scone-py before 2026-12-15; docs/models.md)"),
         Prop("friction_integration", "enum", None, choices=("explicit", "semi_implicit", "implicit", "exponential"),
-             extension=True, default_doc="exponential for ModelOpenSim3 / ModelOpenSim4, else semi_implicit",
+             extension=True,
+             default_doc="exponential for ModelOpenSim3 / ModelOpenSim4 / ModelHyfydy, else semi_implicit",
              doc="integration of the Hunt-Crossley friction law: semi_implicit (per sphere the backward-Euler "
                  "force of the law's damper on the sphere's body), implicit (backward Euler per body, the body's "
                  "other accelerations predicted from the last step: the steady slip of the explicit law at any "
                  "step), exponential (the same with the damper's exact decay) or explicit (Simbody's law as it "
                  "is: chatters above a 0.25 ms step); docs/fidelity.md"),
         Prop("integration_step", "number", None, "s", extension=True,
-             default_doc="the model file's timestep (0.5 ms in scone-py's models and imports); 0.25 ms for "
-                         "ModelOpenSim3 / ModelOpenSim4",
+             default_doc="0.25 ms for ModelOpenSim3 / ModelOpenSim4 / ModelHyfydy, else the model file's "
+                         "timestep (0.5 ms in scone-py's models)",
              doc="fixed integration step of scone-py's plant; fixed_control_step_size must be a multiple of it "
                  "(docs/models.md: 0.5 ms for the Hunt-Crossley contact, up to 2.5 ms with contact_model = mujoco)",
              fixed_reason="every simulation of a batch steps with one integration step"),

@@ -121,3 +121,7 @@ def test_opensim_models_always_start_from_the_controller_and_read_no_activations
     mujoco_block = _model_block(tmp_path, "ModelMuJoCo", MODELS / "H0918v3.xml")
     assert default_integration_step(mujoco_block) is None
     assert compile_model(mujoco_block)[0].friction_integration == "semi_implicit"
+    hyfydy_block = _model_block(tmp_path, "ModelHyfydy", scone_files / "Tutorials3" / "models" / "H0918v3.hfd")
+    assert default_integration_step(hyfydy_block) == 0.00025
+    assert compile_model(hyfydy_block)[0].friction_integration == "exponential"
+    assert activations_from_controller(hyfydy_block) is False  # its state file (init.zml) has activations
