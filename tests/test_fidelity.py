@@ -32,7 +32,8 @@ def noisy(scenario, par, trials=5, noise=0.005):
     out = []
     for seed in range(trials):
         rng = np.random.default_rng(seed)
-        out.append({k: v if k.endswith(".offset") else v * (1 + noise * rng.standard_normal()) for k, v in base.items()})
+        out.append({k: v if k.endswith(".offset") else v * (1 + noise * rng.standard_normal())
+                    for k, v in base.items()})
     return out
 
 

@@ -142,6 +142,21 @@ def _use_mujoco_contact(spec, sphere_geom, plane_geom, friction: float) -> None:
     sensor.intprm[2] = 1
 
 
+def skip_unused_stages(m: mujoco.MjModel) -> None:
+    """Disable MuJoCo's collision detection and constraint solver where the model can have neither contacts (no two
+    geometries' contype and conaffinity match, no explicit pairs) nor constraints (no equality constraints, joint or
+    tendon limits, or friction loss): the plant's Hunt-Crossley contact and limit forces are applied forces, and
+    with nothing for the solver, skipping it leaves every step unchanged. About a fifth of a bare step of H0918v3."""
+    contype, conaffinity = m.geom_contype.astype(np.int64), m.geom_conaffinity.astype(np.int64)
+    collides = bool(((contype[:, None] & conaffinity[None, :]) != 0).any()) or m.npair > 0
+    if not collides:
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    constrained = (m.neq > 0 or bool(m.jnt_limited.any()) or bool(m.tendon_limited.any())
+                   or bool((m.dof_frictionloss > 0).any()) or bool((m.tendon_frictionloss > 0).any()))
+    if not collides and not constrained:
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+
+
 def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
               contact_model: str = "hunt_crossley") -> PlantModel:
     """Load a scone-py MJCF model file (or its text, ``xml``), adding the sites and sensors the plant reads, and a
@@ -200,6 +215,7 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
             raise SconeError(f"{p.name} has no body '{body}'")
         bodies[body].add_site(name=name, pos=list(point), size=[0.005, 0, 0])
     m = spec.compile()
+    skip_unused_stages(m)
     muscles, rows = [], []
     for i in range(m.nu):
         name = m.actuator(i).name

@@ -75,3 +75,37 @@ def test_knee_limit_force_reaches_the_knee(model):
     pl.set_state(qpos=q[None])
     pl.compute_forces()
     assert pl.qfrc_applied[0, model.mj.jnt_dofadr[knee]] == pytest.approx(-20.0)
+
+
+def test_stages_the_plant_does_not_use_are_skipped_without_changing_a_step():
+    """With the Hunt-Crossley contact the model has no MuJoCo contacts or constraints: collision detection and the
+    constraint solver are disabled (mjcf.skip_unused_stages), and 200 steps of a walking-like state come out the
+    same to the last bit as with them. MuJoCo's own contact keeps both."""
+    import mujoco
+
+    pm = load_mjcf(MODEL)
+    flags = mujoco.mjtDisableBit
+    assert pm.mj.opt.disableflags & int(flags.mjDSBL_CONTACT) and pm.mj.opt.disableflags & int(flags.mjDSBL_CONSTRAINT)
+    assert load_mjcf(MODEL, contact_model="mujoco").mj.opt.disableflags == 0
+    runs = []
+    for disable in (pm.mj.opt.disableflags, 0):
+        pm.mj.opt.disableflags = disable
+        pl = standing(pm, 2)
+        pl.qvel[:, 0] = 1.2  # walking forwards, the heels sliding
+        pl.excitation[:] = 0.4
+        pl.step(200)
+        runs.append(np.concatenate([pl.qpos.ravel(), pl.qvel.ravel(), pl.contact_out[..., :3].ravel()]))
+    assert np.array_equal(runs[0], runs[1])
+    assert np.abs(runs[0][-12:]).max() > 0  # the feet touch the ground: there is contact to get right
+
+
+def test_a_model_with_joint_ranges_keeps_the_constraint_solver(tmp_path):
+    import mujoco
+
+    text = MODEL.read_text()
+    limited = text.replace('<joint name="knee_angle_r"', '<joint name="knee_angle_r" limited="true"', 1)
+    assert limited != text
+    path = tmp_path / "limited.xml"
+    path.write_text(limited)
+    pm = load_mjcf(path)
+    assert not pm.mj.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
