@@ -222,7 +222,7 @@ class BatchSimulation:
         self._record()
         u = self.control()
         pl.set_state(activation=np.where(from_controller[:, None], u, kept))
-        self.history.count = 0
+        self.history.clear()
         self.trajectory = Trajectory()
         self._reflex_out = None
         if hasattr(self, "_gate_since"):

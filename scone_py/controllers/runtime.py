@@ -57,6 +57,10 @@ class SensorHistory:
         """Record the frame written into next_slot()."""
         self.count += 1
 
+    def clear(self) -> None:
+        """Forget every frame (the next record is the first)."""
+        self.count = 0
+
     def delayed(self, channels: np.ndarray, delays: np.ndarray) -> np.ndarray:
         """Values of ``channels`` (R,) delayed by ``delays`` (nsim, R) [s] at the newest frame's time."""
         if self.count == 0:
