@@ -89,3 +89,22 @@ def opensim_or_skip():
     osim.Logger.removeFileSink()
     osim.Logger.setLevelString("error")
     return osim
+
+
+def perturbed_values(scenario, par, trials: int = 5, noise: float = 0.005) -> list[dict[str, float]]:
+    """The robustness check's parameter sets: the .par's best values with every controller parameter times
+    (1 + noise * N(0, 1)), one generator per trial seeded 0, 1, ...; the initial-state offsets stay."""
+    import numpy as np
+
+    import scone_py
+    from scone_py.optim.init import values_from_par
+    from scone_py.optim.parfile import read_par
+
+    sc = scone_py.load(scenario)
+    base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
+    values = []
+    for seed in range(trials):
+        rng = np.random.default_rng(seed)
+        values.append({k: v if k.endswith(".offset") else v * (1 + noise * rng.standard_normal())
+                       for k, v in base.items()})
+    return values

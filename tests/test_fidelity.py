@@ -13,28 +13,13 @@ import numpy as np
 import pytest
 
 import scone_py
-from scone_py.optim.init import values_from_par
-from scone_py.optim.parfile import read_par
 from scone_py.simulation import BatchSimulation
-from tests.conftest import REPO
+from tests.conftest import REPO, perturbed_values
 
 
 def osim3(scenarios):
     ex = scenarios / "Examples3"
     return ex / "Gait2D - H0918 - OpenSim3.scone", ex / "init" / "H0918GaitRS2Osim3.par", ex / "models" / "H0918v3.osim"
-
-
-def noisy(scenario, par, trials=5, noise=0.005):
-    """The parameter sets of tests/test_gaits.py's robustness check: every controller parameter times (1 + 0.5 %
-    noise), seeds 0-4."""
-    sc = scone_py.load(scenario)
-    base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
-    out = []
-    for seed in range(trials):
-        rng = np.random.default_rng(seed)
-        out.append({k: v if k.endswith(".offset") else v * (1 + noise * rng.standard_normal())
-                    for k, v in base.items()})
-    return out
 
 
 def test_scones_opensim3_gait_walks_on_the_plant(scone_files):
@@ -62,7 +47,7 @@ def test_the_plant_and_opensim_46_fall_alike_under_parameter_noise(scone_files):
     import fidelity_opensim
 
     scenario, par, osim = osim3(scone_files)
-    values = noisy(scenario, par)
+    values = perturbed_values(scenario, par)  # tests/test_gaits.py's robustness trials
     plant = BatchSimulation(scenario, values, nthread=2)
     plant.run()
     on_opensim = [fidelity_opensim.closed_loop_on_opensim(scenario, par, osim, 20.0, [], values=v)[0]

@@ -8,15 +8,12 @@ same sources; shorter at the slower speeds these gaits walk).
 """
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import scone_py
 from scone_py.analysis.gait import gait_parameters
-from scone_py.optim.init import values_from_par
-from scone_py.optim.parfile import read_par
 from scone_py.simulation import BatchSimulation
-from tests.conftest import REPO
+from tests.conftest import REPO, perturbed_values
 
 GAITS = ["H0918v3_RS2", "H0918v3_GH2010"]
 CADENCE = (85.0, 135.0)  # steps/min
@@ -52,15 +49,7 @@ def test_the_shipped_gait_has_a_plausible_cadence_stride_and_stance(gait):
 
 
 def perturbed_runs(scenario, par, trials=5, noise=0.005):
-    sc = scone_py.load(scenario)
-    base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
-    values = []
-    for seed in range(trials):
-        rng = np.random.default_rng(seed)
-        # every controller parameter times (1 + 0.5 % noise); the initial-state offsets stay
-        values.append({k: v if k.endswith(".offset") else v * (1 + noise * rng.standard_normal())
-                       for k, v in base.items()})
-    sim = BatchSimulation(scenario, values, nthread=2)
+    sim = BatchSimulation(scenario, perturbed_values(scenario, par, trials, noise), nthread=2)
     sim.run()
     return sim.end_time, float(sim.max_duration)
 

@@ -221,6 +221,7 @@ class RangePenalty:
         self.lo, self.hi = values["min"], values["max"]
         self.abs, self.sq = values["abs_penalty"], values["squared_penalty"]
         self.mode = values["mode"]
+        self._constants = (float(self.lo), float(self.hi), float(self.abs), float(self.sq), MODES[self.mode])
         self.integral = np.zeros(nsim)
         self.prev_t = np.zeros(nsim)
         self.prev_p = np.zeros(nsim)
@@ -233,8 +234,6 @@ class RangePenalty:
         return self.abs * np.abs(e) + self.sq * e * e
 
     def add(self, t: float, v: np.ndarray, mask: np.ndarray) -> None:
-        if not hasattr(self, "_constants"):
-            self._constants = (float(self.lo), float(self.hi), float(self.abs), float(self.sq), MODES[self.mode])
         if v.dtype != np.float64:
             v = v.astype(float)
         _penalty_add(float(t), v, mask, *self._constants, self.integral, self.prev_t, self.prev_p, self.first_t,

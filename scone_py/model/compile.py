@@ -210,9 +210,7 @@ def total_contact_force(pm: PlantModel, data: mujoco.MjData) -> float:
     mujoco.mj_fwdVelocity(pm.mj, data)
     mujoco.mj_sensorVel(pm.mj, data)
     per_force: dict[str, np.ndarray] = {}
-    from scone_py.model.plant import sphere_table
-
-    from scone_py.model.plant import contact_forces, sphere_index
+    from scone_py.model.plant import contact_forces, sphere_index, sphere_table
 
     prm = sphere_table(pm, float(pm.mj.opt.timestep))  # the plant's rows: the same damping and friction
     cout = np.zeros((1, len(pm.spheres), hc.N_OUT))

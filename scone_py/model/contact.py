@@ -31,10 +31,11 @@ STEP_PER_MASS = 8
 DAMPING_STEP_PER_MASS = 9
 #: plant table column: the friction integration (FRICTION_SCHEMES index)
 FRICTION_SCHEME = 10
-#: integration of the friction law (the model block's ``friction_integration``): ``implicit``, backward Euler of the
-#: friction's damper on each foot with the contact point's other accelerations predicted from the last step
-#: (scone-py's default since 2026-12-15); ``semi_implicit``, the per-sphere damper without that prediction (the
-#: default before); ``explicit``, Simbody's law as it is (stable at a 0.1 ms step)
+#: integration of the friction law (the model block's ``friction_integration``, default per model kind in
+#: model.compile): ``explicit``, Simbody's law as it is (chatters above a 0.25 ms step); ``semi_implicit``, per sphere
+#: the backward-Euler force of the law's damper; ``implicit``, backward Euler of the damper on each foot with the
+#: contact point's other accelerations predicted from the last step; ``exponential``, the same with the damper's
+#: exact decay (implicit_friction)
 FRICTION_SCHEMES = ("explicit", "semi_implicit", "implicit", "exponential")
 #: contact_out columns after force (0-2), point (3-5) and depth (6): the contact point's tangential velocity x, z
 #: at the state [m/s] (7, 8), then the friction's step state, written by each integration step: the friction force
@@ -94,10 +95,11 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
     fx = 0.0
     fz = 0.0
     slip = math.sqrt(ux * ux + uz * uz)
-    implicit = prm.shape[0] > FRICTION_SCHEME and prm[FRICTION_SCHEME] >= 2.0
-    if slip != 0.0 and not implicit:  # implicit: computed for the whole body afterwards (implicit_friction)
+    # FRICTION_SCHEMES index; rows without the column: semi-implicit when they have STEP_PER_MASS, else explicit
+    scheme = prm[FRICTION_SCHEME] if prm.shape[0] > FRICTION_SCHEME else (1.0 if prm.shape[0] > STEP_PER_MASS else 0.0)
+    if slip != 0.0 and scheme < 2.0:  # implicit and exponential: solved per body afterwards (implicit_friction)
         ff = friction_magnitude(f, slip, prm)
-        if prm.shape[0] > STEP_PER_MASS and not (prm.shape[0] > FRICTION_SCHEME and prm[FRICTION_SCHEME] == 0.0):
+        if scheme == 1.0:
             # semi-implicit friction: as a damper b = |ff| / slip on the contact point, the explicit force is
             # unstable once b dt / m > 2 (below the transition velocity b ~ mu f / v_t0, thousands of N s/m);
             # dividing by 1 + b dt / m is the backward-Euler force of that damper on mass m
@@ -144,16 +146,16 @@ def implicit_friction(s, sph_idx, prm, cout, body, exponential):
         if cout[s, i, OUT_VALID] > 0.0:
             tx += cout[s, i, OUT_LAST_FX]
             tz += cout[s, i, OUT_LAST_FZ]
-    dtm = 0.0
-    for i in range(sph_idx.shape[0]):
-        if sph_idx[i, 1] == body:
-            dtm = prm[i, STEP_PER_MASS]
+    dtm = 0.0  # dt / m, the same for all spheres of the body
     csum = 0.0
     px = 0.0
     pz = 0.0
+    ux = 0.0
+    uz = 0.0
     for i in range(sph_idx.shape[0]):
         if sph_idx[i, 1] != body:
             continue
+        dtm = prm[i, STEP_PER_MASS]
         wx, wz = cout[s, i, OUT_SLIP_X], cout[s, i, OUT_SLIP_Z]
         if cout[s, i, OUT_VALID] > 0.0:
             wx += (cout[s, i, OUT_SLIP_X] - cout[s, i, OUT_LAST_UX]) - dtm * tx
@@ -176,6 +178,8 @@ def implicit_friction(s, sph_idx, prm, cout, body, exponential):
         csum += c
         px += c * wx
         pz += c * wz
+        ux += c * cout[s, i, OUT_SLIP_X]
+        uz += c * cout[s, i, OUT_SLIP_Z]
     if csum <= 0.0:
         for i in range(sph_idx.shape[0]):
             if sph_idx[i, 1] == body:
@@ -187,12 +191,6 @@ def implicit_friction(s, sph_idx, prm, cout, body, exponential):
         phi = (1.0 - math.exp(-x)) / x if x > 1e-8 else 1.0 - 0.5 * x
     else:
         phi = 1.0 / (1.0 + x)
-    ux = 0.0
-    uz = 0.0
-    for i in range(sph_idx.shape[0]):
-        if sph_idx[i, 1] == body:
-            ux += cout[s, i, _DAMPER] * cout[s, i, OUT_SLIP_X]
-            uz += cout[s, i, _DAMPER] * cout[s, i, OUT_SLIP_Z]
     wx, wz, ux, uz = px / csum, pz / csum, ux / csum, uz / csum  # damper-weighted means: predicted, current
     sx = -csum * phi * ux - (1.0 - phi) * (wx - ux) / dtm
     sz = -csum * phi * uz - (1.0 - phi) * (wz - uz) / dtm

@@ -68,8 +68,8 @@ class PlantModel:
     contact_model: str = "hunt_crossley"
     #: the Hunt-Crossley dissipation integrated "semi_implicit" (default: a backward-Euler damper) or "explicit"
     contact_damping: str = "semi_implicit"
-    #: the friction law integrated "implicit" (default), "semi_implicit" or "explicit" (contact.FRICTION_SCHEMES)
-    friction_integration: str = "implicit"
+    #: the friction law's integration (contact.FRICTION_SCHEMES); compile_model sets it per model kind
+    friction_integration: str = "semi_implicit"
 
     def curve_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Curve tables for the kernel: (sets, 4, N, 2) values and slopes, (sets, 4, 8) headers, and per muscle
@@ -146,7 +146,7 @@ def skip_unused_stages(m: mujoco.MjModel) -> None:
     """Disable MuJoCo's collision detection and constraint solver where the model can have neither contacts (no two
     geometries' contype and conaffinity match, no explicit pairs) nor constraints (no equality constraints, joint or
     tendon limits, or friction loss): the plant's Hunt-Crossley contact and limit forces are applied forces, and
-    with nothing for the solver, skipping it leaves every step unchanged. About a fifth of a bare step of H0918v3."""
+    with nothing for the solver, skipping it leaves every step unchanged. About a tenth of a bare step of H0918v3."""
     contype, conaffinity = m.geom_contype.astype(np.int64), m.geom_conaffinity.astype(np.int64)
     collides = bool(((contype[:, None] & conaffinity[None, :]) != 0).any()) or m.npair > 0
     if not collides:
