@@ -129,7 +129,7 @@ class Recorder:
                 pl.muscle_moment()[:, dof_of[self.joint_dofs]],
                 pl.device_out[:, :, OUT_MOMENT] @ self.device_on_dof]
         nm = pl.n_muscles
-        L = pl.actuator_length[:, :nm]
+        L = pl.mtu_length
         ch = pl.muscle_channel
         force = pl.tendon_force
         muscle = [pl.excitation, pl.activation, pl.fiber_length, ch(mus.OUT_NORM_LENGTH), ch(mus.OUT_FIBER_VELOCITY),
@@ -157,7 +157,7 @@ class Recorder:
         import mujoco
 
         pl = self.sim.plant
-        mj = pl.model.mj
+        mj = pl.mj  # the model the plant steps, with its forces
         if not hasattr(self, "_scratch"):
             self._scratch = mujoco.MjData(mj)
         d = self._scratch

@@ -36,7 +36,10 @@ FIELDS = ("qpos", "qvel", "ctrl", "xfrc_applied", "qfrc_applied", "actuator_leng
 ARRAYS = (("excitation", 2), ("activation", 2), ("fiber_length", 2), ("muscle_params", 2), ("muscle_out", 2),
           ("tau", 1), ("tabs", 4), ("hdrs", 3), ("cidx", 1), ("sph_idx", 2), ("sph_prm", 2), ("lim_idx", 2),
           ("lim_prm", 2), ("contact_out", 3), ("limit_out", 2), ("tmp", 2), ("active", 1), ("dev_idx", 2),
-          ("dev_prm", 3), ("dev_out", 3))
+          ("dev_prm", 3), ("dev_out", 3), ("mtu_length", 2), ("path_pts", 2), ("path_start", 1), ("path_jnt", 2),
+          ("path_moves", 2), ("mqfrc", 2))
+#: the int64 arrays among them (the others are float64, ``active`` uint8)
+_INT_ARRAYS = ("cidx", "sph_idx", "lim_idx", "dev_idx", "path_pts", "path_start", "path_jnt", "path_moves")
 #: context layout: field offsets, model sizes, then per array its address and four dimensions, then flags
 _NF = len(FIELDS)
 SIZES = ("nq", "nv", "nu", "nbody", "nsite", "nsensordata", "njnt", "n_muscles")
@@ -106,14 +109,16 @@ def mjdata_offsets() -> tuple[int, ...]:
 def fits(mj: mujoco.MjModel) -> bool:
     """Whether the callback can compute simulations of this model: enough userdata, and every field's pointer
     where :func:`mjdata_offsets` says (checked on a live MjData of the model)."""
-    if mj.nuserdata < N_USERDATA or mj.nu == 0:
+    if mj.nuserdata < N_USERDATA:
         return False
     try:
         offs = mjdata_offsets()
     except RuntimeError:
         return False
     d = mujoco.MjData(mj)
-    return all(_word(d, off) == getattr(d, name).ctypes.data for name, off in zip(FIELDS, offs))
+    # (an empty field, such as ctrl of a model whose muscle actuators the plant's kernel replaces, is not read)
+    return all(getattr(d, name).size == 0 or _word(d, off) == getattr(d, name).ctypes.data
+               for name, off in zip(FIELDS, offs))
 
 
 def _word(d: mujoco.MjData, offset: int) -> int:
@@ -126,15 +131,14 @@ def context(plant) -> np.ndarray:
     (and every array it points to) alive while the callback may run."""
     ctx = np.zeros(CONTEXT_LENGTH, dtype=np.int64)
     ctx[:_NF] = mjdata_offsets()
-    mj = plant.model.mj
+    mj = plant.mj
     ctx[_SZ:_ARR] = [mj.nq, mj.nv, mj.nu, mj.nbody, mj.nsite, mj.nsensordata, mj.njnt, plant.n_muscles]
     arrays = plant.callback_arrays()
     for i, (name, ndim) in enumerate(ARRAYS):
         a = arrays[name]
         if not a.flags.c_contiguous or a.ndim != ndim:
             raise ValueError(f"callback array {name} must be C-contiguous with {ndim} dimensions")
-        expect = np.uint8 if name == "active" else np.int64 if name in ("cidx", "sph_idx", "lim_idx", "dev_idx") \
-            else np.float64
+        expect = np.uint8 if name == "active" else np.int64 if name in _INT_ARRAYS else np.float64
         if a.dtype != expect:
             raise ValueError(f"callback array {name} must be {np.dtype(expect).name}")
         ctx[_ARR + 5 * i] = a.ctypes.data
@@ -192,7 +196,8 @@ def _make_callback():
     from scone_py.model.plant import plant_forces  # the kernel the Python loop runs
 
     i_u, i_act, i_lm, i_mp, i_mout, i_tau, i_tabs, i_hdrs, i_cidx, i_sidx, i_sprm, i_lidx, i_lprm, i_cout, \
-        i_lout, i_tmp, i_active, i_didx, i_dprm, i_dout = range(len(ARRAYS))
+        i_lout, i_tmp, i_active, i_didx, i_dprm, i_dout, i_mtu, i_ppts, i_pstart, i_pjnt, i_pmoves, \
+        i_mqfrc = range(len(ARRAYS))
     f_qpos, f_qvel, f_ctrl, f_xfrc, f_qfrc, f_len, f_site, f_sens, f_xipos, f_xanchor, f_xaxis, f_ud = range(_NF)
 
     ud_offset = mjdata_offsets()[FIELDS.index("userdata")]  # frozen into the compiled code: not cached on disk
@@ -215,7 +220,12 @@ def _make_callback():
         qpos = _field(words, ctx, f_qpos, nq, 1)[:, :, 0]
         qvel = _field(words, ctx, f_qvel, nv, 1)[:, :, 0]
         ctrl = _field(words, ctx, f_ctrl, nu, 1)[:, :nm, 0]
-        length = _field(words, ctx, f_len, nu, 1)[:, :nm, 0]
+        length = _rows2(ctx, i_mtu, s, 1)
+        path_start = carray(_pointer(_address(ctx, i_pstart, 0)), (_dim(ctx, i_pstart, 0),), dtype=np.int64)
+        if path_start.shape[0] == 0:  # MuJoCo computed the paths: its actuator lengths
+            mujoco_length = _field(words, ctx, f_len, nu, 1)
+            for k in range(nm):
+                length[0, k] = mujoco_length[0, k, 0]
         xfrc = _field(words, ctx, f_xfrc, nbody, 6)
         qfrc = _field(words, ctx, f_qfrc, nv, 1)[:, :, 0]
         site_xpos = _field(words, ctx, f_site, nsite, 3)
@@ -239,7 +249,8 @@ def _make_callback():
                      _rows2(ctx, i_sprm, 0, _dim(ctx, i_sprm, 0)), qpos, qvel, _whole2i(ctx, i_lidx),
                      _rows2(ctx, i_lprm, 0, _dim(ctx, i_lprm, 0)), ctrl, xfrc, qfrc, _rows3(ctx, i_cout, s, 1),
                      _rows2(ctx, i_lout, s, 1), tmp, active, _whole2i(ctx, i_didx), _rows3(ctx, i_dprm, s, 1),
-                     xanchor, xaxis, _rows3(ctx, i_dout, s, 1))
+                     xanchor, xaxis, _rows3(ctx, i_dout, s, 1), _whole2i(ctx, i_ppts), path_start,
+                     _whole2i(ctx, i_pjnt), _whole2i(ctx, i_pmoves), _rows2(ctx, i_mqfrc, s, 1))
 
     return plant_control
 
@@ -271,7 +282,7 @@ class installed:
 
     def __enter__(self):
         global _installed_count
-        callback = plant_callback()
+        callback = _callback if _callback is not None else plant_callback()
         with _install_lock:
             if _installed_count == 0:
                 mujoco.set_mjcb_control(callback.ctypes)

@@ -70,6 +70,20 @@ class PlantModel:
     contact_damping: str = "semi_implicit"
     #: the friction law's integration (contact.FRICTION_SCHEMES); compile_model sets it per model kind
     friction_integration: str = "semi_implicit"
+    #: the muscle paths computed by the plant's kernel (MusclePaths), and the model the plant then steps: ``mj``
+    #: without the muscles' tendons and actuators (MuJoCo's tendon stage is about half of its step). None where a
+    #: path is not one of fixed via points, or something else refers to a muscle's tendon or actuator: the plant
+    #: then steps ``mj`` and MuJoCo computes the paths
+    paths: "MusclePaths | None" = None
+    mj_plant: mujoco.MjModel | None = None
+
+    def stepping_model(self) -> mujoco.MjModel:
+        """The MjModel the plant steps: ``mj_plant`` brought up to date with ``mj`` (a scenario changes masses and
+        inertias after loading, AddedMass and body-mass scaling; a benchmark the options), or ``mj`` itself."""
+        if self.mj_plant is None:
+            return self.mj
+        copy_model_values(self.mj, self.mj_plant)
+        return self.mj_plant
 
     def curve_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Curve tables for the kernel: (sets, 4, N, 2) values and slopes, (sets, 4, 8) headers, and per muscle
@@ -102,6 +116,123 @@ class PlantModel:
 
     def joint_index(self, name: str) -> int:
         return mujoco.mj_name2id(self.mj, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+
+@dataclass
+class MusclePaths:
+    """Muscle paths of fixed via points, as the plant's kernel reads them: per point (site, body), the points of
+    muscle m at rows ``start[m]`` to ``start[m + 1] - 1``; per joint (1 for a hinge, 0 for a slide; its dof), and
+    per (body, joint) whether the joint moves the body."""
+
+    points: np.ndarray  # (n_points, 2) int64
+    start: np.ndarray  # (n_muscles + 1,) int64
+    joints: np.ndarray  # (njnt, 2) int64
+    moves: np.ndarray  # (nbody, njnt) int64
+
+
+def muscle_paths(m: mujoco.MjModel, n_muscles: int) -> MusclePaths | None:
+    """The paths of the first n_muscles actuators' tendons, or None where the kernel cannot compute them in
+    MuJoCo's stead: a path with wrapping geometry or a pulley, a tendon with limits, springs, damping, friction
+    loss or armature, a sensor, equality or other actuator that refers to a muscle's tendon or actuator, or a joint
+    other than a hinge or a slide."""
+    if n_muscles == 0 or m.nu < n_muscles:
+        return None
+    tendons = [int(m.actuator_trnid[i, 0]) for i in range(n_muscles)]
+    tendon = int(mujoco.mjtTrn.mjTRN_TENDON)
+    if len(set(tendons)) != n_muscles or any(int(m.actuator_trntype[i]) != tendon for i in range(n_muscles)):
+        return None
+    if any(int(m.actuator_trnid[i, 0]) in tendons for i in range(n_muscles, m.nu)
+           if int(m.actuator_trntype[i]) == tendon):
+        return None
+    for t in tendons:
+        if (m.tendon_limited[t] or m.tendon_frictionloss[t] > 0 or np.any(m.tendon_stiffness[t] != 0)
+                or np.any(m.tendon_damping[t] != 0) or np.any(m.tendon_armature[t] != 0)):
+            return None
+    # (MuJoCo's enums compare with Python ints, not with numpy's)
+    refers = {int(mujoco.mjtObj.mjOBJ_TENDON), int(mujoco.mjtObj.mjOBJ_ACTUATOR)}
+    tendon_sensors = {int(getattr(mujoco.mjtSensor, f"mjSENS_{k}"))
+                      for k in ("TENDONPOS", "TENDONVEL", "ACTUATORPOS", "ACTUATORVEL", "ACTUATORFRC")}
+    for i in range(m.nsensor):
+        if int(m.sensor_objtype[i]) in refers or int(m.sensor_type[i]) in tendon_sensors:
+            return None
+    if any(int(m.eq_type[i]) == int(mujoco.mjtEq.mjEQ_TENDON) for i in range(m.neq)):
+        return None
+    if any(int(t) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)) for t in m.jnt_type):
+        return None
+    points, start = [], [0]
+    for t in tendons:
+        adr, num = int(m.tendon_adr[t]), int(m.tendon_num[t])
+        if num < 2 or any(int(w) != int(mujoco.mjtWrap.mjWRAP_SITE) for w in m.wrap_type[adr:adr + num]):
+            return None
+        points += [(int(s), int(m.site_bodyid[s])) for s in m.wrap_objid[adr:adr + num]]
+        start.append(len(points))
+    joints = np.array([[int(int(m.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE)), int(m.jnt_dofadr[j])]
+                       for j in range(m.njnt)], dtype=np.int64).reshape(-1, 2)
+    moves = np.zeros((m.nbody, m.njnt), dtype=np.int64)
+    for b in range(m.nbody):
+        a = b
+        while a > 0:
+            for j in range(m.body_jntadr[a], m.body_jntadr[a] + m.body_jntnum[a]):
+                moves[b, j] = 1
+            a = int(m.body_parentid[a])
+    return MusclePaths(np.array(points, dtype=np.int64).reshape(-1, 2), np.array(start, dtype=np.int64), joints,
+                       moves)
+
+
+def without_muscle_tendons(spec: mujoco.MjSpec, muscles: list[str]) -> mujoco.MjModel:
+    """The model of ``spec`` without the named muscles' tendons and actuators (bodies, joints, sites, geometries
+    and sensors keep their ids), with the same stages skipped."""
+    s = spec.copy()
+    names = set(muscles)
+    for a in [a for a in s.actuators if a.name in names]:
+        s.delete(a)
+    for t in [t for t in s.tendons if t.name in names]:
+        s.delete(t)
+    m = s.compile()
+    skip_unused_stages(m)
+    return m
+
+
+#: MjModel array fields of the elements a model without its muscle tendons keeps, with the same ids
+_KEPT_PREFIXES = ("body_", "jnt_", "dof_", "geom_", "site_", "sensor_", "qpos0", "qpos_spring")
+
+
+def copy_model_values(src: mujoco.MjModel, dst: mujoco.MjModel) -> None:
+    """Copy into dst (src without some tendons and actuators) src's options and the values of its bodies, joints,
+    dofs, geometries, sites and sensors; recompute dst's derived constants (mj_setConst) where any changed."""
+    copy_options(src, dst)
+    changed = False
+    for name in dir(src):
+        if not name.startswith(_KEPT_PREFIXES):
+            continue
+        a = getattr(src, name)
+        if not isinstance(a, np.ndarray):
+            continue
+        b = getattr(dst, name)
+        if b.shape != a.shape:
+            raise ValueError(f"the plant's model differs from the loaded one in {name}")
+        if not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
+            b[...] = a
+            changed = True
+    if changed:
+        mujoco.mj_setConst(dst, mujoco.MjData(dst))
+
+
+def copy_options(src: mujoco.MjModel, dst: mujoco.MjModel) -> None:
+    """Copy the physics options (``opt``: timestep, gravity, integrator, disable flags, ...) of src into dst."""
+    for name in dir(src.opt):
+        if name.startswith("_"):
+            continue
+        value = getattr(src.opt, name)
+        if callable(value):
+            continue
+        if isinstance(value, np.ndarray):
+            getattr(dst.opt, name)[...] = value
+        else:
+            try:
+                setattr(dst.opt, name, value)
+            except AttributeError:  # read-only
+                pass
 
 
 def _text(spec, name):
@@ -261,6 +392,9 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
                                  m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE, prm, law))
     pm = PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits,
                     contact_model=contact_model)
+    pm.paths = muscle_paths(m, len(muscles))
+    if pm.paths is not None:
+        pm.mj_plant = without_muscle_tendons(spec, muscles)
     given = {k.split(":", 1)[1]: v for k, v in texts.items() if k.startswith("millard_curves:")}
     if given:
         from scone_py.model.millard import curves_from_opensim

@@ -93,21 +93,81 @@ def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qve
 
 
 @njit(cache=True)
+def path_lengths(s, site_xpos, points, start, L):
+    """MTU length [m] of each muscle of simulation s into L[s]: the sum of the distances between its path's
+    consecutive via points (MuJoCo's spatial-tendon length for paths of sites)."""
+    for m in range(start.shape[0] - 1):
+        length = 0.0
+        for k in range(start[m], start[m + 1] - 1):
+            a, b = points[k, 0], points[k + 1, 0]
+            dx = site_xpos[s, b, 0] - site_xpos[s, a, 0]
+            dy = site_xpos[s, b, 1] - site_xpos[s, a, 1]
+            dz = site_xpos[s, b, 2] - site_xpos[s, a, 2]
+            length += math.sqrt(dx * dx + dy * dy + dz * dz)
+        L[s, m] = length
+
+
+@njit(cache=True)
+def path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out):
+    """Generalised force of the muscles of simulation s on each dof into out[s] [N m or N]: ``-sum_m F_m
+    dL_m/dq``, F_m = force[m] the tendon force [N]. Each path segment pulls its two via points towards each other;
+    per joint moving a point's body, the point's Jacobian column is axis x (point - anchor) for a hinge and the
+    axis for a slide (joints: (hinge, dof) rows; moves[body, joint])."""
+    for d in range(out.shape[1]):
+        out[s, d] = 0.0
+    for m in range(start.shape[0] - 1):
+        f = force[m]
+        for k in range(start[m], start[m + 1] - 1):
+            a, b = points[k, 0], points[k + 1, 0]
+            ba, bb = points[k, 1], points[k + 1, 1]
+            ax, ay, az = site_xpos[s, a, 0], site_xpos[s, a, 1], site_xpos[s, a, 2]
+            bx, by, bz = site_xpos[s, b, 0], site_xpos[s, b, 1], site_xpos[s, b, 2]
+            dx, dy, dz = bx - ax, by - ay, bz - az
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if d <= 0.0:
+                continue
+            ux, uy, uz = dx / d, dy / d, dz / d
+            for j in range(joints.shape[0]):
+                ma, mb = moves[ba, j], moves[bb, j]
+                if ma == 0 and mb == 0:
+                    continue
+                wx, wy, wz = xaxis[s, j, 0], xaxis[s, j, 1], xaxis[s, j, 2]
+                if joints[j, 0] == 1:  # hinge: the velocity of point p per unit joint speed is w x (p - anchor)
+                    cx, cy, cz = xanchor[s, j, 0], xanchor[s, j, 1], xanchor[s, j, 2]
+                    g = 0.0
+                    if mb:
+                        rx, ry, rz = bx - cx, by - cy, bz - cz
+                        g += ux * (wy * rz - wz * ry) + uy * (wz * rx - wx * rz) + uz * (wx * ry - wy * rx)
+                    if ma:
+                        rx, ry, rz = ax - cx, ay - cy, az - cz
+                        g -= ux * (wy * rz - wz * ry) + uy * (wz * rx - wx * rz) + uz * (wx * ry - wy * rx)
+                else:
+                    g = (ux * wx + uy * wy + uz * wz) * (mb - ma)
+                out[s, joints[j, 1]] -= f * g
+
+
+@njit(cache=True)
 def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, hdrs, cidx, site_xpos, sensordata,
                  xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, lout, tmp, active,
-                 dev_idx, dev_prm, xanchor, xaxis, dev_out):
+                 dev_idx, dev_prm, xanchor, xaxis, dev_out, path_pts, path_start, path_jnt, path_moves, mqfrc):
     """Forces of all simulations for one step; advances act and lm in place. mparams holds one muscle table row per
     simulation and muscle (row s * n_muscles + m). Muscles use the m2012fast
     closed-form curves, or with ``millard`` the tabulated curves tabs / hdrs (set cidx[m] per muscle).
 
+    Muscle paths: with a path table (path_start has n_muscles + 1 entries, see mjcf.MusclePaths) the kernel
+    computes the MTU lengths into L and the muscles' generalised force into mqfrc, which it adds to qfrc; without
+    one (path_start empty), L holds MuJoCo's actuator lengths and the tendon forces go to the actuators' ctrl.
     sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters, radius, dt / mass.
     lim_idx rows: (qpos address, dof address, rotational, law). Devices (scone_py.devices.laws) act last.
     Simulations with active[s] == 0 are skipped.
     """
     nsim, nm = L.shape
+    paths = path_start.shape[0] > 0
     for s in range(nsim):
         if not active[s]:
             continue
+        if paths:
+            path_lengths(s, site_xpos, path_pts, path_start, L)
         for m in range(nm):
             k = s * nm + m
             if millard:
@@ -116,9 +176,15 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
             else:
                 act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[k], dt, os_act,
                                                       tau, mout, k)
-            ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
+            if not paths:
+                ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
         external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
                         qfrc, cout, lout, tmp, dt > 0.0)
+        if paths:
+            path_generalized_force(s, site_xpos, path_pts, path_start, path_jnt, path_moves, xanchor, xaxis,
+                                   mout[s * nm:(s + 1) * nm, mus.OUT_TENDON_FORCE], mqfrc)
+            for d in range(qfrc.shape[1]):
+                qfrc[s, d] += mqfrc[s, d]
         if dev_idx.shape[0]:
             dev.device_forces(s, dev_idx, dev_prm, qpos, qvel, site_xpos, xipos, xanchor, xaxis, lm, xfrc, qfrc,
                               dev_out)
@@ -145,6 +211,16 @@ def _flag_diverged(diverged, stepped, time, expected, tolerance, activation, fib
                 bad = True
         if bad:
             diverged[s] = True
+
+
+@njit(cache=True)
+def _step_mask(active, diverged, mask):
+    """mask = active and not diverged; returns how many are set."""
+    n = 0
+    for s in range(mask.shape[0]):
+        mask[s] = active[s] and not diverged[s]
+        n += mask[s]
+    return n
 
 
 def sphere_index(model: PlantModel) -> np.ndarray:
@@ -178,9 +254,11 @@ class Plant:
                  opensim_activation: bool = True, devices=None, muscle_params: np.ndarray | None = None,
                  callback: bool | None = None):
         self.model = model
-        mj = model.mj
         if dt is not None:
-            mj.opt.timestep = dt
+            model.mj.opt.timestep = dt
+        #: the MjModel stepped: model.mj, or without the muscles' tendons and actuators where the kernel computes the
+        #: muscle paths (model.paths); bodies, joints, sites and sensors have the same ids in both
+        self.mj = mj = model.stepping_model()
         self.dt = float(mj.opt.timestep)
         self.nsim = nsim
         self.batch = mujoco.batch.Batch(mj, nsim, nthread, persistent=True)
@@ -191,6 +269,18 @@ class Plant:
         self.sensordata, self.xipos, self.time = b.bind("sensordata"), b.bind("xipos"), b.bind("time")
         nm = len(model.muscles)
         self.n_muscles = nm
+        paths = model.paths if mj is not model.mj else None
+        #: muscle paths computed by the kernel (mjcf.MusclePaths), or None: MuJoCo's tendons
+        self.paths = paths
+        self._path_pts = paths.points if paths else np.zeros((0, 2), dtype=np.int64)
+        self._path_start = paths.start if paths else np.zeros(0, dtype=np.int64)
+        self._path_jnt = paths.joints if paths else np.zeros((0, 2), dtype=np.int64)
+        self._path_moves = paths.moves if paths else np.zeros((0, 0), dtype=np.int64)
+        #: MTU length per muscle [m] at the last computed step (nsim, n_muscles)
+        self.mtu_length = np.zeros((nsim, nm))
+        #: the muscles' generalised force per dof [N m or N] at the last computed step, where the kernel computes
+        #: the paths (nsim, nv; added to qfrc_applied)
+        self.muscle_qfrc = np.zeros((nsim, mj.nv))
         self.excitation = np.zeros((nsim, nm))
         self.activation = np.full((nsim, nm), 0.05)
         self.fiber_length = np.zeros((nsim, nm))
@@ -237,6 +327,8 @@ class Plant:
         self._ctrl_muscles = np.zeros((nsim, nm))
         #: simulations that became unstable (see step); they are no longer stepped
         self.diverged = np.zeros(nsim, dtype=bool)
+        self._everyone = np.ones(nsim, dtype=bool)
+        self._expected = np.zeros(nsim)
         #: simulations the force kernel computes (1) or skips (0); set by step()
         self.active = np.ones(nsim, dtype=np.uint8)
         self._force_args = None
@@ -262,7 +354,8 @@ class Plant:
     _CALLBACK_ATTRIBUTES = frozenset({"excitation", "activation", "fiber_length", "sim_muscle_params", "muscle_out",
                                       "tau", "curve_tables", "_sph_idx", "_sph_prm", "_lim_idx", "_lim_prm",
                                       "contact_out", "limit_out", "_tmp_rows", "active", "_device_params",
-                                      "device_out"})
+                                      "device_out", "mtu_length", "muscle_qfrc", "_path_pts", "_path_start",
+                                      "_path_jnt", "_path_moves"})
 
     def __setattr__(self, name, value):
         if name in Plant._CALLBACK_ATTRIBUTES and "_context" in self.__dict__:
@@ -277,7 +370,9 @@ class Plant:
                     hdrs=hdrs, cidx=cidx, sph_idx=self._sph_idx, sph_prm=self._sph_prm, lim_idx=self._lim_idx,
                     lim_prm=self._lim_prm, contact_out=self.contact_out, limit_out=self.limit_out,
                     tmp=self._tmp_rows, active=self.active, dev_idx=self.devices.index,
-                    dev_prm=self._device_params, dev_out=self.device_out)
+                    dev_prm=self._device_params, dev_out=self.device_out, mtu_length=self.mtu_length,
+                    path_pts=self._path_pts, path_start=self._path_start, path_jnt=self._path_jnt,
+                    path_moves=self._path_moves, mqfrc=self.muscle_qfrc)
 
     # -- state ----------------------------------------------------------------------------------------------------
     def set_state(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
@@ -299,8 +394,17 @@ class Plant:
         if self.mujoco_contact:
             self.read_mujoco_contact()
 
+    def update_mtu_length(self) -> None:
+        """mtu_length at the current position stage."""
+        if self.paths is not None:
+            for s in range(self.nsim):
+                path_lengths(s, self.site_xpos, self._path_pts, self._path_start, self.mtu_length)
+        else:
+            self.mtu_length[:] = self.actuator_length[:, :self.n_muscles]
+
     def equilibrate(self) -> None:
-        L = np.ascontiguousarray(self.actuator_length[:, :self.n_muscles]).reshape(-1)
+        self.update_mtu_length()
+        L = self.mtu_length.copy().reshape(-1)
         lm = np.empty_like(L)
         mus.equilibrate_family(L, np.ascontiguousarray(self.activation).reshape(-1), self.sim_muscle_params, lm,
                                self.family, self.curve_tables)
@@ -312,18 +416,20 @@ class Plant:
         advances their muscle states by one step."""
         if self._force_args is None:
             nm = self.n_muscles
-            L = self.actuator_length[:, :nm] if self.actuator_length.shape[1] != nm else self.actuator_length
             ctrl = self.ctrl if self.ctrl.shape[1] == nm else self._ctrl_muscles
-            head = (L, self.excitation, self.activation, self.fiber_length, self.sim_muscle_params)
+            head = (self.mtu_length, self.excitation, self.activation, self.fiber_length, self.sim_muscle_params)
             tail = (self.opensim_activation, self.tau, self.muscle_out, self.family == mus.MILLARD,
                     *self.curve_tables, self.site_xpos, self.sensordata, self.xipos, self._sph_idx, self._sph_prm,
                     self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
                     self.contact_out, self.limit_out, self._tmp_rows[0], self.active, self.devices.index,
-                    self._device_params, self.xanchor, self.xaxis, self.device_out)
+                    self._device_params, self.xanchor, self.xaxis, self.device_out, self._path_pts,
+                    self._path_start, self._path_jnt, self._path_moves, self.muscle_qfrc)
             self._force_args = (head, tail, ctrl)
         head, tail, ctrl = self._force_args
+        if self.paths is None:  # MuJoCo's actuator lengths
+            self.mtu_length[:] = self.actuator_length[:, :self.n_muscles]
         plant_forces(*head, self.dt, *tail)
-        if ctrl is not self.ctrl:
+        if ctrl is not self.ctrl and self.paths is None:
             self.ctrl[:, :self.n_muscles] = ctrl
 
     def update_sensors(self, stepped_only: bool = False) -> None:
@@ -361,12 +467,14 @@ class Plant:
         simulation to its initial state and carry on) is flagged in ``diverged`` and is not stepped again; so is one
         whose muscle states stop being finite.
         """
-        mask = ~self.diverged if active is None else np.asarray(active, dtype=bool) & ~self.diverged
-        ids = None if mask.all() else np.flatnonzero(mask)
-        if ids is not None and ids.size == 0:
+        mask = np.empty(self.nsim, dtype=bool)
+        n = _step_mask(self._everyone if active is None else np.asarray(active, dtype=bool), self.diverged, mask)
+        if n == 0:
             return
-        self.active[:] = mask
-        expected = self.time + nstep * self.dt
+        ids = None if n == self.nsim else np.flatnonzero(mask)
+        if ids is not None:
+            self.active[:] = mask
+        expected = np.add(self.time, nstep * self.dt, out=self._expected)
         if self.callback:
             with cb.installed():
                 if self.substep_hooks:
@@ -384,12 +492,20 @@ class Plant:
                     hook(k + 1, mask)
         self._last_stepped = mask
         _flag_diverged(self.diverged, mask, self.time, expected, 0.5 * self.dt, self.activation, self.fiber_length)
-        self.active[:] = 1  # sensor updates (update_sensors) compute every simulation
+        if ids is not None:
+            self.active[:] = 1  # sensor updates (update_sensors) compute every simulation
 
     # -- sensors --------------------------------------------------------------------------------------------------
     def muscle_moment(self) -> np.ndarray:
         """Generalised force of all muscles on each degree of freedom (nsim, nv) [N m or N], from the tendon
         Jacobians of the current position stage and the last computed tendon forces: ``-sum_m F_m dL_m/dq``."""
+        if self.paths is not None:
+            out = np.zeros((self.nsim, self.mj.nv))
+            force = np.ascontiguousarray(self.tendon_force)
+            for s in range(self.nsim):
+                path_generalized_force(s, self.site_xpos, self._path_pts, self._path_start, self._path_jnt,
+                                       self._path_moves, self.xanchor, self.xaxis, force[s], out)
+            return out
         if not hasattr(self, "_tendon_nz"):
             mj = self.model.mj
             cols, owners, adrs = [], [], []
@@ -404,7 +520,7 @@ class Plant:
             self._ten_J = self.batch.bind("ten_J")
         cols, owners, adrs = self._tendon_nz
         contrib = -self.tendon_force[:, owners] * self._ten_J[:, adrs]
-        out = np.zeros((self.nsim, self.model.mj.nv))
+        out = np.zeros((self.nsim, self.mj.nv))
         for k in range(cols.size):  # fixed order: each simulation's sum is independent of the batch
             out[:, cols[k]] += contrib[:, k]
         return out
@@ -421,7 +537,7 @@ class Plant:
     def limit_torque(self) -> np.ndarray:
         """Generalised force of the limit forces per simulation and degree of freedom (nsim, nv), from the last
         computed step (devices excluded)."""
-        out = np.zeros((self.nsim, self.model.mj.nv))
+        out = np.zeros((self.nsim, self.mj.nv))
         if not hasattr(self, "_limit_dofs"):
             self._limit_dofs = np.array([x.dof for x in self.model.limit_forces], dtype=np.int64)
         _add_by_column(self.limit_out, self._limit_dofs, out)

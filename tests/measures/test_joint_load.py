@@ -63,8 +63,12 @@ def test_joint_load_matches_mujocos_newton_euler_pass(tmp_path):
         if k == sim.substeps - 1:  # the state the control step's last integration step starts from
             snapshot["q"], snapshot["v"] = plant.qpos[0].copy(), plant.qvel[0].copy()
         if k == sim.substeps:  # the forces that step applied (the simulation recomputes them after the step)
-            snapshot.update(ctrl=plant.ctrl[0].copy(), xfrc=plant.xfrc_applied[0].copy(),
-                            qfrc=plant.qfrc_applied[0].copy())
+            # the loaded model's tendon actuators carry the tendon forces (the plant applied them as the
+            # generalised force muscle_qfrc, without MuJoCo's tendons)
+            ctrl = np.zeros(mj.nu)
+            ctrl[:plant.n_muscles] = plant.tendon_force[0]
+            snapshot.update(ctrl=ctrl, xfrc=plant.xfrc_applied[0].copy(),
+                            qfrc=plant.qfrc_applied[0] - plant.muscle_qfrc[0])
 
     plant.substep_hooks.insert(0, keep_state)
     errors, loads = [], []

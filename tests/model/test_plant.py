@@ -47,7 +47,11 @@ def test_equilibrated_muscles_start_with_zero_fibre_velocity(model):
     force = pl.tendon_force
     loaded = force > 1.0
     assert loaded.any() and np.abs(vel[loaded]).max() < 1e-6
-    assert np.array_equal(pl.ctrl[:, :pl.n_muscles], force)  # tendon forces drive the actuators
+    # the tendon forces drive the joints: the kernel's generalised muscle force (-J^T F from the path points) is
+    # part of the applied force (which here holds nothing else: the knees are inside their limits)
+    assert np.abs(pl.muscle_qfrc).max() > 10.0
+    assert np.allclose(pl.muscle_qfrc, pl.muscle_moment(), rtol=0, atol=1e-9)
+    assert np.allclose(pl.qfrc_applied, pl.muscle_qfrc + pl.limit_torque(), rtol=0, atol=1e-12)
 
 
 def test_contact_force_and_moment_are_applied_to_the_foot(model):
@@ -74,7 +78,9 @@ def test_knee_limit_force_reaches_the_knee(model):
     q[model.mj.jnt_qposadr[knee]] = np.radians(5.0)  # 10 deg beyond the -5 deg limit
     pl.set_state(qpos=q[None])
     pl.compute_forces()
-    assert pl.qfrc_applied[0, model.mj.jnt_dofadr[knee]] == pytest.approx(-20.0)
+    dof = model.mj.jnt_dofadr[knee]
+    assert pl.limit_torque()[0, dof] == pytest.approx(-20.0)  # 2 N m/deg
+    assert pl.qfrc_applied[0, dof] == pytest.approx(-20.0 + pl.muscle_qfrc[0, dof])  # with the muscles' moment
 
 
 def test_stages_the_plant_does_not_use_are_skipped_without_changing_a_step():
