@@ -4,7 +4,8 @@ By default SCONE's "Tutorial 4a - Gait - Hyfydy.scone" (ModelHyfydy, imported fr
 parameters (init/H0918GaitRS2Hfd4.par) from ../shared/scone; where that is absent, the shipped
 scenarios/gait/H0918v3_RS2.scone with its initial parameters. Simulates lambda = 15 copies, perturbed as a CMA-ES
 generation around the .par (its stds, fixed seed), for up to DURATION seconds on THREADS threads, then steps a bare
-mujoco.batch of the same model and size for the same number of integration steps. Prints medians of REPEATS runs:
+mujoco.batch of the same model and size for the same number of integration steps (and of the model the plant
+steps, without the muscles' tendons where its kernel computes the muscle paths). Prints medians of REPEATS runs:
 evaluations per second, simulated seconds per wall second (total and per core) and the ratio to the bare stepping.
 
 Run: python benchmarks/generation.py [--scenario S --par P] [--duration 5] [--threads 2] [--repeats 5]
@@ -106,6 +107,18 @@ def main():
             ids = None if (last > k).all() else np.flatnonzero(last > k)
             bare.step(ids=ids, nstep=1)
         per_step_same.append(time.perf_counter() - t)
+    stepped = []  # the model the plant steps (without the muscles' tendons where its kernel computes the paths)
+    if sim.plant.mj is not sim.plant.model.mj:
+        lean = mujoco.batch.Batch(sim.plant.mj, LAMBDA, args.threads, persistent=True)
+        for _ in range(args.repeats):
+            lean.bind("qpos")[:] = sim.plant.mj.qpos0
+            lean.bind("qpos")[:, 1] = 0.94
+            lean.bind("qvel")[:] = 0
+            t = time.perf_counter()
+            for k in range(0, steps, substeps):
+                ids = None if (last > k).all() else np.flatnonzero(last > k)
+                lean.step(ids=ids, nstep=min(substeps, steps - k))
+            stepped.append(time.perf_counter() - t)
     w, b, bs = statistics.median(walls), statistics.median(bares), statistics.median(bares_same)
     ps, pss = statistics.median(per_step), statistics.median(per_step_same)
     rate = total / w
@@ -120,6 +133,10 @@ def main():
           f"{ps:.3f} s; ratio {w / ps:.2f}")
     print(f"  bare mujoco.batch, one batch step per integration step, each simulation for the steps it ran: "
           f"{pss:.3f} s; ratio {w / pss:.2f}")
+    if stepped:
+        st = statistics.median(stepped)
+        print(f"  bare mujoco.batch of the model the plant steps (no muscle tendons), each simulation for the steps "
+              f"it ran: {st:.3f} s; ratio {w / st:.2f}")
 
 
 if __name__ == "__main__":

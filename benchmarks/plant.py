@@ -7,10 +7,12 @@ Prints medians of REPEATS runs (machines are noisy: compare the ratios, measured
 * the plant step with MuJoCo's own contact (``contact_model = mujoco``) against the default Hunt-Crossley one;
 * the controller's and the measures' cost per integration step at batch 16 (the shipped RS2 gait), next to the
   plant step;
-* simulated seconds per wall second per core: scone-py simulating one H0918v3 from a standing state under constant
-  excitations, next to OpenSim 4.6 simulating SCONE's H0918v3.osim from the same state under the same excitations,
-  integrated as SCONE integrates OpenSim models (SemiExplicitEuler2, accuracy 0.001). Needs `pip install
-  opensim==4.6` and SCONE's files in ../shared (skipped otherwise).
+* simulated seconds per wall second per core, one simulation of H0918v3 on scone-py next to OpenSim 4.6 simulating
+  SCONE's H0918v3.osim from the same state under the same excitations, integrated as SCONE integrates OpenSim models
+  (SemiExplicitEuler2, accuracy 0.001, advanced one control step at a time): (a) walking, the first second of the
+  shipped RS2 gait (its excitations, one per 5 ms control step, recorded on scone-py and replayed open loop on both
+  engines; the largest joint-angle difference between the two shows they simulated the same stride); (b) standing
+  under constant excitations. Needs `pip install opensim==4.6` and SCONE's files in ../shared (skipped otherwise).
 
 Run: python benchmarks/plant.py [--threads N] [--repeats R] [--contact mujoco] [--damping explicit] [--step DT]
 """
@@ -54,20 +56,28 @@ def standing_plant(pm, nsim, threads):
 
 
 def bench_batch(pm, threads, repeats, steps=400):
-    print(f"{'batch':>5} {'plant us/step':>14} {'bare us/step':>13} {'ratio':>6}")
+    """The plant step next to two bare steps: the loaded MJCF (with its muscle tendons and actuators, no forces),
+    and the model the plant steps (Plant.mj: without them where the kernel computes the muscle paths)."""
+    print(f"{'batch':>5} {'plant us/step':>14} {'bare MJCF':>10} {'ratio':>6} {'bare stepped model':>19} "
+          f"{'ratio':>6}")
     for nsim in (1, 16, 64):
         pl = standing_plant(pm, nsim, threads)
         pl.step(10)  # compile and warm up
-        bare = mujoco.batch.Batch(pm.mj, nsim, threads, persistent=True)
-        bare.bind("qpos")[:, 1] = STANDING_TY
-        bare.step(nstep=10)
+        bares = []
+        for mj in (pm.mj, pl.mj):
+            bare = mujoco.batch.Batch(mj, nsim, threads, persistent=True)
+            bare.bind("qpos")[:, 1] = STANDING_TY
+            bare.step(nstep=10)
+            bares.append(bare)
 
-        def bare_steps(n):  # MuJoCo's best: all steps in one call, no Python between them
-            bare.step(nstep=n)
+        def bare_steps(n, k):  # MuJoCo's best: all steps in one call, no Python between them
+            bares[k].step(nstep=n)
 
         t_plant = median_time(pl.step, steps, repeats)
-        t_bare = median_time(bare_steps, steps, repeats)
-        print(f"{nsim:>5} {t_plant * 1e6:>14.1f} {t_bare * 1e6:>13.1f} {t_plant / t_bare:>6.2f}")
+        t_mjcf = median_time(lambda n: bare_steps(n, 0), steps, repeats)
+        t_stepped = median_time(lambda n: bare_steps(n, 1), steps, repeats)
+        print(f"{nsim:>5} {t_plant * 1e6:>14.1f} {t_mjcf * 1e6:>10.1f} {t_plant / t_mjcf:>6.2f} "
+              f"{t_stepped * 1e6:>19.1f} {t_plant / t_stepped:>6.2f}")
 
 
 def bench_contact_models(threads, repeats, nsim=16, steps=400):
@@ -121,17 +131,112 @@ def bench_control_and_measures(threads, repeats, nsim=16, control_steps=100):
           f"({c / p:.2f} of the plant step), measures {m:.1f} us ({m / p:.2f})")
 
 
-def bench_opensim(pm, repeats, duration=0.5):
+def _opensim():
+    """The opensim module, quiet, or None (with the reason printed)."""
     try:
         import opensim as osim
     except ImportError:
         print("OpenSim comparison skipped: opensim is not installed (pip install opensim==4.6)")
-        return
+        return None
     if not OSIM.is_file():
         print(f"OpenSim comparison skipped: {OSIM} not found")
-        return
+        return None
     osim.Logger.removeFileSink()  # OpenSim enters the model's folder while loading: no opensim.log there
     osim.Logger.setLevelString("error")
+    return osim
+
+
+def bench_opensim_gait(repeats, duration=1.0):
+    """One simulation walking: the shipped RS2 gait's excitations replayed open loop on scone-py's plant and on
+    OpenSim 4.6 (SCONE's H0918v3.osim), from the same initial state, each advanced one 5 ms control step at a time
+    as SCONE advances its models."""
+    osim = _opensim()
+    if osim is None:
+        return
+    from scone_py.model.callback import installed
+    from scone_py.optim.init import values_from_par
+    from scone_py.optim.parfile import read_par
+    from scone_py.scenario import load_scenario
+    from scone_py.simulation import BatchSimulation
+
+    scenario = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
+    par = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par"
+    sc = load_scenario(scenario)
+    point = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par), str(par)).values))
+    sim = BatchSimulation(scenario, [point])  # closed loop: the controller's excitations, recorded
+    q0, v0, a0 = sim.plant.qpos[0].copy(), sim.plant.qvel[0].copy(), sim.plant.activation[0].copy()
+    excitations, ours = [], [q0]
+    with installed():
+        for _ in range(int(round(duration / sim.control_step))):
+            u = sim.control()
+            excitations.append(u[0].copy())
+            sim.plant.excitation[:] = u
+            sim.plant.step(sim.substeps)
+            sim.time += sim.control_step
+            sim._record()
+            sim.update_measures()
+            ours.append(sim.plant.qpos[0].copy())
+    walls = []
+    for _ in range(repeats):  # the open-loop replay on scone-py (it reproduces the closed-loop run exactly)
+        replay = BatchSimulation(scenario, [point])
+        with installed():
+            t = time.perf_counter()
+            for u in excitations:
+                replay.plant.excitation[0] = u
+                replay.plant.step(replay.substeps)
+            walls.append(time.perf_counter() - t)
+        if not np.array_equal(replay.plant.qpos[0], ours[-1]):
+            print("warning: the open-loop replay on scone-py differs from its closed-loop run")
+    t_ours = statistics.median(walls)
+
+    muscles, dofs, step = list(sim.plant.model.muscles), sim.dofs, sim.control_step
+    walls, theirs = [], []
+    for r in range(repeats):
+        model = osim.Model(str(OSIM))
+        ctrl = osim.PrescribedController()
+        for j, name in enumerate(muscles):
+            ctrl.addActuator(model.getMuscles().get(name))
+            f = osim.PiecewiseConstantFunction()  # the value at k * step holds over control step k
+            for k, u in enumerate(excitations):
+                f.addPoint(k * step, float(u[j]))
+            ctrl.prescribeControlForActuator(name, f)
+        model.addController(ctrl)
+        state = model.initSystem()
+        coords = model.getCoordinateSet()
+        for i, d in enumerate(dofs):
+            coords.get(d).setValue(state, float(q0[sim.qpos_adr[i]]), False)
+            coords.get(d).setSpeedValue(state, float(v0[sim.dof_adr[i]]))
+        model.assemble(state)
+        for j, name in enumerate(muscles):
+            model.getMuscles().get(name).setActivation(state, float(a0[j]))
+        model.equilibrateMuscles(state)
+        manager = osim.Manager(model)
+        manager.setIntegratorMethod(osim.Manager.IntegratorMethod_SemiExplicitEuler2)
+        manager.setIntegratorAccuracy(1e-3)
+        manager.initialize(state)
+        t, wall = 0.0, 0.0
+        for k in range(1, len(excitations) + 1):
+            w = time.perf_counter()
+            state = manager.integrate(k * step)
+            wall += time.perf_counter() - w
+            if r == 0:
+                theirs.append([coords.get(d).getValue(state) for d in dofs])
+        walls.append(wall)
+    t_osim = statistics.median(walls)
+    ours_q = np.array(ours[1:])[:, sim.qpos_adr]
+    theirs = np.array(theirs)
+    angles = [i for i, d in enumerate(dofs) if sim.rotational[i]]
+    worst = np.degrees(np.abs(ours_q[:, angles] - theirs[:, angles]).max())
+    print(f"one simulation walking, {duration:g} s of the RS2 gait's excitations: scone-py {duration / t_ours:.0f}x "
+          f"real time, OpenSim 4.6 {duration / t_osim:.2f}x real time; ratio {t_osim / t_ours:.0f}x (per core); "
+          f"pelvis forward {ours_q[-1, 0] - q0[0]:.2f} m on scone-py, {theirs[-1, 0] - q0[0]:.2f} m on OpenSim, "
+          f"joint angles within {worst:.0f} deg of each other")
+
+
+def bench_opensim(pm, repeats, duration=0.5):
+    osim = _opensim()
+    if osim is None:
+        return
     pl = standing_plant(pm, 1, 1)
     pl.step(10)
     steps = int(round(duration / pl.dt))
@@ -157,8 +262,8 @@ def bench_opensim(pm, repeats, duration=0.5):
         manager.integrate(duration)
         walls.append(time.perf_counter() - t)
     t_osim = statistics.median(walls)
-    print(f"one simulation, {duration:g} s simulated: scone-py {duration / t_ours:.0f}x real time, "
-          f"OpenSim 4.6 {duration / t_osim:.1f}x real time; ratio {t_osim / t_ours:.0f}x (per core)")
+    print(f"one simulation standing, {duration:g} s under constant excitations: scone-py {duration / t_ours:.0f}x "
+          f"real time, OpenSim 4.6 {duration / t_osim:.1f}x real time; ratio {t_osim / t_ours:.0f}x (per core)")
 
 
 def main():
@@ -181,6 +286,7 @@ def main():
     bench_batch(pm, args.threads, args.repeats)
     bench_contact_models(args.threads, args.repeats)
     bench_control_and_measures(args.threads, args.repeats)
+    bench_opensim_gait(args.repeats)
     bench_opensim(pm, args.repeats)
 
 

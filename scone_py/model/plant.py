@@ -1,9 +1,12 @@
 """The batched plant: a population of simulations of one model, stepped in lockstep on MuJoCo.
 
-Each integration step, one compiled kernel computes for each simulation the muscle forces (elastic-tendon
-equilibrium, ``scone_py.model.muscles``), the Hunt-Crossley foot contact (``contact``) and the coordinate limit
-forces (``limits``) from the position- and velocity-stage quantities of the state being stepped, writes them into
-``ctrl`` (tendon forces), ``xfrc_applied`` (contact) and ``qfrc_applied`` (limits), and advances the muscle states.
+Each integration step, one compiled kernel computes for each simulation the muscle paths (MTU lengths from the via
+points, ``path_lengths``), the muscle forces (elastic-tendon equilibrium, ``scone_py.model.muscles``), the
+Hunt-Crossley foot contact (``contact``) and the coordinate limit forces (``limits``) from the position- and
+velocity-stage quantities of the state being stepped, writes them into ``qfrc_applied`` (the muscles' generalised
+force, ``path_generalized_force``, and the limits) and ``xfrc_applied`` (contact), and advances the muscle states.
+The model stepped (``Plant.mj``) then lacks the muscles' MuJoCo tendons and actuators; where the kernel cannot compute
+a model's paths (``mjcf.muscle_paths``), MuJoCo does, and the tendon forces go to the actuators' ``ctrl``.
 It runs as MuJoCo's control callback inside ``mj_step`` (``scone_py.model.callback``), on the batch's threads, so
 that ``mujoco.batch`` steps a whole control step in one call; or, with ``Plant(callback=False)``, from Python
 before each one-step ``Batch.step`` (the same numbers). Each call ends with the velocity stage (``mjSTAGE_VEL``) at
