@@ -1,7 +1,7 @@
 """SCONE's optimised gaits on scone-py's plant (docs/fidelity.md).
 
 SCONE's OpenSim 3 gait (``Examples3/init/H0918GaitRS2Osim3.par``, optimised by SCONE on OpenSim 3.3), on the imported
-``H0918v3.osim`` with the plant's defaults for OpenSim models: it walks 12.56 s (it fell at 1.56 s before SCONE's
+``H0918v3.osim`` with the plant's defaults for OpenSim models: it walks 12.04 s (it fell at 1.56 s before SCONE's
 initial muscle state and the friction's integration were fixed). The slow checks run scone-py's controller with
 OpenSim 4.6 itself as the plant: there it walks the full 20 s, and with 0.5 % noise on the controller's parameters
 OpenSim and scone-py's plant fall in the same five trials at the same times (within 0.1 s measured)."""
@@ -25,7 +25,7 @@ def osim3(scenarios):
 def test_scones_opensim3_gait_walks_on_the_plant(scone_files):
     scenario, par, _ = osim3(scone_files)
     ev = scone_py.evaluate(scone_py.load(scenario), par=par)
-    assert ev.sim_time > 10.0 and ev.error is None  # measured 12.56 s; 1.56 s before the fixes
+    assert ev.sim_time > 10.0 and ev.error is None  # measured 12.04 s (12.56 s before a rounding-level change); 1.56 s before the fixes
     assert ev.speed >= 1.0  # the scenario's GaitMeasure min_velocity; measured 1.035 m/s
 
 

@@ -41,9 +41,15 @@ def _run(model, callback, nsim=3, control_steps=60, substeps=10, active_from=Non
     return np.array(out), pl
 
 
-def test_callback_equals_the_python_loop_bit_for_bit(model):
+@pytest.mark.parametrize("kernel_paths", [True, False])
+def test_callback_equals_the_python_loop_bit_for_bit(model, kernel_paths):
+    """With the muscle paths in the kernel (the plant's model has no muscle tendons) and with MuJoCo's tendons."""
+    if not kernel_paths:
+        model = load_mjcf(MODEL)
+        model.mj_plant = None
     a, _ = _run(model, False)
     b, pl = _run(model, True)
+    assert (pl.paths is not None) == kernel_paths
     assert np.isfinite(a).all()
     assert np.abs(pl.contact_out[:, :, :3]).max() > 100  # the feet are loaded: contact is part of the comparison
     assert np.array_equal(a, b)
