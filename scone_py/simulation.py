@@ -92,6 +92,37 @@ def _check_one_plant(models: list, block) -> None:
                              "give the other Properties fixed values (no ~ std)")
 
 
+def _robustness_trials(scenario) -> int:
+    objective = _parts(scenario)[0]
+    trials = int(objective.values.get("robustness_trials") or 0)
+    if trials < 0:
+        raise SconeError(f"robustness_trials must be 0 or more, not {trials}",
+                         objective.child_node("robustness_trials").loc)
+    return trials
+
+
+def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> list[dict[str, float]]:
+    """The perturbed copies k = 1 .. trials of each parameter set (copy-major): every parameter except the
+    initial-state offsets (``*.offset``) times (1 + noise N(0, 1)), one draw per parameter from a generator seeded
+    k, clipped to the parameter's range."""
+    objective = _parts(scenario)[0]
+    noise = float(objective.values.get("robustness_noise", 0.005))
+    if noise < 0:
+        raise SconeError(f"robustness_noise must be 0 or more, not {noise:g}",
+                         objective.child_node("robustness_noise").loc)
+    params = list(scenario.params)
+    out = []
+    for k in range(1, trials + 1):
+        factors = 1.0 + noise * np.random.default_rng(k).standard_normal(len(params))
+        for v in values:
+            c = dict(v)
+            for p, f in zip(params, factors):
+                if p.name in c and not p.name.endswith(".offset"):
+                    c[p.name] = float(min(max(c[p.name] * f, p.min), p.max))
+            out.append(c)
+    return out
+
+
 class BatchSimulation:
     """``len(values)`` simulations of a scenario, one per parameter-value dict (name -> value)."""
 
@@ -100,7 +131,15 @@ class BatchSimulation:
                  overrides: list[str] | None = None):
         """``record``: sample SCONE's channels (``scone_py.recording``) at this frequency [Hz] into
         ``self.recorder``; None records only the coordinates in ``self.trajectory``."""
-        self.scenarios = [load_scenario(scenario_file, overrides=overrides, values=v) for v in values]
+        values = list(values)
+        first = load_scenario(scenario_file, overrides=overrides, values=values[0] if values else None)
+        #: parameter sets given; with robustness_trials, the batch also simulates each one's perturbed copies
+        #: (simulation k * n_candidates + i is copy k of set i; copy 0 is the set itself)
+        self.n_candidates = len(values)
+        self.robustness_trials = _robustness_trials(first)
+        if self.robustness_trials and values:
+            values = values + robustness_copies(first, values, self.robustness_trials)
+        self.scenarios = [first] + [load_scenario(scenario_file, overrides=overrides, values=v) for v in values[1:]]
         objective, model, controller = _parts(self.scenarios[0])
         self.max_duration = float(objective.values["max_duration"])
         self.control_step = float(model.values["fixed_control_step_size"])
@@ -406,9 +445,11 @@ class BatchSimulation:
             self.running &= ~terminate
 
     def errors(self) -> list[str | None]:
-        """Per simulation: why its evaluation failed (SCONE counts these against ``max_errors``), or None."""
+        """Per parameter set: why its evaluation failed (SCONE counts these against ``max_errors``), or None (with
+        robustness_trials: the nominal simulation's)."""
+        n = self.n_candidates
         return [f"simulation became numerically unstable at t = {t:.3f} s" if bad else None
-                for bad, t in zip(self.failed, self.end_time)]
+                for bad, t in zip(self.failed[:n], self.end_time[:n])]
 
     def fitness(self) -> np.ndarray:
         """The weighted result of the top measure, per simulation (SCONE's fitness); NaN where the simulation
@@ -421,7 +462,15 @@ class BatchSimulation:
                 m.finish(final, self.running)
         self.running[:] = False
         f = np.asarray(self.measure.weighted(self.end_time, self.max_duration), dtype=float)
-        return np.where(self.failed | ~np.isfinite(f), np.nan, f)
+        f = np.where(self.failed | ~np.isfinite(f), np.nan, f)
+        n = self.n_candidates
+        if not self.robustness_trials:
+            return f
+        # the mean over the nominal simulation and its perturbed copies that did not fail; NaN where the nominal did
+        copies = f.reshape(self.robustness_trials + 1, n)
+        ok = np.isfinite(copies)
+        mean = np.where(ok, copies, 0.0).sum(axis=0) / np.maximum(ok.sum(axis=0), 1)
+        return np.where(ok[0], mean, np.nan)
 
     def control(self) -> np.ndarray:
         c = self.controller

@@ -159,3 +159,42 @@ def test_activations_from_the_controller_are_its_excitations_at_the_equilibrated
     assert np.array_equal(sim.plant.activation, first)
     assert not np.allclose(first, 0.05)
     assert sim.history.count == 1  # the sensor history restarts at the initialised state
+
+
+ROBUST = ["CmaOptimizer.SimulationObjective.max_duration=1", "CmaOptimizer.SimulationObjective.robustness_trials=2"]
+
+
+def test_robustness_trials_average_the_nominal_and_two_perturbed_copies(means):
+    """robustness_trials = 2: each parameter set is simulated three times in the batch (itself, then copies 1 and 2
+    with every parameter but the initial-state offsets times 1 + 0.005 N(0, 1), seeded 1 and 2); the fitness is the
+    mean of the three, what the three sets simulated on their own score."""
+    import scone_py
+    from scone_py.simulation import robustness_copies
+
+    sc = load_scenario(SCENARIO, overrides=ROBUST)
+    other = dict(means, **{"S00011.vasti.KF": 1.0})
+    sim = BatchSimulation(SCENARIO, [means, other], overrides=ROBUST)
+    assert sim.n_candidates == 2 and sim.plant.nsim == 6
+    sim.run()
+    robust = sim.fitness()
+    assert robust.shape == (2,)
+    copies = robustness_copies(sc, [means, other], 2)  # copy 1 of each set, then copy 2 of each
+    for c, base in zip(copies, [means, other] * 2):
+        assert all(c[k] == base[k] for k in c if k.endswith(".offset"))  # the initial-state offsets stay
+        assert c["S00011.vasti.KF"] != base["S00011.vasti.KF"]  # the controller gains move
+    rel = [abs(c[k] / means[k] - 1) for c in copies[0::2] for k in c if not k.endswith(".offset") and means[k]]
+    assert 0.001 < np.median(rel) < 0.01  # about 0.5 % relative noise
+    alone = BatchSimulation(SCENARIO, [means, other] + copies, overrides=ROBUST[:1])
+    alone.run()
+    f = alone.fitness().reshape(3, 2)
+    assert np.allclose(robust, f.mean(axis=0), rtol=1e-12)
+    assert not np.allclose(f[0], f[1])  # the copies score differently from the nominal sets
+    # a .par re-evaluates to what the optimiser saw: evaluate simulates the same copies
+    assert scone_py.evaluate(SCENARIO, values=means, overrides=ROBUST).fitness == pytest.approx(robust[0], rel=1e-12)
+
+
+def test_negative_robustness_trials_is_a_located_error(means):
+    from scone_py.errors import SconeError
+
+    with pytest.raises(SconeError, match="robustness_trials must be 0 or more"):
+        BatchSimulation(SCENARIO, [means], overrides=["CmaOptimizer.SimulationObjective.robustness_trials=-1"])

@@ -188,6 +188,16 @@ class SimulationObjective(Objective):
         Prop("auto_std_factor", "number", 0.1, doc="std of ~x specs = max(factor |x|, auto_std_minimum)"),
         Prop("auto_std_minimum", "number", 0.01, doc="minimum std of ~x specs"),
         Prop("max_duration", "number", 1e12, unit="s", doc="simulated time"),
+        Prop("robustness_trials", "int", 0, extension=True,
+             doc="perturbed copies simulated with each parameter set; the fitness is the mean of the nominal "
+                 "simulation's and theirs (0: the nominal simulation alone, as SCONE). Copy k multiplies every "
+                 "parameter except the initial-state offsets by (1 + robustness_noise N(0, 1)), drawn from a "
+                 "generator seeded k, the same for every parameter set and every evaluation, so a .par "
+                 "re-evaluates to the fitness the optimiser wrote",
+             fixed_reason="the number of simulations per evaluation is fixed"),
+        Prop("robustness_noise", "number", 0.005, extension=True,
+             doc="relative standard deviation of the robustness_trials' parameter perturbations",
+             fixed_reason="the perturbations are part of the objective's definition"),
     ] + _SIGNATURE
 
     def build(self, ctx: BuildContext) -> None:
