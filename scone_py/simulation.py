@@ -101,10 +101,15 @@ def _robustness_trials(scenario) -> int:
     return trials
 
 
+#: robustness copy k draws its perturbations from numpy's default_rng([ROBUSTNESS_SEED, k]) (a stream of its own:
+#: not the seeds 0, 1, ... that the shipped-gait noise trials of the tests draw from)
+ROBUSTNESS_SEED = 20261215
+
+
 def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> list[dict[str, float]]:
     """The perturbed copies k = 1 .. trials of each parameter set (copy-major): every parameter except the
-    initial-state offsets (``*.offset``) times (1 + noise N(0, 1)), one draw per parameter from a generator seeded
-    k, clipped to the parameter's range."""
+    initial-state offsets (``*.offset``) times (1 + noise N(0, 1)), one draw per parameter from the generator
+    default_rng([ROBUSTNESS_SEED, k]), clipped to the parameter's range."""
     objective = _parts(scenario)[0]
     noise = float(objective.values.get("robustness_noise", 0.005))
     if noise < 0:
@@ -113,7 +118,7 @@ def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> 
     params = list(scenario.params)
     out = []
     for k in range(1, trials + 1):
-        factors = 1.0 + noise * np.random.default_rng(k).standard_normal(len(params))
+        factors = 1.0 + noise * np.random.default_rng([ROBUSTNESS_SEED, k]).standard_normal(len(params))
         for v in values:
             c = dict(v)
             for p, f in zip(params, factors):

@@ -166,8 +166,8 @@ ROBUST = ["CmaOptimizer.SimulationObjective.max_duration=1", "CmaOptimizer.Simul
 
 def test_robustness_trials_average_the_nominal_and_two_perturbed_copies(means):
     """robustness_trials = 2: each parameter set is simulated three times in the batch (itself, then copies 1 and 2
-    with every parameter but the initial-state offsets times 1 + 0.005 N(0, 1), seeded 1 and 2); the fitness is the
-    mean of the three, what the three sets simulated on their own score."""
+    with every parameter but the initial-state offsets times 1 + 0.005 N(0, 1), default_rng([20261215, k])); the
+    fitness is the mean of the three, what the three sets simulated on their own score."""
     import scone_py
     from scone_py.simulation import robustness_copies
 

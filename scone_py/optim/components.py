@@ -191,8 +191,8 @@ class SimulationObjective(Objective):
         Prop("robustness_trials", "int", 0, extension=True,
              doc="perturbed copies simulated with each parameter set; the fitness is the mean of the nominal "
                  "simulation's and theirs (0: the nominal simulation alone, as SCONE). Copy k multiplies every "
-                 "parameter except the initial-state offsets by (1 + robustness_noise N(0, 1)), drawn from a "
-                 "generator seeded k, the same for every parameter set and every evaluation, so a .par "
+                 "parameter except the initial-state offsets by (1 + robustness_noise N(0, 1)), drawn from numpy's "
+                 "default_rng([20261215, k]), the same for every parameter set and every evaluation, so a .par "
                  "re-evaluates to the fitness the optimiser wrote",
              fixed_reason="the number of simulations per evaluation is fixed"),
         Prop("robustness_noise", "number", 0.005, extension=True,
