@@ -214,7 +214,7 @@ def bench_opensim_gait(repeats, duration=1.0):
         manager.setIntegratorMethod(osim.Manager.IntegratorMethod_SemiExplicitEuler2)
         manager.setIntegratorAccuracy(1e-3)
         manager.initialize(state)
-        t, wall = 0.0, 0.0
+        wall = 0.0
         for k in range(1, len(excitations) + 1):
             w = time.perf_counter()
             state = manager.integrate(k * step)
