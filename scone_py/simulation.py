@@ -111,7 +111,7 @@ def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> 
     initial-state offsets (``*.offset``) times (1 + noise N(0, 1)), one draw per parameter from the generator
     default_rng([ROBUSTNESS_SEED, k]), clipped to the parameter's range."""
     objective = _parts(scenario)[0]
-    noise = float(objective.values.get("robustness_noise", 0.005))
+    noise = float(objective.values["robustness_noise"])
     if noise < 0:
         raise SconeError(f"robustness_noise must be 0 or more, not {noise:g}",
                          objective.child_node("robustness_noise").loc)

@@ -111,6 +111,12 @@ def path_lengths(s, site_xpos, points, start, L):
 
 
 @njit(cache=True)
+def _rate_along(ux, uy, uz, wx, wy, wz, rx, ry, rz):
+    """u . (w x r): how fast a point at r from a hinge's anchor moves along u per unit joint speed (axis w)."""
+    return ux * (wy * rz - wz * ry) + uy * (wz * rx - wx * rz) + uz * (wx * ry - wy * rx)
+
+
+@njit(cache=True)
 def path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out):
     """Generalised force of the muscles of simulation s on each dof into out[s] [N m or N]: ``-sum_m F_m
     dL_m/dq``, F_m = force[m] the tendon force [N]. Each path segment pulls its two via points towards each other;
@@ -139,11 +145,9 @@ def path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, 
                     cx, cy, cz = xanchor[s, j, 0], xanchor[s, j, 1], xanchor[s, j, 2]
                     g = 0.0
                     if mb:
-                        rx, ry, rz = bx - cx, by - cy, bz - cz
-                        g += ux * (wy * rz - wz * ry) + uy * (wz * rx - wx * rz) + uz * (wx * ry - wy * rx)
+                        g += _rate_along(ux, uy, uz, wx, wy, wz, bx - cx, by - cy, bz - cz)
                     if ma:
-                        rx, ry, rz = ax - cx, ay - cy, az - cz
-                        g -= ux * (wy * rz - wz * ry) + uy * (wz * rx - wx * rz) + uz * (wx * ry - wy * rx)
+                        g -= _rate_along(ux, uy, uz, wx, wy, wz, ax - cx, ay - cy, az - cz)
                 else:
                     g = (ux * wx + uy * wy + uz * wz) * (mb - ma)
                 out[s, joints[j, 1]] -= f * g
@@ -429,8 +433,8 @@ class Plant:
                     self._path_start, self._path_jnt, self._path_moves, self.muscle_qfrc)
             self._force_args = (head, tail, ctrl)
         head, tail, ctrl = self._force_args
-        if self.paths is None:  # MuJoCo's actuator lengths
-            self.mtu_length[:] = self.actuator_length[:, :self.n_muscles]
+        if self.paths is None:  # MuJoCo's actuator lengths (the kernel computes its own paths)
+            self.update_mtu_length()
         plant_forces(*head, self.dt, *tail)
         if ctrl is not self.ctrl and self.paths is None:
             self.ctrl[:, :self.n_muscles] = ctrl
