@@ -286,7 +286,8 @@ def cmd_analyze(args) -> int:
     if "features" in result:
         cot = result["gait"].get("cost_of_transport")
         if cot is not None:
-            print(f"cost of transport {cot:.3f} J/(kg m) ({info.mass:.1f} kg)")
+            print(f"cost of transport {cot:.3f} J/(kg m) gross, {result['gait']['net_cost_of_transport']:.3f} net "
+                  f"(muscles only, no basal rate; {info.mass:.1f} kg)")
         for side, f in result["features"].items():
             shown = ", ".join(f"{k} {v:.3g}" for k, v in f.items() if isinstance(v, float))
             print(f"features {side}: {shown}")

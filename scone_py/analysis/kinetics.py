@@ -123,9 +123,11 @@ def muscle_summary(info: ModelInfo, channels: dict) -> dict:
     return out
 
 
-def cost_of_transport(info: ModelInfo, channels: dict) -> float | None:
+def cost_of_transport(info: ModelInfo, channels: dict, net: bool = False) -> float | None:
     """Metabolic energy (``metabolic_power``, muscles and basal rate) over the analysed strides divided by body
-    mass and the forward displacement of the centre of mass in that time [J/(kg m)]."""
+    mass and the forward displacement of the centre of mass in that time [J/(kg m)]: the gross cost of transport.
+    ``net``: the muscles' energy only (the ``<muscle>.metabolic_power`` channels, no basal rate), the model's
+    counterpart of a measured net cost (gross minus standing)."""
     if "metabolic_power" not in channels:
         return None
     spans = [s for leg in legs_of(channels) for s in strides(channels, leg)]
@@ -133,7 +135,12 @@ def cost_of_transport(info: ModelInfo, channels: dict) -> float | None:
         return None
     a, b = min(s[0] for s in spans), max(s[1] for s in spans)
     t = np.asarray(channels["time"])
-    energy = float(np.trapezoid(np.asarray(channels["metabolic_power"])[a:b + 1], t[a:b + 1]))
+    if net:
+        power = sum(np.asarray(channels[f"{m}.metabolic_power"]) for m in info.muscles
+                    if f"{m}.metabolic_power" in channels)
+    else:
+        power = np.asarray(channels["metabolic_power"])
+    energy = float(np.trapezoid(power[a:b + 1], t[a:b + 1]))
     distance = float(channels["com_x"][b] - channels["com_x"][a])
     return energy / (info.mass * distance) if distance > 0 else None
 

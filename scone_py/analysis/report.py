@@ -81,6 +81,7 @@ def analyze(channels: dict, norms: list | None = None, info=None, induced: list[
 
         channels = kinetics.with_inverse_dynamics(info, channels)
         out["gait"]["cost_of_transport"] = kinetics.cost_of_transport(info, channels)
+        out["gait"]["net_cost_of_transport"] = kinetics.cost_of_transport(info, channels, net=True)
         out["phases"] = kinetics.phase_timing(channels)
         out["joints"] = kinetics.joint_summary(info, channels)
         out["muscles"] = kinetics.muscle_summary(info, channels)

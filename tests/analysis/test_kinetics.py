@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import scone_py
-from scone_py.analysis.gait import strides
+from scone_py.analysis.gait import legs_of, strides
 from scone_py.analysis.inverse_dynamics import applied_moments, contact_events, joint_moments, model_info
 from scone_py.analysis.kinetics import (cost_of_transport, induced_accelerations, joint_summary, muscle_summary,
                                         with_inverse_dynamics)
@@ -153,6 +153,18 @@ def test_muscle_metabolic_power_adds_up_to_the_effort_measure(gait):
         assert sum(s["energy_per_phase"].values()) == pytest.approx(s["energy_per_stride"], rel=0.15), name
         assert 0 < s["net_excitation"] < 1.2  # seconds of full excitation per ~1.1 s stride
     assert cost_of_transport(info, ch) == pytest.approx(effort, rel=0.05)
+
+
+def test_net_cost_of_transport_is_the_gross_one_less_the_basal_rate(gait):
+    """Over the analysed strides (the first two of each leg dropped) the gross and net (muscles only) costs of
+    transport differ by Wang2012's basal rate, 1.51 W/kg (SCONE's EffortMeasure), times the time per distance."""
+    ev, info, ch = gait
+    spans = [s for leg in legs_of(ch) for s in strides(ch, leg)]
+    a, b = min(s[0] for s in spans), max(s[1] for s in spans)
+    t, x = np.asarray(ch["time"]), np.asarray(ch["com_x"])
+    gross, net = cost_of_transport(info, ch), cost_of_transport(info, ch, net=True)
+    assert gross - net == pytest.approx(1.51 * (t[b] - t[a]) / (x[b] - x[a]), rel=1e-9)
+    assert 0.5 * gross < net < gross
 
 
 def test_induced_acceleration_of_the_soleus_plantarflexes_the_ankle(gait):
