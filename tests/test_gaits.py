@@ -12,13 +12,23 @@ import pytest
 
 import scone_py
 from scone_py.analysis.gait import gait_parameters
+from scone_py.analysis.inverse_dynamics import model_info
+from scone_py.analysis.kinetics import cost_of_transport
 from scone_py.simulation import BatchSimulation
 from tests.conftest import REPO, perturbed_values
 
-GAITS = ["H0918v3_RS2", "H0918v3_GH2010"]
+GAITS = ["H0918v3_RS2", "H0918v3_GH2010", "H0918v3_RS2_efficient_robust"]
+#: every gait is checked over 20 s and without the objective's own noise copies (robustness_trials), which the
+#: robust gait's optimisation simulated over 10 s
+WALK = ["CmaOptimizer.SimulationObjective.max_duration=20", "CmaOptimizer.SimulationObjective.robustness_trials=0"]
 CADENCE = (85.0, 135.0)  # steps/min
 STRIDE_LENGTH = (0.9, 1.7)  # m
 DUTY_FACTOR = (0.55, 0.70)  # stance fraction of the stride
+#: gross cost of transport [J/(kg m)] of each shipped gait as ``scone-py analyze`` reports it (Wang2012 with its basal
+#: rate of 1.51 W/kg; measured on 2026-12-15). Healthy adults spend about 3.3 gross at 1.0-1.4 m/s (Ralston 1958:
+#: 29 + 0.0053 v^2 cal/(kg min), v in m/min): all three are above that, the two stability-first gaits (effort weight
+#: 0.1) most, the energy-optimised one (effort weight 1.5, robust to parameter noise) least.
+COST_OF_TRANSPORT = {"H0918v3_RS2": 6.873, "H0918v3_GH2010": 6.446, "H0918v3_RS2_efficient_robust": 5.506}
 
 
 def files(name):
@@ -28,7 +38,7 @@ def files(name):
 @pytest.fixture(scope="module", params=GAITS)
 def gait(request):
     scenario, par = files(request.param)
-    sc = scone_py.load(scenario)
+    sc = scone_py.load(scenario, overrides=WALK)
     return request.param, sc, par, scone_py.evaluate(sc, par=par)
 
 
@@ -36,7 +46,7 @@ def test_the_shipped_gait_walks_the_full_duration_at_the_measures_speed(gait):
     name, sc, par, ev = gait
     duration = float(sc.optimizer.children[0].values["max_duration"])
     assert duration == 20 and ev.sim_time == pytest.approx(duration) and not ev.fell and ev.error is None
-    assert ev.speed >= 1.0  # GaitMeasure min_velocity = 1 in measures/gait_walk_1ms.scone
+    assert ev.speed >= 1.0  # GaitMeasure min_velocity = 1 (measures/gait_walk_1ms.scone) or 1.2 (efficient gait)
     assert ev.measures["CompositeMeasure"]["children"]["Gait"]["weighted"] == 0.0  # no speed penalty at all
 
 
@@ -48,8 +58,14 @@ def test_the_shipped_gait_has_a_plausible_cadence_stride_and_stance(gait):
     assert DUTY_FACTOR[0] <= g["duty_factor"] <= DUTY_FACTOR[1]
 
 
+def test_the_shipped_gait_has_the_cost_of_transport_its_objective_gave_it(gait):
+    name, sc, par, ev = gait
+    cot = cost_of_transport(model_info(files(name)[0], overrides=WALK), ev.channels)
+    assert cot == pytest.approx(COST_OF_TRANSPORT[name], rel=0.01)
+
+
 def perturbed_runs(scenario, par, trials=5, noise=0.005):
-    sim = BatchSimulation(scenario, perturbed_values(scenario, par, trials, noise), nthread=2)
+    sim = BatchSimulation(scenario, perturbed_values(scenario, par, trials, noise), nthread=2, overrides=WALK)
     sim.run()
     return sim.end_time, float(sim.max_duration)
 
