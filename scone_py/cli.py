@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import traceback
@@ -188,6 +189,34 @@ def cmd_evaluate_all(args) -> int:
     return 1 if failed else 0
 
 
+def cmd_noise_trials(args, scenario: Path, par: Path) -> int:
+    """scone-py evaluate PAR --noise-trials N: does the gait survive parameter noise? N simulations of the .par's
+    values with every parameter but the initial-state offsets times (1 + noise N(0, 1)), trial k seeded
+    first_seed + k (``simulation.noise_trials``), without the objective's own robustness copies."""
+    from scone_py.optim.init import values_from_par
+    from scone_py.optim.parfile import read_par
+    from scone_py.scenario import load_scenario
+    from scone_py.simulation import BatchSimulation, noise_trials
+
+    sc = load_scenario(scenario, overrides=args.overrides)
+    base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
+    values = noise_trials(sc, base, args.noise_trials, args.noise, args.first_seed)
+    sim = BatchSimulation(scenario, values, nthread=args.jobs or os.cpu_count() or 1, overrides=args.overrides,
+                          copies=False)
+    sim.run()
+    end = [float(t) for t in sim.end_time]
+    full = sum(t >= sim.max_duration - 1e-9 for t in end)
+    report = {"par": str(par), "trials": len(end), "noise": args.noise, "first_seed": args.first_seed,
+              "duration": sim.max_duration, "full_duration": int(full), "end_times": end}
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(f"{full} of {len(end)} trials with {args.noise:g} relative parameter noise (seeds {args.first_seed}-"
+              f"{args.first_seed + len(end) - 1}) simulated the full {sim.max_duration:g} s; end times [s]: "
+              + " ".join(f"{t:.2f}" for t in end))
+    return 0
+
+
 def cmd_evaluate(args) -> int:
     from scone_py.analysis.storage import write_sto
     from scone_py.api import evaluate
@@ -199,6 +228,8 @@ def cmd_evaluate(args) -> int:
         return cmd_evaluate_all(args)
     par = Path(args.par)
     scenario = Path(args.scenario) if args.scenario else find_scenario_for(par)
+    if args.noise_trials:
+        return cmd_noise_trials(args, scenario, par)
     ev = evaluate(scenario, par=par, overrides=args.overrides, strict=args.strict)
     for w in ev.warnings:
         print(f"warning: {w}", file=sys.stderr)
@@ -568,6 +599,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true", help="a .par that does not fit the scenario is an error")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--all", action="store_true", help="PAR is a results folder: evaluate every .par in it")
+    p.add_argument("--noise-trials", type=int, default=0, metavar="N",
+                   help="robustness check: simulate N copies with every parameter but the initial-state offsets "
+                        "times (1 + NOISE N(0,1)) and report how many last the full duration")
+    p.add_argument("--noise", type=float, default=0.005, help="relative parameter noise of --noise-trials "
+                   "(default 0.005)")
+    p.add_argument("--first-seed", type=int, default=0, help="trial k of --noise-trials draws from seed "
+                   "FIRST_SEED + k (default 0)")
+    p.add_argument("-j", "--jobs", type=int, default=0, help="threads for --noise-trials (0: all cores)")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("analyze", help="gait parameters and gait-cycle curves of a .par (simulated) or .sto")

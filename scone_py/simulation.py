@@ -128,20 +128,39 @@ def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> 
     return out
 
 
+def noise_trials(scenario, values: dict[str, float], trials: int, noise: float = 0.005,
+                 first_seed: int = 0) -> list[dict[str, float]]:
+    """A robustness check's parameter sets: ``trials`` copies of ``values`` (name -> value) in which every parameter
+    except the initial-state offsets (``*.offset``) is multiplied by (1 + noise N(0, 1)), not clipped. Trial k draws
+    from ``numpy.random.default_rng(first_seed + k)``, one normal per perturbed parameter in the scenario's
+    parameter order; these streams are apart from the objective's ``robustness_trials`` copies (ROBUSTNESS_SEED)."""
+    if trials < 1 or noise < 0:
+        raise SconeError(f"noise trials need trials >= 1 and noise >= 0, not {trials} and {noise:g}", None,
+                         "pass --noise-trials 1 or more and --noise 0 or more")
+    names = [n for n in scenario.params.names() if n in values]
+    out = []
+    for k in range(trials):
+        rng = np.random.default_rng(first_seed + k)
+        out.append({n: values[n] if n.endswith(".offset") else values[n] * (1 + noise * rng.standard_normal())
+                    for n in names})
+    return out
+
+
 class BatchSimulation:
     """``len(values)`` simulations of a scenario, one per parameter-value dict (name -> value)."""
 
     def __init__(self, scenario_file: str | Path, values: list[dict[str, float]], nthread: int = 1,
                  integration_step: float | None = None, record: float | None = None,
-                 overrides: list[str] | None = None):
+                 overrides: list[str] | None = None, copies: bool = True):
         """``record``: sample SCONE's channels (``scone_py.recording``) at this frequency [Hz] into
-        ``self.recorder``; None records only the coordinates in ``self.trajectory``."""
+        ``self.recorder``; None records only the coordinates in ``self.trajectory``. ``copies=False`` simulates
+        only the given sets, without the objective's ``robustness_trials`` copies."""
         values = list(values)
         first = load_scenario(scenario_file, overrides=overrides, values=values[0] if values else None)
         #: parameter sets given; with robustness_trials, the batch also simulates each one's perturbed copies
         #: (simulation k * n_candidates + i is copy k of set i; copy 0 is the set itself)
         self.n_candidates = len(values)
-        self.robustness_trials = _robustness_trials(first)
+        self.robustness_trials = _robustness_trials(first) if copies else 0
         if self.robustness_trials and values:
             values = values + robustness_copies(first, values, self.robustness_trials)
         self.scenarios = [first] + [load_scenario(scenario_file, overrides=overrides, values=v) for v in values[1:]]

@@ -93,18 +93,13 @@ def opensim_or_skip():
 
 def perturbed_values(scenario, par, trials: int = 5, noise: float = 0.005) -> list[dict[str, float]]:
     """The robustness check's parameter sets: the .par's best values with every controller parameter times
-    (1 + noise * N(0, 1)), one generator per trial seeded 0, 1, ...; the initial-state offsets stay."""
-    import numpy as np
-
+    (1 + noise * N(0, 1)), one generator per trial seeded 0, 1, ...; the initial-state offsets stay
+    (``scone_py.simulation.noise_trials``, as ``scone-py evaluate --noise-trials`` uses it)."""
     import scone_py
     from scone_py.optim.init import values_from_par
     from scone_py.optim.parfile import read_par
+    from scone_py.simulation import noise_trials
 
     sc = scone_py.load(scenario)
     base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
-    values = []
-    for seed in range(trials):
-        rng = np.random.default_rng(seed)
-        values.append({k: v if k.endswith(".offset") else v * (1 + noise * rng.standard_normal())
-                       for k, v in base.items()})
-    return values
+    return noise_trials(sc, base, trials, noise)

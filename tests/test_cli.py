@@ -9,6 +9,7 @@ import pytest
 
 from scone_py.cli import main
 from scone_py.dsl.parser import load_file
+from scone_py.optim.init import values_from_par
 from scone_py.optim.parfile import read_par
 from tests.conftest import REPO, SCENARIOS, SCONE
 
@@ -120,3 +121,26 @@ def test_scone_tutorial_par_fits_the_shipped_rs2_scenario(scone_files, capsys):
     # the shipped RS2 scenario on scone-py's own model has exactly SCONE's parameter names, so SCONE's .par applies
     par = scone_files / "Tutorials3/init/H0918GaitRS2Hfd4.par"
     assert main(["check", str(REPO / "scenarios/gait/H0918v3_RS2.scone"), "--par", str(par), "--strict"]) == 0
+
+
+def test_evaluate_noise_trials_reports_how_many_perturbed_copies_last(capsys):
+    """``scone-py evaluate PAR --noise-trials N``: the shipped RS2 gait over 2 s, 3 trials with 0.5 % noise from
+    seeds 7-9 (end times as the same copies simulated by BatchSimulation give them), and a 90 % noise that fells it."""
+    from scone_py.scenario import load_scenario
+    from scone_py.simulation import BatchSimulation, noise_trials
+
+    scenario, par = REPO / "scenarios/gait/H0918v3_RS2.scone", REPO / "scenarios/gait/init/H0918v3_RS2.par"
+    short = "CmaOptimizer.SimulationObjective.max_duration=2"
+    args = ["evaluate", str(par), "--scenario", str(scenario), short, "--noise-trials", "3", "--first-seed", "7",
+            "-j", "1", "--json"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["trials"], out["noise"], out["first_seed"], out["duration"]) == (3, 0.005, 7, 2.0)
+    sc = load_scenario(scenario, overrides=[short])
+    base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
+    sim = BatchSimulation(scenario, noise_trials(sc, base, 3, 0.005, 7), overrides=[short])
+    sim.run()
+    assert out["end_times"] == [float(t) for t in sim.end_time]
+    assert out["full_duration"] == sum(t >= 2.0 - 1e-9 for t in out["end_times"])
+    assert main(args[:-1] + ["--noise", "0.9"]) == 0
+    assert capsys.readouterr().out.startswith("0 of 3 trials with 0.9 relative parameter noise (seeds 7-9)")

@@ -198,3 +198,22 @@ def test_negative_robustness_trials_is_a_located_error(means):
 
     with pytest.raises(SconeError, match="robustness_trials must be 0 or more"):
         BatchSimulation(SCENARIO, [means], overrides=["CmaOptimizer.SimulationObjective.robustness_trials=-1"])
+
+
+def test_noise_trials_perturb_every_parameter_but_the_offsets_from_seeds_first_seed_plus_k(means):
+    """``noise_trials`` (the robustness check of tests/test_gaits.py and ``scone-py evaluate --noise-trials``): trial
+    k draws from default_rng(first_seed + k), one N(0, 1) per perturbed parameter in parameter order."""
+    from scone_py.errors import SconeError
+    from scone_py.simulation import noise_trials
+
+    sc = load_scenario(SCENARIO)
+    trials = noise_trials(sc, means, 3, 0.005)
+    moved = [k for k in sc.params.names() if not k.endswith(".offset")]
+    expected = 1 + 0.005 * np.random.default_rng(1).standard_normal(len(moved))
+    np.testing.assert_allclose([trials[1][k] / means[k] for k in moved if means[k]],
+                               [f for k, f in zip(moved, expected) if means[k]], rtol=1e-12)
+    assert all(t[k] == means[k] for t in trials for k in means if k.endswith(".offset"))
+    assert noise_trials(sc, means, 1, 0.005, first_seed=2)[0] == trials[2]
+    assert noise_trials(sc, means, 2, 0.0) == [means, means]
+    with pytest.raises(SconeError, match="noise >= 0"):
+        noise_trials(sc, means, 2, -0.1)
