@@ -225,6 +225,8 @@ def cmd_evaluate(args) -> int:
         if not args.all:
             raise SconeError(f"'{args.par}' is a folder", hint="add --all to evaluate every .par in it, or name "
                              "one .par file")
+        if args.noise_trials:
+            raise SconeError("--noise-trials checks one .par file, not a folder", hint="name one .par file")
         return cmd_evaluate_all(args)
     par = Path(args.par)
     scenario = Path(args.scenario) if args.scenario else find_scenario_for(par)

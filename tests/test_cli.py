@@ -144,3 +144,5 @@ def test_evaluate_noise_trials_reports_how_many_perturbed_copies_last(capsys):
     assert out["full_duration"] == sum(t >= 2.0 - 1e-9 for t in out["end_times"])
     assert main(args[:-1] + ["--noise", "0.9"]) == 0
     assert capsys.readouterr().out.startswith("0 of 3 trials with 0.9 relative parameter noise (seeds 7-9)")
+    assert main(["evaluate", str(par.parent), "--all", "--noise-trials", "3"]) == 2  # one .par, not a folder
+    assert "--noise-trials checks one .par file" in capsys.readouterr().err
