@@ -199,7 +199,7 @@ def cmd_noise_trials(args, scenario: Path, par: Path) -> int:
     from scone_py.simulation import BatchSimulation, noise_trials
 
     sc = load_scenario(scenario, overrides=args.overrides)
-    base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
+    base = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par), str(par), args.strict).values))
     values = noise_trials(sc, base, args.noise_trials, args.noise, args.first_seed)
     sim = BatchSimulation(scenario, values, nthread=args.jobs or os.cpu_count() or 1, overrides=args.overrides,
                           copies=False)

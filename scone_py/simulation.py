@@ -106,6 +106,16 @@ def _robustness_trials(scenario) -> int:
 ROBUSTNESS_SEED = 20261215
 
 
+def _scaled(values: dict[str, float], params, factors, clip: bool) -> dict[str, float]:
+    """``values`` with each parameter of ``params`` but the initial-state offsets (``*.offset``) times its factor
+    (clipped to the parameter's range if ``clip``)."""
+    out = dict(values)
+    for p, f in zip(params, factors):
+        if p.name in out and not p.name.endswith(".offset"):
+            out[p.name] = float(min(max(out[p.name] * f, p.min), p.max)) if clip else out[p.name] * f
+    return out
+
+
 def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> list[dict[str, float]]:
     """The perturbed copies k = 1 .. trials of each parameter set (copy-major): every parameter except the
     initial-state offsets (``*.offset``) times (1 + noise N(0, 1)), one draw per parameter from the generator
@@ -119,12 +129,7 @@ def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> 
     out = []
     for k in range(1, trials + 1):
         factors = 1.0 + noise * np.random.default_rng([ROBUSTNESS_SEED, k]).standard_normal(len(params))
-        for v in values:
-            c = dict(v)
-            for p, f in zip(params, factors):
-                if p.name in c and not p.name.endswith(".offset"):
-                    c[p.name] = float(min(max(c[p.name] * f, p.min), p.max))
-            out.append(c)
+        out += [_scaled(v, params, factors, clip=True) for v in values]
     return out
 
 
@@ -137,12 +142,13 @@ def noise_trials(scenario, values: dict[str, float], trials: int, noise: float =
     if trials < 1 or noise < 0:
         raise SconeError(f"noise trials need trials >= 1 and noise >= 0, not {trials} and {noise:g}", None,
                          "pass --noise-trials 1 or more and --noise 0 or more")
-    names = [n for n in scenario.params.names() if n in values]
+    params = list(scenario.params)
+    moved = [i for i, p in enumerate(params) if p.name in values and not p.name.endswith(".offset")]
     out = []
     for k in range(trials):
-        rng = np.random.default_rng(first_seed + k)
-        out.append({n: values[n] if n.endswith(".offset") else values[n] * (1 + noise * rng.standard_normal())
-                    for n in names})
+        factors = np.ones(len(params))
+        factors[moved] = 1.0 + noise * np.random.default_rng(first_seed + k).standard_normal(len(moved))
+        out.append(_scaled(values, params, factors, clip=False))
     return out
 
 
