@@ -37,15 +37,15 @@ CADENCE = (85.0, 135.0)  # steps/min
 STRIDE_LENGTH = (0.9, 1.7)  # m
 DUTY_FACTOR = (0.55, 0.70)  # stance fraction of the stride
 #: gross cost of transport [J/(kg m)] of each shipped gait as ``scone-py analyze`` reports it (Wang2012 with its basal
-#: rate of 1.51 W/kg; measured on 2026-12-15): all three are above the measured gross range of normal adults too
+#: rate of 1.51 W/kg; measured on 2026-12-15): all three are above the measured gross range of normal adults
 #: (2.6-4.6, Das Gupta et al. 2019), the two stability-first gaits (effort weight 0.1) most, the energy-optimised one
 #: (effort weight 1.5, robust to parameter noise) least.
-COST_OF_TRANSPORT = {"H0918v3_RS2": 6.873, "H0918v3_GH2010": 6.446, "H0918v3_RS2_efficient_robust": 5.123}
+COST_OF_TRANSPORT = {"H0918v3_RS2": 6.873, "H0918v3_GH2010": 6.446, "H0918v3_RS2_efficient_robust": 5.088}
 NORMAL_SPEED = (0.94, 1.43)  # m/s, Bohannon & Williams Andrews 2011 (module docstring)
 NORMAL_NET_COST_OF_TRANSPORT = (1.6, 3.8)  # J/(kg m), Das Gupta et al. 2019 (module docstring)
-#: all three spend more than normal adults (net, measured on 2026-12-15): the stability-first gaits (effort weight
-#: 0.1, as in SCONE's tutorial objectives) 5.47 (RS2) and 5.02 (GH2010) J/(kg m), the efficient one 3.82, just above
-ABOVE_NORMAL_COST = {"H0918v3_RS2", "H0918v3_GH2010", "H0918v3_RS2_efficient_robust"}
+#: the stability-first gaits (effort weight 0.1, as in SCONE's tutorial objectives) spend more than normal adults
+#: (net, measured on 2026-12-15): 5.47 (RS2) and 5.02 (GH2010) J/(kg m); the efficient one, 3.76, is inside
+ABOVE_NORMAL_COST = {"H0918v3_RS2", "H0918v3_GH2010"}
 
 
 def files(name):
@@ -63,7 +63,7 @@ def test_the_shipped_gait_walks_the_full_duration_at_the_measures_speed(gait):
     name, sc, par, ev = gait
     duration = float(sc.optimizer.children[0].values["max_duration"])
     assert duration == 20 and ev.sim_time == pytest.approx(duration) and not ev.fell and ev.error is None
-    assert ev.speed >= 1.0  # GaitMeasure min_velocity = 1 (measures/gait_walk_1ms.scone) or 1.2 (efficient gait)
+    assert ev.speed >= 1.0  # GaitMeasure min_velocity = 1 (measures/gait_walk_1ms.scone) or 1.1 (efficient gait)
     assert ev.measures["CompositeMeasure"]["children"]["Gait"]["weighted"] == 0.0  # no speed penalty at all
 
 
