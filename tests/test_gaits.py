@@ -20,6 +20,8 @@ Normal adult ranges of speed and cost of transport:
 """
 from __future__ import annotations
 
+from functools import cache
+
 import pytest
 
 import scone_py
@@ -52,6 +54,12 @@ def files(name):
     return REPO / "scenarios" / "gait" / f"{name}.scone", REPO / "scenarios" / "gait" / "init" / f"{name}.par"
 
 
+@cache
+def body_info(name):
+    """The gait's model facts (mass, ...) that the cost of transport divides by, built once per gait."""
+    return model_info(files(name)[0], overrides=WALK)
+
+
 @pytest.fixture(scope="module", params=GAITS)
 def gait(request):
     scenario, par = files(request.param)
@@ -77,7 +85,7 @@ def test_the_shipped_gait_has_a_plausible_cadence_stride_and_stance(gait):
 
 def test_the_shipped_gait_has_the_cost_of_transport_its_objective_gave_it(gait):
     name, sc, par, ev = gait
-    cot = cost_of_transport(model_info(files(name)[0], overrides=WALK), ev.channels)
+    cot = cost_of_transport(body_info(name), ev.channels)
     assert cot == pytest.approx(COST_OF_TRANSPORT[name], rel=0.01)
 
 
@@ -90,7 +98,7 @@ def test_the_shipped_gait_has_a_normal_adult_net_cost_of_transport(gait, request
     name, sc, par, ev = gait
     if name in ABOVE_NORMAL_COST:
         request.applymarker(pytest.mark.xfail(strict=True, reason="spends more than normal adults (ABOVE_NORMAL_COST)"))
-    net = cost_of_transport(model_info(files(name)[0], overrides=WALK), ev.channels, net=True)
+    net = cost_of_transport(body_info(name), ev.channels, net=True)
     assert NORMAL_NET_COST_OF_TRANSPORT[0] <= net <= NORMAL_NET_COST_OF_TRANSPORT[1], f"net {net:.2f} J/(kg m)"
 
 

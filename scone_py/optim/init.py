@@ -126,7 +126,7 @@ def values_from_par(params: ParamSet, entries: list[ParEntry], file: str = ".par
         if i is None:
             unknown.append(e.name)
         else:
-            values[i] = rounded(e.mean) if use_mean else e.best
+            values[i] = e.mean if use_mean else e.best
             seen.add(e.name)
     missing = [p.name for p in params if p.name not in seen]
     result = ParValues(values, unknown, missing)
