@@ -54,4 +54,4 @@ def test_at_1_ms_the_shipped_gait_walks_only_with_the_semi_implicit_damping():
     semi = _shipped_rs2([MODEL + "contact_damping=semi_implicit", MODEL + "integration_step=0.001"])
     assert semi.plant.dt == 0.001 and semi.running[0] and semi.time >= 8.0 - 1e-9
     explicit = _shipped_rs2([MODEL + "contact_damping=explicit", MODEL + "integration_step=0.001"])
-    assert not explicit.running[0] and explicit.end_time[0] < 2.0  # falls (docs/models.md: 1.2 s)
+    assert not explicit.running[0] and explicit.end_time[0] < 2.0  # falls (the stability-first gait: 1.2 s)
