@@ -41,11 +41,11 @@ DUTY_FACTOR = (0.55, 0.70)  # stance fraction of the stride
 #: gross cost of transport [J/(kg m)] of each shipped gait as ``scone-py analyze`` reports it (Wang2012 with its basal
 #: rate of 1.51 W/kg; measured on 2026-12-15 and, for RS2, 2026-12-17): all are above the measured gross range of
 #: normal adults (2.6-4.6, Das Gupta et al. 2019), the stability-first GH2010 gait (effort weight 0.1) most.
-COST_OF_TRANSPORT = {"H0918v3_RS2": 5.055, "H0918v3_GH2010": 6.446, "H0918v3_RS2_efficient_robust": 5.088}
+COST_OF_TRANSPORT = {"H0918v3_RS2": 5.084, "H0918v3_GH2010": 6.446, "H0918v3_RS2_efficient_robust": 5.088}
 NORMAL_SPEED = (0.94, 1.43)  # m/s, Bohannon & Williams Andrews 2011 (module docstring)
 NORMAL_NET_COST_OF_TRANSPORT = (1.6, 3.8)  # J/(kg m), Das Gupta et al. 2019 (module docstring)
 #: the stability-first GH2010 gait (effort weight 0.1, as in SCONE's tutorial objectives) spends more than normal
-#: adults: net 5.02 J/(kg m) (2026-12-15); RS2 (3.71) and the efficient gait (3.76) are inside
+#: adults: net 5.02 J/(kg m) (2026-12-15); RS2 (3.74) and the efficient gait (3.76) are inside
 ABOVE_NORMAL_COST = {"H0918v3_GH2010"}
 
 

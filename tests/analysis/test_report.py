@@ -53,7 +53,7 @@ def test_the_shipped_gait_follows_the_norms_and_is_plotted(norms, tmp_path, caps
                  str(tmp_path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     curves = out["curves"]
-    # measured 2026-12-17: knee r 0.99, hip r 0.96, ankle r 0.95, GRF r 0.93 (its heel-strike peak is early)
+    # measured 2026-12-17: knee r 0.99, hip r 0.95, ankle r 0.94, GRF r 0.92 (its heel-strike peak is early)
     assert curves["Knee angle"]["correlation"] > 0.93 and curves["GRF"]["correlation"] > 0.8
     assert curves["Hip angle"]["correlation"] > 0.8 and curves["Ankle angle"]["correlation"] > 0.6
     png = tmp_path / "H0918v3_RS2.par.gait.png"
@@ -67,7 +67,7 @@ def test_analyze_reads_a_storage_file_as_well(tmp_path, capsys):
     capsys.readouterr()
     assert main(["analyze", str(tmp_path / "H0918v3_RS2.par.sto"), "--json"]) == 0
     g = json.loads(capsys.readouterr().out)["gait"]
-    assert g["strides"] >= 20 and 1.0 <= g["speed"] <= 1.2  # 1.13 m/s (2026-12-17), the objective's floor is 1
+    assert g["strides"] >= 20 and 1.0 <= g["speed"] <= 1.2  # 1.12 m/s (2026-12-17), the objective's floor is 1
 
 
 def test_device_moment_power_and_work_per_stride():

@@ -41,17 +41,19 @@ def test_the_damping_term_is_divided_by_one_plus_b_dt_over_m(depth, vy):
         assert out[1] == explicit[1]  # only the dissipation changes
 
 
-def _shipped_rs2(overrides):
+def _stability_first_rs2(overrides):
+    """The stability-first RS2 gait (the shipped RS2 gait until 2026-12-17) for 8 s: it walks 20 s at 1 ms, where the
+    energy-efficient gaits shipped now fall after 3.4-3.6 s with either damping (docs/models.md)."""
     sc = GAIT / "H0918v3_RS2.scone"
     params = load_scenario(sc).params
-    values = par_point(params, GAIT / "init" / "H0918v3_RS2.par")
+    values = par_point(params, GAIT / "init" / "H0918v3_RS2_stability_first.par")
     sim = BatchSimulation(sc, [values], overrides=overrides)
     sim.run(8.0)
     return sim
 
 
-def test_at_1_ms_the_shipped_gait_walks_only_with_the_semi_implicit_damping():
-    semi = _shipped_rs2([MODEL + "contact_damping=semi_implicit", MODEL + "integration_step=0.001"])
+def test_at_1_ms_the_stability_first_gait_walks_only_with_the_semi_implicit_damping():
+    semi = _stability_first_rs2([MODEL + "contact_damping=semi_implicit", MODEL + "integration_step=0.001"])
     assert semi.plant.dt == 0.001 and semi.running[0] and semi.time >= 8.0 - 1e-9
-    explicit = _shipped_rs2([MODEL + "contact_damping=explicit", MODEL + "integration_step=0.001"])
-    assert not explicit.running[0] and explicit.end_time[0] < 2.0  # falls (the stability-first gait: 1.2 s)
+    explicit = _stability_first_rs2([MODEL + "contact_damping=explicit", MODEL + "integration_step=0.001"])
+    assert not explicit.running[0] and explicit.end_time[0] < 2.0  # falls (docs/models.md: 1.2 s)
