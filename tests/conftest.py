@@ -10,6 +10,11 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SCONE_PY_SHARED", REPO.parent / "shared")).resolve()
 SCONE = SHARED / "scone"
 SCENARIOS = SCONE / "scenarios"
+#: the stability-first RS2 gait (the shipped RS2 gait until 2026-12-17, now the start of H0918v3_RS2_efficient.scone:
+#: generation 5 of a run from the controller's own guess, docs/performance.md, "Shipped gaits"), optimised on the
+#: Hunt-Crossley contact at 0.5 ms. It also walks 20 s on MuJoCo's contact and at a 1 ms step, where the
+#: energy-efficient gaits shipped now fall after about 3 s (docs/models.md).
+STABILITY_FIRST_RS2_PAR = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2_stability_first.par"
 
 
 @pytest.fixture

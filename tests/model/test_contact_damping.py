@@ -12,7 +12,7 @@ from scone_py.model import contact as hc
 from scone_py.optim.init import par_point
 from scone_py.scenario import load_scenario
 from scone_py.simulation import BatchSimulation
-from tests.conftest import REPO
+from tests.conftest import REPO, STABILITY_FIRST_RS2_PAR
 
 R = 0.03
 GAIT = REPO / "scenarios" / "gait"
@@ -42,11 +42,11 @@ def test_the_damping_term_is_divided_by_one_plus_b_dt_over_m(depth, vy):
 
 
 def _stability_first_rs2(overrides):
-    """The stability-first RS2 gait (the shipped RS2 gait until 2026-12-17) for 8 s: it walks 20 s at 1 ms, where the
-    energy-efficient gaits shipped now fall after 3.4-3.6 s with either damping (docs/models.md)."""
+    """The stability-first RS2 gait for 8 s: it walks 20 s at 1 ms with the semi-implicit damping, where the
+    energy-efficient gaits shipped now fall after 3.4-3.6 s (docs/models.md)."""
     sc = GAIT / "H0918v3_RS2.scone"
     params = load_scenario(sc).params
-    values = par_point(params, GAIT / "init" / "H0918v3_RS2_stability_first.par")
+    values = par_point(params, STABILITY_FIRST_RS2_PAR)
     sim = BatchSimulation(sc, [values], overrides=overrides)
     sim.run(8.0)
     return sim

@@ -13,15 +13,10 @@ from scone_py.model.plant import Plant
 from scone_py.optim.init import par_point
 from scone_py.scenario import load_scenario
 from scone_py.simulation import BatchSimulation
-from tests.conftest import REPO
+from tests.conftest import REPO, STABILITY_FIRST_RS2_PAR
 
 MODEL = REPO / "scenarios" / "models" / "H0918v3.xml"
 GAIT = REPO / "scenarios" / "gait"
-#: the stability-first RS2 gait (the shipped RS2 gait until 2026-12-17, now the start of H0918v3_RS2_efficient.scone:
-#: generation 5 of a run from the controller's own guess, docs/performance.md, "Shipped gaits"), optimised on the
-#: Hunt-Crossley contact. It also walks 20 s on MuJoCo's contact; the energy-efficient gaits that are shipped now
-#: fall there after about 3 s (docs/models.md).
-STABLE_GAIT = GAIT / "init" / "H0918v3_RS2_stability_first.par"
 OPTION = "CmaOptimizer.SimulationObjective.ModelMuJoCo.contact_model=mujoco"
 
 
@@ -85,7 +80,7 @@ def test_a_walking_gait_runs_on_mujoco_contact_and_its_feet_carry_the_body():
     contact law; the stability-first RS2 gait keeps walking for the 5 s simulated here."""
     sc = GAIT / "H0918v3_RS2.scone"
     params = load_scenario(sc).params
-    values = par_point(params, STABLE_GAIT)
+    values = par_point(params, STABILITY_FIRST_RS2_PAR)
     sim = BatchSimulation(sc, [values], overrides=[OPTION, "CmaOptimizer.SimulationObjective.max_duration=5"])
     assert sim.plant.mujoco_contact
     grf_y = []
@@ -109,7 +104,7 @@ def test_the_integration_step_is_a_model_option_and_must_divide_the_control_step
     """contact_model = mujoco at a 2.5 ms step (docs/models.md): the stability-first gait still walks its first 5 s."""
     sc = GAIT / "H0918v3_RS2.scone"
     params = load_scenario(sc).params
-    values = par_point(params, STABLE_GAIT)
+    values = par_point(params, STABILITY_FIRST_RS2_PAR)
     step = "CmaOptimizer.SimulationObjective.ModelMuJoCo.integration_step="
     sim = BatchSimulation(sc, [values], overrides=[OPTION, step + "0.0025"])
     assert sim.plant.dt == 0.0025 and sim.substeps == 2
