@@ -31,26 +31,33 @@ from scone_py.analysis.kinetics import cost_of_transport
 from scone_py.simulation import BatchSimulation
 from tests.conftest import REPO, perturbed_values
 
-GAITS = ["H0918v3_RS2", "H0918v3_GH2010", "H0918v3_RS2_efficient_robust"]
+GAITS = ["H0918v3_RS2", "H0918v3_GH2010", "H0918v3_RS2_efficient_robust", "H0918v3_GH2010_efficient_robust"]
 #: every gait is checked over 20 s and without the objective's own noise copies (robustness_trials), which the
-#: robust gait's optimisation simulated over 10 s
+#: robust gaits' optimisations simulated over 10 s
 WALK = ["CmaOptimizer.SimulationObjective.max_duration=20", "CmaOptimizer.SimulationObjective.robustness_trials=0"]
 CADENCE = (85.0, 135.0)  # steps/min
 STRIDE_LENGTH = (0.9, 1.7)  # m
 DUTY_FACTOR = (0.55, 0.70)  # stance fraction of the stride
 #: gross cost of transport [J/(kg m)] of each shipped gait as ``scone-py analyze`` reports it (Wang2012 with its basal
-#: rate of 1.51 W/kg; measured on 2026-12-15 and, for RS2, 2026-12-17): all are above the measured gross range of
-#: normal adults (2.6-4.6, Das Gupta et al. 2019), the stability-first GH2010 gait (effort weight 0.1) most.
-COST_OF_TRANSPORT = {"H0918v3_RS2": 5.084, "H0918v3_GH2010": 6.446, "H0918v3_RS2_efficient_robust": 5.088}
+#: rate of 1.51 W/kg; measured on 2026-12-15 and, for RS2 and both GH2010 gaits, 2026-12-17): all are above the
+#: measured gross range of normal adults (2.6-4.6, Das Gupta et al. 2019), while their net costs are inside the net range
+COST_OF_TRANSPORT = {"H0918v3_RS2": 5.084, "H0918v3_GH2010": 5.333, "H0918v3_RS2_efficient_robust": 5.088,
+                     "H0918v3_GH2010_efficient_robust": 5.313}
 NORMAL_SPEED = (0.94, 1.43)  # m/s, Bohannon & Williams Andrews 2011 (module docstring)
 NORMAL_NET_COST_OF_TRANSPORT = (1.6, 3.8)  # J/(kg m), Das Gupta et al. 2019 (module docstring)
-#: the stability-first GH2010 gait (effort weight 0.1, as in SCONE's tutorial objectives) spends more than normal
-#: adults: net 5.02 J/(kg m) (2026-12-15); RS2 (3.74) and the efficient gait (3.76) are inside
-ABOVE_NORMAL_COST = {"H0918v3_GH2010"}
 
 
 def files(name):
     return REPO / "scenarios" / "gait" / f"{name}.scone", REPO / "scenarios" / "gait" / "init" / f"{name}.par"
+
+
+def gait_measure(sc):
+    """The scenario's GaitMeasure component (its min_velocity and threshold)."""
+    def walk(c):
+        yield c
+        for child in getattr(c, "children", []):
+            yield from walk(child)
+    return next(c for c in walk(sc.optimizer) if type(c).__name__ == "GaitMeasure")
 
 
 @cache
@@ -70,8 +77,12 @@ def test_the_shipped_gait_walks_the_full_duration_at_the_measures_speed(gait):
     name, sc, par, ev = gait
     duration = float(sc.optimizer.children[0].values["max_duration"])
     assert duration == 20 and ev.sim_time == pytest.approx(duration) and not ev.fell and ev.error is None
-    assert ev.speed >= 1.0  # GaitMeasure min_velocity = 1 (measures/gait_walk_1ms.scone) or 1.1 (efficient gait)
     assert ev.measures["CompositeMeasure"]["children"]["Gait"]["weighted"] == 0.0  # no speed penalty at all
+    # The GaitMeasure scores the time-weighted shortfall of each step's velocity below min_velocity (as a fraction of
+    # it) and penalises only a shortfall above its threshold; so an unpenalised gait averages at least
+    # min_velocity * (1 - threshold) over its scored steps (0.95 m/s for the 1 m/s objectives with threshold 0.05).
+    measure = gait_measure(sc).values
+    assert ev.speed >= measure["min_velocity"] * (1 - measure["threshold"])
 
 
 def test_the_shipped_gait_has_a_plausible_cadence_stride_and_stance(gait):
@@ -93,10 +104,8 @@ def test_the_shipped_gait_walks_at_a_normal_adult_speed(gait):
     assert NORMAL_SPEED[0] <= g["speed"] <= NORMAL_SPEED[1]
 
 
-def test_the_shipped_gait_has_a_normal_adult_net_cost_of_transport(gait, request):
+def test_the_shipped_gait_has_a_normal_adult_net_cost_of_transport(gait):
     name, sc, par, ev = gait
-    if name in ABOVE_NORMAL_COST:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="spends more than normal adults (ABOVE_NORMAL_COST)"))
     net = cost_of_transport(body_info(name), ev.channels, net=True)
     assert NORMAL_NET_COST_OF_TRANSPORT[0] <= net <= NORMAL_NET_COST_OF_TRANSPORT[1], f"net {net:.2f} J/(kg m)"
 
