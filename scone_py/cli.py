@@ -482,10 +482,35 @@ def cmd_view(args) -> int:
     return 0
 
 
+def _export_mean_par(src: Path, out: Path) -> None:
+    """Write the search mean of a .par (its third column) into both the best and the mean column of another .par:
+    the form in which a search mean is evaluated, analysed and shipped as a gait."""
+    from dataclasses import replace
+
+    from scone_py.optim.parfile import read_par, write_par
+
+    if src.suffix != ".par":
+        raise SconeError(f"--mean-par reads a .par file, not '{src.name}'", hint="name the .par whose mean to write")
+    if out.resolve() == src.resolve():
+        raise SconeError(f"--mean-par would overwrite its input '{src}' and lose its best column",
+                         hint="name another output file")
+    if not out.parent.resolve().is_dir():
+        raise SconeError(f"cannot write '{out}': there is no folder '{out.parent}'", hint="create it first")
+    entries = [replace(e, best=e.mean, loc=None) for e in read_par(src)]
+    write_par(out, entries)
+    print(f"wrote {out}: the search mean of {len(entries)} parameters as best and mean")
+
+
 def cmd_export(args) -> int:
     from scone_py.analysis.motion import write_mot
 
     src = Path(args.input)
+    if not (args.mot or args.mean_par):
+        raise SconeError("nothing to export", hint="give --mot FILE (coordinates) or --mean-par FILE (search mean)")
+    if args.mean_par:
+        _export_mean_par(src, Path(args.mean_par))
+        if not args.mot:
+            return 0
     channels = _recording(src, args.scenario, args.overrides)
     rotational = None  # a .sto alone: OpenSim's naming tells the translations
     if src.suffix != ".sto":
@@ -666,11 +691,14 @@ def build_parser() -> argparse.ArgumentParser:
                    "(needs the plot extra)")
     p.set_defaults(func=cmd_results)
 
-    p = sub.add_parser("export", help="write the coordinates of a .par (simulated first) or .sto as an OpenSim .mot")
+    p = sub.add_parser("export", help="write the coordinates of a .par (simulated first) or .sto as an OpenSim .mot, "
+                       "or a .par's search mean as a .par")
     p.add_argument("input", help=".par file (simulated first) or .sto file")
     p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties (.par)")
     p.add_argument("--scenario", help="scenario of the .par (default: as evaluate finds it)")
-    p.add_argument("--mot", required=True, metavar="FILE", help="motion file to write (rotations in degrees)")
+    p.add_argument("--mot", metavar="FILE", help="motion file to write (rotations in degrees)")
+    p.add_argument("--mean-par", metavar="FILE", help="write the .par's search mean (its third column) as a .par with "
+                   "it in both the best and the mean column, the form a shipped gait takes; no simulation")
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("convert", help="write a .hfd or .osim model as a scone-py MJCF model file")

@@ -166,3 +166,33 @@ def test_evaluate_and_noise_trials_with_mean_simulate_the_search_mean(tmp_path, 
         assert main(["evaluate", *args, "--scenario", str(scenario), short, "--noise-trials", "2", "--json"]) == 0
         runs[name] = (fitness, json.loads(capsys.readouterr().out)["end_times"])
     assert runs["mean"] == runs["copied"] and runs["mean"][0] != runs["best"][0]
+
+
+def test_export_mean_par_writes_the_search_mean_into_the_best_and_mean_columns(tmp_path, capsys):
+    from scone_py.optim.parfile import ParEntry, write_par
+
+    src = tmp_path / "0016_0.920_0.925.par"  # a periodic .par of a results folder: best, mean, std differ
+    write_par(src, [ParEntry("pelvis_tilt.offset", 0.5, 0.25, 0.01), ParEntry("S11111.tib_ant.KL", -3.0, -2.0, 0.5)])
+    out = tmp_path / "gait.par"
+    assert main(["export", str(src), "--mean-par", str(out)]) == 0
+    assert [(e.name, e.best, e.mean, e.std) for e in read_par(out)] == [
+        ("pelvis_tilt.offset", 0.25, 0.25, 0.01), ("S11111.tib_ant.KL", -2.0, -2.0, 0.5)]
+    assert read_par(src)[0].best == 0.5  # the input is left as it was
+    assert "search mean of 2 parameters" in capsys.readouterr().out
+
+
+def test_export_mean_par_refuses_what_would_lose_or_misplace_a_file(tmp_path, capsys):
+    from scone_py.optim.parfile import ParEntry, write_par
+
+    src = tmp_path / "a.par"
+    write_par(src, [ParEntry("x", 1.0, 2.0, 0.1)])
+    assert main(["export", str(src)]) == 2  # neither --mot nor --mean-par
+    assert "nothing to export" in capsys.readouterr().err
+    assert main(["export", str(src), "--mean-par", str(src)]) == 2
+    assert "overwrite its input" in capsys.readouterr().err and read_par(src)[0].best == 1.0
+    assert main(["export", str(src), "--mean-par", str(tmp_path / "missing" / "b.par")]) == 2
+    assert "there is no folder" in capsys.readouterr().err
+    sto = tmp_path / "a.sto"
+    sto.write_text("")
+    assert main(["export", str(sto), "--mean-par", str(tmp_path / "b.par")]) == 2
+    assert "reads a .par file" in capsys.readouterr().err
