@@ -494,8 +494,6 @@ def _export_mean_par(src: Path, out: Path) -> None:
     if out.resolve() == src.resolve():
         raise SconeError(f"--mean-par would overwrite its input '{src}' and lose its best column",
                          hint="name another output file")
-    if not out.parent.resolve().is_dir():
-        raise SconeError(f"cannot write '{out}': there is no folder '{out.parent}'", hint="create it first")
     entries = [replace(e, best=e.mean, loc=None) for e in read_par(src)]
     write_par(out, entries)
     print(f"wrote {out}: the search mean of {len(entries)} parameters as best and mean")
