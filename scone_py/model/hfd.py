@@ -25,6 +25,7 @@ from scone_py.dsl.parser import load_file
 from scone_py.dsl.propnode import PropNode
 from scone_py.errors import SconeError
 from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
+from scone_py.model.names import check_planar
 from scone_py.model.sides import side_of, without_side
 
 #: what SCONE's default Hyfydy contact force uses when the scenario does not set it
@@ -111,6 +112,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     root_body = roots[0]
     # dofs
     dofs = model.select("dof")
+    check_planar(dofs)
     root_dofs, joint_dofs = {}, {}
     for d in dofs:
         dname, source = d.get("name").value, d.get("source").value

@@ -11,7 +11,9 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from scone_py.dsl.propnode import PropNode
 from scone_py.errors import Location, SconeError
+from scone_py.model.sides import side_of, without_side
 
 #: Suffixes SCONE uses for velocity states and muscle states.
 VELOCITY_SUFFIX = "_u"
@@ -81,6 +83,27 @@ class ModelNames:
         return out
 
 
+#: the coordinate axes of a planar (sagittal) model: rotation about z, translation along x and y
+PLANAR_AXES = ("rz", "tx", "ty")
+
+
+def check_planar(dofs: list[PropNode]) -> None:
+    """Refuse a model with a coordinate outside the sagittal plane (``hip_rx_r``, ``pelvis_tz``): the plant is
+    planar until 3D models are supported."""
+    for d in dofs:
+        source = d.get("source")
+        if source is None:
+            continue
+        base = source.value.lstrip("-")
+        side = side_of(base)
+        axis = (without_side(base) if side in ("l", "r") else base)[-2:]
+        if axis not in PLANAR_AXES:
+            raise d.error(f"3D models are not supported yet: dof '{d.get('name').value if d.get('name') else base}' "
+                          f"({base}) is outside the sagittal plane",
+                          "scone-py runs planar models (coordinates about z and along x and y); use a 2D model "
+                          "such as H0918 or H0914", at_key=True)
+
+
 def _hfd_names(path: Path) -> ModelNames:
     from scone_py.dsl.parser import load_file
 
@@ -89,6 +112,7 @@ def _hfd_names(path: Path) -> ModelNames:
     if model is None:
         raise SconeError(f"{path.name} has no 'model' block", Location(str(path), 1, 1),
                          "a Hyfydy model file starts with model { ... }")
+    check_planar(model.select("dof"))
     names = ModelNames(path, "hfd")
 
     def name_of(node):
