@@ -48,7 +48,7 @@ class Evaluation:
     wall_time: float  #: seconds the evaluation took
     channels: dict = field(repr=False, default_factory=dict)  #: name -> samples at 100 Hz, "time" first
     error: str | None = None  #: why the simulation failed, or None
-    warnings: list = field(default_factory=list)  #: .par misfits (unknown or missing names)
+    warnings: list = field(default_factory=list)  #: the scenario's warnings (located), then the .par's misfits
 
     def as_json(self) -> dict:
         """The summary ``scone-py evaluate --json`` prints (without the channels)."""
@@ -92,10 +92,10 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
         file = Path(scenario)
         sc = load_scenario(file, overrides=overrides)
     names = sc.params.names()
-    warnings: list = []
+    warnings: list = list(sc.warnings)  # the scenario's own: keys without effect, unused keys, ...
     if par is not None:
         vals = values_from_par(sc.params, read_par(Path(par)), str(par), strict=strict, use_mean=use_mean)
-        warnings = vals.warnings(str(par))
+        warnings += vals.warnings(str(par))
         point = dict(zip(names, vals.values))
     elif values is None:
         point = {p.name: rounded(p.mean) for p in sc.params}

@@ -115,9 +115,10 @@ def cmd_optimize(args) -> int:
 
     _sigterm_as_interrupt()
 
-    if args.quiet:
+    if args.quiet:  # only the scenario's warnings, on stderr
         result = optimize(args.scenario, overrides=args.overrides, output_root=args.results, jobs=args.jobs,
-                          resume=args.resume, log=lambda msg: None)
+                          resume=args.resume,
+                          log=lambda msg: print(msg, file=sys.stderr) if msg.startswith("warning: ") else None)
     elif sys.stdout.isatty():
         result = _optimize_with_progress_bar(args, optimize)
     else:

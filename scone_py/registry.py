@@ -67,6 +67,7 @@ class Prop:
     choices: tuple = ()
     aliases: tuple = ()
     ignored: str | None = None  # accepted but without effect: why (the warning text)
+    only: tuple = ()  # with ``ignored``: the values that are applied (the warning is for the others)
     block: type | None = None  # kind "block": the sub-block type
     repeat: bool = False  # may appear more than once (each one counts)
     extension: bool = False  # a scone-py extension, not in SCONE
@@ -261,9 +262,10 @@ class Component:
             self.values[prop.name] = default
             return default
         node.accessed = True
-        if prop.ignored:
-            ctx.warn(f"'{prop.name}' has no effect: {prop.ignored}", node.key_loc, "ignored-key")
         value = self.convert(ctx, prop, node, param_name)
+        if prop.ignored and not (prop.only and value in prop.only):
+            what = f"'{prop.name} = {node.value}'" if prop.only else f"'{prop.name}'"
+            ctx.warn(f"{what} has no effect in scone-py: {prop.ignored}", node.key_loc, "ignored-key")
         self.values[prop.name] = value
         return value
 

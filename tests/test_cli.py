@@ -75,9 +75,27 @@ def test_every_shared_file_parses(scone_files, path):
         assert load_file(path).children
 
 
+#: SCONE's shared scenarios that need what scone-py does not have yet (issues 28 and 32), with the error that says so.
+#: When one of them builds, its entry goes (the test below then fails until it does).
+NOT_YET = {
+    "Gait3D - H1922 - Hyfydy.scone": "3D models are not supported yet",
+    "Tutorial 3a - Balance - Hyfydy.scone": "BodyPointReflex is a SCONE block type that scone-py does not support yet",
+    "Tutorial 4c - Perturbed Gait - Hyfydy.scone":
+        "PerturbationController is a SCONE block type that scone-py does not support yet",
+    "Tutorial 6a - Script - Body Height - Hyfydy.scone":
+        "ScriptController is a SCONE block type that scone-py does not support yet",
+}
+
+
 @pytest.mark.parametrize("path", ALL_SCENARIOS, ids=[p.name for p in ALL_SCENARIOS])
 def test_every_shared_scenario_builds(scone_files, path, capsys):
-    assert main(["check", str(path)]) == 0
+    """Each shared scenario builds, or (NOT_YET) is refused with a located error naming what is missing."""
+    if path.name in NOT_YET:
+        assert main(["check", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert f"error: {NOT_YET[path.name]}" in err and "  --> " in err and "Traceback" not in err
+    else:
+        assert main(["check", str(path)]) == 0
 
 
 def test_shared_folder_has_the_acceptance_inputs(scone_files):

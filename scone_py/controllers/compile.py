@@ -119,6 +119,8 @@ ALWAYS = (-np.inf, np.inf, 0.0)
 def _active_window(comp, window):
     """A controller's own start_time / stop_time (on its own clock) narrowed into its parent's window."""
     lo, hi, offset = window
+    if comp.values.get("disabled"):  # switched off: never active (its parameters still exist, as in SCONE)
+        return np.inf, -np.inf, offset
     start, stop = comp.values.get("start_time") or 0.0, comp.values.get("stop_time") or 0.0
     lo = max(lo, offset + start) if start else lo
     hi = min(hi, offset + stop) if stop else hi

@@ -13,6 +13,9 @@ from scone_py.model.sides import LEFT, RIGHT, Location
 from scone_py.registry import BuildContext, Component, Prop, SubBlock, check_range, create, is_block_of, register
 
 INF = float("inf")
+#: why the effort measure's recording options have no effect
+RECORDED_EFFORT = ("every recording has each muscle's metabolic power (<muscle>.metabolic_power, docs/storage.md) "
+                   "whatever this says")
 _PENALTY = [
     Prop("min", "number", -INF, doc="lower bound of the allowed range", default_doc="-inf"),
     Prop("max", "number", INF, doc="upper bound of the allowed range", default_doc="+inf"),
@@ -124,14 +127,16 @@ class GaitMeasure(Measure):
         Prop("min_velocity", "number", 0.0, "m/s", doc="lowest step velocity scored fully"),
         Prop("max_velocity", "number", 299792458.0, "m/s", doc="highest step velocity scored fully"),
         Prop("termination_height", "number", 0.5, "", doc="fall when COM height < this x initial height"),
-        Prop("use_height_wrt_feet", "bool", False, doc="COM height relative to the feet"),
+        Prop("use_height_wrt_feet", "bool", False, doc="COM height relative to the feet", only=(False,),
+             ignored="the fall test uses the centre of mass height above the ground"),
         Prop("continue_after_fall", "number", 0.0, "s", doc="simulate this long after a fall"),
         Prop("load_threshold", "number", 0.1, "BW", doc="leg load that starts a step"),
         Prop("min_step_duration", "number", 0.1, "s", doc="shortest step"),
         Prop("initiation_steps", "int", 2, doc="first steps not scored"),
         Prop("base_bodies", "string", "", doc="bodies for the gait distance (default: the feet)"),
         Prop("direction", "vec3", (1.0, 0.0, 0.0), doc="walking direction"),
-        Prop("use_initial_heading", "bool", False, doc="direction from the initial heading"),
+        Prop("use_initial_heading", "bool", False, doc="direction from the initial heading", only=(False,),
+             ignored="the heading of a planar model is its x axis (3D models are not supported yet)"),
         Prop("min_norm_velocity", "number", 0.1, "m/s", doc="lower bound of the velocity normalisation"),
         Prop("always_apply_early_termination_penalty", "bool", False, doc="count remaining time as unscored"),
     ]
@@ -181,13 +186,16 @@ class EffortMeasure(Measure):
         Prop("specific_tension", "number", 0.25e6, "Pa", doc="muscle specific tension (for muscle mass)"),
         Prop("muscle_density", "number", 1059.7, "kg/m^3", doc="muscle density (for muscle mass)"),
         Prop("default_muscle_slow_twitch_ratio", "number", 0.5, doc="slow-twitch fraction of unlisted muscles"),
-        Prop("use_symmetric_fiber_ratios", "bool", True, doc="read but not used by SCONE"),
+        Prop("use_symmetric_fiber_ratios", "bool", True, doc="read but not used by SCONE",
+             ignored="SCONE reads it but does not use it either"),
         Prop("min_distance", "number", 1.0, "m", doc="smallest distance for cost of transport"),
         Prop("use_average_per_muscle", "bool", False, doc="divide by the number of muscles"),
         Prop("use_muscle_volume_weighting", "bool", False, doc="volume-weighted mean for activation types"),
         Prop("omnidirectional", "bool", False, doc="3D distance for cost of transport"),
-        Prop("store_individual_muscle_efforts", "bool", None, doc="record each muscle's effort"),
-        Prop("store_individual_muscle_effort_details", "bool", False, doc="record effort components"),
+        Prop("store_individual_muscle_efforts", "bool", None, doc="record each muscle's effort",
+             ignored=RECORDED_EFFORT),
+        Prop("store_individual_muscle_effort_details", "bool", False, doc="record effort components",
+             ignored=RECORDED_EFFORT),
         Prop("mechanical_work_order", "number", 1.0, aliases=("order",), doc="exponent of MechnicalWork and "
              "MotorTorque"),
         Prop("MuscleProperties", "any", None, doc="{ key { muscle = pattern slow_twitch_ratio = r } ... }"),
@@ -224,7 +232,8 @@ class DofMeasure(Measure):
         penalty("acceleration", "range of the acceleration", "deg/s^2 or m/s^2"),
         penalty("force", "range of the limit-force moment", "N m", aliases=("limit_torque",)),
         penalty("actuator_torque", "range of the actuator torque", "N m"),
-        Prop("use_average_acceleration_per_frame", "bool", False, doc="acceleration from frame differences"),
+        Prop("use_average_acceleration_per_frame", "bool", False, doc="acceleration from frame differences",
+             only=(False,), ignored="the acceleration is the plant's at each control step"),
     ]
 
     def resolve_names(self, ctx: BuildContext) -> None:
@@ -331,7 +340,8 @@ class JointLoadMeasure(Measure):
     runnable = True
     props = _MEASURE + _PENALTY + [
         Prop("joint", "string", required=True, doc="joint (side from the location)"),
-        Prop("method", "int", 1, doc="load computation method"),
+        Prop("method", "int", 1, doc="load computation method", only=(1,),
+             ignored="the load is the joint reaction force's norm (SCONE's method 1)"),
     ]
 
     def resolve_names(self, ctx: BuildContext) -> None:

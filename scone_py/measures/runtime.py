@@ -286,11 +286,14 @@ class MeasureRT:
         self.minimize = bool(v.get("minimize", True))
         if v.get("soft_threshold") is not None:
             self.offset, self.threshold = -float(v["soft_threshold"]), 0.0
+        self.disabled = bool(v.get("disabled"))
+        self.scale_by_duration = bool(v.get("scale_weight_by_relative_duration"))
         self.nsim = nsim
         self.children: list[MeasureRT] = []
 
     def active(self, t: float) -> bool:
-        return t >= self.start and (self.stop == 0.0 or t < self.stop)
+        """Whether the measure samples at time t [s]: inside [start_time, stop_time) and not disabled."""
+        return not self.disabled and t >= self.start and (self.stop == 0.0 or t < self.stop)
 
     def update(self, x: Inputs, running: np.ndarray) -> np.ndarray:
         """Sample; returns a (nsim,) mask of simulations this measure asks to terminate."""
@@ -300,17 +303,33 @@ class MeasureRT:
         raise NotImplementedError
 
     def weighted(self, end_time: np.ndarray, duration: float) -> np.ndarray:
+        """SCONE's weighted result: weight x (raw + result_offset, thresholded), times the relative duration with
+        ``scale_weight_by_relative_duration``; 0 for a disabled measure (it is switched off: it takes no samples and
+        adds nothing to its parent)."""
+        if self.disabled:
+            return np.zeros(self.nsim)
         m = self.raw(end_time, duration) + self.offset
         if self.minimize and self.threshold is not None:
             thr = float(self.threshold)
             below = m < thr
             trans = (m >= thr) & (m < thr + self.transition)
             m = np.where(below, 0.0, np.where(trans, m * (m - thr) / max(self.transition, 1e-300), m))
+        if self.scale_by_duration:
+            m = m * self.relative_duration(end_time, duration)
         return self.weight * m
 
+    def relative_duration(self, end_time: np.ndarray, duration: float) -> np.ndarray:
+        """(min(stop, end) - start) / (min(stop, max_duration) - start) per simulation: the fraction of its active
+        window the measure was simulated for (SCONE's scale_weight_by_relative_duration)."""
+        stop = self.stop if self.stop > 0.0 else np.inf
+        window = min(stop, duration) - self.start
+        if not window > 0:
+            return np.ones(self.nsim)
+        return (np.minimum(stop, np.asarray(end_time, dtype=float)) - self.start) / window
+
     def report(self, end_time, duration) -> list[dict]:
-        raw = self.raw(end_time, duration)
-        out = [{"name": self.name, "type": self.comp.type_name, "raw": raw.tolist(),
+        raw = np.zeros(self.nsim) if self.disabled else self.raw(end_time, duration)
+        out = [{"name": self.name, "type": self.comp.type_name, "raw": raw.tolist(), "disabled": self.disabled,
                 "weighted": self.weighted(end_time, duration).tolist(), "weight": self.weight,
                 "threshold": self.threshold, "children": [c.report(end_time, duration)[0] for c in self.children]}]
         return out
@@ -325,9 +344,16 @@ class CompositeRT(MeasureRT):
         return term
 
     def raw(self, end_time, duration):
+        """The sum of the children's weighted results; with ``use_first_non_zero_result`` per simulation the first
+        child's that is not zero."""
         total = np.zeros(self.nsim)
+        first = bool(self.comp.values.get("use_first_non_zero_result"))
         for c in self.children:
-            total += c.weighted(end_time, duration)
+            w = c.weighted(end_time, duration)
+            if first:
+                total = np.where(total == 0.0, w, total)
+            else:
+                total += w
         return total
 
 

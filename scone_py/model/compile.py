@@ -349,6 +349,15 @@ def activations_from_controller(block) -> bool:
     return True
 
 
+def set_min_muscle_activation(pm: PlantModel, block) -> None:
+    """``min_muscle_activation``, where the scenario sets it, becomes every muscle's minimum activation (SCONE's
+    Hyfydy and OpenSim 4 backends); unset, each muscle keeps the model file's ``minimum_activation``. SCONE's
+    OpenSim 3 backend uses the model's value whatever the key says (the block's declaration warns)."""
+    if block.child_node("min_muscle_activation") is None or block.type_name == "ModelOpenSim3":
+        return
+    pm.muscle_params[:, mus.AMIN] = float(block.values["min_muscle_activation"])
+
+
 def compile_model(block) -> tuple[PlantModel, InitialState]:
     """The plant model and initial state of a built model block (scone_py.model.components.Model)."""
     v = block.values
@@ -358,6 +367,7 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     if v.get("muscle_curves"):
         pm.muscle_curves = v["muscle_curves"]
     pm = apply_properties(pm, block.property_values)
+    set_min_muscle_activation(pm, block)
     scale_body_masses(pm, v.get("mass_scale") or 1.0)
     from scone_py.devices.compile import add_masses
 

@@ -15,6 +15,13 @@ from scone_py.model.sides import without_side
 from scone_py.optim.init import matches, split_patterns
 from scone_py.registry import P, BuildContext, Component, Prop, SubBlock, create, is_block_of, register
 
+#: why the integrator settings of SCONE's engines have no effect
+FIXED_STEP = ("scone-py's plant integrates with a fixed step (the model's integration_step, a scone-py key), "
+              "semi-implicit Euler in MuJoCo")
+#: why Hyfydy's own configuration blocks have no effect
+HYFYDY_BLOCK = "a Hyfydy engine setting; scone-py reads only composite_force's contact transition_velocity"
+GROUPS = "MuscleGroup blocks are not used by scone-py's controllers"
+
 #: State name patterns SCONE never offsets (``ModelOpenSim3.cpp``).
 ALWAYS_EXCLUDED_STATES = ("*.activation", "*.fiber_length")
 
@@ -45,22 +52,31 @@ class Model(Component):
         Prop("initial_load_dof", "string", "pelvis_ty", doc="coordinate moved to reach initial_load"),
         P("sensor_delay_scaling_factor", 1.0, "", "factor on every reflex and sensor delay"),
         P("initial_equilibration_activation", 0.05, "", "activation used to equilibrate muscles at the start"),
-        P("min_muscle_activation", 0.01, "", "minimum muscle activation"),
+        P("min_muscle_activation", 0.01, "", "minimum muscle activation; when set, every muscle's (else each "
+          "muscle's minimum_activation in the model file, 0.01 in scone-py's models)"),
         P("max_muscle_activation", 1.0, "", "maximum muscle activation"),
         Prop("max_individual_muscle_activation", "any", None,
              doc="parameter spec: one <muscle>.max_activation parameter per muscle (side-less)"),
-        Prop("muscle_input_soft_limits", "list", (0.0, 1.0), doc="[lower upper (type)] relative soft input limits"),
+        Prop("muscle_input_soft_limits", "list", (0.0, 1.0), doc="[lower upper (type)] relative soft input limits",
+             ignored="excitations are clamped to the hard activation limits"),
         Prop("muscle_input_limit_type", "int", None, default_doc="2 when soft limits are set, else 0",
-             doc="soft limit type (1 = C1, 2 = C2)"),
-        Prop("dual_sided_muscle_groups", "bool", True, doc="MuscleGroup blocks apply to both sides"),
-        Prop("normalize_muscles_in_multiple_muscle_groups", "bool", False, doc="share muscles between groups"),
-        Prop("remove_actuators_in_muscle_groups", "bool", False, doc="group muscles leave the actuator list"),
-        Prop("replace_muscles_with_muscle_groups", "bool", False, doc="group muscles leave the muscle list"),
-        Prop("MuscleGroup", "any", None, repeat=True, doc="a named group of muscles { name muscles }"),
+             doc="soft limit type (1 = C1, 2 = C2)", ignored="excitations are clamped to the hard activation limits"),
+        Prop("dual_sided_muscle_groups", "bool", True, doc="MuscleGroup blocks apply to both sides", ignored=GROUPS),
+        Prop("normalize_muscles_in_multiple_muscle_groups", "bool", False, doc="share muscles between groups",
+             ignored=GROUPS),
+        Prop("remove_actuators_in_muscle_groups", "bool", False, doc="group muscles leave the actuator list",
+             ignored=GROUPS),
+        Prop("replace_muscles_with_muscle_groups", "bool", False, doc="group muscles leave the muscle list",
+             ignored=GROUPS),
+        Prop("MuscleGroup", "any", None, repeat=True, doc="a named group of muscles { name muscles }",
+             ignored=GROUPS),
         Prop("initialize_activations_from_controller", "bool", None, doc="start from the controller's output"),
-        Prop("neural_delays", "any", None, doc="{ name = two-way delay } for spinal / script controllers"),
-        Prop("planar", "bool", None, doc="planar model (automatic when not given)"),
-        Prop("user_input_file", "path", "", doc="file with user inputs"),
+        Prop("neural_delays", "any", None, doc="{ name = two-way delay } for spinal / script controllers",
+             ignored="two-way neural delays serve SCONE's spinal, neural-network and script controllers, which "
+                     "scone-py does not run; reflexes take their delays from their own delay keys"),
+        Prop("planar", "bool", None, doc="planar model (automatic when not given)", only=(True,),
+             ignored="scone-py's plant is planar (3D models are not supported yet)"),
+        Prop("user_input_file", "path", "", doc="file with user inputs", ignored="user inputs are not supported"),
         Prop("scone_version", "string", None, doc="SCONE version, written by SCONE into results folders",
              ignored="SCONE writes it into results folders; scone-py records it but does not change defaults by it"),
         Prop("initial_state_offset", "any", None, doc="parameter spec added to each matching initial state"),
@@ -70,14 +86,20 @@ class Model(Component):
              "lengths never do)"),
         Prop("state_init_optimization", "any", None, doc="legacy form { offset symmetric include_states "
              "exclude_states }"),
-        Prop("use_fixed_control_step_size", "bool", True, doc="run controllers at a fixed step"),
+        Prop("use_fixed_control_step_size", "bool", True, doc="run controllers at a fixed step", only=(True,),
+             ignored="controllers always run at the fixed fixed_control_step_size"),
         Prop("fixed_control_step_size", "number", 0.001, "s", doc="controller (and sensor history) step"),
         Prop("fixed_measure_step_size", "number", None, "s", default_doc="= fixed_control_step_size",
-             doc="measure step"),
+             doc="measure step", ignored="measures sample at every control step (fixed_control_step_size)"),
         Prop("max_integration_step_size", "number", None, "s", default_doc="= fixed_control_step_size",
-             doc="largest integration step"),
+             doc="largest integration step",
+             ignored="the plant integrates with one fixed step, integration_step (a scone-py key), not with "
+                     "an error-controlled step"),
+        Prop("enable_external_forces", "bool", None, doc="allow external forces (automatic with perturbations)",
+             ignored="external forces (PerturbationController) are not supported yet"),
         Prop("leg_upper_body", "string", "femur", doc="upper body of each leg (side added)"),
-        Prop("leg_lower_body", "string", "", doc="foot body of each leg ('' = two levels below the upper body)"),
+        Prop("leg_lower_body", "string", "", doc="foot body of each leg ('' = two levels below the upper body)",
+             only=("",), ignored="each leg's foot is the body two levels below leg_upper_body"),
         Prop("leg_contact_force", "string", "foot", doc="contact force of each leg (side added)"),
         Prop("Properties", "any", None, doc="{ object { key = spec  key.factor = spec  vec.offset { x y z } } }"),
         Prop("muscle_activation", "block", block=MuscleActivationBlock, repeat=True,
@@ -131,7 +153,7 @@ class Model(Component):
         ctx.model = names
         v["model_file"] = str(path)
         skip = {"Properties", "max_individual_muscle_activation", "muscle_activation", "initial_state_offset",
-                "state_init_optimization", "MuscleGroup"}
+                "state_init_optimization"}
         for p in self.props:
             if p.name not in skip and p.name not in v:
                 self.read(ctx, p.name)
@@ -294,14 +316,21 @@ class ModelHyfydy(Model):
     props = _backend([
         Prop("use_opensim_activation_dynamics", "bool", False, doc="OpenSim's activation dynamics instead of "
              "Hyfydy's"),
-        Prop("zero_velocity_equilibration", "bool", False, doc="equilibrate muscles assuming zero fibre velocity"),
-        Prop("use_omnidirectional_root_dofs", "bool", False, doc="3D root coordinates in the heading frame"),
-        Prop("composite_force", "any", None, doc="Hyfydy force configuration block"),
-        Prop("error_control_integrator_psem", "any", None, doc="Hyfydy integrator configuration block"),
-        Prop("planar_joint_force_pnld", "any", None, doc="Hyfydy joint force configuration block"),
-        Prop("contact_force_hunt_crossley_sb", "any", None, doc="Hyfydy contact force configuration block"),
-        Prop("muscle_force_m2012fast", "any", None, doc="Hyfydy muscle force configuration block"),
-        Prop("integration_accuracy", "number", None, doc="integrator accuracy"),
+        Prop("zero_velocity_equilibration", "bool", False, doc="equilibrate muscles assuming zero fibre velocity",
+             only=(False,), ignored="the plant's muscle equilibration is the same with either value"),
+        Prop("use_omnidirectional_root_dofs", "bool", False, doc="3D root coordinates in the heading frame",
+             only=(False,), ignored="3D models are not supported yet"),
+        Prop("composite_force", "any", None, doc="Hyfydy force configuration block (scone-py reads "
+             "contact_force_hunt_crossley_sb.transition_velocity from it)"),
+        Prop("error_control_integrator_psem", "any", None, doc="Hyfydy integrator configuration block",
+             ignored=HYFYDY_BLOCK),
+        Prop("planar_joint_force_pnld", "any", None, doc="Hyfydy joint force configuration block",
+             ignored=HYFYDY_BLOCK),
+        Prop("contact_force_hunt_crossley_sb", "any", None, doc="Hyfydy contact force configuration block",
+             ignored=HYFYDY_BLOCK),
+        Prop("muscle_force_m2012fast", "any", None, doc="Hyfydy muscle force configuration block",
+             ignored=HYFYDY_BLOCK),
+        Prop("integration_accuracy", "number", None, doc="integrator accuracy", ignored=FIXED_STEP),
         Prop("hyfydy_version", "string", None, doc="Hyfydy version, written by SCONE into results folders",
              ignored="SCONE writes it into results folders; scone-py does not use Hyfydy"),
     ])
@@ -315,11 +344,11 @@ class ModelHyfydy(Model):
 _OPENSIM = [
     Prop("integration_method", "enum", "SemiExplicitEuler2",
          choices=("SemiExplicitEuler2", "SemiExplicitEuler", "RungeKutta2", "RungeKutta3", "RungeKuttaMerson"),
-         doc="Simbody integrator"),
-    Prop("integration_accuracy", "number", 0.001, doc="integrator accuracy"),
-    Prop("enable_external_forces", "bool", None, doc="allow external forces (automatic with perturbations)"),
-    Prop("safe_mode", "bool", True, doc="extra checks in OpenSim"),
-    Prop("probe_class", "string", "", doc="OpenSim probe to add (SCONE marks Umberger2010 as not working)"),
+         doc="Simbody integrator", ignored=FIXED_STEP),
+    Prop("integration_accuracy", "number", 0.001, doc="integrator accuracy", ignored=FIXED_STEP),
+    Prop("safe_mode", "bool", True, doc="extra checks in OpenSim", ignored="an OpenSim option; OpenSim does not run"),
+    Prop("probe_class", "string", "", doc="OpenSim probe to add (SCONE marks Umberger2010 as not working)",
+         ignored="OpenSim probes do not run; an EffortMeasure gives the metabolic energy"),
 ]
 
 

@@ -397,6 +397,8 @@ def optimize(scenario_file: str | Path | None, overrides: list[str] | None = Non
                              "pass a results folder written by scone-py optimize")
         scenario_file = resume_folder / "config.scone"
     sc = load_scenario(scenario_file, overrides=overrides)
+    for w in sc.warnings:
+        log(f"warning: {w}")
     opt = sc.optimizer
     if opt is not None and opt.type_name == "CmaPoolOptimizer":
         from scone_py.optim.pool import optimize_pool

@@ -126,8 +126,11 @@ _CMA = [
     Prop("flat_fitness_epsilon", "number", 1e-6, doc="stop when a generation's fitness range is below this"),
     Prop("target_fitness", "number", None, doc="stop when the best fitness is better than this"),
     Prop("max_errors", "int", 0, doc="failed evaluations allowed per generation; negative: lambda + value"),
-    Prop("enable_boundary_transformer", "bool", True, doc="reflect samples into the parameter bounds"),
-    Prop("update_eigen_modulo", "int", -1, doc="generations between eigen decompositions (-1 = automatic)"),
+    Prop("enable_boundary_transformer", "bool", True, doc="reflect samples into the parameter bounds",
+         only=(True,), ignored="samples are always reflected into the bounds (SCONE's default since 2025); "
+                               "resampling and clamping are not implemented"),
+    Prop("update_eigen_modulo", "int", -1, doc="generations between eigen decompositions (-1 = automatic)",
+         only=(-1,), ignored="pycma chooses when to decompose the covariance matrix"),
 ]
 
 
@@ -158,8 +161,9 @@ def _pool_props() -> list[Prop]:
              doc="generation from which an optimization is ranked by its prediction (before: first priority)"),
         Prop("prediction_look_ahead", "int", None, default_doc="= prediction_window",
              doc="generations ahead of the prediction"),
-        Prop("use_predicted_fitness_stop_condition", "bool", False,
-             doc="stop an optimization whose predicted fitness is worse than the pool's best"),
+        Prop("use_predicted_fitness_stop_condition", "bool", True,
+             doc="stop an optimization whose fitness predicted prediction_look_ahead generations ahead is not "
+                 "better than the pool's best (from generation prediction_start on)"),
     ]
 
 

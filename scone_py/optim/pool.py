@@ -6,8 +6,9 @@ folder (``<signature>.R<seed>``). At each pool step, unless steps are still queu
 ``active_optimizations`` runs that have not stopped are ranked by their predicted fitness ``prediction_look_ahead``
 generations ahead (from generation ``prediction_start`` on; before that they come first); runs are queued in that
 order until ``concurrent_optimizations`` are queued and the next one predicts worse. Up to
-``concurrent_optimizations`` queued runs then take one generation each, simulated together in one batch. The pool
-stops when every run has stopped. The pool folder holds ``config.scone``, the resources, ``optimization.log``,
+``concurrent_optimizations`` queued runs then take one generation each, simulated together in one batch. With
+``use_predicted_fitness_stop_condition`` (SCONE's default) a run stops once its prediction is no better than the
+pool's best (from generation ``prediction_start`` on). The pool stops when every run has stopped. The pool folder holds ``config.scone``, the resources, ``optimization.log``,
 ``pool_history.txt`` (step, pool best, the runs stepped) and a ``.par`` for every new pool best (named after the
 pool step, the run generation's median and best).
 """
@@ -22,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from scone_py.errors import SconeError
-from scone_py.optim.cmaes import (CmaRun, OptimizationResult, OptimizerState, _Log, _start_folder,
+from scone_py.optim.cmaes import (CmaRun, OptimizationResult, OptimizerState, _Log, _save_state, _start_folder,
                                   evaluate_population, signature)
 from scone_py.optim.parfile import write_atomic
 from scone_py.scenario import Scenario, load_scenario
@@ -40,6 +41,18 @@ def schedule(predictions: list[float], stopped: list[bool], concurrent: int) -> 
         if k < len(order) - 1 and predictions[i] != predictions[order[k + 1]] and len(queue) >= concurrent:
             break
     return queue
+
+
+def stop_if_predicted_worse(run: CmaRun, pool_best: float, start: int, look_ahead: int) -> None:
+    """spot's predicted-fitness stop condition: from generation ``start`` on, a run whose fitness predicted
+    ``look_ahead`` generations ahead is not better than the pool's best so far stops. The pool tests it whenever it
+    chooses which runs to step next, against its best at that time (as spot's pool does)."""
+    if run.stopped or run.state.generation < start:
+        return
+    predicted = run.predicted_fitness(look_ahead)
+    if not predicted < pool_best:
+        run.state.stop_reason = f"predicted fitness {predicted:.6g} is not better than the pool's best {pool_best:.6g}"
+        _save_state(run.folder, run.state)
 
 
 def _int_or(v: dict, key: str, default: int) -> int:
@@ -61,6 +74,7 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
     start = _int_or(v, "prediction_start", window)
     look_ahead = _int_or(v, "prediction_look_ahead", window)
     seed0 = int(v["random_seed"])
+    predicted_stop = bool(v["use_predicted_fitness_stop_condition"])
     threads = jobs or os.cpu_count() or 1
     name = Path(scenario_file).name
     sub_log = lambda msg: None  # the runs log to their own optimization.log only (SCONE: "children don't log")
@@ -91,6 +105,11 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
     try:
         while not all(r.stopped for r in runs):
             if not pool["queue"]:
+                if predicted_stop:
+                    for r in runs:
+                        stop_if_predicted_worse(r, pool["best"], start, look_ahead)
+                    if all(r.stopped for r in runs):
+                        break
                 preds, count = [], 0
                 for r in runs:
                     if count < active and not r.stopped:

@@ -262,3 +262,34 @@ def test_resume_refuses_an_override_its_simulations_would_ignore(tmp_path, capsy
         assert f"override '{item}'" in err and "max_generations" in err and "Traceback" not in err
         assert "start a new run" in err
     assert (one / "history.txt").read_text() == before  # no generation was added
+
+
+def test_pool_stops_a_run_whose_prediction_is_no_better_than_the_pool_best(tmp_path):
+    """spot's predicted_fitness_condition (optimizer_pool.cpp, stop_condition.cpp): from generation
+    prediction_start on, a run stops when its predicted fitness is not better than the pool's best."""
+    import pickle
+    from types import SimpleNamespace
+
+    from scone_py.optim.pool import stop_if_predicted_worse
+
+    class Run:
+        def __init__(self, generation, prediction):
+            self.state = SimpleNamespace(generation=generation, stop_reason=None)
+            self.folder, self.prediction = tmp_path, prediction
+
+        @property
+        def stopped(self):
+            return self.state.stop_reason is not None
+
+        def predicted_fitness(self, look_ahead):
+            assert look_ahead == 7
+            return self.prediction
+
+    young, promising, stale = Run(4, 9.0), Run(5, 0.99), Run(5, 1.0)
+    for run in (young, promising, stale):
+        stop_if_predicted_worse(run, pool_best=1.0, start=5, look_ahead=7)
+    assert not young.stopped  # before prediction_start
+    assert not promising.stopped  # predicts better than the pool's best
+    assert stale.stopped and "predicted fitness 1" in stale.state.stop_reason  # equal is not better
+    with open(tmp_path / "optimizer.state", "rb") as f:  # the stop is saved, as every stop condition is
+        assert pickle.load(f).stop_reason == stale.state.stop_reason
