@@ -22,9 +22,9 @@ sys.path.insert(0, str(REPO))
 
 def scone_py_run(scenario: Path, par: Path, duration: float, overrides: list[str], dt: float | None = None,
                  explicit_friction: bool = False):
-    from scone_py.optim.init import par_point
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import BatchSimulation
+    from scone_py.scenario.init import par_point
+    from scone_py.scenario.load import load_scenario
+    from scone_py.simulation.batch import BatchSimulation
 
     ov = [f"CmaOptimizer.SimulationObjective.max_duration={duration}", *overrides]
     if explicit_friction:  # Simbody's friction force as it is
@@ -94,9 +94,9 @@ def closed_loop_on_opensim(scenario: Path, par: Path, osim_path: Path, duration:
     gait lasted, final fitness)."""
     import opensim as osim
 
-    from scone_py.optim.init import par_point
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import BatchSimulation
+    from scone_py.scenario.init import par_point
+    from scone_py.scenario.load import load_scenario
+    from scone_py.simulation.batch import BatchSimulation
 
     ov = [f"CmaOptimizer.SimulationObjective.max_duration={duration}", *overrides]
     sc = load_scenario(scenario, overrides=ov)

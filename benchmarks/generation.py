@@ -21,8 +21,8 @@ from pathlib import Path
 import mujoco.batch
 import numpy as np
 
-from scone_py.scenario import load_scenario
-from scone_py.simulation import BatchSimulation
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.batch import BatchSimulation
 
 ROOT = Path(__file__).resolve().parents[1]
 TUTORIAL = ROOT.parent / "shared" / "scone" / "scenarios" / "Tutorials3"
@@ -34,8 +34,8 @@ def population(scenario: Path, par: Path | None, n: int) -> list[dict]:
     """n parameter sets: the .par's best values (or the means) plus Gaussian noise with the parameter stds."""
     import numpy as np
 
-    from scone_py.optim.init import values_from_par
-    from scone_py.optim.parfile import read_par
+    from scone_py.core.parfile import read_par
+    from scone_py.scenario.init import values_from_par
 
     sc = load_scenario(scenario)
     base = np.array(values_from_par(sc.params, read_par(par)).values if par else [p.mean for p in sc.params])
@@ -98,7 +98,7 @@ def main():
         bares_same.append(time.perf_counter() - t)
         reset()
         t = time.perf_counter()
-        for k in range(steps):  # the issue's baseline: one batch step per integration step
+        for _k in range(steps):  # the issue's baseline: one batch step per integration step
             bare.step(nstep=1)
         per_step.append(time.perf_counter() - t)
         reset()

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from scone_py.optim.parfile import read_par
-from scone_py.scenario import load_scenario
-from scone_py.simulation import BatchSimulation
+from scone_py.core.parfile import read_par
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.batch import BatchSimulation
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"

@@ -28,7 +28,7 @@ import mujoco.batch
 import numpy as np
 
 from scone_py.model.mjcf import load_mjcf
-from scone_py.model.plant import Plant
+from scone_py.plant.plant import Plant
 
 REPO = Path(__file__).resolve().parents[1]
 MODEL = REPO / "scenarios" / "models" / "H0918v3.xml"
@@ -70,7 +70,7 @@ def bench_batch(pm, threads, repeats, steps=400):
             bare.step(nstep=10)
             bares.append(bare)
 
-        def bare_steps(n, k):  # MuJoCo's best: all steps in one call, no Python between them
+        def bare_steps(n, k, bares=bares):  # MuJoCo's best: all steps in one call, no Python between them
             bares[k].step(nstep=n)
 
         t_plant = median_time(pl.step, steps, repeats)
@@ -95,9 +95,9 @@ def bench_contact_models(threads, repeats, nsim=16, steps=400):
 def bench_control_and_measures(threads, repeats, nsim=16, control_steps=100):
     """Controller and measure update costs of the shipped gait at batch 16, per integration step (they run once per
     control step), next to the plant step of the same batch."""
-    from scone_py.optim.init import par_point
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import BatchSimulation
+    from scone_py.scenario.init import par_point
+    from scone_py.scenario.load import load_scenario
+    from scone_py.simulation.batch import BatchSimulation
 
     scenario = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
     par = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par"
@@ -152,10 +152,10 @@ def bench_opensim_gait(repeats, duration=1.0):
     osim = _opensim()
     if osim is None:
         return
-    from scone_py.model.callback import installed
-    from scone_py.optim.init import par_point
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import BatchSimulation
+    from scone_py.plant.callback import installed
+    from scone_py.scenario.init import par_point
+    from scone_py.scenario.load import load_scenario
+    from scone_py.simulation.batch import BatchSimulation
 
     scenario = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
     par = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par"

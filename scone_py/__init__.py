@@ -2,7 +2,7 @@
 
 The Python API (``scone_py.api``): ``load``, ``parameters``, ``evaluate``, ``optimize``.
 """
-__version__ = "0.1.0"
+from scone_py.core.version import __version__  # noqa: F401  (re-exported)
 
 
 def _numba_cache_dir() -> None:

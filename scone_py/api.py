@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scone_py.errors import SconeError
-from scone_py.scenario import Scenario, load_scenario
+from scone_py.core.errors import SconeError
+from scone_py.scenario.load import Scenario, load_scenario
 
 #: SCONE's data.frequency: samples per second in the recorded time series and the .sto
 STORAGE_FREQUENCY = 100.0
@@ -77,11 +77,11 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
     column; missing names take the scenario's mean), a dict of name -> value, or a vector in parameter order;
     neither gives the means.
 
-    ``record`` keeps SCONE's channels (see ``scone_py.recording``) in ``Evaluation.channels``.
+    ``record`` keeps SCONE's channels (see ``scone_py.simulation.recording``) in ``Evaluation.channels``.
     """
-    from scone_py.optim.init import values_from_par
-    from scone_py.optim.parfile import read_par, rounded
-    from scone_py.simulation import BatchSimulation
+    from scone_py.core.parfile import read_par, rounded
+    from scone_py.scenario.init import values_from_par
+    from scone_py.simulation.batch import BatchSimulation
 
     if isinstance(scenario, Scenario):
         sc, file = scenario, scenario.file
@@ -117,6 +117,9 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
     sim.run()
     fitness = float(sim.fitness()[0])
     wall = time.perf_counter() - start
+    if sim.measure is None:
+        raise SconeError(f"{file.name}: the objective has no measure to evaluate", None,
+                         "add a measure block (a CompositeMeasure, a GaitMeasure, ...) to the objective")
     report = sim.measure.report(sim.end_time, sim.max_duration)[0]
     channels = sim.recorder.arrays(0) if sim.recorder is not None else {}
     com_x = np.array([c[0, 0] for c in sim.trajectory.com]) if sim.trajectory.com else None
@@ -130,8 +133,8 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
 
 def optimize(scenario: str | Path, overrides: list[str] | None = None, results: str | Path | None = None,
              jobs: int = 0, resume: str | Path | None = None, log=print, on_generation=None):
-    """Run CMA-ES (see ``scone_py.optim.cmaes.optimize``); returns an ``OptimizationResult`` with the folder."""
-    from scone_py.optim.cmaes import optimize as _optimize
+    """Run CMA-ES (see ``scone_py.optim.run.optimize``); returns an ``OptimizationResult`` with the folder."""
+    from scone_py.optim.run import optimize as _optimize
 
     return _optimize(scenario, overrides=overrides, output_root=results, jobs=jobs, resume=resume, log=log,
                      on_generation=on_generation)

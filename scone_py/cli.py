@@ -14,8 +14,8 @@ import sys
 import traceback
 from pathlib import Path
 
-from scone_py import __version__
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
+from scone_py.core.version import __version__
 
 EXIT_USER_ERROR = 2
 EXIT_INTERNAL = 3
@@ -35,9 +35,9 @@ def _fmt(x: float) -> str:
 
 
 def cmd_check(args) -> int:
-    from scone_py.optim.init import values_from_par
-    from scone_py.optim.parfile import read_par
-    from scone_py.scenario import load_scenario
+    from scone_py.core.parfile import read_par
+    from scone_py.scenario.init import values_from_par
+    from scone_py.scenario.load import load_scenario
 
     sc = load_scenario(args.scenario, overrides=args.overrides, lenient=args.lenient)
     par_report = None
@@ -111,7 +111,7 @@ def _sigterm_as_interrupt() -> None:
 
 
 def cmd_optimize(args) -> int:
-    from scone_py.optim.cmaes import optimize
+    from scone_py.optim.run import optimize
 
     _sigterm_as_interrupt()
 
@@ -194,9 +194,9 @@ def cmd_noise_trials(args, scenario: Path, par: Path) -> int:
     """scone-py evaluate PAR --noise-trials N: does the gait survive parameter noise? N simulations of the .par's
     values with every parameter but the initial-state offsets times (1 + noise N(0, 1)), trial k seeded
     first_seed + k (``simulation.noise_trials``), without the objective's own robustness copies."""
-    from scone_py.optim.init import par_point
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import BatchSimulation, noise_trials
+    from scone_py.scenario.init import par_point
+    from scone_py.scenario.load import load_scenario
+    from scone_py.simulation.batch import BatchSimulation, noise_trials
 
     sc = load_scenario(scenario, overrides=args.overrides)
     base = par_point(sc.params, par, args.strict, args.mean)
@@ -374,15 +374,14 @@ def _recording(src: Path, scenario_arg, overrides, use_mean: bool = False) -> di
 
 def _plant_model(src: Path, scenario_arg, overrides):
     """The MuJoCo model of the scenario of a .par or .sto."""
-    from scone_py.model.compile import compile_model
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import _parts
+    from scone_py.plant.compile import compile_model
+    from scone_py.scenario.load import load_scenario
 
-    return compile_model(_parts(load_scenario(_scenario_of(src, scenario_arg), overrides=overrides))[1])[0].mj
+    return compile_model(load_scenario(_scenario_of(src, scenario_arg), overrides=overrides).model)[0].mj
 
 
 def cmd_sweep(args) -> int:
-    from scone_py.optim.sweep import load_spec, run_sweep
+    from scone_py.studies.sweep import load_spec, run_sweep
 
     spec = load_spec(args.spec)
     log = (lambda m: None) if args.json else print
@@ -403,7 +402,8 @@ def cmd_sweep(args) -> int:
             extra = f", optimum {f['x']} = {f['optimum']:.4g}" if f.get("optimum") is not None else ""
             extra += f", slope {f['slope']:.4g}" if "slope" in f else ""
             if "reaches_target_at" in f:
-                extra += f", reaches {f['target']:g} at {', '.join(f'{x:.4g}' for x in f['reaches_target_at']) or 'no x in range'}"
+                at = ", ".join(f"{x:.4g}" for x in f["reaches_target_at"]) or "no x in range"
+                extra += f", reaches {f['target']:g} at {at}"
             print(f"fit {f['y']} ~ {f['x']} (degree {f['degree']}, {f['use']} runs): R^2 = {f['r2']:.3f}{extra}")
         for p in out["plots"]:
             print(f"wrote {p}")
@@ -488,7 +488,7 @@ def _export_mean_par(src: Path, out: Path) -> None:
     the form in which a search mean is evaluated, analysed and shipped as a gait."""
     from dataclasses import replace
 
-    from scone_py.optim.parfile import read_par, write_par
+    from scone_py.core.parfile import read_par, write_par
 
     if src.suffix != ".par":
         raise SconeError(f"--mean-par reads a .par file, not '{src.name}'", hint="name the .par whose mean to write")
@@ -523,8 +523,8 @@ def cmd_export(args) -> int:
 
 
 def cmd_convert(args) -> int:
+    from scone_py.core.parfile import write_atomic
     from scone_py.model.hfd import hfd_to_mjcf
-    from scone_py.optim.parfile import write_atomic
 
     src = Path(args.model)
     if not src.is_file():
@@ -547,8 +547,8 @@ def cmd_convert(args) -> int:
 
 
 def cmd_device_curve(args) -> int:
-    from scone_py.devices.curve import device_curve, format_csv, parse_grid
-    from scone_py.optim.parfile import write_atomic
+    from scone_py.analysis.device_curve import device_curve, format_csv, parse_grid
+    from scone_py.core.parfile import write_atomic
 
     points = device_curve(args.scenario, parse_grid(args.angles, "angle"), parse_grid(args.velocities, "velocity"),
                           device=args.device, overrides=args.overrides)
@@ -562,7 +562,7 @@ def cmd_device_curve(args) -> int:
 
 
 def cmd_examples(args) -> int:
-    from scone_py.resources import data_path
+    from scone_py.core.resources import data_path
 
     src = data_path("scenarios")
     dest = Path(args.dir)
@@ -582,7 +582,7 @@ def cmd_reference(args) -> int:
 
     text = reference_markdown()
     if args.output:
-        from scone_py.optim.parfile import write_atomic
+        from scone_py.core.parfile import write_atomic
 
         write_atomic(args.output, text)
         print(f"wrote {args.output}")
@@ -711,8 +711,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help=".scone file with the device in its model")
     p.add_argument("overrides", nargs="*", metavar="key.path=value", help="override scenario properties")
     p.add_argument("--device", help="device name, with or without side (default: all)")
-    p.add_argument("--angles", default="-30:30:1", help="angles [deg]: start:stop:step or a list; write --angles=-30:30:5 when it starts with a minus (default "
-                   "-30:30:1)")
+    p.add_argument("--angles", default="-30:30:1",
+                   help="angles [deg]: start:stop:step or a list; write --angles=-30:30:5 when it starts with a minus "
+                        "(default -30:30:1)")
     p.add_argument("--velocities", default="-120,-30,-5,0,5,30,120", help="velocities [deg/s] (default "
                    "-120,-30,-5,0,5,30,120)")
     p.add_argument("-o", "--output", help="CSV file to write (default: print)")

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import math
 
-import scone_py.scenario  # noqa: F401  (registers every block type)
-from scone_py.registry import KINDS, REGISTRY, Component, Prop
+import scone_py.scenario.load  # noqa: F401  (registers every block type)
+from scone_py.scenario.registry import KINDS, REGISTRY, Component, Prop
 
 CATEGORY_ORDER = ("Optimizer", "Objective", "Model", "Controller", "Reflex", "Function", "Measure")
 CATEGORY_TITLES = {"Optimizer": "Optimizers", "Objective": "Objectives", "Model": "Models",
@@ -83,9 +83,9 @@ def _sub_blocks() -> list[type[Component]]:
         for p in cls.props:
             if p.block is not None:
                 found.setdefault(p.block.type_name, p.block)
-    from scone_py.controllers.components import ConditionalController
-    from scone_py.measures.components import MuscleFibreBlock
-    from scone_py.optim.sweep import FitBlock, SweepBlock, VaryBlock
+    from scone_py.scenario.blocks.controllers import ConditionalController
+    from scone_py.scenario.blocks.measures import MuscleFibreBlock
+    from scone_py.studies.sweep import FitBlock, SweepBlock, VaryBlock
 
     for extra in (ConditionalController, MuscleFibreBlock, SweepBlock, VaryBlock, FitBlock):
         found.setdefault(extra.type_name, extra)

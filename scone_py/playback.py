@@ -4,8 +4,8 @@ Both replay the recorded coordinates (the ``.sto`` channels, 100 Hz) on the scen
 follows the pelvis from the side, muscles coloured from blue (inactive) to red (fully active), and the ground
 reaction force of each leg drawn as an arrow from its centre of pressure (1 m per body weight). Rendering needs an
 OpenGL back end without a display: MuJoCo's EGL or OSMesa, chosen automatically in that order from the libraries
-installed (Debian packages ``libegl1`` or ``libosmesa6``), unless ``MUJOCO_GL`` is set. Videos are written as ``.gif`` (Pillow) or ``.mp4``
-(imageio-ffmpeg): ``pip install "scone-py[video]"``.
+installed (Debian packages ``libegl1`` or ``libosmesa6``), unless ``MUJOCO_GL`` is set. Videos are written as
+``.gif`` (Pillow) or ``.mp4`` (imageio-ffmpeg): ``pip install "scone-py[video]"``.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 
 STATE_NAMES = {0: "EarlyStance", 1: "LateStance", 2: "Liftoff", 3: "Swing", 4: "Landing"}
 #: ground reaction force arrow length [m per body weight]

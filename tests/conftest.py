@@ -99,10 +99,10 @@ def opensim_or_skip():
 def perturbed_values(scenario, par, trials: int = 5, noise: float = 0.005) -> list[dict[str, float]]:
     """The robustness check's parameter sets: the .par's best values with every controller parameter times
     (1 + noise * N(0, 1)), one generator per trial seeded 0, 1, ...; the initial-state offsets stay
-    (``scone_py.simulation.noise_trials``, as ``scone-py evaluate --noise-trials`` uses it)."""
+    (``scone_py.simulation.batch.noise_trials``, as ``scone-py evaluate --noise-trials`` uses it)."""
     import scone_py
-    from scone_py.optim.init import par_point
-    from scone_py.simulation import noise_trials
+    from scone_py.scenario.init import par_point
+    from scone_py.simulation.batch import noise_trials
 
     sc = scone_py.load(scenario)
     base = par_point(sc.params, par)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import scone_py
-from scone_py.errors import SconeError
-from scone_py.optim.parfile import ParEntry, format_par
+from scone_py.core.errors import SconeError
+from scone_py.core.parfile import ParEntry, format_par
 from tests.conftest import REPO
 
 SCENARIO = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"

@@ -8,9 +8,9 @@ import sys
 import pytest
 
 from scone_py.cli import main
+from scone_py.core.parfile import read_par
 from scone_py.dsl.parser import load_file
-from scone_py.optim.init import par_point
-from scone_py.optim.parfile import read_par
+from scone_py.scenario.init import par_point
 from tests.conftest import REPO, SCENARIOS, SCONE
 
 
@@ -114,7 +114,7 @@ def test_seed_002_objective_is_verbatim_and_builds():
 
 
 def test_seed_002_objective_inside_a_scenario_on_h0914(scone_files, tmp_path):
-    from scone_py.scenario import load_scenario
+    from scone_py.scenario.load import load_scenario
 
     model = scone_files / "Tutorials3/models/H0914v3.hfd"
     objective = REPO / "scenarios/measures/seed002_equinus_objective.scone"
@@ -144,8 +144,8 @@ def test_scone_tutorial_par_fits_the_shipped_rs2_scenario(scone_files, capsys):
 def test_evaluate_noise_trials_reports_how_many_perturbed_copies_last(capsys):
     """``scone-py evaluate PAR --noise-trials N``: the shipped RS2 gait over 2 s, 3 trials with 0.5 % noise from
     seeds 7-9 (end times as the same copies simulated by BatchSimulation give them), and a 90 % noise that fells it."""
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import BatchSimulation, noise_trials
+    from scone_py.scenario.load import load_scenario
+    from scone_py.simulation.batch import BatchSimulation, noise_trials
 
     scenario, par = REPO / "scenarios/gait/H0918v3_RS2.scone", REPO / "scenarios/gait/init/H0918v3_RS2.par"
     short = "CmaOptimizer.SimulationObjective.max_duration=2"
@@ -187,7 +187,7 @@ def test_evaluate_and_noise_trials_with_mean_simulate_the_search_mean(tmp_path, 
 
 
 def test_export_mean_par_writes_the_search_mean_into_the_best_and_mean_columns(tmp_path, capsys):
-    from scone_py.optim.parfile import ParEntry, write_par
+    from scone_py.core.parfile import ParEntry, write_par
 
     src = tmp_path / "0016_0.920_0.925.par"  # a periodic .par of a results folder: best, mean, std differ
     write_par(src, [ParEntry("pelvis_tilt.offset", 0.5, 0.25, 0.01), ParEntry("S11111.tib_ant.KL", -3.0, -2.0, 0.5)])
@@ -200,7 +200,7 @@ def test_export_mean_par_writes_the_search_mean_into_the_best_and_mean_columns(t
 
 
 def test_export_mean_par_refuses_what_would_lose_or_misplace_a_file(tmp_path, capsys):
-    from scone_py.optim.parfile import ParEntry, write_par
+    from scone_py.core.parfile import ParEntry, write_par
 
     src = tmp_path / "a.par"
     write_par(src, [ParEntry("x", 1.0, 2.0, 0.1)])

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import scone_py
-from scone_py.simulation import BatchSimulation
+from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO, perturbed_values
 
 
@@ -25,7 +25,8 @@ def osim3(scenarios):
 def test_scones_opensim3_gait_walks_on_the_plant(scone_files):
     scenario, par, _ = osim3(scone_files)
     ev = scone_py.evaluate(scone_py.load(scenario), par=par)
-    assert ev.sim_time > 10.0 and ev.error is None  # measured 12.04 s (12.56 s before a rounding-level change); 1.56 s before the fixes
+    # measured 12.04 s (12.56 s before a rounding-level change); 1.56 s before the fixes
+    assert ev.sim_time > 10.0 and ev.error is None
     assert ev.speed >= 1.0  # the scenario's GaitMeasure min_velocity; measured 1.035 m/s
 
 

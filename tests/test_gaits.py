@@ -28,7 +28,7 @@ import scone_py
 from scone_py.analysis.gait import gait_parameters
 from scone_py.analysis.inverse_dynamics import model_info
 from scone_py.analysis.kinetics import cost_of_transport
-from scone_py.simulation import BatchSimulation
+from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO, perturbed_values
 
 GAITS = ["H0918v3_RS2", "H0918v3_GH2010", "H0918v3_RS2_efficient_robust", "H0918v3_GH2010_efficient_robust"]
@@ -40,7 +40,8 @@ STRIDE_LENGTH = (0.9, 1.7)  # m
 DUTY_FACTOR = (0.55, 0.70)  # stance fraction of the stride
 #: gross cost of transport [J/(kg m)] of each shipped gait as ``scone-py analyze`` reports it (Wang2012 with its basal
 #: rate of 1.51 W/kg; measured on 2026-12-15 and, for RS2 and both GH2010 gaits, 2026-12-17): all are above the
-#: measured gross range of normal adults (2.6-4.6, Das Gupta et al. 2019), while their net costs are inside the net range
+#: measured gross range of normal adults (2.6-4.6, Das Gupta et al. 2019), while their net costs are inside the net
+#: range
 COST_OF_TRANSPORT = {"H0918v3_RS2": 5.084, "H0918v3_GH2010": 5.333, "H0918v3_RS2_efficient_robust": 5.088,
                      "H0918v3_GH2010_efficient_robust": 5.313}
 NORMAL_SPEED = (0.94, 1.43)  # m/s, Bohannon & Williams Andrews 2011 (module docstring)

@@ -13,7 +13,7 @@ import pytest
 
 import scone_py
 from scone_py.cli import main
-from scone_py.registry import REGISTRY
+from scone_py.scenario.registry import REGISTRY
 from tests.conftest import REPO, scenario_text
 
 RS2 = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
@@ -89,7 +89,7 @@ def test_every_declared_property_is_read_or_declares_why_not():
     import re
     from pathlib import Path
 
-    import scone_py.scenario  # noqa: F401  (registers every block type)
+    import scone_py.scenario.load  # noqa: F401  (registers every block type)
 
     source = "\n".join(p.read_text() for p in Path(scone_py.__file__).parent.rglob("*.py"))
     classes, todo = set(), list(REGISTRY.classes())

@@ -88,13 +88,12 @@ def test_view_loop_with_a_stand_in_viewer(monkeypatch):
 
     import scone_py
     from scone_py import playback
-    from scone_py.model.compile import compile_model
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import _parts
+    from scone_py.plant.compile import compile_model
+    from scone_py.scenario.load import load_scenario
 
     sc = load_scenario(GAIT / "H0918v3_RS2.scone", overrides=["CmaOptimizer.SimulationObjective.max_duration=1"])
     ev = scone_py.evaluate(sc, par=GAIT / "init" / "H0918v3_RS2.par")
-    replay = playback.Replay(compile_model(_parts(sc)[1])[0].mj, ev.channels)
+    replay = playback.Replay(compile_model(sc.model)[0].mj, ev.channels)
 
     class StandIn:
         def __init__(self, model, data, key_callback):

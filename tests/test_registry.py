@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import pytest
 
+from scone_py.core.errors import SconeError
 from scone_py.docs import reference_markdown
-from scone_py.errors import SconeError
-from scone_py.registry import KINDS, REGISTRY
-from scone_py.scenario import load_scenario
+from scone_py.scenario.load import load_scenario
+from scone_py.scenario.registry import KINDS, REGISTRY
 from tests.conftest import REPO, scenario_text
 
 
@@ -71,7 +71,7 @@ def test_generic_type_key(tiny):
 def test_not_yet_runnable_blocks_are_listed_and_runnable_ones_are_not(tiny, monkeypatch):
     """Every declared block type runs now; a type declared as not runnable (here JointLoadMeasure, patched) is
     listed in the warning, the runnable ones (CmaOptimizer, ModelHyfydy, GaitMeasure...) are not."""
-    from scone_py.measures.components import JointLoadMeasure
+    from scone_py.scenario.blocks.measures import JointLoadMeasure
 
     text = scenario_text(measure="CompositeMeasure { GaitMeasure { min_velocity = 1 } "
                                  "JointLoadMeasure { joint = knee_r } }")

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from scone_py.controllers import runtime as rt
-from scone_py.scenario import load_scenario
-from scone_py.simulation import BatchSimulation
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO
 
 SCENARIO = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
@@ -145,7 +145,7 @@ def test_activations_from_the_controller_are_its_excitations_at_the_equilibrated
     everywhere (the state file's activations ignored) from the same pose."""
     scenario = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
     par = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par"
-    from scone_py.optim.init import par_point
+    from scone_py.scenario.init import par_point
 
     params = load_scenario(scenario).params
     values = par_point(params, par)
@@ -168,7 +168,7 @@ def test_robustness_trials_average_the_nominal_and_two_perturbed_copies(means):
     with every parameter but the initial-state offsets times 1 + 0.005 N(0, 1), default_rng([20261215, k])); the
     fitness is the mean of the three, what the three sets simulated on their own score."""
     import scone_py
-    from scone_py.simulation import robustness_copies
+    from scone_py.simulation.batch import robustness_copies
 
     sc = load_scenario(SCENARIO, overrides=ROBUST)
     other = dict(means, **{"S00011.vasti.KF": 1.0})
@@ -197,8 +197,8 @@ def test_per_parameter_set_draws_give_each_set_its_own_perturbations_reproducibl
     two sets meet different perturbations (shared draws give them the same relative ones), the same values always
     meet the same ones, and a .par written from a set re-evaluates to the fitness of that set in a batch."""
     import scone_py
-    from scone_py.optim.parfile import ParEntry, write_par
-    from scone_py.simulation import robustness_copies, values_hash
+    from scone_py.core.parfile import ParEntry, write_par
+    from scone_py.simulation.batch import robustness_copies, values_hash
 
     per_set = ROBUST + ["CmaOptimizer.SimulationObjective.robustness_draws=per_parameter_set"]
     sc = load_scenario(SCENARIO, overrides=per_set)
@@ -220,7 +220,7 @@ def test_per_parameter_set_draws_give_each_set_its_own_perturbations_reproducibl
 
 
 def test_robustness_draws_names_its_choices(means):
-    from scone_py.errors import SconeError
+    from scone_py.core.errors import SconeError
 
     with pytest.raises(SconeError, match="per_parameter_set"):
         BatchSimulation(SCENARIO, [means],
@@ -228,7 +228,7 @@ def test_robustness_draws_names_its_choices(means):
 
 
 def test_negative_robustness_trials_is_a_located_error(means):
-    from scone_py.errors import SconeError
+    from scone_py.core.errors import SconeError
 
     with pytest.raises(SconeError, match="robustness_trials must be 0 or more"):
         BatchSimulation(SCENARIO, [means], overrides=["CmaOptimizer.SimulationObjective.robustness_trials=-1"])
@@ -237,8 +237,8 @@ def test_negative_robustness_trials_is_a_located_error(means):
 def test_noise_trials_perturb_every_parameter_but_the_offsets_from_seeds_first_seed_plus_k(means):
     """``noise_trials`` (the robustness check of tests/test_gaits.py and ``scone-py evaluate --noise-trials``): trial
     k draws from default_rng(first_seed + k), one N(0, 1) per perturbed parameter in parameter order."""
-    from scone_py.errors import SconeError
-    from scone_py.simulation import noise_trials
+    from scone_py.core.errors import SconeError
+    from scone_py.simulation.batch import noise_trials
 
     sc = load_scenario(SCENARIO)
     trials = noise_trials(sc, means, 3, 0.005)

@@ -41,7 +41,7 @@ def test_every_study_scenario_passes_check_without_warnings(scenario, capsys):
 def test_the_study_sweeps_load_and_every_run_builds(sweep):
     """The sweeps of seeds 001/003 (8 stiffnesses x 5 seeds x 2 rounds) and 004 (7 x 6): load_spec builds the
     scenario with every run's overrides before anything runs."""
-    from scone_py.optim.sweep import load_spec
+    from scone_py.studies.sweep import load_spec
 
     spec = load_spec(sweep)
     sizes = {"afo_stiffness_pf_weakness": (40, 2, "cost_of_transport", 2), "pathophysiology_afo": (42, 1,

@@ -30,7 +30,6 @@ from scone_py.analysis.gait import heel_strikes
 from scone_py.analysis.kinetics import DEG, mean_curve
 from scone_py.analysis.phases import stride_phases
 
-
 #: the unit of each feature (for tables and plot labels)
 UNITS = {"peak_ankle_dorsiflexion": "deg", "peak_ankle_moment": "N m/kg", "peak_biological_ankle_moment": "N m/kg",
          "peak_afo_ankle_moment": "N m/kg", "peak_ankle_power": "W/kg", "peak_biological_ankle_power": "W/kg",

@@ -1,4 +1,4 @@
-"""Spatio-temporal gait parameters from recorded channels (``scone_py.recording`` names).
+"""Spatio-temporal gait parameters from recorded channels (``scone_py.simulation.recording`` names).
 
 Foot contact: a leg is in stance while its vertical ground reaction force ``leg<i>_<side>.grf_norm_y`` is at or
 above ``threshold`` body weights (default 0.05); unloaded gaps shorter than ``min_swing`` (0.1 s; contact chatter at

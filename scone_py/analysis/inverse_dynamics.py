@@ -37,11 +37,10 @@ def model_info(scenario_file, overrides=None) -> ModelInfo:
     import mujoco
 
     from scone_py.model import muscles as mus
-    from scone_py.model.compile import compile_model
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import _parts
+    from scone_py.plant.compile import compile_model
+    from scone_py.scenario.load import load_scenario
 
-    model = _parts(load_scenario(scenario_file, overrides=overrides))[1]
+    model = load_scenario(scenario_file, overrides=overrides).model
     pm = compile_model(model)[0]
     mj = pm.mj
     legs = model.names.legs(model.values["leg_upper_body"])
@@ -60,7 +59,7 @@ def joint_moments(info: ModelInfo, channels: dict) -> dict[str, np.ndarray]:
     t = np.asarray(channels["time"])
     n = t.size
     names = [mj.joint(j).name for j in range(mj.njnt)]
-    for j, name in enumerate(names):
+    for _j, name in enumerate(names):
         if name not in channels or f"{name}_acc" not in channels:
             raise KeyError(f"the recording has no position / acceleration channels of coordinate {name}")
     qa = np.array([mj.jnt_qposadr[j] for j in range(mj.njnt)])

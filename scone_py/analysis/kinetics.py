@@ -151,7 +151,7 @@ def induced_accelerations(info: ModelInfo, channels: dict, names: list[str]) -> 
     its coordinate), the mean cycle curve of each joint coordinate's induced acceleration [deg/s^2 or m/s^2]."""
     import mujoco
 
-    from scone_py.errors import SconeError
+    from scone_py.core.errors import SconeError
 
     mj = info.mj
     d = mujoco.MjData(mj)

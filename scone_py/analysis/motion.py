@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from scone_py.analysis.storage import format_sto
-from scone_py.errors import SconeError
-from scone_py.optim.parfile import write_atomic
+from scone_py.core.errors import SconeError
+from scone_py.core.parfile import write_atomic
 
 TRANSLATION_SUFFIXES = ("_tx", "_ty", "_tz")
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from scone_py.core.errors import SconeError
 from scone_py.dsl.parser import load_file
-from scone_py.errors import SconeError
 
 
 @dataclass
@@ -49,7 +49,7 @@ def read_norms(path: str | Path) -> list[NormCurve]:
     for block in root.children:
         if block.key != "GaitPlot":
             continue
-        val = lambda k, d="": block.get(k).value if block.get(k) is not None else d
+        val = lambda k, d="", block=block: block.get(k).value if block.get(k) is not None else d
         offset = float(val("norm_offset", 0) or 0)
         lo, mean, hi = (_array(block, k, block) + offset for k in ("norm_min", "norm_mean", "norm_max"))
         yr = (float(val("y_min")), float(val("y_max"))) if val("y_min") != "" and val("y_max") != "" else None
@@ -80,7 +80,8 @@ def read_csv_norms(path: str | Path) -> list[NormCurve]:
     try:
         data = np.array([[float(x) for x in r] for r in rows[1:] if any(c.strip() for c in r)])
     except ValueError as e:
-        raise SconeError(f"{path}: a value is not a number ({e})", None, "every cell below the header is a number")
+        raise SconeError(f"{path}: a value is not a number ({e})", None,
+                         "every cell below the header is a number") from None
     if data.ndim != 2 or data.shape[1] != len(header) or len(data) < 2:
         raise SconeError(f"{path}: every row needs {len(header)} numbers, and at least two rows", None)
     pct = data[:, 0]

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 
 DEG = 180.0 / np.pi
 
@@ -120,7 +120,8 @@ def joint_curves(result: dict, path: str | Path, mass: float, norms: list | None
                 if norm is not None and not drew_band:
                     ax.fill_between(x, norm.low, norm.high, color="0.85", label="norm (mean ± SD)")
                     drew_band = True
-                if norm is not None and norm.title in result.get("curves", {}) and "model" in result["curves"][norm.title]:
+                curves = result.get("curves", {})
+                if norm is not None and norm.title in curves and "model" in curves[norm.title]:
                     y = np.asarray(result["curves"][norm.title]["model"])
                 ax.plot(x, y, color=color, lw=1.5, label={"_r": "right", "_l": "left"}.get(side, dof))
                 unit = j["unit"]

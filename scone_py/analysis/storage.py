@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scone_py.errors import SconeError
-from scone_py.optim.parfile import write_atomic
+from scone_py.core.errors import SconeError
+from scone_py.core.parfile import write_atomic
 
 
 def format_sto(title: str, channels: dict[str, np.ndarray], in_degrees: bool = False) -> str:

@@ -14,11 +14,15 @@ import numpy as np
 from numba import njit
 
 from scone_py.controllers import runtime as rt
-from scone_py.controllers.components import (NOT_RUNNABLE_DOF_REFLEX_KEYS, DofReflex, GaitStateController,
-                                             MuscleReflex, ReflexController)
-from scone_py.errors import SconeError
-from scone_py.model.sides import side_of
-from scone_py.model import muscles as mus
+from scone_py.core.errors import SconeError
+from scone_py.core.sides import side_of
+from scone_py.scenario.blocks.controllers import (
+    NOT_RUNNABLE_DOF_REFLEX_KEYS,
+    DofReflex,
+    GaitStateController,
+    MuscleReflex,
+    ReflexController,
+)
 
 SPINDLE_VELOCITY_FACTOR = 65.0 / 200.0
 
@@ -143,7 +147,7 @@ def _collect(root, s: int, rows: list, gate_leg: list, gate_mask: list, counter:
     active), a ReflexController, a FeedForwardController, and Composite / Sequential controllers of these (outputs
     add up; a Sequential one gives each child its time window and a clock that starts at the child's start, as
     SCONE's SequentialController). Returns the GaitStateController found, if any."""
-    from scone_py.controllers.components import CompositeController, FeedForwardController, SequentialController
+    from scone_py.scenario.blocks.controllers import CompositeController, FeedForwardController, SequentialController
 
     window = _active_window(root, window)
     if isinstance(root, GaitStateController):
@@ -237,7 +241,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
             keys = (("P0", "KP", "allow_neg_P", "P"), ("V0", "KV", "allow_neg_V", "V"),
                     ("A0", "KA", "allow_neg_A", "A"))
             parent = getattr(comp, "source_parent_dof", None)
-            for j, (ofs, k, neg, sensor) in enumerate(keys):
+            for j, (_ofs, k, neg, sensor) in enumerate(keys):
                 if any(per_sim_rows[s][r][0].values[k] != 0 for s in range(nsim)):
                     channels[r, j] = ch.dof(sensor, d)
                     if parent:
@@ -265,7 +269,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
             keys = (("L0", "KL", "allow_neg_L", "L"), ("V0", "KV", "allow_neg_V", "V"),
                     ("F0", "KF", "allow_neg_F", "F"), ("S0", "KS", "allow_neg_S", "S"),
                     ("A0", "KA", "allow_neg_A", "A"))
-            for j, (ofs, k, neg, sensor) in enumerate(keys):
+            for j, (_ofs, k, neg, sensor) in enumerate(keys):
                 if any(per_sim_rows[s][r][0].values[k] != 0 for s in range(nsim)):
                     channels[r, j] = ch.muscle(sensor, m)
                 allow[r, j] = comp.values[neg]

@@ -1,6 +1,6 @@
 """From built device blocks to the plant: model edits (added masses) and the device table of the force kernel.
 
-``add_masses(pm, block)`` merges each :class:`~scone_py.devices.components.AddedMass` into its segment;
+``add_masses(pm, block)`` merges each :class:`~scone_py.scenario.blocks.devices.AddedMass` into its segment;
 ``compile_devices(blocks, pm)`` returns the :class:`DeviceTable` for a batch (one model block per simulation, whose
 device values may differ where they are optimisation parameters).
 """
@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from scone_py.core.errors import SconeError
 from scone_py.devices import laws
-from scone_py.errors import SconeError
 
 
 def device_blocks(model_block) -> list:

@@ -21,9 +21,9 @@ from pathlib import Path
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from scone_py import resources
+from scone_py.core import resources
+from scone_py.core.errors import Location, SconeError, register_source
 from scone_py.dsl.propnode import PropNode
-from scone_py.errors import Location, SconeError, register_source
 
 #: Include depth limit (SCONE's legacy INCLUDE stops at 100 levels).
 MAX_INCLUDE_DEPTH = 100
@@ -104,7 +104,7 @@ def _friendly_syntax_error(err: UnexpectedInput, text: str, file: str | None) ->
     line, col = getattr(err, "line", 1) or 1, getattr(err, "column", 1) or 1
     loc = Location(file, line, col)
     if isinstance(err, UnexpectedCharacters):
-        pos = err.pos_in_stream
+        pos = err.pos_in_stream or 0
         ch = text[pos] if pos < len(text) else ""
         if ch in "\"'":
             hint = ("add the closing \", or write a quote inside the string as \\\"" if ch == '"'
@@ -190,7 +190,7 @@ class _FileReader:
         self.macros: list[PropNode] = []
 
     def loc(self, tok: Token) -> Location:
-        return Location(self.fname, tok.line, tok.column, max(1, len(str(tok))))
+        return Location(self.fname, tok.line or 1, tok.column or 1, max(1, len(str(tok))))
 
     # -- layers ---------------------------------------------------------------------------------------------------
     def read(self, tree: Tree) -> PropNode:
@@ -256,7 +256,7 @@ class _FileReader:
         elif value.data == "array":
             self.array(value.children, target)
         else:
-            self.scalar(target, value.children[0])
+            self.scalar(target, value.children[0])  # type: ignore[arg-type]  # a scalar's child is its token
 
     def scalar(self, target: PropNode, tok: Token) -> None:
         text = decode_token(str(tok))
@@ -311,6 +311,7 @@ class _FileReader:
     # -- includes -------------------------------------------------------------------------------------------------
     def include(self, item: Tree, parent: PropNode) -> None:
         tok = item.children[1]
+        assert isinstance(tok, Token)
         name = decode_token(str(tok))
         loc = self.loc(tok)
         path = Path(name)
@@ -449,7 +450,7 @@ _LOADED: dict[Path, tuple] = {}
 
 
 def _stamps(paths: list[Path]) -> tuple:
-    out = []
+    out: list[tuple[str, int | None, int | None]] = []
     for f in paths:
         try:
             st = f.stat()

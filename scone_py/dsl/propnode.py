@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from scone_py.errors import Location, SconeError
+from scone_py.core.errors import Location, SconeError
 
 
 class PropNode:

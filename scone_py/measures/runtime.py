@@ -6,11 +6,11 @@ stop_time`` when a stop time is set), from t = dt on, and computes its raw resul
 ``m (m - threshold) / threshold_transition`` within the transition (``Measure::GetWeightedResult``).
 
 Implemented: CompositeMeasure, GaitMeasure, EffortMeasure (every SCONE measure_type, and scone-py's Umberger2003,
-Umberger2010 and Bhargava2004), DofMeasure (position, velocity, acceleration, force),
-ReactionForceMeasure, StepMeasure (stride length, duration, velocity), MuscleMeasure, BalanceMeasure and BodyMeasure (position,
-velocity, acceleration, angular velocity), HeightMeasure, JumpMeasure (high jump), and scone-py's GrfRateMeasure and HeadAccelerationMeasure (computed at
-every integration step), with SCONE's range penalties (modes average, sum, highest, lowest; trapezoidal time
-integration).
+Umberger2010 and Bhargava2004), DofMeasure (position, velocity, acceleration, force), ReactionForceMeasure,
+StepMeasure (stride length, duration, velocity), MuscleMeasure, BalanceMeasure and BodyMeasure (position, velocity,
+acceleration, angular velocity), HeightMeasure, JumpMeasure (high jump), and scone-py's GrfRateMeasure and
+HeadAccelerationMeasure (computed at every integration step), with SCONE's range penalties (modes average, sum,
+highest, lowest; trapezoidal time integration).
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.model import muscles as mus
 
 
@@ -474,7 +474,7 @@ class EffortRT(MeasureRT):
     def __init__(self, comp, nsim, inputs0: Inputs, params: np.ndarray, muscles: list[str], body_mass: float):
         super().__init__(comp, nsim)
         v = comp.values
-        from scone_py.optim.init import matches, split_patterns
+        from scone_py.scenario.init import matches, split_patterns
 
         inc, exc = split_patterns(v["include"]), split_patterns(v["exclude"])
         self.idx = np.array([i for i, m in enumerate(muscles) if matches(m, inc) and not (exc and matches(m, exc))])

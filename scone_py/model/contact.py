@@ -20,6 +20,8 @@ import math
 
 from numba import njit
 
+from scone_py.scenario.blocks.model import CONTACT_MODELS  # noqa: F401  (the model block declares them)
+
 #: columns of a contact parameter row
 STIFFNESS, DISSIPATION, STATIC_FRICTION, DYNAMIC_FRICTION, VISCOUS_FRICTION, TRANSITION_VELOCITY = range(6)
 #: derived column: Simbody's effective stiffness k^(2/3) / 2 of two equal surfaces (see derived_table)
@@ -44,8 +46,6 @@ FRICTION_SCHEMES = ("explicit", "semi_implicit", "implicit", "exponential")
 OUT_SLIP_X, OUT_SLIP_Z, OUT_LAST_FX, OUT_LAST_FZ, OUT_LAST_UX, OUT_LAST_UZ, OUT_VALID = range(7, 14)
 _DAMPER, _PRED_X, _PRED_Z = range(14, 17)
 N_OUT = 17
-#: foot contact models (the model block's ``contact_model``): scone-py's Hunt-Crossley kernel, or MuJoCo's own contact
-CONTACT_MODELS = ("hunt_crossley", "mujoco")
 PARAM_COLUMNS = ("stiffness", "dissipation", "static_friction", "dynamic_friction", "viscous_friction",
                  "transition_velocity")
 

@@ -21,12 +21,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from scone_py.core.errors import SconeError
+from scone_py.core.sides import side_of, without_side
 from scone_py.dsl.parser import load_file
 from scone_py.dsl.propnode import PropNode
-from scone_py.errors import SconeError
 from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
-from scone_py.model.names import check_planar
-from scone_py.model.sides import side_of, without_side
+from scone_py.scenario.model_names import check_planar
 
 #: what SCONE's default Hyfydy contact force uses when the scenario does not set it
 DEFAULT_TRANSITION_VELOCITY = 0.1

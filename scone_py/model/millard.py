@@ -248,7 +248,7 @@ OPENSIM_CURVE_DEFAULTS = {
 def curves_from_opensim(props: dict) -> MillardCurves:
     """A muscle's curves from OpenSim property values (``{"ActiveForceLengthCurve.minimum_value": "0", ...}``);
     properties not given take OpenSim's defaults, the passive and tendon stiffnesses and curviness its fitted values
-    when none of them is given (as in scone_py.model.compile's Properties)."""
+    when none of them is given (as in scone_py.plant.compile's Properties)."""
     known = {f"{b}.{k}" for b, keys in OPENSIM_CURVE_DEFAULTS.items() for k in keys} | {
         "FiberForceLengthCurve.stiffness_at_low_force", "FiberForceLengthCurve.stiffness_at_one_norm_force",
         "FiberForceLengthCurve.curviness", "TendonForceLengthCurve.stiffness_at_one_norm_force",

@@ -20,7 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
@@ -334,10 +334,10 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
             body = g.parent
             site = body.add_site(name=f"{gname}__contact", pos=g.pos, size=[g.size[0], 0, 0])
             sphere_specs.append((gname, float(g.size[0]), force, prm, body.name))
-            s1 = spec.add_sensor(name=f"{gname}__linvel", type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
-                                 objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
-            s2 = spec.add_sensor(name=f"{gname}__angvel", type=mujoco.mjtSensor.mjSENS_FRAMEANGVEL,
-                                 objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+            spec.add_sensor(name=f"{gname}__linvel", type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+                            objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
+            spec.add_sensor(name=f"{gname}__angvel", type=mujoco.mjtSensor.mjSENS_FRAMEANGVEL,
+                            objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
             if contact_model == "mujoco":
                 _use_mujoco_contact(spec, g, planes[0], float(prm[hc.PARAM_COLUMNS.index("dynamic_friction")]))
     bodies = {b.name: b for b in spec.bodies}

@@ -35,7 +35,7 @@ from xml.parsers import expat
 
 import numpy as np
 
-from scone_py.errors import Location, SconeError
+from scone_py.core.errors import Location, SconeError
 from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
 
 MUSCLES = ("Millard2012EquilibriumMuscle", "Thelen2003Muscle")
@@ -377,7 +377,8 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
             unknown = [g for g in members if g != plane and g not in spheres]
             if unknown or plane not in members:
                 raise doc.error(cp, f"HuntCrossleyForce {f.get('name')}: geometry {' '.join(members)} must be the "
-                                f"ground half-space and contact spheres" + (f" (unknown: {unknown})" if unknown else ""))
+                                "ground half-space and contact spheres"
+                                + (f" (unknown: {unknown})" if unknown else ""))
             vals = (doc.number(cp, "stiffness"), doc.number(cp, "dissipation"), doc.number(cp, "static_friction"),
                     doc.number(cp, "dynamic_friction"), doc.number(cp, "viscous_friction"),
                     doc.number(f, "transition_velocity", 0.01))

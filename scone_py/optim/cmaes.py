@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from scone_py.core.errors import SconeError
+from scone_py.core.parfile import ParEntry, format_par, rounded, write_atomic
 from scone_py.dsl.writer import to_zml
-from scone_py.errors import SconeError
-from scone_py.optim.parfile import ParEntry, format_par, rounded, write_atomic
 from scone_py.optim.progress import FitnessTracker
-from scone_py.scenario import Scenario, load_scenario
+from scone_py.scenario.load import Scenario
 
 HISTORY_HEADER = "generation\tbest_fitness\tmedian_fitness\tpredicted_fitness\tfitness_progress\n"
 
@@ -43,10 +43,7 @@ def reflect(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 
 def signature(sc: Scenario, seed: int | None = None) -> str:
     """SCONE's results-folder name; ``seed`` replaces the optimizer's random_seed (the runs of a pool)."""
-    opt = sc.optimizer
-    objective = opt.children[0]
-    model = next(c for c in objective.children if c.category == "Model")
-    controller = next((c for c in objective.children if c.category == "Controller"), None)
+    opt, objective, model, controller = sc.optimizer, sc.objective, sc.model, sc.controller
     parts = [Path(model.values["model_file"]).stem]
     if controller is not None and controller.values.get("signature_postfix"):
         parts.append(controller.values["signature_postfix"])
@@ -62,8 +59,7 @@ def signature(sc: Scenario, seed: int | None = None) -> str:
 
 
 def _copy_resources(sc: Scenario, folder: Path) -> None:
-    objective = sc.optimizer.children[0]
-    model = next(c for c in objective.children if c.category == "Model")
+    model = sc.model
     files = [model.values["model_file"], model.values.get("state_init_file")]
     files += [r.file for r in getattr(sc.optimizer, "init_results", [])]
     for f in files:
@@ -111,7 +107,7 @@ def versions() -> dict[str, str]:
 
     import mujoco
 
-    from scone_py import __version__
+    from scone_py.core.version import __version__
 
     return {"scone-py": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
             "python": platform.python_version(), "platform": platform.platform()}
@@ -121,7 +117,7 @@ def _par_entries(sc: Scenario, best: np.ndarray, mean: np.ndarray, std: np.ndarr
     return [ParEntry(p.name, float(b), float(m), float(s)) for p, b, m, s in zip(sc.params, best, mean, std)]
 
 
-class _Log:
+class RunLog:
     """Messages to the caller's log and, time-stamped, to the folder's optimization.log."""
 
     def __init__(self, folder: Path, log):
@@ -162,7 +158,7 @@ def _write_par(folder: Path, state: OptimizerState, sc: Scenario, g: int, gen_be
             state.recent_files.pop(0)
 
 
-def _save_state(folder: Path, state: OptimizerState) -> None:
+def save_state(folder: Path, state: OptimizerState) -> None:
     tmp = folder / "optimizer.state.tmp"
     with open(tmp, "wb") as sf:
         pickle.dump(state, sf)
@@ -202,7 +198,7 @@ MAX_BATCH = 64
 def evaluate_population(config: Path, values: list[dict], threads: int,
                         max_batch: int = MAX_BATCH) -> tuple[np.ndarray, list]:
     """Fitness (NaN for failures) and error messages of each parameter set, in batches of at most max_batch."""
-    from scone_py.simulation import BatchSimulation
+    from scone_py.simulation.batch import BatchSimulation
 
     fit, errors = [], []
     for i in range(0, len(values), max_batch):
@@ -236,7 +232,7 @@ class CmaRun:
             es, sigma0 = _new_es(mean, std, self.lam, seed)
             state = OptimizerState(es, tracker=FitnessTracker(self.window))
             write_atomic(folder / "history.txt", HISTORY_HEADER)
-            self.out = _Log(folder, log)
+            self.out = RunLog(folder, log)
             ver = versions()
             self.out("versions: " + ", ".join(f"{k} {x}" for k, x in ver.items()), echo=False)
             self.out(f"optimizing {scenario_name}: {n} parameters, lambda {self.lam}, sigma0 {sigma0:.6g}, seed "
@@ -247,7 +243,7 @@ class CmaRun:
                 state.tracker = FitnessTracker(self.window)
             # drop rows of a generation that was running when the run stopped
             write_atomic(folder / "history.txt", HISTORY_HEADER + "".join(_history_row(*r) for r in state.history))
-            self.out = _Log(folder, log)
+            self.out = RunLog(folder, log)
             self.out(f"resuming at generation {state.generation}")
         self.state = state
         self.max_gen = int(v["max_generations"])
@@ -284,7 +280,7 @@ class CmaRun:
             state.stop_reason = (f"errors found in {int(failed.sum())} of {len(f)} evaluations ({max_errors} "
                                  f"allowed): " + "; ".join(msgs))
             self.error = True
-            _save_state(self.folder, state)
+            save_state(self.folder, state)
             return
         f = np.where(failed, 1e12, f)  # allowed errors rank last
         es = state.es
@@ -330,7 +326,7 @@ class CmaRun:
             state.stop_reason = f"progress {tracker.progress():.3g} below min_progress {min_progress:g}"
         elif target is not None and state.best <= float(target):
             state.stop_reason = f"target fitness {float(target):g} reached"
-        _save_state(self.folder, state)
+        save_state(self.folder, state)
 
     def predicted_fitness(self, look_ahead: int) -> float:
         return self.state.tracker.predicted(self.state.generation, look_ahead)
@@ -340,7 +336,7 @@ class CmaRun:
                                   self.state.best, self.error)
 
 
-def _start_folder(sc: Scenario, root: Path, name: str) -> Path:
+def start_folder(sc: Scenario, root: Path, name: str) -> Path:
     folder = make_folder(root, name)
     ver = versions()
     write_atomic(folder / "config.scone", "# written by " + ", ".join(f"{k} {x}" for k, x in ver.items())
@@ -372,59 +368,3 @@ def check_resume_overrides(folder: Path, overrides: list[str]) -> None:
             f"can change ({', '.join(RESUMABLE_SETTINGS)})",
             hint="to change it, start a new run with the override, initialised from this run's best .par "
                  "(an init { file = ... } block in the optimizer)")
-
-
-def optimize(scenario_file: str | Path | None, overrides: list[str] | None = None,
-             output_root: str | Path | None = None, jobs: int = 0, resume: str | Path | None = None, log=print,
-             on_generation=None) -> OptimizationResult:
-    """Run CMA-ES on a scenario (or continue the run in folder ``resume``) until a stop condition holds.
-
-    ``log(msg)`` receives progress messages; ``on_generation(info)``, if given, a dict per generation with
-    ``generation``, ``best``, ``median``, ``all_time_best``, ``progress``, ``evaluations_per_second``, ``elapsed`` and
-    ``max_generations``. Ctrl-C stops after saving the last completed generation (resume with ``resume=folder``).
-    A ``CmaPoolOptimizer`` scenario runs ``optimize_pool``.
-    """
-    resume_folder = Path(resume) if resume else None
-    if resume_folder is not None:
-        check_resume_overrides(resume_folder, overrides or [])
-        if (resume_folder / "pool.state").is_file():
-            from scone_py.optim.pool import optimize_pool
-
-            return optimize_pool(resume_folder / "config.scone", overrides, None, jobs, resume_folder, log,
-                                 on_generation)
-        if not (resume_folder / "optimizer.state").is_file():
-            raise SconeError(f"{resume_folder} holds no optimizer.state to resume from", None,
-                             "pass a results folder written by scone-py optimize")
-        scenario_file = resume_folder / "config.scone"
-    sc = load_scenario(scenario_file, overrides=overrides)
-    for w in sc.warnings:
-        log(f"warning: {w}")
-    opt = sc.optimizer
-    if opt is not None and opt.type_name == "CmaPoolOptimizer":
-        from scone_py.optim.pool import optimize_pool
-
-        return optimize_pool(scenario_file, overrides, output_root, jobs, None, log, on_generation, sc=sc)
-    if opt is None or opt.type_name not in ("CmaOptimizer", "CmaOptimizerSpot"):
-        raise SconeError(f"{Path(scenario_file).name}: scone-py optimises CmaOptimizer and CmaPoolOptimizer "
-                         "scenarios", None)
-    threads = jobs or os.cpu_count() or 1
-    if resume_folder is not None:
-        folder = resume_folder
-        with open(folder / "optimizer.state", "rb") as f:
-            state: OptimizerState = pickle.load(f)
-    else:
-        root = Path(output_root) if output_root else Path(opt.values.get("output_root") or "results")
-        folder, state = _start_folder(sc, root, signature(sc)), None
-    run = CmaRun(sc, folder, int(opt.values["random_seed"]), log, state, Path(scenario_file).name)
-    config = folder / "config.scone"
-    try:
-        while not run.stopped:
-            values = run.ask()
-            f, errors = evaluate_population(config, values, threads)
-            run.tell(f, errors, on_generation)
-    except KeyboardInterrupt:
-        run.out(f"interrupted after generation {run.state.generation - 1}; continue with: scone-py optimize "
-                f"--resume \"{folder}\"")
-        return OptimizationResult(folder, "interrupted", run.state.generation, run.state.best, error=False)
-    run.out(("stopped with an error: " if run.error else "stopped: ") + run.state.stop_reason)
-    return run.result()

@@ -8,8 +8,9 @@ generations ahead (from generation ``prediction_start`` on; before that they com
 order until ``concurrent_optimizations`` are queued and the next one predicts worse. Up to
 ``concurrent_optimizations`` queued runs then take one generation each, simulated together in one batch. With
 ``use_predicted_fitness_stop_condition`` (SCONE's default) a run stops once its prediction is no better than the
-pool's best (from generation ``prediction_start`` on). The pool stops when every run has stopped. The pool folder holds ``config.scone``, the resources, ``optimization.log``,
-``pool_history.txt`` (step, pool best, the runs stepped) and a ``.par`` for every new pool best (named after the
+pool's best (from generation ``prediction_start`` on). The pool stops when every run has stopped. The pool folder
+holds ``config.scone``, the resources, ``optimization.log``, ``pool_history.txt`` (step, pool best, the runs
+stepped) and a ``.par`` for every new pool best (named after the
 pool step, the run generation's median and best).
 """
 from __future__ import annotations
@@ -20,13 +21,19 @@ import pickle
 import shutil
 from pathlib import Path
 
-import numpy as np
-
-from scone_py.errors import SconeError
-from scone_py.optim.cmaes import (CmaRun, OptimizationResult, OptimizerState, _Log, _save_state, _start_folder,
-                                  evaluate_population, signature)
-from scone_py.optim.parfile import write_atomic
-from scone_py.scenario import Scenario, load_scenario
+from scone_py.core.errors import SconeError
+from scone_py.core.parfile import write_atomic
+from scone_py.optim.cmaes import (
+    CmaRun,
+    OptimizationResult,
+    OptimizerState,
+    RunLog,
+    evaluate_population,
+    save_state,
+    signature,
+    start_folder,
+)
+from scone_py.scenario.load import Scenario, load_scenario
 
 
 def schedule(predictions: list[float], stopped: list[bool], concurrent: int) -> list[int]:
@@ -52,7 +59,7 @@ def stop_if_predicted_worse(run: CmaRun, pool_best: float, start: int, look_ahea
     predicted = run.predicted_fitness(look_ahead)
     if not predicted < pool_best:
         run.state.stop_reason = f"predicted fitness {predicted:.6g} is not better than the pool's best {pool_best:.6g}"
-        _save_state(run.folder, run.state)
+        save_state(run.folder, run.state)
 
 
 def _int_or(v: dict, key: str, default: int) -> int:
@@ -82,7 +89,7 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
         folder = Path(resume)
         with open(folder / "pool.state", "rb") as f:
             pool = pickle.load(f)
-        out = _Log(folder, log)
+        out = RunLog(folder, log)
         runs = []
         for i, sub in enumerate(pool["runs"]):
             with open(folder / sub / "optimizer.state", "rb") as f:
@@ -91,11 +98,11 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
         out(f"resuming the pool at step {pool['step']}")
     else:
         root = Path(output_root) if output_root else Path(v.get("output_root") or "results")
-        folder = _start_folder(sc, root, signature(sc, seed=123))
-        out = _Log(folder, log)
+        folder = start_folder(sc, root, signature(sc, seed=123))
+        out = RunLog(folder, log)
         runs = []
         for i in range(n_runs):
-            sub = _start_folder(sc, folder, signature(sc, seed=seed0 + i))
+            sub = start_folder(sc, folder, signature(sc, seed=seed0 + i))
             runs.append(CmaRun(sc, sub, seed0 + i, sub_log, None, name))
         pool = {"runs": [r.folder.name for r in runs], "queue": [], "step": 0, "best": math.inf, "best_run": -1}
         write_atomic(folder / "pool_history.txt", "step\tbest_fitness\truns\n")

@@ -12,10 +12,15 @@ import pytest
 import scone_py
 from scone_py.analysis.gait import legs_of, strides
 from scone_py.analysis.inverse_dynamics import applied_moments, contact_events, joint_moments, model_info
-from scone_py.analysis.kinetics import (cost_of_transport, induced_accelerations, joint_summary, muscle_summary,
-                                        with_inverse_dynamics)
+from scone_py.analysis.kinetics import (
+    cost_of_transport,
+    induced_accelerations,
+    joint_summary,
+    muscle_summary,
+    with_inverse_dynamics,
+)
 from scone_py.analysis.phases import PHASES, phase_integrals, stride_phases
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from tests.conftest import REPO
 
 GAIT = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"

@@ -6,7 +6,7 @@ import pytest
 
 from scone_py.analysis import plots
 from scone_py.analysis.norms import load_norms, read_csv_norms
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 
 pytest.importorskip("matplotlib")
 

@@ -9,7 +9,7 @@ import pytest
 from scone_py.analysis.norms import read_norms
 from scone_py.analysis.report import compare
 from scone_py.cli import main
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from tests.conftest import REPO, SHARED
 
 NORMS = SHARED / "scone" / "gaitanalysis" / "default.zml"

@@ -3,7 +3,6 @@ spasticity: extra velocity, length or force feedback on the right soleus and gas
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 import scone_py
 from tests.conftest import REPO
@@ -26,8 +25,9 @@ PAR = SC / "gait" / "init" / "H0918v3_RS2.par"
 
 def test_a_zero_gain_extra_reflex_changes_nothing(tmp_path):
     plain = scone_py.evaluate(scenario(tmp_path, None, "plain.scone"), par=PAR)
-    zero = scone_py.evaluate(scenario(tmp_path, "ReflexController { name = spastic dual_sided = 0 "
-                                      "MuscleReflex { target = soleus_r delay = 0.02 KV = 0 } }", "zero.scone"), par=PAR)
+    zero_file = scenario(tmp_path, "ReflexController { name = spastic dual_sided = 0 "
+                                   "MuscleReflex { target = soleus_r delay = 0.02 KV = 0 } }", "zero.scone")
+    zero = scone_py.evaluate(zero_file, par=PAR)
     assert zero.fitness == plain.fitness
     assert np.array_equal(zero.channels["soleus_r.excitation"], plain.channels["soleus_r.excitation"])
 
@@ -40,7 +40,8 @@ def test_a_right_side_velocity_reflex_adds_to_the_right_soleus_only(tmp_path):
     assert len(scone_py.parameters(scone_py.load(f))) == 53
     g = scenario(tmp_path, "ReflexController { name = spastic dual_sided = 0 "
                  "MuscleReflex { target = soleus_r delay = 0.02 KV = ~0.8<0,2> } }", "optimised.scone")
-    assert [p["name"] for p in scone_py.parameters(scone_py.load(g))][-1] == "spastic.soleus.KV"  # SCONE drops the side at a symmetric location
+    # SCONE drops the side at a symmetric location
+    assert [p["name"] for p in scone_py.parameters(scone_py.load(g))][-1] == "spastic.soleus.KV"
     ev = scone_py.evaluate(f, par=PAR)
     ch = ev.channels
     extra = [k for k in ch if k.startswith("soleus_r.reflex")][-1]

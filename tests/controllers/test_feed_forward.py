@@ -36,7 +36,8 @@ def test_polynomial_and_sine():
     c = np.array([0.1, -0.2, 0.5])
     assert rt._function_value(2, 3, False, X, c, 0.7) == pytest.approx(0.1 - 0.2 * 0.7 + 0.5 * 0.49)
     sine = np.array([0.3, 2.0, 0.4, 0.5])  # amplitude, frequency, phase, offset
-    assert rt._function_value(3, 4, False, X, sine, 0.15) == pytest.approx(0.5 + 0.3 * math.sin(2 * math.pi * 2 * 0.15 + 0.4))
+    expected = 0.5 + 0.3 * math.sin(2 * math.pi * 2 * 0.15 + 0.4)
+    assert rt._function_value(3, 4, False, X, sine, 0.15) == pytest.approx(expected)
 
 
 def scenario(tmp_path, controller: str, duration: float = 0.6):
@@ -104,7 +105,7 @@ def test_controller_start_and_stop_time(tmp_path):
 def test_feed_forward_in_a_gait_state_runs_on_the_time_since_its_state_began(tmp_path):
     """SCONE's ConditionalController children see the time since their state became active."""
     from scone_py.controllers.runtime import SWING
-    from scone_py.simulation import BatchSimulation
+    from scone_py.simulation.batch import BatchSimulation
 
     gait = REPO / "scenarios" / "gait" / "init" / "H0918v3_walk_state.zml"
     f = scenario(tmp_path, """GaitStateController { symmetric = 1 ConditionalControllers {

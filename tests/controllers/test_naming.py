@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from scone_py.optim.parfile import read_par
-from scone_py.scenario import load_scenario
+from scone_py.core.parfile import read_par
+from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
 
 

@@ -94,7 +94,7 @@ def test_stance_swing_transition_option():
 
 def reflexes(rows, n_muscles=2):
     """Build a one-simulation ReflexSet from dict rows."""
-    R = len(rows)
+
     f = lambda key, default: np.array([[r.get(key, default) for r in rows]], dtype=float)
     chans = np.array([r.get("channels", [-1] * 5) for r in rows], dtype=np.int64)
     return rt.ReflexSet(
@@ -197,8 +197,8 @@ def test_dof_reflex_source_parent_and_mirror_left():
 def test_dof_reflex_options_compile_from_a_scenario(tmp_path):
     """source_parent, mirror_left and filter_cutoff_frequency reach the compiled reflexes; the deprecated condition
     (not implemented) is a located refusal, not a silent approximation."""
-    from scone_py.errors import SconeError
-    from scone_py.simulation import BatchSimulation
+    from scone_py.core.errors import SconeError
+    from scone_py.simulation.batch import BatchSimulation
     from tests.conftest import REPO
 
     def scenario(reflex: str):
@@ -249,7 +249,7 @@ def test_filtered_dof_reflex_is_a_butterworth_low_pass_at_the_control_rate():
     rs.filter_cutoff = np.array([fc])
     h = rt.SensorHistory(1, 1, 0.005, 0.1)
     got = []
-    for k, p in enumerate(pos):
+    for _k, p in enumerate(pos):
         h.record(np.array([[p]]))
         got.append(rs.outputs(h, np.ones((1, 0), dtype=bool))[0, 0])
     vel = np.diff(np.concatenate([[expected[0]], expected]))

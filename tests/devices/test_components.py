@@ -8,15 +8,13 @@ import numpy as np
 import pytest
 
 import scone_py
-from scone_py.errors import SconeError
-from scone_py.model.compile import compile_model
-from scone_py.scenario import load_scenario
-from scone_py.simulation import _parts
-from tests.conftest import REPO
+from scone_py.core.errors import SconeError
+from scone_py.plant.compile import compile_model
+from scone_py.scenario.load import load_scenario
 
 
 def model_of(path, overrides=None):
-    return compile_model(_parts(load_scenario(path, overrides=overrides))[1])[0]
+    return compile_model(load_scenario(path, overrides=overrides).model)[0]
 
 
 def test_device_properties_are_optimisation_parameters_named_after_the_device(write_scenario):

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
+from scone_py.analysis.device_curve import device_curve
 from scone_py.devices import laws
-from scone_py.devices.curve import device_curve
 
 ANGLES = np.arange(-30.0, 30.5, 2.5)  # deg
 VELOCITIES = np.array([-200, -120, -30, -5.0001, -5, -4, -1, 0, 1, 4, 5, 5.0001, 30, 120, 200.0])  # deg/s
@@ -62,7 +62,7 @@ def eq1(theta, w, a, b, c, d):
 
 @pytest.mark.parametrize("size", ["S", "M", "L"])
 def test_viscoelastic_afo_follows_eq_1_beyond_5_deg_per_s_and_is_continuous_inside(size):
-    from scone_py.devices.presets import VISCOELASTIC
+    from scone_py.scenario.blocks.device_presets import VISCOELASTIC
 
     neg, pos = TABLE_1[size]
     prm = VISCOELASTIC[size] + (5.0, 0.0)
@@ -99,7 +99,7 @@ TABLE_3 = {"GAS_L0_10": (-1.853, 0.1081), "GAS_L0_30": (-17.13, 0.06018), "GAS_L
 
 @pytest.mark.parametrize("preset", list(TABLE_2) + list(TABLE_3))
 def test_exponential_afo_is_eq_2_2_with_the_appendix_c_presets(preset):
-    from scone_py.devices.presets import EXPONENTIAL
+    from scone_py.scenario.blocks.device_presets import EXPONENTIAL
 
     if preset in TABLE_2:
         c1, c2, c3 = TABLE_2[preset]
@@ -147,16 +147,16 @@ def _attachment_distance(pm, qpos, side="r"):
 
 @pytest.mark.parametrize("length", ["distance", "fiber_length"])
 def test_point_to_point_moment_is_force_times_minus_dd_dtheta(write_scenario, length):
-    from scone_py.model.compile import compile_model
-    from scone_py.model.plant import Plant
-    from scone_py.devices.compile import compile_devices
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import _parts
     import mujoco
+
+    from scone_py.devices.compile import compile_devices
+    from scone_py.plant.compile import compile_model
+    from scone_py.plant.plant import Plant
+    from scone_py.scenario.load import load_scenario
 
     a, b = (0.01, 5.0) if length == "distance" else (0.2703, 139.9)  # Table 2 AFO1 for the fibre length
     f = write_scenario(f"PointToPointAfo {{ side = right a = {a} b = {b} length = {length} }}")
-    block = _parts(load_scenario(f))[1]
+    block = load_scenario(f).model
     pm, init = compile_model(block)
     plant = Plant(pm, nsim=1, devices=compile_devices([block], pm))
     bare = Plant(pm, nsim=1)
@@ -197,7 +197,7 @@ def test_point_to_point_moment_is_force_times_minus_dd_dtheta(write_scenario, le
 
 def test_the_thesis_force_on_the_attachment_distance_would_be_absurd():
     """Seed 002 Appendix C: F = a exp(b d) with d the soleus attachment distance (about 0.29 m) is ~1e20 N."""
-    from scone_py.devices.presets import POINT_TO_POINT
+    from scone_py.scenario.blocks.device_presets import POINT_TO_POINT
 
     a, b = POINT_TO_POINT["thesis"]
     assert (a, b) == (6.131e-5, 197.3)

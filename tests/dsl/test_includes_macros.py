@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
+from scone_py.core.errors import SconeError
 from scone_py.dsl.parser import load_file, parse_string
-from scone_py.errors import SconeError
 from tests.conftest import write
 
 

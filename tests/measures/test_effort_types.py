@@ -10,7 +10,7 @@ import pytest
 
 from scone_py.measures import runtime as mr
 from scone_py.model import muscles as mus
-from scone_py.scenario import load_scenario
+from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
 
 S = 1.5  # aerobic factor
@@ -139,7 +139,7 @@ def test_plant_muscle_moment_equals_mujoco_actuator_force():
     import mujoco
 
     from scone_py.model.mjcf import load_mjcf
-    from scone_py.model.plant import Plant
+    from scone_py.plant.plant import Plant
     from tests.conftest import REPO
 
     pm = load_mjcf(REPO / "scenarios" / "models" / "H0918v3.xml")
@@ -160,7 +160,7 @@ def test_plant_muscle_moment_equals_mujoco_actuator_force():
 
 
 def test_volume_weighting_and_average_per_muscle_exclude_each_other(tiny):
-    from scone_py.errors import SconeError
+    from scone_py.core.errors import SconeError
 
     with pytest.raises(SconeError, match="cannot use both"):
         effort(tiny, "EffortMeasure { measure_type = MuscleActivation use_muscle_volume_weighting = 1 "

@@ -7,7 +7,7 @@ import pytest
 
 from scone_py.measures import runtime as mr
 from scone_py.model import muscles as mus
-from scone_py.scenario import load_scenario
+from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
 
 
@@ -61,13 +61,13 @@ def test_require_downward_movement_ends_an_early_rise(tiny):
 
 
 def test_centre_of_mass_velocity_matches_its_change():
-    from tests.devices.conftest import PAR, scenario_with
     import tempfile
     from pathlib import Path
 
     import scone_py
-    from scone_py.optim.init import par_point
-    from scone_py.simulation import BatchSimulation
+    from scone_py.scenario.init import par_point
+    from scone_py.simulation.batch import BatchSimulation
+    from tests.devices.conftest import PAR, scenario_with
 
     f = scenario_with(Path(tempfile.mkdtemp()), "", duration=0.2)
     sc = scone_py.load(f)
@@ -128,7 +128,8 @@ def run_jump(m, samples):
 
 # prepare (crouch), push off after prepare_time, leave the ground at 1.1 m, peak at 1.3 m
 JUMP = [(0.1, 0.95, -0.3, 0.6), (0.2, 0.9, 0.0, 0.8), (0.25, 0.95, 1.5, 1.5), (0.3, 1.1, 2.0, 0.0),
-        (0.4, 1.25, 0.8, 0.0), (0.45, 1.3, 0.1, 0.0), (0.5, 1.29, -0.3, 0.0), (0.7, 1.0, -2.0, 0.0), (0.8, 0.95, -1, 1.0)]
+        (0.4, 1.25, 0.8, 0.0), (0.45, 1.3, 0.1, 0.0), (0.5, 1.29, -0.3, 0.0), (0.7, 1.0, -2.0, 0.0),
+        (0.8, 0.95, -1, 1.0)]
 
 
 def test_high_jump_scores_the_peak_in_cm(tiny):

@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.measures.runtime import JointLoadRT, walk
-from scone_py.scenario import load_scenario
-from scone_py.simulation import BatchSimulation
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO, write
 
 GAIT = REPO / "scenarios" / "gait"

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from scone_py.measures import runtime as mr
-from scone_py.scenario import load_scenario
-from scone_py.simulation import BatchSimulation
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO, scenario_text
 
 
@@ -37,8 +37,8 @@ def gait_run(tmp_path_factory):
         "CompositeMeasure { GrfRateMeasure { name = GrfRate } "
         "HeadAccelerationMeasure { name = Head body = torso offset = [ 0 0.6 0 ] } "
         "HeadAccelerationMeasure { name = Pelvis body = pelvis } }"))
-    from scone_py.optim.init import values_from_par
-    from scone_py.optim.parfile import read_par
+    from scone_py.core.parfile import read_par
+    from scone_py.scenario.init import values_from_par
 
     s = load_scenario(sc)
     v = dict(zip(s.params.names(), values_from_par(s.params, read_par(tmp / "scenarios/gait/init/H0918v3_RS2.par"))

@@ -7,7 +7,7 @@ import pytest
 
 from scone_py.measures import runtime as mr
 from scone_py.model import muscles as mus
-from scone_py.scenario import load_scenario
+from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
 
 

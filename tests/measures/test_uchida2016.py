@@ -72,7 +72,8 @@ def test_uchida2016_runs_in_a_scenario(tmp_path):
     import scone_py
     from tests.devices.conftest import PAR, scenario_with_measure
 
-    f = scenario_with_measure(tmp_path, "CompositeMeasure {\n GaitMeasure { name = Gait weight = 100 min_velocity = 1 }\n"
+    f = scenario_with_measure(tmp_path, "CompositeMeasure {\n"
+                                        " GaitMeasure { name = Gait weight = 100 min_velocity = 1 }\n"
                                         " EffortMeasure { name = Effort weight = 1.5 measure_type = Uchida2016 "
                                         "use_cost_of_transport = 1 }\n}")
     ev = scone_py.evaluate(f, par=PAR)

@@ -1,5 +1,5 @@
 """The plant's forces computed in MuJoCo's control callback give exactly the numbers of the kernel called from Python
-(scone_py/model/callback.py)."""
+(scone_py/plant/callback.py)."""
 from __future__ import annotations
 
 import ctypes
@@ -8,11 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from scone_py.model import callback as cb
-from scone_py.model import plant as plant_module
 from scone_py.model.mjcf import load_mjcf
-from scone_py.model.plant import Plant
-from scone_py.simulation import BatchSimulation
+from scone_py.plant import callback as cb
+from scone_py.plant import plant as plant_module
+from scone_py.plant.plant import Plant
+from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO
 
 MODEL = REPO / "scenarios" / "models" / "H0918v3.xml"

@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 import mujoco
-import numpy as np
 import pytest
 
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.model import muscles as mus
-from scone_py.model.compile import compile_model, total_contact_force
-from scone_py.scenario import load_scenario
+from scone_py.plant.compile import compile_model, total_contact_force
+from scone_py.scenario.load import load_scenario
 from tests.conftest import REPO, write
 
 MODELS = REPO / "scenarios" / "models"
@@ -91,7 +90,7 @@ def _model_block(tmp_path, model_type, model_file, extra=""):
     ("initialize_activations_from_controller = 1", True),
 ])
 def test_initial_activations_come_from_the_controller_unless_the_state_file_has_them(tmp_path, extra, expected):
-    from scone_py.model.compile import activations_from_controller
+    from scone_py.plant.compile import activations_from_controller
 
     scenario(tmp_path)  # writes init.zml, with activations
     assert activations_from_controller(_model_block(tmp_path, "ModelMuJoCo", MODELS / "H0918v3.xml", extra)) \
@@ -99,7 +98,7 @@ def test_initial_activations_come_from_the_controller_unless_the_state_file_has_
 
 
 def test_without_activations_in_the_state_file_they_come_from_the_controller(tmp_path):
-    from scone_py.model.compile import activations_from_controller
+    from scone_py.plant.compile import activations_from_controller
 
     write(tmp_path / "init.zml", "values { pelvis_ty = 0.95 }\n")
     assert activations_from_controller(_model_block(tmp_path, "ModelMuJoCo", MODELS / "H0918v3.xml")) is True
@@ -109,7 +108,7 @@ def test_opensim_models_always_start_from_the_controller_and_read_no_activations
     """ModelOpenSim3::ReadState reads values and velocities only, and InitializeController always sets the
     activations to the controller's first excitations; the plant of an OpenSim model steps at 0.25 ms with the
     exponential friction unless the scenario says otherwise (docs/fidelity.md)."""
-    from scone_py.model.compile import activations_from_controller, default_integration_step
+    from scone_py.plant.compile import activations_from_controller, default_integration_step
 
     scenario(tmp_path)
     osim = scone_files / "Examples3" / "models" / "H0918v3.osim"

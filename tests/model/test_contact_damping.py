@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from scone_py.model import contact as hc
-from scone_py.optim.init import par_point
-from scone_py.scenario import load_scenario
-from scone_py.simulation import BatchSimulation
+from scone_py.scenario.init import par_point
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO, STABILITY_FIRST_RS2_PAR
 
 R = 0.03

@@ -14,7 +14,7 @@ import pytest
 from scipy.optimize import brentq
 
 from scone_py.model import contact as hc
-from scone_py.model.plant import contact_forces
+from scone_py.plant.kernels import contact_forces
 
 # stiffness [N/m^2 in Simbody's units], dissipation [s/m], static, dynamic, viscous friction, transition velocity [m/s]
 PARAMS = [5e7, 1.0, 0.8, 0.6, 0.5, 0.1]

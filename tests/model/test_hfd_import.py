@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from scone_py.cli import main
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.model.hfd import hfd_to_mjcf
 from scone_py.model.mjcf import load_mjcf
 from tests.conftest import REPO, write

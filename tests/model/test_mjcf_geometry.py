@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from scone_py.model.mjcf import load_mjcf
-from scone_py.model.names import read_model_names
+from scone_py.scenario.model_names import read_model_names
 from tests.conftest import REPO, opensim_or_skip
 
 MODELS = REPO / "scenarios" / "models"

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from scone_py.model.names import read_model_names
-from scone_py.scenario import load_scenario
+from scone_py.scenario.load import load_scenario
+from scone_py.scenario.model_names import read_model_names
 from tests.conftest import scenario_text
 
 H0918_DOFS = ["pelvis_tilt", "pelvis_tx", "pelvis_ty", "hip_flexion_r", "knee_angle_r", "ankle_angle_r",
@@ -78,7 +78,7 @@ def test_tutorial_5a_weakness_properties_are_constants(scone_files):
 
 
 def test_properties_qualifier_errors(tiny):
-    from scone_py.errors import SconeError
+    from scone_py.core.errors import SconeError
 
     with pytest.raises(SconeError, match="unsupported qualifier '.scale'"):
         load_scenario(tiny(scenario_text(model_extra="Properties { soleus_r { max_isometric_force.scale = 2 } }")))

@@ -5,14 +5,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.model import contact as hc
-from scone_py.model.compile import fix_initial_load, total_contact_force
 from scone_py.model.mjcf import load_mjcf
-from scone_py.model.plant import Plant
-from scone_py.optim.init import par_point
-from scone_py.scenario import load_scenario
-from scone_py.simulation import BatchSimulation
+from scone_py.plant.compile import fix_initial_load, total_contact_force
+from scone_py.plant.plant import Plant
+from scone_py.scenario.init import par_point
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO, STABILITY_FIRST_RS2_PAR
 
 MODEL = REPO / "scenarios" / "models" / "H0918v3.xml"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from scone_py.model.mjcf import load_mjcf
-from scone_py.model.plant import Plant
+from scone_py.plant.plant import Plant
 from tests.conftest import REPO
 
 MODEL = REPO / "scenarios" / "models" / "H0918v3.xml"

@@ -5,11 +5,10 @@ from __future__ import annotations
 import pytest
 
 import scone_py
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.model import muscles as mus
-from scone_py.model.compile import compile_model
-from scone_py.scenario import load_scenario
-from scone_py.simulation import _parts
+from scone_py.plant.compile import compile_model
+from scone_py.scenario.load import load_scenario
 from tests.devices.conftest import scenario_with
 
 # H0918v3 (scenarios/models/H0918v3.xml): soleus 3549 N, l_opt 0.044 m; gastroc 2241 N, l_opt 0.051 m
@@ -18,7 +17,7 @@ SOLEUS_FMAX, GASTROC_FMAX = 3549.0, 2241.0
 
 def plant(tmp_path, block, name="p.scone"):
     f = scenario_with(tmp_path, block, name=name)
-    return compile_model(_parts(load_scenario(f))[1])[0]
+    return compile_model(load_scenario(f).model)[0]
 
 
 def test_weakness_shortening_and_minimum_activation(tmp_path):
@@ -84,7 +83,7 @@ def test_optimised_muscle_properties_differ_per_simulation_of_a_batch(tmp_path):
     simulation of its own gives."""
     import numpy as np
 
-    from scone_py.simulation import BatchSimulation
+    from scone_py.simulation.batch import BatchSimulation
 
     f = scenario_with(tmp_path, "Properties { soleus_r { max_isometric_force.factor = 0.5~0.1<0.1,1> "
                                 "minimum_activation = 0.02~0.01<0,0.2> } }", duration=0.3)
@@ -96,7 +95,8 @@ def test_optimised_muscle_properties_differ_per_simulation_of_a_batch(tmp_path):
     batch = BatchSimulation(f, points, record=100)
     P = batch.plant.muscle_table
     sol = batch.plant.model.muscles.index("soleus_r")
-    assert P[0, sol, mus.FMAX] == pytest.approx(0.3 * SOLEUS_FMAX) and P[1, sol, mus.FMAX] == pytest.approx(0.9 * SOLEUS_FMAX)
+    assert P[0, sol, mus.FMAX] == pytest.approx(0.3 * SOLEUS_FMAX)
+    assert P[1, sol, mus.FMAX] == pytest.approx(0.9 * SOLEUS_FMAX)
     batch.run()
     both = batch.fitness()
     assert np.all(batch.recorder.arrays(0)["soleus_r.activation"] >= 0.1 - 1e-12)
@@ -108,7 +108,7 @@ def test_optimised_muscle_properties_differ_per_simulation_of_a_batch(tmp_path):
 
 
 def test_optimised_curve_properties_that_differ_in_a_batch_are_an_error(tmp_path):
-    from scone_py.simulation import BatchSimulation
+    from scone_py.simulation.batch import BatchSimulation
 
     f = scenario_with(tmp_path, "muscle_curves = millard2012\nProperties { soleus_r { "
                                 "fiber_strain_at_one_norm_force = 0.6~0.05<0.3,0.9> } }", duration=0.1)

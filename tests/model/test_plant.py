@@ -6,7 +6,7 @@ import pytest
 
 from scone_py.model import muscles as mus
 from scone_py.model.mjcf import load_mjcf
-from scone_py.model.plant import Plant
+from scone_py.plant.plant import Plant
 from tests.conftest import REPO
 
 MODEL = REPO / "scenarios" / "models" / "H0918v3.xml"

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from scone_py.cli import main
-from scone_py.optim.cmaes import optimize, reflect
+from scone_py.optim.cmaes import reflect
+from scone_py.optim.run import optimize
 from tests.conftest import REPO
 
 SCENARIO = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
@@ -80,7 +81,8 @@ def test_evaluate_writes_the_sto_beside_the_par(run, capsys):
     assert main(["evaluate", str(par)]) == 0
     sto = par.with_name(par.name + ".sto")
     lines = sto.read_text().splitlines()
-    assert lines[1] == "version=1" and lines[5] == "endheader" and lines[6].startswith("time\tpelvis_tx\tpelvis_tx_u\tpelvis_tx_acc")
+    assert lines[1] == "version=1" and lines[5] == "endheader"
+    assert lines[6].startswith("time\tpelvis_tx\tpelvis_tx_u\tpelvis_tx_acc")
     assert len(lines) == 7 + 31  # header, column names, a row at t = 0 and every 10 ms (100 Hz) of 0.3 s
     from scone_py.analysis.storage import read_sto
 
@@ -117,7 +119,7 @@ def test_stop_conditions_end_the_run(tmp_path, extra, generations, reason):
 
 
 def test_failed_evaluations_beyond_max_errors_stop_the_run_with_an_error(tmp_path, monkeypatch):
-    from scone_py import simulation
+    from scone_py.simulation import batch as simulation
 
     real = simulation.BatchSimulation.fitness
 
@@ -209,7 +211,7 @@ def test_cma_pool_runs_each_seed_as_a_cma_optimizer_would(tmp_path, capsys):
 
 def test_a_population_split_into_batches_gives_the_same_fitness():
     from scone_py.optim.cmaes import evaluate_population
-    from scone_py.scenario import load_scenario
+    from scone_py.scenario.load import load_scenario
 
     cfg = SCENARIO
     sc = load_scenario(cfg, overrides=[SHORT[0]])
@@ -257,7 +259,8 @@ def test_resume_refuses_an_override_its_simulations_would_ignore(tmp_path, capsy
     before = (one / "history.txt").read_text()
     for item in ["CmaOptimizer.SimulationObjective.max_duration=5", "CmaOptimizer.lambda=4",
                  "CmaOptimizer.random_seed=7"]:
-        assert main(["optimize", "--resume", str(one), item, "CmaOptimizer.max_generations=2", "-q"]) == 2  # a user error
+        # a user error
+        assert main(["optimize", "--resume", str(one), item, "CmaOptimizer.max_generations=2", "-q"]) == 2
         err = capsys.readouterr().err
         assert f"override '{item}'" in err and "max_generations" in err and "Traceback" not in err
         assert "start a new run" in err

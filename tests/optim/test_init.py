@@ -3,12 +3,12 @@ from __future__ import annotations
 
 import pytest
 
+from scone_py.core.errors import SconeError
+from scone_py.core.parfile import ParEntry, read_par
 from scone_py.dsl.parser import parse_string
-from scone_py.errors import SconeError
-from scone_py.optim.init import InitSettings, apply_init, par_point, values_from_par
-from scone_py.optim.params import ParamSet
-from scone_py.optim.parfile import ParEntry, read_par
-from scone_py.scenario import load_scenario
+from scone_py.scenario.init import InitSettings, apply_init, par_point, values_from_par
+from scone_py.scenario.load import load_scenario
+from scone_py.scenario.params import ParamSet
 from tests.conftest import scenario_text, write
 
 

@@ -5,10 +5,17 @@ import math
 
 import pytest
 
+from scone_py.core.errors import SconeError
 from scone_py.dsl.parser import parse_string
-from scone_py.errors import SconeError
-from scone_py.optim.params import LOWER_BOUND, UPPER_BOUND, ParamInfo, ParamOptions, ParamSet, ParamSpecError, \
-    parse_spec
+from scone_py.scenario.params import (
+    LOWER_BOUND,
+    UPPER_BOUND,
+    ParamInfo,
+    ParamOptions,
+    ParamSet,
+    ParamSpecError,
+    parse_spec,
+)
 
 # spec -> (mean, std, min, max); expected values computed by hand from the rules in the module docstring
 TABLE = [

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from scone_py.errors import SconeError
-from scone_py.optim.parfile import ParEntry, fmt8, format_par, parse_par, read_par, rounded, write_par
+from scone_py.core.errors import SconeError
+from scone_py.core.parfile import ParEntry, fmt8, format_par, parse_par, read_par, rounded, write_par
 
 
 def test_layout_pads_names_and_uses_tabs_and_8_digits():

@@ -7,10 +7,10 @@ import json
 
 import pytest
 
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.optim import cmaes
-from scone_py.optim.backends import LocalBackend
-from scone_py.optim.sweep import best_par, load_spec, results_folder, run_sweep
+from scone_py.studies.backends import LocalBackend
+from scone_py.studies.sweep import best_par, load_spec, results_folder, run_sweep
 from tests.conftest import REPO, write
 
 STUDY = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness" / "pf_weakness_afo.scone"

@@ -10,28 +10,11 @@ caller as failed with its message; none is dropped.
 from __future__ import annotations
 
 import multiprocessing
-import traceback
+import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
-from scone_py.errors import SconeError
-
-
-def execute(spec, run, runs_dir: Path) -> dict:
-    """One sweep run, in a worker: every round, then the summary row."""
-    from scone_py.optim.sweep import run_rounds
-
-    run_dir = Path(runs_dir) / run.id
-    run_dir.mkdir(parents=True, exist_ok=True)
-    try:
-        return run_rounds(spec, run, run_dir)
-    except SconeError as e:
-        raise RuntimeError(str(e)) from None
-    except KeyboardInterrupt:
-        raise
-    except Exception as e:  # a message the manifest can hold, with where it came from
-        tb = traceback.extract_tb(e.__traceback__)[-1]
-        raise RuntimeError(f"{type(e).__name__}: {e} ({Path(tb.filename).name}:{tb.lineno})") from None
+from scone_py.core.errors import SconeError
 
 
 class LocalBackend:
@@ -44,12 +27,14 @@ class LocalBackend:
             log(f"threads_per_run {threads_per_run} is more than the {cores} cores given: one run at a time")
         self.log = log
 
-    def run_all(self, spec, runs: list, runs_dir: Path, retries: int, done) -> None:
+    def run_all(self, task, spec, runs: list, runs_dir: Path, retries: int, done) -> None:
+        """task(spec, run, runs_dir) -> summary row, for every run (failed ones retried); done(run, row,
+        error, attempt) after each."""
         if self.jobs == 1 or len(runs) <= 1:
             for run in runs:
                 for attempt in range(1, retries + 2):
                     try:
-                        row = execute(spec, run, runs_dir)
+                        row = task(spec, run, runs_dir)
                     except RuntimeError as e:
                         if attempt <= retries:
                             self.log(f"run {run.id} failed ({e}); retrying")
@@ -61,7 +46,7 @@ class LocalBackend:
             return
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(self.jobs, len(runs)), mp_context=ctx) as pool:
-            pending = {pool.submit(execute, spec, run, runs_dir): (run, 1) for run in runs}
+            pending = {pool.submit(task, spec, run, runs_dir): (run, 1) for run in runs}
             try:
                 while pending:
                     finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -72,7 +57,7 @@ class LocalBackend:
                         except Exception as e:  # the worker's RuntimeError, or a worker that died
                             if attempt <= retries:
                                 self.log(f"run {run.id} failed ({e}); retrying")
-                                pending[pool.submit(execute, spec, run, runs_dir)] = (run, attempt + 1)
+                                pending[pool.submit(task, spec, run, runs_dir)] = (run, attempt + 1)
                                 continue
                             done(run, None, str(e), attempt)
                             continue
@@ -100,14 +85,17 @@ class RayBackend:
         if self.started:
             kw = {"address": address} if address else {"num_cpus": cores}
             ray.init(include_dashboard=False, log_to_driver=False, **kw)
-        self.remote = ray.remote(num_cpus=threads_per_run, max_retries=0)(execute)
+        self.threads_per_run = threads_per_run
         total = int(ray.cluster_resources().get("CPU", 0))
         log(f"ray cluster with {total} CPUs: up to {max(1, total // max(1, threads_per_run))} runs at once")
         self.log = log
 
-    def run_all(self, spec, runs: list, runs_dir: Path, retries: int, done) -> None:
+    def run_all(self, task, spec, runs: list, runs_dir: Path, retries: int, done) -> None:
+        """task(spec, run, runs_dir) -> summary row, for every run (failed ones retried); done(run, row,
+        error, attempt) after each."""
         ray = self.ray
-        pending = {self.remote.remote(spec, run, str(runs_dir)): (run, 1) for run in runs}
+        remote = ray.remote(num_cpus=self.threads_per_run, max_retries=0)(task)
+        pending = {remote.remote(spec, run, str(runs_dir)): (run, 1) for run in runs}
         try:
             while pending:
                 ready, _ = ray.wait(list(pending), num_returns=1)
@@ -119,7 +107,7 @@ class RayBackend:
                         message = str(getattr(e, "cause", None) or e).strip().splitlines()[-1]
                         if attempt <= retries:
                             self.log(f"run {run.id} failed ({message}); retrying")
-                            pending[self.remote.remote(spec, run, str(runs_dir))] = (run, attempt + 1)
+                            pending[remote.remote(spec, run, str(runs_dir))] = (run, attempt + 1)
                             continue
                         done(run, None, message, attempt)
                         continue
@@ -135,11 +123,17 @@ class RayBackend:
 
 
 def make_backend(name: str, cores: int = 0, threads_per_run: int = 1, address: str | None = None, log=print):
-    from scone_py.optim.sweep import default_cores
-
     cores = cores or default_cores()
     if name == "local":
         return LocalBackend(cores, threads_per_run, log)
     if name == "ray":
         return RayBackend(cores, threads_per_run, address, log)
     raise SconeError(f"unknown backend '{name}'", None, "use --backend local or --backend ray")
+
+
+def default_cores() -> int:
+    """The cores this process may use (its CPU affinity, else the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1

@@ -23,8 +23,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from typing import Iterator
 
+from scone_py.core.errors import Location, SconeError, did_you_mean
 from scone_py.dsl.propnode import PropNode
-from scone_py.errors import Location, SconeError, did_you_mean
 
 #: Default parameter bounds (``spot/par_options.h``).
 LOWER_BOUND = -1e12
@@ -149,8 +149,8 @@ def _node_float(node: PropNode, key: str, default: float | None, alias: str | No
         child = node.get(alias)
     if child is None:
         if default is None:
-            raise node.error(f"parameter block needs '{key}'" + (f" (or '{alias}')" if alias else ""), "write { mean = ... std = ... min = ... max = ... }",
-                             at_key=True)
+            raise node.error(f"parameter block needs '{key}'" + (f" (or '{alias}')" if alias else ""),
+                             "write { mean = ... std = ... min = ... max = ... }", at_key=True)
         return default
     child.accessed = True
     try:
@@ -287,7 +287,8 @@ class ParamSet:
         if info.name in self._index or info.name in self.locked:
             raise SconeError(f"parameter already exists: {info.name}", info.loc)
         if _invalid_name(info.name):
-            raise SconeError(f"invalid parameter name: {info.name!r}", info.loc, "names may not contain spaces or quotes")
+            raise SconeError(f"invalid parameter name: {info.name!r}", info.loc,
+                             "names may not contain spaces or quotes")
         if info.is_constant:
             self.locked[info.name] = info.mean
             return info.mean

@@ -1,7 +1,7 @@
 """The plant's forces as a MuJoCo control callback: muscles, contact, limits and devices computed inside ``mj_step``.
 
-Installed as ``mjcb_control`` while a :class:`~scone_py.model.plant.Plant` steps, the compiled callback runs the same
-kernel as :func:`~scone_py.model.plant.plant_forces` for one simulation, on the batch's own worker threads, between
+Installed as ``mjcb_control`` while a :class:`~scone_py.plant.plant.Plant` steps, the compiled callback runs the same
+kernel as :func:`~scone_py.plant.kernels.plant_forces` for one simulation, on the batch's own worker threads, between
 MuJoCo's velocity stage and its actuation stage: exactly where the Python loop computed them (from the position and
 velocity stages of the state being stepped). A control step of many integration steps is then one ``Batch.step``
 call with no Python per integration step, and the force computation runs in parallel with the rest of the batch.
@@ -193,7 +193,7 @@ def _whole2i(ctx, i):
 
 
 def _make_callback():
-    from scone_py.model.plant import plant_forces  # the kernel the Python loop runs
+    from scone_py.plant.kernels import plant_forces  # the kernel the Python loop runs
 
     i_u, i_act, i_lm, i_mp, i_mout, i_tau, i_tabs, i_hdrs, i_cidx, i_sidx, i_sprm, i_lidx, i_lprm, i_cout, \
         i_lout, i_tmp, i_active, i_didx, i_dprm, i_dout, i_mtu, i_ppts, i_pstart, i_pjnt, i_pmoves, \

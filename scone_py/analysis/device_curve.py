@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scone_py.core.errors import SconeError
 from scone_py.devices import laws
 from scone_py.model import muscles as mus
-from scone_py.errors import SconeError
 
 
 @dataclass
@@ -41,13 +41,12 @@ def parse_grid(text: str, what: str) -> np.ndarray:
 def device_curve(scenario_file, angles, velocities, device: str | None = None,
                  overrides: list[str] | None = None) -> list[CurvePoint]:
     from scone_py.devices.compile import compile_devices
-    from scone_py.model.compile import compile_model
-    from scone_py.model.plant import Plant
-    from scone_py.scenario import load_scenario
-    from scone_py.simulation import _parts
+    from scone_py.plant.compile import compile_model
+    from scone_py.plant.plant import Plant
+    from scone_py.scenario.load import load_scenario
 
     sc = load_scenario(scenario_file, overrides=overrides)
-    block = _parts(sc)[1]
+    block = sc.model
     pm, init = compile_model(block)
     table = compile_devices([block], pm)
     if not len(table):

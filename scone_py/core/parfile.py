@@ -13,7 +13,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from scone_py.errors import Location, SconeError, register_source
+from scone_py.core.errors import Location, SconeError, register_source
 
 
 @dataclass
@@ -61,7 +61,8 @@ def parse_par(text: str, file: str | None = None) -> list[ParEntry]:
             except ValueError:
                 raise SconeError(f"error reading parameter {name!r}: {text_v!r} is not a number", vloc,
                                  "each .par line is: name best mean std") from None
-        entries.append(ParEntry(name, *nums, loc=loc))
+        best, mean, std = nums
+        entries.append(ParEntry(name, best, mean, std, loc=loc))
     return entries
 
 

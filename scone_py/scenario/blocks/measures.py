@@ -7,10 +7,19 @@ unlike a controller, gets no name prefix.
 """
 from __future__ import annotations
 
-from scone_py.controllers.components import _BASE, at_location, read_base
-from scone_py.errors import did_you_mean
-from scone_py.model.sides import LEFT, RIGHT, Location
-from scone_py.registry import BuildContext, Component, Prop, SubBlock, check_range, create, is_block_of, register
+from scone_py.core.errors import did_you_mean
+from scone_py.core.sides import LEFT, RIGHT, Location
+from scone_py.scenario.blocks.controllers import _BASE, at_location, read_base
+from scone_py.scenario.registry import (
+    BuildContext,
+    Component,
+    Prop,
+    SubBlock,
+    check_range,
+    create,
+    is_block_of,
+    register,
+)
 
 INF = float("inf")
 #: why the effort measure's recording options have no effect
@@ -208,7 +217,7 @@ class EffortMeasure(Measure):
             for entry in mp.children:
                 block = MuscleFibreBlock(entry)
                 block.build(ctx)
-                from scone_py.registry import check_keys
+                from scone_py.scenario.registry import check_keys
 
                 check_keys(ctx, block)
                 self.fibre_types.append(block)

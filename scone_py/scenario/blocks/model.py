@@ -7,14 +7,16 @@ The properties and the order in which SCONE turns them into parameters follow ``
 """
 from __future__ import annotations
 
+from scone_py.core.errors import did_you_mean
+from scone_py.core.sides import without_side
 from scone_py.dsl.propnode import PropNode
-from scone_py.errors import did_you_mean
-from scone_py.model.contact import CONTACT_MODELS
-from scone_py.model.names import ModelNames, read_model_names
-from scone_py.model.sides import without_side
-from scone_py.optim.init import matches, split_patterns
-from scone_py.registry import P, BuildContext, Component, Prop, SubBlock, create, is_block_of, register
+from scone_py.scenario.init import matches, split_patterns
+from scone_py.scenario.model_names import ModelNames, read_model_names
+from scone_py.scenario.registry import BuildContext, Component, P, Prop, SubBlock, create, is_block_of, register
 
+#: foot contact models (``contact_model``): scone-py's Hunt-Crossley kernel (scone_py.model.contact), or MuJoCo's
+#: own soft contact between the contact spheres and the ground
+CONTACT_MODELS = ("hunt_crossley", "mujoco")
 #: why the integrator settings of SCONE's engines have no effect
 FIXED_STEP = ("scone-py's plant integrates with a fixed step (the model's integration_step, a scone-py key), "
               "semi-implicit Euler in MuJoCo")
@@ -166,7 +168,7 @@ class Model(Component):
         for cat in ("Controller", "Measure"):
             nodes = [c for c in self.node.children if is_block_of(c, (cat,))]
             if nodes:
-                from scone_py.optim.components import create_block
+                from scone_py.scenario.blocks.optimizers import create_block
 
                 self.children.append(create_block(nodes[0], ctx, cat))
 

@@ -9,12 +9,22 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 
+from scone_py.core.errors import did_you_mean
+from scone_py.core.sides import LEFT, RIGHT, Location, side_of, without_side
 from scone_py.dsl.propnode import PropNode
-from scone_py.errors import did_you_mean
-from scone_py.model.sides import LEFT, RIGHT, Location, side_of, without_side
-from scone_py.optim.init import matches, split_patterns
-from scone_py.registry import (P, BuildContext, Component, Prop, SubBlock, check_keys, create, is_block_of,
-                               register, unknown_block_error)
+from scone_py.scenario.init import matches, split_patterns
+from scone_py.scenario.registry import (
+    BuildContext,
+    Component,
+    P,
+    Prop,
+    SubBlock,
+    check_keys,
+    create,
+    is_block_of,
+    register,
+    unknown_block_error,
+)
 
 #: GaitStateController states and their bit in the state mask (``GaitStateController.h``).
 GAIT_STATES = {"EarlyStance": 0, "LateStance": 1, "Liftoff": 2, "Swing": 3, "Landing": 4}
@@ -175,7 +185,7 @@ class GaitStateController(Controller):
             raise self.child_node("leg_load_sensor_delay").error("leg_load_sensor_delay must not be negative")
         legs = ctx.legs
         if not legs and ctx.model is None:  # a controller file checked on its own: assume a left and a right leg
-            from scone_py.model.names import Leg
+            from scone_py.scenario.model_names import Leg
 
             legs = [Leg(0, "l", "femur_l", "calcn_l"), Leg(1, "r", "femur_r", "calcn_r")]
             ctx.warn("no model: GaitStateController assumed two legs (leg0_l, leg1_r); muscle and coordinate names "

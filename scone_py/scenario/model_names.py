@@ -11,9 +11,9 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from scone_py.core.errors import Location, SconeError
+from scone_py.core.sides import side_of, without_side
 from scone_py.dsl.propnode import PropNode
-from scone_py.errors import Location, SconeError
-from scone_py.model.sides import side_of, without_side
 
 #: Suffixes SCONE uses for velocity states and muscle states.
 VELOCITY_SUFFIX = "_u"

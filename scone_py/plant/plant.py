@@ -7,26 +7,33 @@ velocity-stage quantities of the state being stepped, writes them into ``qfrc_ap
 force, ``path_generalized_force``, and the limits) and ``xfrc_applied`` (contact), and advances the muscle states.
 The model stepped (``Plant.mj``) then lacks the muscles' MuJoCo tendons and actuators; where the kernel cannot compute
 a model's paths (``mjcf.muscle_paths``), MuJoCo does, and the tendon forces go to the actuators' ``ctrl``.
-It runs as MuJoCo's control callback inside ``mj_step`` (``scone_py.model.callback``), on the batch's threads, so
+It runs as MuJoCo's control callback inside ``mj_step`` (``scone_py.plant.callback``), on the batch's threads, so
 that ``mujoco.batch`` steps a whole control step in one call; or, with ``Plant(callback=False)``, from Python
 before each one-step ``Batch.step`` (the same numbers). Each call ends with the velocity stage (``mjSTAGE_VEL``) at
 the new state, which a persistent batch carries into the next step at no extra cost.
 """
 from __future__ import annotations
 
-import math
-
 import mujoco
 import mujoco.batch
 import numpy as np
-from numba import njit
 
 from scone_py.devices import laws as dev
-from scone_py.model import callback as cb
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
 from scone_py.model.mjcf import PlantModel, contact_sensor_force
+from scone_py.plant import callback as cb
+from scone_py.plant.kernels import (
+    _add_by_column,
+    _flag_diverged,
+    _step_mask,
+    path_generalized_force,
+    path_lengths,
+    plant_forces,
+    sphere_index,
+    sphere_table,
+)
 
 #: OpenSim's activation and deactivation time constants [s] (Millard2012EquilibriumMuscle defaults)
 OPENSIM_TAU = (0.01, 0.04)
@@ -35,219 +42,6 @@ HYFYDY_RATES = (100.0, 25.0)
 #: default of Plant(callback=...): forces computed in MuJoCo's control callback (True) or by the kernel called from
 #: Python before each integration step (False); both give the same numbers, the callback is faster
 USE_CALLBACK = True
-
-
-@njit(cache=True)
-def contact_forces(s, site_xpos, sensordata, sph_idx, sph_prm, cout, tmp, stepping):
-    """Each sphere's contact force of simulation s into cout[s] (contact.N_OUT columns: force, point, depth, the
-    contact point's tangential velocity, the implicit friction's step state). With the implicit friction
-    (contact.FRICTION_SCHEME 2) the friction is solved per body (contact.implicit_friction); ``stepping`` (an
-    integration step follows, not a sensor update) then keeps it as the step state."""
-    n = sph_idx.shape[0]
-    for i in range(n):
-        site, la, aa = sph_idx[i, 0], sph_idx[i, 2], sph_idx[i, 3]
-        px, py, pz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
-        hc.sphere_force(px, py, pz, sensordata[s, la], sensordata[s, la + 1], sensordata[s, la + 2],
-                        sensordata[s, aa], sensordata[s, aa + 1], sensordata[s, aa + 2], sph_prm[i, 7], sph_prm[i],
-                        tmp)
-        for j in range(min(tmp.shape[0], cout.shape[2], hc.OUT_SLIP_Z + 1)):
-            cout[s, i, j] = tmp[j]
-    if n == 0 or sph_prm.shape[1] <= hc.FRICTION_SCHEME or sph_prm[0, hc.FRICTION_SCHEME] < 2.0:
-        return
-    for i in range(n):
-        first = True  # solve each body once, at its first sphere
-        for k in range(i):
-            if sph_idx[k, 1] == sph_idx[i, 1]:
-                first = False
-        if first:
-            hc.implicit_friction(s, sph_idx, sph_prm, cout, sph_idx[i, 1], sph_prm[0, hc.FRICTION_SCHEME] == 3.0)
-    if stepping:
-        for i in range(n):
-            cout[s, i, hc.OUT_LAST_FX] = cout[s, i, 0]
-            cout[s, i, hc.OUT_LAST_FZ] = cout[s, i, 2]
-            cout[s, i, hc.OUT_LAST_UX] = cout[s, i, hc.OUT_SLIP_X]
-            cout[s, i, hc.OUT_LAST_UZ] = cout[s, i, hc.OUT_SLIP_Z]
-            cout[s, i, hc.OUT_VALID] = 1.0
-
-
-@njit(cache=True)
-def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc, qfrc,
-                    cout, lout, tmp, stepping):
-    """Contact forces (into xfrc_applied) and limit forces (into qfrc_applied, and each one into lout) of
-    simulation s."""
-    for b in range(xfrc.shape[1]):
-        for i in range(6):
-            xfrc[s, b, i] = 0.0
-    contact_forces(s, site_xpos, sensordata, sph_idx, sph_prm, cout, tmp, stepping)
-    for i in range(sph_idx.shape[0]):
-        if cout[s, i, 6] > 0.0:
-            hc.add_point_force(xfrc, s, sph_idx[i, 1], xipos, cout[s, i, 3], cout[s, i, 4], cout[s, i, 5],
-                               cout[s, i, 0], cout[s, i, 1], cout[s, i, 2])
-    for d in range(qfrc.shape[1]):
-        qfrc[s, d] = 0.0
-    for i in range(lim_idx.shape[0]):
-        q, qd = qpos[s, lim_idx[i, 0]], qvel[s, lim_idx[i, 1]]
-        if lim_idx[i, 3] == lim.HYFYDY:
-            t = lim.hyfydy_limit_torque(q, qd, lim_params[i])
-        else:
-            t = lim.limit_torque(q, qd, lim_params[i], lim_idx[i, 2] != 0)
-        lout[s, i] = t
-        qfrc[s, lim_idx[i, 1]] += t
-
-
-@njit(cache=True)
-def path_lengths(s, site_xpos, points, start, L):
-    """MTU length [m] of each muscle of simulation s into L[s]: the sum of the distances between its path's
-    consecutive via points (MuJoCo's spatial-tendon length for paths of sites)."""
-    for m in range(start.shape[0] - 1):
-        length = 0.0
-        for k in range(start[m], start[m + 1] - 1):
-            a, b = points[k, 0], points[k + 1, 0]
-            dx = site_xpos[s, b, 0] - site_xpos[s, a, 0]
-            dy = site_xpos[s, b, 1] - site_xpos[s, a, 1]
-            dz = site_xpos[s, b, 2] - site_xpos[s, a, 2]
-            length += math.sqrt(dx * dx + dy * dy + dz * dz)
-        L[s, m] = length
-
-
-@njit(cache=True)
-def _rate_along(ux, uy, uz, wx, wy, wz, rx, ry, rz):
-    """u . (w x r): how fast a point at r from a hinge's anchor moves along u per unit joint speed (axis w)."""
-    return ux * (wy * rz - wz * ry) + uy * (wz * rx - wx * rz) + uz * (wx * ry - wy * rx)
-
-
-@njit(cache=True)
-def path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out):
-    """Generalised force of the muscles of simulation s on each dof into out[s] [N m or N]: ``-sum_m F_m
-    dL_m/dq``, F_m = force[m] the tendon force [N]. Each path segment pulls its two via points towards each other;
-    per joint moving a point's body, the point's Jacobian column is axis x (point - anchor) for a hinge and the
-    axis for a slide (joints: (hinge, dof) rows; moves[body, joint])."""
-    for d in range(out.shape[1]):
-        out[s, d] = 0.0
-    for m in range(start.shape[0] - 1):
-        f = force[m]
-        for k in range(start[m], start[m + 1] - 1):
-            a, b = points[k, 0], points[k + 1, 0]
-            ba, bb = points[k, 1], points[k + 1, 1]
-            ax, ay, az = site_xpos[s, a, 0], site_xpos[s, a, 1], site_xpos[s, a, 2]
-            bx, by, bz = site_xpos[s, b, 0], site_xpos[s, b, 1], site_xpos[s, b, 2]
-            dx, dy, dz = bx - ax, by - ay, bz - az
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if d <= 0.0:
-                continue
-            ux, uy, uz = dx / d, dy / d, dz / d
-            for j in range(joints.shape[0]):
-                ma, mb = moves[ba, j], moves[bb, j]
-                if ma == 0 and mb == 0:
-                    continue
-                wx, wy, wz = xaxis[s, j, 0], xaxis[s, j, 1], xaxis[s, j, 2]
-                if joints[j, 0] == 1:  # hinge: the velocity of point p per unit joint speed is w x (p - anchor)
-                    cx, cy, cz = xanchor[s, j, 0], xanchor[s, j, 1], xanchor[s, j, 2]
-                    g = 0.0
-                    if mb:
-                        g += _rate_along(ux, uy, uz, wx, wy, wz, bx - cx, by - cy, bz - cz)
-                    if ma:
-                        g -= _rate_along(ux, uy, uz, wx, wy, wz, ax - cx, ay - cy, az - cz)
-                else:
-                    g = (ux * wx + uy * wy + uz * wz) * (mb - ma)
-                out[s, joints[j, 1]] -= f * g
-
-
-@njit(cache=True)
-def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, hdrs, cidx, site_xpos, sensordata,
-                 xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, lout, tmp, active,
-                 dev_idx, dev_prm, xanchor, xaxis, dev_out, path_pts, path_start, path_jnt, path_moves, mqfrc):
-    """Forces of all simulations for one step; advances act and lm in place. mparams holds one muscle table row per
-    simulation and muscle (row s * n_muscles + m). Muscles use the m2012fast
-    closed-form curves, or with ``millard`` the tabulated curves tabs / hdrs (set cidx[m] per muscle).
-
-    Muscle paths: with a path table (path_start has n_muscles + 1 entries, see mjcf.MusclePaths) the kernel
-    computes the MTU lengths into L and the muscles' generalised force into mqfrc, which it adds to qfrc; without
-    one (path_start empty), L holds MuJoCo's actuator lengths and the tendon forces go to the actuators' ctrl.
-    sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters, radius, dt / mass.
-    lim_idx rows: (qpos address, dof address, rotational, law). Devices (scone_py.devices.laws) act last.
-    Simulations with active[s] == 0 are skipped.
-    """
-    nsim, nm = L.shape
-    paths = path_start.shape[0] > 0
-    for s in range(nsim):
-        if not active[s]:
-            continue
-        if paths:
-            path_lengths(s, site_xpos, path_pts, path_start, L)
-        for m in range(nm):
-            k = s * nm + m
-            if millard:
-                act[s, m], lm[s, m] = mus.muscle_one_millard(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[k], dt,
-                                                              os_act, tau, mout, k, tabs, hdrs, cidx[m])
-            else:
-                act[s, m], lm[s, m] = mus.muscle_one(L[s, m], u[s, m], act[s, m], lm[s, m], mparams[k], dt, os_act,
-                                                      tau, mout, k)
-            if not paths:
-                ctrl[s, m] = mout[k, mus.OUT_TENDON_FORCE]
-        external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
-                        qfrc, cout, lout, tmp, dt > 0.0)
-        if paths:
-            path_generalized_force(s, site_xpos, path_pts, path_start, path_jnt, path_moves, xanchor, xaxis,
-                                   mout[s * nm:(s + 1) * nm, mus.OUT_TENDON_FORCE], mqfrc)
-            for d in range(qfrc.shape[1]):
-                qfrc[s, d] += mqfrc[s, d]
-        if dev_idx.shape[0]:
-            dev.device_forces(s, dev_idx, dev_prm, qpos, qvel, site_xpos, xipos, xanchor, xaxis, lm, xfrc, qfrc,
-                              dev_out)
-
-
-@njit(cache=True)
-def _add_by_column(values, columns, out):
-    """out[s, columns[i]] += values[s, i], i in order."""
-    for s in range(values.shape[0]):
-        for i in range(columns.shape[0]):
-            out[s, columns[i]] += values[s, i]
-
-
-@njit(cache=True)
-def _flag_diverged(diverged, stepped, time, expected, tolerance, activation, fiber_length):
-    """Flag the stepped simulations whose clock MuJoCo reset (it found them unstable) or whose muscle states are
-    no longer finite."""
-    for s in range(diverged.shape[0]):
-        if not stepped[s]:
-            continue
-        bad = abs(time[s] - expected[s]) > tolerance
-        for m in range(activation.shape[1]):
-            if not (math.isfinite(activation[s, m]) and math.isfinite(fiber_length[s, m])):
-                bad = True
-        if bad:
-            diverged[s] = True
-
-
-@njit(cache=True)
-def _step_mask(active, diverged, mask):
-    """mask = active and not diverged; returns how many are set."""
-    n = 0
-    for s in range(mask.shape[0]):
-        mask[s] = active[s] and not diverged[s]
-        n += mask[s]
-    return n
-
-
-def sphere_index(model: PlantModel) -> np.ndarray:
-    """The kernel's sphere rows (n_spheres, 4): site, body, linear and angular velocity sensor addresses."""
-    return np.array([[s.site, s.body, s.linvel_sensor, s.angvel_sensor] for s in model.spheres],
-                    dtype=np.int64).reshape(-1, 4)
-
-
-def sphere_table(model: PlantModel, dt: float) -> np.ndarray:
-    """The kernel's contact rows (n_spheres, 11): Hunt-Crossley parameters with the effective stiffness, radius,
-    dt / m for the semi-implicit and implicit friction and, with ``contact_damping = semi_implicit``, for the
-    semi-implicit normal damping (else 0: explicit), and the friction integration (contact.FRICTION_SCHEMES
-    index); m is the subtree mass of the sphere's body."""
-    mj, sp = model.mj, model.spheres
-    step_per_mass = [dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
-    damping_step = step_per_mass if model.contact_damping == "semi_implicit" else [0.0] * len(sp)
-    scheme = [float(hc.FRICTION_SCHEMES.index(model.friction_integration))] * len(sp)
-    return np.ascontiguousarray(np.column_stack(
-        [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass,
-         damping_step, scheme])).reshape(-1, 11)
 
 
 class Plant:
@@ -341,7 +135,7 @@ class Plant:
         self._force_args = None
         self._last_stepped = None  # the simulations the last step advanced (update_sensors(stepped_only=True))
         self.family_is_millard = self.family == mus.MILLARD
-        #: forces computed inside MuJoCo's step by the compiled control callback (scone_py.model.callback), on the
+        #: forces computed inside MuJoCo's step by the compiled control callback (scone_py.plant.callback), on the
         #: batch's threads, rather than by the kernel called from Python before each integration step; the two give
         #: the same numbers
         self.callback = bool(USE_CALLBACK if callback is None else callback) and cb.fits(mj)
@@ -370,7 +164,7 @@ class Plant:
         super().__setattr__(name, value)
 
     def callback_arrays(self) -> dict[str, np.ndarray]:
-        """The arrays the control callback reads and writes (scone_py.model.callback.ARRAYS)."""
+        """The arrays the control callback reads and writes (scone_py.plant.callback.ARRAYS)."""
         tabs, hdrs, cidx = self.curve_tables
         return dict(excitation=self.excitation, activation=self.activation, fiber_length=self.fiber_length,
                     muscle_params=self.sim_muscle_params, muscle_out=self.muscle_out, tau=self.tau, tabs=tabs,

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-_PKG = Path(__file__).resolve().parent
+_PKG = Path(__file__).resolve().parents[1]  # the scone_py package folder
 
 
 def data_path(name: str) -> Path:

@@ -8,9 +8,9 @@ units, presets and the evidence behind them.
 """
 from __future__ import annotations
 
-from scone_py.devices import presets
-from scone_py.registry import P, BuildContext, Component, Prop, register
-from scone_py.errors import did_you_mean
+from scone_py.core.errors import did_you_mean
+from scone_py.scenario.blocks import device_presets as presets
+from scone_py.scenario.registry import BuildContext, Component, P, Prop, register
 
 SIDES = {"left": ("l",), "right": ("r",), "both": ("l", "r")}
 SHARED_MODEL = "every simulation of a batch shares one MuJoCo model, so segment masses are fixed values"
@@ -112,7 +112,7 @@ class LinearAfo(JointDevice):
     ]
 
     def validate(self, ctx: BuildContext) -> None:
-        for side, v in self.side_values.items():
+        for _side, v in self.side_values.items():
             for key in ("upper_stiffness", "lower_stiffness"):
                 if v[key] is None:
                     v[key] = v["stiffness"]

@@ -8,7 +8,6 @@ and the first frame is recorded at t = 0. Gait states are updated at the start o
 from __future__ import annotations
 
 import hashlib
-
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,11 +16,11 @@ from numba import njit
 
 from scone_py.controllers.compile import compile_controller, sensor_frame
 from scone_py.controllers.runtime import SensorHistory, clamp_excitation
-from scone_py.errors import SconeError
+from scone_py.core.errors import SconeError
 from scone_py.model import muscles as mus
-from scone_py.model.compile import compile_model
-from scone_py.model.plant import Plant
-from scone_py.scenario import load_scenario
+from scone_py.plant.compile import compile_model
+from scone_py.plant.plant import Plant
+from scone_py.scenario.load import load_scenario
 
 
 @dataclass
@@ -63,16 +62,6 @@ def leg_contact(contact_out, spheres, first, bw, grf, cop, raw, load):
             load[s, i] = np.sqrt(fx * fx + fy * fy + fz * fz) / bw
 
 
-def _parts(scenario):
-    opt = scenario.optimizer
-    if opt is None:
-        raise SconeError(f"{scenario.file.name} has no optimizer block to simulate")
-    objective = opt.children[0]
-    model = next(c for c in objective.children if c.category == "Model")
-    controller = next((c for c in objective.children if c.category == "Controller"), None)
-    return objective, model, controller
-
-
 def _check_one_plant(models: list, block) -> None:
     """The simulations of a batch share one MuJoCo model: only the muscle table may differ between them."""
     first = models[0]
@@ -95,7 +84,7 @@ def _check_one_plant(models: list, block) -> None:
 
 
 def _robustness_trials(scenario) -> int:
-    objective = _parts(scenario)[0]
+    objective = scenario.objective
     trials = int(objective.values.get("robustness_trials") or 0)
     if trials < 0:
         raise SconeError(f"robustness_trials must be 0 or more, not {trials}",
@@ -123,7 +112,7 @@ def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> 
     initial-state offsets (``*.offset``) times (1 + noise N(0, 1)), one draw per parameter from the generator
     default_rng([ROBUSTNESS_SEED, k]) (``robustness_draws = shared``) or default_rng([ROBUSTNESS_SEED, k, h]) with h
     the set's ``values_hash`` (``per_parameter_set``), clipped to the parameter's range."""
-    objective = _parts(scenario)[0]
+    objective = scenario.objective
     noise = float(objective.values["robustness_noise"])
     if noise < 0:
         raise SconeError(f"robustness_noise must be 0 or more, not {noise:g}",
@@ -171,7 +160,7 @@ class BatchSimulation:
     def __init__(self, scenario_file: str | Path, values: list[dict[str, float]], nthread: int = 1,
                  integration_step: float | None = None, record: float | None = None,
                  overrides: list[str] | None = None, copies: bool = True):
-        """``record``: sample SCONE's channels (``scone_py.recording``) at this frequency [Hz] into
+        """``record``: sample SCONE's channels (``scone_py.simulation.recording``) at this frequency [Hz] into
         ``self.recorder``; None records only the coordinates in ``self.trajectory``. ``copies=False`` simulates
         only the given sets, without the objective's ``robustness_trials`` copies."""
         values = list(values)
@@ -183,23 +172,24 @@ class BatchSimulation:
         if self.robustness_trials and values:
             values = values + robustness_copies(first, values, self.robustness_trials)
         self.scenarios = [first] + [load_scenario(scenario_file, overrides=overrides, values=v) for v in values[1:]]
-        objective, model, controller = _parts(self.scenarios[0])
+        sc0 = self.scenarios[0]
+        objective, model, controller = sc0.objective, sc0.model, sc0.controller
         self.max_duration = float(objective.values["max_duration"])
         self.control_step = float(model.values["fixed_control_step_size"])
-        compiled = [compile_model(_parts(sc)[1]) for sc in self.scenarios]
+        compiled = [compile_model(sc.model) for sc in self.scenarios]
         pm = compiled[0][0]
         _check_one_plant([c[0] for c in compiled], model)
         nsim = len(values)
         hyfydy_dynamics = model.type_name == "ModelHyfydy" and not model.values.get("use_opensim_activation_dynamics")
         from scone_py.devices.compile import compile_devices
 
-        devices = compile_devices([_parts(sc)[1] for sc in self.scenarios], pm)
+        devices = compile_devices([sc.model for sc in self.scenarios], pm)
         if integration_step is None and model.values.get("integration_step"):
             integration_step = float(model.values["integration_step"])
             if integration_step <= 0:
                 raise SconeError("integration_step must be positive", model.child_node("integration_step").loc)
         if integration_step is None:
-            from scone_py.model.compile import default_integration_step
+            from scone_py.plant.compile import default_integration_step
 
             integration_step = default_integration_step(model)
         self.plant = Plant(pm, nsim=nsim, nthread=nthread, dt=integration_step,
@@ -237,13 +227,13 @@ class BatchSimulation:
         self.dof_adr = np.array([mj.jnt_dofadr[i] for i in range(mj.njnt)])
         self.controller = None
         if controller is not None:
-            trees = [_parts(sc)[2] for sc in self.scenarios]
+            trees = [sc.controller for sc in self.scenarios]
             self.controller = compile_controller(trees, pm.muscles, pm.muscle_params, self.dofs, legs,
                                                  self.leg_lengths, self.control_step)
-        self.delay_scale = np.array([float(_parts(sc)[1].values["sensor_delay_scaling_factor"])
+        self.delay_scale = np.array([float(sc.model.values["sensor_delay_scaling_factor"])
                                      for sc in self.scenarios])[:, None]
         self.amin = self.plant.muscle_table[:, :, mus.AMIN]
-        self.amax = np.array([float(_parts(sc)[1].values["max_muscle_activation"]) for sc in self.scenarios])[:, None]
+        self.amax = np.array([float(sc.model.values["max_muscle_activation"]) for sc in self.scenarios])[:, None]
         self.bw = pm.mass * abs(mj.opt.gravity[1])
         self.qacc = self.plant.batch.bind("qacc")
         qpos = np.stack([c[1].qpos for c in compiled])
@@ -267,10 +257,10 @@ class BatchSimulation:
         self.failed = np.zeros(nsim, dtype=bool)
         self.end_time = np.full(nsim, self.max_duration)
         self._initialize_activations(np.array([c[1].activations_from_controller for c in compiled]),
-                                     np.array([float(_parts(sc)[1].values["initial_equilibration_activation"])
+                                     np.array([float(sc.model.values["initial_equilibration_activation"])
                                                for sc in self.scenarios]))
         if record:
-            from scone_py.recording import Recorder
+            from scone_py.simulation.recording import Recorder
 
             self.recorder = Recorder(self, record)
         self._record()
@@ -564,7 +554,7 @@ class BatchSimulation:
         n = int(round(end / self.control_step))
         from contextlib import nullcontext
 
-        from scone_py.model.callback import installed
+        from scone_py.plant.callback import installed
 
         # the plant's control callback stays installed for the whole run (each plant step would otherwise install
         # and remove it: about 10 us per control step)

@@ -28,16 +28,17 @@ import csv
 import io
 import itertools
 import json
-import os
 import re
 import shutil
+import traceback
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from scone_py.errors import SconeError
-from scone_py.registry import BuildContext, Prop, SubBlock, check_keys
+from scone_py.core.errors import SconeError
+from scone_py.scenario.registry import BuildContext, Prop, SubBlock, check_keys
+from scone_py.studies.backends import make_backend
 
 
 class VaryBlock(SubBlock):
@@ -136,7 +137,7 @@ def _values(block: VaryBlock) -> list:
     v = block.values
     node = block.child_node("values")
     if v["range"]:
-        from scone_py.devices.curve import parse_grid
+        from scone_py.analysis.device_curve import parse_grid
 
         if node is not None:
             raise node.error("give values or range, not both", at_key=True)
@@ -156,7 +157,7 @@ def _values(block: VaryBlock) -> list:
 def load_spec(path: str | Path) -> SweepSpec:
     """Read and check a sweep file; SconeError with file, line and column on bad input."""
     from scone_py.dsl.parser import load_file
-    from scone_py.optim.params import ParamSet
+    from scone_py.scenario.params import ParamSet
 
     path = Path(path)
     if not path.is_file():
@@ -204,7 +205,7 @@ def load_spec(path: str | Path) -> SweepSpec:
     if v["rounds"] < 1:
         raise sweep.child_node("rounds").error("rounds must be at least 1", at_key=True)
     # the scenario must load with every run's overrides: fail before anything runs
-    from scone_py.scenario import load_scenario
+    from scone_py.scenario.load import load_scenario
 
     spec = SweepSpec(path, scenario, seeds, int(v["rounds"]), max(1, int(v["threads_per_run"])),
                      max(0, int(v["retries"])), overrides, varied, units, fits)
@@ -269,8 +270,8 @@ def _chain_overrides(scenario: Path, opt_key: str, par: Path) -> list[str]:
 
 def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
     """Carry out (or continue) every round of one run, then evaluate its final best: the run's summary row."""
-    from scone_py.optim.cmaes import optimize
     from scone_py.optim.results import read_folder
+    from scone_py.optim.run import optimize
 
     quiet = log or (lambda msg: None)
     previous = None
@@ -308,7 +309,7 @@ def summarize_run(spec: SweepSpec, run: Run, run_dir: Path, folder: Path) -> dic
     from scone_py.analysis.inverse_dynamics import model_info
     from scone_py.analysis.report import analyze
     from scone_py.api import evaluate
-    from scone_py.optim.parfile import write_atomic
+    from scone_py.core.parfile import write_atomic
     from scone_py.optim.results import read_folder
 
     cached = run_dir / "summary.json"
@@ -349,7 +350,7 @@ def sweep_folder(spec: SweepSpec, output: str | Path | None) -> Path:
 
 
 def _write_manifest(folder: Path, spec: SweepSpec, runs: list[Run], status: dict) -> None:
-    from scone_py.optim.parfile import write_atomic
+    from scone_py.core.parfile import write_atomic
 
     doc = {"sweep": str(spec.file), "scenario": str(spec.scenario), "rounds": spec.rounds, "seeds": spec.seeds,
            "varied": [{"name": n, "property": p, "values": v} for n, p, v in spec.varied],
@@ -362,8 +363,6 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = 
               address: str | None = None, log=print) -> dict:
     """Run (or continue) every run of the sweep on a backend, then write the summary, fits and plots. Returns
     {"folder", "runs", "finished", "failed": [(run, message)], "summary", "fits"}."""
-    from scone_py.optim.backends import make_backend
-
     folder = sweep_folder(spec, output)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     runs = spec.runs()
@@ -387,7 +386,7 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = 
         log(f"run {run.id}: " + ("finished" if error is None else f"FAILED after {attempts} attempt(s): {error}"))
 
     try:
-        be.run_all(spec, todo, folder / "runs", spec.retries, done)
+        be.run_all(execute_run, spec, todo, folder / "runs", spec.retries, done)
     finally:
         be.close()
     return write_results(spec, folder, runs, status, log)
@@ -406,7 +405,7 @@ def _columns(rows: list[dict], spec: SweepSpec) -> list[str]:
 def write_results(spec: SweepSpec, folder: Path, runs: list[Run], status: dict, log=print) -> dict:
     """summary.csv, fits.json and plots/ from the finished runs' summary.json files."""
     from scone_py.analysis.fits import fit
-    from scone_py.optim.parfile import write_atomic
+    from scone_py.core.parfile import write_atomic
 
     rows = []
     for r in runs:
@@ -467,7 +466,7 @@ def _plots(spec: SweepSpec, folder: Path, finished: list[dict], fits: list[dict]
         log(f"no plots: {e.message} ({e.hint})")
         return []
     out = []
-    for k, f in enumerate(fits):
+    for _k, f in enumerate(fits):
         if not f["points"]:
             continue
         pts = np.array(f["points"])
@@ -486,8 +485,16 @@ def _plots(spec: SweepSpec, folder: Path, finished: list[dict], fits: list[dict]
     return out
 
 
-def default_cores() -> int:
+def execute_run(spec, run, runs_dir: Path) -> dict:
+    """One sweep run, in a worker: every round, then the summary row."""
+    run_dir = Path(runs_dir) / run.id
+    run_dir.mkdir(parents=True, exist_ok=True)
     try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
+        return run_rounds(spec, run, run_dir)
+    except SconeError as e:
+        raise RuntimeError(str(e)) from None
+    except KeyboardInterrupt:
+        raise
+    except Exception as e:  # a message the manifest can hold, with where it came from
+        tb = traceback.extract_tb(e.__traceback__)[-1]
+        raise RuntimeError(f"{type(e).__name__}: {e} ({Path(tb.filename).name}:{tb.lineno})") from None

@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 from fnmatch import fnmatchcase
 from pathlib import Path
 
-from scone_py.errors import SconeError, SconeWarning
-from scone_py.optim.params import ParamSet
-from scone_py.optim.parfile import ParEntry, read_par, rounded
+from scone_py.core.errors import SconeError, SconeWarning
+from scone_py.core.parfile import ParEntry, read_par, rounded
+from scone_py.scenario.params import ParamSet
 
 
 def split_patterns(text: str) -> list[str]:

@@ -1,6 +1,6 @@
 """Time series of a simulation under SCONE's channel names (what ``scone-py evaluate`` writes to the ``.sto``).
 
-A :class:`Recorder` samples a :class:`~scone_py.simulation.BatchSimulation` at ``frequency`` (SCONE's
+A :class:`Recorder` samples a :class:`~scone_py.simulation.batch.BatchSimulation` at ``frequency`` (SCONE's
 ``data.frequency``, 100 Hz) after each control step and keeps, per simulation, one row per sample. The channels and
 their units are listed in ``docs/storage.md``:
 
@@ -40,8 +40,8 @@ def energy_measure(sim):
     metabolic energy model, else Uchida2016 with SCONE's EffortMeasure defaults over all muscles."""
     from types import SimpleNamespace
 
-    from scone_py.measures.components import EffortMeasure
     from scone_py.measures.runtime import METABOLIC_MODELS, EffortRT
+    from scone_py.scenario.blocks.measures import EffortMeasure
 
     def efforts(comp):
         if comp.type_name == "EffortMeasure":
@@ -49,7 +49,7 @@ def energy_measure(sim):
         for c in getattr(comp, "children", []):
             yield from efforts(c)
 
-    objective = sim.scenarios[0].optimizer.children[0]
+    objective = sim.scenarios[0].objective
     comp = next((c for c in efforts(objective) if c.values.get("measure_type") in METABOLIC_MODELS), None)
     if comp is None:
         values = {p.name: p.default for p in EffortMeasure.props}
@@ -128,7 +128,7 @@ class Recorder:
         cols = [np.stack([q, qd, qdd], axis=2).reshape(nsim, -1), pl.limit_torque()[:, self.limit_dofs],
                 pl.muscle_moment()[:, dof_of[self.joint_dofs]],
                 pl.device_out[:, :, OUT_MOMENT] @ self.device_on_dof]
-        nm = pl.n_muscles
+
         L = pl.mtu_length
         ch = pl.muscle_channel
         force = pl.tendon_force

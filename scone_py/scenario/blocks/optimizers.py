@@ -5,10 +5,10 @@ Declared with SCONE's properties and defaults (``scone/optimization/Optimizer.cp
 """
 from __future__ import annotations
 
-from scone_py.optim.init import InitResult, InitSettings, apply_init, split_patterns
-from scone_py.optim.params import info_from_node
-from scone_py.optim.parfile import read_par
-from scone_py.registry import BuildContext, Component, Prop, SubBlock, create, register
+from scone_py.core.parfile import read_par
+from scone_py.scenario.init import InitResult, InitSettings, apply_init, split_patterns
+from scone_py.scenario.params import info_from_node
+from scone_py.scenario.registry import BuildContext, Component, Prop, SubBlock, create, register
 
 _SIGNATURE = [
     Prop("signature_prefix", "string", "", doc="text before the automatic signature; DATE_TIME gives YYMMDD.HHMMSS"),
@@ -64,7 +64,8 @@ class Optimizer(Component):
         Prop("min_improvement_for_file_output", "number", 0.05, doc="relative improvement between kept .par files"),
         Prop("max_generations_without_file_output", "int", 1000, doc="write a .par at least this often"),
         Prop("max_threads", "int", 32, doc="deprecated in SCONE; scone-py uses --jobs",
-             ignored="scone-py takes the number of worker processes from --jobs (SCONE from its optimizer.max_threads setting)"),
+             ignored="scone-py takes the number of worker processes from --jobs (SCONE from its "
+                     "optimizer.max_threads setting)"),
         Prop("thread_priority", "int", 0, doc="worker thread priority (not used by scone-py)",
              ignored="scone-py does not change thread priorities"),
     ]
@@ -107,7 +108,7 @@ class Optimizer(Component):
 
 
 def _is_objective(node) -> bool:
-    from scone_py.registry import is_block_of
+    from scone_py.scenario.registry import is_block_of
 
     return is_block_of(node, ("Objective",))
 
@@ -116,7 +117,8 @@ _CMA = [
     Prop("lambda", "int", 0, doc="population size; 0 = 4 + floor(3 ln N)"),
     Prop("mu", "int", 0, doc="number of parents", ignored="SCONE reads it, but spot always uses mu = lambda / 2"),
     Prop("sigma", "number", 1.0, doc="initial step size",
-         ignored="SCONE reads it, but computes the initial step size from the parameter stds; scale those with an init block's std_factor instead"),
+         ignored="SCONE reads it, but computes the initial step size from the parameter stds; scale those with an "
+                 "init block's std_factor instead"),
     Prop("random_seed", "int", 123, doc="random seed (0 = random); a non-default seed adds .R<seed> to the signature"),
     Prop("max_generations", "int", 100000, doc="stop after this many generations"),
     Prop("min_progress", "number", 1e-5, doc="stop when the relative progress per generation is below this"),
@@ -232,7 +234,7 @@ class SimulationObjective(Objective):
             if nodes:
                 self.children.append(create_block(nodes[0], ctx, cat))
         if not any(c.category == "Measure" for c in self.all_components()):
-            from scone_py.registry import check_keys
+            from scone_py.scenario.registry import check_keys
 
             check_keys(ctx, self)  # a misspelt measure block is the likelier mistake: report it first
             raise self.node.error("SimulationObjective needs a measure", "add a measure block, such as "
@@ -255,7 +257,7 @@ class SimulationObjective(Objective):
 
 
 def _is(node, category: str) -> bool:
-    from scone_py.registry import is_block_of
+    from scone_py.scenario.registry import is_block_of
 
     return is_block_of(node, (category,))
 
@@ -263,8 +265,8 @@ def _is(node, category: str) -> bool:
 def create_block(node, ctx: BuildContext, category: str) -> Component:
     """Create a model-level block: controllers get their name prefix and parameter options (CreateController)."""
     if category == "Controller":
-        from scone_py.controllers.components import create_controller
-        from scone_py.model.sides import Location
+        from scone_py.core.sides import Location
+        from scone_py.scenario.blocks.controllers import create_controller
 
         return create_controller(node, ctx, Location())
     return create(node, ctx, (category,))

@@ -11,16 +11,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 # importing the component modules registers their block types
-import scone_py.controllers.components  # noqa: F401
-import scone_py.devices.components  # noqa: F401
-import scone_py.measures.components  # noqa: F401
-import scone_py.model.components  # noqa: F401
-import scone_py.optim.components  # noqa: F401
+import scone_py.scenario.blocks.controllers  # noqa: F401
+import scone_py.scenario.blocks.devices  # noqa: F401
+import scone_py.scenario.blocks.measures  # noqa: F401
+import scone_py.scenario.blocks.model  # noqa: F401
+import scone_py.scenario.blocks.optimizers  # noqa: F401
+from scone_py.core.errors import SconeError, SconeWarning
 from scone_py.dsl.parser import load_file
 from scone_py.dsl.propnode import PropNode
-from scone_py.errors import SconeError, SconeWarning
-from scone_py.optim.params import ParamSet
-from scone_py.registry import REGISTRY, BuildContext, Component, create, is_block_of, node_type, unknown_block_error
+from scone_py.scenario.params import ParamSet
+from scone_py.scenario.registry import (
+    REGISTRY,
+    BuildContext,
+    Component,
+    create,
+    is_block_of,
+    node_type,
+    unknown_block_error,
+)
 
 TOP_CATEGORIES = ("Optimizer",)
 STANDALONE_CATEGORIES = ("Optimizer", "Objective", "Model", "Controller", "Measure", "Function")
@@ -45,6 +53,30 @@ class Scenario:
             if c.category == "Optimizer":
                 return c
         return None
+
+    @property
+    def objective(self) -> Component:
+        """The optimizer's objective block (``SimulationObjective``); a SconeError when there is none."""
+        opt = self.optimizer
+        if opt is None or not opt.children:
+            raise SconeError(f"{self.file.name} has no optimizer block to simulate", None,
+                             "a scenario starts with CmaOptimizer { SimulationObjective { ... } }")
+        return opt.children[0]
+
+    @property
+    def model(self) -> Component:
+        """The objective's model block (``ModelHyfydy``, ``ModelOpenSim3``, ...)."""
+        return next(c for c in self.objective.children if c.category == "Model")
+
+    @property
+    def controller(self) -> Component | None:
+        """The objective's controller block, or None."""
+        return next((c for c in self.objective.children if c.category == "Controller"), None)
+
+    @property
+    def measure(self) -> Component | None:
+        """The objective's measure block (its top measure), or None."""
+        return next((c for c in self.objective.children if c.category == "Measure"), None)
 
     def parameter_table(self) -> list[dict]:
         return [p.as_dict() for p in self.params]

@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar, Iterable
 
+from scone_py.core.errors import SconeError, SconeWarning, closest
+from scone_py.core.sides import Location as SideLocation
 from scone_py.dsl.propnode import PropNode
-from scone_py.errors import SconeError, SconeWarning, closest
-from scone_py.model.sides import Location as SideLocation
-from scone_py.optim.params import ParamSet, ParamSpecError, parse_spec
+from scone_py.scenario.params import ParamSet, ParamSpecError, parse_spec
 
 MISSING = object()
 
@@ -173,8 +173,8 @@ class BuildContext:
     scenario_dir: Path
     lenient: bool = False
     warnings: list[SconeWarning] = field(default_factory=list)
-    model: Any = None  # scone_py.model.names.ModelNames, once the model block is built
-    legs: list = field(default_factory=list)  # the model's legs (scone_py.model.names.Leg), left first
+    model: Any = None  # scone_py.scenario.model_names.ModelNames, once the model block is built
+    legs: list = field(default_factory=list)  # the model's legs (scone_py.scenario.model_names.Leg), left first
     location: SideLocation = field(default_factory=SideLocation)
     used_types: dict[str, bool] = field(default_factory=dict)  # type name -> runnable
 
@@ -480,4 +480,4 @@ def check_range(node_owner: Component, lo_key: str = "min", hi_key: str = "max")
     if isinstance(lo, (int, float)) and isinstance(hi, (int, float)) and not math.isnan(lo) and lo > hi:
         n = node_owner.child_node(lo_key)
         raise (n or node_owner.node).error(f"{lo_key} ({lo:g}) is greater than {hi_key} ({hi:g})",
-                                           f"swap them, or check the units")
+                                           "swap them, or check the units")

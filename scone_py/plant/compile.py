@@ -21,7 +21,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from scone_py.errors import SconeError, SconeWarning, did_you_mean
+from scone_py.core.errors import SconeError, SconeWarning, did_you_mean
 from scone_py.model import contact as hc
 from scone_py.model import muscles as mus
 from scone_py.model.mjcf import PlantModel, contact_sensor_force, load_mjcf
@@ -128,7 +128,7 @@ def _apply_curves(out: PlantModel, curve_values: dict[int, dict]) -> None:
     for i, given in curve_values.items():
         base = curves[i] or millard.MillardCurves()
         kwargs = {"passive": {}, "tendon": {}}
-        for prop, (value, node) in given.items():
+        for prop, (value, _node) in given.items():
             curve, arg = CURVE_PROPERTIES[prop]
             kwargs[curve][arg] = value
         new = dataclasses.replace(base)
@@ -210,7 +210,7 @@ def total_contact_force(pm: PlantModel, data: mujoco.MjData) -> float:
     mujoco.mj_fwdVelocity(pm.mj, data)
     mujoco.mj_sensorVel(pm.mj, data)
     per_force: dict[str, np.ndarray] = {}
-    from scone_py.model.plant import contact_forces, sphere_index, sphere_table
+    from scone_py.plant.kernels import contact_forces, sphere_index, sphere_table
 
     prm = sphere_table(pm, float(pm.mj.opt.timestep))  # the plant's rows: the same damping and friction
     cout = np.zeros((1, len(pm.spheres), hc.N_OUT))
@@ -359,7 +359,7 @@ def set_min_muscle_activation(pm: PlantModel, block) -> None:
 
 
 def compile_model(block) -> tuple[PlantModel, InitialState]:
-    """The plant model and initial state of a built model block (scone_py.model.components.Model)."""
+    """The plant model and initial state of a built model block (scone_py.scenario.blocks.model.Model)."""
     v = block.values
     pm = load_plant_model(block)
     pm.contact_damping = v.get("contact_damping") or "semi_implicit"
