@@ -25,9 +25,10 @@ from scone_py.scenario.load import Scenario, load_scenario
 STORAGE_FREQUENCY = 100.0
 
 
-def load(file: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Load and validate a scenario (``key.path=value`` overrides as on the command line)."""
-    return load_scenario(file, overrides=overrides)
+def load(file: str | Path, overrides: list[str] | None = None, lenient: bool = False) -> Scenario:
+    """Load and validate a scenario (``key.path=value`` overrides as on the command line; ``lenient``: unknown keys
+    are warnings, as in SCONE, instead of errors)."""
+    return load_scenario(file, overrides=overrides, lenient=lenient)
 
 
 def parameters(scenario: Scenario) -> list[dict]:
@@ -45,15 +46,18 @@ class Evaluation:
     fell: bool  #: a measure ended the simulation before max_duration (for gait: the body fell)
     distance: float  #: forward displacement of the centre of mass [m]
     speed: float  #: distance / sim_time [m/s]
-    wall_time: float  #: seconds the evaluation took
+    wall_time: float  #: seconds the evaluation took in all: start-up and simulation
     channels: dict = field(repr=False, default_factory=dict)  #: name -> samples at 100 Hz, "time" first
     error: str | None = None  #: why the simulation failed, or None
     warnings: list = field(default_factory=list)  #: the scenario's warnings (located), then the .par's misfits
+    startup_time: float = 0.0  #: seconds spent before the first step: loading, compiling, equilibrating muscles
+    simulation_time: float = 0.0  #: seconds the simulation itself took (stepping, controller, measures, recording)
 
     def as_json(self) -> dict:
         """The summary ``scone-py evaluate --json`` prints (without the channels)."""
         return {"fitness": self.fitness, "measures": self.measures, "sim_time": self.sim_time, "fell": self.fell,
-                "distance": self.distance, "speed": self.speed, "wall_time": self.wall_time, "error": self.error}
+                "distance": self.distance, "speed": self.speed, "wall_time": self.wall_time,
+                "startup_time": self.startup_time, "simulation_time": self.simulation_time, "error": self.error}
 
 
 def _measure_tree(node: dict) -> dict:
@@ -83,6 +87,7 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
     from scone_py.scenario.init import values_from_par
     from scone_py.simulation.batch import BatchSimulation
 
+    started = time.perf_counter()
     if isinstance(scenario, Scenario):
         sc, file = scenario, scenario.file
         if overrides:
@@ -111,12 +116,16 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
         if vec.size != len(names):
             raise SconeError(f"the vector has {vec.size} values; the scenario has {len(names)} parameters")
         point = dict(zip(names, vec.tolist()))
-    start = time.perf_counter()
     sim = BatchSimulation(file, [point], nthread=1, overrides=overrides,
                           record=STORAGE_FREQUENCY if record else None)
+    if sim.plant.callback:
+        from scone_py.plant.callback import plant_callback
+
+        plant_callback()  # loaded (or compiled) now, so that it counts as start-up
+    stepping = time.perf_counter()
     sim.run()
     fitness = float(sim.fitness()[0])
-    wall = time.perf_counter() - start
+    done = time.perf_counter()
     if sim.measure is None:
         raise SconeError(f"{file.name}: the objective has no measure to evaluate", None,
                          "add a measure block (a CompositeMeasure, a GaitMeasure, ...) to the objective")
@@ -127,8 +136,8 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
     distance = float(com_x[-1] - com_x[0]) if com_x is not None and com_x.size else 0.0
     error = sim.errors()[0]
     return Evaluation(fitness, _measure_tree(report), sim_time, bool(sim_time < sim.max_duration - 1e-9 and not error),
-                      distance, distance / sim_time if sim_time > 0 else 0.0, wall, channels, error,
-                      [str(w) for w in warnings])
+                      distance, distance / sim_time if sim_time > 0 else 0.0, done - started, channels, error,
+                      [str(w) for w in warnings], startup_time=stepping - started, simulation_time=done - stepping)
 
 
 def optimize(scenario: str | Path, overrides: list[str] | None = None, results: str | Path | None = None,
@@ -138,3 +147,158 @@ def optimize(scenario: str | Path, overrides: list[str] | None = None, results: 
 
     return _optimize(scenario, overrides=overrides, output_root=results, jobs=jobs, resume=resume, log=log,
                      on_generation=on_generation)
+
+
+def fit_par(scenario: Scenario, par: str | Path, strict: bool = False) -> dict:
+    """How a ``.par`` file fits a scenario: ``{"file", "unknown", "missing", "warnings"}`` (names in the file but not
+    the scenario, names of the scenario missing from the file, and the located warnings about them); with
+    ``strict`` a misfit is a SconeError."""
+    from scone_py.core.parfile import read_par
+    from scone_py.scenario.init import values_from_par
+
+    vals = values_from_par(scenario.params, read_par(par), str(par), strict=strict)
+    return {"file": str(par), "unknown": vals.unknown, "missing": vals.missing, "warnings": vals.warnings(str(par))}
+
+
+def noise_trials(scenario: str | Path, par: str | Path, trials: int, noise: float = 0.005, first_seed: int = 0,
+                 jobs: int = 0, overrides: list[str] | None = None, strict: bool = False,
+                 use_mean: bool = False) -> dict:
+    """The robustness check: ``trials`` simulations of the ``.par``'s values with every parameter but the
+    initial-state offsets times (1 + ``noise`` N(0, 1)), trial k seeded ``first_seed + k``, without the objective's
+    own robustness copies, on ``jobs`` threads (0: all cores). Returns ``{"par", "trials", "noise", "first_seed",
+    "duration", "full_duration", "end_times"}`` (times in s; ``full_duration``: how many simulated it all)."""
+    import os
+
+    from scone_py.scenario.init import par_point
+    from scone_py.simulation.batch import BatchSimulation
+    from scone_py.simulation.batch import noise_trials as perturbed
+
+    sc = load_scenario(scenario, overrides=overrides)
+    base = par_point(sc.params, par, strict, use_mean)
+    sim = BatchSimulation(scenario, perturbed(sc, base, trials, noise, first_seed), nthread=jobs or os.cpu_count() or 1,
+                          overrides=overrides, copies=False)
+    sim.run()
+    end = [float(t) for t in sim.end_time]
+    return {"par": str(par), "trials": len(end), "noise": noise, "first_seed": first_seed,
+            "duration": sim.max_duration, "full_duration": int(sum(t >= sim.max_duration - 1e-9 for t in end)),
+            "end_times": end}
+
+
+def plant_model(scenario: str | Path, overrides: list[str] | None = None):
+    """The MuJoCo model (``mujoco.MjModel``) that the scenario's simulations step."""
+    from scone_py.plant.compile import compile_model
+
+    return compile_model(load_scenario(scenario, overrides=overrides).model)[0].mj
+
+
+def rotational_coordinates(scenario: str | Path, overrides: list[str] | None = None) -> dict[str, bool]:
+    """{coordinate: whether it is a rotation} of the scenario's model (for motion files in degrees)."""
+    import mujoco
+
+    mj = plant_model(scenario, overrides)
+    return {mj.joint(i).name: mj.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE for i in range(mj.njnt)}
+
+
+# -- files and analysis: what the command line reads, writes and reports -------------------------------------------
+
+
+def read_sto(path: str | Path) -> dict[str, np.ndarray]:
+    """The channels of a SCONE ``.sto`` file (name -> samples, ``time`` first)."""
+    from scone_py.analysis.storage import read_sto as read
+
+    return read(path)
+
+
+def write_sto(path: str | Path, channels: dict[str, np.ndarray], title: str | None = None) -> Path:
+    """Write channels as a SCONE ``.sto`` file (atomically); returns the path."""
+    from scone_py.analysis.storage import write_sto as write
+
+    return write(path, channels, title)
+
+
+def write_mot(path: str | Path, channels: dict[str, np.ndarray], rotational: dict[str, bool] | None = None,
+              title: str = "") -> Path:
+    """Write the coordinates of a recording as an OpenSim ``.mot`` file (rotations in degrees)."""
+    from scone_py.analysis.motion import write_mot as write
+
+    return write(path, channels, rotational, title=title)
+
+
+def analyze(channels: dict, norms: str | Path | None = None, scenario: str | Path | None = None,
+            overrides: list[str] | None = None, induced: list[str] | tuple = ()) -> dict:
+    """The gait analysis of a recording (``docs/analysis.md``): gait events and parameters, curves against the
+    ``norms`` file's (SCONE Studio's gaitanalysis ``.zml`` or a CSV), and with the ``scenario`` the joint kinetics,
+    energetics, seed features and the induced accelerations of ``induced`` muscles or devices."""
+    from scone_py.analysis.inverse_dynamics import model_info
+    from scone_py.analysis.norms import load_norms
+    from scone_py.analysis.report import analyze as run
+
+    info = model_info(scenario, overrides) if scenario is not None else None
+    result = run(channels, load_norms(norms) if norms else [], info, induced)
+    if info is not None:
+        result["model"] = {"mass": float(info.mass)}  # [kg]
+    return result
+
+
+def analysis_plots(result: dict, channels: dict, folder: str | Path, name: str, norms: str | Path | None = None,
+                   device_curve: str | Path | None = None) -> list[str]:
+    """Every figure an analysis (``analyze``'s result) can draw into ``folder``: norm curves, joint curves, muscle
+    energy, device loops; the paths written. Needs the ``plot`` extra."""
+    from scone_py.analysis import plots
+    from scone_py.analysis.norms import load_norms
+
+    folder = Path(folder)
+    curves = load_norms(norms) if norms else []
+    out = []
+    if curves:
+        out.append(plots.gait_curves(result, curves, folder / f"{name}.gait.png", name))
+    if result.get("joints"):
+        out.append(plots.joint_curves(result, folder / f"{name}.joints.png", result["model"]["mass"], curves, name))
+    if result.get("muscles"):
+        out.append(plots.muscle_energy(result, folder / f"{name}.muscle_energy.png", name))
+    if result.get("devices"):
+        out.append(plots.device_loops(channels, folder / f"{name}.devices.png", device_curve, name))
+    return [str(p) for p in out]
+
+
+def results_folders(root: str | Path) -> list:
+    """The results folders under ``root`` (``scone_py.optim.results.ResultsFolder``: scenario, generations, best
+    fitness, status)."""
+    from scone_py.optim.results import scan
+
+    return scan(Path(root))
+
+
+def plot_history(folders: list[Path], path: str | Path, title: str) -> Path:
+    """The best and median fitness per generation of results folders, as a figure (the ``plot`` extra)."""
+    from scone_py.analysis.plots import optimization_history
+
+    return optimization_history(folders, path, title)
+
+
+def convert_model(path: str | Path, transition_velocity: float = 0.1) -> tuple[str, list[str]]:
+    """A Hyfydy ``.hfd`` or OpenSim ``.osim`` model as scone-py MJCF text, and the importer's notes."""
+    p = Path(path)
+    if not p.is_file():
+        raise SconeError(f"cannot find model file '{p}'")
+    ext = p.suffix.lower()
+    if ext == ".hfd":
+        from scone_py.model.hfd import hfd_to_mjcf
+
+        return hfd_to_mjcf(p, transition_velocity), []
+    if ext == ".osim":
+        from scone_py.model.osim import osim_to_mjcf
+
+        return osim_to_mjcf(p)
+    raise SconeError(f"scone-py converts Hyfydy .hfd and OpenSim .osim models, not '{p.suffix}'")
+
+
+def device_curve_csv(scenario: str | Path, angles: str, velocities: str, device: str | None = None,
+                     overrides: list[str] | None = None) -> tuple[str, int]:
+    """A device's moment over a grid of angles [deg] and velocities [deg/s] (``start:stop:step`` or lists) as CSV
+    text, and the number of points."""
+    from scone_py.analysis.device_curve import device_curve, format_csv, parse_grid
+
+    points = device_curve(scenario, parse_grid(angles, "angle"), parse_grid(velocities, "velocity"), device=device,
+                          overrides=overrides)
+    return format_csv(points), len(points)

@@ -133,3 +133,13 @@ def test_the_checks_catch_what_they_look_for(tmp_path):
     edges = imports("scone_py.optim.x", pkg / "x.py", known)
     assert ("scone_py.cli", "main", 2) in edges and layer("scone_py.cli") > layer("scone_py.optim.x")
     assert ("scone_py.optim.y", None, 3) in edges and ("scone_py.optim.y", "_private", 4) in edges
+
+
+def test_the_command_line_goes_through_the_api():
+    """scone_py/cli/ imports the API, the layers above it (studies, playback, docs), its own modules and core's
+    errors, file helpers and version; never the pipeline's inner layers."""
+    allowed = ("scone_py.api", "scone_py.studies", "scone_py.playback", "scone_py.docs", "scone_py.cli",
+               "scone_py.core", "scone_py")
+    inner = [f"{m}:{line} imports {t}" for m, edges in graph().items() if m.startswith("scone_py.cli")
+             for t, _, line in edges if not any(t == a or t.startswith(a + ".") for a in allowed)]
+    assert not inner, "\n".join(inner)

@@ -13,6 +13,7 @@ from pathlib import Path
 # importing the component modules registers their block types
 import scone_py.scenario.blocks.controllers  # noqa: F401
 import scone_py.scenario.blocks.devices  # noqa: F401
+import scone_py.scenario.blocks.functions  # noqa: F401
 import scone_py.scenario.blocks.measures  # noqa: F401
 import scone_py.scenario.blocks.model  # noqa: F401
 import scone_py.scenario.blocks.optimizers  # noqa: F401

@@ -267,17 +267,15 @@ class BatchSimulation:
         measure = next((c for c in objective.children if c.category == "Measure"), None)
         self.measure = None
         if measure is not None:
-            from scone_py.measures.runtime import build_measure
+            from scone_py.measures.build import build_measure
 
             self.measure = build_measure(measure, nsim, self.inputs(), self.plant.muscle_table, pm.muscles, self.dofs,
                                          self.rotational, pm.mass)
-            from scone_py.measures.runtime import walk
+            from scone_py.measures.base import walk
 
-            self._needs_muscle_moment = any(getattr(m, "kind", "") in ("MechnicalWork", "MechanicalWork")
-                                            for m in walk(self.measure))
-            self._needs_com_velocity = any(getattr(m, "needs", "") == "com_velocity" for m in walk(self.measure))
-            self._needs_limit_torque = any(p[0] == "limit_torque" for m in walk(self.measure)
-                                           for p in getattr(m, "penalties", ()) if isinstance(p, tuple))
+            self._needs_muscle_moment = any(m.needs_muscle_moment for m in walk(self.measure))
+            self._needs_com_velocity = any(m.needs_com_velocity for m in walk(self.measure))
+            self._needs_limit_torque = any(m.needs_limit_torque for m in walk(self.measure))
             self._add_substep_measures()
 
     def _initialize_activations(self, from_controller: np.ndarray, equilibration_activation: np.ndarray) -> None:
@@ -302,16 +300,16 @@ class BatchSimulation:
 
     def _add_substep_measures(self) -> None:
         """Measures that integrate over every integration step get a plant hook with their quantity."""
-        from scone_py.measures.runtime import walk
+        from scone_py.measures.base import SubstepInput, walk
 
         for m in walk(self.measure):
-            need = getattr(m, "needs", None)
-            if need == "grf":
+            need = m.substep_input
+            if need is SubstepInput.GRF:
                 def grf_hook(k, mask, m=m):
                     xy = self._leg_contact()[2][..., :2].reshape(self.plant.nsim, -1)  # x, y per leg
                     m.substep(self.time + k * self.plant.dt, xy / self.bw, mask & self.running)
                 self.plant.substep_hooks.append(grf_hook)
-            elif need == "joint_load":
+            elif need is SubstepInput.JOINT_LOAD:
                 m.setup(self.plant, self.bw)
                 cvel = self.plant.batch.bind("cvel")
 
@@ -319,7 +317,7 @@ class BatchSimulation:
                     m.substep(k, self.substeps, self.plant, self.subtree_com, cvel, self.plant.dt,
                               mask & self.running)
                 self.plant.substep_hooks.append(load_hook)
-            elif need == "head":
+            elif need is SubstepInput.HEAD:
                 def head_hook(k, mask, m=m):
                     _, vel, _ = self.body_point(m.body, m.point)
                     m.substep(self.time + k * self.plant.dt, vel[:, :2], mask & self.running)
@@ -448,7 +446,7 @@ class BatchSimulation:
             tr.leg_state.append(self.controller.machine.state.copy())
 
     def inputs(self):
-        from scone_py.measures.runtime import Inputs
+        from scone_py.measures.base import Inputs
 
         pl = self.plant
         grf, cop, _ = self.leg_grf_cop()
@@ -469,12 +467,11 @@ class BatchSimulation:
         x = self.inputs()
         terminate = self.measure.update(x, self.running) & self.running
         if terminate.any():
-            from scone_py.measures.runtime import walk
+            from scone_py.measures.base import walk
 
             self.end_time[terminate] = self.time
             for m in walk(self.measure):
-                if hasattr(m, "finish"):
-                    m.finish(x, terminate)  # a terminated simulation's measures keep their state at termination
+                m.finish(x, terminate)  # a terminated simulation's measures keep their state at termination
             self.running &= ~terminate
 
     def errors(self) -> list[str | None]:
@@ -487,12 +484,11 @@ class BatchSimulation:
     def fitness(self) -> np.ndarray:
         """The weighted result of the top measure, per simulation (SCONE's fitness); NaN where the simulation
         failed (see errors())."""
-        from scone_py.measures.runtime import walk
+        from scone_py.measures.base import walk
 
         final = self.inputs()
         for m in walk(self.measure):
-            if hasattr(m, "finish"):
-                m.finish(final, self.running)
+            m.finish(final, self.running)
         self.running[:] = False
         f = np.asarray(self.measure.weighted(self.end_time, self.max_duration), dtype=float)
         f = np.where(self.failed | ~np.isfinite(f), np.nan, f)

@@ -40,7 +40,7 @@ def energy_measure(sim):
     metabolic energy model, else Uchida2016 with SCONE's EffortMeasure defaults over all muscles."""
     from types import SimpleNamespace
 
-    from scone_py.measures.runtime import METABOLIC_MODELS, EffortRT
+    from scone_py.measures.metabolics import METABOLIC_MODELS, EffortRT
     from scone_py.scenario.blocks.measures import EffortMeasure
 
     def efforts(comp):

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from scone_py.measures import runtime as mr
+from scone_py.measures.base import Inputs
+from scone_py.measures.metabolics import EffortRT, _bhargava2004, _umberger
 from scone_py.model import muscles as mus
 from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
@@ -69,7 +70,7 @@ def test_umberger_models(version):
     n = u.shape[1]
     lopt, vmax, mass = np.full((1, n), 0.08), np.full((1, n), 10.0), np.full((1, n), 0.7)
     r = np.linspace(0.3, 0.8, n)
-    got = mr._umberger(u, a, ln, fl, v, f, lopt, vmax, mass, r, 1.2 * 75, version)[0]
+    got = _umberger(u, a, ln, fl, v, f, lopt, vmax, mass, r, 1.2 * 75, version)[0]
     expected = 1.2 * 75 + sum(umberger(version, *STATES[i], 0.08, 10.0, 0.7, r[i]) for i in range(n))
     assert got == pytest.approx(expected, rel=1e-12)
 
@@ -81,8 +82,8 @@ def test_umberger_2010_drops_negative_work_and_most_lengthening_heat():
     e2003, e2010 = (umberger(v, *state, 0.08, 10.0, 0.7, 0.5) for v in (2003, 2010))
     u, a, ln, fl, v, f = (np.array([[x]]) for x in state)
     one = (np.array([[0.08]]), np.array([[10.0]]), np.array([[0.7]]), np.array([0.5]), 0.0)
-    assert mr._umberger(u, a, ln, fl, v, f, *one, 2003)[0] == pytest.approx(e2003)
-    assert mr._umberger(u, a, ln, fl, v, f, *one, 2010)[0] == pytest.approx(e2010)
+    assert _umberger(u, a, ln, fl, v, f, *one, 2003)[0] == pytest.approx(e2003)
+    assert _umberger(u, a, ln, fl, v, f, *one, 2010)[0] == pytest.approx(e2010)
     assert e2003 != e2010
 
 
@@ -91,20 +92,20 @@ def test_bhargava2004():
     n = u.shape[1]
     fmax, mass = np.full((1, n), 4500.0), np.full((1, n), 1.1)
     r = np.linspace(0.3, 0.8, n)
-    got = mr._bhargava2004(u, a, ln, fl, v, f, fmax, mass, r, 1.2 * 75)[0]
+    got = _bhargava2004(u, a, ln, fl, v, f, fmax, mass, r, 1.2 * 75)[0]
     expected = 1.2 * 75 + sum(bhargava(*STATES[i], 4500.0, 1.1, r[i]) for i in range(n))
     assert got == pytest.approx(expected, rel=1e-12)
 
 
 def effort(tiny, text, params, muscles, inputs0):
     comp = load_scenario(tiny(scenario_text(measure=text))).optimizer.children[0].children[1]
-    return mr.EffortRT(comp, 1, inputs0, params, muscles, 70.0)
+    return EffortRT(comp, 1, inputs0, params, muscles, 70.0)
 
 
 def one_step_inputs(force=(1000.0, 500.0), activation=(0.2, 0.6), moment=None, vel=None):
     out = np.zeros((1, 2, mus.N_OUT))
     out[0, :, mus.OUT_TENDON_FORCE] = force
-    return mr.Inputs(0.1, np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 2, 3)), np.zeros((1, 3)),
+    return Inputs(0.1, np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 2, 3)), np.zeros((1, 3)),
                      np.zeros((1, 3)) if vel is None else np.array([vel]), np.zeros((1, 3)), np.zeros((1, 3)),
                      np.zeros((1, 2)), np.array([activation]), out,
                      muscle_moment=None if moment is None else np.array([moment]))

@@ -5,21 +5,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scone_py.measures import runtime as mr
+from scone_py.measures.base import Inputs
+from scone_py.measures.gait import HeightRT, JumpRT
 from scone_py.model import muscles as mus
 from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
 
 
 def x(t, y, vy):
-    return mr.Inputs(t, np.array([[0.0, y, 0.0]]), np.zeros((1, 2)), np.zeros((1, 2, 3)), np.zeros((1, 3)),
+    return Inputs(t, np.array([[0.0, y, 0.0]]), np.zeros((1, 2)), np.zeros((1, 2, 3)), np.zeros((1, 3)),
                      np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 2)),
                      np.zeros((1, 2, mus.N_OUT)), com_velocity=np.array([[0.0, vy, 0.0]]))
 
 
 def height(tiny, keys=""):
     comp = load_scenario(tiny(scenario_text(measure=f"HeightMeasure {{ {keys} }}"))).optimizer.children[0].children[1]
-    return mr.HeightRT(comp, 1, x(0.0, 1.0, 0.0))
+    return HeightRT(comp, 1, x(0.0, 1.0, 0.0))
 
 
 def run(m, samples):
@@ -115,7 +116,7 @@ def jx(t, y, vy, load):
 def jump(tiny, keys=""):
     comp = load_scenario(tiny(scenario_text(measure=f"JumpMeasure {{ {keys} }}"))).optimizer.children[0].children[1]
     assert comp.values["minimize"] is False  # SCONE: jumps are maximised by default
-    return mr.JumpRT(comp, 1, jx(0.0, 1.0, 0.0, 0.5))
+    return JumpRT(comp, 1, jx(0.0, 1.0, 0.0, 0.5))
 
 
 def run_jump(m, samples):
@@ -142,7 +143,7 @@ def test_high_jump_scores_the_peak_in_cm(tiny):
 def test_high_jump_through_landing_and_recovery(tiny):
     m = jump(tiny, "terminate_on_peak = 0 recover_time = 0.1")
     assert run_jump(m, JUMP + [(0.85, 0.95, 0.0, 1.0), (0.95, 0.95, 0.0, 1.0)]) == 0.95  # 0.1 s after landing
-    assert m.state[0] == mr.JumpRT.RECOVER
+    assert m.state[0] == JumpRT.RECOVER
     assert m.raw(np.array([0.95]), 2.0)[0] == pytest.approx(130.0)
 
 
@@ -166,7 +167,7 @@ def lx(t, px, y, vx, vy, load, foot_x=0.0):
 def long_jump(tiny, keys, samples):
     comp = load_scenario(tiny(scenario_text(measure=f"JumpMeasure {{ jump_type = 2 {keys} }}"))
                          ).optimizer.children[0].children[1]
-    m = mr.JumpRT(comp, 1, lx(0.0, 0.0, 1.0, 0.0, 0.0, 0.5))
+    m = JumpRT(comp, 1, lx(0.0, 0.0, 1.0, 0.0, 0.0, 0.5))
     running = np.array([True])
     for sample in samples:
         if m.update(lx(*sample), running)[0]:
@@ -184,11 +185,11 @@ def test_long_jump_scores_the_landing_distance_with_the_recovery_bonus(tiny):
     """SCONE's GetLongJumpResult after landing: 10 + (50 + 50 (t - landing) / recover_time) x (the least of the
     COM's ballistic landing x and the foot's rearmost x while recovering - early-jump penalty)."""
     m, ended = long_jump(tiny, "terminate_on_peak = 0 recover_time = 1", LONG)
-    assert ended is None and m.state[0] == mr.JumpRT.RECOVER
+    assert ended is None and m.state[0] == JumpRT.RECOVER
     # ballistic landing from (1.5, 0.95) at (1.0, 0): t = sqrt(2 * 0.95 / 9.81) = 0.440 s -> x = 1.940 m; the foot's
     # rearmost x while recovering (samples after the landing sample) is 1.3 m
     t_fall = np.sqrt(2 * 0.95 / 9.81)
-    assert mr.JumpRT.landing_distance(np.array([[1.5, 0.95, 0]]), np.array([[1.0, 0.0, 0]]))[0] == \
+    assert JumpRT.landing_distance(np.array([[1.5, 0.95, 0]]), np.array([[1.0, 0.0, 0]]))[0] == \
         pytest.approx(1.5 + t_fall)
     bonus = 50 + 50 * (1.0 - 0.8) / 1.0
     assert m.raw(np.array([1.0]), 2.0)[0] == pytest.approx(10 + bonus * 1.3)
@@ -206,5 +207,5 @@ def test_long_jump_before_the_flight(tiny):
     assert m.raw(np.array([0.1]), 2.0)[0] == pytest.approx(-0.3)
     m, _ = long_jump(tiny, "prepare_time = 0.2", [(0.1, 0.0, 1.02, 0.0, 0.2, 0.6), (0.2, 0.0, 1.04, 0.0, 0.3, 0.8),
                                                  (0.3, 0.1, 1.1, 1.0, 0.5, 1.0)])
-    assert m.state[0] == mr.JumpRT.TAKEOFF
+    assert m.state[0] == JumpRT.TAKEOFF
     assert m.raw(np.array([0.3]), 2.0)[0] == pytest.approx((1.1 - 1.04) / (0.3 - 0.2) - 0.04 / 0.2)

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from scone_py.core.errors import SconeError
-from scone_py.measures.runtime import JointLoadRT, walk
+from scone_py.measures.base import walk
+from scone_py.measures.body import JointLoadRT
 from scone_py.scenario.load import load_scenario
 from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO, write

@@ -6,7 +6,8 @@ import shutil
 import numpy as np
 import pytest
 
-from scone_py.measures import runtime as mr
+from scone_py.measures.base import Inputs, walk
+from scone_py.measures.body import GrfRateRT
 from scone_py.scenario.load import load_scenario
 from scone_py.simulation.batch import BatchSimulation
 from tests.conftest import REPO, scenario_text
@@ -15,14 +16,14 @@ from tests.conftest import REPO, scenario_text
 def test_total_variation_per_metre_on_a_synthetic_signal(tiny):
     comp = load_scenario(tiny(scenario_text(measure="GrfRateMeasure { min_distance = 0.5 }"))) \
         .optimizer.children[0].children[1]
-    x0 = mr.Inputs(0.0, np.array([[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]]), *([None] * 9))
-    m = mr.GrfRateRT(comp, 2, x0)
+    x0 = Inputs(0.0, np.array([[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]]), *([None] * 9))
+    m = GrfRateRT(comp, 2, x0)
     on = np.array([True, True])
     # two legs (x, y) per simulation; |changes|: sim 0: (1 + 0.5) + (2 + 2) = 5.5; sim 1 stops after the 2nd step
     for k, (a, b) in enumerate([((0, 0, 0, 0), (0, 0, 0, 0)), ((1, 0, 2, 0), (1, 1, 1, 1)),
                                 ((0.5, 0, 0, 0), (9, 9, 9, 9))]):
         m.substep(0.001 * (k + 1), np.array([a, b], dtype=float), np.array([True, k < 2]))
-    m.update(mr.Inputs(1.0, np.array([[2.0, 1.0, 0.0], [0.2, 1.0, 0.0]]), *([None] * 9)), on)
+    m.update(Inputs(1.0, np.array([[2.0, 1.0, 0.0], [0.2, 1.0, 0.0]]), *([None] * 9)), on)
     # distances 2 m and 0.2 m (clamped to min_distance 0.5)
     assert m.raw(np.array([1.0, 1.0]), 1.0).tolist() == pytest.approx([5.5 / 2.0, 4.0 / 0.5])
 
@@ -53,7 +54,7 @@ def gait_run(tmp_path_factory):
 def test_grf_rate_on_the_shipped_gait_exceeds_its_100_hz_estimate(gait_run):
     sim = gait_run
     sim.fitness()
-    grf_rate = next(m for m in mr.walk(sim.measure) if m.name == "GrfRate")
+    grf_rate = next(m for m in walk(sim.measure) if m.name == "GrfRate")
     value = grf_rate.raw(sim.end_time, sim.max_duration)[0]
     ch = sim.recorder.arrays(0)
     bw = sim.bw
@@ -69,8 +70,8 @@ def test_head_acceleration_of_the_pelvis_origin_is_the_variation_of_its_translat
     # pelvis_ty_u): the integration-rate value bounds the 100 Hz estimate from the .sto channels from above
     sim = gait_run
     sim.fitness()
-    head = next(m for m in mr.walk(sim.measure) if m.name == "Head")
-    pelvis = next(m for m in mr.walk(sim.measure) if m.name == "Pelvis")
+    head = next(m for m in walk(sim.measure) if m.name == "Head")
+    pelvis = next(m for m in walk(sim.measure) if m.name == "Pelvis")
     h, p = head.raw(sim.end_time, 4.0)[0], pelvis.raw(sim.end_time, 4.0)[0]
     ch = sim.recorder.arrays(0)
     dist = ch["com_x"][-1] - ch["com_x"][0]

@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scone_py.measures import runtime as mr
+from scone_py.measures.base import Inputs, MeasureRT, RangePenalty, default_name
+from scone_py.measures.body import MuscleRT
+from scone_py.measures.gait import BalanceRT, GaitRT
+from scone_py.measures.metabolics import EffortRT
 from scone_py.model import muscles as mus
 from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
 
 
 def rp(mode="average", lo=-1.0, hi=1.0, a=1.0, s=0.0, n=1):
-    return mr.RangePenalty({"min": lo, "max": hi, "abs_penalty": a, "squared_penalty": s, "mode": mode}, n)
+    return RangePenalty({"min": lo, "max": hi, "abs_penalty": a, "squared_penalty": s, "mode": mode}, n)
 
 
 def feed(pen, samples):
@@ -35,7 +38,7 @@ def test_range_penalty_modes_and_trapezoidal_integration():
     assert feed(rp("highest", a=0.0, s=1.0), SAMPLES) == pytest.approx(4.0)
 
 
-class Fixed(mr.MeasureRT):
+class Fixed(MeasureRT):
     def __init__(self, comp, raw):
         super().__init__(comp, 1)
         self._raw = raw
@@ -67,7 +70,7 @@ def test_soft_threshold_and_offset():
 
 
 def inputs(t, com_x, com_y, loads, foot_x, nmus=2):
-    return mr.Inputs(t, np.array([[com_x, com_y, 0.0]]), np.array([loads], dtype=float),
+    return Inputs(t, np.array([[com_x, com_y, 0.0]]), np.array([loads], dtype=float),
                      np.array([[[foot_x[0], 0, 0], [foot_x[1], 0, 0]]], dtype=float), np.zeros((1, 3)),
                      np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, nmus)), np.zeros((1, nmus)),
                      np.zeros((1, nmus, mus.N_OUT)))
@@ -83,7 +86,7 @@ def gait_measure(tiny, **kw):
 def test_gait_measure_steps_and_result(tiny):
     comp = gait_measure(tiny, initiation_steps=0)
     x0 = inputs(0.0, 0.0, 1.0, (1.0, 0.0), (0.0, 0.0))
-    g = mr.GaitRT(comp, 1, x0)
+    g = GaitRT(comp, 1, x0)
     run = np.array([True])
     g.update(inputs(0.01, 0.0, 1.0, (1.0, 0.0), (0.0, 0.0)), run)  # first update initialises the contacts
     # new contact of leg 1 at t = 0.5 after moving 0.6 m: step of 0.6 m in 0.5 s (1.2 m/s, within range)
@@ -99,7 +102,7 @@ def test_gait_measure_steps_and_result(tiny):
 
 def test_gait_measure_fall_adds_the_remaining_time(tiny):
     comp = gait_measure(tiny, initiation_steps=0, termination_height=0.85)
-    g = mr.GaitRT(comp, 1, inputs(0.0, 0.0, 1.0, (1.0, 0.0), (0.0, 0.0)))
+    g = GaitRT(comp, 1, inputs(0.0, 0.0, 1.0, (1.0, 0.0), (0.0, 0.0)))
     run = np.array([True])
     g.update(inputs(0.01, 0.0, 1.0, (1.0, 0.0), (0.0, 0.0)), run)
     g.update(inputs(0.5, 0.6, 1.0, (1.0, 1.0), (0.6, 0.6)), run)
@@ -114,7 +117,7 @@ def test_cost_of_transport_divides_by_mass_and_distance(tiny):
     text = scenario_text(measure="EffortMeasure { measure_type = Constant use_cost_of_transport = 1 }")
     comp = load_scenario(tiny(text)).optimizer.children[0].children[1]
     params = np.array([[[1000, 0.1, 0.2, 0, 10, 0.01]] * 4], dtype=float)  # one simulation's muscle table
-    e = mr.EffortRT(comp, 1, inputs(0.0, 0.0, 1.0, (1, 1), (0, 0), 4), params, ["a", "b", "c", "d"], 70.0)
+    e = EffortRT(comp, 1, inputs(0.0, 0.0, 1.0, (1, 1), (0, 0), 4), params, ["a", "b", "c", "d"], 70.0)
     run = np.array([True])
     for t in (0.1, 0.2, 0.3):
         e.update(inputs(t, 0.0, 1.0, (1, 1), (0, 0), 4), run)
@@ -130,11 +133,11 @@ def measure_comp(tiny, text):
 def test_muscle_measure_penalises_activation_and_normalised_force(tiny):
     comp = measure_comp(tiny, "MuscleMeasure { muscle = soleus_r activation { max = 0.5 abs_penalty = 1 } "
                               "force { max = 0.2 abs_penalty = 10 mode = highest } }")
-    assert mr.default_name(comp) == "soleus_r"
+    assert default_name(comp) == "soleus_r"
     muscles = ["soleus_r", "tib_ant_r", "soleus_l", "tib_ant_l"]
     params = np.zeros((1, 4, 8))  # one simulation's muscle table: FMAX, LOPT, ... (scone_py.model.muscles)
     params[0, 0, mus.FMAX] = 3549.0
-    m = mr.MuscleRT(comp, 1, muscles, params)
+    m = MuscleRT(comp, 1, muscles, params)
     run = np.array([True])
     for t, a, f in ((0.1, 0.4, 0.0), (0.2, 0.7, 709.8), (0.3, 0.7, 354.9)):
         x = inputs(t, 0, 1, (1, 0), (0, 0), nmus=4)
@@ -154,8 +157,8 @@ def test_muscle_measure_penalises_activation_and_normalised_force(tiny):
 
 def test_balance_measure_terminates_on_a_com_drop_and_scores_the_remaining_time(tiny):
     comp = measure_comp(tiny, "BalanceMeasure { termination_height = 0.8 }")
-    b = mr.BalanceRT(comp, 2, mr.Inputs(0.0, np.array([[0, 1.0, 0], [0, 1.0, 0]]), *([None] * 9)))
+    b = BalanceRT(comp, 2, Inputs(0.0, np.array([[0, 1.0, 0], [0, 1.0, 0]]), *([None] * 9)))
     run = np.array([True, True])
-    x = mr.Inputs(2.5, np.array([[0, 0.9, 0], [0, 0.75, 0]]), *([None] * 9))
+    x = Inputs(2.5, np.array([[0, 0.9, 0], [0, 0.75, 0]]), *([None] * 9))
     assert b.update(x, run).tolist() == [False, True]
     assert b.raw(np.array([10.0, 2.5]), 10.0).tolist() == pytest.approx([0.0, 0.75])

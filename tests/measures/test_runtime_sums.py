@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scone_py.measures.runtime import row_sum
+from scone_py.measures.base import row_sum
 
 
 def test_row_sum_of_a_simulation_is_the_same_alone_and_in_any_batch():

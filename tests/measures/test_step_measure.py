@@ -6,7 +6,8 @@ import shutil
 import numpy as np
 import pytest
 
-from scone_py.measures.runtime import extract_gait_cycles, sample_penalty
+from scone_py.measures.base import sample_penalty
+from scone_py.measures.gait import extract_gait_cycles
 from tests.conftest import REPO
 
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from scone_py.measures.runtime import _uchida2016
+from scone_py.measures.metabolics import _uchida2016
 
 
 def uchida_muscle(u, a, lnorm, f_iso, v, f_active, lopt, vmax, mass, r):

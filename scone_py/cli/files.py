@@ -1,0 +1,187 @@
+"""The commands that read and write files: analyze, render, view, export, convert, device-curve, examples and
+reference. Simulations and file formats go through ``scone_py.api``."""
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from scone_py import api
+from scone_py.cli.common import recording, scenario_of
+from scone_py.core.errors import SconeError
+from scone_py.core.parfile import write_atomic
+from scone_py.core.resources import data_path
+
+
+def cmd_analyze(args) -> int:
+    src = Path(args.input)
+    channels = recording(src, args.scenario, args.overrides, args.mean)
+    induced = [n for n in (args.induced or "").split(",") if n]
+    no_model = ""
+    try:
+        result = api.analyze(channels, args.norms, scenario_of(src, args.scenario), args.overrides, induced)
+    except SconeError as e:
+        if src.suffix != ".sto" or e.loc is not None and e.loc.file == str(args.norms):
+            raise
+        if induced:
+            raise SconeError("--induced needs the scenario's model", None, "pass --scenario") from None
+        no_model = f"joint kinetics, energetics and features need the scenario ({e.message}); pass --scenario"
+        result = api.analyze(channels, args.norms)
+    if args.plots:
+        result["plots"] = api.analysis_plots(result, channels, Path(args.plots), src.name, args.norms,
+                                             args.device_curve)
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    if no_model:
+        print(no_model)
+    g = result["gait"]
+    if g.get("strides", 0) == 0:
+        print("no complete strides found (ground reaction force channels leg*.grf_norm_y)")
+    else:
+        print(f"{g['strides']} strides: speed {g['speed']:.3f} m/s, stride length {g['stride_length']:.3f} m, "
+              f"cadence {g['cadence']:.1f} steps/min, duty factor {g['duty_factor']:.3f}")
+    for name, d in result["devices"].items():
+        if "missing" in d:
+            print(f"device {name}: {d['missing']}")
+        else:
+            print(f"device {name}: peak moment {d['peak_moment']:.3g} N m, peak power {d['peak_power']:.3g} W, work "
+                  f"per stride +{d['positive_work']:.3g} / {d['negative_work']:.3g} J ({d['strides']} strides)")
+    for name, c in result["curves"].items():
+        if "missing" in c:
+            print(f"{name}: missing {c['missing']}")
+        else:
+            print(f"{name}: r = {c['correlation']:.3f}, RMSE {c['rmse']:.3g} ({c['rmse_sd']:.2f} SD)")
+    if "features" in result:
+        cot = result["gait"].get("cost_of_transport")
+        if cot is not None:
+            print(f"cost of transport {cot:.3f} J/(kg m) gross, {result['gait']['net_cost_of_transport']:.3f} net "
+                  f"(muscles only, no basal rate; {result['model']['mass']:.1f} kg)")
+        for side, f in result["features"].items():
+            shown = ", ".join(f"{k} {v:.3g}" for k, v in f.items() if isinstance(v, float))
+            print(f"features {side}: {shown}")
+        for dof, j in result["joints"].items():
+            w = j["work_per_phase"]
+            print(f"{dof}: peak moment {j['peak_moment']:.3g} N m, work per stride {j['net_work_per_stride']:.3g} J ("
+                  + ", ".join(f"{p.replace('_', ' ')} +{v['positive']:.2g}/{v['negative']:.2g}" for p, v in w.items())
+                  + ")")
+    for path in result.get("plots", []):
+        print(f"wrote {path}")
+    return 0
+
+
+def playback_of(args):
+    """The Replay of a .par (simulated first) or .sto on its scenario's model."""
+    from scone_py.playback import Replay
+
+    src = Path(args.input)
+    channels = recording(src, args.scenario, args.overrides)
+    return Replay(api.plant_model(scenario_of(src, args.scenario), args.overrides), channels)
+
+
+def cmd_render(args) -> int:
+    from scone_py.playback import frame_times, render_frames, write_video
+
+    replay = playback_of(args)
+    end = replay.duration if args.end is None else min(args.end, replay.duration)
+    times = frame_times(args.start, end, args.fps)
+    out = Path(args.output)
+    from rich.progress import Progress
+
+    with Progress(transient=True, disable=args.quiet) as bar:
+        task = bar.add_task(f"rendering {len(times)} frames", total=len(times))
+        frames = render_frames(replay, times, args.width, args.height,
+                               progress=lambda k, n: bar.update(task, completed=k))
+        count = write_video(out, frames, args.fps, (args.width, args.height))
+    print(f"wrote {out}: {count} frames, {count / args.fps:.2f} s at {args.fps:g} fps")
+    return 0
+
+
+def cmd_view(args) -> int:
+    from scone_py.playback import view
+
+    view(playback_of(args), speed=args.speed)
+    return 0
+
+
+def _export_mean_par(src: Path, out: Path) -> None:
+    """Write the search mean of a .par (its third column) into both the best and the mean column of another .par:
+    the form in which a search mean is evaluated, analysed and shipped as a gait."""
+    from dataclasses import replace
+
+    from scone_py.core.parfile import read_par, write_par
+
+    if src.suffix != ".par":
+        raise SconeError(f"--mean-par reads a .par file, not '{src.name}'", hint="name the .par whose mean to write")
+    if out.resolve() == src.resolve():
+        raise SconeError(f"--mean-par would overwrite its input '{src}' and lose its best column",
+                         hint="name another output file")
+    entries = [replace(e, best=e.mean, loc=None) for e in read_par(src)]
+    write_par(out, entries)
+    print(f"wrote {out}: the search mean of {len(entries)} parameters as best and mean")
+
+
+def cmd_export(args) -> int:
+    src = Path(args.input)
+    if not (args.mot or args.mean_par):
+        raise SconeError("nothing to export", hint="give --mot FILE (coordinates) or --mean-par FILE (search mean)")
+    if args.mean_par:
+        _export_mean_par(src, Path(args.mean_par))
+        if not args.mot:
+            return 0
+    channels = recording(src, args.scenario, args.overrides)
+    rotational = None  # a .sto alone: OpenSim's naming tells the translations
+    if src.suffix != ".sto":
+        rotational = api.rotational_coordinates(scenario_of(src, args.scenario), args.overrides)
+    out = api.write_mot(args.mot, channels, rotational, title=src.stem)
+    print(f"wrote {out} ({len(channels['time'])} frames)")
+    return 0
+
+
+def cmd_convert(args) -> int:
+    src = Path(args.model)
+    xml, notes = api.convert_model(src, args.transition_velocity)
+    out = Path(args.output) if args.output else src.with_suffix(".xml")
+    write_atomic(out, xml)
+    for note in notes:
+        print(f"note: {note}")
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_device_curve(args) -> int:
+    text, n_points = api.device_curve_csv(args.scenario, args.angles, args.velocities, device=args.device,
+                                          overrides=args.overrides)
+    if args.output:
+        write_atomic(Path(args.output), text)
+        print(f"wrote {args.output} ({n_points} points)")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def cmd_examples(args) -> int:
+    src = data_path("scenarios")
+    dest = Path(args.dir)
+    if dest.exists() and any(dest.iterdir()) and not args.force:
+        raise SconeError(f"'{dest}' exists and is not empty", hint="choose a new folder, or pass --force to "
+                                                                    "overwrite files in it")
+    shutil.copytree(src, dest, dirs_exist_ok=True, ignore=shutil.ignore_patterns("__pycache__"))
+    files = sorted(p.relative_to(dest) for p in dest.rglob("*") if p.is_file())
+    print(f"copied {len(files)} files to {dest}:")
+    for f in files:
+        print(f"  {f}")
+    return 0
+
+
+def cmd_reference(args) -> int:
+    from scone_py.docs import reference_markdown
+
+    text = reference_markdown()
+    if args.output:
+        write_atomic(args.output, text)
+        print(f"wrote {args.output}")
+    else:
+        sys.stdout.write(text)
+    return 0
