@@ -20,9 +20,11 @@ import threading
 
 import mujoco
 import numpy as np
-from numba import carray, cfunc, njit, types
+from numba import carray, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
+
+from scone_py.plant.kernels import plant_forces
 
 #: userdata[0] of a simulation the callback computes (any value a model could not hold by chance)
 MARKER = 7.3810583e17
@@ -192,75 +194,119 @@ def _whole2i(ctx, i):
     return carray(_pointer(_address(ctx, i, 0)), (_dim(ctx, i, 0), _dim(ctx, i, 1)), dtype=np.int64)
 
 
+#: the plant arrays' and mjData fields' indices in the context, as the callback reads them
+(i_u, i_act, i_lm, i_mp, i_mout, i_tau, i_tabs, i_hdrs, i_cidx, i_sidx, i_sprm, i_lidx, i_lprm, i_cout, i_lout, i_tmp,
+ i_active, i_didx, i_dprm, i_dout, i_mtu, i_ppts, i_pstart, i_pjnt, i_pmoves, i_mqfrc) = range(len(ARRAYS))
+(f_qpos, f_qvel, f_ctrl, f_xfrc, f_qfrc, f_len, f_site, f_sens, f_xipos, f_xanchor, f_xaxis, f_ud) = range(_NF)
+
+
+def _plant_control_template(m, d):
+    """The callback's body. ``UD_OFFSET`` (the word of mjData's userdata pointer, which depends on the MuJoCo
+    build) is written into the source of a generated module as a number (:func:`plant_callback`), so that numba
+    can cache the compiled callback on disk like the kernels it calls."""
+    ud_offset = UD_OFFSET  # noqa: F821
+    words = carray(d, (_SCAN_WORDS,), dtype=np.int64)
+    # userdata: [marker, context address (int64 bits), row]; a model without it has a null or short array
+    ud_ptr = words[ud_offset]
+    if ud_ptr == 0:
+        return
+    ud = carray(_pointer(ud_ptr), (N_USERDATA,), dtype=np.float64)
+    if ud[0] != MARKER:
+        return
+    ctx_address = carray(_pointer(ud_ptr), (N_USERDATA,), dtype=np.int64)[1]
+    ctx = carray(_pointer(ctx_address), (CONTEXT_LENGTH,), dtype=np.int64)
+    s = np.int64(ud[2])
+    nq, nv, nu, nbody, nsite, nsens, njnt, nm = ctx[_SZ], ctx[_SZ + 1], ctx[_SZ + 2], ctx[_SZ + 3], \
+        ctx[_SZ + 4], ctx[_SZ + 5], ctx[_SZ + 6], ctx[_SZ + 7]
+    qpos = _field(words, ctx, f_qpos, nq, 1)[:, :, 0]
+    qvel = _field(words, ctx, f_qvel, nv, 1)[:, :, 0]
+    ctrl = _field(words, ctx, f_ctrl, nu, 1)[:, :nm, 0]
+    length = _rows2(ctx, i_mtu, s, 1)
+    path_start = carray(_pointer(_address(ctx, i_pstart, 0)), (_dim(ctx, i_pstart, 0),), dtype=np.int64)
+    if path_start.shape[0] == 0:  # MuJoCo computed the paths: its actuator lengths
+        mujoco_length = _field(words, ctx, f_len, nu, 1)
+        for k in range(nm):
+            length[0, k] = mujoco_length[0, k, 0]
+    xfrc = _field(words, ctx, f_xfrc, nbody, 6)
+    qfrc = _field(words, ctx, f_qfrc, nv, 1)[:, :, 0]
+    site_xpos = _field(words, ctx, f_site, nsite, 3)
+    sens = _field(words, ctx, f_sens, nsens, 1)[:, :, 0]
+    xipos = _field(words, ctx, f_xipos, nbody, 3)
+    xanchor = _field(words, ctx, f_xanchor, njnt, 3)
+    xaxis = _field(words, ctx, f_xaxis, njnt, 3)
+    tabs = carray(_pointer(_address(ctx, i_tabs, 0)), (_dim(ctx, i_tabs, 0), _dim(ctx, i_tabs, 1),
+                                                       _dim(ctx, i_tabs, 2), _dim(ctx, i_tabs, 3)),
+                  dtype=np.float64)
+    hdrs = carray(_pointer(_address(ctx, i_hdrs, 0)), (_dim(ctx, i_hdrs, 0), _dim(ctx, i_hdrs, 1),
+                                                       _dim(ctx, i_hdrs, 2)), dtype=np.float64)
+    cidx = carray(_pointer(_address(ctx, i_cidx, 0)), (_dim(ctx, i_cidx, 0),), dtype=np.int64)
+    tau = carray(_pointer(_address(ctx, i_tau, 0)), (_dim(ctx, i_tau, 0),), dtype=np.float64)
+    active = carray(_pointer(_address(ctx, i_active, s)), (1,), dtype=np.uint8)
+    tmp = _rows2(ctx, i_tmp, s, 1)[0]
+    dt = carray(_pointer(ctx_address + 8 * _FLAGS), (1,), dtype=np.float64)[0]
+    plant_forces(length, _rows2(ctx, i_u, s, 1), _rows2(ctx, i_act, s, 1), _rows2(ctx, i_lm, s, 1),
+                 _rows2(ctx, i_mp, s * nm, nm), dt, ctx[_FLAGS + 1] != 0, tau, _rows2(ctx, i_mout, s * nm, nm),
+                 ctx[_FLAGS + 2] != 0, tabs, hdrs, cidx, site_xpos, sens, xipos, _whole2i(ctx, i_sidx),
+                 _rows2(ctx, i_sprm, 0, _dim(ctx, i_sprm, 0)), qpos, qvel, _whole2i(ctx, i_lidx),
+                 _rows2(ctx, i_lprm, 0, _dim(ctx, i_lprm, 0)), ctrl, xfrc, qfrc, _rows3(ctx, i_cout, s, 1),
+                 _rows2(ctx, i_lout, s, 1), tmp, active, _whole2i(ctx, i_didx), _rows3(ctx, i_dprm, s, 1),
+                 xanchor, xaxis, _rows3(ctx, i_dout, s, 1), _whole2i(ctx, i_ppts), path_start,
+                 _whole2i(ctx, i_pjnt), _whole2i(ctx, i_pmoves), _rows2(ctx, i_mqfrc, s, 1))
+
+
+#: the names the generated callback module takes from this one
+_TEMPLATE_NAMES = ("carray", "np", "N_USERDATA", "MARKER", "CONTEXT_LENGTH", "_SCAN_WORDS", "_SZ", "_FLAGS", "_pointer",
+                   "_field", "_rows2", "_rows3", "_whole2i", "_address", "_dim") + tuple(
+    n for n in dir() if n.startswith(("i_", "f_")))
+
+
+def _callback_source(ud_offset: int) -> str:
+    """The source of a module defining the compiled, disk-cached callback for a MuJoCo whose mjData holds its
+    userdata pointer at word ``ud_offset``."""
+    import inspect
+
+    body = inspect.getsource(_plant_control_template)
+    body = body.replace("_plant_control_template", "plant_control").replace("UD_OFFSET  # noqa: F821",
+                                                                          str(int(ud_offset)))
+    names = ", ".join(_TEMPLATE_NAMES)
+    return (f"# generated by scone_py.plant.callback (mjData.userdata at word {ud_offset}); do not edit\n"
+            "from numba import cfunc, types\n\n"
+            f"from scone_py.plant.callback import {names}\n"
+            "from scone_py.plant.kernels import plant_forces\n\n\n"
+            "@cfunc(types.void(types.voidptr, types.voidptr), nopython=True, cache=True)\n" + body)
+
+
 def _make_callback():
-    from scone_py.plant.kernels import plant_forces  # the kernel the Python loop runs
+    """Compile the callback, or load it from numba's cache: its source is written once per MuJoCo struct layout into
+    the numba cache folder (scone-py's, per source state: ``scone_py._numba_cache_dir``) and imported from there."""
+    import importlib.util
+    import os
+    import sys
+    import tempfile
+    from pathlib import Path
 
-    i_u, i_act, i_lm, i_mp, i_mout, i_tau, i_tabs, i_hdrs, i_cidx, i_sidx, i_sprm, i_lidx, i_lprm, i_cout, \
-        i_lout, i_tmp, i_active, i_didx, i_dprm, i_dout, i_mtu, i_ppts, i_pstart, i_pjnt, i_pmoves, \
-        i_mqfrc = range(len(ARRAYS))
-    f_qpos, f_qvel, f_ctrl, f_xfrc, f_qfrc, f_len, f_site, f_sens, f_xipos, f_xanchor, f_xaxis, f_ud = range(_NF)
-
-    ud_offset = mjdata_offsets()[FIELDS.index("userdata")]  # frozen into the compiled code: not cached on disk
-
-    @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
-    def plant_control(m, d):
-        words = carray(d, (_SCAN_WORDS,), dtype=np.int64)
-        # userdata: [marker, context address (int64 bits), row]; a model without it has a null or short array
-        ud_ptr = words[ud_offset]
-        if ud_ptr == 0:
-            return
-        ud = carray(_pointer(ud_ptr), (N_USERDATA,), dtype=np.float64)
-        if ud[0] != MARKER:
-            return
-        ctx_address = carray(_pointer(ud_ptr), (N_USERDATA,), dtype=np.int64)[1]
-        ctx = carray(_pointer(ctx_address), (CONTEXT_LENGTH,), dtype=np.int64)
-        s = np.int64(ud[2])
-        nq, nv, nu, nbody, nsite, nsens, njnt, nm = ctx[_SZ], ctx[_SZ + 1], ctx[_SZ + 2], ctx[_SZ + 3], \
-            ctx[_SZ + 4], ctx[_SZ + 5], ctx[_SZ + 6], ctx[_SZ + 7]
-        qpos = _field(words, ctx, f_qpos, nq, 1)[:, :, 0]
-        qvel = _field(words, ctx, f_qvel, nv, 1)[:, :, 0]
-        ctrl = _field(words, ctx, f_ctrl, nu, 1)[:, :nm, 0]
-        length = _rows2(ctx, i_mtu, s, 1)
-        path_start = carray(_pointer(_address(ctx, i_pstart, 0)), (_dim(ctx, i_pstart, 0),), dtype=np.int64)
-        if path_start.shape[0] == 0:  # MuJoCo computed the paths: its actuator lengths
-            mujoco_length = _field(words, ctx, f_len, nu, 1)
-            for k in range(nm):
-                length[0, k] = mujoco_length[0, k, 0]
-        xfrc = _field(words, ctx, f_xfrc, nbody, 6)
-        qfrc = _field(words, ctx, f_qfrc, nv, 1)[:, :, 0]
-        site_xpos = _field(words, ctx, f_site, nsite, 3)
-        sens = _field(words, ctx, f_sens, nsens, 1)[:, :, 0]
-        xipos = _field(words, ctx, f_xipos, nbody, 3)
-        xanchor = _field(words, ctx, f_xanchor, njnt, 3)
-        xaxis = _field(words, ctx, f_xaxis, njnt, 3)
-        tabs = carray(_pointer(_address(ctx, i_tabs, 0)), (_dim(ctx, i_tabs, 0), _dim(ctx, i_tabs, 1),
-                                                           _dim(ctx, i_tabs, 2), _dim(ctx, i_tabs, 3)),
-                      dtype=np.float64)
-        hdrs = carray(_pointer(_address(ctx, i_hdrs, 0)), (_dim(ctx, i_hdrs, 0), _dim(ctx, i_hdrs, 1),
-                                                           _dim(ctx, i_hdrs, 2)), dtype=np.float64)
-        cidx = carray(_pointer(_address(ctx, i_cidx, 0)), (_dim(ctx, i_cidx, 0),), dtype=np.int64)
-        tau = carray(_pointer(_address(ctx, i_tau, 0)), (_dim(ctx, i_tau, 0),), dtype=np.float64)
-        active = carray(_pointer(_address(ctx, i_active, s)), (1,), dtype=np.uint8)
-        tmp = _rows2(ctx, i_tmp, s, 1)[0]
-        dt = carray(_pointer(ctx_address + 8 * _FLAGS), (1,), dtype=np.float64)[0]
-        plant_forces(length, _rows2(ctx, i_u, s, 1), _rows2(ctx, i_act, s, 1), _rows2(ctx, i_lm, s, 1),
-                     _rows2(ctx, i_mp, s * nm, nm), dt, ctx[_FLAGS + 1] != 0, tau, _rows2(ctx, i_mout, s * nm, nm),
-                     ctx[_FLAGS + 2] != 0, tabs, hdrs, cidx, site_xpos, sens, xipos, _whole2i(ctx, i_sidx),
-                     _rows2(ctx, i_sprm, 0, _dim(ctx, i_sprm, 0)), qpos, qvel, _whole2i(ctx, i_lidx),
-                     _rows2(ctx, i_lprm, 0, _dim(ctx, i_lprm, 0)), ctrl, xfrc, qfrc, _rows3(ctx, i_cout, s, 1),
-                     _rows2(ctx, i_lout, s, 1), tmp, active, _whole2i(ctx, i_didx), _rows3(ctx, i_dprm, s, 1),
-                     xanchor, xaxis, _rows3(ctx, i_dout, s, 1), _whole2i(ctx, i_ppts), path_start,
-                     _whole2i(ctx, i_pjnt), _whole2i(ctx, i_pmoves), _rows2(ctx, i_mqfrc, s, 1))
-
-    return plant_control
+    ud_offset = mjdata_offsets()[FIELDS.index("userdata")]
+    folder = Path(os.environ.get("NUMBA_CACHE_DIR") or tempfile.gettempdir()) / "scone_py_callback"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"plant_callback_{ud_offset}.py"
+    source = _callback_source(ud_offset)
+    if not path.is_file() or path.read_text() != source:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(source)
+        os.replace(tmp, path)  # atomic: processes starting together all read a whole file
+    spec = importlib.util.spec_from_file_location(f"scone_py_plant_callback_{ud_offset}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # numba's cache finds the module of a cached function by its name
+    spec.loader.exec_module(module)
+    return module.plant_control
 
 
 _compile_lock = threading.Lock()
 
 
 def plant_callback():
-    """The compiled ``mjcb_control`` callback, compiled on first use in each process (the kernels it calls are
-    cached on disk by numba; the callback itself holds this MuJoCo's struct layout, so it is not)."""
+    """The compiled ``mjcb_control`` callback: loaded from numba's disk cache, or compiled on first use (see
+    :func:`_make_callback`)."""
     global _callback
     with _compile_lock:  # plants made in several threads compile it once
         if _callback is None:
