@@ -28,12 +28,13 @@ def _length_factor(ln):
 
 
 @njit(cache=True)
-def _wang2012(u, a, muscle_out, cols, lnorm_ch, vel_ch, force_ch, active_ch, mass, slow, basal):
+def _wang2012(u, a, muscle_out, cols, lnorm_ch, vel_ch, force_ch, active_ch, mass, slow, basal, terms):
     """SCONE's Wang2012 effort [W] per simulation (EffortMeasure::GetWang2012) of the muscles ``cols``: excitation
     and activation (nsim, n_muscles), the muscle kernel's outputs (nsim, n_muscles, N_OUT) read at the given
     channels; mass (nsim, len(cols)) [kg] and slow-twitch ratio (len(cols),) per included muscle."""
     nsim = u.shape[0]
     out = np.empty(nsim)
+    store = terms.shape[1] > 0
     for s in range(nsim):
         e = basal
         for k in range(cols.shape[0]):
@@ -44,19 +45,23 @@ def _wang2012(u, a, muscle_out, cols, lnorm_ch, vel_ch, force_ch, active_ch, mas
             g = _length_factor(muscle_out[s, i, lnorm_ch])
             v = muscle_out[s, i, vel_ch]
             m = mass[s, k]
-            e += (m * fa + m * g * fm + max(0.0, 0.25 * muscle_out[s, i, force_ch] * -v)
-                  + max(0.0, muscle_out[s, i, active_ch] * -v))
+            t = (m * fa + m * g * fm + max(0.0, 0.25 * muscle_out[s, i, force_ch] * -v)
+                 + max(0.0, muscle_out[s, i, active_ch] * -v))
+            e += t
+            if store:
+                terms[s, k] = 0.0 + t
         out[s] = e
     return out
 
 
 @njit(cache=True)
-def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal):
+def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal, terms):
     """SCONE's Uchida2016 effort [W] per simulation (EffortMeasure::GetUchida2016: Umberger 2003/2010 with
     Uchida et al. 2016's orderly recruitment, aerobic factor 1.5, slow-twitch shortening heat capped at 100 W/kg,
     negative total power absorbed in the shortening heat, total heat rate at least 1 W/kg)."""
     nsim, nm = u.shape
     out = np.empty(nsim)
+    store = terms.shape[1] > 0
     h = math.pi / 2
     S = 1.5
     for s in range(nsim):
@@ -86,19 +91,23 @@ def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basa
             if total < 0.0:
                 Sdot -= total
             heat = max(AMdot + Sdot, 1.0)
-            e += (heat + Wdot) * mass[s, i]
+            t = (heat + Wdot) * mass[s, i]
+            e += t
+            if store:
+                terms[s, i] = 0.0 + t
         out[s] = e
     return out
 
 
 @njit(cache=True)
-def _umberger(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal, version):
+def _umberger(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal, version, terms):
     """Umberger, Gerritsen & Martin 2003 (version 2003) or Umberger 2010 (version 2010) metabolic rate [W] per
     simulation (metabolics.md 6.2, 6.3): aerobic factor 1.5; 2010 has the smaller lengthening coefficient and counts
     positive work only. OpenSim's clamps: a negative total is absorbed in the shortening heat, and the total heat
     rate is at least 1 W/kg."""
     nsim, nm = u.shape
     out = np.empty(nsim)
+    store = terms.shape[1] > 0
     S = 1.5
     for s in range(nsim):
         e = basal
@@ -123,19 +132,23 @@ def _umberger(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal,
                 W = 0.0
             if AM + Sh + W < 0.0:
                 Sh -= AM + Sh + W
-            e += (max(AM + Sh, 1.0) + W) * mass[s, i]
+            t = (max(AM + Sh, 1.0) + W) * mass[s, i]
+            e += t
+            if store:
+                terms[s, i] = 0.0 + t
         out[s] = e
     return out
 
 
 @njit(cache=True)
-def _bhargava2004(u, a, lnorm, fl, vel, active_force, fmax, mass, slow, basal):
+def _bhargava2004(u, a, lnorm, fl, vel, active_force, fmax, mass, slow, basal, terms):
     """Bhargava, Pandy & Anderson 2004 metabolic rate [W] per simulation (metabolics.md 6.5): activation and
     maintenance heat with the decay function 1 and the piecewise-linear length dependence of 6.6, force-dependent
     shortening heat, mechanical work including negative work; total at least 0 (through the shortening heat), heat
     at least 1 W/kg."""
     nsim, nm = u.shape
     out = np.empty(nsim)
+    store = terms.shape[1] > 0
     for s in range(nsim):
         e = basal
         for i in range(nm):
@@ -151,10 +164,16 @@ def _bhargava2004(u, a, lnorm, fl, vel, active_force, fmax, mass, slow, basal):
             Wdot = -F * v
             if Adot + Mdot + Sdot + Wdot < 0.0:
                 Sdot -= Adot + Mdot + Sdot + Wdot
-            e += max(Adot + Mdot + Sdot, m) + Wdot
+            t = max(Adot + Mdot + Sdot, m) + Wdot
+            e += t
+            if store:
+                terms[s, i] = 0.0 + t
         out[s] = e
     return out
 
+
+#: the kernels' ``terms`` argument when only the sum is wanted (no column: nothing stored)
+NO_TERMS = np.empty((0, 0))
 
 METABOLIC_MODELS = ("Wang2012", "Uchida2016", "Umberger2003", "Umberger2010", "Bhargava2004")
 
@@ -253,9 +272,15 @@ class EffortRT(MeasureRT):
     def muscle_power(self, x: Inputs) -> np.ndarray:
         """(nsim, n_included) metabolic power [W] of each included muscle (no basal rate): the effort's terms, which
         sum with ``basal`` to ``effort(x)``. Only for the metabolic energy models (METABOLIC_MODELS)."""
-        return np.stack([self._metabolic(x, slice(j, j + 1), 0.0) for j in range(self.idx.size)], axis=1)
+        terms = np.empty((self.nsim, self.idx.size))
+        self._metabolic(x, slice(None), 0.0, terms)
+        return terms
 
-    def _metabolic(self, x: Inputs, cols: slice, basal: float) -> np.ndarray:
+    def _metabolic(self, x: Inputs, cols: slice, basal: float, terms: np.ndarray | None = None) -> np.ndarray:
+        """The summed metabolic power [W] of the muscles ``cols`` plus ``basal``; with ``terms`` (nsim, n) each
+        muscle's own term is written there too (its value as it would be alone: 0 + term)."""
+        if terms is None:
+            terms = NO_TERMS
         key = (cols.start, cols.stop)
         static = self._static_columns.get(key)
         if static is None:  # the muscles' indices and fixed properties, contiguous, once per column range
@@ -265,19 +290,20 @@ class EffortRT(MeasureRT):
         idx, mass, slow, lopt, vmax, fmax = static
         if self.kind == "Wang2012":  # reads the muscle outputs in place
             return _wang2012(x.excitation, x.activation, x.muscle_out, idx, mus.OUT_NORM_LENGTH,
-                             mus.OUT_FIBER_VELOCITY, mus.OUT_TENDON_FORCE, mus.OUT_ACTIVE_FORCE, mass, slow, basal)
+                             mus.OUT_FIBER_VELOCITY, mus.OUT_TENDON_FORCE, mus.OUT_ACTIVE_FORCE, mass, slow, basal,
+                             terms)
         i = self._cols if cols == slice(None) else idx
         out = x.muscle_out[:, i]
         c = lambda k: np.ascontiguousarray(out[..., k])
         u, a = np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i])
         if self.kind == "Uchida2016":
             return _uchida2016(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                               c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal)
+                               c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, terms)
         if self.kind in ("Umberger2003", "Umberger2010"):
             return _umberger(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                             c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, int(self.kind[-4:]))
+                             c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, int(self.kind[-4:]), terms)
         return _bhargava2004(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                             c(mus.OUT_ACTIVE_FORCE), fmax, mass, slow, basal)
+                             c(mus.OUT_ACTIVE_FORCE), fmax, mass, slow, basal, terms)
 
     def update(self, x, running):
         self.stat.add(x.time, self.effort(x), running)

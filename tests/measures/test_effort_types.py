@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from scone_py.measures.base import Inputs
-from scone_py.measures.metabolics import EffortRT, _bhargava2004, _umberger
+from scone_py.measures.metabolics import NO_TERMS, EffortRT, _bhargava2004, _umberger
 from scone_py.model import muscles as mus
 from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
@@ -70,7 +70,7 @@ def test_umberger_models(version):
     n = u.shape[1]
     lopt, vmax, mass = np.full((1, n), 0.08), np.full((1, n), 10.0), np.full((1, n), 0.7)
     r = np.linspace(0.3, 0.8, n)
-    got = _umberger(u, a, ln, fl, v, f, lopt, vmax, mass, r, 1.2 * 75, version)[0]
+    got = _umberger(u, a, ln, fl, v, f, lopt, vmax, mass, r, 1.2 * 75, version, NO_TERMS)[0]
     expected = 1.2 * 75 + sum(umberger(version, *STATES[i], 0.08, 10.0, 0.7, r[i]) for i in range(n))
     assert got == pytest.approx(expected, rel=1e-12)
 
@@ -82,8 +82,8 @@ def test_umberger_2010_drops_negative_work_and_most_lengthening_heat():
     e2003, e2010 = (umberger(v, *state, 0.08, 10.0, 0.7, 0.5) for v in (2003, 2010))
     u, a, ln, fl, v, f = (np.array([[x]]) for x in state)
     one = (np.array([[0.08]]), np.array([[10.0]]), np.array([[0.7]]), np.array([0.5]), 0.0)
-    assert _umberger(u, a, ln, fl, v, f, *one, 2003)[0] == pytest.approx(e2003)
-    assert _umberger(u, a, ln, fl, v, f, *one, 2010)[0] == pytest.approx(e2010)
+    assert _umberger(u, a, ln, fl, v, f, *one, 2003, NO_TERMS)[0] == pytest.approx(e2003)
+    assert _umberger(u, a, ln, fl, v, f, *one, 2010, NO_TERMS)[0] == pytest.approx(e2010)
     assert e2003 != e2010
 
 
@@ -92,7 +92,7 @@ def test_bhargava2004():
     n = u.shape[1]
     fmax, mass = np.full((1, n), 4500.0), np.full((1, n), 1.1)
     r = np.linspace(0.3, 0.8, n)
-    got = _bhargava2004(u, a, ln, fl, v, f, fmax, mass, r, 1.2 * 75)[0]
+    got = _bhargava2004(u, a, ln, fl, v, f, fmax, mass, r, 1.2 * 75, NO_TERMS)[0]
     expected = 1.2 * 75 + sum(bhargava(*STATES[i], 4500.0, 1.1, r[i]) for i in range(n))
     assert got == pytest.approx(expected, rel=1e-12)
 
@@ -181,3 +181,23 @@ def test_effort_types_run_in_a_scenario(tmp_path, kind):
     assert ev.error is None
     # walking muscles do work and make heat; the models have no motors
     assert (raw == 0.0) if kind == "MotorTorque" else raw > 0
+
+
+@pytest.mark.parametrize("kind", ["Wang2012", "Uchida2016", "Umberger2003", "Umberger2010", "Bhargava2004"])
+def test_each_muscles_metabolic_power_is_its_term_of_the_sum(tiny, kind):
+    """muscle_power (the .sto's <muscle>.metabolic_power) in one kernel call: each muscle's value is bit for bit
+    what the kernel gives for that muscle alone, and with the basal rate they sum to the effort."""
+    out = np.zeros((1, 2, mus.N_OUT))
+    out[0, :, mus.OUT_TENDON_FORCE] = (1000.0, 500.0)
+    out[0, :, mus.OUT_ACTIVE_FORCE] = (800.0, 450.0)
+    out[0, :, mus.OUT_FIBER_VELOCITY] = (-0.3, 0.2)  # one shortening, one lengthening [m/s]
+    out[0, :, mus.OUT_NORM_LENGTH] = (0.9, 1.2)
+    out[0, :, mus.OUT_FL] = (0.95, 0.7)
+    x = Inputs(0.1, np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 2, 3)), np.zeros((1, 3)), np.zeros((1, 3)),
+               np.zeros((1, 3)), np.zeros((1, 3)), np.array([[0.5, 0.1]]), np.array([[0.4, 0.2]]), out)
+    e = effort(tiny, f"EffortMeasure {{ measure_type = {kind} }}", PARAMS, ["a", "b"], x)
+    power = e.muscle_power(x)
+    alone = [e._metabolic(x, slice(j, j + 1), 0.0)[0] for j in range(2)]
+    assert power.shape == (1, 2) and power[0].tolist() == alone
+    assert alone[0] > 0 and alone[0] != alone[1]  # the shortening muscle costs; the lengthening one may not
+    assert power.sum() + e.basal == pytest.approx(e.effort(x)[0], rel=1e-12)
