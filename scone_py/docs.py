@@ -50,6 +50,8 @@ def _table(props: list[Prop]) -> list[str]:
     for p in props:
         key = f"`{p.name}`" + (" (" + ", ".join(f"`{a}`" for a in p.aliases) + ")" if p.aliases else "")
         doc = p.doc
+        if p.range_doc():
+            doc += f" (allowed: {p.range_doc()})"
         if p.ignored:
             doc += f" *No effect: {p.ignored}.*"
         if p.extension:

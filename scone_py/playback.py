@@ -154,6 +154,23 @@ def render_frames(replay: Replay, times: np.ndarray, width: int, height: int, pr
         renderer.close()
 
 
+def check_video_output(path: Path) -> None:
+    """Refuse, before anything is rendered, a video file that could not be written: an unknown format, a missing
+    folder, or a missing writer (Pillow for .gif, imageio-ffmpeg for .mp4: the ``video`` extra)."""
+    import importlib.util
+
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise SconeError(f"unknown video format '{path.suffix}'", hint="write FILE.mp4 or FILE.gif")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise SconeError(f"cannot write '{path}': there is no folder '{folder}'", hint="create it first")
+    module, name = ("PIL", "Pillow") if suffix == ".gif" else ("imageio_ffmpeg", "imageio-ffmpeg")
+    if importlib.util.find_spec(module) is None:
+        raise SconeError(f"writing {suffix} needs {name}", hint='pip install "scone-py[video]"'
+                         + (", or write a .gif" if suffix == ".mp4" else ", or write an .mp4"))
+
+
 def write_video(path: Path, frames, fps: float, size: tuple[int, int]) -> int:
     """Write frames to a .gif (Pillow) or .mp4 (imageio-ffmpeg); returns the number of frames."""
     suffix = path.suffix.lower()

@@ -36,7 +36,8 @@ def test_reference_doc_is_up_to_date():
 def test_reference_lists_defaults_units_and_parameters():
     text = reference_markdown()
     assert "| `stance_load_threshold` | parameter | 0.1 | BW |" in text
-    assert "| `lambda` | int | 0 |  | population size; 0 = 4 + floor(3 ln N) |" in text
+    assert "| `lambda` | int | 0 |  | population size; 0 = 4 + floor(3 ln N) (allowed: >= 0) |" in text
+    assert "| `max_duration` | number | 1e+12 | s | simulated time (allowed: > 0) |" in text
     assert "No effect: SCONE reads it, but spot always uses mu = lambda / 2" in text
 
 

@@ -230,7 +230,7 @@ def test_robustness_draws_names_its_choices(means):
 def test_negative_robustness_trials_is_a_located_error(means):
     from scone_py.core.errors import SconeError
 
-    with pytest.raises(SconeError, match="robustness_trials must be 0 or more"):
+    with pytest.raises(SconeError, match="'robustness_trials' must be >= 0, not -1"):
         BatchSimulation(SCENARIO, [means], overrides=["CmaOptimizer.SimulationObjective.robustness_trials=-1"])
 
 

@@ -16,6 +16,8 @@ from scone_py.core.resources import data_path
 
 def cmd_analyze(args) -> int:
     src = Path(args.input)
+    if args.plots:
+        check_plot_folder(Path(args.plots))
     channels = recording(src, args.scenario, args.overrides, args.mean)
     induced = [n for n in (args.induced or "").split(",") if n]
     no_model = ""
@@ -71,6 +73,21 @@ def cmd_analyze(args) -> int:
     return 0
 
 
+def check_plot_folder(folder: Path) -> None:
+    """Refuse, before simulating, a --plots folder that is a file, cannot be created, or a missing plot extra."""
+    import importlib.util
+
+    if folder.exists() and not folder.is_dir():
+        raise SconeError(f"--plots names a folder to write the figures into; '{folder}' is a file",
+                         hint="give a folder (it is created if missing)")
+    if importlib.util.find_spec("matplotlib") is None:
+        raise SconeError("--plots needs matplotlib", hint='pip install "scone-py[plot]"')
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SconeError(f"cannot create the folder '{folder}': {e.strerror}") from None
+
+
 def playback_of(args):
     """The Replay of a .par (simulated first) or .sto on its scenario's model."""
     from scone_py.playback import Replay
@@ -81,8 +98,9 @@ def playback_of(args):
 
 
 def cmd_render(args) -> int:
-    from scone_py.playback import frame_times, render_frames, write_video
+    from scone_py.playback import check_video_output, frame_times, render_frames, write_video
 
+    check_video_output(Path(args.output))  # before simulating: the folder, the format and its writer
     replay = playback_of(args)
     end = replay.duration if args.end is None else min(args.end, replay.duration)
     times = frame_times(args.start, end, args.fps)

@@ -69,6 +69,16 @@ def _print_check(sc, par_report) -> None:
     con.print(f"[green]ok[/green]: {sc.file.name} builds ({len(sc.warnings)} warning(s))")
 
 
+def check_results_root(root: Path) -> None:
+    """Refuse a results root that is a file or cannot be created, before anything is simulated."""
+    if root.exists() and not root.is_dir():
+        raise SconeError(f"-r names the results root folder; '{root}' is a file", hint="give a folder")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SconeError(f"cannot create the results folder '{root}': {e.strerror}") from None
+
+
 def sigterm_as_interrupt() -> None:
     """A batch scheduler's SIGTERM stops an optimisation as Ctrl-C does (state saved, --resume named)."""
     import signal
@@ -84,6 +94,8 @@ def sigterm_as_interrupt() -> None:
 
 def cmd_optimize(args) -> int:
     sigterm_as_interrupt()
+    if args.results:
+        check_results_root(Path(args.results))
 
     if args.quiet:  # only the scenario's warnings, on stderr
         result = api.optimize(args.scenario, overrides=args.overrides, results=args.results, jobs=args.jobs,

@@ -7,6 +7,7 @@ evaluation uses; columns 3 and 4 are the search distribution's mean and std, whi
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 import tempfile
@@ -41,46 +42,71 @@ _WORD = re.compile(r"\S+")
 
 
 def parse_par(text: str, file: str | None = None) -> list[ParEntry]:
-    """Parse .par text: whitespace-separated quadruples ``name best mean std``."""
+    """Parse .par text: one parameter per line, ``name best mean std`` (SCONE writes them tab-separated)."""
     register_source(file, text)
-    words: list[tuple[str, Location]] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        for m in _WORD.finditer(line):
-            words.append((m.group(0), Location(file, lineno, m.start() + 1, len(m.group(0)))))
-    if len(words) % 4 != 0:
-        name, loc = words[len(words) - len(words) % 4]
-        raise SconeError(f"incomplete parameter line for {name!r}: a .par line has 4 columns "
-                         "(name best mean std)", loc)
     entries = []
-    for i in range(0, len(words), 4):
-        (name, loc), *vals = words[i:i + 4]
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        words = [(m.group(0), Location(file, lineno, m.start() + 1, len(m.group(0)))) for m in _WORD.finditer(line)]
+        if not words:
+            continue
+        (name, loc), *vals = words
+        if len(words) != 4:
+            where = vals[-1][1] if len(words) > 4 else loc
+            raise SconeError(f"line {lineno} of the parameter file has {len(words)} columns, not 4 (name best mean "
+                             f"std), for {name!r}" + ("; the file may be cut short" if len(words) < 4 else ""),
+                             where, "each .par line is: name best mean std")
         nums = []
         for text_v, vloc in vals:
             try:
-                nums.append(float(text_v))
+                x = float(text_v)
             except ValueError:
                 raise SconeError(f"error reading parameter {name!r}: {text_v!r} is not a number", vloc,
                                  "each .par line is: name best mean std") from None
+            if not math.isfinite(x):
+                raise SconeError(f"parameter {name!r}: {text_v!r} is not a finite number", vloc,
+                                 "a .par holds finite values; re-create it, or replace the value")
+            nums.append(x)
         best, mean, std = nums
         entries.append(ParEntry(name, best, mean, std, loc=loc))
     return entries
 
 
-def read_par(path: str | Path) -> list[ParEntry]:
+def read_text_file(path: str | Path, what: str) -> str:
+    """The text of a user's input file (UTF-8, else Latin-1), or a SconeError that says what is wrong: missing, a
+    folder, unreadable, or not text (a binary file)."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        data = p.read_bytes()
     except FileNotFoundError:
-        raise SconeError(f"cannot find parameter file '{path}'", None, "check the path") from None
+        raise SconeError(f"cannot find {what} '{path}'", None, "check the path") from None
+    except IsADirectoryError:
+        raise SconeError(f"'{path}' is a folder, not a {what}", None, "name the file") from None
     except OSError as e:
-        raise SconeError(f"cannot read parameter file '{path}': {e.strerror}") from None
-    return parse_par(text, str(p))
+        raise SconeError(f"cannot read {what} '{path}': {e.strerror}") from None
+    if b"\0" in data[:65536]:
+        raise SconeError(f"'{path}' is not a {what}: it holds binary data", None, "name the text file itself")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")
+
+
+def read_par(path: str | Path) -> list[ParEntry]:
+    """The entries of a ``.par`` file; a SconeError with the location for anything that is not one."""
+    return parse_par(read_text_file(path, "parameter file"), str(Path(path)))
 
 
 def format_par(entries: list[ParEntry]) -> str:
     """The text SCONE writes for these entries."""
     width = max((len(e.name) for e in entries), default=0)
     return "".join(f"{e.name:<{width}}\t{fmt8(e.best)}\t{fmt8(e.mean)}\t{fmt8(e.std)}\t\n" for e in entries)
+
+
+def _file_mode() -> int:
+    """The mode a newly created file gets: 0666 less the process's umask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
 
 
 def write_atomic(path: str | Path, text: str) -> None:
@@ -91,6 +117,7 @@ def write_atomic(path: str | Path, text: str) -> None:
     except FileNotFoundError:
         raise SconeError(f"cannot write '{p}': there is no folder '{p.parent}'", hint="create it first") from None
     try:
+        os.fchmod(fd, _file_mode())  # mkstemp's file is private (0600); a written file gets the umask's mode
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
             f.write(text)
             f.flush()

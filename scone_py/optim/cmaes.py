@@ -237,6 +237,7 @@ class CmaRun:
             self.out("versions: " + ", ".join(f"{k} {x}" for k, x in ver.items()), echo=False)
             self.out(f"optimizing {scenario_name}: {n} parameters, lambda {self.lam}, sigma0 {sigma0:.6g}, seed "
                      f"{seed}; results in {folder}")
+            save_state(folder, state)  # resumable from generation 0 on (an interrupt during it loses nothing)
         else:
             state.stop_reason = None  # the stop conditions are tested again against the (possibly edited) config
             if state.tracker is None:

@@ -33,6 +33,7 @@ from scone_py.optim.cmaes import (
     signature,
     start_folder,
 )
+from scone_py.optim.lock import FolderLock
 from scone_py.scenario.load import Scenario, load_scenario
 
 
@@ -87,6 +88,7 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
     sub_log = lambda msg: None  # the runs log to their own optimization.log only (SCONE: "children don't log")
     if resume is not None:
         folder = Path(resume)
+        lock = FolderLock(folder).__enter__()
         with open(folder / "pool.state", "rb") as f:
             pool = pickle.load(f)
         out = RunLog(folder, log)
@@ -99,6 +101,7 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
     else:
         root = Path(output_root) if output_root else Path(v.get("output_root") or "results")
         folder = start_folder(sc, root, signature(sc, seed=123))
+        lock = FolderLock(folder).__enter__()
         out = RunLog(folder, log)
         runs = []
         for i in range(n_runs):
@@ -161,6 +164,8 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
     except KeyboardInterrupt:
         out(f"interrupted at pool step {pool['step']}; continue with: scone-py optimize --resume \"{folder}\"")
         return OptimizationResult(folder, "interrupted", pool["step"], pool["best"])
+    finally:
+        lock.__exit__()
     errors_only = all(r.error for r in runs)
     reason = "all optimizations have ended"
     out(("stopped with an error: every run failed" if errors_only else "stopped: ") + reason)

@@ -7,6 +7,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from scone_py.optim.lock import holder
+
 #: a results folder whose log changed less than this long ago [s] counts as running
 RUNNING_WITHIN = 600.0
 
@@ -48,11 +50,14 @@ def read_folder(path: Path, now: float | None = None) -> ResultsFolder:
     best = min(rows, key=lambda r: r[1]) if rows else None
     last = log[-1] if log else ""
     status, reason = "running", ""
-    if " stopped with an error: " in last:
+    writer = holder(path)
+    if writer is not None:  # a live optimisation (or a resume of a finished one) holds the folder
+        status, reason = "running", f"process {writer} is writing it"
+    elif " stopped with an error: " in last:
         status, reason = "error", last.split(" stopped with an error: ", 1)[1]
     elif " stopped: " in last:
         status, reason = "finished", last.split(" stopped: ", 1)[1]
-    elif " interrupted after generation " in last:
+    elif " interrupted during generation " in last or " interrupted after generation " in last:
         status, reason = "interrupted", "continue with scone-py optimize --resume FOLDER"
     else:
         age = (now or time.time()) - (path / "optimization.log").stat().st_mtime

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import shutil
 from pathlib import Path
 
 from scone_py.core.errors import SconeError
@@ -16,6 +17,7 @@ from scone_py.optim.cmaes import (
     signature,
     start_folder,
 )
+from scone_py.optim.lock import FolderLock
 from scone_py.optim.pool import optimize_pool
 from scone_py.scenario.load import load_scenario
 
@@ -52,21 +54,48 @@ def optimize(scenario_file: str | Path | None, overrides: list[str] | None = Non
     threads = jobs or os.cpu_count() or 1
     if resume_folder is not None:
         folder = resume_folder
-        with open(folder / "optimizer.state", "rb") as f:
-            state: OptimizerState = pickle.load(f)
+        lock = FolderLock(folder).__enter__()  # before reading the state another process may be writing
+        try:
+            with open(folder / "optimizer.state", "rb") as f:
+                state: OptimizerState | None = pickle.load(f)
+        except BaseException:
+            lock.__exit__()
+            raise
     else:
         root = Path(output_root) if output_root else Path(opt.values.get("output_root") or "results")
         folder, state = start_folder(sc, root, signature(sc)), None
-    run = CmaRun(sc, folder, int(opt.values["random_seed"]), log, state, Path(scenario_file).name)
-    config = folder / "config.scone"
+        lock = FolderLock(folder).__enter__()
     try:
+        return _run(sc, folder, state, scenario_file, threads, log, on_generation, new=resume_folder is None)
+    finally:
+        lock.__exit__()
+
+
+def _run(sc, folder: Path, state, scenario_file, threads: int, log, on_generation, new: bool) -> OptimizationResult:
+    """The generations of one run in its (locked) folder. A new run that fails before its first generation is
+    written leaves no folder behind."""
+    try:
+        run = CmaRun(sc, folder, int(sc.optimizer.values["random_seed"]), log, state, Path(scenario_file).name)
+        config = folder / "config.scone"
         while not run.stopped:
             values = run.ask()
             f, errors = cmaes.evaluate_population(config, values, threads)
             run.tell(f, errors, on_generation)
     except KeyboardInterrupt:
-        run.out(f"interrupted after generation {run.state.generation - 1}; continue with: scone-py optimize "
+        run.out(f"interrupted during generation {run.state.generation}; continue with: scone-py optimize "
                 f"--resume \"{folder}\"")
         return OptimizationResult(folder, "interrupted", run.state.generation, run.state.best, error=False)
+    except Exception:
+        if new and (state is None) and not _has_generations(folder):
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
     run.out(("stopped with an error: " if run.error else "stopped: ") + run.state.stop_reason)
     return run.result()
+
+
+def _has_generations(folder: Path) -> bool:
+    """Whether the folder's history.txt has a generation's row."""
+    try:
+        return len((folder / "history.txt").read_text().splitlines()) > 1
+    except OSError:
+        return False

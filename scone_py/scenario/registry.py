@@ -73,6 +73,25 @@ class Prop:
     extension: bool = False  # a scone-py extension, not in SCONE
     default_doc: str | None = None  # how to print a computed default
     fixed_reason: str | None = None  # why a number cannot be an optimisation parameter (default: SCONE's rule)
+    minimum: float | None = None  # the smallest value allowed (number and int kinds)
+    exclusive_minimum: float | None = None  # values must be above this
+    maximum: float | None = None  # the largest value allowed
+
+    def range_doc(self) -> str:
+        """The allowed values as the reference prints them ('> 0', '>= 1', '0 ... 1'), or ''."""
+        lo = f"> {self.exclusive_minimum:g}" if self.exclusive_minimum is not None else (
+            f">= {self.minimum:g}" if self.minimum is not None else "")
+        if self.maximum is None:
+            return lo
+        return f"{lo[3:] if lo.startswith('>=') else lo} ... {self.maximum:g}" if lo else f"<= {self.maximum:g}"
+
+    def check_range(self, node: PropNode, value: float) -> None:
+        """A located error when ``value`` is outside the declared range."""
+        low = (self.exclusive_minimum is not None and not value > self.exclusive_minimum) or \
+            (self.minimum is not None and value < self.minimum)
+        if low or (self.maximum is not None and value > self.maximum) or math.isnan(value):
+            origin = f", {node.origin}" if getattr(node, "origin", None) else ""
+            raise node.error(f"'{self.name}' must be {self.range_doc()}, not {node.value}{origin}")
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -273,10 +292,10 @@ class Component:
         kind = prop.kind
         if prop.param:
             return ctx.params.get(param_name or prop.name, node)
-        if kind == "number":
-            return to_number(node, fixed_reason=prop.fixed_reason)
-        if kind == "int":
-            return to_number(node, integer=True)
+        if kind in ("number", "int"):
+            x = to_number(node, integer=kind == "int", fixed_reason=prop.fixed_reason)
+            prop.check_range(node, x)
+            return x
         if kind == "bool":
             return to_bool(node)
         if kind == "vec3":
@@ -434,6 +453,9 @@ def create(node: PropNode, ctx: BuildContext, categories: tuple[str, ...]) -> Co
     cls = REGISTRY.get(tname or "")
     if cls is None or cls.category not in categories or (generic is not None and cls.category != generic):
         raise unknown_block_error(node, categories, "this block")
+    if generic is None and not node.is_block:
+        raise node.error(f"{tname} is a block: write {tname} {{ ... }}, not {tname} = {node.value}",
+                         f"see docs/reference.md for the keys of {tname}", at_key=True)
     node.accessed = True
     comp = cls(node)
     comp.build(ctx)

@@ -40,7 +40,47 @@ def test_reading_values(scone_files):
 def test_incomplete_line_is_a_located_error():
     with pytest.raises(SconeError) as err:
         parse_par("a 1 2 3\nb 1 2\n", "x.par")
-    assert "incomplete parameter line for 'b'" in err.value.message and err.value.loc.line == 2
+    assert "line 2 of the parameter file has 3 columns" in err.value.message and "'b'" in err.value.message
+    assert err.value.loc.line == 2
+
+
+def test_a_line_cut_short_is_reported_where_it_is():
+    """Issue 30: a .par whose line 4 lost its std column was reported at line 53 under another parameter's name
+    (the reader counted words across lines). One parameter per line, as SCONE writes them."""
+    lines = [f"p{i} 0.{i} 0.{i} 0.01" for i in range(60)]
+    lines[3] = "p3 0.3 0.3"
+    with pytest.raises(SconeError) as err:
+        parse_par("\n".join(lines), "cut.par")
+    assert err.value.loc.line == 4 and "'p3'" in err.value.message and "cut short" in err.value.message
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "NaN"])
+def test_a_value_that_is_not_finite_is_a_located_error(value):
+    with pytest.raises(SconeError, match="not a finite number") as err:
+        parse_par(f"a 1 2 3\nb 1 {value} 0.1\n", "x.par")
+    assert (err.value.loc.line, err.value.loc.column) == (2, 5)
+
+
+def test_a_binary_file_is_refused(tmp_path):
+    f = tmp_path / "x.par"
+    f.write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(SconeError, match="not a parameter file: it holds binary data"):
+        read_par(f)
+
+
+def test_written_files_get_the_umask_mode(tmp_path):
+    """Issue 30: atomically written files (.par, .sto, config.scone, ...) had mode 0600 whatever the umask."""
+    import os
+
+    old = os.umask(0o022)
+    try:
+        write_par(tmp_path / "a.par", [ParEntry("x", 1.0, 1.0, 0.1)])
+        os.umask(0o077)
+        write_par(tmp_path / "b.par", [ParEntry("x", 1.0, 1.0, 0.1)])
+    finally:
+        os.umask(old)
+    assert (tmp_path / "a.par").stat().st_mode & 0o777 == 0o644
+    assert (tmp_path / "b.par").stat().st_mode & 0o777 == 0o600
 
 
 def test_write_is_atomic_and_leaves_no_temporary_files(tmp_path):

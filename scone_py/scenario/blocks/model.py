@@ -90,7 +90,8 @@ class Model(Component):
              "exclude_states }"),
         Prop("use_fixed_control_step_size", "bool", True, doc="run controllers at a fixed step", only=(True,),
              ignored="controllers always run at the fixed fixed_control_step_size"),
-        Prop("fixed_control_step_size", "number", 0.001, "s", doc="controller (and sensor history) step"),
+        Prop("fixed_control_step_size", "number", 0.001, "s", doc="controller (and sensor history) step",
+             exclusive_minimum=0.0),
         Prop("fixed_measure_step_size", "number", None, "s", default_doc="= fixed_control_step_size",
              doc="measure step", ignored="measures sample at every control step (fixed_control_step_size)"),
         Prop("max_integration_step_size", "number", None, "s", default_doc="= fixed_control_step_size",
@@ -125,13 +126,13 @@ class Model(Component):
                  "other accelerations predicted from the last step: the steady slip of the explicit law at any "
                  "step), exponential (the same with the damper's exact decay) or explicit (Simbody's law as it "
                  "is: chatters above a 0.25 ms step); docs/fidelity.md"),
-        Prop("integration_step", "number", None, "s", extension=True,
+        Prop("integration_step", "number", None, "s", extension=True, exclusive_minimum=0.0,
              default_doc="0.25 ms for ModelOpenSim3 / ModelOpenSim4 / ModelHyfydy, else the model file's "
                          "timestep (0.5 ms in scone-py's models)",
              doc="fixed integration step of scone-py's plant; fixed_control_step_size must be a multiple of it "
                  "(docs/models.md: 0.5 ms for the Hunt-Crossley contact, up to 2.5 ms with contact_model = mujoco)",
              fixed_reason="every simulation of a batch steps with one integration step"),
-        Prop("mass_scale", "number", 1.0, extension=True,
+        Prop("mass_scale", "number", 1.0, extension=True, exclusive_minimum=0.0,
              doc="factor on the mass and inertia of every segment (body-mass scaling; a fixed value)",
              fixed_reason="every simulation of a batch shares one MuJoCo model, so segment masses are fixed values"),
     ]

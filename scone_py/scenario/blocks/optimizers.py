@@ -8,7 +8,17 @@ from __future__ import annotations
 from scone_py.core.parfile import read_par
 from scone_py.scenario.init import InitResult, InitSettings, apply_init, split_patterns
 from scone_py.scenario.params import info_from_node
-from scone_py.scenario.registry import BuildContext, Component, Prop, SubBlock, create, register
+from scone_py.scenario.registry import (
+    GENERIC_KEYS,
+    REGISTRY,
+    BuildContext,
+    Component,
+    Prop,
+    SubBlock,
+    create,
+    register,
+    unknown_block_error,
+)
 
 _SIGNATURE = [
     Prop("signature_prefix", "string", "", doc="text before the automatic signature; DATE_TIME gives YYMMDD.HHMMSS"),
@@ -73,6 +83,9 @@ class Optimizer(Component):
     def build(self, ctx: BuildContext) -> None:
         objectives = [c for c in self.node.children if _is_objective(c)]
         if not objectives:
+            misspelt = _misspelt_block(self.node, "Objective", self.type_name)
+            if misspelt is not None:
+                raise misspelt
             raise self.node.error(f"{self.type_name} needs an objective block", "add SimulationObjective { ... }",
                                   at_key=True)
         for extra in objectives[1:]:
@@ -107,6 +120,15 @@ class Optimizer(Component):
         return results
 
 
+def _misspelt_block(node, category: str, owner: str):
+    """The located 'unknown block type ...; did you mean ...?' error for the first child block of ``node`` that is
+    no known block type, as the missing ``category`` block misspelt (``SimulationObjectiv { ... }``); else None."""
+    for c in node.children:
+        if c.children and c.key[:1].isupper() and REGISTRY.get(c.key) is None and c.key not in GENERIC_KEYS:
+            return unknown_block_error(c, (category,), owner)
+    return None
+
+
 def _is_objective(node) -> bool:
     from scone_py.scenario.registry import is_block_of
 
@@ -114,17 +136,17 @@ def _is_objective(node) -> bool:
 
 
 _CMA = [
-    Prop("lambda", "int", 0, doc="population size; 0 = 4 + floor(3 ln N)"),
+    Prop("lambda", "int", 0, doc="population size; 0 = 4 + floor(3 ln N)", minimum=0),
     Prop("mu", "int", 0, doc="number of parents", ignored="SCONE reads it, but spot always uses mu = lambda / 2"),
     Prop("sigma", "number", 1.0, doc="initial step size",
          ignored="SCONE reads it, but computes the initial step size from the parameter stds; scale those with an "
                  "init block's std_factor instead"),
     Prop("random_seed", "int", 123, doc="random seed (0 = random); a non-default seed adds .R<seed> to the signature"),
-    Prop("max_generations", "int", 100000, doc="stop after this many generations"),
+    Prop("max_generations", "int", 100000, doc="stop after this many generations", minimum=0),
     Prop("min_progress", "number", 1e-5, doc="stop when the relative progress per generation is below this"),
     Prop("min_progress_samples", "int", None, default_doc="= window_size",
          doc="test progress only from this generation on"),
-    Prop("window_size", "int", 500, doc="generations in the progress window"),
+    Prop("window_size", "int", 500, doc="generations in the progress window", minimum=1),
     Prop("flat_fitness_epsilon", "number", 1e-6, doc="stop when a generation's fitness range is below this"),
     Prop("target_fitness", "number", None, doc="stop when the best fitness is better than this"),
     Prop("max_errors", "int", 0, doc="failed evaluations allowed per generation; negative: lambda + value"),
@@ -193,15 +215,15 @@ class SimulationObjective(Objective):
         Prop("Parameters", "any", doc="global parameters (unprefixed), for reference by name"),
         Prop("auto_std_factor", "number", 0.1, doc="std of ~x specs = max(factor |x|, auto_std_minimum)"),
         Prop("auto_std_minimum", "number", 0.01, doc="minimum std of ~x specs"),
-        Prop("max_duration", "number", 1e12, unit="s", doc="simulated time"),
-        Prop("robustness_trials", "int", 0, extension=True,
+        Prop("max_duration", "number", 1e12, unit="s", doc="simulated time", exclusive_minimum=0.0),
+        Prop("robustness_trials", "int", 0, extension=True, minimum=0,
              doc="perturbed copies simulated with each parameter set; the fitness is the mean of the nominal "
                  "simulation's and theirs (0: the nominal simulation alone, as SCONE). Copy k multiplies every "
                  "parameter except the initial-state offsets by (1 + robustness_noise N(0, 1)), drawn as "
                  "robustness_draws says, the same at every evaluation of the same values, so a .par re-evaluates "
                  "to the fitness the optimiser wrote",
              fixed_reason="the number of simulations per evaluation is fixed"),
-        Prop("robustness_noise", "number", 0.005, extension=True,
+        Prop("robustness_noise", "number", 0.005, extension=True, minimum=0.0,
              doc="relative standard deviation of the robustness_trials' parameter perturbations",
              fixed_reason="the perturbations are part of the objective's definition"),
         Prop("robustness_draws", "enum", "shared", choices=("shared", "per_parameter_set"), extension=True,
@@ -224,6 +246,9 @@ class SimulationObjective(Objective):
         self.values["Parameters"] = pars
         model_nodes = [c for c in self.node.children if _is(c, "Model")]
         if not model_nodes:
+            misspelt = _misspelt_block(self.node, "Model", self.type_name)
+            if misspelt is not None:
+                raise misspelt
             raise self.node.error("SimulationObjective needs a model block", "add ModelHyfydy { model_file = ... }, "
                                   "ModelOpenSim3 { ... } or ModelMuJoCo { ... }", at_key=True)
         self._warn_extra(ctx, model_nodes, "model")
