@@ -218,3 +218,67 @@ def test_results_folders_are_written_with_the_umask(tmp_path):
     for name in ("config.scone", "history.txt"):
         assert (res.folder / name).stat().st_mode & 0o777 == 0o644
     assert all(p.stat().st_mode & 0o777 == 0o644 for p in res.folder.glob("*.par"))
+
+
+def test_the_same_seed_gives_the_same_fitnesses_for_any_threads_and_batch_size():
+    """evaluate_population of one population: 1 thread in one batch, 2 threads in batches of 3 and of 2: the same
+    fitness for every parameter set, to the bit."""
+    import scone_py
+    from scone_py.simulation.batch import noise_trials
+
+    sc = scone_py.load(RS2, SHORT)
+    base = {p["name"]: p["mean"] for p in scone_py.parameters(sc)}
+    values = noise_trials(sc, base, 5, noise=0.05, first_seed=3)
+    f1, _ = cmaes.evaluate_population(RS2, values, threads=1)
+    f2, _ = cmaes.evaluate_population(RS2, values, threads=2, max_batch=3)
+    f3, _ = cmaes.evaluate_population(RS2, values, threads=2, max_batch=2)
+    assert len(set(f1.tolist())) == 5  # the sets differ, and so do their fitnesses
+    assert f1.tolist() == f2.tolist() == f3.tolist()
+
+
+def _optimize_process(args):
+    return subprocess.Popen([sys.executable, "-m", "scone_py.cli", "optimize", *map(str, args), "-q", "-j", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _rows(folder) -> int:
+    try:
+        return len((folder / "history.txt").read_text().splitlines()) - 1
+    except OSError:
+        return -1
+
+
+def test_kill_9_at_random_points_then_resume_gives_the_uninterrupted_run(tmp_path):
+    """optimize is killed (SIGKILL: no clean-up) at random moments inside generations 1, 3 and 5 (mid-simulation or
+    mid-write) and resumed each time until it finishes; its history and best .par equal those of a run that was
+    never interrupted."""
+    import random
+    import signal as sig
+
+    settings = ["CmaOptimizer.SimulationObjective.max_duration=0.2", "CmaOptimizer.max_generations=7",
+                "CmaOptimizer.lambda=4"]
+    whole = optimize(RS2, overrides=settings, output_root=tmp_path / "whole", jobs=1, log=lambda m: 0).folder
+    rng = random.Random(11)
+    root = tmp_path / "killed"
+    p = _optimize_process([RS2, *settings, "-r", root])
+    kills = 0
+    for kill_after in (1, 3, 5):  # generations written before the kill
+        deadline = time.time() + 120
+        while True:
+            folders = list(root.glob("*")) if root.is_dir() else []
+            if folders and _rows(folders[0]) >= kill_after:
+                break
+            assert p.poll() is None, p.stdout.read()
+            assert time.time() < deadline, "no progress"
+            time.sleep(0.02)
+        time.sleep(rng.uniform(0.0, 0.4))  # somewhere inside the next generation (about 0.5 s each)
+        p.send_signal(sig.SIGKILL)
+        p.wait()
+        kills += 1
+        p = _optimize_process(["--resume", folders[0]])
+    assert p.wait(timeout=300) == 0, p.stdout.read()
+    assert kills == 3
+    folder = folders[0]
+    assert (folder / "history.txt").read_text() == (whole / "history.txt").read_text()
+    best = lambda f: sorted(f.glob("*.par"))[-1].read_text()
+    assert best(folder) == best(whole)

@@ -36,20 +36,44 @@ def _f(x: float) -> str:
     return "0" if x == 0 else "%.10g" % x
 
 
+def _float(node: PropNode, text: str | None = None) -> float:
+    """A number of the model file, or a located error."""
+    raw = node.value if text is None else text
+    try:
+        return float(raw)
+    except ValueError:
+        raise node.error(f"'{node.key}' must be a number, not {raw!r}") from None
+
+
 def _vec(node: PropNode | None, default=(0.0, 0.0, 0.0)) -> tuple[float, float, float]:
     if node is None:
         return default
     if node.is_array:
-        return tuple(float(c.value) for c in node.children)  # type: ignore[return-value]
+        if len(node.children) != 3:
+            raise node.error(f"'{node.key}' needs 3 numbers, not {len(node.children)}")
+        return tuple(_float(c) for c in node.children)  # type: ignore[return-value]
     if node.children:
-        return tuple(float(node.get(k).value) if node.get(k) is not None else 0.0 for k in "xyz")  # type: ignore
+        return tuple(_float(node.get(k)) if node.get(k) is not None else 0.0 for k in "xyz")  # type: ignore
     parts = node.value.split()
-    return tuple(float(p) for p in parts) if len(parts) == 3 else default  # type: ignore[return-value]
+    if len(parts) != 3:
+        if node.value:
+            raise node.error(f"'{node.key}' needs 3 numbers, not {node.value!r}")
+        return default
+    return tuple(_float(node, p) for p in parts)  # type: ignore[return-value]
 
 
-def _range(text: str) -> tuple[float, float]:
-    lo, _, hi = text.partition("..")
-    return float(lo), float(hi if hi else lo)
+def _range(node: PropNode) -> tuple[float, float]:
+    """``lo..hi`` (or one number) of a range key."""
+    lo, _, hi = node.value.partition("..")
+    return _float(node, lo), _float(node, hi if hi else lo)
+
+
+def _text(node: PropNode, key: str) -> str:
+    """The value of ``node``'s required key ``key``, or a located error naming what is missing."""
+    c = node.get(key)
+    if c is None or (c.children and not c.value):
+        raise node.error(f"'{node.key}' needs '{key} = ...'", at_key=True)
+    return c.value
 
 
 def _num(node: PropNode, key: str, default=None):
@@ -60,7 +84,7 @@ def _num(node: PropNode, key: str, default=None):
         return default
     try:
         return float(c.value)
-    except ValueError:
+    except (ValueError, TypeError):
         raise c.error(f"'{key}' must be a number, not {c.value!r}") from None
 
 
@@ -83,11 +107,11 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     default_limit_d = _num(options, "joint_limit_damping", 0.0)
     materials = {}
     for m in model.select("material"):
-        materials[m.get("name").value] = m
+        materials[_text(m, "name")] = m
     bodies, joints = {}, {}
     order = []
     for b in model.select("body"):
-        name = b.get("name").value
+        name = _text(b, "name")
         bodies[name] = b
         order.append(name)
         for j in b.select("joint"):
@@ -100,7 +124,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     for key in ("joint_6dof",):
         if model.get(key) is not None:
             raise model.get(key).error(f"{key} is not supported by the importer", at_key=True)
-    parent_of = {c: j.get("parent").value for c, j in joints.items()}
+    parent_of = {c: _text(j, "parent") for c, j in joints.items()}
     children: dict[str, list[str]] = {}
     for c in order:
         if c in parent_of:
@@ -115,7 +139,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     check_planar(dofs)
     root_dofs, joint_dofs = {}, {}
     for d in dofs:
-        dname, source = d.get("name").value, d.get("source").value
+        dname, source = _text(d, "name"), _text(d, "source")
         sign = -1.0 if source.startswith("-") else 1.0
         source = source.lstrip("-")
         if sign < 0:
@@ -125,7 +149,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         axis = base[-3:]
         owner = base[:-3] + (f"_{side}" if side in ("l", "r") else "")
         rng = d.get("range")
-        entry = (dname, axis, _range(rng.value) if rng is not None else (-90.0, 90.0),
+        entry = (dname, axis, _range(rng) if rng is not None else (-90.0, 90.0),
                  _num(d, "default", 0.0), d)
         if owner == root_body:
             root_dofs[axis] = entry
@@ -139,11 +163,13 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
             continue
         if m.key != "point_path_muscle":
             raise m.error(f"{m.key} is not supported by the importer (point_path_muscle only)", at_key=True)
-        mname = m.get("name").value
+        mname = _text(m, "name")
         path_node = m.get("path")
+        if path_node is None or not path_node.children:
+            raise m.error(f"muscle '{mname}' needs a path {{ ... }} of at least two points", at_key=True)
         points = []
         for i, pt in enumerate(path_node.children, start=1):
-            body = pt.get("body").value
+            body = _text(pt, "body")
             if body not in bodies:
                 raise pt.get("body").error(f"muscle {mname}: unknown body '{body}'")
             sname = f"{mname}-P{i}"
@@ -164,9 +190,9 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     contact_params: dict[str, tuple] = {}
     plane_name = None
     for g in model.select("geometry"):
-        gname, gtype = g.get("name").value, g.get("type").value
-        body = g.get("body").value
-        mat = materials.get(g.get("material").value if g.get("material") is not None else "default_material")
+        gname, gtype = _text(g, "name"), _text(g, "type")
+        body = _text(g, "body")
+        mat = materials.get(_text(g, "material") if g.get("material") is not None else "default_material")
         if gtype == "plane":
             if body != ground:
                 raise g.error("only a static ground plane is supported", at_key=True)
@@ -218,14 +244,14 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
             if lim is not None:
                 for ax in "xyz":
                     c = lim.get(ax)
-                    ranges[ax] = _range(c.value) if c is not None else (0.0, 0.0)
+                    ranges[ax] = _range(c) if c is not None else (0.0, 0.0)
             free_axes = [ax for ax, (lo, hi) in ranges.items() if lo != hi] if ranges else ["z"]
             lines.append(f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in _sub(pin, pic))}">')
             if free_axes:
                 if free_axes != ["z"]:
                     raise j.error(f"joint {j.get('name').value} rotates about {free_axes}; the importer supports "
                                   "planar models (rotation about z only)", at_key=True)
-                jname = j.get("name").value
+                jname = _text(j, "name")
                 dof = joint_dofs.get(jname)
                 dname = dof[0] if dof else jname
                 lo, hi = ranges.get("z", (-180.0, 180.0))

@@ -128,7 +128,20 @@ class OsimDocument:
         if len(parts) != n:
             raise self.error(el.find(key) if el.find(key) is not None else el,
                              f"<{key}> of {el.get('name', el.tag)} needs {n} numbers, not {raw!r}")
-        return np.array([float(x) for x in parts])
+        try:
+            return np.array([float(x) for x in parts])
+        except ValueError:
+            raise self.error(el.find(key) if el.find(key) is not None else el,
+                             f"<{key}> of {el.get('name', el.tag)} must be {n} numbers, not {raw!r}") from None
+
+    def numbers(self, el: ET.Element, key: str, default: str | None = None) -> list[float]:
+        """The whitespace-separated numbers of a child element (any count)."""
+        raw = self.text(el, key, default)
+        try:
+            return [float(x) for x in raw.split()]
+        except ValueError:
+            raise self.error(el.find(key) if el.find(key) is not None else el,
+                             f"<{key}> of {el.get('name', el.tag)} must be numbers, not {raw!r}") from None
 
     def objects(self, parent: ET.Element | None, set_tag: str) -> list[ET.Element]:
         s = parent.find(set_tag) if parent is not None else None
@@ -196,12 +209,11 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict) -> list[
         fn = ta.find("function")
         fn = fn[0] if fn is not None and len(fn) else (ta.find("LinearFunction") or ta.find("Constant"))
         if not names:
-            if fn is not None and fn.tag == "Constant" and float(doc.text(fn, "value", "0")) != 0.0:
+            if fn is not None and fn.tag == "Constant" and doc.number(fn, "value", 0.0) != 0.0:
                 raise doc.error(fn, f"{joint.get('name')} {ta.get('name')}: a non-zero constant transform is not "
                                 "supported by the importer")
             continue
-        if len(names) != 1 or fn is None or fn.tag != "LinearFunction" or [
-                float(x) for x in doc.text(fn, "coefficients").split()] != [1.0, 0.0]:
+        if len(names) != 1 or fn is None or fn.tag != "LinearFunction" or doc.numbers(fn, "coefficients") != [1.0, 0.0]:
             raise doc.error(fn if fn is not None else ta,
                             f"{joint.get('name')} {ta.get('name')}: the importer supports transform axes that are "
                             f"one coordinate itself (LinearFunction 1 0), not {fn.tag if fn is not None else 'this'}",
