@@ -226,6 +226,8 @@ def cmd_sweep(args) -> int:
     from scone_py.studies.sweep import load_spec, run_sweep  # the studies layer, above the API
 
     spec = load_spec(args.spec)
+    for w in spec.warnings:
+        print(f"warning: {w}", file=sys.stderr)
     log = (lambda m: None) if args.json else print
     try:
         out = run_sweep(spec, args.output, args.backend, args.cores, args.address, log)

@@ -112,6 +112,7 @@ class SweepSpec:
     varied: list  # [(name, property, [values])]
     units: dict  # varied name -> unit
     fits: list  # [dict(x, y, degree, target, use)]
+    warnings: list = field(default_factory=list)  # located remarks about the sweep file (SconeWarning)
 
     def runs(self) -> list[Run]:
         out = []
@@ -208,7 +209,7 @@ def load_spec(path: str | Path) -> SweepSpec:
     from scone_py.scenario.load import load_scenario
 
     spec = SweepSpec(path, scenario, seeds, int(v["rounds"]), max(1, int(v["threads_per_run"])),
-                     max(0, int(v["retries"])), overrides, varied, units, fits)
+                     max(0, int(v["retries"])), overrides, varied, units, fits, list(ctx.warnings))
     probe = load_scenario(scenario, overrides=spec.runs()[0].overrides)
     spec.optimizer_key = probe.optimizer.node.key if probe.optimizer is not None else "CmaOptimizer"
     for run in spec.runs():

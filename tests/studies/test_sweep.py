@@ -122,7 +122,11 @@ def test_bad_sweep_files_are_located_errors(tmp_path, edit, message):
     text = TINY.replace(*edit)
     path = write(tmp_path / "bad.scone", text)
     if message == "duplicate":  # a second scenario key: SCONE would take the first, scone-py warns; still loads
-        load_spec(path)
+        spec = load_spec(path)
+        assert spec.scenario == STUDY  # the first scenario key, as SCONE takes it
+        (w,) = [w for w in spec.warnings if w.category == "duplicate-key"]
+        assert "duplicate key 'scenario'" in w.message and w.loc.line == text.splitlines().index("\tscenario = "
+                                                                                                  "none.scone") + 1
         return
     with pytest.raises(SconeError, match=message) as e:
         load_spec(path)
