@@ -18,10 +18,13 @@ from scone_py.core.errors import SconeError
 from scone_py.core.sides import side_of
 from scone_py.scenario.blocks.controllers import (
     NOT_RUNNABLE_DOF_REFLEX_KEYS,
+    CompositeController,
     DofReflex,
+    FeedForwardController,
     GaitStateController,
     MuscleReflex,
     ReflexController,
+    SequentialController,
 )
 
 SPINDLE_VELOCITY_FACTOR = 65.0 / 200.0
@@ -140,52 +143,80 @@ def _walk(comp, gate, out, window=ALWAYS):
         _walk(c, gate, out, window)
 
 
-def _collect(root, s: int, rows: list, gate_leg: list, gate_mask: list, counter: list, feed: list,
-             window=ALWAYS, gate: int = -1):
-    """Reflex rows and feed-forward functions of one simulation's controller tree. A GaitStateController (its
-    conditional controllers become gates, and their children run on a clock that starts when their state becomes
-    active), a ReflexController, a FeedForwardController, and Composite / Sequential controllers of these (outputs
-    add up; a Sequential one gives each child its time window and a clock that starts at the child's start, as
-    SCONE's SequentialController). Returns the GaitStateController found, if any."""
-    from scone_py.scenario.blocks.controllers import CompositeController, FeedForwardController, SequentialController
+@dataclass
+class _Tree:
+    """What collecting one simulation's controller tree gathers: reflex rows, gates (the GaitStateController's
+    conditional controllers: their legs and state masks) and feed-forward functions."""
 
+    s: int  # the simulation's index
+    rows: list
+    gate_leg: list
+    gate_mask: list
+    counter: list  # [the next gate's index]
+    feed: list
+
+
+def _gait_state(root, tree: _Tree, window, gate: int):
+    """A GaitStateController: its conditional controllers become gates, and their children run on a clock that
+    starts when their state becomes active."""
+    if gate >= 0:
+        raise SconeError("a GaitStateController inside a GaitStateController is not runnable", root.node.key_loc)
+    for cc in root.children:
+        for child in cc.children:
+            if tree.s == 0:
+                tree.gate_leg.append(child.leg.index)
+                tree.gate_mask.append(int(child.state_mask, 2))
+            _collect(child, tree, window, gate=tree.counter[0])
+            tree.counter[0] += 1
+    return root
+
+
+def _reflexes(root, tree: _Tree, window, gate: int):
+    _walk(root, gate, tree.rows, window)
+    return None
+
+
+def _feed_forward(root, tree: _Tree, window, gate: int):
+    for fn, targets in zip(root.children, root.function_targets):
+        tree.feed.append((fn, targets, window, gate))
+    return None
+
+
+def _composite(root, tree: _Tree, window, gate: int):
+    """Composite / Sequential controllers: the children's outputs add up; a Sequential one gives each child its time
+    window and a clock that starts at the child's start, as SCONE's SequentialController."""
+    found = None
+    starts = None
+    if isinstance(root, SequentialController):
+        starts = np.concatenate([[0.0], np.cumsum(root.intervals)])
+    for k, child in enumerate(root.children):
+        w = window
+        if starts is not None:  # child k runs from starts[k] (the first from -inf) to starts[k + 1]
+            lo = -np.inf if k == 0 else max(window[0], window[2] + starts[k])
+            hi = np.inf if k == len(root.children) - 1 else min(window[1], window[2] + starts[k + 1])
+            w = (lo, hi, window[2] + starts[k])
+        gait = _collect(child, tree, w, gate)
+        if gait is not None:
+            if found is not None:
+                raise SconeError("scone-py runs one GaitStateController per scenario", gait.node.key_loc)
+            found = gait
+    return found
+
+
+#: the runtime of each controller block type (a subclass finds its nearest declared base: SequentialController
+#: is a CompositeController)
+COLLECTORS = {GaitStateController: _gait_state, ReflexController: _reflexes, FeedForwardController: _feed_forward,
+              CompositeController: _composite}
+
+
+def _collect(root, tree: _Tree, window=ALWAYS, gate: int = -1):
+    """Reflex rows and feed-forward functions of one simulation's controller tree; returns the GaitStateController
+    found, if any."""
     window = _active_window(root, window)
-    if isinstance(root, GaitStateController):
-        if gate >= 0:
-            raise SconeError("a GaitStateController inside a GaitStateController is not runnable", root.node.key_loc)
-        for cc in root.children:
-            for child in cc.children:
-                if s == 0:
-                    gate_leg.append(child.leg.index)
-                    gate_mask.append(int(child.state_mask, 2))
-                _collect(child, s, rows, gate_leg, gate_mask, counter, feed, window, gate=counter[0])
-                counter[0] += 1
-        return root
-    if isinstance(root, ReflexController):
-        _walk(root, gate, rows, window)
-        return None
-    if isinstance(root, FeedForwardController):
-        for fn, targets in zip(root.children, root.function_targets):
-            feed.append((fn, targets, window, gate))
-        return None
-    if isinstance(root, CompositeController):
-        found = None
-        starts = None
-        if isinstance(root, SequentialController):
-            starts = np.concatenate([[0.0], np.cumsum(root.intervals)])
-        for k, child in enumerate(root.children):
-            w = window
-            if starts is not None:  # child k runs from starts[k] (the first from -inf) to starts[k + 1]
-                lo = -np.inf if k == 0 else max(window[0], window[2] + starts[k])
-                hi = np.inf if k == len(root.children) - 1 else min(window[1], window[2] + starts[k + 1])
-                w = (lo, hi, window[2] + starts[k])
-            gait = _collect(child, s, rows, gate_leg, gate_mask, counter, feed, w, gate)
-            if gait is not None:
-                if found is not None:
-                    raise SconeError("scone-py runs one GaitStateController per scenario", gait.node.key_loc)
-                found = gait
-        return found
-    raise SconeError(f"{root.type_name} is not runnable in this version of scone-py yet", root.node.key_loc)
+    collector = next((COLLECTORS[k] for k in type(root).__mro__ if k in COLLECTORS), None)
+    if collector is None:
+        raise SconeError(f"{root.type_name} is not runnable in this version of scone-py yet", root.node.key_loc)
+    return collector(root, tree, window, gate)
 
 
 def compile_controller(trees: list, model_names: list[str], muscle_params: np.ndarray, dofs: list[str],
@@ -200,7 +231,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     per_sim_feed = []
     for s, root in enumerate(trees):
         rows, feed = [], []
-        gait = _collect(root, s, rows, gate_leg, gate_mask, [0], feed)
+        gait = _collect(root, _Tree(s, rows, gate_leg, gate_mask, [0], feed))
         per_sim_feed.append(feed)
         if gait is not None:
             machines.append(gait.leg_thresholds)

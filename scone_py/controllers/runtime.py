@@ -20,7 +20,7 @@ Three pieces, each with SCONE's semantics (``scone/controllers/GaitStateControll
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -286,6 +286,13 @@ class ReflexSet:
     window: np.ndarray | None = None
     #: DofReflex filter_cutoff_frequency as a fraction of the control rate (R,; 0 = no filter)
     filter_cutoff: np.ndarray | None = None
+    # made on first use: the all-NaN override array, the filters' coefficients and state, whether any reflex has a
+    # time window, and the flat (reflex, column, channel) index of the sensor reads
+    _no_override: np.ndarray | None = field(default=None, init=False, repr=False)
+    _filter_coef: tuple | None = field(default=None, init=False, repr=False)
+    _filter_state: list | None = field(default=None, init=False, repr=False)
+    _timed: bool | None = field(default=None, init=False, repr=False)
+    _flat: tuple | None = field(default=None, init=False, repr=False)
 
     def _filtered(self, history: SensorHistory, scale: np.ndarray) -> np.ndarray:
         """Override values (nsim, R, 5) for filtered DofReflexes, NaN elsewhere: the delayed source position through
@@ -294,16 +301,15 @@ class ReflexSet:
         nsim, R = self.C0.shape
         rows = np.flatnonzero(self.filter_cutoff) if self.filter_cutoff is not None else np.zeros(0, dtype=int)
         if rows.size == 0:  # no filtered reflex: one all-NaN array, made once (the kernel only reads it)
-            if not hasattr(self, "_no_override"):
+            if self._no_override is None:
                 self._no_override = np.full((nsim, R, 5), np.nan)
             return self._no_override
         out = np.full((nsim, R, 5), np.nan)
-        if not hasattr(self, "_filter_state"):
+        if self._filter_coef is None:
             K = np.tan(np.pi * self.filter_cutoff[rows])
             norm = 1.0 / (1.0 + math.sqrt(2.0) * K + K * K)
             b0 = K * K * norm
             self._filter_coef = (b0, 2 * b0, b0, 2 * (K * K - 1) * norm, (1 - math.sqrt(2.0) * K + K * K) * norm)
-            self._filter_state = None
         P = self.channels[rows, 0]
         delays = self.delay[:, rows] * scale[:, None]
         x = history.delayed(P, delays)
@@ -326,7 +332,7 @@ class ReflexSet:
 
     def in_window(self, t: float) -> np.ndarray | None:
         """(nsim, R) whether each reflex's controller is active at time t; None when all always are."""
-        if not hasattr(self, "_timed"):  # decided once: most controllers have no time windows
+        if self._timed is None:  # decided once: most controllers have no time windows
             w = self.window
             self._timed = w is not None and not (np.isneginf(w[..., 0]).all() and np.isposinf(w[..., 1]).all())
         if not self._timed:
@@ -335,7 +341,7 @@ class ReflexSet:
 
     def _gather(self):
         """Flat list of the (reflex, column) pairs that read a sensor, built once."""
-        if not hasattr(self, "_flat"):
+        if self._flat is None:
             r, j = np.nonzero(self.channels >= 0)
             self._flat = (r.astype(np.int64), j.astype(np.int64), self.channels[r, j].astype(np.int64))
             muscle = self.kind[r] != 1

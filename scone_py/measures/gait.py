@@ -40,6 +40,8 @@ class GaitRT(MeasureRT):
         return cls(comp, setup.nsim, setup.inputs0)
 
     def __init__(self, comp, nsim, inputs0: Inputs):
+        # made on first use (None until then)
+        self._final_dist = None
         super().__init__(comp, nsim)
         v = comp.values
         self.vmin, self.vmax = float(v["min_velocity"]), float(v["max_velocity"])
@@ -120,7 +122,7 @@ class GaitRT(MeasureRT):
 
     def finish(self, x: Inputs, mask: np.ndarray) -> None:
         """Keep the final gait distance of the simulations in mask (at their end or termination)."""
-        if not hasattr(self, "_final_dist"):
+        if self._final_dist is None:
             self._final_dist = np.zeros(self.nsim)
         self._final_dist[mask] = self.gait_dist(x)[mask]
 

@@ -187,6 +187,8 @@ class EffortRT(MeasureRT):
         return cls(comp, setup.nsim, setup.inputs0, setup.params, setup.muscles, setup.body_mass)
 
     def __init__(self, comp, nsim, inputs0: Inputs, params: np.ndarray, muscles: list[str], body_mass: float):
+        # made on first use (None until then)
+        self._final_com_x = None
         super().__init__(comp, nsim)
         v = comp.values
         from scone_py.scenario.init import matches, split_patterns
@@ -310,7 +312,7 @@ class EffortRT(MeasureRT):
         return np.zeros(self.nsim, dtype=bool)
 
     def finish(self, x: Inputs, mask: np.ndarray) -> None:
-        if not hasattr(self, "_final_com_x"):
+        if self._final_com_x is None:
             self._final_com_x = np.zeros(self.nsim)
         self._final_com_x[mask] = x.com[mask, 0]
 

@@ -54,6 +54,10 @@ class Plant:
     def __init__(self, model: PlantModel, nsim: int = 1, nthread: int = 1, dt: float | None = None,
                  opensim_activation: bool = True, devices=None, muscle_params: np.ndarray | None = None,
                  callback: bool | None = None):
+        # made on first use (None until then)
+        self._limit_dofs = None
+        self._sphere_of_force = None
+        self._tendon_nz = None
         self.model = model
         if dt is not None:
             model.mj.opt.timestep = dt
@@ -307,7 +311,7 @@ class Plant:
                 path_generalized_force(s, self.site_xpos, self._path_pts, self._path_start, self._path_jnt,
                                        self._path_moves, self.xanchor, self.xaxis, force[s], out)
             return out
-        if not hasattr(self, "_tendon_nz"):
+        if self._tendon_nz is None:
             mj = self.model.mj
             cols, owners, adrs = [], [], []
             for m in range(self.n_muscles):
@@ -339,7 +343,7 @@ class Plant:
         """Generalised force of the limit forces per simulation and degree of freedom (nsim, nv), from the last
         computed step (devices excluded)."""
         out = np.zeros((self.nsim, self.mj.nv))
-        if not hasattr(self, "_limit_dofs"):
+        if self._limit_dofs is None:
             self._limit_dofs = np.array([x.dof for x in self.model.limit_forces], dtype=np.int64)
         _add_by_column(self.limit_out, self._limit_dofs, out)
         return out
@@ -352,7 +356,7 @@ class Plant:
         """Total contact force per simulation and Hunt-Crossley force set (nsim, n_forces, 3), forces order as in
         ``force_names``. Spheres are added one by one in model order, so each simulation's sum does not depend on
         the batch size (a vectorised reduction may change its summation order with the array shape)."""
-        if not hasattr(self, "_sphere_of_force"):
+        if self._sphere_of_force is None:
             names = self.force_names
             self._sphere_of_force = [[i for i, s in enumerate(self.model.spheres) if s.force == n] for n in names]
         out = np.zeros((self.nsim, len(self._sphere_of_force), 3))

@@ -163,6 +163,14 @@ class BatchSimulation:
         """``record``: sample SCONE's channels (``scone_py.simulation.recording``) at this frequency [Hz] into
         ``self.recorder``; None records only the coordinates in ``self.trajectory``. ``copies=False`` simulates
         only the given sets, without the objective's ``robustness_trials`` copies."""
+        # made on first use (None until then)
+        self._body_ids = None
+        self._gate_since = None
+        self._leg_load_read = None
+        self._leg_sphere_lists = None
+        self._leg_sphere_table = None
+        self._xmat = None
+        self._xpos = None
         values = list(values)
         first = load_scenario(scenario_file, overrides=overrides, values=values[0] if values else None)
         #: parameter sets given; with robustness_trials, the batch also simulates each one's perturbed copies
@@ -295,7 +303,7 @@ class BatchSimulation:
         self.history.clear()
         self.trajectory = Trajectory()
         self._reflex_out = None
-        if hasattr(self, "_gate_since"):
+        if self._gate_since is not None:
             del self._gate_since, self._gate_was
 
     def _add_substep_measures(self) -> None:
@@ -333,7 +341,7 @@ class BatchSimulation:
     @property
     def _leg_spheres(self) -> list[list[int]]:
         """Per leg, its contact spheres (indices into the plant's spheres) in model order."""
-        if not hasattr(self, "_leg_sphere_lists"):
+        if self._leg_sphere_lists is None:
             pl = self.plant
             names = pl.force_names
             forces = [s.force for s in pl.model.spheres]
@@ -342,7 +350,7 @@ class BatchSimulation:
 
     def _leg_spheres_table(self) -> tuple[np.ndarray, np.ndarray]:
         """The legs' spheres flat, and where each leg's start (leg_contact's spheres and first)."""
-        if not hasattr(self, "_leg_sphere_table"):
+        if self._leg_sphere_table is None:
             per_leg = self._leg_spheres
             self._leg_sphere_table = (np.array([k for leg in per_leg for k in leg], dtype=np.int64),
                                       np.cumsum([0] + [len(leg) for leg in per_leg]).astype(np.int64))
@@ -372,12 +380,12 @@ class BatchSimulation:
         import mujoco
 
         mj = self.plant.model.mj
-        if not hasattr(self, "_body_ids"):
+        if self._body_ids is None:
             self._body_ids = {}
         b = self._body_ids.get(body)
         if b is None:
             b = self._body_ids[body] = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)
-        if not hasattr(self, "_xpos"):
+        if self._xpos is None:
             batch = self.plant.batch
             self._xpos, self._xmat, self._cvel = batch.bind("xpos"), batch.bind("xmat"), batch.bind("cvel")
         R = self._xmat[:, b].reshape(-1, 3, 3)
@@ -394,7 +402,7 @@ class BatchSimulation:
         import mujoco
 
         mj = self.plant.model.mj
-        if not hasattr(self, "_xmat"):
+        if self._xmat is None:
             self._xpos, self._xmat, self._cvel = (self.plant.batch.bind(k) for k in ("xpos", "xmat", "cvel"))
         b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)
         return self._xmat[:, b].reshape(-1, 3, 3).copy()
@@ -410,7 +418,7 @@ class BatchSimulation:
         """Velocity of the model's centre of mass (nsim, 3) [m/s]: the mass-weighted velocities of the bodies'
         centres of mass, from MuJoCo's velocity stage."""
         mj = self.plant.model.mj
-        if not hasattr(self, "_xpos"):
+        if self._xpos is None:
             batch = self.plant.batch
             self._xpos, self._xmat, self._cvel = batch.bind("xpos"), batch.bind("xmat"), batch.bind("cvel")
         xipos = self.plant.xipos
@@ -506,7 +514,7 @@ class BatchSimulation:
         if c is None:
             return np.zeros_like(self.plant.excitation)
         if c.machine is not None:
-            if not hasattr(self, "_leg_load_read"):  # the leg-load channels and their delays, once
+            if self._leg_load_read is None:  # the leg-load channels and their delays, once
                 legs = len(self.legs)
                 self._leg_load_read = (np.array([c.channels.leg_load(i) for i in range(legs)], dtype=np.int64),
                                        np.ascontiguousarray(np.full((self.plant.nsim, legs), c.leg_load_delay)
@@ -517,7 +525,7 @@ class BatchSimulation:
         out = c.reflexes.outputs(self.history, gates, self.delay_scale)
         if c.feed_forward is not None and gates.shape[1]:
             # the time each conditional-controller instance became active (its children's clocks start there)
-            if not hasattr(self, "_gate_since"):
+            if self._gate_since is None:
                 self._gate_since = np.zeros(gates.shape)
                 self._gate_was = np.zeros(gates.shape, dtype=bool)
             started = gates & ~self._gate_was

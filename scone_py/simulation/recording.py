@@ -64,6 +64,8 @@ class Recorder:
     """Samples SCONE's channels of all simulations of a batch at ``frequency`` [Hz]."""
 
     def __init__(self, sim, frequency: float = 100.0):
+        # made on first use (None until then)
+        self._scratch = None
         self.sim = sim
         self.period = 1.0 / float(frequency)
         self.next_time = 0.0
@@ -158,7 +160,7 @@ class Recorder:
 
         pl = self.sim.plant
         mj = pl.mj  # the model the plant steps, with its forces
-        if not hasattr(self, "_scratch"):
+        if self._scratch is None:
             self._scratch = mujoco.MjData(mj)
         d = self._scratch
         out = np.empty((pl.nsim, mj.nv))
