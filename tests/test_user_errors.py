@@ -282,3 +282,19 @@ def test_kill_9_at_random_points_then_resume_gives_the_uninterrupted_run(tmp_pat
     assert (folder / "history.txt").read_text() == (whole / "history.txt").read_text()
     best = lambda f: sorted(f.glob("*.par"))[-1].read_text()
     assert best(folder) == best(whole)
+
+
+@pytest.mark.parametrize("edit, message, line", [
+    (lambda lines: lines.__setitem__(3, lines[3].replace(lines[3].split()[3], "nan")), "is not a finite number", 4),
+    (lambda lines: lines.__setitem__(3, " ".join(lines[3].split()[:3])), "has 3 columns, not 4", 4),
+])
+def test_a_damaged_par_is_a_located_user_error(tmp_path, capsys, edit, message, line):
+    lines = RS2_PAR.read_text().splitlines()
+    edit(lines)
+    par = tmp_path / "damaged.par"
+    par.write_text("\n".join(lines) + "\n")
+    before = snapshot(tmp_path)
+    code, out = run_cli(["evaluate", par, "--scenario", RS2], capsys)
+    assert code == EXIT_USER_ERROR and message in out and f"damaged.par:{line}:" in out
+    assert "internal error" not in out and snapshot(tmp_path) == before
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and not (REPO / "MUJOCO_LOG.TXT").exists()
