@@ -149,6 +149,22 @@ def optimize(scenario: str | Path, overrides: list[str] | None = None, results: 
                      on_generation=on_generation)
 
 
+def build_simulation(scenario: Scenario) -> bool:
+    """Build what ``evaluate`` would simulate (the plant from the model file, the controller, the measures) at the
+    parameters' means, without stepping it: a SconeError with the location for what only that reveals (a model file
+    the importer cannot read, a muscle the controller names but the plant lacks, ...). Returns False, building
+    nothing, for a file without an objective or with blocks scone-py cannot run yet (``check`` lists them)."""
+    from scone_py.core.parfile import rounded
+    from scone_py.simulation.batch import BatchSimulation
+
+    opt = scenario.optimizer
+    if opt is None or not opt.children or scenario.not_runnable():
+        return False
+    point = {p.name: rounded(p.mean) for p in scenario.params}
+    BatchSimulation(scenario.file, [point], nthread=1, overrides=scenario.overrides)
+    return True
+
+
 def fit_par(scenario: Scenario, par: str | Path, strict: bool = False) -> dict:
     """How a ``.par`` file fits a scenario: ``{"file", "unknown", "missing", "warnings"}`` (names in the file but not
     the scenario, names of the scenario missing from the file, and the located warnings about them); with

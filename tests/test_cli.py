@@ -214,3 +214,25 @@ def test_export_mean_par_refuses_what_would_lose_or_misplace_a_file(tmp_path, ca
     sto.write_text("")
     assert main(["export", str(sto), "--mean-par", str(tmp_path / "b.par")]) == 2
     assert "reads a .par file" in capsys.readouterr().err
+
+
+def test_check_builds_the_simulation_too(scone_files, tmp_path, capsys):
+    """Issue 28: check said 'ok' for an .hfd that evaluate then rejected; it builds the model, controller and
+    measures as evaluate does, so the model file's mistake is reported by check, with its line."""
+    import shutil
+
+    src = scone_files / "Tutorials3"
+    for sub in ("models", "controllers", "measures", "init"):
+        shutil.copytree(src / sub, tmp_path / sub)
+    scenario = tmp_path / "t4a.scone"
+    shutil.copy(src / "Tutorial 4a - Gait - Hyfydy.scone", scenario)
+    assert main(["check", str(scenario), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["simulation_built"] is True
+    hfd = tmp_path / "models" / "H0918v3.hfd"
+    lines = hfd.read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if "max_isometric_force" in line)
+    lines[k] = lines[k].split("=")[0] + "= lots"
+    hfd.write_text("\n".join(lines) + "\n")
+    assert main(["check", str(scenario)]) == 2
+    err = capsys.readouterr().err
+    assert "'max_isometric_force' must be a number, not 'lots'" in err and f"H0918v3.hfd:{k + 1}:" in err

@@ -13,6 +13,7 @@ from scone_py.core.errors import SconeError
 
 def cmd_check(args) -> int:
     sc = api.load(args.scenario, overrides=args.overrides, lenient=args.lenient)
+    built = api.build_simulation(sc)  # the model file, controller and measures too, as evaluate builds them
     par_report = None
     if args.par:
         fit = api.fit_par(sc, args.par, strict=args.strict)
@@ -25,16 +26,17 @@ def cmd_check(args) -> int:
             "components": [c.tree() for c in sc.components],
             "warnings": [w.as_dict() for w in sc.warnings],
             "included_files": [str(p) for p in sc.included_files],
+            "simulation_built": built,
         }
         if par_report is not None:
             out["par"] = par_report
         print(json.dumps(out, indent=2))
         return 0
-    _print_check(sc, par_report)
+    _print_check(sc, par_report, built)
     return 0
 
 
-def _print_check(sc, par_report) -> None:
+def _print_check(sc, par_report, built: bool = False) -> None:
     from rich.table import Table
     from rich.tree import Tree
 
@@ -66,7 +68,8 @@ def _print_check(sc, par_report) -> None:
                   f"{len(par_report['missing'])} missing parameter name(s)")
     for w in sc.warnings:
         con.print(f"[yellow]warning[/yellow]: {w}", markup=True)
-    con.print(f"[green]ok[/green]: {sc.file.name} builds ({len(sc.warnings)} warning(s))")
+    what = "builds, and so does its simulation (model, controller, measures)" if built else "builds"
+    con.print(f"[green]ok[/green]: {sc.file.name} {what} ({len(sc.warnings)} warning(s))")
 
 
 def check_results_root(root: Path) -> None:
