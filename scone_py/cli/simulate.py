@@ -129,7 +129,8 @@ def _optimize_with_progress_bar(args):
             total = info["max_generations"] if info["max_generations"] < 10 ** 5 else None
             progress.update(task, completed=info["generation"] + 1, total=total,
                             info=f"best {info['all_time_best']:.4f} (gen {info['best']:.4f}, median "
-                                 f"{info['median']:.4f}) {info['evaluations_per_second']:.1f} eval/s")
+                                 f"{info['median']:.4f}) {info['evaluations_per_second']:.1f} eval/s, "
+                                 f"{info.get('simulated_per_second', 0.0):.1f} simulated s/s")
 
         return api.optimize(args.scenario, overrides=args.overrides, results=args.results, jobs=args.jobs,
                         resume=args.resume, log=lambda msg: progress.console.print(msg, markup=False, highlight=False),

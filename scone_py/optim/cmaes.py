@@ -195,6 +195,10 @@ def _new_es(mean, std, lam: int, seed: int):
 MAX_BATCH = 64
 
 
+#: simulated seconds of every population this process evaluated (the progress shows simulated s per wall s)
+SIMULATED = {"seconds": 0.0}
+
+
 def evaluate_population(config: Path, values: list[dict], threads: int,
                         max_batch: int = MAX_BATCH) -> tuple[np.ndarray, list]:
     """Fitness (NaN for failures) and error messages of each parameter set, in batches of at most max_batch."""
@@ -206,6 +210,7 @@ def evaluate_population(config: Path, values: list[dict], threads: int,
         sim.run()
         fit.append(sim.fitness())
         errors += sim.errors()
+        SIMULATED["seconds"] += float(np.sum(sim.end_time))  # with the robustness copies: all that was simulated
     return np.concatenate(fit), errors
 
 
@@ -251,6 +256,7 @@ class CmaRun:
         self.error = False
         self.evaluated = 0
         self.started = time.perf_counter()
+        self.simulated_at_start = SIMULATED["seconds"]
         self._check_max_generations()
 
     def _check_max_generations(self) -> None:
@@ -306,13 +312,15 @@ class CmaRun:
         with open(self.folder / "history.txt", "a") as hf:
             hf.write(_history_row(*row))
         elapsed = time.perf_counter() - self.started
+        simulated = SIMULATED["seconds"] - self.simulated_at_start
         state.generation += 1
         self.out(f"generation {g}: best {gen_best:.4f} median {gen_median:.4f} (all-time best {state.best:.4f}"
-                 f"{', new best' if new_best else ''}; {int(failed.sum())} error(s); {elapsed:.1f} s)",
-                 echo=on_generation is None)
+                 f"{', new best' if new_best else ''}; {int(failed.sum())} error(s); {elapsed:.1f} s; "
+                 f"{simulated / max(elapsed, 1e-9):.1f} simulated s per s)", echo=on_generation is None)
         if on_generation is not None:
             on_generation({"generation": g, "best": gen_best, "median": gen_median, "all_time_best": state.best,
                            "progress": row[4], "evaluations_per_second": self.evaluated / max(elapsed, 1e-9),
+                           "simulated_per_second": simulated / max(elapsed, 1e-9),
                            "elapsed": elapsed, "max_generations": self.max_gen})
         # SCONE's order: flat fitness, max generations, min progress, target fitness
         flat_eps = float(v["flat_fitness_epsilon"])

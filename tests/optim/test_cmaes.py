@@ -296,3 +296,17 @@ def test_pool_stops_a_run_whose_prediction_is_no_better_than_the_pool_best(tmp_p
     assert stale.stopped and "predicted fitness 1" in stale.state.stop_reason  # equal is not better
     with open(tmp_path / "optimizer.state", "rb") as f:  # the stop is saved, as every stop condition is
         assert pickle.load(f).stop_reason == stale.state.stop_reason
+
+
+def test_progress_reports_simulated_seconds_per_wall_second(tmp_path):
+    """Issue 24 item 4: each generation's line and the progress callback say how many seconds were simulated per
+    second of wall time: here 4 simulations of at most 0.2 s each, so at most 0.8 simulated s in the generation."""
+    infos = []
+    res = optimize(SCENARIO, overrides=["CmaOptimizer.SimulationObjective.max_duration=0.2", "CmaOptimizer.lambda=4",
+                                        "CmaOptimizer.max_generations=1"], output_root=tmp_path, jobs=1,
+                   log=lambda m: 0, on_generation=infos.append)
+    (info,) = infos
+    simulated = info["simulated_per_second"] * info["elapsed"]
+    assert 0.0 < simulated <= 4 * 0.2 + 1e-9
+    line = next(x for x in (res.folder / "optimization.log").read_text().splitlines() if "generation 0:" in x)
+    assert line.endswith(f"{info['simulated_per_second']:.1f} simulated s per s)")
