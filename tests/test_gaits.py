@@ -52,15 +52,6 @@ def files(name):
     return REPO / "scenarios" / "gait" / f"{name}.scone", REPO / "scenarios" / "gait" / "init" / f"{name}.par"
 
 
-def gait_measure(sc):
-    """The scenario's GaitMeasure component (its min_velocity and threshold)."""
-    def walk(c):
-        yield c
-        for child in getattr(c, "children", []):
-            yield from walk(child)
-    return next(c for c in walk(sc.optimizer) if type(c).__name__ == "GaitMeasure")
-
-
 @cache
 def body_info(name):
     """The gait's model facts (mass, ...) that the cost of transport divides by, built once per gait."""
@@ -78,12 +69,9 @@ def test_the_shipped_gait_walks_the_full_duration_at_the_measures_speed(gait):
     name, sc, par, ev = gait
     duration = float(sc.optimizer.children[0].values["max_duration"])
     assert duration == 20 and ev.sim_time == pytest.approx(duration) and not ev.fell and ev.error is None
-    assert ev.measures["CompositeMeasure"]["children"]["Gait"]["weighted"] == 0.0  # no speed penalty at all
-    # The GaitMeasure scores the time-weighted shortfall of each step's velocity below min_velocity (as a fraction of
-    # it) and penalises only a shortfall above its threshold; so an unpenalised gait averages at least
-    # min_velocity * (1 - threshold) over its scored steps (0.95 m/s for the 1 m/s objectives with threshold 0.05).
-    measure = gait_measure(sc).values
-    assert ev.speed >= measure["min_velocity"] * (1 - measure["threshold"])
+    # the objective's own criterion: no fall and no step-speed shortfall beyond the GaitMeasure's threshold (its
+    # speed is checked against measured adults below, not against a bound that follows from this one)
+    assert ev.measures["CompositeMeasure"]["children"]["Gait"]["weighted"] == 0.0
 
 
 def test_the_shipped_gait_has_a_plausible_cadence_stride_and_stance(gait):
@@ -95,9 +83,16 @@ def test_the_shipped_gait_has_a_plausible_cadence_stride_and_stance(gait):
 
 
 def test_the_shipped_gait_has_the_cost_of_transport_its_objective_gave_it(gait):
+    """analyze's gross cost of transport against the objective's own Effort term (Wang2012, use_cost_of_transport)
+    of the same simulation: analyze averages whole strides of the 100 Hz recording, the measure integrates every
+    control step of the whole walk, start included; measured 0.6-0.9 % apart (RS2 5.084 / 5.119, GH2010
+    5.333 / 5.287). Then a regression pin of analyze's value (COST_OF_TRANSPORT, 2026-12-15 / 17)."""
     name, sc, par, ev = gait
     cot = cost_of_transport(body_info(name), ev.channels)
-    assert cot == pytest.approx(COST_OF_TRANSPORT[name], rel=0.01)
+    effort = ev.measures["CompositeMeasure"]["children"]["Effort"]
+    assert effort["type"] == "EffortMeasure"
+    assert cot == pytest.approx(effort["raw"], rel=0.015)
+    assert cot == pytest.approx(COST_OF_TRANSPORT[name], rel=0.01)  # regression pin
 
 
 def test_the_shipped_gait_walks_at_a_normal_adult_speed(gait):

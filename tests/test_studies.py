@@ -58,9 +58,12 @@ def test_each_baseline_walks_10_s_from_its_init_par(scenario):
     init = re.search(r"init \{ file = (\S+)", path.read_text()).group(1)
     assert (path.parent / init).resolve() == par and par.is_file()
     ev = scone_py.evaluate(sc, par=par, strict=True)
-    assert ev.error is None and not ev.fell
-    # 10 s without falling, at least at the slowest study's minimum speed (0.3 m/s, seed 004)
-    assert ev.sim_time == pytest.approx(10.0) and ev.distance > 3.0, (ev.sim_time, ev.distance)
+    assert ev.error is None and not ev.fell and ev.sim_time == pytest.approx(10.0)
+    # its own objective's speed criterion: no step-speed shortfall beyond the GaitMeasure's threshold (measured
+    # 2026-12-21: 1.208 m/s against seed 001's floor 1.22 x 0.99, 0.639 against 0.5, 0.614 against 0.3, 1.118
+    # against 1.0 x 0.95)
+    (gait,) = [m for m in ev.measures[next(iter(ev.measures))]["children"].values() if m["type"] == "GaitMeasure"]
+    assert gait["weighted"] == 0.0, gait
 
 
 def test_the_equinus_alterations_are_reachable_as_overrides():

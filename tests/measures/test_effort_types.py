@@ -179,8 +179,25 @@ def test_effort_types_run_in_a_scenario(tmp_path, kind):
     ev = scone_py.evaluate(f, par=PAR)
     raw = ev.measures["CompositeMeasure"]["children"]["E"]["raw"]
     assert ev.error is None
-    # walking muscles do work and make heat; the models have no motors
-    assert (raw == 0.0) if kind == "MotorTorque" else raw > 0
+    if kind == "MotorTorque":
+        assert raw == 0.0  # the models have no motors
+        return
+    # the time average of the same quantity computed from the recorded 100 Hz channels (the measure samples every
+    # 5 ms control step): metabolic_power (this EffortMeasure's model), sum |muscle moment x velocity| over the
+    # coordinates, sum (F / PCSA)^2 = (0.25e6 force_norm)^2; measured 0.1-0.8 % apart
+    ch = ev.channels
+    t = ch["time"]
+    m = t >= 0.005  # the measure's first sample is at t = dt
+    if kind == "MechnicalWork":
+        dofs = [k[:-len(".muscle_moment")] for k in ch if k.endswith(".muscle_moment")]
+        y = sum(np.abs(ch[d + ".muscle_moment"] * ch[d + "_u"]) for d in dofs)
+    elif kind == "SquaredMuscleStress":
+        muscles = [k[:-len(".force_norm")] for k in ch if k.endswith(".force_norm")]
+        y = sum((0.25e6 * ch[x + ".force_norm"]) ** 2 for x in muscles)
+    else:
+        y = ch["metabolic_power"]
+    expected = np.trapezoid(y[m], t[m]) / (t[m][-1] - t[m][0])
+    assert raw == pytest.approx(expected, rel=0.02)
 
 
 @pytest.mark.parametrize("kind", ["Wang2012", "Uchida2016", "Umberger2003", "Umberger2010", "Bhargava2004"])

@@ -103,8 +103,13 @@ def test_height_measure_runs_in_a_scenario(tmp_path, body):
     if not body:
         y = ev.channels["com_y"]  # recorded at 100 Hz; the measure samples every 5 ms control step
         assert raw == pytest.approx(100 * (y.max() - max(y[0], y[1:].min())), abs=0.1)
-    else:
-        assert 1.0 < raw < 5.0
+    else:  # the pelvis's centre of mass: pelvis_ty plus its COM offset turned by pelvis_tilt (planar model)
+        mj = scone_py.api.plant_model(f)
+        com_x, com_y = mj.body("pelvis").ipos[:2]
+        tilt = ev.channels["pelvis_tilt"]
+        y = ev.channels["pelvis_ty"] + mj.body("pelvis").pos[1] + np.sin(tilt) * com_x + np.cos(tilt) * com_y
+        # 100 Hz channels against 5 ms samples: measured 4.68 against 4.60 cm
+        assert raw == pytest.approx(100 * (y.max() - max(y[0], y[1:].min())), abs=0.15)
 
 
 def jx(t, y, vy, load):

@@ -62,7 +62,9 @@ def test_grf_rate_on_the_shipped_gait_exceeds_its_100_hz_estimate(gait_run):
     sampled = tv / (ch["com_x"][-1] - ch["com_x"][0])
     # the integration-rate total variation sees every change the 100 Hz samples see, and more
     assert value >= sampled * 0.999 and np.isfinite(value)
-    assert 1.0 < value < 1000.0  # BW per metre
+    # and not much more: the contact force is smooth at this step, so the 100 Hz samples miss little (measured
+    # 10.51 against 9.38 BW per metre, 12 % more)
+    assert value <= sampled * 1.25
 
 
 def test_head_acceleration_of_the_pelvis_origin_is_the_variation_of_its_translation_velocities(gait_run):

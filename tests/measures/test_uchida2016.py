@@ -78,5 +78,15 @@ def test_uchida2016_runs_in_a_scenario(tmp_path):
                                         "use_cost_of_transport = 1 }\n}")
     ev = scone_py.evaluate(f, par=PAR)
     effort = ev.measures["CompositeMeasure"]["children"]["Effort"]
-    # cost of transport of walking: a few J/(kg m) (0.3 s of gait starting from a push-off, with the 1 m minimum)
-    assert ev.error is None and 0.1 < effort["raw"] < 10
+    assert ev.error is None
+    # the cost of transport from the recording: the metabolic_power channel (this measure's model) integrated from
+    # the first control step, over body mass times the distance (at least the measure's min_distance of 1 m)
+    import numpy as np
+
+    ch = ev.channels
+    t = ch["time"]
+    m = t >= 0.005
+    mass = float(np.sum(scone_py.api.plant_model(f).body_mass))
+    distance = max(1.0, abs(ch["com_x"][-1] - ch["com_x"][0]))
+    expected = np.trapezoid(ch["metabolic_power"][m], t[m]) / (mass * distance)
+    assert effort["raw"] == pytest.approx(expected, rel=0.03)
