@@ -101,22 +101,22 @@ def test_missing_scenario_file(capsys, tmp_path):
 def test_par_that_does_not_fit_is_an_error_with_strict(tiny, tmp_path, capsys):
     path = tiny(gait("MuscleReflex { target = soleus KL = ~1<0,2> }"))
     par = write(tmp_path / "x.par", "S00001.soleus.KL\t1.5\t1.4\t0.1\t\nnot_there\t1\t1\t1\t\n")
-    assert main(["check", str(path), "--par", str(par)]) == 0
+    assert main(["check", str(path), "--par", str(par), "--no-simulation"]) == 0
     out = capsys.readouterr()
     assert "not in the scenario and were ignored: not_there" in out.out
-    assert main(["check", str(path), "--par", str(par), "--strict"]) == EXIT_USER_ERROR
+    assert main(["check", str(path), "--par", str(par), "--strict", "--no-simulation"]) == EXIT_USER_ERROR
     assert "does not fit the scenario" in capsys.readouterr().err
 
 
 def test_bad_number_in_a_par_file(tiny, tmp_path, capsys):
     path = tiny(gait("MuscleReflex { target = soleus KL = ~1<0,2> }"))
     par = write(tmp_path / "x.par", "S00001.soleus.KL\t1.5\tabc\t0.1\t\n")
-    assert main(["check", str(path), "--par", str(par)]) == EXIT_USER_ERROR
+    assert main(["check", str(path), "--par", str(par), "--no-simulation"]) == EXIT_USER_ERROR
     err = capsys.readouterr().err
     assert "'abc' is not a number" in err and "x.par:1:" in err
 
 
 def test_lenient_turns_unknown_keys_into_warnings(tiny, capsys):
     path = tiny(gait("MuscleReflex { target = soleus KLL = 1 }"))
-    assert main(["check", str(path), "--lenient"]) == 0
+    assert main(["check", str(path), "--lenient", "--no-simulation"]) == 0
     assert "unknown key 'KLL' in MuscleReflex (did you mean 'KL'?); ignored (--lenient)" in capsys.readouterr().out

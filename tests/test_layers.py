@@ -143,3 +143,16 @@ def test_the_command_line_goes_through_the_api():
     inner = [f"{m}:{line} imports {t}" for m, edges in graph().items() if m.startswith("scone_py.cli")
              for t, _, line in edges if not any(t == a or t.startswith(a + ".") for a in allowed)]
     assert not inner, "\n".join(inner)
+
+
+def test_the_runtime_reads_declared_settings_as_typed_fields():
+    """Issue 23 item 2: below the scenario layer's declarations, blocks are read through ``Component.settings``
+    (typed attributes made from the declaration), not by ``values["..."]`` string lookups."""
+    import re
+
+    runtime = ("plant", "controllers", "measures", "simulation", "devices", "optim", "analysis", "studies", "api")
+    lookup = re.compile(r"\.values\[|\.values\.get\(|^\s*\w+ = [\w.\[\]]+\.values$", re.M)
+    found = [f"{p.relative_to(PACKAGE)}:{text[:m.start()].count(chr(10)) + 1}"
+             for p in sorted(PACKAGE.rglob("*.py")) if p.relative_to(PACKAGE).parts[0].removesuffix(".py") in runtime
+             for text in [p.read_text()] for m in lookup.finditer(text)]
+    assert not found, found

@@ -13,7 +13,7 @@ import pytest
 
 import scone_py
 from scone_py.cli import main
-from scone_py.scenario.registry import REGISTRY
+from scone_py.scenario.registry import REGISTRY, field_name
 from tests.conftest import REPO, scenario_text
 
 RS2 = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
@@ -105,7 +105,9 @@ def test_every_declared_property_is_read_or_declares_why_not():
                 continue
             quoted = len(re.findall(r"""["']""" + re.escape(p.name) + r"""["']""", source))
             declared = len(re.findall(r"""\bP(?:rop)?\(\s*["']""" + re.escape(p.name) + r"""["']""", source))
-            if quoted <= declared:
+            attribute = len(re.findall(r"\.settings\." + re.escape(field_name(p.name)) + r"\b|\bv\."
+                                       + re.escape(field_name(p.name)) + r"\b", source))  # typed settings reads
+            if quoted <= declared and attribute == 0:
                 missing.add(f"{c.type_name}.{p.name}")
     assert not missing, sorted(missing)
 

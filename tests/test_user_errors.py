@@ -294,7 +294,9 @@ def test_a_damaged_par_is_a_located_user_error(tmp_path, capsys, edit, message, 
     par = tmp_path / "damaged.par"
     par.write_text("\n".join(lines) + "\n")
     before = snapshot(tmp_path)
+    log = REPO / "MUJOCO_LOG.TXT"  # MuJoCo's warnings file, in the working folder (here: where pytest runs)
+    log_before = log.stat().st_mtime_ns if log.exists() else None
     code, out = run_cli(["evaluate", par, "--scenario", RS2], capsys)
     assert code == EXIT_USER_ERROR and message in out and f"damaged.par:{line}:" in out
     assert "internal error" not in out and snapshot(tmp_path) == before
-    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and not (REPO / "MUJOCO_LOG.TXT").exists()
+    assert (log.stat().st_mtime_ns if log.exists() else None) == log_before  # refused before MuJoCo saw it

@@ -43,7 +43,7 @@ def model_info(scenario_file, overrides=None) -> ModelInfo:
     model = load_scenario(scenario_file, overrides=overrides).model
     pm = compile_model(model)[0]
     mj = pm.mj
-    legs = model.names.legs(model.values["leg_upper_body"])
+    legs = model.names.legs(model.settings.leg_upper_body)
     feet = {f"leg{leg.index}_{leg.side}": mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, leg.foot_body)
             for leg in legs}
     return ModelInfo(mj, feet, float(pm.mass), mus.derived_table(pm.muscle_params), tuple(pm.muscles))

@@ -51,6 +51,8 @@ def build_parser(commands) -> argparse.ArgumentParser:
     overrides(p)
     p.add_argument("--lenient", action="store_true", help="unknown keys are warnings (as in SCONE), not errors")
     p.add_argument("--par", metavar="FILE", help="also check that this .par file fits the scenario")
+    p.add_argument("--no-simulation", action="store_true", help="check the scenario and its model's names only, "
+                   "without building its simulation (the model file's muscles, contact and joints)")
 
     p = command("optimize", "optimise a scenario with CMA-ES into a SCONE-style results folder", JOBS)
     p.add_argument("scenario", nargs="?", help=".scone file")

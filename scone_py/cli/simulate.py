@@ -13,12 +13,13 @@ from scone_py.core.errors import SconeError
 
 def cmd_check(args) -> int:
     sc = api.load(args.scenario, overrides=args.overrides, lenient=args.lenient)
-    built = api.build_simulation(sc)  # the model file, controller and measures too, as evaluate builds them
     par_report = None
     if args.par:
         fit = api.fit_par(sc, args.par, strict=args.strict)
         sc.warnings.extend(fit.pop("warnings"))
         par_report = fit
+    # the model file, controller and measures too, as evaluate builds them
+    built = False if args.no_simulation else api.build_simulation(sc)
     if args.json:
         out = {
             "scenario": str(sc.file),

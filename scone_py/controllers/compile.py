@@ -26,6 +26,7 @@ from scone_py.scenario.blocks.controllers import (
     ReflexController,
     SequentialController,
 )
+from scone_py.scenario.blocks.functions import PieceWiseLinear
 
 SPINDLE_VELOCITY_FACTOR = 65.0 / 200.0
 
@@ -126,9 +127,9 @@ ALWAYS = (-np.inf, np.inf, 0.0)
 def _active_window(comp, window):
     """A controller's own start_time / stop_time (on its own clock) narrowed into its parent's window."""
     lo, hi, offset = window
-    if comp.values.get("disabled"):  # switched off: never active (its parameters still exist, as in SCONE)
+    if comp.settings.disabled:  # switched off: never active (its parameters still exist, as in SCONE)
         return np.inf, -np.inf, offset
-    start, stop = comp.values.get("start_time") or 0.0, comp.values.get("stop_time") or 0.0
+    start, stop = comp.settings.start_time or 0.0, comp.settings.stop_time or 0.0
     lo = max(lo, offset + start) if start else lo
     hi = min(hi, offset + stop) if stop else hi
     return lo, hi, offset
@@ -264,7 +265,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
         target[r] = model_names.index(comp.target_muscle)
         if isinstance(comp, DofReflex):
             for key in NOT_RUNNABLE_DOF_REFLEX_KEYS:
-                if comp.values[key]:
+                if getattr(comp.settings, key):
                     raise SconeError(f"DofReflex {key} is not runnable in scone-py yet", (comp.child_node(key)
                                      or comp.node).loc, f"remove {key} (SCONE's default is 0)")
             kind[r] = 1
@@ -273,17 +274,17 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                     ("A0", "KA", "allow_neg_A", "A"))
             parent = getattr(comp, "source_parent_dof", None)
             for j, (_ofs, k, neg, sensor) in enumerate(keys):
-                if any(per_sim_rows[s][r][0].values[k] != 0 for s in range(nsim)):
+                if any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim)):
                     channels[r, j] = ch.dof(sensor, d)
                     if parent:
                         parent_ch[r, j] = ch.dof(sensor, dofs.index(parent))
-                allow[r, j] = comp.values[neg]
+                allow[r, j] = getattr(comp.settings, neg)
             if parent:
                 # SCONE (DofReflex, since 2025-06): a left-side coordinate subtracts an unsided parent
                 parent_sign[r] = -1.0 if side_of(comp.source_dof) == "l" and side_of(parent) is None else 1.0
-            if comp.values["mirror_left"] and comp.side == "l":
+            if comp.settings.mirror_left and comp.side == "l":
                 mirror[r] = -1.0
-            fc = float(comp.values["filter_cutoff_frequency"])
+            fc = float(comp.settings.filter_cutoff_frequency)
             if fc:
                 filter_cutoff[r] = fc * control_step
                 if not 0 < filter_cutoff[r] < 0.5:
@@ -301,23 +302,23 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                     ("F0", "KF", "allow_neg_F", "F"), ("S0", "KS", "allow_neg_S", "S"),
                     ("A0", "KA", "allow_neg_A", "A"))
             for j, (_ofs, k, neg, sensor) in enumerate(keys):
-                if any(per_sim_rows[s][r][0].values[k] != 0 for s in range(nsim)):
+                if any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim)):
                     channels[r, j] = ch.muscle(sensor, m)
-                allow[r, j] = comp.values[neg]
+                allow[r, j] = getattr(comp.settings, neg)
             if kind[r] == 2:
                 d = dofs.index(comp.condition_dof)
                 cond_ch[r] = ch.dof("P", d), ch.dof("V", d)
         for s in range(nsim):
             c, _, (lo_t, hi_t, _) = per_sim_rows[s][r]
             window[s, r] = lo_t, hi_t
-            v = c.values
+            v = c.settings
             names = ("P0", "V0", "A0") if kind[r] == 1 else ("L0", "V0", "F0", "S0", "A0")
             gains = ("KP", "KV", "KA") if kind[r] == 1 else ("KL", "KV", "KF", "KS", "KA")
             for j, (o, k) in enumerate(zip(names, gains)):
-                offset[s, r, j] = v[o]
-                gain[s, r, j] = v[k]
-            C0[s, r], delay[s, r] = v["C0"], v["delay"]
-            lo[s, r], hi[s, r] = v["min_control_value"], v["max_control_value"]
+                offset[s, r, j] = getattr(v, o)
+                gain[s, r, j] = getattr(v, k)
+            C0[s, r], delay[s, r] = v.C0, v.delay
+            lo[s, r], hi[s, r] = v.min_control_value, v.max_control_value
             if kind[r] == 2:
                 cdelay[s, r], pmin[s, r], pmax[s, r] = c.condition["delay"], c.condition["pos_min"], \
                     c.condition["pos_max"]
@@ -330,8 +331,8 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
         machine = rt.GaitStateMachine(rt.LegThresholds(
             th["stance_load_threshold"], th["swing_load_threshold"], th["landing_threshold"],
             th["late_stance_threshold"], th["liftoff_threshold"]), leg_lengths,
-            bool(gait_roots[0].values["allow_stance_swing_transition"]))
-        leg_delay = float(gait_roots[0].values["leg_load_sensor_delay"])
+            bool(gait_roots[0].settings.allow_stance_swing_transition))
+        leg_delay = float(gait_roots[0].settings.leg_load_sensor_delay)
     max_delay = float(max(delay.max(initial=0.0), cdelay.max(initial=0.0), leg_delay))
     reflexes.window = window
     reflexes.filter_cutoff = filter_cutoff
@@ -356,7 +357,7 @@ def compile_feed_forward(per_sim_feed: list, model_names: list[str]):
     targets = []
     for f, (fn, names, _, _) in enumerate(first):
         targets.append([model_names.index(m) for m in names])
-        flat[f] = bool(fn.values.get("flat_extrapolation", False))
+        flat[f] = isinstance(fn, PieceWiseLinear) and bool(fn.settings.flat_extrapolation)  # only it declares one
     for s, feed in enumerate(per_sim_feed):
         for f, (fn, _, w, _) in enumerate(feed):
             win[s, f] = w
@@ -370,5 +371,5 @@ def compile_feed_forward(per_sim_feed: list, model_names: list[str]):
                 y[s, f, :count[f]] = fn.coefficients
             else:  # SineWave
                 count[f] = 4
-                y[s, f, :4] = [fn.values[k] for k in ("amplitude", "frequency", "phase", "offset")]
+                y[s, f, :4] = [getattr(fn.settings, k) for k in ("amplitude", "frequency", "phase", "offset")]
     return rt.FeedForwardSet(kinds, count, flat, x, y, win, targets, len(model_names), gates)

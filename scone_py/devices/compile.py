@@ -51,16 +51,16 @@ def add_masses(pm, model_block) -> list[dict]:
     for dev in device_blocks(model_block):
         if dev.type_name != "AddedMass":
             continue
-        v = dev.values
+        v = dev.settings
         for side in dev.sides:
-            name = f"{v['body']}_{side}"
+            name = f"{v.body}_{side}"
             b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
             if b < 0:
                 raise SconeError(f"AddedMass: the plant has no body '{name}'", dev.node.key_loc)
-            pos = m.body_ipos[b].copy() if v["position"] is None else np.array(v["position"], dtype=float)
+            pos = m.body_ipos[b].copy() if v.position is None else np.array(v.position, dtype=float)
             before = float(m.body_mass[b])
             mass, com, inertia, quat = merged_inertia(m.body_mass[b], m.body_ipos[b], m.body_inertia[b],
-                                                      m.body_iquat[b], v["mass"], pos, v["inertia"])
+                                                      m.body_iquat[b], v.mass, pos, v.inertia)
             m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = mass, com, inertia, quat
             report.append({"body": name, "mass_before": before, "mass": float(mass)})
     if report:
@@ -121,11 +121,11 @@ def device_site_requests(model_block) -> list[tuple[str, tuple[float, float, flo
     out = []
     for dev in device_blocks(model_block):
         if dev.type_name == "PointToPointAfo":
-            v = dev.values
+            v = dev.settings
             for side in dev.sides:
                 for b, p in (("body1", "point1"), ("body2", "point2")):
-                    if v[b]:
-                        out.append((f"{v[b]}_{side}", tuple(float(x) for x in v[p])))
+                    if getattr(v, b):
+                        out.append((f"{getattr(v, b)}_{side}", tuple(float(x) for x in getattr(v, p))))
     return out
 
 
@@ -141,13 +141,13 @@ def compile_devices(blocks: list, pm) -> DeviceTable:
     table = DeviceTable()
     rows, prm = [], []
     for k, dev in enumerate(first):
-        v = dev.values
+        v = dev.settings
         for side in dev.sides:
-            name = f"{v['name']}_{side}"
+            name = f"{v.name}_{side}"
             if name in table.names:
-                raise SconeError(f"two devices are named '{v['name']}' on side {side}", dev.node.key_loc,
+                raise SconeError(f"two devices are named '{v.name}' on side {side}", dev.node.key_loc,
                                  "give each device its own name = ...")
-            dof = f"{v['dof']}_{side}"
+            dof = f"{v.dof}_{side}"
             j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, dof)
             if j < 0:
                 raise SconeError(f"{dev.type_name}: the plant has no coordinate '{dof}'", dev.node.key_loc)
@@ -157,17 +157,17 @@ def compile_devices(blocks: list, pm) -> DeviceTable:
             row[laws.LAW] = LAWS[dev.type_name]
             row[laws.QPOS], row[laws.DOF], row[laws.JOINT] = m.jnt_qposadr[j], m.jnt_dofadr[j], j
             if dev.type_name == "PointToPointAfo":
-                muscle = f"{v['muscle']}_{side}"
-                s1, s2 = _muscle_points(pm, muscle) if not (v["body1"] and v["body2"]) else (-1, -1)
-                if v["body1"]:
-                    s1 = _site(pm, f"{v['body1']}_{side}", v["point1"])
-                if v["body2"]:
-                    s2 = _site(pm, f"{v['body2']}_{side}", v["point2"])
+                muscle = f"{v.muscle}_{side}"
+                s1, s2 = _muscle_points(pm, muscle) if not (v.body1 and v.body2) else (-1, -1)
+                if v.body1:
+                    s1 = _site(pm, f"{v.body1}_{side}", v.point1)
+                if v.body2:
+                    s2 = _site(pm, f"{v.body2}_{side}", v.point2)
                 row[laws.SITE1], row[laws.SITE2] = s1, s2
                 b1, b2 = int(m.site_bodyid[s1]), int(m.site_bodyid[s2])
                 row[laws.BODY1], row[laws.BODY2] = b1, b2
                 row[laws.BELOW1], row[laws.BELOW2] = _is_below(m, b1, j), _is_below(m, b2, j)
-                if v["length"] == "fiber_length":
+                if v.length == "fiber_length":
                     if muscle not in pm.muscles:
                         raise SconeError(f"PointToPointAfo: the plant has no muscle '{muscle}'", dev.node.key_loc)
                     row[laws.MUSCLE], row[laws.LENGTH_MODE] = pm.muscles.index(muscle), laws.FIBER_LENGTH

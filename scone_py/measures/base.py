@@ -69,10 +69,13 @@ def _penalty_add(t, v, mask, lo, hi, a, sq, mode, integral, prev_t, prev_p, firs
 class RangePenalty:
     """Penalty on leaving [min, max], aggregated over time (``RangePenalty.h``, ``Statistic.h``)."""
 
-    def __init__(self, values: dict, nsim: int):
-        self.lo, self.hi = values["min"], values["max"]
-        self.abs, self.sq = values["abs_penalty"], values["squared_penalty"]
-        self.mode = values["mode"]
+    def __init__(self, settings, nsim: int):
+        """``settings``: a range penalty block's typed settings (min, max, abs_penalty, squared_penalty, mode), or a
+        dict of the same keys for a statistic of the runtime's own."""
+        get = settings.__getitem__ if isinstance(settings, dict) else lambda k: getattr(settings, k)
+        self.lo, self.hi = get("min"), get("max")
+        self.abs, self.sq = get("abs_penalty"), get("squared_penalty")
+        self.mode = get("mode")
         self._constants = (float(self.lo), float(self.hi), float(self.abs), float(self.sq), MODES[self.mode])
         self.integral = np.zeros(nsim)
         self.prev_t = np.zeros(nsim)
@@ -112,14 +115,14 @@ def penalty_total(nsim: int, penalties) -> np.ndarray:
 def default_name(comp) -> str:
     """SCONE's default measure name: the measure type of an EffortMeasure, the coordinate of a DofMeasure, the
     muscle of a MuscleMeasure, the body of a BodyMeasure, else the block type."""
-    t, v = comp.type_name, comp.values
+    t, v = comp.type_name, comp.settings
     if t == "EffortMeasure":
-        return str(v["measure_type"])
+        return str(v.measure_type)
     for kind, attr in (("DofMeasure", "dof_name"), ("MuscleMeasure", "muscle_name")):
         if t == kind and getattr(comp, attr, None):
             return getattr(comp, attr)
-    if t == "BodyMeasure" and v.get("body"):
-        return str(v["body"])
+    if t == "BodyMeasure" and v.body:
+        return str(v.body)
     return t
 
 
@@ -166,19 +169,19 @@ class MeasureRT:
         return cls(comp, setup.nsim)
 
     def __init__(self, comp, nsim: int):
-        v = comp.values
+        v = comp.settings
         self.comp = comp
-        self.name = v.get("name") or default_name(comp)
-        self.start, self.stop = float(v["start_time"]), float(v["stop_time"])
-        self.weight = float(v["weight"])
-        self.threshold = v.get("threshold")
-        self.transition = float(v.get("threshold_transition") or 0.0)
-        self.offset = float(v.get("result_offset") or 0.0)
-        self.minimize = bool(v.get("minimize", True))
-        if v.get("soft_threshold") is not None:
-            self.offset, self.threshold = -float(v["soft_threshold"]), 0.0
-        self.disabled = bool(v.get("disabled"))
-        self.scale_by_duration = bool(v.get("scale_weight_by_relative_duration"))
+        self.name = v.name or default_name(comp)
+        self.start, self.stop = float(v.start_time), float(v.stop_time)
+        self.weight = float(v.weight)
+        self.threshold = v.threshold
+        self.transition = float(v.threshold_transition or 0.0)
+        self.offset = float(v.result_offset or 0.0)
+        self.minimize = bool(v.minimize)
+        if v.soft_threshold is not None:
+            self.offset, self.threshold = -float(v.soft_threshold), 0.0
+        self.disabled = bool(v.disabled)
+        self.scale_by_duration = bool(v.scale_weight_by_relative_duration)
         self.nsim = nsim
         self.children: list[MeasureRT] = []
 
@@ -250,7 +253,7 @@ class CompositeRT(MeasureRT):
         """The sum of the children's weighted results; with ``use_first_non_zero_result`` per simulation the first
         child's that is not zero."""
         total = np.zeros(self.nsim)
-        first = bool(self.comp.values.get("use_first_non_zero_result"))
+        first = bool(self.comp.settings.use_first_non_zero_result)
         for c in self.children:
             w = c.weighted(end_time, duration)
             if first:
@@ -260,13 +263,14 @@ class CompositeRT(MeasureRT):
         return total
 
 
-def sample_penalty(values: dict, samples: list[float]) -> float:
+def sample_penalty(values, samples: list[float]) -> float:
     """A range penalty over samples without time (RangePenalty::AddSample(value)): mean (mode average), sum,
     highest or lowest of the samples' penalties; 0 without samples."""
     if not samples:
         return 0.0
-    p = RangePenalty(values, 1).penalty(np.array(samples))
-    mode = values["mode"]
+    rp = RangePenalty(values, 1)
+    p = rp.penalty(np.array(samples))
+    mode = rp.mode
     return float({"average": p.mean, "sum": p.sum, "highest": p.max, "lowest": p.min}[mode]())
 
 

@@ -31,18 +31,18 @@ class DofRT(MeasureRT):
 
     def __init__(self, comp, nsim, dofs: list[str], rotational: list[bool]):
         super().__init__(comp, nsim)
-        v = comp.values
+        v = comp.settings
         self.d = dofs.index(comp.dof_name)
-        deg = v["in_degrees"] if v["in_degrees"] is not None else rotational[self.d]
+        deg = v.in_degrees if v.in_degrees is not None else rotational[self.d]
         self.scale = 180.0 / math.pi if deg else 1.0
         self.penalties = []
         for key, attr in (("position", "dof_pos"), ("velocity", "dof_vel"), ("acceleration", "dof_acc"),
                           ("force", "limit_torque")):
-            block = v.get(key)
+            block = getattr(v, key)
             if block is not None and not block.is_null:
                 scale = 1.0 if key == "force" else self.scale
-                self.penalties.append((attr, scale, RangePenalty(block.values, nsim)))
-        if v.get("actuator_torque") is not None and not v["actuator_torque"].is_null:
+                self.penalties.append((attr, scale, RangePenalty(block.settings, nsim)))
+        if v.actuator_torque is not None and not v.actuator_torque.is_null:
             raise SconeError("DofMeasure actuator_torque is not runnable in scone-py yet", comp.node.key_loc)
 
     def update(self, x, running):
@@ -64,8 +64,8 @@ class ReactionForceRT(MeasureRT):
 
     def __init__(self, comp, nsim):
         super().__init__(comp, nsim)
-        self.rp = RangePenalty(comp.values, nsim)
-        self.per_leg = bool(comp.values["use_force_per_leg"])
+        self.rp = RangePenalty(comp.settings, nsim)
+        self.per_leg = bool(comp.settings.use_force_per_leg)
 
     def update(self, x, running):
         v = x.leg_load.max(axis=1) if self.per_leg else x.leg_load.sum(axis=1)
@@ -87,12 +87,12 @@ class MuscleRT(MeasureRT):
 
     def __init__(self, comp, nsim, muscles: list[str], params: np.ndarray):
         super().__init__(comp, nsim)
-        v = comp.values
+        v = comp.settings
         self.m = muscles.index(comp.muscle_name)
         self.fmax = params[:, self.m, mus.FMAX].copy()  # per simulation
-        self.penalties = [(k, RangePenalty(v[k].values, nsim)) for k in ("input", "activation", "length",
-                                                                          "velocity", "force")
-                          if v.get(k) is not None and not v[k].is_null]
+        keys = ("input", "activation", "length", "velocity", "force")
+        self.penalties = [(k, RangePenalty(getattr(v, k).settings, nsim)) for k in keys
+                          if getattr(v, k) is not None and not getattr(v, k).is_null]
 
     def value(self, x, key: str) -> np.ndarray:
         m = self.m
@@ -129,24 +129,23 @@ class BodyRT(MeasureRT):
 
     def __init__(self, comp, nsim):
         super().__init__(comp, nsim)
-        v = comp.values
+        v = comp.settings
         self.body = comp.body_name
-        self.local = bool(v.get("use_local_direction"))
+        self.local = bool(v.use_local_direction)
         from scipy.spatial.transform import Rotation
 
-        target = v.get("target_orientation")
+        target = v.target_orientation
         self.target = None if target is None else Rotation.from_euler("xyz", target, degrees=True).as_matrix()
-        self.point = np.array(v["offset"], dtype=float)  # (self.offset is the measure's result_offset)
-        self.target_position = np.array(v["target_position"], dtype=float)
-        self.direction = np.array(v["direction"], dtype=float)
-        mag = v.get("magnitude")
+        self.point = np.array(v.offset, dtype=float)  # (self.offset is the measure's result_offset)
+        self.target_position = np.array(v.target_position, dtype=float)
+        self.direction = np.array(v.direction, dtype=float)
+        mag = v.magnitude
         self.magnitude = bool(mag) if mag is not None else not self.direction.any()
-        self.scale = np.array(v["scale"], dtype=float)
-        self.relative = bool(v["relative_to_model_com"])
-        self.penalties = [(k, RangePenalty(v[k].values, nsim)) for k in ("position", "orientation", "velocity",
-                                                                          "angular_velocity", "acceleration",
-                                                                          "angular_acceleration")
-                          if v.get(k) is not None and not v[k].is_null]
+        self.scale = np.array(v.scale, dtype=float)
+        self.relative = bool(v.relative_to_model_com)
+        keys = ("position", "orientation", "velocity", "angular_velocity", "acceleration", "angular_acceleration")
+        self.penalties = [(k, RangePenalty(getattr(v, k).settings, nsim)) for k in keys
+                          if getattr(v, k) is not None and not getattr(v, k).is_null]
         self.prev = None  # (time, velocity, angular velocity) of the last sample, for the accelerations
         self.prev_com = None
 
@@ -206,7 +205,7 @@ class _VariationRT(MeasureRT):
         super().__init__(comp, nsim)
         self.total = np.zeros(nsim)
         self.prev = None
-        self.min_distance = float(comp.values["min_distance"])
+        self.min_distance = float(comp.settings.min_distance)
         self.start_x = inputs0.com[:, 0].copy()
         self.last_x = inputs0.com[:, 0].copy()
         self.t_now = 0.0
@@ -250,7 +249,7 @@ class HeadAccelerationRT(_VariationRT):
     def __init__(self, comp, nsim, inputs0):
         super().__init__(comp, nsim, inputs0)
         self.body = comp.body_name
-        self.point = np.array(comp.values["offset"], dtype=float)  # (self.offset is the result_offset)
+        self.point = np.array(comp.settings.offset, dtype=float)  # (self.offset is the result_offset)
 
 
 class JointLoadRT(MeasureRT):
@@ -269,7 +268,7 @@ class JointLoadRT(MeasureRT):
 
     def __init__(self, comp, nsim):
         super().__init__(comp, nsim)
-        self.rp = RangePenalty(comp.values, nsim)
+        self.rp = RangePenalty(comp.settings, nsim)
         self.joint, self.child = comp.joint_name, comp.joint_body
         self.load = np.zeros(nsim)
         self.prev = None

@@ -43,18 +43,18 @@ class GaitRT(MeasureRT):
         # made on first use (None until then)
         self._final_dist = None
         super().__init__(comp, nsim)
-        v = comp.values
-        self.vmin, self.vmax = float(v["min_velocity"]), float(v["max_velocity"])
-        self.termination_height = float(v["termination_height"])
-        self.load_threshold = float(v["load_threshold"])
-        self.min_step = float(v["min_step_duration"])
-        self.init_steps = int(v["initiation_steps"])
-        self.min_norm_vel = float(v["min_norm_velocity"])
-        self.continue_after_fall = float(v["continue_after_fall"])
-        self.always_penalty = bool(v["always_apply_early_termination_penalty"])
-        self.direction = np.array(v["direction"], dtype=float)
+        v = comp.settings
+        self.vmin, self.vmax = float(v.min_velocity), float(v.max_velocity)
+        self.termination_height = float(v.termination_height)
+        self.load_threshold = float(v.load_threshold)
+        self.min_step = float(v.min_step_duration)
+        self.init_steps = int(v.initiation_steps)
+        self.min_norm_vel = float(v.min_norm_velocity)
+        self.continue_after_fall = float(v.continue_after_fall)
+        self.always_penalty = bool(v.always_apply_early_termination_penalty)
+        self.direction = np.array(v.direction, dtype=float)
         self.direction /= np.linalg.norm(self.direction)
-        if v.get("base_bodies"):
+        if v.base_bodies:
             raise SconeError("GaitMeasure base_bodies is not supported by scone-py's run time yet",
                              comp.child_node("base_bodies").loc)
         self.init_dist = self.prev_dist = self.gait_dist(inputs0)
@@ -202,14 +202,15 @@ class StepRT(MeasureRT):
 
     def __init__(self, comp, nsim):
         super().__init__(comp, nsim)
-        v = comp.values
-        self.penalties = {k: v[k].values for k in self.KEYS if v.get(k) is not None and not v[k].is_null}
+        v = comp.settings
+        self.penalties = {k: getattr(v, k).settings for k in self.KEYS
+                          if getattr(v, k) is not None and not getattr(v, k).is_null}
         if "stride_width" in self.penalties:
             raise SconeError("StepMeasure stride_width is not runnable in scone-py yet (planar models)",
                              comp.child_node("stride_width").loc)
-        self.threshold = float(v["load_threshold"])
-        self.min_stance = float(v["min_stance_duration_threshold"])
-        self.skip = int(v["initiation_cycles"])
+        self.threshold = float(v.load_threshold)
+        self.min_stance = float(v.min_stance_duration_threshold)
+        self.skip = int(v.initiation_cycles)
         self.t, self.grf_y, self.cop, self.mask = [], [], [], []
         self._cache = None
 
@@ -255,7 +256,7 @@ class BalanceRT(MeasureRT):
 
     def __init__(self, comp, nsim, inputs0):
         super().__init__(comp, nsim)
-        self.limit = float(comp.values["termination_height"]) * inputs0.com[:, 1].copy()
+        self.limit = float(comp.settings.termination_height) * inputs0.com[:, 1].copy()
 
     def update(self, x, running):
         return (x.com[:, 1] < self.limit) & running
@@ -281,7 +282,7 @@ class HeightRT(MeasureRT):
 
     def __init__(self, comp, nsim, inputs0):
         super().__init__(comp, nsim)
-        v = comp.values
+        v = comp.settings
         self.body = getattr(comp, "body_name", None)
         self.initial_height = self._height(inputs0)[0].copy()
         self.state = np.zeros(nsim, dtype=np.int64)  # 0 initial, 1 down, 2 up
@@ -308,27 +309,27 @@ class HeightRT(MeasureRT):
         self.highest = np.where(run, np.maximum(self.highest, pos), self.highest)
         self.latest = np.where(run, pos, self.latest)
         self.avg.add(x.time, np.abs(pos), run)  # heights are positive: |pos| is pos
-        terminate = pos < v["termination_height"] * self.first
-        if x.time > v["ignore_time"]:
-            down, up = vel <= v["downward_velocity_threshold"], vel >= v["upward_velocity_threshold"]
+        terminate = pos < v.termination_height * self.first
+        if x.time > v.ignore_time:
+            down, up = vel <= v.downward_velocity_threshold, vel >= v.upward_velocity_threshold
             initial = self.state == 0
-            if v["require_downward_movement"]:
+            if v.require_downward_movement:
                 terminate |= initial & ~down & up
             self.state = np.where(initial & down, 1, np.where(initial & up & ~down, 2, self.state))
             self.state = np.where((self.state == 1) & up, 2, self.state)
-            if v["terminate_on_peak"]:
+            if v.terminate_on_peak:
                 terminate |= (self.state == 2) & (vel < 0.0) & ~(initial & up)
         return terminate & running
 
     def raw(self, end_time, duration):
         v = self.v
-        if v["use_average_height"]:
+        if v.use_average_height:
             result = 100.0 * self.avg.result()
         else:
-            lo = np.maximum(self.initial_height - v["max_admitted_counter_height"], self.lowest)
-            hi = self.latest if v["terminate_on_peak"] else self.highest
+            lo = np.maximum(self.initial_height - v.max_admitted_counter_height, self.lowest)
+            hi = self.latest if v.terminate_on_peak else self.highest
             result = 100.0 * (hi - lo)
-        return np.where(self.state == 0, 100.0 * (v["termination_height"] - 1.0) * self.initial_height, result)
+        return np.where(self.state == 0, 100.0 * (v.termination_height - 1.0) * self.initial_height, result)
 
 
 class JumpRT(MeasureRT):
@@ -359,11 +360,11 @@ class JumpRT(MeasureRT):
 
     def __init__(self, comp, nsim, inputs0):
         super().__init__(comp, nsim)
-        v = comp.values
+        v = comp.settings
         self.v = v
-        self.long_jump = v["jump_type"] == 2
-        self.body, self.offset = getattr(comp, "body_name", None), np.asarray(v["offset"], dtype=float)
-        a = math.radians(v["jump_angle"])
+        self.long_jump = v.jump_type == 2
+        self.body, self.offset = getattr(comp, "body_name", None), np.asarray(v.offset, dtype=float)
+        a = math.radians(v.jump_angle)
         self.direction = np.array([math.sin(a), math.cos(a), 0.0])  # unit y rotated by -jump_angle about z
         self.init_com = inputs0.com.copy()
         self.prepare_com = self.init_com.copy()
@@ -387,12 +388,12 @@ class JumpRT(MeasureRT):
         com, vel = x.com, x.com_velocity if x.com_velocity is not None else np.zeros_like(x.com)
         grf = x.leg_load.sum(axis=1)  # total contact force [BW]: only its sign is used
         self.time = x.time
-        terminate = com[:, 1] < v["termination_height"] * self.init_com[:, 1]
+        terminate = com[:, 1] < v.termination_height * self.init_com[:, 1]
         self.current = np.where(running[:, None], self._target(x), self.current)
         self.peak = np.where(running, np.maximum(self.peak, along(self.current, self.direction)), self.peak)
         up, airborne = vel[:, 1] > 0, grf <= 0
         new = s.copy()
-        start = (s == self.PREPARE) & (x.time >= v["prepare_time"]) & (up | airborne)
+        start = (s == self.PREPARE) & (x.time >= v.prepare_time) & (up | airborne)
         new[start] = self.TAKEOFF
         self.prepare_com = np.where(start[:, None], com, self.prepare_com)
         takeoff = s == self.TAKEOFF
@@ -401,7 +402,7 @@ class JumpRT(MeasureRT):
         new[sink] = self.RECOVER
         flight = (s == self.FLIGHT) & ((vel[:, 1] < 0) | ~airborne)
         new[flight] = self.LANDING
-        if v["terminate_on_peak"]:
+        if v.terminate_on_peak:
             terminate |= sink | flight
         land = (s == self.LANDING) & ~airborne
         new[land] = self.RECOVER
@@ -419,7 +420,7 @@ class JumpRT(MeasureRT):
                     self.last_body = (pos.copy(), bvel.copy())
                 self.last_body = (np.where(running[:, None], pos, self.last_body[0]),
                                   np.where(running[:, None], bvel, self.last_body[1]))
-        terminate |= (s == self.RECOVER) & (x.time - self.recover_start >= v["recover_time"])
+        terminate |= (s == self.RECOVER) & (x.time - self.recover_start >= v.recover_time)
         self.state = np.where(running, new, s)
         return terminate & running
 
@@ -435,13 +436,13 @@ class JumpRT(MeasureRT):
     def _long_jump(self, end_time: np.ndarray) -> np.ndarray:
         v = self.v
         t = np.asarray(end_time, dtype=float)
-        early = np.maximum(0.0, self.prepare_com[:, 1] - self.init_com[:, 1]) / v["prepare_time"]
+        early = np.maximum(0.0, self.prepare_com[:, 1] - self.init_com[:, 1]) / v.prepare_time
         with np.errstate(divide="ignore", invalid="ignore"):
-            takeoff = (self.last_com[:, 1] - self.prepare_com[:, 1]) / (t - v["prepare_time"]) - early
+            takeoff = (self.last_com[:, 1] - self.prepare_com[:, 1]) / (t - v.prepare_time) - early
         com_land = self.landing_distance(self.last_com, self.last_vel)
         body_land = (self.landing_distance(*self.last_body) if self.last_body is not None
                      else np.full(self.nsim, 1000.0))
-        bonus = 50 + 50 * (t - self.recover_start) / v["recover_time"]
+        bonus = 50 + 50 * (t - self.recover_start) / v.recover_time
         jumped = 10 + bonus * (np.minimum(np.minimum(com_land, body_land), self.recover_cop) - early)
         return np.select([self.state == self.PREPARE, self.state == self.TAKEOFF], [self.last_vel[:, 1], takeoff],
                          jumped)
@@ -449,9 +450,9 @@ class JumpRT(MeasureRT):
     def raw(self, end_time, duration):
         if self.long_jump:
             result = self._long_jump(end_time)
-            return -result if self.v["negate_result"] else result
+            return -result if self.v.negate_result else result
         early = 100 * np.maximum(0.0, self.prepare_com[:, 1] - self.init_com[:, 1])
         t = np.maximum(np.asarray(end_time, dtype=float), 1e-9)
         preparing = 100 * (self.init_com[:, 1] + (self.current[:, 1] - self.init_com[:, 1]) / t)
         result = np.where(self.state == self.PREPARE, preparing, 100 * self.peak - early)
-        return -result if self.v["negate_result"] else result
+        return -result if self.v.negate_result else result

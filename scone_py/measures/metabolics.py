@@ -190,17 +190,17 @@ class EffortRT(MeasureRT):
         # made on first use (None until then)
         self._final_com_x = None
         super().__init__(comp, nsim)
-        v = comp.values
+        v = comp.settings
         from scone_py.scenario.init import matches, split_patterns
 
-        inc, exc = split_patterns(v["include"]), split_patterns(v["exclude"])
+        inc, exc = split_patterns(v.include), split_patterns(v.exclude)
         self.idx = np.array([i for i, m in enumerate(muscles) if matches(m, inc) and not (exc and matches(m, exc))])
         if self.idx.size == 0:
             raise SconeError("no muscles included in EffortMeasure", comp.node.key_loc)
         #: the included muscles as an index: a slice (a view, no copy) when they are all the muscles in order
         self._cols = slice(None) if np.array_equal(self.idx, np.arange(len(muscles))) else self.idx
         self._static_columns: dict = {}  # column range -> the muscles' fixed properties, contiguous (_metabolic)
-        self.kind = v["measure_type"]
+        self.kind = v.measure_type
         supported = ("Constant", "TotalForce", "Wang2012", "Uchida2016", "MuscleActivation",
                      "SquaredMuscleActivation", "CubedMuscleActivation", "SquaredMuscleStress", "CubedMuscleStress",
                      "MechnicalWork", "MechanicalWork", "MotorTorque", "Umberger2003", "Umberger2010",
@@ -209,28 +209,28 @@ class EffortRT(MeasureRT):
             raise SconeError(f"EffortMeasure measure_type {self.kind} is not runnable in scone-py yet",
                              comp.child_node("measure_type").loc, "runnable: " + ", ".join(supported))
         p = params[:, self.idx]  # each simulation's muscle table (nsim, n, columns)
-        self.mass = np.ascontiguousarray(p[..., mus.FMAX] / v["specific_tension"] * v["muscle_density"]
+        self.mass = np.ascontiguousarray(p[..., mus.FMAX] / v.specific_tension * v.muscle_density
                                          * p[..., mus.LOPT])
         self.lopt, self.vmax = np.ascontiguousarray(p[..., mus.LOPT]), np.ascontiguousarray(p[..., mus.VMAX])
         self.fmax = np.ascontiguousarray(p[..., mus.FMAX])
-        self.pcsa = self.fmax / v["specific_tension"]  # SCONE's Muscle::GetPCSA [m^2]
+        self.pcsa = self.fmax / v.specific_tension  # SCONE's Muscle::GetPCSA [m^2]
         self.volume = self.pcsa * self.lopt  # Muscle::GetVolume [m^3]
-        self.volume_weighting = bool(v["use_muscle_volume_weighting"])
-        if self.volume_weighting and v["use_average_per_muscle"]:
+        self.volume_weighting = bool(v.use_muscle_volume_weighting)
+        if self.volume_weighting and v.use_average_per_muscle:
             raise SconeError("cannot use both use_average_per_muscle and use_muscle_volume_weighting",
                              comp.child_node("use_muscle_volume_weighting").loc, "choose one (as SCONE requires)")
-        self.order = float(v["mechanical_work_order"])
-        ratio = np.full(self.idx.size, float(v["default_muscle_slow_twitch_ratio"]))
+        self.order = float(v.mechanical_work_order)
+        ratio = np.full(self.idx.size, float(v.default_muscle_slow_twitch_ratio))
         for block in getattr(comp, "fibre_types", []):
-            pats = split_patterns(block.values["muscle"])
+            pats = split_patterns(block.settings.muscle)
             for j, i in enumerate(self.idx):
                 if matches(muscles[i], pats):
-                    ratio[j] = block.values["slow_twitch_ratio"]
+                    ratio[j] = block.settings.slow_twitch_ratio
         self.slow = ratio
         self.body_mass = body_mass
-        self.cot = bool(v["use_cost_of_transport"])
-        self.min_distance = float(v["min_distance"])
-        self.per_muscle = bool(v["use_average_per_muscle"])
+        self.cot = bool(v.use_cost_of_transport)
+        self.min_distance = float(v.min_distance)
+        self.per_muscle = bool(v.use_average_per_muscle)
         self.init_com_x = inputs0.com[:, 0].copy()
         # a plain time statistic of the effort: a range penalty with range [0, 0] and abs_penalty 1 samples |e|,
         # and efforts are never negative

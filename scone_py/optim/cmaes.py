@@ -44,23 +44,23 @@ def reflect(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def signature(sc: Scenario, seed: int | None = None) -> str:
     """SCONE's results-folder name; ``seed`` replaces the optimizer's random_seed (the runs of a pool)."""
     opt, objective, model, controller = sc.optimizer, sc.objective, sc.model, sc.controller
-    parts = [Path(model.values["model_file"]).stem]
-    if controller is not None and controller.values.get("signature_postfix"):
-        parts.append(controller.values["signature_postfix"])
-    parts.append("D%.0f" % objective.values["max_duration"])
-    seed = opt.values.get("random_seed", 123) if seed is None else seed
+    parts = [Path(model.settings.model_file).stem]
+    if controller is not None and controller.settings.signature_postfix:
+        parts.append(controller.settings.signature_postfix)
+    parts.append("D%.0f" % objective.settings.max_duration)
+    seed = opt.settings.random_seed if seed is None else seed
     if seed != 123:
         parts.append(f"R{seed}")
-    auto = opt.values.get("signature") or ".".join(parts)
-    prefix = opt.values.get("signature_prefix") or ""
+    auto = opt.settings.signature or ".".join(parts)
+    prefix = opt.settings.signature_prefix or ""
     prefix = prefix.replace("DATE_TIME", datetime.now().strftime("%y%m%d.%H%M%S"))
-    postfix = objective.values.get("signature_postfix") or ""
-    return ".".join(p for p in (prefix, auto, postfix, opt.values.get("signature_postfix") or "") if p)
+    postfix = objective.settings.signature_postfix or ""
+    return ".".join(p for p in (prefix, auto, postfix, opt.settings.signature_postfix or "") if p)
 
 
 def _copy_resources(sc: Scenario, folder: Path) -> None:
     model = sc.model
-    files = [model.values["model_file"], model.values.get("state_init_file")]
+    files = [model.settings.model_file, model.settings.state_init_file]
     files += [r.file for r in getattr(sc.optimizer, "init_results", [])]
     for f in files:
         if f:
@@ -221,7 +221,7 @@ class CmaRun:
     def __init__(self, sc: Scenario, folder: Path, seed: int, log, state: OptimizerState | None = None,
                  scenario_name: str = ""):
         self.sc, self.folder = sc, folder
-        v = sc.optimizer.values
+        v = sc.optimizer.settings
         self.v = v
         n = len(sc.params)
         if n == 0:
@@ -230,8 +230,8 @@ class CmaRun:
         std = np.array([p.std for p in sc.params])
         self.lo = np.array([p.min for p in sc.params])
         self.hi = np.array([p.max for p in sc.params])
-        self.lam = int(v["lambda"]) or 4 + int(math.floor(3 * math.log(n)))
-        self.window = int(v["window_size"])
+        self.lam = int(v.lambda_) or 4 + int(math.floor(3 * math.log(n)))
+        self.window = int(v.window_size)
         self.seed = seed
         if state is None:
             es, sigma0 = _new_es(mean, std, self.lam, seed)
@@ -252,7 +252,7 @@ class CmaRun:
             self.out = RunLog(folder, log)
             self.out(f"resuming at generation {state.generation}")
         self.state = state
-        self.max_gen = int(v["max_generations"])
+        self.max_gen = int(v.max_generations)
         self.error = False
         self.evaluated = 0
         self.started = time.perf_counter()
@@ -281,7 +281,7 @@ class CmaRun:
         f = np.asarray(f, dtype=float)
         self.evaluated += len(f)
         failed = ~np.isfinite(f)
-        max_errors = int(v["max_errors"]) if int(v["max_errors"]) >= 0 else self.lam + int(v["max_errors"])
+        max_errors = int(v.max_errors) if int(v.max_errors) >= 0 else self.lam + int(v.max_errors)
         if failed.sum() > max_errors:
             msgs = sorted({m for m in errors if m} or {"the fitness is not a finite number"})
             state.stop_reason = (f"errors found in {int(failed.sum())} of {len(f)} evaluations ({max_errors} "
@@ -296,12 +296,12 @@ class CmaRun:
         best_i = int(np.argmin(f))
         gen_best, gen_median = float(f[best_i]), float(np.median(f))
         new_best = gen_best < state.best
-        min_improvement = float(v["min_improvement_for_file_output"])
+        min_improvement = float(v.min_improvement_for_file_output)
         if new_best:
             state.best, state.best_x = gen_best, Xe[best_i].tolist()
             _write_par(self.folder, state, self.sc, g, gen_best, gen_median, Xe[best_i], es, self.lo, self.hi,
                        min_improvement, True, self.out)
-        elif g - state.last_output >= int(v["max_generations_without_file_output"]):
+        elif g - state.last_output >= int(v.max_generations_without_file_output):
             _write_par(self.folder, state, self.sc, g, gen_best, gen_median, Xe[best_i], es, self.lo, self.hi,
                        min_improvement, False, self.out)
         self.new_best = new_best
@@ -323,10 +323,10 @@ class CmaRun:
                            "simulated_per_second": simulated / max(elapsed, 1e-9),
                            "elapsed": elapsed, "max_generations": self.max_gen})
         # SCONE's order: flat fitness, max generations, min progress, target fitness
-        flat_eps = float(v["flat_fitness_epsilon"])
-        min_progress = float(v["min_progress"])
-        min_samples = int(v["min_progress_samples"] if v.get("min_progress_samples") is not None else self.window)
-        target = v.get("target_fitness")
+        flat_eps = float(v.flat_fitness_epsilon)
+        min_progress = float(v.min_progress)
+        min_samples = int(v.min_progress_samples if v.min_progress_samples is not None else self.window)
+        target = v.target_fitness
         if g >= 1 and float(np.max(f) - np.min(f)) < flat_eps:
             state.stop_reason = f"flat fitness (range below {flat_eps:g})"
         elif state.generation >= self.max_gen:

@@ -63,8 +63,8 @@ def stop_if_predicted_worse(run: CmaRun, pool_best: float, start: int, look_ahea
         save_state(run.folder, run.state)
 
 
-def _int_or(v: dict, key: str, default: int) -> int:
-    return int(v[key]) if v.get(key) is not None else default
+def _int_or(v, key: str, default: int) -> int:
+    return int(getattr(v, key)) if getattr(v, key) is not None else default
 
 
 def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0, resume=None, log=print,
@@ -72,17 +72,17 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
     """Run a CmaPoolOptimizer scenario (or resume its folder); returns the pool's result (best over the runs)."""
     if sc is None:
         sc = load_scenario(scenario_file, overrides=overrides)
-    v = sc.optimizer.values
-    n_runs = int(v["optimizations"])
+    v = sc.optimizer.settings
+    n_runs = int(v.optimizations)
     if n_runs < 1:
         raise SconeError("CmaPoolOptimizer needs optimizations >= 1", sc.optimizer.child_node("optimizations").loc)
-    active = int(v["active_optimizations"])
-    concurrent = max(1, int(v["concurrent_optimizations"]))
-    window = _int_or(v, "prediction_window", int(v["window_size"]))
+    active = int(v.active_optimizations)
+    concurrent = max(1, int(v.concurrent_optimizations))
+    window = _int_or(v, "prediction_window", int(v.window_size))
     start = _int_or(v, "prediction_start", window)
     look_ahead = _int_or(v, "prediction_look_ahead", window)
-    seed0 = int(v["random_seed"])
-    predicted_stop = bool(v["use_predicted_fitness_stop_condition"])
+    seed0 = int(v.random_seed)
+    predicted_stop = bool(v.use_predicted_fitness_stop_condition)
     threads = jobs or os.cpu_count() or 1
     name = Path(scenario_file).name
     sub_log = lambda msg: None  # the runs log to their own optimization.log only (SCONE: "children don't log")
@@ -99,7 +99,7 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
             runs.append(CmaRun(sc, folder / sub, seed0 + i, sub_log, state, name))
         out(f"resuming the pool at step {pool['step']}")
     else:
-        root = Path(output_root) if output_root else Path(v.get("output_root") or "results")
+        root = Path(output_root) if output_root else Path(v.output_root or "results")
         folder = start_folder(sc, root, signature(sc, seed=123))
         lock = FolderLock(folder).__enter__()
         out = RunLog(folder, log)

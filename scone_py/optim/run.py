@@ -62,7 +62,7 @@ def optimize(scenario_file: str | Path | None, overrides: list[str] | None = Non
             lock.__exit__()
             raise
     else:
-        root = Path(output_root) if output_root else Path(opt.values.get("output_root") or "results")
+        root = Path(output_root) if output_root else Path(opt.settings.output_root or "results")
         folder, state = start_folder(sc, root, signature(sc)), None
         lock = FolderLock(folder).__enter__()
     try:
@@ -75,7 +75,7 @@ def _run(sc, folder: Path, state, scenario_file, threads: int, log, on_generatio
     """The generations of one run in its (locked) folder. A new run that fails before its first generation is
     written leaves no folder behind."""
     try:
-        run = CmaRun(sc, folder, int(sc.optimizer.values["random_seed"]), log, state, Path(scenario_file).name)
+        run = CmaRun(sc, folder, int(sc.optimizer.settings.random_seed), log, state, Path(scenario_file).name)
         config = folder / "config.scone"
         while not run.stopped:
             values = run.ask()

@@ -273,7 +273,7 @@ def hyfydy_transition_velocity(block) -> float:
     """transition_velocity of a contact_force_hunt_crossley_sb block in the model block, else Hyfydy's default."""
     from scone_py.model.hfd import DEFAULT_TRANSITION_VELOCITY
 
-    cf = block.values.get("composite_force")
+    cf = block.settings.composite_force
     if cf is not None:
         hc_node = cf.get("contact_force_hunt_crossley_sb")
         if hc_node is not None and hc_node.get("transition_velocity") is not None:
@@ -288,7 +288,7 @@ def load_plant_model(block) -> PlantModel:
 
     path = Path(block.model_path)
     sites = list(dict.fromkeys((b, p, site_name(b, p)) for b, p in device_site_requests(block)))
-    contact = block.values.get("contact_model") or "hunt_crossley"
+    contact = block.settings.contact_model or "hunt_crossley"
     if block.type_name == "ModelMuJoCo":
         return load_mjcf(path, extra_sites=sites, contact_model=contact)
     if block.type_name == "ModelHyfydy":
@@ -339,13 +339,13 @@ def activations_from_controller(block) -> bool:
     SCONE's OpenSim backends always do (they read no activations from a state file); for the others SCONE documents
     ``initialize_activations_from_controller`` as "default = true unless state_init_file contains activations"
     (``scone/model/Model.h``)."""
-    v = block.values
+    v = block.settings
     if block.type_name in OPENSIM_MODELS:
         return True
-    if v.get("initialize_activations_from_controller") is not None:
-        return bool(v["initialize_activations_from_controller"])
-    if v.get("state_init_file") and not v.get("state_init_file_ignore_activations"):
-        return not read_state_file(v["state_init_file"])["activations"]
+    if v.initialize_activations_from_controller is not None:
+        return bool(v.initialize_activations_from_controller)
+    if v.state_init_file and not v.state_init_file_ignore_activations:
+        return not read_state_file(v.state_init_file)["activations"]
     return True
 
 
@@ -355,20 +355,20 @@ def set_min_muscle_activation(pm: PlantModel, block) -> None:
     OpenSim 3 backend uses the model's value whatever the key says (the block's declaration warns)."""
     if block.child_node("min_muscle_activation") is None or block.type_name == "ModelOpenSim3":
         return
-    pm.muscle_params[:, mus.AMIN] = float(block.values["min_muscle_activation"])
+    pm.muscle_params[:, mus.AMIN] = float(block.settings.min_muscle_activation)
 
 
 def compile_model(block) -> tuple[PlantModel, InitialState]:
     """The plant model and initial state of a built model block (scone_py.scenario.blocks.model.Model)."""
-    v = block.values
+    v = block.settings
     pm = load_plant_model(block)
-    pm.contact_damping = v.get("contact_damping") or "semi_implicit"
-    pm.friction_integration = v.get("friction_integration") or default_friction_integration(block)
-    if v.get("muscle_curves"):
-        pm.muscle_curves = v["muscle_curves"]
+    pm.contact_damping = v.contact_damping or "semi_implicit"
+    pm.friction_integration = v.friction_integration or default_friction_integration(block)
+    if v.muscle_curves:
+        pm.muscle_curves = v.muscle_curves
     pm = apply_properties(pm, block.property_values)
     set_min_muscle_activation(pm, block)
-    scale_body_masses(pm, v.get("mass_scale") or 1.0)
+    scale_body_masses(pm, v.mass_scale or 1.0)
     from scone_py.devices.compile import add_masses
 
     add_masses(pm, block)
@@ -376,11 +376,11 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     # the model's default pose: an imported .osim's coordinate defaults (keyframe "default"), else qpos0
     key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")
     qpos, qvel = (m.key_qpos[key].copy() if key >= 0 else m.qpos0.copy()), np.zeros(m.nv)
-    act = np.full(len(pm.muscles), float(v["initial_equilibration_activation"]))
+    act = np.full(len(pm.muscles), float(v.initial_equilibration_activation))
     warnings: list[SconeWarning] = []
     joints = {m.joint(i).name: i for i in range(m.njnt)}
-    if v.get("state_init_file"):
-        state = read_state_file(v["state_init_file"])
+    if v.state_init_file:
+        state = read_state_file(v.state_init_file)
         for name, x in state["values"].items():
             if name in joints:
                 qpos[m.jnt_qposadr[joints[name]]] = x
@@ -388,7 +388,7 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
             if name in joints:
                 qvel[m.jnt_dofadr[joints[name]]] = x
         # SCONE's OpenSim backends read no activations from a state file (ModelOpenSim3::ReadState)
-        if not v.get("state_init_file_ignore_activations") and block.type_name not in OPENSIM_MODELS:
+        if not v.state_init_file_ignore_activations and block.type_name not in OPENSIM_MODELS:
             for name, x in state["activations"].items():
                 if name in pm.muscles:
                     act[pm.muscles.index(name)] = x
@@ -398,13 +398,13 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
         elif state in joints:
             qpos[m.jnt_qposadr[joints[state]]] += offset
     init = InitialState(qpos, qvel, act, warnings, activations_from_controller=activations_from_controller(block))
-    if v.get("initial_load", 0) > 0 and v.get("initial_load_dof") and pm.spheres:
-        qpos2, ok = fix_initial_load(pm, qpos, qvel, v["initial_load_dof"], v["initial_load"])
+    if v.initial_load > 0 and v.initial_load_dof and pm.spheres:
+        qpos2, ok = fix_initial_load(pm, qpos, qvel, v.initial_load_dof, v.initial_load)
         init.qpos, init.load_fixed = qpos2, ok
         if ok is False:
-            warnings.append(SconeWarning(f"could not find an initial {v['initial_load_dof']} with a contact force of "
-                                         f"{v['initial_load']:g} BW; kept the initial value", block.node.key_loc))
+            warnings.append(SconeWarning(f"could not find an initial {v.initial_load_dof} with a contact force of "
+                                         f"{v.initial_load:g} BW; kept the initial value", block.node.key_loc))
         elif ok is None:
-            warnings.append(SconeWarning(f"ignoring initial_load: no coordinate {v['initial_load_dof']}",
+            warnings.append(SconeWarning(f"ignoring initial_load: no coordinate {v.initial_load_dof}",
                                          block.node.key_loc))
     return pm, init

@@ -11,6 +11,9 @@ declaration the registry
 """
 from __future__ import annotations
 
+import dataclasses
+import functools
+import keyword
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +40,31 @@ KINDS = {
     "block": "block with its own keys",
     "any": "free-form block",
 }
+
+#: The Python type of each value kind in a block's typed settings (``Component.settings``); every field may also be
+#: None (not set, where the declaration has no default)
+KIND_TYPES = {"number": float, "int": int, "bool": bool, "string": str, "enum": str, "path": str, "pattern": str,
+              "vec3": tuple, "list": list, "block": Any, "any": Any}
+
+
+def field_name(prop_name: str) -> str:
+    """The settings attribute of a property: its name, with ``_`` appended to a Python keyword (``lambda_``)."""
+    return prop_name + "_" if keyword.iskeyword(prop_name) else prop_name
+
+
+@functools.cache
+def settings_type(cls: type) -> type:
+    """The frozen dataclass of a block type's declared properties, in declaration order (one per class)."""
+    fields = []
+    seen = set()
+    for p in cls.props:
+        name = field_name(p.name)
+        if name not in seen:
+            seen.add(name)
+            fields.append((name, KIND_TYPES[p.kind] | None if p.kind not in ("block", "any") else Any,
+                           dataclasses.field(default=None)))
+    return dataclasses.make_dataclass(f"{cls.__name__}Settings", fields, frozen=True)
+
 
 #: Generic keys that create a block of a category from a ``type = ...`` key (``Controller { type = ... }``).
 GENERIC_KEYS = {"Optimizer": "Optimizer", "Objective": "Objective", "Model": "Model", "Controller": "Controller",
@@ -339,6 +367,18 @@ class Component:
     def build_children(self, ctx: BuildContext) -> None:
         for node in child_block_nodes(self):
             self.children.append(create(node, ctx, self.child_categories))
+
+    @property
+    def settings(self):
+        """The block's declared properties as typed attributes (``comp.settings.min_velocity``), made once from its
+        values after the block is built: what the runtime reads (a misspelt name is an AttributeError at once,
+        where ``values["..."]`` would quietly read nothing)."""
+        s = self.__dict__.get("_settings")
+        if s is None:
+            names = {p.name for p in self.props}
+            s = settings_type(type(self))(**{field_name(n): self.values.get(n) for n in names})
+            self.__dict__["_settings"] = s
+        return s
 
     # -- reporting ------------------------------------------------------------------------------------------------
     @property

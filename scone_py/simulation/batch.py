@@ -85,7 +85,7 @@ def _check_one_plant(models: list, block) -> None:
 
 def _robustness_trials(scenario) -> int:
     objective = scenario.objective
-    trials = int(objective.values.get("robustness_trials") or 0)
+    trials = int(objective.settings.robustness_trials or 0)
     if trials < 0:
         raise SconeError(f"robustness_trials must be 0 or more, not {trials}",
                          objective.child_node("robustness_trials").loc)
@@ -113,12 +113,12 @@ def robustness_copies(scenario, values: list[dict[str, float]], trials: int) -> 
     default_rng([ROBUSTNESS_SEED, k]) (``robustness_draws = shared``) or default_rng([ROBUSTNESS_SEED, k, h]) with h
     the set's ``values_hash`` (``per_parameter_set``), clipped to the parameter's range."""
     objective = scenario.objective
-    noise = float(objective.values["robustness_noise"])
+    noise = float(objective.settings.robustness_noise)
     if noise < 0:
         raise SconeError(f"robustness_noise must be 0 or more, not {noise:g}",
                          objective.child_node("robustness_noise").loc)
     params = list(scenario.params)
-    per_set = objective.values["robustness_draws"] == "per_parameter_set"
+    per_set = objective.settings.robustness_draws == "per_parameter_set"
     out = []
     for k in range(1, trials + 1):
         for v in values:
@@ -182,18 +182,18 @@ class BatchSimulation:
         self.scenarios = [first] + [load_scenario(scenario_file, overrides=overrides, values=v) for v in values[1:]]
         sc0 = self.scenarios[0]
         objective, model, controller = sc0.objective, sc0.model, sc0.controller
-        self.max_duration = float(objective.values["max_duration"])
-        self.control_step = float(model.values["fixed_control_step_size"])
+        self.max_duration = float(objective.settings.max_duration)
+        self.control_step = float(model.settings.fixed_control_step_size)
         compiled = [compile_model(sc.model) for sc in self.scenarios]
         pm = compiled[0][0]
         _check_one_plant([c[0] for c in compiled], model)
         nsim = len(values)
-        hyfydy_dynamics = model.type_name == "ModelHyfydy" and not model.values.get("use_opensim_activation_dynamics")
+        hyfydy_dynamics = model.type_name == "ModelHyfydy" and not model.settings.use_opensim_activation_dynamics
         from scone_py.devices.compile import compile_devices
 
         devices = compile_devices([sc.model for sc in self.scenarios], pm)
-        if integration_step is None and model.values.get("integration_step"):
-            integration_step = float(model.values["integration_step"])
+        if integration_step is None and model.settings.integration_step:
+            integration_step = float(model.settings.integration_step)
             if integration_step <= 0:
                 raise SconeError("integration_step must be positive", model.child_node("integration_step").loc)
         if integration_step is None:
@@ -210,7 +210,7 @@ class BatchSimulation:
         self.substeps = int(round(steps))
         self.model_block = model
         names = model.names
-        legs = names.legs(model.values["leg_upper_body"])
+        legs = names.legs(model.settings.leg_upper_body)
         self.legs = legs
         mj = pm.mj
         import mujoco
@@ -218,7 +218,7 @@ class BatchSimulation:
         body = lambda n: mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, n)
         self.foot_bodies = np.array([body(leg.foot_body) for leg in legs], dtype=np.int64)
         self.pelvis = body(names.body_parents.get(legs[0].upper_body, "pelvis")) if legs else 0
-        self.leg_forces = [self.plant.force_names.index(f"{model.values['leg_contact_force']}_{leg.side}")
+        self.leg_forces = [self.plant.force_names.index(f"{model.settings.leg_contact_force}_{leg.side}")
                            for leg in legs]
         lengths = []
         for leg in legs:
@@ -238,10 +238,10 @@ class BatchSimulation:
             trees = [sc.controller for sc in self.scenarios]
             self.controller = compile_controller(trees, pm.muscles, pm.muscle_params, self.dofs, legs,
                                                  self.leg_lengths, self.control_step)
-        self.delay_scale = np.array([float(sc.model.values["sensor_delay_scaling_factor"])
+        self.delay_scale = np.array([float(sc.model.settings.sensor_delay_scaling_factor)
                                      for sc in self.scenarios])[:, None]
         self.amin = self.plant.muscle_table[:, :, mus.AMIN]
-        self.amax = np.array([float(sc.model.values["max_muscle_activation"]) for sc in self.scenarios])[:, None]
+        self.amax = np.array([float(sc.model.settings.max_muscle_activation) for sc in self.scenarios])[:, None]
         self.bw = pm.mass * abs(mj.opt.gravity[1])
         self.qacc = self.plant.batch.bind("qacc")
         qpos = np.stack([c[1].qpos for c in compiled])
@@ -265,7 +265,7 @@ class BatchSimulation:
         self.failed = np.zeros(nsim, dtype=bool)
         self.end_time = np.full(nsim, self.max_duration)
         self._initialize_activations(np.array([c[1].activations_from_controller for c in compiled]),
-                                     np.array([float(sc.model.values["initial_equilibration_activation"])
+                                     np.array([float(sc.model.settings.initial_equilibration_activation)
                                                for sc in self.scenarios]))
         if record:
             from scone_py.simulation.recording import Recorder

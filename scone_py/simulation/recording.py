@@ -42,6 +42,7 @@ def energy_measure(sim):
 
     from scone_py.measures.metabolics import METABOLIC_MODELS, EffortRT
     from scone_py.scenario.blocks.measures import EffortMeasure
+    from scone_py.scenario.registry import settings_type
 
     def efforts(comp):
         if comp.type_name == "EffortMeasure":
@@ -50,12 +51,12 @@ def energy_measure(sim):
             yield from efforts(c)
 
     objective = sim.scenarios[0].objective
-    comp = next((c for c in efforts(objective) if c.values.get("measure_type") in METABOLIC_MODELS), None)
+    comp = next((c for c in efforts(objective) if c.settings.measure_type in METABOLIC_MODELS), None)
     if comp is None:
         values = {p.name: p.default for p in EffortMeasure.props}
         values.update(measure_type="Uchida2016", weight=1.0, start_time=0.0, stop_time=0.0)
-        comp = SimpleNamespace(values=values, fibre_types=[], type_name="EffortMeasure", node=None,
-                               child_node=lambda key: None)
+        comp = SimpleNamespace(values=values, settings=settings_type(EffortMeasure)(**values), fibre_types=[],
+                               type_name="EffortMeasure", node=None, child_node=lambda key: None)
     pl = sim.plant
     return EffortRT(comp, pl.nsim, sim.inputs(), pl.muscle_table, pl.model.muscles, pl.model.mass)
 

@@ -25,6 +25,7 @@ restarts rounds that were killed before their first generation.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import itertools
 import json
@@ -135,16 +136,16 @@ def _fmt(v) -> str:
 
 
 def _values(block: VaryBlock) -> list:
-    v = block.values
+    v = block.settings
     node = block.child_node("values")
-    if v["range"]:
+    if v.range:
         from scone_py.analysis.device_curve import parse_grid
 
         if node is not None:
             raise node.error("give values or range, not both", at_key=True)
-        return [float(x) for x in parse_grid(v["range"], f"range of {v['property']}")]
+        return [float(x) for x in parse_grid(v.range, f"range of {v.property}")]
     if node is None or not node.children:
-        raise block.node.error(f"Vary {v['property']} needs values = [ ... ] or range = start:stop:step",
+        raise block.node.error(f"Vary {v.property} needs values = [ ... ] or range = start:stop:step",
                                at_key=True)
     out = []
     for c in node.children:
@@ -173,22 +174,22 @@ def load_spec(path: str | Path) -> SweepSpec:
     sweep = SweepBlock(blocks[0])
     sweep.build(ctx)
     check_keys(ctx, sweep)
-    v = sweep.values
-    scenario = ctx.find_file(v["scenario"], sweep.child_node("scenario"))
+    v = sweep.settings
+    scenario = ctx.find_file(v.scenario, sweep.child_node("scenario"))
     overrides = []
-    if v["overrides"] is not None:
-        for c in v["overrides"].children:
+    if v.overrides is not None:
+        for c in v.overrides.children:
             overrides += _flatten(c, c.key)
     varied, units = [], {}
-    for block in v["Vary"] or []:
-        name = block.values["name"] or block.values["property"].rsplit(".", 1)[-1]
+    for block in v.Vary or []:
+        name = block.settings.name or block.settings.property.rsplit(".", 1)[-1]
         if any(name == n for n, _, _ in varied):
             raise block.node.error(f"two Vary blocks are named {name}", "give each a distinct name", at_key=True)
-        varied.append((name, block.values["property"], _values(block)))
-        units[name] = block.values["unit"]
+        varied.append((name, block.settings.property, _values(block)))
+        units[name] = block.settings.unit
     fits = []
-    for block in v["Fit"] or []:
-        f = dict(block.values)
+    for block in v.Fit or []:
+        f = dataclasses.asdict(block.settings)
         f["x"] = f["x"] or (varied[0][0] if varied else "")
         var = next((x for x in varied if x[0] == f["x"]), None)
         if var is None:
@@ -200,16 +201,16 @@ def load_spec(path: str | Path) -> SweepSpec:
         fits.append(f)
     if not fits and varied and all(isinstance(x, float) for x in varied[0][2]):
         fits.append({"x": varied[0][0], "y": "cost_of_transport", "degree": 2, "target": None, "use": "best"})
-    seeds = [int(s) for s in v["random_seeds"]]
+    seeds = [int(s) for s in v.random_seeds]
     if not seeds:
         raise sweep.child_node("random_seeds").error("random_seeds is empty", at_key=True)
-    if v["rounds"] < 1:
+    if v.rounds < 1:
         raise sweep.child_node("rounds").error("rounds must be at least 1", at_key=True)
     # the scenario must load with every run's overrides: fail before anything runs
     from scone_py.scenario.load import load_scenario
 
-    spec = SweepSpec(path, scenario, seeds, int(v["rounds"]), max(1, int(v["threads_per_run"])),
-                     max(0, int(v["retries"])), overrides, varied, units, fits, list(ctx.warnings))
+    spec = SweepSpec(path, scenario, seeds, int(v.rounds), max(1, int(v.threads_per_run)),
+                     max(0, int(v.retries)), overrides, varied, units, fits, list(ctx.warnings))
     probe = load_scenario(scenario, overrides=spec.runs()[0].overrides)
     spec.optimizer_key = probe.optimizer.node.key if probe.optimizer is not None else "CmaOptimizer"
     for run in spec.runs():

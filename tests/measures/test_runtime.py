@@ -52,8 +52,15 @@ class Comp:
 
     def __init__(self, **values):
         self.values = dict(name="t", start_time=0.0, stop_time=0.0, weight=2.0, threshold=None,
-                           threshold_transition=0.0, result_offset=0.0, minimize=True, soft_threshold=None)
+                           threshold_transition=0.0, result_offset=0.0, minimize=True, soft_threshold=None,
+                           disabled=False, scale_weight_by_relative_duration=False)
         self.values.update(values)
+
+    @property
+    def settings(self):  # a block's typed settings (scone_py.scenario.registry.Component.settings)
+        from types import SimpleNamespace
+
+        return SimpleNamespace(**self.values)
 
 
 @pytest.mark.parametrize("raw,expected", [(0.04, 0.0), (0.05, 0.0), (0.3, 2 * 0.3 * (0.3 - 0.05) / 0.5),
