@@ -110,7 +110,9 @@ def isometric_differences(scone_files, opensim, family):
 
 
 def test_millard_isometric_force_matches_opensim(scone_files, opensim):
-    """Issue acceptance: mean within 0.04 Fmax and max within 0.15 Fmax per muscle, 100 random poses."""
+    """Issue acceptance: mean within 0.04 Fmax and max within 0.15 Fmax per muscle, 100 random poses. Measured
+    0.022 and 0.090; the largest differences are poses where OpenSim holds the fibre at its minimum normalised
+    length 0.4441 and scone-py's equilibrium shortens further (docs/models.md, examined 2026-12-21)."""
     diffs = np.abs(isometric_differences(scone_files, opensim, "millard2012"))
     assert diffs.mean(axis=0).max() < 0.04
     assert diffs.max() < 0.15
