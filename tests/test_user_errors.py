@@ -50,25 +50,24 @@ def edited(folder, name, old, new):
     return folder / name
 
 
-@pytest.mark.parametrize("name, old, new, message, line", [
+@pytest.mark.parametrize("name, old, new, message, line, hint", [
     ("number.scone", "<< ../controllers/H0918v3_RS2.scone >>", "GaitStateController = 3",
-     "GaitStateController is a block: write GaitStateController { ... }, not GaitStateController = 3", 22),
+     "GaitStateController is a block: write GaitStateController { ... }, not GaitStateController = 3", 22, ""),
     ("objective.scone", "SimulationObjective {", "SimulationObjectiv {",
-     "unknown block type 'SimulationObjectiv' in CmaOptimizer", 9),
-    ("model.scone", "ModelMuJoCo {", "ModelMujoco {", "unknown block type 'ModelMujoco' in SimulationObjective", 12),
-    ("duration.scone", "max_duration = 20", "max_duration = -5", "'max_duration' must be > 0, not -5", 10),
+     "unknown block type 'SimulationObjectiv' in CmaOptimizer", 9, "did you mean 'SimulationObjective'?"),
+    ("model.scone", "ModelMuJoCo {", "ModelMujoco {", "unknown block type 'ModelMujoco' in SimulationObjective", 12,
+     "did you mean 'ModelMuJoCo'?"),
+    ("duration.scone", "max_duration = 20", "max_duration = -5", "'max_duration' must be > 0, not -5", 10, ""),
 ])
-def test_scenario_mistakes_are_located(scenario_copy, capsys, name, old, new, message, line):
+def test_scenario_mistakes_are_located(scenario_copy, capsys, name, old, new, message, line, hint):
     path = edited(scenario_copy, name, old, new)
     before = snapshot(scenario_copy.parent)
     for command in (["check", path], ["evaluate", RS2_PAR, "--scenario", path]):
         code, out = run_cli(command, capsys)
         assert code == EXIT_USER_ERROR, out
         assert f"error: {message}" in out and f"{name}:{line}:" in out and "Traceback" not in out
-        assert "internal error" not in out
+        assert "internal error" not in out and hint in out
     assert snapshot(scenario_copy.parent) == before
-    if "did you mean" in message or name in ("objective.scone", "model.scone"):
-        assert "did you mean 'SimulationObjective'?" in out or "did you mean 'ModelMuJoCo'?" in out
 
 
 def test_a_binary_par_is_a_user_error(tmp_path, capsys):

@@ -23,6 +23,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from scone_py.core import resources
 from scone_py.core.errors import Location, SconeError, register_source
+from scone_py.core.parfile import read_text_file
 from scone_py.dsl.propnode import PropNode
 
 #: Include depth limit (SCONE's legacy INCLUDE stops at 100 levels).
@@ -331,15 +332,8 @@ class _FileReader:
         self.included.append(resolved)
 
 
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError:
-        return path.read_text(encoding="latin-1")
-
-
 def _read_file(path: Path, include_stack: tuple[Path, ...], included: list[Path]) -> PropNode:
-    text = _read_text(path)
+    text = read_text_file(path, "text file in SCONE's format (.scone, .zml, .hfd)")
     return _parse(text, path, include_stack, included)
 
 

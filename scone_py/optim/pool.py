@@ -19,6 +19,7 @@ import math
 import os
 import pickle
 import shutil
+from contextlib import ExitStack
 from pathlib import Path
 
 from scone_py.core.errors import SconeError
@@ -86,90 +87,89 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
     threads = jobs or os.cpu_count() or 1
     name = Path(scenario_file).name
     sub_log = lambda msg: None  # the runs log to their own optimization.log only (SCONE: "children don't log")
-    if resume is not None:
-        folder = Path(resume)
-        lock = FolderLock(folder).__enter__()
-        with open(folder / "pool.state", "rb") as f:
-            pool = pickle.load(f)
-        out = RunLog(folder, log)
-        runs = []
-        for i, sub in enumerate(pool["runs"]):
-            with open(folder / sub / "optimizer.state", "rb") as f:
-                state: OptimizerState = pickle.load(f)
-            runs.append(CmaRun(sc, folder / sub, seed0 + i, sub_log, state, name))
-        out(f"resuming the pool at step {pool['step']}")
-    else:
-        root = Path(output_root) if output_root else Path(v.output_root or "results")
-        folder = start_folder(sc, root, signature(sc, seed=123))
-        lock = FolderLock(folder).__enter__()
-        out = RunLog(folder, log)
-        runs = []
-        for i in range(n_runs):
-            sub = start_folder(sc, folder, signature(sc, seed=seed0 + i))
-            runs.append(CmaRun(sc, sub, seed0 + i, sub_log, None, name))
-        pool = {"runs": [r.folder.name for r in runs], "queue": [], "step": 0, "best": math.inf, "best_run": -1}
-        write_atomic(folder / "pool_history.txt", "step\tbest_fitness\truns\n")
-        out(f"optimizing {name} with a pool of {n_runs} CMA-ES runs (seeds {seed0}-{seed0 + n_runs - 1}), "
-            f"{concurrent} at a time; results in {folder}")
-    config = folder / "config.scone"
-    try:
-        while not all(r.stopped for r in runs):
-            if not pool["queue"]:
-                if predicted_stop:
-                    for r in runs:
-                        stop_if_predicted_worse(r, pool["best"], start, look_ahead)
-                    if all(r.stopped for r in runs):
-                        break
-                preds, count = [], 0
-                for r in runs:
-                    if count < active and not r.stopped:
-                        preds.append(r.predicted_fitness(look_ahead) if r.state.generation >= start else -math.inf)
-                        count += 1
-                    else:
-                        preds.append(math.inf)
-                pool["queue"] = schedule(preds, [r.stopped for r in runs], concurrent)
+    with ExitStack() as held:
+        if resume is not None:
+            folder = Path(resume)
+            held.enter_context(FolderLock(folder))  # released however the pool ends
+            with open(folder / "pool.state", "rb") as f:
+                pool = pickle.load(f)
+            out = RunLog(folder, log)
+            runs = []
+            for i, sub in enumerate(pool["runs"]):
+                with open(folder / sub / "optimizer.state", "rb") as f:
+                    state: OptimizerState = pickle.load(f)
+                runs.append(CmaRun(sc, folder / sub, seed0 + i, sub_log, state, name))
+            out(f"resuming the pool at step {pool['step']}")
+        else:
+            root = Path(output_root) if output_root else Path(v.output_root or "results")
+            folder = start_folder(sc, root, signature(sc, seed=123))
+            held.enter_context(FolderLock(folder))  # released however the pool ends
+            out = RunLog(folder, log)
+            runs = []
+            for i in range(n_runs):
+                sub = start_folder(sc, folder, signature(sc, seed=seed0 + i))
+                runs.append(CmaRun(sc, sub, seed0 + i, sub_log, None, name))
+            pool = {"runs": [r.folder.name for r in runs], "queue": [], "step": 0, "best": math.inf, "best_run": -1}
+            write_atomic(folder / "pool_history.txt", "step\tbest_fitness\truns\n")
+            out(f"optimizing {name} with a pool of {n_runs} CMA-ES runs (seeds {seed0}-{seed0 + n_runs - 1}), "
+                f"{concurrent} at a time; results in {folder}")
+        config = folder / "config.scone"
+        try:
+            while not all(r.stopped for r in runs):
                 if not pool["queue"]:
-                    break
-            stepping = [i for i in pool["queue"][:concurrent] if not runs[i].stopped]
-            pool["queue"] = pool["queue"][concurrent:]
-            populations = [runs[i].ask() for i in stepping]
-            f, errors = evaluate_population(config, [x for pop in populations for x in pop], threads)
-            k = 0
-            for i, pop in zip(stepping, populations):
-                run = runs[i]
-                run.tell(f[k:k + len(pop)], errors[k:k + len(pop)])
-                k += len(pop)
-                if run.error:
-                    out(f"run {run.folder.name} stopped with an error: {run.state.stop_reason}")
-                elif run.stopped:
-                    out(f"run {run.folder.name} stopped: {run.state.stop_reason}")
-                if run.state.best < pool["best"]:
-                    pool["best"], pool["best_run"] = run.state.best, i
-                    _copy_best(folder, run, pool["step"])
-            write_atomic(folder / "pool_history.txt", (folder / "pool_history.txt").read_text()
-                         + f"{pool['step']}\t{pool['best']!r}\t{','.join(runs[i].folder.name for i in stepping)}\n")
-            out(f"step {pool['step']}: " + "; ".join(
-                f"{runs[i].folder.name} gen {runs[i].state.generation - 1} best {runs[i].state.best:.4f}"
-                for i in stepping) + f" (pool best {pool['best']:.4f})", echo=on_generation is None)
-            if on_generation is not None:
-                gens = sum(r.state.generation for r in runs)
-                on_generation({"generation": pool["step"], "best": pool["best"], "median": pool["best"],
-                               "all_time_best": pool["best"], "progress": 0.0, "evaluations_per_second": 0.0,
-                               "elapsed": 0.0, "max_generations": gens})
-            pool["step"] += 1
-            tmp = folder / "pool.state.tmp"
-            with open(tmp, "wb") as sf:
-                pickle.dump(pool, sf)
-            os.replace(tmp, folder / "pool.state")
-    except KeyboardInterrupt:
-        out(f"interrupted at pool step {pool['step']}; continue with: scone-py optimize --resume \"{folder}\"")
-        return OptimizationResult(folder, "interrupted", pool["step"], pool["best"])
-    finally:
-        lock.__exit__()
-    errors_only = all(r.error for r in runs)
-    reason = "all optimizations have ended"
-    out(("stopped with an error: every run failed" if errors_only else "stopped: ") + reason)
-    return OptimizationResult(folder, reason, pool["step"], pool["best"], error=errors_only)
+                    if predicted_stop:
+                        for r in runs:
+                            stop_if_predicted_worse(r, pool["best"], start, look_ahead)
+                        if all(r.stopped for r in runs):
+                            break
+                    preds, count = [], 0
+                    for r in runs:
+                        if count < active and not r.stopped:
+                            preds.append(r.predicted_fitness(look_ahead) if r.state.generation >= start else -math.inf)
+                            count += 1
+                        else:
+                            preds.append(math.inf)
+                    pool["queue"] = schedule(preds, [r.stopped for r in runs], concurrent)
+                    if not pool["queue"]:
+                        break
+                stepping = [i for i in pool["queue"][:concurrent] if not runs[i].stopped]
+                pool["queue"] = pool["queue"][concurrent:]
+                populations = [runs[i].ask() for i in stepping]
+                f, errors = evaluate_population(config, [x for pop in populations for x in pop], threads)
+                k = 0
+                for i, pop in zip(stepping, populations):
+                    run = runs[i]
+                    run.tell(f[k:k + len(pop)], errors[k:k + len(pop)])
+                    k += len(pop)
+                    if run.error:
+                        out(f"run {run.folder.name} stopped with an error: {run.state.stop_reason}")
+                    elif run.stopped:
+                        out(f"run {run.folder.name} stopped: {run.state.stop_reason}")
+                    if run.state.best < pool["best"]:
+                        pool["best"], pool["best_run"] = run.state.best, i
+                        _copy_best(folder, run, pool["step"])
+                write_atomic(folder / "pool_history.txt", (folder / "pool_history.txt").read_text()
+                             + f"{pool['step']}\t{pool['best']!r}\t{','.join(runs[i].folder.name for i in stepping)}\n")
+                out(f"step {pool['step']}: " + "; ".join(
+                    f"{runs[i].folder.name} gen {runs[i].state.generation - 1} best {runs[i].state.best:.4f}"
+                    for i in stepping) + f" (pool best {pool['best']:.4f})", echo=on_generation is None)
+                if on_generation is not None:
+                    gens = sum(r.state.generation for r in runs)
+                    on_generation({"generation": pool["step"], "best": pool["best"], "median": pool["best"],
+                                   "all_time_best": pool["best"], "progress": 0.0, "evaluations_per_second": 0.0,
+                                   "elapsed": 0.0, "max_generations": gens})
+                pool["step"] += 1
+                tmp = folder / "pool.state.tmp"
+                with open(tmp, "wb") as sf:
+                    pickle.dump(pool, sf)
+                os.replace(tmp, folder / "pool.state")
+        except KeyboardInterrupt:
+            out(f"interrupted at pool step {pool['step']}; continue with: scone-py optimize --resume \"{folder}\"")
+            return OptimizationResult(folder, "interrupted", pool["step"], pool["best"])
+        errors_only = all(r.error for r in runs)
+        reason = "all optimizations have ended"
+        out(("stopped with an error: every run failed" if errors_only else "stopped: ") + reason)
+        return OptimizationResult(folder, reason, pool["step"], pool["best"], error=errors_only)
 
 
 def _copy_best(folder: Path, run: CmaRun, step: int) -> None:

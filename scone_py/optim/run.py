@@ -54,21 +54,15 @@ def optimize(scenario_file: str | Path | None, overrides: list[str] | None = Non
     threads = jobs or os.cpu_count() or 1
     if resume_folder is not None:
         folder = resume_folder
-        lock = FolderLock(folder).__enter__()  # before reading the state another process may be writing
-        try:
-            with open(folder / "optimizer.state", "rb") as f:
-                state: OptimizerState | None = pickle.load(f)
-        except BaseException:
-            lock.__exit__()
-            raise
     else:
         root = Path(output_root) if output_root else Path(opt.settings.output_root or "results")
-        folder, state = start_folder(sc, root, signature(sc)), None
-        lock = FolderLock(folder).__enter__()
-    try:
+        folder = start_folder(sc, root, signature(sc))
+    with FolderLock(folder):  # before reading the state another process may be writing
+        state: OptimizerState | None = None
+        if resume_folder is not None:
+            with open(folder / "optimizer.state", "rb") as f:
+                state = pickle.load(f)
         return _run(sc, folder, state, scenario_file, threads, log, on_generation, new=resume_folder is None)
-    finally:
-        lock.__exit__()
 
 
 def _run(sc, folder: Path, state, scenario_file, threads: int, log, on_generation, new: bool) -> OptimizationResult:

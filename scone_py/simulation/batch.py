@@ -163,6 +163,9 @@ class BatchSimulation:
         """``record``: sample SCONE's channels (``scone_py.simulation.recording``) at this frequency [Hz] into
         ``self.recorder``; None records only the coordinates in ``self.trajectory``. ``copies=False`` simulates
         only the given sets, without the objective's ``robustness_trials`` copies."""
+        # what the measures read beyond the default frame: all until the measures are built and say (the limit
+        # moments are read while they are being built)
+        self._needs_limit_torque, self._needs_muscle_moment, self._needs_com_velocity = True, False, False
         # made on first use (None until then)
         self._body_ids = None
         self._gate_since = None
@@ -458,15 +461,15 @@ class BatchSimulation:
 
         pl = self.plant
         grf, cop, _ = self.leg_grf_cop()
-        # the limit-force moments only where a measure reads them (an unset flag: the measures are being built)
-        limit = pl.limit_torque()[:, self.dof_adr] if getattr(self, "_needs_limit_torque", True) else None
+        # the limit-force moments only where a measure reads them (read while the measures are being built)
+        limit = pl.limit_torque()[:, self.dof_adr] if self._needs_limit_torque else None
         # leg loads, GRF and COP are new arrays every frame, and fancy indexing copies the foot positions
         return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
                       pl.xipos[:, self.foot_bodies], pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                       self.qacc[:, self.dof_adr], limit, pl.excitation.copy(), pl.activation.copy(),
                       pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf, cop, self.body_point,
-                      pl.muscle_moment()[:, self.dof_adr] if getattr(self, "_needs_muscle_moment", False) else None,
-                      self.com_velocity() if getattr(self, "_needs_com_velocity", False) else None,
+                      pl.muscle_moment()[:, self.dof_adr] if self._needs_muscle_moment else None,
+                      self.com_velocity() if self._needs_com_velocity else None,
                       self.body_com_offset, self.body_rotation)
 
     def update_measures(self) -> None:
