@@ -11,6 +11,7 @@ import numpy as np
 from scone_py.core.errors import SconeError
 from scone_py.measures.base import MeasureRT, MeasureSetup, RangePenalty, SubstepInput, along, penalty_total, row_sum
 from scone_py.model import muscles as mus
+from scone_py.plant.probes import add_variation
 from scone_py.scenario.blocks.measures import (
     BodyMeasure,
     DofMeasure,
@@ -205,16 +206,28 @@ class _VariationRT(MeasureRT):
         super().__init__(comp, nsim)
         self.total = np.zeros(nsim)
         self.prev = None
+        self._started = False  # whether the probe path has seen the first integration step
         self.min_distance = float(comp.settings.min_distance)
         self.start_x = inputs0.com[:, 0].copy()
         self.last_x = inputs0.com[:, 0].copy()
         self.t_now = 0.0
 
     def substep(self, t: float, value: np.ndarray, active: np.ndarray) -> None:
-        """Called by the simulation after every integration step with the quantity at that step."""
+        """Called by the simulation after every integration step with the quantity at that step (the Python
+        reference of add_probe_samples)."""
         if self.active(t) and self.prev is not None:
             self.total += np.where(active, row_sum(np.abs(value - self.prev)), 0.0)
         self.prev = value.copy()
+
+    def add_probe_samples(self, samples: np.ndarray, column: int, width: int, lag: int, nstep: int, t0: float,
+                          dt: float, stepped: np.ndarray) -> None:
+        """The integration steps 1 .. nstep of a control step that began at t0 [s], from the plant's probe table
+        (scone_py.plant.probes.add_variation): the same sums as ``substep`` called after each of them."""
+        if self.prev is None:
+            self.prev = np.zeros((self.nsim, width))
+        self._started = add_variation(samples, column, width, lag, nstep, float(t0), float(dt), float(self.start),
+                                      float(self.stop), bool(self.disabled), stepped, self._started, self.total,
+                                      self.prev)
 
     def update(self, x, running):
         self.last_x = np.where(running, x.com[:, 0], self.last_x)

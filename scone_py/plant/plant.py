@@ -24,6 +24,7 @@ from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
 from scone_py.model.mjcf import PlantModel, contact_sensor_force
 from scone_py.plant import callback as cb
+from scone_py.plant import probes
 from scone_py.plant.kernels import (
     _add_by_column,
     _flag_diverged,
@@ -144,6 +145,11 @@ class Plant:
         #: the same numbers
         self.callback = bool(USE_CALLBACK if callback is None else callback) and cb.fits(mj)
         self._tmp_rows = np.zeros((nsim, hc.N_OUT))
+        #: the probes (scone_py.plant.probes): quantities sampled at every integration step into probe_out
+        #: (nsim, samples, columns); probe_count[s] is the number of samples taken since the step began
+        for name, array in probes.empty_tables(nsim).items():
+            setattr(self, name, array)
+        self._probe_state = None
         if self.callback:
             self._context = cb.context(self)
             ud = b.bind("userdata")
@@ -177,7 +183,33 @@ class Plant:
                     tmp=self._tmp_rows, active=self.active, dev_idx=self.devices.index,
                     dev_prm=self._device_params, dev_out=self.device_out, mtu_length=self.mtu_length,
                     path_pts=self._path_pts, path_start=self._path_start, path_jnt=self._path_jnt,
-                    path_moves=self._path_moves, mqfrc=self.muscle_qfrc)
+                    path_moves=self._path_moves, mqfrc=self.muscle_qfrc, probe_spec=self.probe_spec,
+                    probe_prm=self.probe_prm, probe_idx=self.probe_idx, probe_out=self.probe_out,
+                    probe_count=self.probe_count)
+
+    def set_probes(self, spec: np.ndarray, prm: np.ndarray, index: np.ndarray, samples: int) -> None:
+        """Sample the probes ``spec``, ``prm``, ``index`` (scone_py.plant.probes) at every integration step, up to
+        ``samples`` per step() call (one more than its integration steps holds the state after the last one; see
+        sample_probes)."""
+        spec = np.ascontiguousarray(spec, dtype=np.int64).reshape(-1, len(probes.SPEC_COLUMNS))
+        width = int((spec[:, 3] + 2).max()) if spec.shape[0] else 0
+        self.probe_spec, self.probe_prm = spec, np.ascontiguousarray(prm, dtype=float).reshape(-1, 4)
+        self.probe_idx = np.ascontiguousarray(index, dtype=np.int64).reshape(-1)
+        self.probe_out = np.zeros((self.nsim, int(samples), width))
+        self.probe_count[:] = 0
+        if self.callback:  # the callback reads the new arrays' addresses (the context array stays where it is)
+            self._context[:] = cb.context(self)
+
+    def sample_probes(self, mask: np.ndarray | None = None) -> None:
+        """One more sample of every probe at the present state of the simulations in ``mask`` (default: those the
+        last step advanced): the state after a step's last integration step, which the callback does not see."""
+        if self._probe_state is None:
+            b = self.batch
+            self._probe_state = (b.bind("xpos"), b.bind("xmat"), b.bind("cvel"), b.bind("subtree_com"))
+        if mask is None:
+            mask = self._last_stepped if self._last_stepped is not None else self._everyone
+        probes.sample_probes(self.probe_spec, self.probe_prm, self.probe_idx, self.contact_out, *self._probe_state,
+                             np.asarray(mask, dtype=np.bool_), self.probe_count, self.probe_out)
 
     # -- state ----------------------------------------------------------------------------------------------------
     def set_state(self, qpos: np.ndarray | None = None, qvel: np.ndarray | None = None,
@@ -280,6 +312,9 @@ class Plant:
         if ids is not None:
             self.active[:] = mask
         expected = np.add(self.time, nstep * self.dt, out=self._expected)
+        probing = self.probe_spec.shape[0] > 0
+        if probing:
+            self.probe_count[:] = 0
         if self.callback:
             with cb.installed():
                 if self.substep_hooks:
@@ -292,6 +327,8 @@ class Plant:
         else:
             for k in range(nstep):
                 self.compute_forces()
+                if probing:  # where the callback samples them: after the contact, before the integration
+                    self.sample_probes(mask)
                 self.batch.step(ids=ids, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
                 for hook in self.substep_hooks:
                     hook(k + 1, mask)
@@ -299,6 +336,11 @@ class Plant:
         _flag_diverged(self.diverged, mask, self.time, expected, 0.5 * self.dt, self.activation, self.fiber_length)
         if ids is not None:
             self.active[:] = 1  # sensor updates (update_sensors) compute every simulation
+
+    @property
+    def last_stepped(self) -> np.ndarray | None:
+        """The simulations the last step() advanced (nsim,), None before the first."""
+        return self._last_stepped
 
     # -- sensors --------------------------------------------------------------------------------------------------
     def muscle_moment(self) -> np.ndarray:

@@ -159,10 +159,15 @@ class BatchSimulation:
 
     def __init__(self, scenario_file: str | Path, values: list[dict[str, float]], nthread: int = 1,
                  integration_step: float | None = None, record: float | None = None,
-                 overrides: list[str] | None = None, copies: bool = True):
+                 overrides: list[str] | None = None, copies: bool = True, probes: bool = True):
         """``record``: sample SCONE's channels (``scone_py.simulation.recording``) at this frequency [Hz] into
         ``self.recorder``; None records only the coordinates in ``self.trajectory``. ``copies=False`` simulates
-        only the given sets, without the objective's ``robustness_trials`` copies."""
+        only the given sets, without the objective's ``robustness_trials`` copies. ``probes=False`` samples the
+        integration-rate measures from Python after every integration step (the readable reference of the plant's
+        probes; slower, the same numbers)."""
+        self.use_probes = bool(probes)
+        #: (measure, first column, width, lag) of each measure fed from the plant's probes
+        self._probed: list = []
         # what the measures read beyond the default frame: all until the measures are built and say (the limit
         # moments are read while they are being built)
         self._needs_limit_torque, self._needs_muscle_moment, self._needs_com_velocity = True, False, False
@@ -310,11 +315,32 @@ class BatchSimulation:
             del self._gate_since, self._gate_was
 
     def _add_substep_measures(self) -> None:
-        """Measures that integrate over every integration step get a plant hook with their quantity."""
+        """Measures that integrate over every integration step: the legs' GRF and a body point's velocity are the
+        plant's probes, sampled inside its step (scone_py.plant.probes; a Python hook per integration step with
+        ``probes=False``, the reference); the joint loads are a Python hook."""
         from scone_py.measures.base import SubstepInput, walk
+        from scone_py.plant import probes
 
+        spec, prm, index = [], [], []
         for m in walk(self.measure):
             need = m.substep_input
+            if need in (SubstepInput.GRF, SubstepInput.HEAD) and self.use_probes:
+                column = 2 * len(spec)
+                if need is SubstepInput.GRF:  # per leg x and y [BW]; sample j is the contact of step j + 1's hook
+                    for leg in self._leg_spheres:
+                        spec.append((probes.GRF_XY, len(index), len(index) + len(leg), 2 * len(spec)))
+                        prm.append((float(self.bw), 0.0, 0.0, 0.0))
+                        index.extend(leg)
+                    self._probed.append((m, column, 2 * len(self._leg_spheres), 1))
+                else:  # the point's x and y velocity [m/s] after each integration step
+                    import mujoco
+
+                    mj = self.plant.model.mj
+                    b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, m.body)
+                    spec.append((probes.POINT_VELOCITY_XY, b, int(mj.body_rootid[b]), column))
+                    prm.append((*np.asarray(m.point, dtype=float), 0.0))
+                    self._probed.append((m, column, 2, 0))
+                continue
             if need is SubstepInput.GRF:
                 def grf_hook(k, mask, m=m):
                     xy = self._leg_contact()[2][..., :2].reshape(self.plant.nsim, -1)  # x, y per leg
@@ -333,6 +359,8 @@ class BatchSimulation:
                     _, vel, _ = self.body_point(m.body, m.point)
                     m.substep(self.time + k * self.plant.dt, vel[:, :2], mask & self.running)
                 self.plant.substep_hooks.append(head_hook)
+        if spec:
+            self.plant.set_probes(np.array(spec), np.array(prm), np.array(index), self.substeps + 1)
 
     # -- sensors ----------------------------------------------------------------------------------------------------
     def leg_load(self) -> np.ndarray:
@@ -547,6 +575,12 @@ class BatchSimulation:
         """One control step for all simulations."""
         self.plant.excitation[:] = self.control()
         self.plant.step(self.substeps, active=self.running)
+        if self._probed:
+            stepped = self.plant.last_stepped & self.running
+            self.plant.sample_probes(stepped)  # the state after the last integration step
+            for m, column, width, lag in self._probed:
+                m.add_probe_samples(self.plant.probe_out, column, width, lag, self.substeps, self.time,
+                                    self.plant.dt, stepped)
         self.time += self.control_step
         unstable = self.plant.diverged & self.running
         if unstable.any():
