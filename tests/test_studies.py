@@ -15,7 +15,8 @@ SCENARIOS = sorted(STUDIES.rglob("*.scone"))
 #: baseline scenario -> the .par it starts from (the init block's file)
 BASELINES = {
     "equinus_negative_stiffness_afo/unimpaired.scone": "equinus_negative_stiffness_afo/init/unimpaired.par",
-    "afo_stiffness_pf_weakness/pf_weakness_afo.scone": "afo_stiffness_pf_weakness/init/pf_weakness_afo.par",
+    "afo_stiffness_pf_weakness/previous/pf_weakness_afo_v1.scone":
+        "afo_stiffness_pf_weakness/previous/pf_weakness_afo_v1.par",
     "pathophysiology_afo/baseline.scone": "pathophysiology_afo/init/baseline.par",
     "viscoelastic_afo/healthy.scone": "../gait/init/H0918v3_RS2.par",
 }
@@ -39,14 +40,18 @@ def test_every_study_scenario_passes_check_without_warnings(scenario, capsys):
 
 @pytest.mark.parametrize("sweep", sorted(STUDIES.rglob("*.sweep")), ids=lambda p: str(p.relative_to(STUDIES)))
 def test_the_study_sweeps_load_and_every_run_builds(sweep):
-    """The sweeps of seeds 001/003 (8 stiffnesses x 5 seeds x 2 rounds) and 004 (7 x 6): load_spec builds the
-    scenario with every run's overrides before anything runs."""
+    """The sweeps of seeds 001/003 (8 stiffnesses x 5 seeds x 2 rounds chained through the best seed, and the one
+    run that makes the ORG initial guess) and 004 (7 x 6): load_spec builds the scenario with every run's overrides
+    before anything runs."""
     from scone_py.studies.sweep import load_spec
 
     spec = load_spec(sweep)
-    sizes = {"afo_stiffness_pf_weakness": (40, 2, "cost_of_transport", 2), "pathophysiology_afo": (42, 1,
-             "cost_of_transport", 3)}[sweep.parent.name]
-    assert (len(spec.runs()), spec.rounds, spec.fits[0]["y"], spec.fits[0]["degree"]) == sizes
+    sizes = {"stiffness_sweep.sweep": (40, 2, "best_of_seeds", "cost_of_transport", 2),
+             "org.sweep": (1, 1, "per_seed", None, None),
+             "pathophysiology_afo/stiffness_sweep.sweep": (42, 1, "per_seed", "cost_of_transport", 3)}
+    key = sweep.name if sweep.parent.name == "afo_stiffness_pf_weakness" else f"{sweep.parent.name}/{sweep.name}"
+    fit = spec.fits[0] if spec.fits else {"y": None, "degree": None}
+    assert (len(spec.runs()), spec.rounds, spec.chain, fit["y"], fit["degree"]) == sizes[key]
 
 
 @pytest.mark.parametrize("scenario", sorted(BASELINES))
@@ -84,3 +89,31 @@ def test_the_equinus_alterations_are_reachable_as_overrides():
     assert not (weak.channels["tib_ant_r.force"] == base.channels["tib_ant_r.force"]).all()
     sp, b = spastic.channels["soleus_r.excitation"], base.channels["soleus_r.excitation"]
     assert not (sp == b).all() and (sp[:2] == b[:2]).all()  # the 20 ms delay: no change in the first frames
+
+
+def test_the_figure_2_6_controller_with_the_mapped_healthy_gait_walks_that_gait(tmp_path):
+    """Seed 001's Figure 2.6 controller (each gait state's reflexes its own, 89 parameters against the grouped
+    controller's 46) with the shipped healthy GH2010 gait mapped onto it (make_org_init.py, the study's ORG init)
+    gives that gait's fitness to the last bit on the shipped scenario (5 s of it)."""
+    import importlib.util
+
+    study = STUDIES / "afo_stiffness_pf_weakness"
+    spec = importlib.util.spec_from_file_location("make_org_init", study / "make_org_init.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    gait = REPO / "scenarios" / "gait"
+    mapped = tmp_path / "org.par"
+    module.main(gait / "init" / "H0918v3_GH2010.par", mapped)
+    assert mapped.read_text() == (study / "init" / "org_fig2_6.par").read_text()  # the committed ORG init
+    grouped = gait / "H0918v3_GH2010.scone"
+    per_state = tmp_path / "per_state.scone"
+    per_state.write_text(grouped.read_text().replace("../controllers/H0918v3_GH2010.scone",
+                                                     str(REPO / "scenarios/controllers/H0918v3_seed001_fig2_6.scone"))
+                         .replace("init/", str(gait / "init") + "/").replace("../models/", str(REPO / "scenarios/models") + "/")
+                         .replace("../measures/", str(REPO / "scenarios/measures") + "/"))
+    short = ["CmaOptimizer.SimulationObjective.max_duration=5"]
+    a = scone_py.evaluate(scone_py.load(grouped, overrides=short), par=gait / "init" / "H0918v3_GH2010.par")
+    sc = scone_py.load(per_state, overrides=short)
+    assert len(sc.params) == 89 and len(scone_py.load(grouped).params) == 46
+    b = scone_py.evaluate(sc, par=mapped, strict=True)
+    assert not a.fell and b.fitness == a.fitness

@@ -65,13 +65,49 @@ def _limit_property(out: PlantModel, obj, prop, qualifier, value, node) -> None:
     out.limit_forces[i] = dataclasses.replace(x, params=params)
 
 
+def _contact_property(out: PlantModel, obj, prop, qualifier, value, node) -> None:
+    """A Hunt-Crossley force's parameter (OpenSim's HuntCrossleyForce keys: stiffness [N/m], dissipation [s/m],
+    static_friction, dynamic_friction, viscous_friction, transition_velocity [m/s]) on each of its spheres, or a
+    contact sphere's ``radius`` [m]."""
+    names = ", ".join(hc.PARAM_COLUMNS)
+    if obj in [s.name for s in out.spheres]:
+        if prop != "radius":
+            raise node.error(f"unknown property '{prop}' of contact sphere {obj}", "contact spheres have radius; "
+                             f"their force ({', '.join(dict.fromkeys(s.force for s in out.spheres))}) has {names}",
+                             at_key=True)
+        targets = [i for i, s in enumerate(out.spheres) if s.name == obj]
+    else:
+        if prop not in hc.PARAM_COLUMNS:
+            raise node.error(f"unknown property '{prop}' of contact force {obj}",
+                             did_you_mean(prop, hc.PARAM_COLUMNS) or f"contact force properties: {names}",
+                             at_key=True)
+        targets = [i for i, s in enumerate(out.spheres) if s.force == obj]
+    for i in targets:
+        sphere = out.spheres[i]
+        if prop == "radius":
+            new = sphere.radius * value if qualifier == "factor" else value
+            params = sphere.params
+        else:
+            params = np.array(sphere.params, dtype=float).copy()
+            c = hc.PARAM_COLUMNS.index(prop)
+            new = params[c] * value if qualifier == "factor" else value
+            params[c] = new
+        if not new >= 0 or (prop in ("radius", "stiffness", "transition_velocity") and not new > 0):
+            raise node.error(f"{obj}.{prop} must stay positive (it would become {new:g})")
+        out.spheres[i] = dataclasses.replace(sphere, params=params,
+                                             radius=new if prop == "radius" else sphere.radius)
+
+
 def apply_properties(pm: PlantModel, values) -> PlantModel:
     """A copy of pm with ``Properties`` overrides (object, key, value, node) applied to its muscle table, its
-    Millard curves (``scone_py.model.millard``) and its limit forces (OpenSim's CoordinateLimitForce keys)."""
+    Millard curves (``scone_py.model.millard``), its limit forces (OpenSim's CoordinateLimitForce keys) and its
+    foot contact (a Hunt-Crossley force's parameters, a sphere's radius)."""
     out = copy.copy(pm)
     out.muscle_params = pm.muscle_params.copy()
     out.limit_forces = list(pm.limit_forces)
+    out.spheres = list(pm.spheres)
     curve_values: dict[int, dict] = {}
+    contact = {s.name for s in pm.spheres} | {s.force for s in pm.spheres}
     for obj, key, value, node in values:
         prop, _, qualifier = key.rpartition(".")
         if not prop:
@@ -79,9 +115,12 @@ def apply_properties(pm: PlantModel, values) -> PlantModel:
         if obj in [x.name for x in out.limit_forces]:
             _limit_property(out, obj, prop, qualifier, value, node)
             continue
+        if obj in contact:
+            _contact_property(out, obj, prop, qualifier, value, node)
+            continue
         if obj not in pm.muscles:
-            raise node.error(f"Properties of '{obj}' are not supported by scone-py's plant yet (muscles and limit "
-                             "forces)", at_key=True)
+            raise node.error(f"Properties of '{obj}' are not supported by scone-py's plant yet (muscles, limit "
+                             "forces and foot contact)", at_key=True)
         if prop in CURVE_PROPERTIES:
             if qualifier == "factor":
                 raise node.error(f"'{prop}' takes a value, not a factor", "write the new value", at_key=True)

@@ -236,10 +236,10 @@ def _mjcf_names(path: Path) -> ModelNames:
             if a.get("tendon") and a.get("name"):
                 names.muscles.append(a.get("name"))
     custom = root.find("custom")
-    if custom is not None:  # limit forces are <text name="limit_force:NAME"> (scone_py.model.mjcf)
+    if custom is not None:  # limit and contact forces are <text name="limit_force:NAME"> (scone_py.model.mjcf)
         for t in custom.findall("text"):
             key = t.get("name") or ""
-            if key.startswith(("limit_force:", "joint_limit:")):
+            if key.startswith(("limit_force:", "joint_limit:", "hunt_crossley:")):
                 names.forces.append(key.split(":", 1)[1])
             if key == "scone-py:joints":  # SCONE's joint names: "hip_r femur_r knee_r tibia_r ..." (joint, body)
                 words = (t.get("data") or "").split()

@@ -74,9 +74,12 @@ def _check_one_plant(models: list, block) -> None:
                                                                   for a, b in zip(oc, first_curves)))
         same = (same_curves and len(other.limit_forces) == len(first.limit_forces)
                 and all(np.array_equal(a.params, b.params) for a, b in zip(other.limit_forces, first.limit_forces))
-                and np.array_equal(other.mj.body_mass, first.mj.body_mass))
+                and np.array_equal(other.mj.body_mass, first.mj.body_mass)
+                and all(a.radius == b.radius and np.array_equal(a.params, b.params)
+                        for a, b in zip(other.spheres, first.spheres)))
         if not same:
-            raise SconeError("optimised Properties of curves, limit forces or segment masses differ between the "
+            raise SconeError("optimised Properties of curves, limit forces, foot contact or segment masses differ "
+                             "between the "
                              "simulations of a batch; scone-py optimises muscle table properties (max_isometric_force, "
                              "optimal_fiber_length, tendon_slack_length, pennation_angle, max_contraction_velocity, "
                              "minimum_activation) only", block.node.key_loc,

@@ -31,6 +31,7 @@ import itertools
 import json
 import re
 import shutil
+import time
 import traceback
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -80,8 +81,12 @@ class SweepBlock(SubBlock):
     props = [
         Prop("scenario", "path", required=True, doc="scenario file (relative to the sweep file)"),
         Prop("random_seeds", "list", [1.0], doc="CmaOptimizer.random_seed of the runs, one run per seed"),
-        Prop("rounds", "int", 1, doc="chained optimisations per run; round k+1 starts from round k's best (its "
-             "best values as means, its stds)"),
+        Prop("rounds", "int", 1, doc="chained optimisations per run; round k+1 starts from round k's best"),
+        Prop("chain", "enum", "per_seed", choices=("per_seed", "best_of_seeds"),
+             doc="how round k+1 starts: per_seed, from the same seed's round-k best with its final stds; "
+                 "best_of_seeds (seeds 001 and 003), every seed from the best of all seeds' round k with the same "
+                 "varied values, with the scenario's own initial stds (the same initial step size); the rounds of "
+                 "all runs then go in step"),
         Prop("threads_per_run", "int", 1, doc="simulation threads of each run"),
         Prop("retries", "int", 1, doc="how often a failed run is retried before it is reported as failed"),
         Prop("overrides", "any", None, doc="{ key.path = value ... } for every run"),
@@ -99,6 +104,9 @@ class Run:
     values: dict  # name -> value (float or str)
     seed: int
     overrides: list = field(default_factory=list)  # key.path=value for the scenario
+    #: with chain = best_of_seeds: the one round this task carries out (0: all) and the .par it starts from
+    round: int = 0
+    start_par: str = ""
 
 
 @dataclass
@@ -114,6 +122,7 @@ class SweepSpec:
     units: dict  # varied name -> unit
     fits: list  # [dict(x, y, degree, target, use)]
     warnings: list = field(default_factory=list)  # located remarks about the sweep file (SconeWarning)
+    chain: str = "per_seed"
 
     def runs(self) -> list[Run]:
         out = []
@@ -210,7 +219,7 @@ def load_spec(path: str | Path) -> SweepSpec:
     from scone_py.scenario.load import load_scenario
 
     spec = SweepSpec(path, scenario, seeds, int(v.rounds), max(1, int(v.threads_per_run)),
-                     max(0, int(v.retries)), overrides, varied, units, fits, list(ctx.warnings))
+                     max(0, int(v.retries)), overrides, varied, units, fits, list(ctx.warnings), v.chain)
     probe = load_scenario(scenario, overrides=spec.runs()[0].overrides)
     spec.optimizer_key = probe.optimizer.node.key if probe.optimizer is not None else "CmaOptimizer"
     for run in spec.runs():
@@ -258,26 +267,91 @@ def best_par(folder: Path) -> Path | None:
     return min(pars.values(), key=lambda x: x[0])[1]
 
 
-def _chain_overrides(scenario: Path, opt_key: str, par: Path) -> list[str]:
+def best_fitness(folder: Path) -> float:
+    """The lowest best fitness in a results folder's history.txt (inf without one)."""
+    out = float("inf")
+    history = folder / "history.txt"
+    if history.is_file():
+        for line in history.read_text().splitlines()[1:]:
+            try:
+                out = min(out, float(line.split("\t")[1]))
+            except (ValueError, IndexError):
+                continue
+    return out
+
+
+def _chain_overrides(scenario: Path, opt_key: str, par: Path, keep_std: bool = False) -> list[str]:
     """Overrides that make a round start from the previous round's best: the first init block's file, or the
-    optimizer's init_file when it has no init block."""
+    optimizer's init_file when it has no init block; with the .par's stds, or (``keep_std``) with the init block's
+    own std settings."""
     from scone_py.dsl.parser import load_file
 
     root = load_file(scenario)
     if root.query(f"{opt_key}.init") is not None:
-        return [f"{opt_key}.init.file={par}", f"{opt_key}.init.use_best_as_mean=1", f"{opt_key}.init.use_std=1",
-                f"{opt_key}.init.std_factor=1", f"{opt_key}.init.std_offset=0"]
+        given = [f"{opt_key}.init.file={par}", f"{opt_key}.init.use_best_as_mean=1"]
+        if keep_std:
+            return given
+        return given + [f"{opt_key}.init.use_std=1", f"{opt_key}.init.std_factor=1", f"{opt_key}.init.std_offset=0"]
     return [f"{opt_key}.init_file={par}", f"{opt_key}.use_init_file=1", f"{opt_key}.use_init_file_best_as_mean=1"]
 
 
+def source_commit() -> dict:
+    """The scone-py source the runs use: its git commit and whether tracked files differ from it (None outside a
+    git checkout), and the package version."""
+    import subprocess
+
+    from scone_py.core.version import __version__
+
+    here = Path(__file__).resolve().parents[2]
+    out = {"commit": None, "dirty": None, "version": __version__}
+    try:
+        out["commit"] = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
+                                       text=True, timeout=30, check=True).stdout.strip()
+        changed = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                                 capture_output=True, text=True, timeout=30, check=True).stdout
+        out["dirty"] = bool(changed.strip())
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return out
+
+
+def _record_session(root: Path, started: float, cpu0: float, wall0: float, outcome: str) -> None:
+    """Append one working session of a round to ``root/provenance.json``: the source commit, when it started,
+    its wall time and the CPU time of the worker process (every thread: core-seconds), and how it ended."""
+    import time
+
+    from scone_py.core.parfile import write_atomic
+
+    path = root / "provenance.json"
+    doc = json.loads(path.read_text()) if path.is_file() else {"sessions": []}
+    doc["sessions"].append({**source_commit(), "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(started)),
+                            "wall_seconds": round(time.perf_counter() - wall0, 1),
+                            "cpu_seconds": round(time.process_time() - cpu0, 1), "outcome": outcome})
+    doc["cpu_seconds"] = round(sum(x["cpu_seconds"] for x in doc["sessions"]), 1)
+    root.mkdir(parents=True, exist_ok=True)
+    write_atomic(path, json.dumps(doc, indent=1))
+
+
+def cpu_hours(folder: Path) -> float:
+    """Core-hours the sweep's rounds have recorded (their provenance.json files)."""
+    total = 0.0
+    for p in Path(folder).glob("runs/*/round*/provenance.json"):
+        total += float(json.loads(p.read_text()).get("cpu_seconds", 0.0))
+    return total / 3600.0
+
+
 def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
-    """Carry out (or continue) every round of one run, then evaluate its final best: the run's summary row."""
+    """Carry out (or continue) every round of one run, then evaluate its final best: the run's summary row. A task
+    of one round (``run.round``, chain = best_of_seeds) carries out that round from ``run.start_par`` and returns
+    {"round": k} until the last round."""
     from scone_py.optim.results import read_folder
     from scone_py.optim.run import optimize
 
     quiet = log or (lambda msg: None)
     previous = None
-    for k in range(1, spec.rounds + 1):
+    keep_std = spec.chain == "best_of_seeds"
+    rounds = [run.round] if run.round else range(1, spec.rounds + 1)
+    for k in rounds:
         root = run_dir / f"round{k}"
         folder = results_folder(root)
         status = read_folder(folder).status if folder is not None and (folder / "history.txt").is_file() else None
@@ -286,23 +360,31 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
             continue
         if status == "error":
             raise RuntimeError(f"round {k} stopped with an error: {read_folder(folder).reason}")
-        if folder is not None and (folder / "optimizer.state").is_file():
-            result = optimize(None, output_root=root, jobs=spec.threads_per_run, resume=folder, log=quiet)
-        else:
-            if folder is not None:
-                shutil.rmtree(folder)  # killed before its first generation: start it again
-            overrides = list(run.overrides)
-            if previous is not None:
-                par = best_par(previous)
-                if par is None:
+        started, cpu0, wall0 = time.time(), time.process_time(), time.perf_counter()
+        outcome = "interrupted"
+        try:
+            if folder is not None and (folder / "optimizer.state").is_file():
+                result = optimize(None, output_root=root, jobs=spec.threads_per_run, resume=folder, log=quiet)
+            else:
+                if folder is not None:
+                    shutil.rmtree(folder)  # killed before its first generation: start it again
+                overrides = list(run.overrides)
+                par = Path(run.start_par) if run.start_par else best_par(previous) if previous is not None else None
+                if par is None and k > 1:
                     raise RuntimeError(f"round {k - 1} wrote no .par to start round {k} from")
-                overrides += _chain_overrides(spec.scenario, spec.optimizer_key, par.resolve())
-            result = optimize(spec.scenario, overrides, output_root=root, jobs=spec.threads_per_run, log=quiet)
+                if par is not None:
+                    overrides += _chain_overrides(spec.scenario, spec.optimizer_key, par.resolve(), keep_std)
+                result = optimize(spec.scenario, overrides, output_root=root, jobs=spec.threads_per_run, log=quiet)
+            outcome = result.stop_reason or ("error" if result.error else "finished")
+        finally:
+            _record_session(root, started, cpu0, wall0, outcome)
         if result.stop_reason == "interrupted":
             raise KeyboardInterrupt
         if result.error:
             raise RuntimeError(f"round {k}: {result.stop_reason}")
         previous = result.folder
+    if run.round and run.round < spec.rounds:
+        return {"round": run.round}
     return summarize_run(spec, run, run_dir, previous)
 
 
@@ -354,7 +436,8 @@ def sweep_folder(spec: SweepSpec, output: str | Path | None) -> Path:
 def _write_manifest(folder: Path, spec: SweepSpec, runs: list[Run], status: dict) -> None:
     from scone_py.core.parfile import write_atomic
 
-    doc = {"sweep": str(spec.file), "scenario": str(spec.scenario), "rounds": spec.rounds, "seeds": spec.seeds,
+    doc = {"sweep": str(spec.file), "scenario": str(spec.scenario), "rounds": spec.rounds, "chain": spec.chain,
+           "seeds": spec.seeds,
            "varied": [{"name": n, "property": p, "values": v} for n, p, v in spec.varied],
            "overrides": spec.overrides, "fits": spec.fits,
            "runs": [{**asdict(r), **status.get(r.id, {"status": "pending"})} for r in runs]}
@@ -388,10 +471,67 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = 
         log(f"run {run.id}: " + ("finished" if error is None else f"FAILED after {attempts} attempt(s): {error}"))
 
     try:
-        be.run_all(execute_run, spec, todo, folder / "runs", spec.retries, done)
+        if spec.chain == "best_of_seeds" and spec.rounds > 1:
+            _rounds_in_step(spec, be, folder, runs, todo, status, done, log)
+        else:
+            be.run_all(execute_run, spec, todo, folder / "runs", spec.retries, done)
     finally:
         be.close()
     return write_results(spec, folder, runs, status, log)
+
+
+def best_of_seeds(spec: SweepSpec, folder: Path, run: Run, k: int) -> tuple[float, Path] | None:
+    """(fitness, .par) of the best finished round k among the runs with ``run``'s varied values (all seeds)."""
+    from scone_py.optim.results import read_folder
+
+    best = None
+    for other in spec.runs():
+        if other.values != run.values:
+            continue
+        found = results_folder(folder / "runs" / other.id / f"round{k}")
+        if found is None or not (found / "history.txt").is_file() or read_folder(found).status != "finished":
+            continue
+        par = best_par(found)
+        f = best_fitness(found)
+        if par is not None and (best is None or f < best[0]):
+            best = (f, par)
+    return best
+
+
+def _rounds_in_step(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list[Run], status: dict, done,
+                    log) -> None:
+    """chain = best_of_seeds: round k of every unfinished run, then round k + 1 of each from the best round k of
+    the runs that share its varied values (seeds 001 and 003: five seeds in parallel, the next round of all five
+    from the best of them)."""
+    active = list(todo)
+    for k in range(1, spec.rounds + 1):
+        tasks = []
+        for r in active:
+            start = ""
+            if k > 1:
+                best = best_of_seeds(spec, folder, r, k - 1)
+                if best is None:
+                    done(r, None, f"no finished round {k - 1} among its seeds to start round {k} from", 1)
+                    continue
+                start = str(best[1].resolve())
+            tasks.append(dataclasses.replace(r, round=k, start_par=start))
+        failed: set[str] = set()
+
+        def done_round(task: Run, row: dict | None, error: str | None, attempts: int, k=k, failed=failed) -> None:
+            if error is not None or k == spec.rounds:
+                done(task, row, error, attempts)
+                if error is not None:
+                    failed.add(task.id)
+                return
+            status[task.id] = {"status": f"round {k} finished"}
+            _write_manifest(folder, spec, runs, status)
+            log(f"run {task.id}: round {k} finished")
+
+        log(f"round {k}: {len(tasks)} run(s)" + (" (each from the best round "
+                                                 f"{k - 1} of its seeds)" if k > 1 else ""))
+        be.run_all(execute_run, spec, tasks, folder / "runs", spec.retries, done_round)
+        active = [r for r in tasks if r.id not in failed]
+        active = [dataclasses.replace(r, round=0, start_par="") for r in active]
 
 
 def _columns(rows: list[dict], spec: SweepSpec) -> list[str]:

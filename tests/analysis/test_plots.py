@@ -85,7 +85,7 @@ def test_analysis_figures_of_a_gait_with_an_afo(tmp_path, figures, capsys):
     from tests.conftest import REPO, SHARED
 
     study = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness"
-    scenario, par = study / "pf_weakness_afo.scone", study / "init" / "pf_weakness_afo.par"
+    scenario, par = study / "previous" / "pf_weakness_afo_v1.scone", study / "previous" / "pf_weakness_afo_v1.par"
     curve = tmp_path / "afo.csv"
     assert main(["device-curve", str(scenario), "--device", "afo_r", "--velocities", "0", "-o", str(curve)]) == 0
     args = ["analyze", str(par), "--scenario", str(scenario), "--plots", str(tmp_path), "--device-curve",

@@ -58,6 +58,35 @@ def test_properties_weaken_muscles(tmp_path):
     assert pm.muscle_params[pm.muscles.index("soleus_l"), mus.FMAX] == 3549
 
 
+def test_properties_set_the_foot_contact(tmp_path):
+    """Seed 001 Table C.1: a Hunt-Crossley force's stiffness 2e6 N/m and dissipation 1 s/m on both of its spheres,
+    and a sphere's radius; the other foot keeps H0918v3's 5e6 N/m and 0.03 m."""
+    from scone_py.model import contact as hc
+
+    block = scenario(tmp_path, "Properties { foot_r { stiffness = 2e6 dissipation.factor = 0.5 } "
+                               "heel_l { radius = 0.04 } }")
+    pm, _ = compile_model(block)
+    by_name = {s.name: s for s in pm.spheres}
+    k, c = hc.PARAM_COLUMNS.index("stiffness"), hc.PARAM_COLUMNS.index("dissipation")
+    for name in ("heel_r", "toe_r"):
+        assert by_name[name].params[k] == 2e6 and by_name[name].params[c] == 0.5
+    assert by_name["heel_l"].params[k] == 5e6 and by_name["heel_l"].radius == 0.04
+    assert by_name["toe_l"].radius == 0.03
+
+
+@pytest.mark.parametrize("properties, message", [
+    ("foot_r { stifness = 2e6 }", "unknown property 'stifness' of contact force foot_r"),
+    ("heel_r { stiffness = 2e6 }", "unknown property 'stiffness' of contact sphere heel_r"),
+    ("foot_r { stiffness = -1 }", "foot_r.stiffness must stay positive"),
+    ("toe_l { radius = 0 }", "toe_l.radius must stay positive"),
+])
+def test_contact_property_mistakes_are_located_errors(tmp_path, properties, message):
+    block = scenario(tmp_path, f"Properties {{ {properties} }}")
+    with pytest.raises(SconeError) as e:
+        compile_model(block)
+    assert message in e.value.message and e.value.loc.line == 3
+
+
 def test_unknown_muscle_property_is_a_located_error(tmp_path):
     block = scenario(tmp_path, "Properties { soleus_r { max_isometric_forse.factor = 0.4 } }")
     with pytest.raises(SconeError) as e:

@@ -29,9 +29,9 @@ def test_probed_measures_equal_the_per_step_python_hooks_bit_for_bit(monkeypatch
     from scone_py.scenario.load import load_scenario
 
     monkeypatch.setattr(plant_module, "USE_CALLBACK", use_callback)
-    scenario = STUDY / "pf_weakness_afo.scone"
+    scenario = STUDY / "previous" / "pf_weakness_afo_v1.scone"
     sc = load_scenario(scenario)
-    best = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(STUDY / "init" / "pf_weakness_afo.par"))
+    best = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(STUDY / "previous" / "pf_weakness_afo_v1.par"))
                     .values))
     other = {k: v * 1.01 if not k.endswith(".offset") else v for k, v in best.items()}
     runs = []

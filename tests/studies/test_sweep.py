@@ -10,7 +10,7 @@ import pytest
 from scone_py.core.errors import SconeError
 from scone_py.optim import cmaes
 from scone_py.studies.backends import LocalBackend
-from scone_py.studies.sweep import best_par, load_spec, results_folder, run_sweep
+from scone_py.studies.sweep import best_fitness, best_par, cpu_hours, load_spec, results_folder, run_sweep
 from tests.conftest import REPO, write
 
 STUDY = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness" / "pf_weakness_afo.scone"
@@ -63,6 +63,45 @@ def test_round_two_starts_from_round_one_best(tmp_path):
     first, second = results_folder(run / "round1"), results_folder(run / "round2")
     config = (second / "config.scone").read_text()
     assert f'file = "{best_par(first).resolve()}"' in config and "use_best_as_mean = 1" in config
+
+
+def test_best_of_seeds_starts_every_seed_of_round_two_from_the_best_round_one(tmp_path, monkeypatch):
+    """chain = best_of_seeds (seeds 001/003): both seeds' round 2 start from the best .par of the two round-1 runs of
+    the same stiffness, keeping the scenario's own initial stds (std_factor 0, std_offset 0.05: no use_std); round 2
+    starts only once both round-1 runs are finished, and each round records its commit and CPU time. Interrupted in
+    round 2 and run again, the sweep resumes that round and keeps the same start."""
+    text = (TINY.replace("values = [2 4 6]", "values = [4]").replace("rounds = 2", "rounds = 2 chain = best_of_seeds"))
+    spec = load_spec(write(tmp_path / "tiny.scone", text))
+    assert spec.chain == "best_of_seeds"
+    real = cmaes.evaluate_population
+    calls = []
+
+    def interrupting(*args, **kw):  # 2 generations per round: calls 1-4 are round 1 of both seeds
+        calls.append(1)
+        if len(calls) == 6:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(cmaes, "evaluate_population", interrupting)
+    folder = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, folder, cores=1, log=lambda m: None)
+    firsts = [results_folder(folder / "runs" / f"stiffness=4_seed{k}" / "round1") for k in (1, 2)]
+    best = min(firsts, key=best_fitness)
+    assert best_fitness(firsts[0]) != best_fitness(firsts[1])  # the two seeds differ: the choice matters
+    monkeypatch.setattr(cmaes, "evaluate_population", real)
+    out = run_sweep(spec, folder, cores=1, log=lambda m: None)
+    assert out["finished"] == 2
+    for k in (1, 2):
+        config = (results_folder(folder / "runs" / f"stiffness=4_seed{k}" / "round2") / "config.scone").read_text()
+        assert f'file = "{best_par(best).resolve()}"' in config and "use_best_as_mean = 1" in config
+        assert "use_std" not in config and "std_offset = 0.05" in config
+        for r in (1, 2):
+            sessions = json.loads((folder / "runs" / f"stiffness=4_seed{k}" / f"round{r}" / "provenance.json")
+                                  .read_text())["sessions"]
+            assert sessions[-1]["outcome"] and sessions[-1]["cpu_seconds"] > 0 and "commit" in sessions[-1]
+    assert cpu_hours(folder) > 0
+    assert json.loads((folder / "manifest.json").read_text())["chain"] == "best_of_seeds"
 
 
 def test_tiny_sweep_is_interrupted_and_resumed(tmp_path, monkeypatch):
