@@ -107,10 +107,11 @@ def test_the_figure_2_6_controller_with_the_mapped_healthy_gait_walks_that_gait(
     assert mapped.read_text() == (study / "init" / "org_fig2_6.par").read_text()  # the committed ORG init
     grouped = gait / "H0918v3_GH2010.scone"
     per_state = tmp_path / "per_state.scone"
-    per_state.write_text(grouped.read_text().replace("../controllers/H0918v3_GH2010.scone",
-                                                     str(REPO / "scenarios/controllers/H0918v3_seed001_fig2_6.scone"))
-                         .replace("init/", str(gait / "init") + "/").replace("../models/", str(REPO / "scenarios/models") + "/")
-                         .replace("../measures/", str(REPO / "scenarios/measures") + "/"))
+    text = grouped.read_text().replace("../controllers/H0918v3_GH2010.scone", "../controllers/"
+                                       "H0918v3_seed001_fig2_6.scone")
+    for folder in ("init/", "../models/", "../measures/", "../controllers/"):
+        text = text.replace(folder, str((gait / folder).resolve()) + "/")
+    per_state.write_text(text)
     short = ["CmaOptimizer.SimulationObjective.max_duration=5"]
     a = scone_py.evaluate(scone_py.load(grouped, overrides=short), par=gait / "init" / "H0918v3_GH2010.par")
     sc = scone_py.load(per_state, overrides=short)

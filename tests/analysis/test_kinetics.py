@@ -69,7 +69,8 @@ P2P = "CmaOptimizer.SimulationObjective.ModelMuJoCo.PointToPointAfo"
 
 
 @pytest.mark.parametrize("scenario, par, overrides", [
-    ("afo_stiffness_pf_weakness/previous/pf_weakness_afo_v1.scone", "afo_stiffness_pf_weakness/previous/pf_weakness_afo_v1.par", []),
+    ("afo_stiffness_pf_weakness/previous/pf_weakness_afo_v1.scone",
+     "afo_stiffness_pf_weakness/previous/pf_weakness_afo_v1.par", []),
     # the thesis preset pulls with well under 1 N; a constant 50 N tension (b = 0) makes it count
     ("equinus_negative_stiffness_afo/afo_point_to_point.scone", "equinus_negative_stiffness_afo/init/unimpaired.par",
      [f"{P2P}.a=50", f"{P2P}.b=0"]),

@@ -31,8 +31,8 @@ def test_probed_measures_equal_the_per_step_python_hooks_bit_for_bit(monkeypatch
     monkeypatch.setattr(plant_module, "USE_CALLBACK", use_callback)
     scenario = STUDY / "previous" / "pf_weakness_afo_v1.scone"
     sc = load_scenario(scenario)
-    best = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(STUDY / "previous" / "pf_weakness_afo_v1.par"))
-                    .values))
+    par = read_par(STUDY / "previous" / "pf_weakness_afo_v1.par")
+    best = dict(zip(sc.params.names(), values_from_par(sc.params, par).values))
     other = {k: v * 1.01 if not k.endswith(".offset") else v for k, v in best.items()}
     runs = []
     for probes in (True, False):

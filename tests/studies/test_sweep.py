@@ -54,6 +54,21 @@ def check_finished(folder, out):
         assert (folder / "plots" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def interrupt_at(monkeypatch, n: int):
+    """Make the n-th population evaluation raise KeyboardInterrupt (Ctrl-C); returns the real function."""
+    real = cmaes.evaluate_population
+    calls = []
+
+    def interrupting(*args, **kw):
+        calls.append(1)
+        if len(calls) == n:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(cmaes, "evaluate_population", interrupting)
+    return real
+
+
 def test_round_two_starts_from_round_one_best(tmp_path):
     spec = load_spec(write(tmp_path / "tiny.scone", TINY.replace("values = [2 4 6]", "values = [4]")
                            .replace("random_seeds = [1 2]", "random_seeds = [1]")))
@@ -73,16 +88,7 @@ def test_best_of_seeds_starts_every_seed_of_round_two_from_the_best_round_one(tm
     text = (TINY.replace("values = [2 4 6]", "values = [4]").replace("rounds = 2", "rounds = 2 chain = best_of_seeds"))
     spec = load_spec(write(tmp_path / "tiny.scone", text))
     assert spec.chain == "best_of_seeds"
-    real = cmaes.evaluate_population
-    calls = []
-
-    def interrupting(*args, **kw):  # 2 generations per round: calls 1-4 are round 1 of both seeds
-        calls.append(1)
-        if len(calls) == 6:
-            raise KeyboardInterrupt
-        return real(*args, **kw)
-
-    monkeypatch.setattr(cmaes, "evaluate_population", interrupting)
+    real = interrupt_at(monkeypatch, 6)  # 2 generations per round: calls 1-4 are round 1 of both seeds
     folder = tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
         run_sweep(spec, folder, cores=1, log=lambda m: None)
@@ -109,16 +115,7 @@ def test_tiny_sweep_is_interrupted_and_resumed(tmp_path, monkeypatch):
     finished, the second's round 2 has saved its first generation. Running again keeps the finished run, resumes
     the interrupted round from its optimizer.state, and does the rest."""
     spec = load_spec(write(tmp_path / "tiny.scone", TINY))
-    real = cmaes.evaluate_population
-    calls = []
-
-    def interrupting(*args, **kw):
-        calls.append(1)
-        if len(calls) == 8:
-            raise KeyboardInterrupt
-        return real(*args, **kw)
-
-    monkeypatch.setattr(cmaes, "evaluate_population", interrupting)
+    real = interrupt_at(monkeypatch, 8)
     folder = tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
         run_sweep(spec, folder, cores=1, log=lambda m: None)
