@@ -41,14 +41,15 @@ def test_every_study_scenario_passes_check_without_warnings(scenario, capsys):
 @pytest.mark.parametrize("sweep", sorted(STUDIES.rglob("*.sweep")), ids=lambda p: str(p.relative_to(STUDIES)))
 def test_the_study_sweeps_load_and_every_run_builds(sweep):
     """The sweeps of seeds 001/003 (8 stiffnesses x 5 seeds x 2 rounds chained through the best seed, and the one
-    run that makes the ORG initial guess) and 004 (7 x 6): load_spec builds the scenario with every run's overrides
-    before anything runs."""
+    run that makes the ORG initial guess) and 004's headline (per weakness level and the fixed 1.2 m/s at 40 and 90 %: 11
+    stiffnesses x 2 seeds): load_spec builds the scenario with every run's overrides before anything runs."""
     from scone_py.studies.sweep import load_spec
 
     spec = load_spec(sweep)
     sizes = {"stiffness_sweep.sweep": (40, 2, "best_of_seeds", "cost_of_transport", 2),
              "org.sweep": (1, 1, "per_seed", None, None),
-             "pathophysiology_afo/stiffness_sweep.sweep": (42, 1, "per_seed", "cost_of_transport", 3)}
+             **{f"pathophysiology_afo/weakness_{w}.sweep": (22, 1, "per_seed", "cost_of_transport", 3)
+                for w in ("40", "60", "80", "90", "40_1.2ms", "90_1.2ms")}}
     key = sweep.name if sweep.parent.name == "afo_stiffness_pf_weakness" else f"{sweep.parent.name}/{sweep.name}"
     fit = spec.fits[0] if spec.fits else {"y": None, "degree": None}
     assert (len(spec.runs()), spec.rounds, spec.chain, fit["y"], fit["degree"]) == sizes[key]

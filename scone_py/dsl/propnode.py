@@ -77,16 +77,27 @@ class PropNode:
 
     def query(self, path: str) -> PropNode | None:
         """Follow a ``.``-separated path of keys; ``#N`` selects the N-th child (1-based)."""
-        node: PropNode | None = self
-        for part in path.split("."):
-            if node is None:
-                return None
-            if part.startswith("#") and part[1:].isdigit():
-                i = int(part[1:]) - 1
-                node = node.children[i] if 0 <= i < len(node.children) else None
-            else:
-                node = node.get(part)
-        return node
+        return self._query(path.split("."))
+
+    def _query(self, parts: list[str]) -> PropNode | None:
+        """query() on the split path; a key that holds dots itself (``max_isometric_force.factor``) matches the
+        parts it spans."""
+        if not parts:
+            return self
+        first = parts[0]
+        if first.startswith("#") and first[1:].isdigit():
+            i = int(first[1:]) - 1
+            return self.children[i]._query(parts[1:]) if 0 <= i < len(self.children) else None
+        child = self.get(first)
+        if child is not None:
+            found = child._query(parts[1:])
+            if found is not None:
+                return found
+        for n in range(len(parts), 1, -1):  # a dotted key: the longest match first
+            child = self.get(".".join(parts[:n]))
+            if child is not None:
+                return child._query(parts[n:])
+        return None
 
     def copy(self) -> PropNode:
         """A deep copy of the tree; locations (immutable) are shared."""

@@ -112,6 +112,12 @@ class Curve:
             done |= sel
         return y, d
 
+    def scaled(self, factor: float) -> Curve:
+        """The curve with every value and slope times ``factor`` (y -> factor y)."""
+        return Curve([(xs, np.asarray(ys, dtype=float) * factor) for xs, ys in self.segments], self.x_start,
+                     self.x_end, self.y_start * factor, self.y_end * factor, self.slope_start * factor,
+                     self.slope_end * factor)
+
     def value(self, x: float) -> float:
         return float(self.evaluate(x)[0][0])
 

@@ -107,6 +107,7 @@ def apply_properties(pm: PlantModel, values) -> PlantModel:
     out.limit_forces = list(pm.limit_forces)
     out.spheres = list(pm.spheres)
     curve_values: dict[int, dict] = {}
+    keep_passive: list = []
     contact = {s.name for s in pm.spheres} | {s.force for s in pm.spheres}
     for obj, key, value, node in values:
         prop, _, qualifier = key.rpartition(".")
@@ -121,6 +122,12 @@ def apply_properties(pm: PlantModel, values) -> PlantModel:
         if obj not in pm.muscles:
             raise node.error(f"Properties of '{obj}' are not supported by scone-py's plant yet (muscles, limit "
                              "forces and foot contact)", at_key=True)
+        if prop == "keep_passive":
+            if qualifier:
+                raise node.error("'keep_passive' takes 0 or 1", at_key=True)
+            if value:
+                keep_passive.append((pm.muscles.index(obj), node))
+            continue
         if prop in CURVE_PROPERTIES:
             if qualifier == "factor":
                 raise node.error(f"'{prop}' takes a value, not a factor", "write the new value", at_key=True)
@@ -138,7 +145,28 @@ def apply_properties(pm: PlantModel, values) -> PlantModel:
         out.muscle_params[i, col] = new
     if curve_values:
         _apply_curves(out, curve_values)
+    if keep_passive:
+        _keep_passive(pm, out, keep_passive)
     return out
+
+
+def _keep_passive(pm: PlantModel, out: PlantModel, muscles: list) -> None:
+    """``keep_passive = 1`` (seed 004: weakness "while passive muscle and tendon stiffness were adapted" so that the
+    passive curves stay normal): the passive fibre and tendon force-length curves of a muscle whose
+    max_isometric_force changed from F0 to F are scaled by F0 / F, so the passive fibre force and the tendon force
+    at any strain stay those of the unchanged muscle [N]. Applied to the Millard curves after any curve
+    Properties."""
+    from scone_py.model import millard
+
+    if out.muscle_curves != "millard2012":
+        raise muscles[0][1].error("keep_passive needs Millard's curves", "add muscle_curves = millard2012 to the "
+                                  "model block", at_key=True)
+    curves = list(out.millard) + [None] * (len(out.muscles) - len(out.millard))
+    for i, _node in muscles:
+        factor = float(pm.muscle_params[i, mus.FMAX] / out.muscle_params[i, mus.FMAX])
+        base = curves[i] or millard.MillardCurves()
+        curves[i] = dataclasses.replace(base, passive=base.passive.scaled(factor), tendon=base.tendon.scaled(factor))
+    out.millard = curves
 
 
 #: Properties that re-parameterise a muscle's Millard curves (OpenSim's FiberForceLengthCurve and

@@ -49,7 +49,8 @@ class VaryBlock(SubBlock):
     type_name = "Vary"
     props = [
         Prop("property", "string", required=True, doc="full dotted path of the property (as a command-line "
-             "override: CmaOptimizer.SimulationObjective...)"),
+             "override: CmaOptimizer.SimulationObjective...); several, separated by ';', all take the value (the "
+             "max_isometric_force.factor of both sides' soleus and gastrocnemius)"),
         Prop("values", "any", None, doc="the values: numbers or words (preset names)"),
         Prop("range", "string", "", doc="start:stop:step (inclusive), instead of values"),
         Prop("name", "string", "", doc="column name in the summary (default: the property's last key)"),
@@ -132,7 +133,8 @@ class SweepSpec:
                 values = dict(zip(names, combo))
                 label = "_".join(f"{n}={_fmt(v)}" for n, v in values.items())
                 rid = re.sub(r"[^A-Za-z0-9_.=+-]", "-", f"{label + '_' if label else ''}seed{seed}")
-                ov = list(self.overrides) + [f"{prop}={_fmt(v)}" for (_, prop, _), v in zip(self.varied, combo)]
+                ov = list(self.overrides) + [f"{p.strip()}={_fmt(v)}" for (_, prop, _), v in zip(self.varied, combo)
+                                             for p in prop.split(";") if p.strip()]
                 ov.append(f"{self.optimizer_key}.random_seed={seed}")
                 out.append(Run(rid, values, seed, ov))
         return out

@@ -107,3 +107,17 @@ def test_legacy_include_needs_a_single_root(tmp_path):
     write(tmp_path / "two.zml", "A { } B { }")
     with pytest.raises(SconeError, match="single root node"):
         load_file(write(tmp_path / "m.scone", "Obj { INCLUDE { file = two.zml } }"))
+
+
+def test_an_override_path_runs_through_a_key_that_holds_a_dot(tmp_path):
+    """``max_isometric_force.factor = 0.2`` is one key; the override path ...soleus_r.max_isometric_force.factor
+    reaches it (seed 004's weakness sweeps), and a plain key with the same first part is still found first."""
+    from scone_py.scenario.load import apply_overrides
+
+    root = parse_string("A { Properties { soleus_r { max_isometric_force.factor = 0.2 max_isometric_force = 1 } } }")
+    apply_overrides(root, ["A.Properties.soleus_r.max_isometric_force.factor=0.6"])
+    muscle = root.query("A.Properties.soleus_r")
+    assert [(c.key, c.value) for c in muscle.children] == [("max_isometric_force.factor", "0.6"),
+                                                             ("max_isometric_force", "1")]
+    assert root.query("A.Properties.soleus_r.max_isometric_force").value == "1"
+    assert root.query("A.Properties.soleus_r.no_such.factor") is None

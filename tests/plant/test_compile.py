@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 import pytest
 
 from scone_py.core.errors import SconeError
@@ -85,6 +86,42 @@ def test_contact_property_mistakes_are_located_errors(tmp_path, properties, mess
     with pytest.raises(SconeError) as e:
         compile_model(block)
     assert message in e.value.message and e.value.loc.line == 3
+
+
+def test_keep_passive_keeps_the_passive_and_tendon_forces_of_the_unweakened_muscle(tmp_path):
+    """Seed 004's weakness: soleus at 20 % of its force "while passive muscle and tendon stiffness were adapted" so
+    that the passive curves stay normal: with keep_passive = 1 the passive fibre force and the tendon force [N] at
+    any strain equal those of the unweakened soleus, while the active force is 20 %; without it they are 20 %."""
+    from scone_py.model import millard
+
+    def forces(pm, name):
+        i = pm.muscles.index(name)
+        c = pm.millard[i] if i < len(pm.millard) and pm.millard[i] is not None else millard.MillardCurves()
+        fmax = pm.muscle_params[i, mus.FMAX]
+        stretch, strain = np.linspace(0.9, 1.6, 15), np.linspace(0.0, 0.06, 13)
+        return (fmax * c.passive.evaluate(stretch)[0], fmax * c.tendon.evaluate(1.0 + strain)[0],
+                fmax * c.active.evaluate(1.0)[0])
+
+    curves = "muscle_curves = millard2012 "
+    normal, _ = compile_model(scenario(tmp_path, curves))
+    kept, _ = compile_model(scenario(tmp_path, curves + "Properties { soleus_r { max_isometric_force.factor = 0.2 "
+                                                   "keep_passive = 1 } }"))
+    weak, _ = compile_model(scenario(tmp_path, curves + "Properties { soleus_r { max_isometric_force.factor = 0.2 "
+                                                   "} }"))
+    (p0, t0, a0), (p1, t1, a1), (p2, t2, _) = (forces(m, "soleus_r") for m in (normal, kept, weak))
+    assert p0.max() > 1000 and t0.max() > 1000  # the range holds real passive and tendon forces
+    np.testing.assert_allclose(p1, p0, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(t1, t0, rtol=1e-12, atol=1e-9)
+    assert a1 == pytest.approx(0.2 * a0)
+    np.testing.assert_allclose(p2, 0.2 * p0, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(t2, 0.2 * t0, rtol=1e-12, atol=1e-9)
+    assert forces(kept, "soleus_l")[0] == pytest.approx(p0)  # the other side untouched
+
+
+def test_keep_passive_needs_millard_curves(tmp_path):
+    block = scenario(tmp_path, "Properties { soleus_r { max_isometric_force.factor = 0.2 keep_passive = 1 } }")
+    with pytest.raises(SconeError, match="keep_passive needs Millard's curves"):
+        compile_model(block)
 
 
 def test_unknown_muscle_property_is_a_located_error(tmp_path):
