@@ -49,6 +49,10 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
     spec = load_spec(sweep)
     sizes = {"stiffness_sweep.sweep": (40, 2, "best_of_seeds", "cost_of_transport", 2),
              "org.sweep": (1, 1, "per_seed", None, None),
+             "equinus_negative_stiffness_afo/case1_gas_shortening.sweep": (5, 1, "along_values", "cost_of_transport",
+                                                                           2),
+             "equinus_negative_stiffness_afo/case2_ta_weakness_overactivity.sweep": (4, 1, "along_values", None,
+                                                                                     None),
              **{f"pathophysiology_afo/weakness_{w}.sweep": (22, 1, "per_seed", "cost_of_transport", 3)
                 for w in ("40", "60", "80", "90", "40_1.2ms", "90_1.2ms")}}
     key = sweep.name if sweep.parent.name == "afo_stiffness_pf_weakness" else f"{sweep.parent.name}/{sweep.name}"
@@ -119,4 +123,25 @@ def test_the_figure_2_6_controller_with_the_mapped_healthy_gait_walks_that_gait(
     sc = scone_py.load(per_state, overrides=short)
     assert len(sc.params) == 89 and len(scone_py.load(grouped).params) == 46
     b = scone_py.evaluate(sc, par=mapped, strict=True)
+    assert not a.fell and b.fitness == a.fitness
+
+
+def test_the_asymmetric_init_walks_the_unimpaired_gait_on_both_sides(tmp_path):
+    """Seed 002's asymmetric controller (symmetric = 0: 63 parameters, right and left apart) from the unimpaired
+    gait written per side (make_asymmetric_init.py) walks that gait to the last bit (5 s of altered.scone)."""
+    import importlib.util
+
+    study = STUDIES / "equinus_negative_stiffness_afo"
+    spec = importlib.util.spec_from_file_location("make_asymmetric_init", study / "make_asymmetric_init.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    per_side = tmp_path / "asym.par"
+    module.main(study / "init" / "unimpaired.par", per_side)
+    assert per_side.read_text() == (study / "init" / "unimpaired_asymmetric.par").read_text()
+    short = "CmaOptimizer.SimulationObjective.max_duration=5"
+    a = scone_py.evaluate(scone_py.load(study / "altered.scone", overrides=[short]), par=study / "init" /
+                          "unimpaired.par")
+    sc = scone_py.load(study / "altered.scone", overrides=[short, module.ASYMMETRIC])
+    assert len(sc.params) == 63
+    b = scone_py.evaluate(sc, par=per_side, strict=True)
     assert not a.fell and b.fitness == a.fitness

@@ -83,11 +83,13 @@ class SweepBlock(SubBlock):
         Prop("scenario", "path", required=True, doc="scenario file (relative to the sweep file)"),
         Prop("random_seeds", "list", [1.0], doc="CmaOptimizer.random_seed of the runs, one run per seed"),
         Prop("rounds", "int", 1, doc="chained optimisations per run; round k+1 starts from round k's best"),
-        Prop("chain", "enum", "per_seed", choices=("per_seed", "best_of_seeds"),
+        Prop("chain", "enum", "per_seed", choices=("per_seed", "best_of_seeds", "along_values"),
              doc="how round k+1 starts: per_seed, from the same seed's round-k best with its final stds; "
                  "best_of_seeds (seeds 001 and 003), every seed from the best of all seeds' round k with the same "
                  "varied values, with the scenario's own initial stds (the same initial step size); the rounds of "
-                 "all runs then go in step"),
+                 "all runs then go in step. along_values (seed 002's alteration levels): the first Vary's values "
+                 "are levels in the order given, and each level's runs start from the previous level's final best "
+                 "of the same seed (the first level from the scenario's init), with the scenario's initial stds"),
         Prop("threads_per_run", "int", 1, doc="simulation threads of each run"),
         Prop("retries", "int", 1, doc="how often a failed run is retried before it is reported as failed"),
         Prop("overrides", "any", None, doc="{ key.path = value ... } for every run"),
@@ -133,8 +135,8 @@ class SweepSpec:
                 values = dict(zip(names, combo))
                 label = "_".join(f"{n}={_fmt(v)}" for n, v in values.items())
                 rid = re.sub(r"[^A-Za-z0-9_.=+-]", "-", f"{label + '_' if label else ''}seed{seed}")
-                ov = list(self.overrides) + [f"{p.strip()}={_fmt(v)}" for (_, prop, _), v in zip(self.varied, combo)
-                                             for p in prop.split(";") if p.strip()]
+                ov = list(self.overrides) + [o for (_, prop, _), v in zip(self.varied, combo)
+                                             for o in _assignments(prop, v)]
                 ov.append(f"{self.optimizer_key}.random_seed={seed}")
                 out.append(Run(rid, values, seed, ov))
         return out
@@ -144,6 +146,16 @@ class SweepSpec:
 
 def _fmt(v) -> str:
     return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _assignments(prop: str, value) -> list[str]:
+    """The overrides of one varied value: each of the ';'-separated properties gets the value, or, where the value
+    is a word of as many ';'-separated parts, its own part."""
+    props = [p.strip() for p in prop.split(";") if p.strip()]
+    parts = str(value).split(";") if isinstance(value, str) and ";" in value else None
+    if parts is not None and len(parts) == len(props):
+        return [f"{p}={v.strip()}" for p, v in zip(props, parts)]
+    return [f"{p}={_fmt(value)}" for p in props]
 
 
 def _values(block: VaryBlock) -> list:
@@ -198,6 +210,16 @@ def load_spec(path: str | Path) -> SweepSpec:
             raise block.node.error(f"two Vary blocks are named {name}", "give each a distinct name", at_key=True)
         varied.append((name, block.settings.property, _values(block)))
         units[name] = block.settings.unit
+    for block, (name, prop, values) in zip(v.Vary or [], varied):
+        n = len([p for p in prop.split(";") if p.strip()])
+        for value in values:
+            if isinstance(value, str) and ";" in value and len(value.split(";")) != n:
+                raise block.child_node("values").error(
+                    f"Vary {name}: the value {value!r} has {len(value.split(';'))} parts for {n} properties",
+                    "give one part per property, separated by ';', or one value for all", at_key=True)
+    if v.chain == "along_values" and not varied:
+        raise sweep.child_node("chain").error("chain = along_values needs a Vary block (its values are the levels)",
+                                              at_key=True)
     fits = []
     for block in v.Fit or []:
         f = dataclasses.asdict(block.settings)
@@ -351,7 +373,7 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
 
     quiet = log or (lambda msg: None)
     previous = None
-    keep_std = spec.chain == "best_of_seeds"
+    keep_std = spec.chain in ("best_of_seeds", "along_values")
     rounds = [run.round] if run.round else range(1, spec.rounds + 1)
     for k in rounds:
         root = run_dir / f"round{k}"
@@ -371,7 +393,7 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
                 if folder is not None:
                     shutil.rmtree(folder)  # killed before its first generation: start it again
                 overrides = list(run.overrides)
-                par = Path(run.start_par) if run.start_par else best_par(previous) if previous is not None else None
+                par = best_par(previous) if previous is not None else Path(run.start_par) if run.start_par else None
                 if par is None and k > 1:
                     raise RuntimeError(f"round {k - 1} wrote no .par to start round {k} from")
                 if par is not None:
@@ -475,6 +497,8 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = 
     try:
         if spec.chain == "best_of_seeds" and spec.rounds > 1:
             _rounds_in_step(spec, be, folder, runs, todo, status, done, log)
+        elif spec.chain == "along_values" and spec.varied:
+            _along_values(spec, be, folder, runs, todo, done, log)
         else:
             be.run_all(execute_run, spec, todo, folder / "runs", spec.retries, done)
     finally:
@@ -498,6 +522,35 @@ def best_of_seeds(spec: SweepSpec, folder: Path, run: Run, k: int) -> tuple[floa
         if par is not None and (best is None or f < best[0]):
             best = (f, par)
     return best
+
+
+def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list[Run], done, log) -> None:
+    """chain = along_values: the first Vary's values are levels; the runs of level i start once level i - 1 is
+    done, each from the final best .par of the run with the previous level and the same seed and other values."""
+    name, _, levels = spec.varied[0]
+    by_key = {(r.seed, tuple((k, v) for k, v in r.values.items() if k != name), r.values[name]): r for r in runs}
+    waiting = {r.id for r in todo}
+    for i, level in enumerate(levels):
+        tasks = []
+        for r in runs:
+            if r.values[name] != level or r.id not in waiting:
+                continue
+            start = ""
+            if i > 0:
+                prev = by_key[(r.seed, tuple((k, v) for k, v in r.values.items() if k != name), levels[i - 1])]
+                last = results_folder(folder / "runs" / prev.id / f"round{spec.rounds}")
+                par = best_par(last) if last is not None and (folder / "runs" / prev.id / "summary.json").is_file() \
+                    else None
+                if par is None:
+                    done(r, None, f"the previous level ({name} = {_fmt(levels[i - 1])}) has no finished result to "
+                                  "start from", 1)
+                    continue
+                start = str(par.resolve())
+            tasks.append(dataclasses.replace(r, start_par=start))
+        if tasks:
+            log(f"{name} = {_fmt(level)}: {len(tasks)} run(s)" + (f", each from {name} = {_fmt(levels[i - 1])}"
+                                                                 if i else ""))
+            be.run_all(execute_run, spec, tasks, folder / "runs", spec.retries, done)
 
 
 def _rounds_in_step(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list[Run], status: dict, done,

@@ -110,6 +110,38 @@ def test_best_of_seeds_starts_every_seed_of_round_two_from_the_best_round_one(tm
     assert json.loads((folder / "manifest.json").read_text())["chain"] == "best_of_seeds"
 
 
+def test_along_values_starts_each_level_from_the_previous_levels_result(tmp_path):
+    """chain = along_values (seed 002's alteration levels): the first Vary's values are levels in the order given;
+    level 4 of seed 1 starts from level 2's final best .par of seed 1 with the scenario's own initial stds, level 2
+    from the scenario's init. A value with ';' gives each of the Vary's properties its own part."""
+    text = (TINY.replace("values = [2 4 6]", "values = [2 4]").replace("random_seeds = [1 2]", "random_seeds = [1]")
+            .replace("rounds = 2", "rounds = 1 chain = along_values"))
+    text = text.replace("\tFit { y = measure.Effort degree = 2 use = all }\n", "").replace(
+        "\tFit { y = fitness degree = 1 }\n",
+        '\tVary { name = pair property = "CmaOptimizer.lambda;CmaOptimizer.max_generations" values = ["4;1"] }\n')
+    spec = load_spec(write(tmp_path / "tiny.scone", text))
+    assert spec.chain == "along_values"
+    assert spec.runs()[0].overrides[-3:-1] == ["CmaOptimizer.lambda=4", "CmaOptimizer.max_generations=1"]
+    folder = tmp_path / "out"
+    out = run_sweep(spec, folder, cores=1, log=lambda m: None)
+    assert out["finished"] == 2
+    first = results_folder(folder / "runs" / "stiffness=2_pair=4-1_seed1" / "round1")
+    second = results_folder(folder / "runs" / "stiffness=4_pair=4-1_seed1" / "round1")
+    config = (second / "config.scone").read_text()
+    assert f'file = "{best_par(first).resolve()}"' in config and "use_best_as_mean = 1" in config
+    assert "use_std" not in config and "std_offset = 0.05" in config
+    assert f"{best_par(first).resolve()}" not in (first / "config.scone").read_text()
+    assert len(list(first.glob("*.par"))) >= 1 and "generation 1" not in (first / "optimization.log").read_text()
+
+
+def test_a_value_with_the_wrong_number_of_parts_is_a_located_error(tmp_path):
+    text = TINY.replace("property = " + STIFFNESS + " values = [2 4 6]",
+                        'property = "' + STIFFNESS + ';CmaOptimizer.lambda" values = ["2;4;6"]')
+    with pytest.raises(SconeError) as e:
+        load_spec(write(tmp_path / "tiny.scone", text))
+    assert "has 3 parts for 2 properties" in e.value.message and e.value.loc.line == 10
+
+
 def test_tiny_sweep_is_interrupted_and_resumed(tmp_path, monkeypatch):
     """Ctrl-C during round 2 of the second run (the 8th population evaluation: 4 per run): the first run is
     finished, the second's round 2 has saved its first generation. Running again keeps the finished run, resumes
