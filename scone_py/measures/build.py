@@ -15,11 +15,12 @@ from scone_py.measures.body import (
 )
 from scone_py.measures.gait import BalanceRT, GaitRT, HeightRT, JumpRT, StepRT
 from scone_py.measures.metabolics import EffortRT
+from scone_py.measures.mimic import MimicRT
 
 #: every measure runtime; its declaration's type name is the key
 RUNTIME_CLASSES: tuple[type[MeasureRT], ...] = (
     CompositeRT, GaitRT, EffortRT, DofRT, ReactionForceRT, StepRT, MuscleRT, BalanceRT, HeightRT, JumpRT, BodyRT,
-    JointLoadRT, GrfRateRT, HeadAccelerationRT)
+    JointLoadRT, GrfRateRT, HeadAccelerationRT, MimicRT)
 RUNTIMES: dict[str, type[MeasureRT]] = {cls.declaration.type_name: cls for cls in RUNTIME_CLASSES
                                         if cls.declaration is not None}
 

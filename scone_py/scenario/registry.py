@@ -75,7 +75,7 @@ SCONE_ONLY_TYPES = {
     "ImitationObjective", "ReplicationObjective", "SimilarityObjective", "TestObjective", "TrackingController",
     "PerturbationController", "MirrorController", "NeuralController", "NoiseController", "ExternalController",
     "ScriptController", "SpinalController", "NeuralNetworkController", "GaitCycleMeasure", "DofLimitMeasure",
-    "JointMeasure", "MimicMeasure", "SimulationMeasure", "ScriptMeasure", "BodyPointReflex",
+    "JointMeasure", "SimulationMeasure", "ScriptMeasure", "BodyPointReflex",
     "BodyOrientationReflex", "BodyPostureMuscleReflex", "ComPivotReflex", "Bezier", "RaisedCosine",
     "RaiseFallProfileFunction", "InterpolataryCubicSpline", "MesOptimizer", "EvaOptimizer",
 }

@@ -528,16 +528,18 @@ def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list
     """chain = along_values: the first Vary's values are levels; the runs of level i start once level i - 1 is
     done, each from the final best .par of the run with the previous level and the same seed and other values."""
     name, _, levels = spec.varied[0]
-    by_key = {(r.seed, tuple((k, v) for k, v in r.values.items() if k != name), r.values[name]): r for r in runs}
+    level_of = {r.id: v for r in runs for k, v in r.values.items() if k == name}
+    others = {r.id: (r.seed, tuple((k, v) for k, v in r.values.items() if k != name)) for r in runs}
+    by_key = {(others[r.id], level_of[r.id]): r for r in runs}
     waiting = {r.id for r in todo}
     for i, level in enumerate(levels):
         tasks = []
         for r in runs:
-            if r.values[name] != level or r.id not in waiting:
+            if level_of[r.id] != level or r.id not in waiting:
                 continue
             start = ""
             if i > 0:
-                prev = by_key[(r.seed, tuple((k, v) for k, v in r.values.items() if k != name), levels[i - 1])]
+                prev = by_key[(others[r.id], levels[i - 1])]
                 last = results_folder(folder / "runs" / prev.id / f"round{spec.rounds}")
                 par = best_par(last) if last is not None and (folder / "runs" / prev.id / "summary.json").is_file() \
                     else None

@@ -436,6 +436,33 @@ class GrfRateMeasure(Measure):
 
 
 @register
+class MimicMeasure(Measure):
+    """How well the simulation follows a motion file (SCONE's MimicMeasure): at every measure update, the mean over
+    the matched state channels of the squared difference between the model's state and the file's value
+    (interpolated at the same time); the result is its time average (or, with use_best_match, its lowest sample)
+    plus peak_error_limit x the time not simulated. The states are the coordinates (``pelvis_tilt``), their
+    velocities (``pelvis_tilt_u``) and per muscle ``.activation`` and ``.fiber_length`` [m], matched by name in
+    the file (scone-py's own .sto channels)."""
+
+    type_name = "MimicMeasure"
+    runnable = True
+    props = _MEASURE + [
+        Prop("file", "path", required=True, doc="motion file (.sto) with the state channels to follow"),
+        Prop("include_states", "pattern", "*", doc="states compared (patterns separated by ';', * wildcards)"),
+        Prop("exclude_states", "pattern", "", doc="states left out"),
+        Prop("use_best_match", "bool", False, doc="the lowest error sample instead of the average; also keep "
+             "comparing after the file's last time (its last row)"),
+        Prop("average_error_limit", "number", 1.0, doc="end the simulation when the average error exceeds this"),
+        Prop("peak_error_limit", "number", 1.0, doc="end the simulation when one sample's error exceeds this; "
+             "also the penalty per second not simulated"),
+    ]
+
+    def resolve_names(self, ctx: BuildContext) -> None:
+        node = self.child_node("file")
+        self.file_path = ctx.find_file(node.value, node)
+
+
+@register
 class HeadAccelerationMeasure(Measure):
     """scone-py extension (seed 001's head-acceleration term): the time integral of |acceleration| of a point on
     the upper body, in both sagittal directions (x, y), divided by the distance travelled. Computed at every

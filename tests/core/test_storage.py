@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scone_py.analysis.storage import read_sto, write_sto
+from scone_py.core.storage import read_sto, write_sto
 from scone_py.core.errors import SconeError
 
 
