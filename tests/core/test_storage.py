@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scone_py.core.storage import read_sto, write_sto
 from scone_py.core.errors import SconeError
+from scone_py.core.storage import read_sto, write_sto
 
 
 def test_round_trip(tmp_path):
