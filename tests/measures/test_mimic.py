@@ -39,8 +39,9 @@ def walk(tmp_path_factory):
 
 
 def test_a_gait_mimicking_its_own_recording_has_almost_no_error(tmp_path, walk):
-    """The same gait against its own .sto (8 significant digits): a mean squared state error below 1e-9 over 1 s; the same controller with 5 % stronger reflexes deviates at least 100
-    times more (with limits it stays under: no early end)."""
+    """The same gait against its own .sto (8 significant digits): a mean squared state error below 1e-9 over 1 s;
+    the same controller with 5 % stronger reflexes deviates at least 100 times more (with limits it stays under: no
+    early end)."""
     sto, _ = walk
     sc = scone_py.load(mimic_scenario(tmp_path, sto))
     same = scone_py.evaluate(sc, par=GAIT / "init" / "H0918v3_RS2.par")
