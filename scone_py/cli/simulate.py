@@ -228,11 +228,22 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from scone_py.studies.sweep import load_spec, run_sweep  # the studies layer, above the API
+    from scone_py.studies.sweep import (  # the studies layer, above the API
+        cpu_hours,
+        load_spec,
+        prune_sweep,
+        run_sweep,
+        sweep_folder,
+    )
 
     spec = load_spec(args.spec)
     for w in spec.warnings:
         print(f"warning: {w}", file=sys.stderr)
+    if args.prune:
+        folder = sweep_folder(spec, args.output)
+        removed = prune_sweep(folder) if folder.is_dir() else 0
+        print(f"{folder}: {removed} intermediate .par file(s) deleted; {cpu_hours(folder):.2f} core-hours recorded")
+        return 0
     log = (lambda m: None) if args.json else print
     try:
         out = run_sweep(spec, args.output, args.backend, args.cores, args.address, log)
@@ -243,7 +254,8 @@ def cmd_sweep(args) -> int:
     if args.json:
         print(json.dumps({k: (str(v) if isinstance(v, Path) else v) for k, v in out.items()}, indent=2))
     else:
-        print(f"{out['finished']} of {out['runs']} runs finished; summary {out['summary']}")
+        print(f"{out['finished']} of {out['runs']} runs finished; summary {out['summary']}; "
+              f"{cpu_hours(out['folder']):.2f} core-hours recorded")
         for f in out["fits"]:
             if f.get("error"):
                 print(f"fit {f['y']} ~ {f['x']}: {f['error']}")

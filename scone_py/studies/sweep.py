@@ -91,6 +91,8 @@ class SweepBlock(SubBlock):
                  "are levels in the order given, and each level's runs start from the previous level's final best "
                  "of the same seed (the first level from the scenario's init), with the scenario's initial stds"),
         Prop("threads_per_run", "int", 1, doc="simulation threads of each run"),
+        Prop("keep_all_par", "bool", False, doc="keep every generation's .par of a finished round (default: only "
+             "the best generation's and the last one's)"),
         Prop("retries", "int", 1, doc="how often a failed run is retried before it is reported as failed"),
         Prop("overrides", "any", None, doc="{ key.path = value ... } for every run"),
         Prop("Vary", "block", block=VaryBlock, repeat=True, doc="a varied property; several: every combination"),
@@ -126,6 +128,7 @@ class SweepSpec:
     fits: list  # [dict(x, y, degree, target, use)]
     warnings: list = field(default_factory=list)  # located remarks about the sweep file (SconeWarning)
     chain: str = "per_seed"
+    keep_all_par: bool = False
 
     def runs(self) -> list[Run]:
         out = []
@@ -243,7 +246,8 @@ def load_spec(path: str | Path) -> SweepSpec:
     from scone_py.scenario.load import load_scenario
 
     spec = SweepSpec(path, scenario, seeds, int(v.rounds), max(1, int(v.threads_per_run)),
-                     max(0, int(v.retries)), overrides, varied, units, fits, list(ctx.warnings), v.chain)
+                     max(0, int(v.retries)), overrides, varied, units, fits, list(ctx.warnings), v.chain,
+                     bool(v.keep_all_par))
     probe = load_scenario(scenario, overrides=spec.runs()[0].overrides)
     spec.optimizer_key = probe.optimizer.node.key if probe.optimizer is not None else "CmaOptimizer"
     for run in spec.runs():
@@ -267,14 +271,25 @@ def results_folder(root: Path) -> Path | None:
     return found[-1] if found else None
 
 
-def best_par(folder: Path) -> Path | None:
-    """The .par of the generation with the lowest best fitness in history.txt (full precision; the file names
-    GGGG_MEDIAN_BEST.par clip large values), else the lowest best in the file names."""
+def _generation_pars(folder: Path) -> dict[int, tuple[float, Path]]:
+    """generation -> (best fitness in the name, path) of a results folder's GGGG_MEDIAN_BEST.par files, without the
+    copy of the file the optimisation started from (a chained round starts from another round's generation file,
+    whose name looks the same)."""
+    config = folder / "config.scone"
+    started = set(re.findall(r'file = "?([^"\s]+)"?', config.read_text())) if config.is_file() else set()
+    started = {Path(f).name for f in started}
     pars = {}
     for p in folder.glob("*.par"):
         m = re.fullmatch(r"(\d+)_([-0-9.e+]+)_([-0-9.e+]+)\.par", p.name)
-        if m:
+        if m and p.name not in started:
             pars[int(m.group(1))] = (float(m.group(3)), p)
+    return pars
+
+
+def best_par(folder: Path) -> Path | None:
+    """The .par of the generation with the lowest best fitness in history.txt (full precision; the file names
+    GGGG_MEDIAN_BEST.par clip large values), else the lowest best in the file names."""
+    pars = _generation_pars(folder)
     if not pars:
         return None
     history = []
@@ -289,6 +304,27 @@ def best_par(folder: Path) -> Path | None:
         if g in pars:
             return pars[g][1]
     return min(pars.values(), key=lambda x: x[0])[1]
+
+
+def prune_pars(folder: Path) -> int:
+    """Delete a results folder's intermediate generation .par files, keeping the best generation's (best_par, the
+    start of a chained round and the run's result) and the newest one; returns how many were deleted. A sweep's
+    folders then hold what a resume and the summary need (docs/sweeps.md), not every improvement's file."""
+    pars = {g: p for g, (_, p) in _generation_pars(folder).items()}
+    if len(pars) <= 2:
+        return 0
+    keep = {best_par(folder), pars[max(pars)]}
+    removed = 0
+    for p in pars.values():
+        if p not in keep:
+            p.unlink()
+            removed += 1
+    return removed
+
+
+def prune_sweep(folder: Path) -> int:
+    """prune_pars on every round of a sweep folder; returns the number of files deleted."""
+    return sum(prune_pars(f) for f in Path(folder).glob("runs/*/round*/*") if (f / "config.scone").is_file())
 
 
 def best_fitness(folder: Path) -> float:
@@ -381,6 +417,8 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
         status = read_folder(folder).status if folder is not None and (folder / "history.txt").is_file() else None
         if status == "finished":
             previous = folder
+            if not spec.keep_all_par:
+                prune_pars(folder)
             continue
         if status == "error":
             raise RuntimeError(f"round {k} stopped with an error: {read_folder(folder).reason}")
@@ -407,6 +445,8 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
         if result.error:
             raise RuntimeError(f"round {k}: {result.stop_reason}")
         previous = result.folder
+        if not spec.keep_all_par:
+            prune_pars(previous)
     if run.round and run.round < spec.rounds:
         return {"round": run.round}
     return summarize_run(spec, run, run_dir, previous)

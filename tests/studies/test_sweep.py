@@ -10,7 +10,15 @@ import pytest
 from scone_py.core.errors import SconeError
 from scone_py.optim import cmaes
 from scone_py.studies.backends import LocalBackend
-from scone_py.studies.sweep import best_fitness, best_par, cpu_hours, load_spec, results_folder, run_sweep
+from scone_py.studies.sweep import (
+    _generation_pars,
+    best_fitness,
+    best_par,
+    cpu_hours,
+    load_spec,
+    results_folder,
+    run_sweep,
+)
 from tests.conftest import REPO, write
 
 STUDY = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness" / "pf_weakness_afo.scone"
@@ -108,6 +116,8 @@ def test_best_of_seeds_starts_every_seed_of_round_two_from_the_best_round_one(tm
             assert sessions[-1]["outcome"] and sessions[-1]["cpu_seconds"] > 0 and "commit" in sessions[-1]
     assert cpu_hours(folder) > 0
     assert json.loads((folder / "manifest.json").read_text())["chain"] == "best_of_seeds"
+    for f in folder.glob("runs/*/round*/*/config.scone"):  # finished rounds keep the best and newest .par only
+        assert 1 <= len(_generation_pars(f.parent)) <= 2
 
 
 def test_along_values_starts_each_level_from_the_previous_levels_result(tmp_path):
@@ -140,6 +150,23 @@ def test_a_value_with_the_wrong_number_of_parts_is_a_located_error(tmp_path):
     with pytest.raises(SconeError) as e:
         load_spec(write(tmp_path / "tiny.scone", text))
     assert "has 3 parts for 2 properties" in e.value.message and e.value.loc.line == 10
+
+
+def test_prune_keeps_the_best_and_the_newest_generation(tmp_path):
+    """A results folder with five generation .par files and its history: prune_pars keeps the best generation's
+    (history.txt's lowest best fitness, full precision) and the newest one, and deletes the three others."""
+    from scone_py.studies.sweep import prune_pars
+
+    folder = tmp_path / "run"
+    folder.mkdir()
+    best = {0: 9.0, 1: 5.0, 2: 3.25, 3: 3.5, 4: 3.3}
+    (folder / "history.txt").write_text("generation\tbest\n" + "".join(f"{g}\t{f}\n" for g, f in best.items()))
+    for g, f in best.items():
+        (folder / f"{g:04d}_{f:.3f}_{f:.3f}.par").write_text("x 1 1 0\n")
+    (folder / "config.scone").write_text("")
+    assert prune_pars(folder) == 3
+    assert sorted(p.name for p in folder.glob("*.par")) == ["0002_3.250_3.250.par", "0004_3.300_3.300.par"]
+    assert prune_pars(folder) == 0
 
 
 def test_tiny_sweep_is_interrupted_and_resumed(tmp_path, monkeypatch):
