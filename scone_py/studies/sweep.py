@@ -375,16 +375,17 @@ def source_commit() -> dict:
     return out
 
 
-def _record_session(root: Path, started: float, cpu0: float, wall0: float, outcome: str) -> None:
-    """Append one working session of a round to ``root/provenance.json``: the source commit, when it started,
-    its wall time and the CPU time of the worker process (every thread: core-seconds), and how it ended."""
+def _record_session(root: Path, source: dict, started: float, cpu0: float, wall0: float, outcome: str) -> None:
+    """Append one working session of a round to ``root/provenance.json``: the source commit it started on
+    (``source``, source_commit() at its start), when it started, its wall time and the CPU time of the worker
+    process (every thread: core-seconds), and how it ended."""
     import time
 
     from scone_py.core.parfile import write_atomic
 
     path = root / "provenance.json"
     doc = json.loads(path.read_text()) if path.is_file() else {"sessions": []}
-    doc["sessions"].append({**source_commit(), "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(started)),
+    doc["sessions"].append({**source, "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(started)),
                             "wall_seconds": round(time.perf_counter() - wall0, 1),
                             "cpu_seconds": round(time.process_time() - cpu0, 1), "outcome": outcome})
     doc["cpu_seconds"] = round(sum(x["cpu_seconds"] for x in doc["sessions"]), 1)
@@ -422,7 +423,7 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
             continue
         if status == "error":
             raise RuntimeError(f"round {k} stopped with an error: {read_folder(folder).reason}")
-        started, cpu0, wall0 = time.time(), time.process_time(), time.perf_counter()
+        source, started, cpu0, wall0 = source_commit(), time.time(), time.process_time(), time.perf_counter()
         outcome = "interrupted"
         try:
             if folder is not None and (folder / "optimizer.state").is_file():
@@ -439,7 +440,7 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
                 result = optimize(spec.scenario, overrides, output_root=root, jobs=spec.threads_per_run, log=quiet)
             outcome = result.stop_reason or ("error" if result.error else "finished")
         finally:
-            _record_session(root, started, cpu0, wall0, outcome)
+            _record_session(root, source, started, cpu0, wall0, outcome)
         if result.stop_reason == "interrupted":
             raise KeyboardInterrupt
         if result.error:
