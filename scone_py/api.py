@@ -256,6 +256,54 @@ def analyze(channels: dict, norms: str | Path | None = None, scenario: str | Pat
     return result
 
 
+def report(target: str | Path, scenario: str | Path | None = None, norms: str | Path | None = None,
+           overrides: list[str] | None = None) -> str:
+    """The HTML page of ``target`` (``docs/report.md``): a ``.par`` (simulated with its scenario), a ``.sto``, a
+    results folder (its history and its best generation's gait) or a sweep folder (its fits and runs). Needs the
+    ``report`` extra (plotly)."""
+    import time
+
+    from scone_py.analysis import html_report as hr
+    from scone_py.analysis.norms import load_norms
+    from scone_py.core.version import __version__
+    from scone_py.optim.results import read_folder
+
+    target = Path(target)
+    curves = load_norms(norms) if norms else []
+    stamp = f"scone-py {__version__}, {time.strftime('%Y-%m-%d %H:%M')}"
+    if target.is_dir() and (target / "manifest.json").is_file():
+        return hr.page(f"Sweep {target.name}", hr.sweep_sections(target), f"{target} ({stamp})")
+    if target.is_dir():
+        if not (target / "history.txt").is_file():
+            raise SconeError(f"{target} is neither a results folder (history.txt) nor a sweep folder "
+                             "(manifest.json)", None, "give a .par, a .sto, a results folder or a sweep folder")
+        info = read_folder(target)
+        sections = [hr.history_section(target)]
+        par = next(iter(sorted(target.glob(f"{info.best_generation:04d}_*.par"))), None) \
+            if info.best_generation is not None else None
+        if par is not None:
+            sections += _gait_sections(par, target / "config.scone", curves, norms, overrides)
+        return hr.page(f"Optimisation {target.name}", sections, f"{target} ({stamp}); best: "
+                       f"{par.name if par else 'none yet'}")
+    if target.suffix == ".sto":
+        channels = read_sto(target)
+        result = analyze(channels, norms, scenario, overrides)
+        return hr.page(target.name, hr.gait_page(channels, result, curves), f"{target} ({stamp})")
+    return hr.page(target.name, _gait_sections(target, scenario, curves, norms, overrides), f"{target} ({stamp})")
+
+
+def _gait_sections(par: Path, scenario, curves, norms, overrides) -> list:
+    from scone_py.analysis import html_report as hr
+
+    if scenario is None:
+        raise SconeError(f"the report of {par.name} needs its scenario", None, "give --scenario FILE.scone")
+    sc = load(scenario, overrides=overrides)
+    ev = evaluate(sc, par=par)
+    result = analyze(ev.channels, norms, scenario, overrides)
+    summary = {"fitness": ev.fitness, "simulated [s]": ev.sim_time, "fell": ev.fell}
+    return hr.gait_page(ev.channels, result, curves, ev.measures, summary)
+
+
 def analysis_plots(result: dict, channels: dict, folder: str | Path, name: str, norms: str | Path | None = None,
                    device_curve: str | Path | None = None) -> list[str]:
     """Every figure an analysis (``analyze``'s result) can draw into ``folder``: norm curves, joint curves, muscle

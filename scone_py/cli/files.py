@@ -203,3 +203,25 @@ def cmd_reference(args) -> int:
     else:
         sys.stdout.write(text)
     return 0
+
+
+def cmd_report(args) -> int:
+    target = Path(args.target)
+    if not target.exists():
+        raise SconeError(f"{target} not found", None, "give a .par, a .sto, a results folder or a sweep folder")
+    scenario = None
+    if target.is_file() and target.suffix == ".par":
+        scenario = scenario_of(target, args.scenario)
+    elif target.is_file() and args.scenario:
+        scenario = Path(args.scenario)
+    out = Path(args.output) if args.output else (target / "report.html" if target.is_dir()
+                                                 else target.with_name(target.name + ".html"))
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise SconeError(f"the report is an HTML page: {out} does not end in .html", None, "pass -o NAME.html")
+    if not out.parent.is_dir():
+        raise SconeError(f"cannot write {out}: the folder {out.parent} does not exist", None,
+                         "create the folder first, or pass -o in an existing folder")
+    text = api.report(target, scenario, args.norms, args.overrides)
+    write_atomic(out, text)
+    print(f"wrote {out} ({len(text) / 1e6:.1f} MB)")
+    return 0

@@ -18,6 +18,7 @@ COMMANDS = {
     "sweep": simulate.cmd_sweep, "results": simulate.cmd_results, "analyze": files.cmd_analyze,
     "render": files.cmd_render, "view": files.cmd_view, "export": files.cmd_export, "convert": files.cmd_convert,
     "device-curve": files.cmd_device_curve, "examples": files.cmd_examples, "reference": files.cmd_reference,
+    "report": files.cmd_report,
 }
 
 

@@ -101,6 +101,13 @@ def build_parser(commands) -> argparse.ArgumentParser:
     overrides(p)
     p.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1; + and - change it)")
 
+    p = command("report", "one self-contained HTML page (plots, tables) of a .par, a .sto, a results folder or a "
+                "sweep folder; opens offline (the report extra: plotly)", SCENARIO_OF_PAR)
+    p.add_argument("target", help=".par, .sto, results folder or sweep folder")
+    overrides(p)
+    p.add_argument("--norms", metavar="FILE", help="normative curves (SCONE Studio's gaitanalysis .zml or a CSV)")
+    p.add_argument("-o", "--output", metavar="HTML", help="the page (default: TARGET.html beside the target)")
+
     p = command("sweep", "optimise a scenario for every combination of varied properties, seeds and rounds; "
                 "summary table, fits and plots (re-run to resume)", JSON)
     p.add_argument("spec", help="sweep file: a Sweep { scenario = ... Vary { ... } } block (docs/sweeps.md)")
