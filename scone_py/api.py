@@ -320,6 +320,8 @@ def analysis_plots(result: dict, channels: dict, folder: str | Path, name: str, 
         out.append(plots.joint_curves(result, folder / f"{name}.joints.png", result["model"]["mass"], curves, name))
     if result.get("muscles"):
         out.append(plots.muscle_energy(result, folder / f"{name}.muscle_energy.png", name))
+    if result.get("excitations"):
+        out.append(plots.muscle_cycles(result, folder / f"{name}.muscles.png", name))
     if result.get("devices"):
         out.append(plots.device_loops(channels, folder / f"{name}.devices.png", device_curve, name))
     return [str(p) for p in out]

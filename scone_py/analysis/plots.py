@@ -135,6 +135,31 @@ def joint_curves(result: dict, path: str | Path, mass: float, norms: list | None
     return save(fig, path)
 
 
+def muscle_cycles(result: dict, path: str | Path, title: str = "") -> Path:
+    """Each muscle's mean excitation (solid) and activation (dashed) over the gait cycle, right and left
+    (``analyze``'s ``excitations``: from the recording alone)."""
+    plt = pyplot()
+    ex = result["excitations"]
+    names = sorted({m.rsplit("_", 1)[0] for m in ex})
+    cols = 3
+    rows = -(-len(names) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(12, 2.4 * rows), squeeze=False)
+    x = np.linspace(0, 100, 101)
+    for ax, name in zip(axes.flat, names):
+        for side, colour in (("r", "tab:red"), ("l", "tab:blue")):
+            m = ex.get(f"{name}_{side}")
+            if m:
+                ax.plot(x, m["excitation"], color=colour, label=f"{side} excitation")
+                ax.plot(x, m["activation"], color=colour, ls="--", label=f"{side} activation")
+        _style(ax, "gait cycle (%)", "excitation, activation (0-1)", name)
+    for ax in list(axes.flat)[len(names):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize=7)
+    if title:
+        fig.suptitle(title)
+    return save(fig, path)
+
+
 def muscle_energy(result: dict, path: str | Path, title: str = "") -> Path:
     """Stacked bars: per muscle, the metabolic energy per stride [J] in each Whittle phase."""
     from scone_py.analysis.phases import PHASES

@@ -70,12 +70,46 @@ def device_summary(channels: dict) -> dict:
     return out
 
 
+def excitation_summary(channels: dict) -> dict:
+    """Per muscle with ``.excitation`` and ``.activation`` channels, from the recording alone: the mean excitation
+    and activation curves over the strides of its leg (101 points, 0-100 % of the cycle) and the net excitation
+    (seed 000: the area under the excitation over a stride [s], the median of the strides)."""
+    from scone_py.analysis.gait import cycle_curves, legs_of, strides
+
+    t = np.asarray(channels["time"])
+    legs = {leg.rsplit("_", 1)[-1]: leg for leg in legs_of(channels)}
+    out = {}
+    for key in channels:
+        if not key.endswith(".excitation"):
+            continue
+        muscle = key[:-len(".excitation")]
+        leg = legs.get(muscle.rsplit("_", 1)[-1])
+        if leg is None or f"{muscle}.activation" not in channels:
+            continue
+        spans = strides(channels, leg)
+        if not spans:
+            continue
+        u = np.asarray(channels[key], dtype=float)
+        net = [float(np.trapezoid(u[a:b + 1], t[a:b + 1])) for a, b in spans]
+        out[muscle] = {"excitation": cycle_curves(channels, leg, key).mean(axis=0).tolist(),
+                       "activation": cycle_curves(channels, leg, f"{muscle}.activation").mean(axis=0).tolist(),
+                       "net_excitation": float(np.median(net)), "strides": len(spans)}
+    return out
+
+
 def analyze(channels: dict, norms: list | None = None, info=None, induced: list[str] | tuple = ()) -> dict:
     """Gait parameters, the devices' moment, power and work per stride, and per norm curve the model curve and its
     comparison. With the model (``info``, ``inverse_dynamics.ModelInfo``) also: inverse-dynamics joint moments,
     powers and work per Whittle phase, phase timing, per-muscle metabolic energy and net excitation, the cost of
     transport, the seed features per side, and the induced accelerations of the ``induced`` muscles / devices."""
-    out = {"gait": gait_parameters(channels), "curves": {}, "devices": device_summary(channels)}
+    out = {"gait": gait_parameters(channels), "curves": {}, "devices": device_summary(channels),
+           "excitations": excitation_summary(channels)}
+    if info is None:
+        out["not_computed"] = {
+            "cost_of_transport": "needs the body mass: pass the scenario (--scenario)",
+            "joints": "joint moments and powers need the model (inverse dynamics): pass the scenario",
+            "muscles": "muscle energy per phase needs the model's muscles: pass the scenario",
+            "features": "the seed features need the joint moments and the body mass: pass the scenario"}
     if info is not None:
         from scone_py.analysis import features, kinetics
 

@@ -38,6 +38,12 @@ def cmd_analyze(args) -> int:
         return 0
     if no_model:
         print(no_model)
+        for what, why in result.get("not_computed", {}).items():
+            print(f"  not computed: {what.replace('_', ' ')} ({why})")
+    ex = result.get("excitations") or {}
+    if ex:
+        print("net excitation per stride [s]: " + ", ".join(f"{m} {v['net_excitation']:.3f}"
+                                                           for m, v in sorted(ex.items())))
     g = result["gait"]
     if g.get("strides", 0) == 0:
         print("no complete strides found (ground reaction force channels leg*.grf_norm_y)")
@@ -70,6 +76,9 @@ def cmd_analyze(args) -> int:
                   + ")")
     for path in result.get("plots", []):
         print(f"wrote {path}")
+    if args.plots and not result.get("plots"):
+        print(f"no plots written to {args.plots}: the recording has no complete strides with muscle channels, no "
+              "devices, and no norms (--norms) or model (--scenario) to draw against")
     return 0
 
 
