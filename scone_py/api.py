@@ -257,10 +257,10 @@ def analyze(channels: dict, norms: str | Path | None = None, scenario: str | Pat
 
 
 def report(target: str | Path, scenario: str | Path | None = None, norms: str | Path | None = None,
-           overrides: list[str] | None = None) -> str:
+           overrides: list[str] | None = None, video: tuple[bytes, str] | None = None) -> str:
     """The HTML page of ``target`` (``docs/report.md``): a ``.par`` (simulated with its scenario), a ``.sto``, a
-    results folder (its history and its best generation's gait) or a sweep folder (its fits and runs). Needs the
-    ``report`` extra (plotly)."""
+    results folder (its history and its best generation's gait) or a sweep folder (its fits and runs); ``video``
+    (mp4 bytes, caption) is embedded as the gait's playback. Needs the ``report`` extra (plotly)."""
     import time
 
     from scone_py.analysis import html_report as hr
@@ -285,11 +285,13 @@ def report(target: str | Path, scenario: str | Path | None = None, norms: str | 
             sections += _gait_sections(par, target / "config.scone", curves, norms, overrides)
         return hr.page(f"Optimisation {target.name}", sections, f"{target} ({stamp}); best: "
                        f"{par.name if par else 'none yet'}")
+    extra = [hr.video_section(*video)] if video else []
     if target.suffix == ".sto":
         channels = read_sto(target)
         result = analyze(channels, norms, scenario, overrides)
-        return hr.page(target.name, hr.gait_page(channels, result, curves), f"{target} ({stamp})")
-    return hr.page(target.name, _gait_sections(target, scenario, curves, norms, overrides), f"{target} ({stamp})")
+        return hr.page(target.name, hr.gait_page(channels, result, curves) + extra, f"{target} ({stamp})")
+    return hr.page(target.name, _gait_sections(target, scenario, curves, norms, overrides) + extra,
+                   f"{target} ({stamp})")
 
 
 def _gait_sections(par: Path, scenario, curves, norms, overrides) -> list:

@@ -226,6 +226,18 @@ def gait_page(channels: dict, result: dict, norms: list | None = None, measures:
     return sections
 
 
+def video_section(mp4: bytes, caption: str) -> tuple[str, str, int]:
+    """The playback video, embedded (an H.264 .mp4 as a data URL). When the browser has loaded its first frame, the
+    page's body gets ``data-video="loaded"`` (what a test reads)."""
+    import base64
+
+    data = base64.b64encode(mp4).decode("ascii")
+    return ("Playback", f'<video controls muted loop width="640" preload="auto" '
+                        f"onloadeddata=\"document.body.dataset.video='loaded'\" "
+                        f"onerror=\"document.body.dataset.video='error'\" "
+                        f'src="data:video/mp4;base64,{data}"></video><p>{html.escape(caption)}</p>', 0)
+
+
 def history_section(folder: Path) -> tuple[str, str, int]:
     """An optimisation's history.txt: best and median fitness per generation (log scale where positive), and the
     last line of its optimization.log (how it ended)."""

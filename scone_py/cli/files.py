@@ -230,7 +230,27 @@ def cmd_report(args) -> int:
     if not out.parent.is_dir():
         raise SconeError(f"cannot write {out}: the folder {out.parent} does not exist", None,
                          "create the folder first, or pass -o in an existing folder")
-    text = api.report(target, scenario, args.norms, args.overrides)
+    video = _report_video(target, scenario, args) if args.video else None
+    text = api.report(target, scenario, args.norms, args.overrides, video)
     write_atomic(out, text)
     print(f"wrote {out} ({len(text) / 1e6:.1f} MB)")
     return 0
+
+
+def _report_video(target: Path, scenario, args) -> tuple[bytes, str]:
+    """The playback of a report's gait as .mp4 bytes and a caption (rendered offscreen, as scone-py render)."""
+    import tempfile
+
+    from scone_py.playback import Replay, check_video_output, frame_times, render_frames, write_video
+
+    if target.is_dir():
+        raise SconeError("--video is for the page of a .par or a .sto", None, "leave --video out for a folder")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "playback.mp4"
+        check_video_output(out)
+        channels = recording(target, scenario, args.overrides)
+        replay = Replay(api.plant_model(scenario_of(target, scenario), args.overrides), channels)
+        end = min(float(args.video), replay.duration)
+        fps = 25.0
+        count = write_video(out, render_frames(replay, frame_times(0.0, end, fps), 640, 360), fps, (640, 360))
+        return out.read_bytes(), f"the first {end:g} s, {count} frames at {fps:g} fps"

@@ -107,6 +107,8 @@ def build_parser(commands) -> argparse.ArgumentParser:
     overrides(p)
     p.add_argument("--norms", metavar="FILE", help="normative curves (SCONE Studio's gaitanalysis .zml or a CSV)")
     p.add_argument("-o", "--output", metavar="HTML", help="the page (default: TARGET.html beside the target)")
+    p.add_argument("--video", type=float, metavar="SECONDS", help="embed a playback video of the gait's first "
+                   "SECONDS (a .par or .sto; 640 x 360 at 25 fps; the video extra and an OpenGL context)")
 
     p = command("sweep", "optimise a scenario for every combination of varied properties, seeds and rounds; "
                 "summary table, fits and plots (re-run to resume)", JSON)

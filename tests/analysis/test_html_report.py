@@ -122,3 +122,16 @@ def test_report_mistakes_are_clear_errors(tmp_path, capsys):
     sto.write_text("t\nendheader\ntime\ta\n0\t1\n")
     assert main(["report", str(sto), "-o", str(tmp_path / "x.txt")]) == 2
     assert "does not end in .html" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed (Debian: apt-get install chromium)")
+def test_the_embedded_playback_video_plays(tmp_path):
+    """--video 1: the gait's first second rendered offscreen and embedded as an .mp4; Chromium loads its first frame
+    (the page's body then says data-video="loaded")."""
+    pytest.importorskip("imageio_ffmpeg", reason="the video extra (imageio-ffmpeg) is not installed")
+    page = tmp_path / "video.html"
+    code = main(["report", str(GAIT / "init" / "H0918v3_RS2.par"), "--scenario", str(GAIT / "H0918v3_RS2.scone"),
+                 "-o", str(page), "--video", "1", "CmaOptimizer.SimulationObjective.max_duration=2"])
+    assert code == 0
+    dom = _chromium(page.as_uri(), "--dump-dom")
+    assert 'data-video="loaded"' in dom.stdout
