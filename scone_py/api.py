@@ -259,7 +259,8 @@ def analyze(channels: dict, norms: str | Path | None = None, scenario: str | Pat
 def report(target: str | Path, scenario: str | Path | None = None, norms: str | Path | None = None,
            overrides: list[str] | None = None, video: tuple[bytes, str] | None = None) -> str:
     """The HTML page of ``target`` (``docs/report.md``): a ``.par`` (simulated with its scenario), a ``.sto``, a
-    results folder (its history and its best generation's gait) or a sweep folder (its fits and runs); ``video``
+    results folder (its history and its best generation's gait), a sweep folder (its fits and runs) or a study
+    folder (the sweep folders in it); ``video``
     (mp4 bytes, caption) is embedded as the gait's playback. Needs the ``report`` extra (plotly)."""
     import time
 
@@ -273,10 +274,13 @@ def report(target: str | Path, scenario: str | Path | None = None, norms: str | 
     stamp = f"scone-py {__version__}, {time.strftime('%Y-%m-%d %H:%M')}"
     if target.is_dir() and (target / "manifest.json").is_file():
         return hr.page(f"Sweep {target.name}", hr.sweep_sections(target), f"{target} ({stamp})")
+    if target.is_dir() and not (target / "history.txt").is_file() and any(target.glob("*/manifest.json")):
+        return hr.page(f"Study {target.name}", hr.study_sections(target), f"{target}: its sweep folders ({stamp})")
     if target.is_dir():
         if not (target / "history.txt").is_file():
-            raise SconeError(f"{target} is neither a results folder (history.txt) nor a sweep folder "
-                             "(manifest.json)", None, "give a .par, a .sto, a results folder or a sweep folder")
+            raise SconeError(f"{target} is neither a results folder (history.txt), a sweep folder (manifest.json) "
+                             "nor a study folder (sweep folders in it)", None,
+                             "give a .par, a .sto, a results folder, a sweep folder or a study folder")
         info = read_folder(target)
         sections = [hr.history_section(target)]
         par = next(iter(sorted(target.glob(f"{info.best_generation:04d}_*.par"))), None) \

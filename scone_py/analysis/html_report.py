@@ -171,7 +171,7 @@ def grf_device_figure(channels: dict, result: dict, go) -> tuple[object, int] | 
     from scone_py.analysis.gait import legs_of
 
     legs = legs_of(channels)
-    devices = result.get("devices") or {}
+    devices = {n: d for n, d in (result.get("devices") or {}).items() if "missing" not in d}
     titles = ["vertical GRF [BW]"] + [f"{d} {q}" for d in devices for q in ("moment [N m]", "power [W]")]
     fig, _ = _grid(go, titles, 3)
     count = 0
@@ -214,6 +214,19 @@ def gait_page(channels: dict, result: dict, norms: list | None = None, measures:
         sides = sorted(features)
         text += "<h3>Seed features</h3>" + table([[k] + [features[s].get(k, "") for s in sides] for k in keys],
                                                  ["feature"] + sides)
+    devices = {n: d for n, d in (result.get("devices") or {}).items() if "missing" not in d}
+    if devices:
+        text += ("<h3>Devices (per stride)</h3>"
+                 + table([[n, d["strides"], d["peak_moment"], d["peak_power"], d["positive_work"], d["negative_work"]]
+                          for n, d in devices.items()],
+                         ["device", "strides", "peak moment [N m]", "peak power [W]", "positive work [J]",
+                          "negative work [J]"]))
+    phases = result.get("phases") or {}
+    if phases:
+        keys = [k for k in next(iter(phases.values())) if k != "strides"]
+        text += ("<h3>Whittle phases (start, % of the stride)</h3>"
+                 + table([[leg, v["strides"]] + [v.get(k, "") for k in keys] for leg, v in sorted(phases.items())],
+                         ["leg", "strides"] + [k.replace("_start", "").replace("_", " ") for k in keys]))
     sections.append(("Summary", text, 0))
     for title, made in (("Gait curves against the norms", norm_figure(result, norms, go)),
                         ("Joint angles, moments and powers", joint_figure(result, go)),
@@ -248,12 +261,19 @@ def history_section(folder: Path) -> tuple[str, str, int]:
         -1, max(1, len(header)))
     fig = go.Figure()
     count = 0
-    for k, name in enumerate(header[1:3], start=1):
-        fig.add_trace(go.Scatter(x=data[:, 0], y=data[:, k], name=name, mode="lines"))
+    for k, name in enumerate(header[1:], start=1):
+        if name == "fitness_progress":  # relative improvement per generation, on its own axis
+            fig.add_trace(go.Scatter(x=data[:, 0], y=data[:, k], name=name, mode="lines", yaxis="y2",
+                                     line=dict(dash="dot")))
+        elif name == "predicted_fitness" and not (data[:, k] > 0).any():
+            continue  # not predicted yet (0 before the window fills)
+        else:
+            fig.add_trace(go.Scatter(x=data[:, 0], y=data[:, k], name=name, mode="lines"))
         count += 1
     positive = data.size and (data[:, 1:3] > 0).all()
     fig.update_layout(height=380, template="plotly_white", xaxis_title="generation", yaxis_title="fitness",
-                      yaxis_type="log" if positive else "linear", margin=dict(l=50, r=20, t=30, b=40))
+                      yaxis_type="log" if positive else "linear", margin=dict(l=50, r=60, t=30, b=40),
+                      yaxis2=dict(title="progress per generation", overlaying="y", side="right"))
     log = folder / "optimization.log"
     ended = log.read_text().strip().splitlines()[-1] if log.is_file() and log.read_text().strip() else ""
     text = (f"<p>{len(data)} generations; best fitness {data[:, 1].min():.6g}. Last log line: "
@@ -285,7 +305,7 @@ def page(title: str, sections: list[tuple[str, str, int]], subtitle: str = "") -
             f"<p>{html.escape(subtitle)}</p><nav>{nav}</nav>{body}</body></html>")
 
 
-def sweep_sections(folder: Path) -> list[tuple[str, str, int]]:
+def sweep_sections(folder: Path, prefix: str = "") -> list[tuple[str, str, int]]:
     """A sweep folder's page: its fits (a figure per fit: the points and the polynomial, and a table of the fit
     parameters) and the summary table (summary.csv), as ``scone-py sweep`` wrote them."""
     import csv
@@ -311,13 +331,43 @@ def sweep_sections(folder: Path) -> list[tuple[str, str, int]]:
         extra = f.get("optimum", f.get("slope", ""))
         rows.append([f["y"], f["x"], f.get("degree", ""), f.get("r2", ""), extra if extra is not None else "",
                      ", ".join(f"{x:.4g}" for x in f.get("reaches_target_at", [])), f.get("error", "")])
-        sections.append((f"Fit {k + 1}: {f['y']} against {f['x']}", figure_html(fig, f"fit{k}"), count))
+        sections.append((f"Fit {k + 1}: {f['y']} against {f['x']}", figure_html(fig, f"{prefix}fit{k}"), count))
     head = [("Fits", table(rows, ["y", "x", "degree", "R^2", "optimum / slope", "reaches target at", "error"]), 0)]
+    head = head if fits else []
     summary = folder / "summary.csv"
     if summary.is_file():
         with open(summary, newline="") as fh:
             data = list(csv.reader(fh))
         if data:
             keep = [i for i, h in enumerate(data[0]) if not h.startswith("measure.") and h not in ("par", "error")]
-            head.append(("Runs", table([[r[i] for i in keep] for r in data[1:]], [data[0][i] for i in keep]), 0))
+            cards = []
+            for r in data[1:]:
+                cells = [_cell(_number(r[i])) for i in keep]
+                page_file = folder / "runs" / r[0] / "report.html"
+                if page_file.is_file():
+                    cells[0] = f'<a href="runs/{html.escape(r[0])}/report.html">{cells[0]}</a>'
+                cards.append(cells)
+            head_cells = "".join(f"<th>{html.escape(data[0][i])}</th>" for i in keep)
+            body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in cards)
+            head.append(("Runs", f"<p>{len(cards)} run(s); a run's name links to its gait page where one was written "
+                                 "(scone-py report SWEEP --pages).</p><table><thead><tr>" + head_cells
+                         + f"</tr></thead><tbody>{body}</tbody></table>", 0))
     return head + sections
+
+
+def _number(text: str):
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def study_sections(folder: Path) -> list[tuple[str, str, int]]:
+    """A study folder's page: per sweep folder in it (``*/manifest.json``) its fits and its runs, under the sweep's
+    name."""
+    out = []
+    for sweep in sorted(p.parent for p in folder.glob("*/manifest.json")):
+        for title, text, count in sweep_sections(sweep, prefix=_anchor(sweep.name) + "-"):
+            text = text.replace('href="runs/', f'href="{html.escape(sweep.name)}/runs/')
+            out.append((f"{sweep.name}: {title}", text, count))
+    return out

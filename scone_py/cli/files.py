@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import shutil
 import sys
+import time
 from pathlib import Path
 
 from scone_py import api
@@ -230,11 +231,55 @@ def cmd_report(args) -> int:
     if not out.parent.is_dir():
         raise SconeError(f"cannot write {out}: the folder {out.parent} does not exist", None,
                          "create the folder first, or pass -o in an existing folder")
+    if args.watch and not (target / "history.txt").is_file():
+        raise SconeError("--watch is for the results folder of an optimisation (a folder with history.txt)")
+    if args.pages:
+        _run_pages(target, args)
     video = _report_video(target, scenario, args) if args.video else None
     text = api.report(target, scenario, args.norms, args.overrides, video)
     write_atomic(out, text)
     print(f"wrote {out} ({len(text) / 1e6:.1f} MB)")
+    while args.watch and not _run_stopped(target):
+        seen = (target / "history.txt").stat().st_mtime_ns
+        while (target / "history.txt").stat().st_mtime_ns == seen and not _run_stopped(target):
+            time.sleep(2.0)
+        write_atomic(out, api.report(target, scenario, args.norms, args.overrides))
+        print(f"rewrote {out}: {sum(1 for _ in open(target / 'history.txt')) - 1} generation(s)")
     return 0
+
+
+def _run_stopped(folder: Path) -> bool:
+    """Whether an optimisation has ended: its log's last line says it stopped, or no process holds its lock."""
+    from scone_py.api import results_folders
+
+    log = folder / "optimization.log"
+    last = log.read_text().strip().splitlines()[-1] if log.is_file() and log.read_text().strip() else ""
+    if " stopped" in last or " interrupted" in last:
+        return True
+    found = [r for r in results_folders(folder.parent) if r.name == folder.name]
+    return bool(found) and found[0].status != "running"
+
+
+def _run_pages(target: Path, args) -> None:
+    """Each finished run's gait page, for the runs table of a sweep or study page to link to."""
+    sweeps = [target] if (target / "manifest.json").is_file() else sorted(p.parent for p in target.glob(
+        "*/manifest.json"))
+    if not sweeps:
+        raise SconeError("--pages is for a sweep folder or a study folder")
+    for sweep in sweeps:
+        for summary in sorted(sweep.glob("runs/*/summary.json")):
+            row = json.loads(summary.read_text())
+            par = Path(row.get("par", ""))
+            par = par if par.is_absolute() else (sweep.parent / par)
+            if not par.is_file():
+                par = sweep / "runs" / summary.parent.name / Path(row.get("par", "")).name
+            config = par.parent / "config.scone"
+            if not par.is_file() or not config.is_file():
+                print(f"{summary.parent.name}: no .par to show ({row.get('par', '')})")
+                continue
+            page = summary.parent / "report.html"
+            write_atomic(page, api.report(par, config, args.norms, args.overrides))
+            print(f"wrote {page}")
 
 
 def _report_video(target: Path, scenario, args) -> tuple[bytes, str]:

@@ -109,6 +109,10 @@ def build_parser(commands) -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="HTML", help="the page (default: TARGET.html beside the target)")
     p.add_argument("--video", type=float, metavar="SECONDS", help="embed a playback video of the gait's first "
                    "SECONDS (a .par or .sto; 640 x 360 at 25 fps; the video extra and an OpenGL context)")
+    p.add_argument("--watch", action="store_true", help="a results folder of a running optimisation: rewrite the "
+                   "page after each new generation until the run stops")
+    p.add_argument("--pages", action="store_true", help="a sweep or study folder: also write each finished run's "
+                   "gait page (runs/<run>/report.html), linked from the runs table")
 
     p = command("sweep", "optimise a scenario for every combination of varied properties, seeds and rounds; "
                 "summary table, fits and plots (re-run to resume)", JSON)

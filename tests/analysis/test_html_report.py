@@ -118,6 +118,8 @@ def test_report_mistakes_are_clear_errors(tmp_path, capsys):
     assert "not found" in capsys.readouterr().err
     assert main(["report", str(tmp_path)]) == 2
     assert "neither a results folder" in capsys.readouterr().err
+    assert main(["report", str(tmp_path), "--watch"]) == 2
+    assert "--watch is for the results folder" in capsys.readouterr().err
     sto = tmp_path / "x.sto"
     sto.write_text("t\nendheader\ntime\ta\n0\t1\n")
     assert main(["report", str(sto), "-o", str(tmp_path / "x.txt")]) == 2
@@ -127,11 +129,39 @@ def test_report_mistakes_are_clear_errors(tmp_path, capsys):
 @pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed (Debian: apt-get install chromium)")
 def test_the_embedded_playback_video_plays(tmp_path):
     """--video 1: the gait's first second rendered offscreen and embedded as an .mp4; Chromium loads its first frame
-    (the page's body then says data-video="loaded")."""
+    (the page's body then says data-video="loaded"). In a fresh process: MuJoCo picks its OpenGL back end when it is
+    first imported."""
+    import os
+    import sys
+
     pytest.importorskip("imageio_ffmpeg", reason="the video extra (imageio-ffmpeg) is not installed")
     page = tmp_path / "video.html"
-    code = main(["report", str(GAIT / "init" / "H0918v3_RS2.par"), "--scenario", str(GAIT / "H0918v3_RS2.scone"),
-                 "-o", str(page), "--video", "1", "CmaOptimizer.SimulationObjective.max_duration=2"])
-    assert code == 0
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MUJOCO_GL")}
+    p = subprocess.run([sys.executable, "-m", "scone_py.cli", "report", str(GAIT / "init" / "H0918v3_RS2.par"),
+                        "--scenario", str(GAIT / "H0918v3_RS2.scone"), "-o", str(page), "--video", "1",
+                        "CmaOptimizer.SimulationObjective.max_duration=2"], capture_output=True, text=True, env=env,
+                       timeout=600)
+    if p.returncode != 0 and "cannot create an OpenGL context" in p.stderr:
+        pytest.skip("no headless OpenGL (EGL or OSMesa) on this machine: " + p.stderr.strip().splitlines()[0])
+    assert p.returncode == 0, p.stderr
     dom = _chromium(page.as_uri(), "--dump-dom")
     assert 'data-video="loaded"' in dom.stdout
+
+
+@pytest.mark.skipif(not ORG.is_dir(), reason="the committed seed-001 ORG sweep folder is absent")
+def test_a_study_page_links_each_runs_gait_page(tmp_path, capsys):
+    """A study folder (sweep folders in it, here a copy of the committed ORG sweep): the page shows each sweep's runs;
+    --pages writes each finished run's gait page and the runs table links to it. --watch on a finished
+    optimisation writes the page once and returns."""
+    study = tmp_path / "study"
+    shutil.copytree(ORG, study / ORG.name)
+    assert main(["report", str(study), "--pages", "-o", str(tmp_path / "study.html")]) == 0
+    page = (tmp_path / "study.html").read_text()
+    gait_page = study / ORG.name / "runs" / "seed1" / "report.html"
+    assert gait_page.is_file() and "Joint angles, moments and powers" in gait_page.read_text()
+    assert f'href="{ORG.name}/runs/seed1/report.html"' in page and "Study study" in page
+    run = next((study / ORG.name / "runs" / "seed1" / "round1").glob("*/config.scone")).parent
+    assert main(["report", str(run), "--watch", "-o", str(tmp_path / "watch.html")]) == 0
+    assert (tmp_path / "watch.html").is_file() and "rewrote" not in capsys.readouterr().out
+    if CHROMIUM is not None:
+        _check_in_browser(tmp_path / "study.html", tmp_path)
