@@ -240,13 +240,15 @@ def gait_page(channels: dict, result: dict, norms: list | None = None, measures:
 
 
 def video_section(mp4: bytes, caption: str) -> tuple[str, str, int]:
-    """The playback video, embedded (an H.264 .mp4 as a data URL). When the browser has loaded its first frame, the
-    page's body gets ``data-video="loaded"`` (what a test reads)."""
+    """The playback video, embedded (an H.264 .mp4 as a data URL; muted, it starts by itself and loops). When the
+    browser has loaded its first frame the page's body gets ``data-video="loaded"``, and ``data-played="yes"`` once
+    it has played 0.2 s (what a test reads)."""
     import base64
 
     data = base64.b64encode(mp4).decode("ascii")
-    return ("Playback", f'<video controls muted loop width="640" preload="auto" '
+    return ("Playback", f'<video controls muted loop autoplay width="640" preload="auto" '
                         f"onloadeddata=\"document.body.dataset.video='loaded'\" "
+                        f"ontimeupdate=\"if(this.currentTime>0.2){{document.body.dataset.played='yes'}}\" "
                         f"onerror=\"document.body.dataset.video='error'\" "
                         f'src="data:video/mp4;base64,{data}"></video><p>{html.escape(caption)}</p>', 0)
 

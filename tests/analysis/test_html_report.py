@@ -128,8 +128,8 @@ def test_report_mistakes_are_clear_errors(tmp_path, capsys):
 
 @pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed (Debian: apt-get install chromium)")
 def test_the_embedded_playback_video_plays(tmp_path):
-    """--video 1: the gait's first second rendered offscreen and embedded as an .mp4; Chromium loads its first frame
-    (the page's body then says data-video="loaded"). In a fresh process: MuJoCo picks its OpenGL back end when it is
+    """--video 1: the gait's first second rendered offscreen and embedded as an .mp4; Chromium loads it and plays it
+    (the page's body then says data-video="loaded" and, after 0.2 s of playing, data-played="yes"). In a fresh process: MuJoCo picks its OpenGL back end when it is
     first imported."""
     import os
     import sys
@@ -144,8 +144,8 @@ def test_the_embedded_playback_video_plays(tmp_path):
     if p.returncode != 0 and "cannot create an OpenGL context" in p.stderr:
         pytest.skip("no headless OpenGL (EGL or OSMesa) on this machine: " + p.stderr.strip().splitlines()[0])
     assert p.returncode == 0, p.stderr
-    dom = _chromium(page.as_uri(), "--dump-dom")
-    assert 'data-video="loaded"' in dom.stdout
+    dom = _chromium(page.as_uri(), "--dump-dom", "--autoplay-policy=no-user-gesture-required")
+    assert 'data-video="loaded"' in dom.stdout and 'data-played="yes"' in dom.stdout
 
 
 @pytest.mark.skipif(not ORG.is_dir(), reason="the committed seed-001 ORG sweep folder is absent")
