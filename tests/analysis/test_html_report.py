@@ -129,8 +129,8 @@ def test_report_mistakes_are_clear_errors(tmp_path, capsys):
 @pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed (Debian: apt-get install chromium)")
 def test_the_embedded_playback_video_plays(tmp_path):
     """--video 1: the gait's first second rendered offscreen and embedded as an .mp4; Chromium loads it and plays it
-    (the page's body then says data-video="loaded" and, after 0.2 s of playing, data-played="yes"). In a fresh process: MuJoCo picks its OpenGL back end when it is
-    first imported."""
+    (the page's body then says data-video="loaded" and, after 0.2 s of playing, data-played="yes"). In a fresh
+    process: MuJoCo picks its OpenGL back end when it is first imported."""
     import os
     import sys
 
