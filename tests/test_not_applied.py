@@ -33,6 +33,8 @@ NOT_APPLIED = [
     ("model", "muscle_input_soft_limits = [0 1 2]", "muscle_input_soft_limits"),
     ("model", "zero_velocity_equilibration = 1", "zero_velocity_equilibration"),
     ("model", "integration_accuracy = 0.01", "integration_accuracy"),
+    ("model", "move_static_bodies = 1", "move_static_bodies"),
+    ("model", "blueprint { x = 1 }", "blueprint"),
     ("measure", "GaitMeasure { min_velocity = 1 use_height_wrt_feet = 1 }", "use_height_wrt_feet"),
     ("measure", "EffortMeasure { measure_type = Wang2012 store_individual_muscle_efforts = 1 }",
      "store_individual_muscle_efforts"),

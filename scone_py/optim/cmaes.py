@@ -45,6 +45,8 @@ def signature(sc: Scenario, seed: int | None = None) -> str:
     """SCONE's results-folder name; ``seed`` replaces the optimizer's random_seed (the runs of a pool)."""
     opt, objective, model, controller = sc.optimizer, sc.objective, sc.model, sc.controller
     parts = [Path(model.settings.model_file).stem]
+    if model.settings.signature_postfix:
+        parts.append(model.settings.signature_postfix)
     if controller is not None and controller.settings.signature_postfix:
         parts.append(controller.settings.signature_postfix)
     parts.append("D%.0f" % objective.settings.max_duration)

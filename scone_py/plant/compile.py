@@ -433,6 +433,10 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     pm.friction_integration = v.friction_integration or default_friction_integration(block)
     if v.muscle_curves:
         pm.muscle_curves = v.muscle_curves
+    if v.muscle_force_multiplier != 1.0:  # at load, before Properties (on a copy: loaded models are cached)
+        pm = copy.copy(pm)
+        pm.muscle_params = pm.muscle_params.copy()
+        pm.muscle_params[:, mus.FMAX] *= float(v.muscle_force_multiplier)
     pm = apply_properties(pm, block.property_values)
     set_min_muscle_activation(pm, block)
     scale_body_masses(pm, v.mass_scale or 1.0)

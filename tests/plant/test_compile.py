@@ -124,6 +124,23 @@ def test_keep_passive_needs_millard_curves(tmp_path):
         compile_model(block)
 
 
+def test_muscle_force_multiplier_scales_every_muscle_before_the_properties(tmp_path):
+    """muscle_force_multiplier = 0.9 (SCONE / Hyfydy: every muscle's max_isometric_force times it, at load): soleus
+    3549 N -> 3194.1 N; a Properties .factor then multiplies that, an absolute value replaces it; the results
+    folder's signature carries the model block's signature_postfix after the model's name."""
+    block = scenario(tmp_path, "muscle_force_multiplier = 0.9 signature_postfix = W90 Properties { soleus_r { "
+                               "max_isometric_force.factor = 0.5 } gastroc_r { max_isometric_force = 1000 } }")
+    pm, _ = compile_model(block)
+    fmax = {m: pm.muscle_params[i, mus.FMAX] for i, m in enumerate(pm.muscles)}
+    assert fmax["soleus_l"] == pytest.approx(0.9 * 3549) and fmax["soleus_r"] == pytest.approx(0.5 * 0.9 * 3549)
+    assert fmax["gastroc_r"] == 1000 and fmax["tib_ant_l"] == pytest.approx(0.9 * 1579)
+    from scone_py.optim.cmaes import signature
+    from scone_py.scenario.load import load_scenario
+
+    sc = load_scenario(tmp_path / "s.scone")
+    assert signature(sc) == "H0918v3.W90.D1"  # no signature_prefix in this scenario
+
+
 def test_unknown_muscle_property_is_a_located_error(tmp_path):
     block = scenario(tmp_path, "Properties { soleus_r { max_isometric_forse.factor = 0.4 } }")
     with pytest.raises(SconeError) as e:

@@ -135,6 +135,14 @@ class Model(Component):
         Prop("mass_scale", "number", 1.0, extension=True, exclusive_minimum=0.0,
              doc="factor on the mass and inertia of every segment (body-mass scaling; a fixed value)",
              fixed_reason="every simulation of a batch shares one MuJoCo model, so segment masses are fixed values"),
+        Prop("muscle_force_multiplier", "number", 1.0, exclusive_minimum=0.0,
+             doc="factor on every muscle's max_isometric_force, applied when the model is loaded (before "
+                 "Properties: a Properties value replaces it, a .factor multiplies it)"),
+        Prop("signature_postfix", "string", "", doc="text after the model's name in the results folder's "
+             "signature (older SCONE scenarios put it here)"),
+        Prop("move_static_bodies", "bool", False, doc="SCONE: move bodies without degrees of freedom with the model",
+             only=(False,), ignored="scone-py's planar models have no free static bodies to move"),
+        Prop("blueprint", "any", None, doc="SCONE: a model blueprint", ignored="model blueprints are not supported"),
     ]
     #: props that only the backend reads (declared by subclasses), read after the base ones
     backend_props: list[Prop] = []
