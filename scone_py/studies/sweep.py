@@ -513,6 +513,7 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = 
               address: str | None = None, log=print) -> dict:
     """Run (or continue) every run of the sweep on a backend, then write the summary, fits and plots. Returns
     {"folder", "runs", "finished", "failed": [(run, message)], "summary", "fits"}."""
+    stop_on_signals()
     folder = sweep_folder(spec, output)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     runs = spec.runs()
@@ -725,8 +726,26 @@ def _plots(spec: SweepSpec, folder: Path, finished: list[dict], fits: list[dict]
     return out
 
 
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def stop_on_signals() -> None:
+    """Ctrl-C (SIGINT) and SIGTERM end a run as an interruption: the optimiser saves its state and the round its
+    session (provenance.json). Also where the shell started the sweep in the background, which ignores SIGINT for
+    it. Only in a process's main thread (elsewhere signals cannot be set, and the process's own handling stays)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+
+
 def execute_run(spec, run, runs_dir: Path) -> dict:
     """One sweep run, in a worker: every round, then the summary row."""
+    stop_on_signals()
     run_dir = Path(runs_dir) / run.id
     run_dir.mkdir(parents=True, exist_ok=True)
     try:

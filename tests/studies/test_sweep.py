@@ -243,3 +243,38 @@ def test_the_command_line_reports_a_bad_sweep_file_without_a_traceback(tmp_path,
     assert main(["sweep", str(path)]) != 0
     err = capsys.readouterr().err
     assert "Traceback" not in err and f"{path}:4" in err and "rounds" in err
+
+
+def test_sigterm_to_a_background_sweep_saves_the_round_and_its_session(tmp_path):
+    """A sweep started as a shell's background job ignores SIGINT; SIGTERM (or SIGINT) to its processes still ends
+    the round as an interruption: optimizer.state saved, the session written to provenance.json with its CPU time,
+    and running the file again resumes it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    spec = write(tmp_path / "tiny.scone", TINY.replace("values = [2 4 6]", "values = [4]")
+                 .replace("random_seeds = [1 2]", "random_seeds = [1]").replace("max_generations = 2",
+                                                                                "max_generations = 200"))
+    folder = tmp_path / "out"
+    ignore = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731 - as bash does for `cmd &`
+    p = subprocess.Popen([sys.executable, "-m", "scone_py.cli", "sweep", str(spec), "-o", str(folder), "--cores",
+                          "1"], preexec_fn=ignore, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    history = None
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        found = list(folder.glob("runs/*/round1/*/history.txt"))
+        if found and len(found[0].read_text().splitlines()) >= 3:  # two generations done
+            history = found[0]
+            break
+        time.sleep(0.5)
+    assert history is not None, "the sweep did not start"
+    os.kill(p.pid, signal.SIGTERM)
+    out, _ = p.communicate(timeout=120)
+    assert p.returncode == 130, out
+    round_dir = history.parent.parent
+    session = json.loads((round_dir / "provenance.json").read_text())["sessions"][-1]
+    assert session["outcome"] == "interrupted" and session["cpu_seconds"] > 0
+    assert (history.parent / "optimizer.state").is_file()
