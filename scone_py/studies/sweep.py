@@ -753,6 +753,12 @@ def execute_run(spec, run, runs_dir: Path) -> dict:
     except SconeError as e:
         raise RuntimeError(str(e)) from None
     except KeyboardInterrupt:
+        import multiprocessing
+        import os
+
+        if multiprocessing.parent_process() is not None:
+            # a pool worker: its round is saved; end the process, or the pool hands it the next queued run
+            os._exit(130)
         raise
     except Exception as e:  # a message the manifest can hold, with where it came from
         tb = traceback.extract_tb(e.__traceback__)[-1]

@@ -245,23 +245,25 @@ def test_the_command_line_reports_a_bad_sweep_file_without_a_traceback(tmp_path,
     assert "Traceback" not in err and f"{path}:4" in err and "rounds" in err
 
 
-def test_sigterm_to_a_background_sweep_saves_the_round_and_its_session(tmp_path):
+@pytest.mark.parametrize("cores", [1, 2])
+def test_sigterm_to_a_background_sweep_saves_the_round_and_its_session(tmp_path, cores):
     """A sweep started as a shell's background job ignores SIGINT; SIGTERM (or SIGINT) to its processes still ends
-    the round as an interruption: optimizer.state saved, the session written to provenance.json with its CPU time,
-    and running the file again resumes it."""
+    the round as an interruption: optimizer.state saved, the session written to provenance.json with its CPU time;
+    with a pool of workers (cores 2), no worker goes on to the next queued run."""
     import os
     import signal
     import subprocess
     import sys
     import time
 
-    spec = write(tmp_path / "tiny.scone", TINY.replace("values = [2 4 6]", "values = [4]")
+    spec = write(tmp_path / "tiny.scone", TINY.replace("values = [2 4 6]", "values = [4 5 6 7]")
                  .replace("random_seeds = [1 2]", "random_seeds = [1]").replace("max_generations = 2",
                                                                                 "max_generations = 200"))
     folder = tmp_path / "out"
     ignore = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731 - as bash does for `cmd &`
     p = subprocess.Popen([sys.executable, "-m", "scone_py.cli", "sweep", str(spec), "-o", str(folder), "--cores",
-                          "1"], preexec_fn=ignore, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                          str(cores)], preexec_fn=ignore, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                         start_new_session=True)
     history = None
     deadline = time.time() + 300
     while time.time() < deadline:
@@ -271,9 +273,12 @@ def test_sigterm_to_a_background_sweep_saves_the_round_and_its_session(tmp_path)
             break
         time.sleep(0.5)
     assert history is not None, "the sweep did not start"
-    os.kill(p.pid, signal.SIGTERM)
+    started = {d.name for d in folder.glob("runs/*")}
+    os.killpg(p.pid, signal.SIGTERM)  # the sweep and its pool workers, as `kill -TERM -- -PGID` does
     out, _ = p.communicate(timeout=120)
     assert p.returncode == 130, out
+    time.sleep(2)
+    assert {d.name for d in folder.glob("runs/*")} == started  # no worker went on to the next queued run
     round_dir = history.parent.parent
     session = json.loads((round_dir / "provenance.json").read_text())["sessions"][-1]
     assert session["outcome"] == "interrupted" and session["cpu_seconds"] > 0
