@@ -144,24 +144,22 @@ def norm_figure(result: dict, norms: list, go) -> tuple[object, int] | None:
     return fig, count
 
 
-def muscle_figure(channels: dict, go, quantity: str) -> tuple[object, int] | None:
-    """Each muscle's excitation or activation per gait cycle, right and left (0-1)."""
-    from scone_py.analysis.gait import legs_of
-
-    legs = legs_of(channels)
-    muscles = sorted({k.rsplit(".", 1)[0][:-2] for k in channels if k.endswith(f"_r.{quantity}")})
-    if not muscles or not legs:
+def muscle_figure(result: dict, go, quantity: str) -> tuple[object, int] | None:
+    """Each muscle's excitation or activation per gait cycle, right and left (0-1): the analysis's
+    ``excitations`` (scone_py.analysis.report.excitation_summary)."""
+    ex = result.get("excitations") or {}
+    muscles = sorted({m.rsplit("_", 1)[0] for m in ex})
+    if not muscles:
         return None
     fig, _ = _grid(go, muscles, 3, 190)
     count = 0
     for i, m in enumerate(muscles):
-        for leg in legs:
-            side = _side(leg)
-            y = _cycle_mean(channels, leg, f"{m}_{side}.{quantity}")
-            if y is None:
+        for side in ("r", "l"):
+            curve = ex.get(f"{m}_{side}")
+            if curve is None:
                 continue
-            fig.add_trace(go.Scatter(x=CYCLE, y=y, name=f"{m}_{side}", line=dict(color=SIDE_COLOURS[side])),
-                          row=i // 3 + 1, col=i % 3 + 1)
+            fig.add_trace(go.Scatter(x=CYCLE, y=curve[quantity], name=f"{m}_{side}",
+                                     line=dict(color=SIDE_COLOURS[side])), row=i // 3 + 1, col=i % 3 + 1)
             count += 1
     return fig, count
 
@@ -230,8 +228,8 @@ def gait_page(channels: dict, result: dict, norms: list | None = None, measures:
     sections.append(("Summary", text, 0))
     for title, made in (("Gait curves against the norms", norm_figure(result, norms, go)),
                         ("Joint angles, moments and powers", joint_figure(result, go)),
-                        ("Muscle excitations", muscle_figure(channels, go, "excitation")),
-                        ("Muscle activations", muscle_figure(channels, go, "activation")),
+                        ("Muscle excitations", muscle_figure(result, go, "excitation")),
+                        ("Muscle activations", muscle_figure(result, go, "activation")),
                         ("Ground reaction force and devices", grf_device_figure(channels, result, go))):
         if made is not None:
             fig, count = made
