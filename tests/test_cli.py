@@ -79,9 +79,6 @@ def test_every_shared_file_parses(scone_files, path):
 #: When one of them builds, its entry goes (the test below then fails until it does).
 NOT_YET = {
     "Gait3D - H1922 - Hyfydy.scone": "3D models are not supported yet",
-    "Tutorial 3a - Balance - Hyfydy.scone": "BodyPointReflex is a SCONE block type that scone-py does not support yet",
-    "Tutorial 4c - Perturbed Gait - Hyfydy.scone":
-        "PerturbationController is a SCONE block type that scone-py does not support yet",
     "Tutorial 6a - Script - Body Height - Hyfydy.scone":
         "ScriptController is a SCONE block type that scone-py does not support yet",
 }

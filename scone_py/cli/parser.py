@@ -61,9 +61,9 @@ def build_parser(commands) -> argparse.ArgumentParser:
     p.add_argument("--resume", metavar="FOLDER", help="continue an interrupted optimisation in its folder")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
-    p = command("evaluate", "simulate a .par file (or with --all every .par of a folder) and report",
-                SCENARIO_OF_PAR, STRICT, JSON, JOBS, MEAN)
-    p.add_argument("par", help=".par file, or a results folder with --all")
+    p = command("evaluate", "simulate a .par file (or with --all every .par of a folder, or a .scone at its "
+                "parameters' initial means) and report", SCENARIO_OF_PAR, STRICT, JSON, JOBS, MEAN)
+    p.add_argument("par", help=".par file, a results folder with --all, or a .scone (simulated at its means)")
     overrides(p)
     p.add_argument("-r", "--results", metavar="DIR", help="where to write the .sto (default: beside the .par)")
     p.add_argument("--all", action="store_true", help="PAR is a results folder: evaluate every .par in it")

@@ -187,10 +187,17 @@ def cmd_evaluate(args) -> int:
             raise SconeError("--noise-trials checks one .par file, not a folder", hint="name one .par file")
         return cmd_evaluate_all(args)
     par = Path(args.par)
-    scenario = Path(args.scenario) if args.scenario else find_scenario_for(par)
+    at_means = par.suffix == ".scone"  # a scenario: simulated at its parameters' initial means (SCONE's Ctrl+T)
+    if at_means and args.scenario:
+        raise SconeError(f"'{par}' is a scenario: it is simulated at its parameters' means, so --scenario has no "
+                         "use", hint="name a .par file with --scenario, or leave --scenario out")
+    scenario = par if at_means else Path(args.scenario) if args.scenario else find_scenario_for(par)
     if args.noise_trials:
+        if at_means:
+            raise SconeError("--noise-trials checks a .par file", hint="name a .par file")
         return cmd_noise_trials(args, scenario, par)
-    ev = api.evaluate(scenario, par=par, overrides=args.overrides, strict=args.strict, use_mean=args.mean)
+    ev = api.evaluate(scenario, par=None if at_means else par, overrides=args.overrides, strict=args.strict,
+                      use_mean=args.mean)
     for w in ev.warnings:
         print(f"warning: {w}", file=sys.stderr)
     out_dir = Path(args.results) if args.results else par.parent

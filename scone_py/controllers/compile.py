@@ -18,11 +18,16 @@ from scone_py.core.errors import SconeError
 from scone_py.core.sides import side_of
 from scone_py.scenario.blocks.controllers import (
     NOT_RUNNABLE_DOF_REFLEX_KEYS,
+    BodyOrientationReflex,
+    BodyPointReflex,
+    BodyReflex,
     CompositeController,
     DofReflex,
     FeedForwardController,
     GaitStateController,
     MuscleReflex,
+    NoiseController,
+    PerturbationController,
     ReflexController,
     SequentialController,
 )
@@ -31,15 +36,34 @@ from scone_py.scenario.blocks.functions import PieceWiseLinear
 SPINDLE_VELOCITY_FACTOR = 65.0 / 200.0
 
 
+@dataclass(frozen=True)
+class BodySensor:
+    """A body sensor of the body reflexes: ``point`` (a body point's position and velocity along ``direction``,
+    world frame) or ``orientation`` (a body's Euler angle about axis ``axis_index`` and its angular velocity about
+    ``axis``); each gives two channels."""
+
+    kind: str
+    body: str
+    offset: tuple = (0.0, 0.0, 0.0)
+    direction: tuple = (0.0, 0.0, 0.0)
+    axis_index: int = 2
+    axis: tuple = (0.0, 0.0, 1.0)
+
+
 @dataclass
 class Channels:
     n_muscles: int
     dofs: list[str]
     n_legs: int
+    body_sensors: list = None  # BodySensor, two channels each after the leg loads
 
     @property
     def size(self) -> int:
-        return 5 * self.n_muscles + 3 * len(self.dofs) + self.n_legs
+        return 5 * self.n_muscles + 3 * len(self.dofs) + self.n_legs + 2 * len(self.body_sensors or ())
+
+    def body(self, sensor: BodySensor, k: int) -> int:
+        """Channel k (0: position or angle, 1: velocity) of a body sensor."""
+        return 5 * self.n_muscles + 3 * len(self.dofs) + self.n_legs + 2 * self.body_sensors.index(sensor) + k
 
     def muscle(self, sensor: str, m: int) -> int:
         return rt.MUSCLE_SENSORS.index(sensor) * self.n_muscles + m
@@ -100,6 +124,9 @@ class CompiledController:
     max_delay: float
     reflex_names: list = None  # (R,) "<target>" or "<target>-<source>", for recorded channels
     feed_forward: object = None  # rt.FeedForwardSet of the FeedForwardControllers, or None
+    perturbations: object = None  # rt.PerturbationSet of the PerturbationControllers, or None
+    pushed_bodies: list = None  # per external-force slot (body, point in its frame, PerturbationController)
+    noise: object = None  # rt.MotorNoise of the NoiseControllers, or None
 
     def gates(self) -> np.ndarray:
         """(nsim, G) which conditional-controller instances are active in the current leg states."""
@@ -137,7 +164,7 @@ def _active_window(comp, window):
 
 def _walk(comp, gate, out, window=ALWAYS):
     """(reflex component, gate index, time window) triples in creation order."""
-    if isinstance(comp, (MuscleReflex, DofReflex)):
+    if isinstance(comp, (MuscleReflex, DofReflex, BodyReflex)):
         out.append((comp, gate, window))
         return
     for c in comp.children:
@@ -155,6 +182,8 @@ class _Tree:
     gate_mask: list
     counter: list  # [the next gate's index]
     feed: list
+    pushes: list = None  # (PerturbationController, window) pairs
+    noise: list = None  # (NoiseController, window) pairs
 
 
 def _gait_state(root, tree: _Tree, window, gate: int):
@@ -183,6 +212,33 @@ def _feed_forward(root, tree: _Tree, window, gate: int):
     return None
 
 
+def body_sensor(comp) -> BodySensor:
+    """The body sensor a BodyPointReflex or BodyOrientationReflex reads."""
+    v = comp.settings
+    if isinstance(comp, BodyPointReflex):
+        return BodySensor("point", comp.source_body, tuple(v.offset), tuple(v.direction))
+    return BodySensor("orientation", comp.source_body, axis_index=comp.axis_index, axis=tuple(v.axis))
+
+
+def _perturbation(root, tree: _Tree, window, gate: int):
+    """A PerturbationController: its pushes, in its parent's time window (its own start_time is its first push,
+    and a push that started before its stop_time lasts its duration, as in SCONE)."""
+    if gate >= 0:
+        raise SconeError("a PerturbationController inside a GaitStateController is not runnable",
+                         root.node.key_loc, "put it beside the GaitStateController in a CompositeController")
+    tree.pushes.append((root, window))
+    return None
+
+
+def _noise(root, tree: _Tree, window, gate: int):
+    """A NoiseController: its noise is added to the sum of the other controllers' outputs."""
+    if gate >= 0:
+        raise SconeError("a NoiseController inside a GaitStateController is not runnable", root.node.key_loc,
+                         "put it beside the GaitStateController in a CompositeController")
+    tree.noise.append((root, window))
+    return None
+
+
 def _composite(root, tree: _Tree, window, gate: int):
     """Composite / Sequential controllers: the children's outputs add up; a Sequential one gives each child its time
     window and a clock that starts at the child's start, as SCONE's SequentialController."""
@@ -207,13 +263,17 @@ def _composite(root, tree: _Tree, window, gate: int):
 #: the runtime of each controller block type (a subclass finds its nearest declared base: SequentialController
 #: is a CompositeController)
 COLLECTORS = {GaitStateController: _gait_state, ReflexController: _reflexes, FeedForwardController: _feed_forward,
-              CompositeController: _composite}
+              CompositeController: _composite, PerturbationController: _perturbation,
+              NoiseController: _noise}
 
 
 def _collect(root, tree: _Tree, window=ALWAYS, gate: int = -1):
     """Reflex rows and feed-forward functions of one simulation's controller tree; returns the GaitStateController
     found, if any."""
-    window = _active_window(root, window)
+    if not isinstance(root, PerturbationController):  # its own start / stop times are its schedule's
+        window = _active_window(root, window)
+    elif root.settings.disabled:
+        return None
     collector = next((COLLECTORS[k] for k in type(root).__mro__ if k in COLLECTORS), None)
     if collector is None:
         raise SconeError(f"{root.type_name} is not runnable in this version of scone-py yet", root.node.key_loc)
@@ -221,7 +281,8 @@ def _collect(root, tree: _Tree, window=ALWAYS, gate: int = -1):
 
 
 def compile_controller(trees: list, model_names: list[str], muscle_params: np.ndarray, dofs: list[str],
-                       legs: list, leg_lengths: np.ndarray, control_step: float = 0.005) -> CompiledController:
+                       legs: list, leg_lengths: np.ndarray, control_step: float = 0.005,
+                       duration: float = 0.0, param_values: list | None = None) -> CompiledController:
     """Compile one controller component tree per simulation (same structure, different parameter values)."""
     nsim = len(trees)
     ch = Channels(len(model_names), dofs, len(legs))
@@ -230,10 +291,14 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     machines = []
     gait_roots = []
     per_sim_feed = []
+    per_sim_pushes = []
+    per_sim_noise = []
     for s, root in enumerate(trees):
-        rows, feed = [], []
-        gait = _collect(root, _Tree(s, rows, gate_leg, gate_mask, [0], feed))
+        rows, feed, pushes, noise = [], [], [], []
+        gait = _collect(root, _Tree(s, rows, gate_leg, gate_mask, [0], feed, pushes, noise))
         per_sim_feed.append(feed)
+        per_sim_pushes.append(pushes)
+        per_sim_noise.append(noise)
         if gait is not None:
             machines.append(gait.leg_thresholds)
             if s == 0:
@@ -242,6 +307,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     R = len(per_sim_rows[0])
     if any(len(r) != R for r in per_sim_rows):
         raise ValueError("controller trees differ in structure")
+    ch.body_sensors = list(dict.fromkeys(body_sensor(c) for c, _, _ in per_sim_rows[0] if isinstance(c, BodyReflex)))
     target = np.zeros(R, dtype=np.int64)
     kind = np.zeros(R, dtype=np.int64)
     gate = np.zeros(R, dtype=np.int64)
@@ -259,11 +325,25 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     reflex_names = []
     for r in range(R):
         comp, g, _ = per_sim_rows[0][r]
-        source = comp.source_dof if isinstance(comp, DofReflex) else comp.source_muscle
+        source = comp.source_dof if isinstance(comp, DofReflex) else comp.source_body if isinstance(
+            comp, BodyReflex) else comp.source_muscle
         reflex_names.append(comp.target_muscle if source == comp.target_muscle else f"{comp.target_muscle}-{source}")
         gate[r] = g
         target[r] = model_names.index(comp.target_muscle)
-        if isinstance(comp, DofReflex):
+        if isinstance(comp, BodyReflex):
+            kind[r] = 3
+            sensor = body_sensor(comp)
+            gains = ("KP", "KV", "KA") if isinstance(comp, BodyPointReflex) else ("KP", "KV")
+            for j, k in enumerate(gains):
+                if any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim)):
+                    if k == "KA":
+                        raise SconeError("BodyPointReflex KA (acceleration feedback) is not runnable in scone-py "
+                                         "yet", (comp.child_node("KA") or comp.node).loc,
+                                         "remove KA (SCONE's default is 0)")
+                    channels[r, j] = ch.body(sensor, j)
+                allow[r, j] = True if isinstance(comp, BodyPointReflex) else getattr(
+                    comp.settings, ("allow_neg_P", "allow_neg_V")[j])
+        elif isinstance(comp, DofReflex):
             for key in NOT_RUNNABLE_DOF_REFLEX_KEYS:
                 if getattr(comp.settings, key):
                     raise SconeError(f"DofReflex {key} is not runnable in scone-py yet", (comp.child_node(key)
@@ -312,8 +392,10 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
             c, _, (lo_t, hi_t, _) = per_sim_rows[s][r]
             window[s, r] = lo_t, hi_t
             v = c.settings
-            names = ("P0", "V0", "A0") if kind[r] == 1 else ("L0", "V0", "F0", "S0", "A0")
-            gains = ("KP", "KV", "KA") if kind[r] == 1 else ("KL", "KV", "KF", "KS", "KA")
+            names = ("L0", "V0", "F0", "S0", "A0") if kind[r] in (0, 2) else ("P0", "V0", "A0")
+            gains = ("KL", "KV", "KF", "KS", "KA") if kind[r] in (0, 2) else ("KP", "KV", "KA")
+            if isinstance(c, BodyOrientationReflex):
+                names, gains = names[:2], gains[:2]
             for j, (o, k) in enumerate(zip(names, gains)):
                 offset[s, r, j] = getattr(v, o)
                 gain[s, r, j] = getattr(v, k)
@@ -336,9 +418,85 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     max_delay = float(max(delay.max(initial=0.0), cdelay.max(initial=0.0), leg_delay))
     reflexes.window = window
     reflexes.filter_cutoff = filter_cutoff
-    return CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
-                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names,
-                              compile_feed_forward(per_sim_feed, model_names))
+    out = CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
+                             np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names,
+                             compile_feed_forward(per_sim_feed, model_names))
+    out.perturbations, out.pushed_bodies = compile_perturbations(per_sim_pushes, duration)
+    out.noise = compile_noise(per_sim_noise, param_values, len(model_names))
+    return out
+
+
+def compile_noise(per_sim_noise: list, param_values: list | None, n_muscles: int):
+    """rt.MotorNoise of the NoiseControllers (None without any). ``param_values``: each simulation's parameter
+    values in the scenario's order, for random_seed = 0."""
+    first = per_sim_noise[0]
+    if not first:
+        return None
+    nsim, N = len(per_sim_noise), len(first)
+    base, prop, seeds = np.zeros((N, nsim)), np.zeros((N, nsim)), np.zeros((N, nsim), dtype=np.int64)
+    window = np.zeros((N, nsim, 2))
+    for s, noise in enumerate(per_sim_noise):
+        for k, (comp, (lo, hi, _)) in enumerate(noise):
+            v = comp.settings
+            base[k, s], prop[k, s] = v.base_noise, v.proportional_noise
+            seed = int(v.random_seed)
+            if seed == 0:
+                seed = rt.derived_seed(param_values[s] if param_values else [])
+            seeds[k, s] = seed
+            window[k, s] = lo, hi
+    return rt.MotorNoise(base, prop, window, seeds, n_muscles)
+
+
+def compile_perturbations(per_sim_pushes: list, duration: float):
+    """(rt.PerturbationSet or None, [(body, point, PerturbationController)] per external-force slot): one slot per
+    body pushed; the PerturbationControllers on one body must push at one point (SCONE's rule)."""
+    first = per_sim_pushes[0]
+    if not first:
+        return None, []
+    slots: list = []
+    slot_of = []
+    for comp, _ in first:
+        body, point = comp.settings.body, tuple(comp.settings.position_offset)
+        k = next((i for i, (b, _, _) in enumerate(slots) if b == body), None)
+        if k is None:
+            slots.append((body, point, comp))
+            k = len(slots) - 1
+        elif not np.allclose(slots[k][1], point):
+            raise SconeError(f"PerturbationControllers cannot push body '{body}' at two different points "
+                             f"({slots[k][1]} and {point})", comp.child_node("position_offset").loc
+                             if comp.child_node("position_offset") else comp.node.key_loc,
+                             "give every PerturbationController on one body the same position_offset")
+        slot_of.append(k)
+    force = np.array([[*c.settings.force, *c.settings.moment] for c, _ in first], dtype=float)
+    per_sim = []
+    for pushes in per_sim_pushes:
+        rows = []
+        for r, (comp, (lo, hi, offset)) in enumerate(pushes):
+            for a, b in comp.schedule(duration - offset):
+                a, b = max(a + offset, lo), min(b + offset, hi)
+                if a < b:
+                    rows.append((r, a, b))
+        per_sim.append(rows)
+    # one column per (controller, k-th push): the simulations' k-th pushes of a controller share a column
+    columns = sorted({(r, k) for rows in per_sim for r, k, _ in _numbered(rows)})
+    col = {c: j for j, c in enumerate(columns)}
+    start, stop = np.full((len(per_sim), len(columns)), np.inf), np.full((len(per_sim), len(columns)), np.inf)
+    row = np.array([r for r, _ in columns], dtype=np.int64)
+    for s, rows in enumerate(per_sim):
+        for (r, k, (a, b)) in _numbered(rows):
+            start[s, col[(r, k)]], stop[s, col[(r, k)]] = a, b
+    return rt.PerturbationSet(start, stop, row, force, np.array(slot_of, dtype=np.int64), len(slots)), slots
+
+
+def _numbered(rows):
+    """(controller row, its k-th push, (start, stop)) for rows of (controller row, start, stop)."""
+    count: dict = {}
+    out = []
+    for r, a, b in rows:
+        k = count.get(r, 0)
+        count[r] = k + 1
+        out.append((r, k, (a, b)))
+    return out
 
 
 def compile_feed_forward(per_sim_feed: list, model_names: list[str]):

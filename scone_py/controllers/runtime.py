@@ -254,11 +254,12 @@ DOF_SENSORS = ("P", "V", "A")
 class ReflexSet:
     """R reflexes of nsim simulations.
 
-    Per reflex (R,): ``target`` muscle index, ``kind`` (0 muscle, 1 dof, 2 conditional muscle), ``gate`` (index of
-    the conditional-controller instance that must be active, -1 for always), ``channels`` (R, 5) sensor channels
-    (-1 where the gain is zero), ``allow_neg`` (R, 5), for conditional reflexes ``cond_channels`` (R, 2) with the
-    dof position and velocity channels. Per simulation and reflex (nsim, R): ``gain`` and ``offset`` (nsim, R, 5),
-    ``C0``, ``delay``, ``min_u``, ``max_u``, and for conditional reflexes ``cond_delay``, ``pos_min``, ``pos_max``.
+    Per reflex (R,): ``target`` muscle index, ``kind`` (0 muscle, 1 dof, 2 conditional muscle, 3 body), ``gate``
+    (index of the conditional-controller instance that must be active, -1 for always), ``channels`` (R, 5) sensor
+    channels (-1 where the gain is zero), ``allow_neg`` (R, 5), for conditional reflexes ``cond_channels`` (R, 2)
+    with the dof position and velocity channels. Per simulation and reflex (nsim, R): ``gain`` and ``offset``
+    (nsim, R, 5), ``C0``, ``delay``, ``min_u``, ``max_u``, and for conditional reflexes ``cond_delay``, ``pos_min``,
+    ``pos_max``.
     """
 
     target: np.ndarray
@@ -344,7 +345,7 @@ class ReflexSet:
         if self._flat is None:
             r, j = np.nonzero(self.channels >= 0)
             self._flat = (r.astype(np.int64), j.astype(np.int64), self.channels[r, j].astype(np.int64))
-            muscle = self.kind[r] != 1
+            muscle = (self.kind[r] == 0) | (self.kind[r] == 2)  # dof and body reflexes: target - actual
             self._flat_sign = np.where(muscle, 1.0, -1.0)
             self._clamp_err = muscle & ~self.allow_neg[r, j]
             self._clamp_term = ~muscle & ~self.allow_neg[r, j]
@@ -478,3 +479,73 @@ class FeedForwardSet:
 def clamp_excitation(u: np.ndarray, min_activation: np.ndarray, max_activation: np.ndarray | float = 1.0):
     """The excitation sent to the muscles: the summed inputs clamped to each muscle's activation range."""
     return np.minimum(np.maximum(u, min_activation), max_activation)  # np.clip's result, without its dispatch
+
+
+@dataclass
+class PerturbationSet:
+    """The PerturbationControllers of a batch: per simulation the pushes' (start, stop) times [s] (nsim, K), the
+    push's row of ``force`` (K,), and per row the force and moment (world frame, 6 values) on external-force slot
+    ``slot[row]``; a push is on for ``start <= t < stop`` (SCONE's PerturbationController)."""
+
+    start: np.ndarray  # (nsim, K)
+    stop: np.ndarray  # (nsim, K)
+    row: np.ndarray  # (K,) index into force
+    force: np.ndarray  # (P, 6): force [N], moment [N m]
+    slot: np.ndarray  # (P,) external-force slot (one per body pushed)
+    n_slots: int
+
+    def __post_init__(self):
+        # (K, n_slots * 6): what one push adds to the slots' forces
+        add = np.zeros((self.row.size, self.n_slots, 6))
+        for k, r in enumerate(self.row):
+            add[k, self.slot[r]] += self.force[r]
+        self._add = add.reshape(self.row.size, -1)
+
+    def forces(self, t: float) -> np.ndarray:
+        """(nsim, n_slots, 6) the force and moment on each slot at time t."""
+        on = (self.start <= t + 1e-12) & (t + 1e-12 < self.stop)
+        return (on.astype(float) @ self._add).reshape(-1, self.n_slots, 6)
+
+
+def derived_seed(values) -> int:
+    """SCONE's seed from a parameter set (``GetRandomSeed``): the XOR of the values' 64-bit patterns, folded to 32
+    bits (``i >> 32 ^ i``)."""
+    bits = np.asarray(list(values), dtype=np.float64).view(np.uint64)
+    i = int(np.bitwise_xor.reduce(bits)) if bits.size else 0
+    return ((i >> 32) ^ i) & 0xFFFFFFFF
+
+
+class MotorNoise:
+    """The NoiseControllers of a batch: per controller and simulation the base and proportional standard
+    deviations, its time window and its own generator (one stream per controller and simulation, so that a
+    simulation's noise does not depend on the batch it is in). Standard normal draws are made in blocks of
+    ``BLOCK`` control steps, one generator call per simulation and block."""
+
+    BLOCK = 512
+
+    def __init__(self, base: np.ndarray, proportional: np.ndarray, window: np.ndarray, seeds: np.ndarray,
+                 n_muscles: int):
+        self.base, self.proportional, self.window = base, proportional, window  # (N, nsim), (N, nsim), (N, nsim, 2)
+        self.rngs = [[np.random.default_rng(int(x)) for x in row] for row in seeds]
+        self.n_muscles = n_muscles
+        self._draws = np.zeros((len(self.rngs), base.shape[1], 0, n_muscles))
+        self._next = 0
+
+    def _draw(self) -> np.ndarray:
+        if self._next >= self._draws.shape[2]:
+            self._draws = np.array([[g.standard_normal((self.BLOCK, self.n_muscles)) for g in row]
+                                    for row in self.rngs])
+            self._next = 0
+        z = self._draws[:, :, self._next]
+        self._next += 1
+        return z  # (N, nsim, n_muscles)
+
+    def add(self, u: np.ndarray, t: float) -> np.ndarray:
+        """The inputs ``u`` (nsim, n_muscles) with every controller's noise added at time t."""
+        z = self._draw()
+        out = u
+        for k in range(len(self.rngs)):
+            std = self.base[k][:, None] + self.proportional[k][:, None] * u
+            on = (self.window[k, :, 0] <= t + 1e-12) & (t + 1e-12 < self.window[k, :, 1])
+            out = out + np.where((std > 0.0) & on[:, None], std * z[k], 0.0)
+        return out

@@ -133,9 +133,31 @@ def path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, 
 
 
 @njit(cache=True)
+def body_external_forces(s, ext_body, ext_point, ext_force, xpos, xmat, xipos, xfrc):
+    """External forces and moments (perturbations) of simulation s into xfrc_applied: row i acts on body
+    ext_body[i] with force ext_force[s, i, 0:3] [N] (world frame) applied at the body-frame point ext_point[i] [m],
+    and moment ext_force[s, i, 3:6] [N m] (world frame)."""
+    for i in range(ext_body.shape[0]):
+        f = ext_force[s, i]
+        if f[0] == 0.0 and f[1] == 0.0 and f[2] == 0.0 and f[3] == 0.0 and f[4] == 0.0 and f[5] == 0.0:
+            continue
+        b = ext_body[i]
+        lx, ly, lz = ext_point[i, 0], ext_point[i, 1], ext_point[i, 2]
+        R = xmat[s, b]
+        px = xpos[s, b, 0] + R[0] * lx + R[1] * ly + R[2] * lz
+        py = xpos[s, b, 1] + R[3] * lx + R[4] * ly + R[5] * lz
+        pz = xpos[s, b, 2] + R[6] * lx + R[7] * ly + R[8] * lz
+        hc.add_point_force(xfrc, s, b, xipos, px, py, pz, f[0], f[1], f[2])
+        xfrc[s, b, 3] += f[3]
+        xfrc[s, b, 4] += f[4]
+        xfrc[s, b, 5] += f[5]
+
+
+@njit(cache=True)
 def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, hdrs, cidx, site_xpos, sensordata,
                  xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, lout, tmp, active,
-                 dev_idx, dev_prm, xanchor, xaxis, dev_out, path_pts, path_start, path_jnt, path_moves, mqfrc):
+                 dev_idx, dev_prm, xanchor, xaxis, dev_out, path_pts, path_start, path_jnt, path_moves, mqfrc,
+                 ext_body, ext_point, ext_force, xpos, xmat):
     """Forces of all simulations for one step; advances act and lm in place. mparams holds one muscle table row per
     simulation and muscle (row s * n_muscles + m). Muscles use the m2012fast
     closed-form curves, or with ``millard`` the tabulated curves tabs / hdrs (set cidx[m] per muscle).
@@ -144,7 +166,8 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
     computes the MTU lengths into L and the muscles' generalised force into mqfrc, which it adds to qfrc; without
     one (path_start empty), L holds MuJoCo's actuator lengths and the tendon forces go to the actuators' ctrl.
     sph_idx rows: (site, body, linvel sensor, angvel sensor); sph_prm rows: contact parameters, radius, dt / mass.
-    lim_idx rows: (qpos address, dof address, rotational, law). Devices (scone_py.devices.laws) act last.
+    lim_idx rows: (qpos address, dof address, rotational, law). Devices (scone_py.devices.laws) act after the
+    muscles, the external forces (``body_external_forces``; xpos and xmat are the bodies' frames) last.
     Simulations with active[s] == 0 are skipped.
     """
     nsim, nm = L.shape
@@ -174,6 +197,8 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
         if dev_idx.shape[0]:
             dev.device_forces(s, dev_idx, dev_prm, qpos, qvel, site_xpos, xipos, xanchor, xaxis, lm, xfrc, qfrc,
                               dev_out)
+        if ext_body.shape[0]:
+            body_external_forces(s, ext_body, ext_point, ext_force, xpos, xmat, xipos, xfrc)
 
 
 @njit(cache=True)

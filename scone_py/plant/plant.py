@@ -149,6 +149,12 @@ class Plant:
         #: (nsim, samples, columns); probe_count[s] is the number of samples taken since the step began
         for name, array in probes.empty_tables(nsim).items():
             setattr(self, name, array)
+        #: external forces (perturbations; see set_external_forces): the bodies, their application points (body
+        #: frame) [m], and per simulation the force [N] and moment [N m] on each, world frame (nsim, n, 6)
+        self.ext_body = np.zeros(0, dtype=np.int64)
+        self.ext_point = np.zeros((0, 3))
+        self.external_force = np.zeros((nsim, 0, 6))
+        self._frames = (b.bind("xpos"), b.bind("xmat"))
         self._probe_state = None
         if self.callback:
             self._context = cb.context(self)
@@ -166,7 +172,7 @@ class Plant:
                                       "tau", "curve_tables", "_sph_idx", "_sph_prm", "_lim_idx", "_lim_prm",
                                       "contact_out", "limit_out", "_tmp_rows", "active", "_device_params",
                                       "device_out", "mtu_length", "muscle_qfrc", "_path_pts", "_path_start",
-                                      "_path_jnt", "_path_moves"})
+                                      "_path_jnt", "_path_moves", "external_force"})
 
     def __setattr__(self, name, value):
         if name in Plant._CALLBACK_ATTRIBUTES and "_context" in self.__dict__:
@@ -185,7 +191,19 @@ class Plant:
                     path_pts=self._path_pts, path_start=self._path_start, path_jnt=self._path_jnt,
                     path_moves=self._path_moves, mqfrc=self.muscle_qfrc, probe_spec=self.probe_spec,
                     probe_prm=self.probe_prm, probe_idx=self.probe_idx, probe_out=self.probe_out,
-                    probe_count=self.probe_count)
+                    probe_count=self.probe_count, ext_body=self.ext_body, ext_point=self.ext_point,
+                    ext_force=self.external_force)
+
+    def set_external_forces(self, bodies, points) -> None:
+        """Let external forces act on ``bodies`` (MuJoCo body ids), each at its body-frame point ``points[i]`` [m]:
+        from then on ``external_force[s, i]`` (force [N], then moment [N m], world frame; zero until assigned into)
+        acts on body i of simulation s at every integration step."""
+        self.ext_body = np.ascontiguousarray(bodies, dtype=np.int64).reshape(-1)
+        self.ext_point = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+        self.__dict__["external_force"] = np.zeros((self.nsim, self.ext_body.size, 6))
+        self._force_args = None
+        if self.callback:  # the callback reads the new arrays' addresses (the context array stays where it is)
+            self._context[:] = cb.context(self)
 
     def set_probes(self, spec: np.ndarray, prm: np.ndarray, index: np.ndarray, samples: int) -> None:
         """Sample the probes ``spec``, ``prm``, ``index`` (scone_py.plant.probes) at every integration step, up to
@@ -260,7 +278,8 @@ class Plant:
                     self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
                     self.contact_out, self.limit_out, self._tmp_rows[0], self.active, self.devices.index,
                     self._device_params, self.xanchor, self.xaxis, self.device_out, self._path_pts,
-                    self._path_start, self._path_jnt, self._path_moves, self.muscle_qfrc)
+                    self._path_start, self._path_jnt, self._path_moves, self.muscle_qfrc, self.ext_body,
+                    self.ext_point, self.external_force, self._frames[0], self._frames[1])
             self._force_args = (head, tail, ctrl)
         head, tail, ctrl = self._force_args
         if self.paths is None:  # MuJoCo's actuator lengths (the kernel computes its own paths)

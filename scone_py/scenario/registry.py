@@ -73,11 +73,10 @@ GENERIC_KEYS = {"Optimizer": "Optimizer", "Objective": "Objective", "Model": "Mo
 #: SCONE block types that scone-py knows by name but does not offer (a clear error instead of 'unknown').
 SCONE_ONLY_TYPES = {
     "ImitationObjective", "ReplicationObjective", "SimilarityObjective", "TestObjective", "TrackingController",
-    "PerturbationController", "MirrorController", "NeuralController", "NoiseController", "ExternalController",
-    "ScriptController", "SpinalController", "NeuralNetworkController", "GaitCycleMeasure", "DofLimitMeasure",
-    "JointMeasure", "SimulationMeasure", "ScriptMeasure", "BodyPointReflex",
-    "BodyOrientationReflex", "BodyPostureMuscleReflex", "ComPivotReflex", "Bezier", "RaisedCosine",
-    "RaiseFallProfileFunction", "InterpolataryCubicSpline", "MesOptimizer", "EvaOptimizer",
+    "MirrorController", "NeuralController", "ExternalController", "ScriptController", "SpinalController",
+    "NeuralNetworkController", "GaitCycleMeasure", "DofLimitMeasure", "JointMeasure", "SimulationMeasure",
+    "ScriptMeasure", "BodyPostureMuscleReflex", "ComPivotReflex", "Bezier", "RaisedCosine", "RaiseFallProfileFunction",
+    "InterpolataryCubicSpline", "MesOptimizer", "EvaOptimizer",
 }
 
 

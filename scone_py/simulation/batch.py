@@ -245,10 +245,15 @@ class BatchSimulation:
         self.qpos_adr = np.array([mj.jnt_qposadr[i] for i in range(mj.njnt)])
         self.dof_adr = np.array([mj.jnt_dofadr[i] for i in range(mj.njnt)])
         self.controller = None
+        self.pushed_bodies: list[str] = []
         if controller is not None:
             trees = [sc.controller for sc in self.scenarios]
             self.controller = compile_controller(trees, pm.muscles, pm.muscle_params, self.dofs, legs,
-                                                 self.leg_lengths, self.control_step)
+                                                 self.leg_lengths, self.control_step, self.max_duration,
+                                                 [[sc.params.try_get(p.name) for p in sc.params]
+                                                  for sc in self.scenarios])
+            if self.controller.perturbations is not None:
+                self._enable_external_forces(model, self.controller.pushed_bodies, body)
         self.delay_scale = np.array([float(sc.model.settings.sensor_delay_scaling_factor)
                                      for sc in self.scenarios])[:, None]
         self.amin = self.plant.muscle_table[:, :, mus.AMIN]
@@ -296,6 +301,25 @@ class BatchSimulation:
             self._needs_com_velocity = any(m.needs_com_velocity for m in walk(self.measure))
             self._needs_limit_torque = any(m.needs_limit_torque for m in walk(self.measure))
             self._add_substep_measures()
+
+    def _enable_external_forces(self, model, pushed: list, body_id) -> None:
+        """External-force slots on the pushed bodies; SCONE's Hyfydy models need enable_external_forces = 1 (its
+        OpenSim models turn it on by themselves)."""
+        from scone_py.plant.compile import OPENSIM_MODELS
+
+        if model.type_name not in OPENSIM_MODELS and not model.settings.enable_external_forces:
+            comp = pushed[0][2]
+            raise SconeError("external forces are not enabled for this model", comp.node.key_loc,
+                             f"add enable_external_forces = 1 to the {model.type_name} block (SCONE needs it too)")
+        ids = []
+        for name, _, comp in pushed:
+            b = body_id(name)
+            if b < 0:
+                raise SconeError(f"PerturbationController: the plant has no body '{name}'", comp.node.key_loc)
+            ids.append(b)
+        self.plant.set_external_forces(ids, [p for _, p, _ in pushed])
+        #: the names of the pushed bodies, per external-force slot (the recorded <body>.external_force_* channels)
+        self.pushed_bodies = [name for name, _, _ in pushed]
 
     def _initialize_activations(self, from_controller: np.ndarray, equilibration_activation: np.ndarray) -> None:
         """SCONE's muscle initialisation (``ModelOpenSim3::InitializeController``) for the simulations flagged in
@@ -469,6 +493,9 @@ class BatchSimulation:
 
     def _record(self) -> None:
         pl = self.plant
+        c = self.controller
+        if c is not None and c.perturbations is not None:  # the pushes acting from now on (in xfrc_applied too)
+            pl.external_force[:] = c.perturbations.forces(self.time)
         pl.update_sensors(stepped_only=True)
         self._frame += 1
         if self.controller is not None:
@@ -477,6 +504,8 @@ class BatchSimulation:
                          pl.muscle_channel(mus.OUT_FIBER_VELOCITY), P[:, :, mus.LOPT], pl.tendon_force,
                          P[:, :, mus.FMAX], pl.activation, pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                          self.qacc[:, self.dof_adr], self.leg_load(), out=self.history.next_slot())
+            if self.controller.channels.body_sensors:
+                self._body_sensors(self.history.next_slot())
             self.history.commit()
         if self.recorder is not None:
             self.recorder.sample(self._reflex_out)
@@ -486,6 +515,46 @@ class BatchSimulation:
         tr.com.append(self.subtree_com[:, self.root_body].copy())
         if self.controller is not None and self.controller.machine is not None:
             tr.leg_state.append(self.controller.machine.state.copy())
+
+    def _body_sensors(self, frame: np.ndarray) -> None:
+        """The body reflexes' sensor channels into a history frame (nsim, channels), all sensors at once: per point
+        sensor the point's world position and velocity along its direction [m, m/s]; per orientation sensor the
+        body's YZX Euler angle about its axis [rad] (for z: asin of the rotation matrix's (1, 0) element) and the
+        angular velocity about the axis in the world frame [rad/s]."""
+        import mujoco
+
+        ch = self.controller.channels
+        if getattr(self, "_body_sensor_table", None) is None:
+            mj = self.plant.model.mj
+            bid = lambda n: mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, n)
+            pts = [b for b in ch.body_sensors if b.kind == "point"]
+            ori = [b for b in ch.body_sensors if b.kind == "orientation"]
+            self._body_sensor_table = (
+                np.array([bid(b.body) for b in pts], dtype=np.int64), np.array([b.offset for b in pts]).reshape(-1, 3),
+                np.array([b.direction for b in pts]).reshape(-1, 3),
+                np.array([ch.body(b, 0) for b in pts], dtype=np.int64),
+                np.array([bid(b.body) for b in ori], dtype=np.int64),
+                np.array([b.axis_index for b in ori], dtype=np.int64),
+                np.array([b.axis for b in ori], dtype=float).reshape(-1, 3),
+                np.array([ch.body(b, 0) for b in ori], dtype=np.int64),
+                np.array([mj.body_rootid[bid(b.body)] for b in pts], dtype=np.int64))
+            if self._xpos is None:
+                batch = self.plant.batch
+                self._xpos, self._xmat, self._cvel = batch.bind("xpos"), batch.bind("xmat"), batch.bind("cvel")
+        pb, off, direction, pcol, ob, axis_index, axis, ocol, roots = self._body_sensor_table
+        if pb.size:
+            R = self._xmat[:, pb].reshape(-1, pb.size, 3, 3)
+            p = self._xpos[:, pb] + np.einsum("sbij,bj->sbi", R, off)
+            w, v0 = self._cvel[:, pb, :3], self._cvel[:, pb, 3:]
+            vel = v0 + np.cross(w, p - self.subtree_com[:, roots])
+            frame[:, pcol] = (p * direction).sum(axis=2)
+            frame[:, pcol + 1] = (vel * direction).sum(axis=2)
+        if ob.size:
+            R = self._xmat[:, ob].reshape(-1, ob.size, 3, 3)
+            yzx = np.stack([np.arctan2(-R[..., 1, 2], R[..., 1, 1]), np.arctan2(-R[..., 2, 0], R[..., 0, 0]),
+                            np.arcsin(np.clip(R[..., 1, 0], -1.0, 1.0))], axis=2)
+            frame[:, ocol] = np.take_along_axis(yzx, axis_index[None, :, None], axis=2)[..., 0]
+            frame[:, ocol + 1] = (np.einsum("sbij,bj->sbi", R, axis) * self._cvel[:, ob, :3]).sum(axis=2)
 
     def inputs(self):
         from scone_py.measures.base import Inputs
@@ -572,6 +641,8 @@ class BatchSimulation:
         u = c.reflexes.excitation(out)
         if c.feed_forward is not None:
             u = u + c.feed_forward.excitation(self.time, gates, getattr(self, "_gate_since", None))
+        if c.noise is not None:
+            u = c.noise.add(u, self.time)
         return clamp_excitation(u, self.amin, self.amax)
 
     def step(self) -> None:

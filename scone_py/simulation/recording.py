@@ -18,6 +18,8 @@ their units are listed in ``docs/storage.md``:
 * ``com_x``, ``com_y`` [m] and ``com_vel_x`` [m/s] of the whole body;
 * per device ``<device>_<side>.moment`` [N m] (on its coordinate), ``.power`` [W] and ``.work`` [J] (cumulative),
   and ``.force`` [N] for point-to-point devices;
+* per body a PerturbationController pushes, ``<body>.external_force_x`` .. ``_z`` [N] and
+  ``<body>.external_moment_x`` .. ``_z`` [N m] (world frame), acting from the sample's time on;
 * per reflex ``<target>[-<source>].reflex``: its clamped output (``#k`` appended where a name repeats);
 * per muscle ``<muscle>.metabolic_power`` [W] and the total ``metabolic_power`` [W] (muscles plus the basal rate),
   in the energy model of the scenario's first metabolic EffortMeasure (``energy_model``), else Uchida2016 with
@@ -106,6 +108,8 @@ class Recorder:
         self.energy = energy_measure(sim)
         self.energy_model = self.energy.kind
         names += [f"{pm.muscles[i]}.metabolic_power" for i in self.energy.idx] + ["metabolic_power"]
+        for b in sim.pushed_bodies:
+            names += [f"{b}.external_{q}_{a}" for q in ("force", "moment") for a in "xyz"]
         if sim.controller is not None:
             seen: dict[str, int] = {}
             for n in sim.controller.reflex_names:
@@ -148,6 +152,8 @@ class Recorder:
         x = sim.inputs()
         power = self.energy.muscle_power(x)
         cols += [power, power.sum(axis=1, keepdims=True) + self.energy.basal]
+        if sim.pushed_bodies:
+            cols.append(pl.external_force.reshape(nsim, -1))
         if sim.controller is not None:
             R = len(sim.controller.reflex_names)
             cols.append(reflex_outputs if reflex_outputs is not None else np.zeros((nsim, R)))

@@ -509,6 +509,19 @@ def _write_manifest(folder: Path, spec: SweepSpec, runs: list[Run], status: dict
     write_atomic(folder / "manifest.json", json.dumps(doc, indent=1))
 
 
+def _summary_is_current(spec: SweepSpec, run_dir: Path) -> bool:
+    """Whether a run's summary.json stands for the sweep as now written: it exists and the run's last round
+    (``round{rounds}``) has a results folder. A summary written before ``rounds`` was raised is removed, so running
+    the file again carries out the new rounds from the finished ones (round k + 1 from round k's best)."""
+    summary = run_dir / "summary.json"
+    if not summary.is_file():
+        return False
+    if results_folder(run_dir / f"round{spec.rounds}") is not None:
+        return True
+    summary.unlink()
+    return False
+
+
 def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = "local", cores: int = 0,
               address: str | None = None, log=print) -> dict:
     """Run (or continue) every run of the sweep on a backend, then write the summary, fits and plots. Returns
@@ -520,7 +533,7 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = 
     status: dict = {}
     todo = []
     for r in runs:
-        if (folder / "runs" / r.id / "summary.json").is_file():
+        if _summary_is_current(spec, folder / "runs" / r.id):
             status[r.id] = {"status": "finished"}
         else:
             todo.append(r)

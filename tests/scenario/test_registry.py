@@ -83,5 +83,5 @@ def test_not_yet_runnable_blocks_are_listed_and_runnable_ones_are_not(tiny, monk
 
 
 def test_scone_only_types_get_a_clear_error(tiny):
-    with pytest.raises(SconeError, match="NoiseController is a SCONE block type that scone-py does not support"):
-        load_scenario(tiny(scenario_text(controller="NoiseController { }")))
+    with pytest.raises(SconeError, match="MirrorController is a SCONE block type that scone-py does not support"):
+        load_scenario(tiny(scenario_text(controller="MirrorController { }")))

@@ -88,6 +88,25 @@ def test_round_two_starts_from_round_one_best(tmp_path):
     assert f'file = "{best_par(first).resolve()}"' in config and "use_best_as_mean = 1" in config
 
 
+def test_raising_rounds_continues_a_finished_run_from_its_last_round(tmp_path):
+    """A run finished with rounds = 1 and run again with rounds = 2 keeps its round 1 (not re-run) and carries out
+    round 2 from round 1's best; its summary is then round 2's (4 generations in all)."""
+    one = (TINY.replace("values = [2 4 6]", "values = [4]").replace("random_seeds = [1 2]", "random_seeds = [1]")
+           .replace("rounds = 2", "rounds = 1"))
+    folder = tmp_path / "out"
+    out = run_sweep(load_spec(write(tmp_path / "tiny.scone", one)), folder, cores=1, log=lambda m: None)
+    run = folder / "runs" / "stiffness=4_seed1"
+    first = results_folder(run / "round1")
+    assert out["finished"] == 1 and int(rows(folder)[0]["generations"]) == 2
+    history = (first / "history.txt").read_text()
+    out = run_sweep(load_spec(write(tmp_path / "tiny.scone", one.replace("rounds = 1", "rounds = 2"))), folder,
+                    cores=1, log=lambda m: None)
+    assert out["finished"] == 1 and (first / "history.txt").read_text() == history
+    second = results_folder(run / "round2")
+    assert f'file = "{best_par(first).resolve()}"' in (second / "config.scone").read_text()
+    assert int(rows(folder)[0]["generations"]) == 4 and "/round2/" in rows(folder)[0]["par"]
+
+
 def test_best_of_seeds_starts_every_seed_of_round_two_from_the_best_round_one(tmp_path, monkeypatch):
     """chain = best_of_seeds (seeds 001/003): both seeds' round 2 start from the best .par of the two round-1 runs of
     the same stiffness, keeping the scenario's own initial stds (std_factor 0, std_offset 0.05: no use_std); round 2

@@ -291,6 +291,17 @@ class Reflex(Component):
         src = loc.par_name(self.values.get("source") or trg)
         return trg if trg == src else f"{trg}-{src}"
 
+    def read_parameters(self, ctx: BuildContext, skip=()) -> None:
+        """The reflex's own properties, its parameters named ``<par_name>.<key>``; then check the delay."""
+        self.base_name = self.par_name(ctx)
+        with ctx.params.scoped_prefix(self.base_name + "."):
+            self.read_all(ctx, skip=skip)
+        self.check_delay()
+
+    @property
+    def label(self) -> str:
+        return f"{self.type_name} {self.base_name} ({self.side})"
+
     def check_delay(self) -> None:
         d = self.values.get("delay")
         if d is not None and d < 0:
@@ -336,14 +347,7 @@ class MuscleReflex(Reflex):
         self.read(ctx, "source")
         self.source_muscle = self.resolve_muscle(ctx, self.values["source"] or self.values["target"],
                                                  "source" if self.values["source"] else "target")
-        self.base_name = self.par_name(ctx)
-        with ctx.params.scoped_prefix(self.base_name + "."):
-            self.read_all(ctx)
-        self.check_delay()
-
-    @property
-    def label(self) -> str:
-        return f"{self.type_name} {self.base_name} ({self.side})"
+        self.read_parameters(ctx)
 
 
 @register
@@ -364,10 +368,7 @@ class ConditionalMuscleReflex(MuscleReflex):
         self.read(ctx, "source")
         self.source_muscle = self.resolve_muscle(ctx, self.values["source"] or self.values["target"],
                                                  "source" if self.values["source"] else "target")
-        self.base_name = self.par_name(ctx)
-        with ctx.params.scoped_prefix(self.base_name + "."):
-            self.read_all(ctx, skip=("dof", "pos_max", "pos_min"))
-        self.check_delay()
+        self.read_parameters(ctx, skip=("dof", "pos_max", "pos_min"))
         dof = self.read(ctx, "dof")
         self.condition_dof = self.resolve_dof(ctx, dof, "dof", try_as_given=False)
         # the condition's own delay and range, named <reflex>-<dof as written>.*
@@ -418,20 +419,98 @@ class DofReflex(Reflex):
         self.source_dof = self.resolve_dof(ctx, self.values["source"], "source", try_as_given=True)
         if self.values["source_parent"]:
             self.source_parent_dof = self.resolve_dof(ctx, self.values["source_parent"], "source_parent", True)
-        self.base_name = self.par_name(ctx)
-        with ctx.params.scoped_prefix(self.base_name + "."):
-            self.read_all(ctx)
-        self.check_delay()
+        self.read_parameters(ctx)
         if any(self.values[k] for k in NOT_RUNNABLE_DOF_REFLEX_KEYS):
             ctx.used_types["DofReflex"] = False  # scone-py check lists it among the blocks not runnable yet
-
-    @property
-    def label(self) -> str:
-        return f"{self.type_name} {self.base_name} ({self.side})"
 
 
 #: DofReflex keys scone-py's runtime does not implement yet: a scenario that sets them is refused, not approximated
 NOT_RUNNABLE_DOF_REFLEX_KEYS = ("condition",)
+
+
+class BodyReflex(Reflex):
+    """Base of the reflexes whose source is a body (SCONE's ``BodyPointReflex``, ``BodyOrientationReflex``)."""
+
+    def resolve_body(self, ctx: BuildContext, name: str) -> str:
+        """SCONE's FindByNameTrySided / FindByLocation: the name with the location's side, else as written."""
+        bodies = ctx.model.bodies if ctx.model else []
+        if ctx.model is None:
+            return name
+        sided = ctx.location.sided_name(name) if ctx.location.side is not None else name
+        for candidate in (sided, name):
+            if candidate in bodies:
+                return candidate
+        raise self.child_node("source").error(
+            f"{self.type_name} source: model {ctx.model.file.name} has no body '{name}'"
+            + (f" (nor '{sided}')" if sided != name else ""),
+            did_you_mean(sided, bodies) or "bodies: " + ", ".join(bodies))
+
+    def build(self, ctx: BuildContext) -> None:
+        self.build_target(ctx)
+        self.read(ctx, "source")
+        self.source_body = self.resolve_body(ctx, self.values["source"])
+        for p in self.props:
+            if p.kind == "vec3" or p.name in ("use_rotation_vector", "axis_name"):
+                self.read(ctx, p.name)
+        self.read_parameters(ctx)
+
+
+@register
+class BodyPointReflex(BodyReflex):
+    """Feedback from the position and velocity of a point on a body, along a direction in the world frame, to a
+    target muscle (SCONE's vestibular reflexes): ``u = C0 + KP (P0 - p) + KV (V0 - v) + KA (A0 - a)``, p the
+    point's world position [m] projected on ``direction``."""
+
+    type_name = "BodyPointReflex"
+    runnable = True
+    props = Reflex.props + [
+        Prop("source", "string", required=True, doc="source body (tried with the location's side, then as written)"),
+        Prop("offset", "vec3", (0.0, 0.0, 0.0), "m", doc="the point in the body's frame"),
+        Prop("direction", "vec3", (0.0, 0.0, 0.0), doc="direction (world frame) along which the point is measured"),
+        P("delay", 0.0, "s", "neural delay"),
+        P("P0", 0.0, "m", "target position"),
+        P("KP", 0.0, "1/m", "position gain"),
+        P("V0", 0.0, "m/s", "target velocity"),
+        P("KV", 0.0, "s/m", "velocity gain"),
+        P("A0", 0.0, "m/s^2", "target acceleration"),
+        P("KA", 0.0, "s^2/m", "acceleration gain (not runnable yet: a non-zero KA is refused)"),
+        P("C0", 0.0, "", "constant excitation"),
+    ]
+
+
+@register
+class BodyOrientationReflex(BodyReflex):
+    """Feedback from a body's global orientation and angular velocity about an axis to a target muscle:
+    ``u = C0 + KP (P0 - angle) + KV (V0 - angular velocity)``, each term clamped at zero when not allowed negative.
+    The angle is the axis's component of the body's YZX Euler angles (for a planar model's z axis: the body's
+    tilt from upright) [rad]."""
+
+    type_name = "BodyOrientationReflex"
+    runnable = True
+    props = Reflex.props + [
+        Prop("source", "string", required=True, doc="source body (_o: the opposite side's)"),
+        Prop("axis", "vec3", (0.0, 0.0, 1.0), doc="orientation axis (the body's frame): x, y or z"),
+        Prop("axis_name", "string", "", doc="the axis's name in the sensor name"),
+        Prop("use_rotation_vector", "bool", False, doc="use the rotation vector instead of the Euler angle "
+             "(SCONE before 2.0.4)", only=(False,), ignored="the Euler angle is used (the same for a planar z axis)"),
+        P("delay", 0.0, "s", "neural delay"),
+        P("P0", 0.0, "rad", "target orientation"),
+        P("KP", 0.0, "1/rad", "orientation gain"),
+        Prop("allow_neg_P", "bool", True, doc="allow negative orientation feedback"),
+        P("V0", 0.0, "rad/s", "target angular velocity"),
+        P("KV", 0.0, "s/rad", "angular velocity gain"),
+        Prop("allow_neg_V", "bool", True, doc="allow negative velocity feedback"),
+        P("C0", 0.0, "", "constant excitation"),
+    ]
+
+    def build(self, ctx: BuildContext) -> None:
+        super().build(ctx)
+        axis = [float(x) for x in self.values["axis"]]
+        if sorted(abs(a) for a in axis) != [0.0, 0.0, 1.0]:
+            raise (self.child_node("axis") or self.node).error(
+                f"BodyOrientationReflex axis must be x, y or z ([1 0 0], [0 1 0] or [0 0 1]), not {axis}",
+                at_key=True)
+        self.axis_index = [abs(a) for a in axis].index(1.0)
 
 
 def create_reflex(node: PropNode, ctx: BuildContext, loc: Location) -> Component:
@@ -578,3 +657,101 @@ class SequentialController(CompositeController):
         if len(node.children) != len(self.children) - 1:
             raise node.error(f"wrong number of transition_intervals, expected {len(self.children) - 1}")
         self.intervals = [ctx.params.get(f"transition{i + 1}", c) for i, c in enumerate(node.children)]
+
+
+def to_bounds(node: PropNode, key: str) -> tuple[float, float]:
+    """SCONE's ``xo::bounds``: a number (fixed), ``"lo..hi"``, ``[lo hi]`` or ``{ min = lo max = hi }``."""
+    try:
+        if node.children:
+            node.mark_accessed(True)
+            if node.is_array:
+                lo, hi = (float(c.value) for c in node.children)
+            else:
+                lo, hi = float(node.get("min").value), float(node.get("max").value)
+        elif ".." in node.value:
+            lo, hi = (float(x) for x in node.value.split(".."))
+        else:
+            lo = hi = float(node.value)
+    except (TypeError, ValueError, AttributeError):
+        raise node.error(f"'{key}' must be a number or a range: 4, \"2..6\", [2 6] or {{ min = 2 max = 6 }}",
+                         at_key=True) from None
+    if hi < lo:
+        raise node.error(f"'{key}': the upper bound {hi:g} is below the lower bound {lo:g}", at_key=True)
+    return lo, hi
+
+
+@register
+class PerturbationController(Controller):
+    """External force and moment pushes on a body (SCONE's ``PerturbationController``): the first at start_time,
+    then one every ``interval`` seconds (until stop_time, when given), each lasting ``duration`` seconds. The force
+    acts at ``position_offset`` in the body's frame; force and moment are in the world frame. ``interval`` and
+    ``duration`` may be ranges: each push then draws its own from a uniform distribution seeded by
+    ``random_seed`` (scone-py's generator: the sequence is not SCONE's). The model needs
+    ``enable_external_forces = 1`` (ModelHyfydy, ModelMuJoCo); the recording has each pushed body's
+    ``<body>.external_force_x`` ... ``<body>.external_moment_z``."""
+
+    type_name = "PerturbationController"
+    runnable = True
+    props = _BASE + _OPTIONS + [
+        Prop("body", "string", required=True, doc="body pushed"),
+        Prop("position_offset", "vec3", (0.0, 0.0, 0.0), "m", doc="point of application in the body's frame"),
+        Prop("force", "vec3", (0.0, 0.0, 0.0), "N", doc="force while a push is on (world frame)"),
+        Prop("moment", "vec3", (0.0, 0.0, 0.0), "N m", doc="moment while a push is on (world frame)"),
+        Prop("interval", "any", None, "s", default_doc="0 (one push)",
+             doc="time between the starts of two pushes: a number, or a range \"lo..hi\" drawn per push"),
+        Prop("duration", "any", None, "s", default_doc="0.1", doc="how long each push lasts: a number or a range"),
+        Prop("random_seed", "int", 5489, doc="seed of the draws of ranged intervals and durations"),
+    ]
+
+    def build(self, ctx: BuildContext) -> None:
+        read_base(self, ctx)
+        self.read_all(ctx)
+        body = self.values["body"]
+        bodies = ctx.model.bodies if ctx.model is not None else []
+        if ctx.model is not None and body not in bodies:
+            raise self.child_node("body").error(f"PerturbationController: model {ctx.model.file.name} has no body "
+                                                f"'{body}'", did_you_mean(body, bodies) or
+                                                "bodies: " + ", ".join(bodies))
+        iv, du = self.child_node("interval"), self.child_node("duration")
+        self.interval = to_bounds(iv, "interval") if iv is not None else (0.0, 0.0)
+        self.duration = to_bounds(du, "duration") if du is not None else (0.1, 0.1)
+        if self.interval[1] > 0 and self.duration[1] > self.interval[0]:
+            raise (du or self.node).error("PerturbationController: duration cannot be longer than interval",
+                                          at_key=True)
+
+    def schedule(self, until: float) -> list[tuple[float, float]]:
+        """(start, stop) of every push that begins before ``until`` [s], on the controller's own clock, in SCONE's
+        order of draws (the first starts at start_time; then interval, then duration, per push)."""
+        import numpy as np
+
+        rng = np.random.default_rng(int(self.values["random_seed"]))
+
+        def draw(b):
+            return b[0] if b[0] == b[1] else float(rng.uniform(b[0], b[1]))
+
+        start = float(self.settings.start_time or 0.0)
+        stop_time = float(self.settings.stop_time or 0.0)
+        out = [(start, start + draw(self.duration))]
+        if self.interval[1] <= 0:
+            return out
+        while out[-1][0] < until and (stop_time == 0.0 or out[-1][0] < stop_time):
+            start = out[-1][0] + draw(self.interval)
+            out.append((start, start + draw(self.duration)))
+        return out
+
+
+@register
+class NoiseController(Controller):
+    """Motor noise (SCONE's ``NoiseController``): every control step, each muscle's input gets a draw from a normal
+    distribution with standard deviation ``base_noise + proportional_noise * input`` (no draw where that is not
+    positive), the input being what the other controllers gave it. ``random_seed = 0`` derives each simulation's
+    seed from its parameter values (SCONE's rule: the same parameters, the same noise); otherwise every simulation
+    draws the same sequence. The draws are scone-py's generator's, not SCONE's."""
+
+    type_name = "NoiseController"
+    runnable = True
+    props = _BASE + _OPTIONS + [
+        Prop("base_noise", "number", 0.0, doc="standard deviation of the noise [excitation]", minimum=0.0),
+        Prop("proportional_noise", "number", 0.0, doc="standard deviation per unit of input", minimum=0.0),
+        Prop("random_seed", "int", 123, doc="seed of the noise; 0: derived from the parameter values"),
+    ]

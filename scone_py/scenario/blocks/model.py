@@ -98,8 +98,10 @@ class Model(Component):
              doc="largest integration step",
              ignored="the plant integrates with one fixed step, integration_step (a scone-py key), not with "
                      "an error-controlled step"),
-        Prop("enable_external_forces", "bool", None, doc="allow external forces (automatic with perturbations)",
-             ignored="external forces (PerturbationController) are not supported yet"),
+        Prop("enable_external_forces", "bool", None, default_doc="0 (ModelOpenSim3 / ModelOpenSim4: 1 when a "
+             "PerturbationController is there)",
+             doc="allow external forces on bodies (a PerturbationController needs it on ModelHyfydy and ModelMuJoCo, "
+                 "as SCONE's Hyfydy models do)"),
         Prop("leg_upper_body", "string", "femur", doc="upper body of each leg (side added)"),
         Prop("leg_lower_body", "string", "", doc="foot body of each leg ('' = two levels below the upper body)",
              only=("",), ignored="each leg's foot is the body two levels below leg_upper_body"),
