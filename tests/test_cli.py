@@ -79,14 +79,14 @@ def test_every_shared_file_parses(scone_files, path):
 #: When one of them builds, its entry goes (the test below then fails until it does).
 NOT_YET = {
     "Gait3D - H1922 - Hyfydy.scone": "3D models are not supported yet",
-    "Tutorial 6a - Script - Body Height - Hyfydy.scone":
-        "ScriptController is a SCONE block type that scone-py does not support yet",
 }
 
 
 @pytest.mark.parametrize("path", ALL_SCENARIOS, ids=[p.name for p in ALL_SCENARIOS])
 def test_every_shared_scenario_builds(scone_files, path, capsys):
     """Each shared scenario builds, or (NOT_YET) is refused with a located error naming what is missing."""
+    if "Script" in path.name:
+        pytest.importorskip("lupa", reason="SCONE's Lua scripts need the script extra (pip install lupa)")
     if path.name in NOT_YET:
         assert main(["check", str(path)]) == 2
         err = capsys.readouterr().err

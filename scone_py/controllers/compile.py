@@ -29,6 +29,7 @@ from scone_py.scenario.blocks.controllers import (
     NoiseController,
     PerturbationController,
     ReflexController,
+    ScriptController,
     SequentialController,
 )
 from scone_py.scenario.blocks.functions import PieceWiseLinear
@@ -127,6 +128,7 @@ class CompiledController:
     perturbations: object = None  # rt.PerturbationSet of the PerturbationControllers, or None
     pushed_bodies: list = None  # per external-force slot (body, point in its frame, PerturbationController)
     noise: object = None  # rt.MotorNoise of the NoiseControllers, or None
+    scripts: list = None  # a ScriptSet per ScriptController
 
     def gates(self) -> np.ndarray:
         """(nsim, G) which conditional-controller instances are active in the current leg states."""
@@ -184,6 +186,7 @@ class _Tree:
     feed: list
     pushes: list = None  # (PerturbationController, window) pairs
     noise: list = None  # (NoiseController, window) pairs
+    scripts: list = None  # (ScriptController, window) pairs
 
 
 def _gait_state(root, tree: _Tree, window, gate: int):
@@ -239,6 +242,15 @@ def _noise(root, tree: _Tree, window, gate: int):
     return None
 
 
+def _script(root, tree: _Tree, window, gate: int):
+    """A ScriptController: its script runs every control step in its window; its children as a composite's."""
+    if gate >= 0:
+        raise SconeError("a ScriptController inside a GaitStateController is not runnable", root.node.key_loc,
+                         "put it beside the GaitStateController in a CompositeController")
+    tree.scripts.append((root, window))
+    return _composite(root, tree, window, gate)
+
+
 def _composite(root, tree: _Tree, window, gate: int):
     """Composite / Sequential controllers: the children's outputs add up; a Sequential one gives each child its time
     window and a clock that starts at the child's start, as SCONE's SequentialController."""
@@ -264,7 +276,7 @@ def _composite(root, tree: _Tree, window, gate: int):
 #: is a CompositeController)
 COLLECTORS = {GaitStateController: _gait_state, ReflexController: _reflexes, FeedForwardController: _feed_forward,
               CompositeController: _composite, PerturbationController: _perturbation,
-              NoiseController: _noise}
+              NoiseController: _noise, ScriptController: _script}
 
 
 def _collect(root, tree: _Tree, window=ALWAYS, gate: int = -1):
@@ -293,9 +305,11 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     per_sim_feed = []
     per_sim_pushes = []
     per_sim_noise = []
+    per_sim_scripts = []
     for s, root in enumerate(trees):
-        rows, feed, pushes, noise = [], [], [], []
-        gait = _collect(root, _Tree(s, rows, gate_leg, gate_mask, [0], feed, pushes, noise))
+        rows, feed, pushes, noise, scripts = [], [], [], [], []
+        gait = _collect(root, _Tree(s, rows, gate_leg, gate_mask, [0], feed, pushes, noise, scripts))
+        per_sim_scripts.append(scripts)
         per_sim_feed.append(feed)
         per_sim_pushes.append(pushes)
         per_sim_noise.append(noise)
@@ -423,7 +437,19 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                              compile_feed_forward(per_sim_feed, model_names))
     out.perturbations, out.pushed_bodies = compile_perturbations(per_sim_pushes, duration)
     out.noise = compile_noise(per_sim_noise, param_values, len(model_names))
+    out.scripts = [ScriptSet([sims[k][0].script for sims in per_sim_scripts],
+                             np.array([sims[k][1][:2] for sims in per_sim_scripts]))
+                   for k in range(len(per_sim_scripts[0]))]
     return out
+
+
+@dataclass
+class ScriptSet:
+    """One ScriptController of a batch: each simulation's script (scone_py.scenario.scripts.Script) and its time
+    window (nsim, 2)."""
+
+    scripts: list
+    window: np.ndarray
 
 
 def compile_noise(per_sim_noise: list, param_values: list | None, n_muscles: int):

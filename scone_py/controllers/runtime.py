@@ -81,6 +81,9 @@ def _delayed(frames, count, capacity, t, dt, channels, delays, out):
     oldest = max(0, count - capacity)
     for s in range(out.shape[0]):
         for r in range(out.shape[1]):
+            if delays[s, r] == 0.0:  # no delay: the newest frame itself (see _delayed_value)
+                out[s, r] = frames[(count - 1) % capacity, s, channels[r]]
+                continue
             pos = min(max((t - delays[s, r]) / dt, float(oldest)), float(count - 1))
             i0 = np.int64(np.floor(pos))
             i1 = min(i0 + 1, count - 1)
@@ -175,7 +178,10 @@ def _gait_kernel(state, load, pos, stance_th, swing_th, landing_th, late_th, lif
 
 @njit(cache=True)
 def _delayed_value(frames, count, capacity, dt, s, ch, delay):
-    """One delayed value of simulation s, channel ch (SensorHistory.delayed for a single entry)."""
+    """One delayed value of simulation s, channel ch (SensorHistory.delayed for a single entry); no delay reads the
+    newest frame itself (``(t - 0) / dt`` can round below its index, which would blend in the frame before)."""
+    if delay == 0.0:
+        return frames[(count - 1) % capacity, s, ch]
     pos = ((count - 1) * dt - delay) / dt
     oldest = max(0, count - capacity)
     if pos < oldest:

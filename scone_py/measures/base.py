@@ -148,6 +148,7 @@ class MeasureSetup:
     rotational: list
     body_mass: np.ndarray
     build: object  # (measure block) -> MeasureRT
+    per_simulation: object = None  # (measure block) -> [the same block in each simulation's scenario]
 
 
 class MeasureRT:

@@ -16,18 +16,22 @@ from scone_py.measures.body import (
 from scone_py.measures.gait import BalanceRT, GaitRT, HeightRT, JumpRT, StepRT
 from scone_py.measures.metabolics import EffortRT
 from scone_py.measures.mimic import MimicRT
+from scone_py.measures.script import ScriptRT
 
 #: every measure runtime; its declaration's type name is the key
 RUNTIME_CLASSES: tuple[type[MeasureRT], ...] = (
     CompositeRT, GaitRT, EffortRT, DofRT, ReactionForceRT, StepRT, MuscleRT, BalanceRT, HeightRT, JumpRT, BodyRT,
-    JointLoadRT, GrfRateRT, HeadAccelerationRT, MimicRT)
+    JointLoadRT, GrfRateRT, HeadAccelerationRT, MimicRT, ScriptRT)
 RUNTIMES: dict[str, type[MeasureRT]] = {cls.declaration.type_name: cls for cls in RUNTIME_CLASSES
                                         if cls.declaration is not None}
 
 
-def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_mass) -> MeasureRT:
-    """The runtime of measure block ``comp`` and its children, for a batch of ``nsim`` simulations."""
-    setup = MeasureSetup(nsim, inputs0, params, muscles, dofs, rotational, body_mass, build=None)
+def build_measure(comp, nsim, inputs0, params, muscles, dofs, rotational, body_mass, per_simulation=None
+                  ) -> MeasureRT:
+    """The runtime of measure block ``comp`` and its children, for a batch of ``nsim`` simulations.
+    ``per_simulation(comp)``: the same block in each simulation's scenario (what a ScriptMeasure needs)."""
+    setup = MeasureSetup(nsim, inputs0, params, muscles, dofs, rotational, body_mass, build=None,
+                         per_simulation=per_simulation)
     setup.build = lambda c: _build(c, setup)
     return _build(comp, setup)
 

@@ -64,6 +64,13 @@ def _copy_resources(sc: Scenario, folder: Path) -> None:
     model = sc.model
     files = [model.settings.model_file, model.settings.state_init_file]
     files += [r.file for r in getattr(sc.optimizer, "init_results", [])]
+    stack = [sc.objective]
+    while stack:  # the scripts of ScriptControllers and ScriptMeasures (SCONE's external resources)
+        comp = stack.pop()
+        stack.extend(comp.children)
+        script = getattr(comp, "script", None)
+        if script is not None:
+            files += [script.path, *script.external_files]
     for f in files:
         if f:
             shutil.copy2(f, folder / Path(f).name)
@@ -138,9 +145,11 @@ def _history_row(g: int, best: float, median: float, predicted: float, progress:
 
 
 def _write_par(folder: Path, state: OptimizerState, sc: Scenario, g: int, gen_best: float, gen_median: float,
-               x_best: np.ndarray, es, lo, hi, min_improvement: float, cleanup: bool, log) -> None:
+               x_best: np.ndarray, es, lo, hi, min_improvement: float, cleanup: bool, log,
+               minimize: bool = True) -> None:
     """Write GGGG_MEDIAN_BEST.par; after a new best, SCONE's clean-up: of the last three new-best files, the middle
-    one is deleted when both relative improvements are below min_improvement."""
+    one is deleted when both relative improvements (decreases, or increases for a maximised objective) are below
+    min_improvement."""
     lim = 999999.999
     name = "%04d_%.3f_%.3f.par" % (g, min(max(gen_median, -lim), lim), min(max(gen_best, -lim), lim))
     dist_mean = reflect(np.array(es.mean), lo, hi)
@@ -151,7 +160,8 @@ def _write_par(folder: Path, state: OptimizerState, sc: Scenario, g: int, gen_be
     state.recent_files.append((name, gen_best))
     if len(state.recent_files) == 3:
         (_, f1), (n2, f2), (_, f3) = state.recent_files
-        imp1, imp2 = -(f2 - f1) / abs(f1), -(f3 - f2) / abs(f2)
+        sign = 1.0 if minimize else -1.0
+        imp1, imp2 = -sign * (f2 - f1) / abs(f1), -sign * (f3 - f2) / abs(f2)
         if imp1 < min_improvement and imp2 < min_improvement:
             (folder / n2).unlink(missing_ok=True)
             log(f"removed {n2} (improvement below min_improvement_for_file_output)", echo=False)
@@ -235,20 +245,27 @@ class CmaRun:
         self.lam = int(v.lambda_) or 4 + int(math.floor(3 * math.log(n)))
         self.window = int(v.window_size)
         self.seed = seed
+        measure = next((c for c in sc.objective.children if c.category == "Measure"), None)
+        #: SCONE's objective direction: its measure's ``minimize`` (a JumpMeasure's or a ScriptMeasure with
+        #: minimize = 0 is maximised); CMA-ES minimises the negated fitness then, the files keep the fitness itself
+        self.minimize = bool(measure.settings.minimize) if measure is not None else True
+        self._better = (lambda a, b: a < b) if self.minimize else (lambda a, b: a > b)
         if state is None:
             es, sigma0 = _new_es(mean, std, self.lam, seed)
-            state = OptimizerState(es, tracker=FitnessTracker(self.window))
+            state = OptimizerState(es, tracker=FitnessTracker(self.window, self.minimize),
+                                   best=math.inf if self.minimize else -math.inf)
             write_atomic(folder / "history.txt", HISTORY_HEADER)
             self.out = RunLog(folder, log)
             ver = versions()
             self.out("versions: " + ", ".join(f"{k} {x}" for k, x in ver.items()), echo=False)
-            self.out(f"optimizing {scenario_name}: {n} parameters, lambda {self.lam}, sigma0 {sigma0:.6g}, seed "
+            self.out(f"{'optimizing' if self.minimize else 'maximizing'} {scenario_name}: {n} parameters, lambda "
+                     f"{self.lam}, sigma0 {sigma0:.6g}, seed "
                      f"{seed}; results in {folder}")
             save_state(folder, state)  # resumable from generation 0 on (an interrupt during it loses nothing)
         else:
             state.stop_reason = None  # the stop conditions are tested again against the (possibly edited) config
             if state.tracker is None:
-                state.tracker = FitnessTracker(self.window)
+                state.tracker = FitnessTracker(self.window, self.minimize)
             # drop rows of a generation that was running when the run stopped
             write_atomic(folder / "history.txt", HISTORY_HEADER + "".join(_history_row(*r) for r in state.history))
             self.out = RunLog(folder, log)
@@ -291,21 +308,21 @@ class CmaRun:
             self.error = True
             save_state(self.folder, state)
             return
-        f = np.where(failed, 1e12, f)  # allowed errors rank last
+        f = np.where(failed, 1e12 if self.minimize else -1e12, f)  # allowed errors rank last
         es = state.es
-        es.tell(list(X), list(f))
+        es.tell(list(X), list(f if self.minimize else -f))
         g = state.generation
-        best_i = int(np.argmin(f))
+        best_i = int(np.argmin(f) if self.minimize else np.argmax(f))
         gen_best, gen_median = float(f[best_i]), float(np.median(f))
-        new_best = gen_best < state.best
+        new_best = self._better(gen_best, state.best)
         min_improvement = float(v.min_improvement_for_file_output)
         if new_best:
             state.best, state.best_x = gen_best, Xe[best_i].tolist()
             _write_par(self.folder, state, self.sc, g, gen_best, gen_median, Xe[best_i], es, self.lo, self.hi,
-                       min_improvement, True, self.out)
+                       min_improvement, True, self.out, self.minimize)
         elif g - state.last_output >= int(v.max_generations_without_file_output):
             _write_par(self.folder, state, self.sc, g, gen_best, gen_median, Xe[best_i], es, self.lo, self.hi,
-                       min_improvement, False, self.out)
+                       min_improvement, False, self.out, self.minimize)
         self.new_best = new_best
         tracker = state.tracker
         tracker.add(gen_best)
@@ -335,7 +352,7 @@ class CmaRun:
             state.stop_reason = f"maximum number of generations ({self.max_gen}) reached"
         elif state.generation >= min_samples and tracker.progress() < min_progress:
             state.stop_reason = f"progress {tracker.progress():.3g} below min_progress {min_progress:g}"
-        elif target is not None and state.best <= float(target):
+        elif target is not None and not self._better(float(target), state.best):
             state.stop_reason = f"target fitness {float(target):g} reached"
         save_state(self.folder, state)
 

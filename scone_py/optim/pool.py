@@ -74,6 +74,11 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
     if sc is None:
         sc = load_scenario(scenario_file, overrides=overrides)
     v = sc.optimizer.settings
+    measure = next((c for c in sc.objective.children if c.category == "Measure"), None)
+    if measure is not None and not measure.settings.minimize:
+        raise SconeError("a CmaPoolOptimizer of a maximised objective is not runnable in scone-py yet (its pool "
+                         "compares runs by lower fitness)", measure.node.key_loc,
+                         "use CmaOptimizer, which maximises a measure with minimize = 0")
     n_runs = int(v.optimizations)
     if n_runs < 1:
         raise SconeError("CmaPoolOptimizer needs optimizations >= 1", sc.optimizer.child_node("optimizations").loc)

@@ -31,11 +31,24 @@ def is_results_folder(path: Path) -> bool:
     return (path / "optimization.log").is_file() and (path / "history.txt").is_file()
 
 
+def maximizes(folder: Path) -> bool:
+    """Whether the optimisation in a results folder maximised its objective (a measure with minimize = 0: its log's
+    first line says 'maximizing')."""
+    log = Path(folder) / "optimization.log"
+    if not log.is_file():
+        return False
+    with open(log) as f:
+        for line in f:
+            if " parameters, lambda " in line:
+                return "maximizing " in line
+    return False
+
+
 def read_folder(path: Path, now: float | None = None) -> ResultsFolder:
     log = (path / "optimization.log").read_text().splitlines()
     scenario = ""
     for line in log:
-        m = re.search(r"optimizing (.+?):", line)
+        m = re.search(r"(?:optimizing|maximizing) (.+?):", line)
         if m:
             scenario = m.group(1)
             break
@@ -47,7 +60,8 @@ def read_folder(path: Path, now: float | None = None) -> ResultsFolder:
                 rows.append((int(parts[0]), float(parts[1])))
             except ValueError:
                 continue
-    best = min(rows, key=lambda r: r[1]) if rows else None
+    pick = max if maximizes(path) else min
+    best = pick(rows, key=lambda r: r[1]) if rows else None
     last = log[-1] if log else ""
     status, reason = "running", ""
     writer = holder(path)

@@ -342,7 +342,10 @@ class ParamSet:
         existing = self.try_get(full)
         if existing is not None:
             return existing
-        return self.add(ParamInfo(full, mean, std, lo, hi))
+        mean = self.add(ParamInfo(full, mean, std, lo, hi))
+        if self.values is not None and full in self.values and full in self._index:
+            return self.values[full]
+        return mean
 
     def try_get_par(self, name: str, parent: PropNode, default):
         """``spot::try_get_par``: the child ``name`` of ``parent`` (or a dotted query) as a parameter, else default."""

@@ -73,9 +73,9 @@ GENERIC_KEYS = {"Optimizer": "Optimizer", "Objective": "Objective", "Model": "Mo
 #: SCONE block types that scone-py knows by name but does not offer (a clear error instead of 'unknown').
 SCONE_ONLY_TYPES = {
     "ImitationObjective", "ReplicationObjective", "SimilarityObjective", "TestObjective", "TrackingController",
-    "MirrorController", "NeuralController", "ExternalController", "ScriptController", "SpinalController",
+    "MirrorController", "NeuralController", "ExternalController", "SpinalController",
     "NeuralNetworkController", "GaitCycleMeasure", "DofLimitMeasure", "JointMeasure", "SimulationMeasure",
-    "ScriptMeasure", "BodyPostureMuscleReflex", "ComPivotReflex", "Bezier", "RaisedCosine", "RaiseFallProfileFunction",
+    "BodyPostureMuscleReflex", "ComPivotReflex", "Bezier", "RaisedCosine", "RaiseFallProfileFunction",
     "InterpolataryCubicSpline", "MesOptimizer", "EvaOptimizer",
 }
 
@@ -260,6 +260,8 @@ class Component:
     container_keys: ClassVar[tuple[str, ...]] = ()
     runnable: ClassVar[bool] = False
     extension: ClassVar[bool] = False
+    #: whether keys it does not declare are accepted (a script block passes them to its script)
+    open_keys: ClassVar[bool] = False
 
     def __init__(self, node: PropNode):
         self.node = node
@@ -519,6 +521,9 @@ def check_keys(ctx: BuildContext, comp: Component) -> None:
             seen.add(prop.name)
             continue
         if key in comp.container_keys or is_block_of(c, comp.child_categories):
+            continue
+        if comp.open_keys and not c.children:
+            c.accessed = True
             continue
         tname, generic = node_type(c)
         looks_like_block = c.is_block and key[:1].isupper()

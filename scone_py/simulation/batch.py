@@ -280,6 +280,7 @@ class BatchSimulation:
         #: simulations that became numerically unstable (an evaluation error in SCONE's terms, see errors())
         self.failed = np.zeros(nsim, dtype=bool)
         self.end_time = np.full(nsim, self.max_duration)
+        self._bind_scripts()
         self._initialize_activations(np.array([c[1].activations_from_controller for c in compiled]),
                                      np.array([float(sc.model.settings.initial_equilibration_activation)
                                                for sc in self.scenarios]))
@@ -294,13 +295,61 @@ class BatchSimulation:
             from scone_py.measures.build import build_measure
 
             self.measure = build_measure(measure, nsim, self.inputs(), self.plant.muscle_table, pm.muscles, self.dofs,
-                                         self.rotational, pm.mass)
+                                         self.rotational, pm.mass, per_simulation=self._per_simulation(
+                                             [next(c for c in sc.objective.children if c.category == "Measure")
+                                              for sc in self.scenarios]))
             from scone_py.measures.base import walk
 
             self._needs_muscle_moment = any(m.needs_muscle_moment for m in walk(self.measure))
             self._needs_com_velocity = any(m.needs_com_velocity for m in walk(self.measure))
             self._needs_limit_torque = any(m.needs_limit_torque for m in walk(self.measure))
             self._add_substep_measures()
+
+    @staticmethod
+    def _per_simulation(roots: list):
+        """comp -> [the same component in each simulation's tree], for trees of the same structure."""
+        table: dict[int, list] = {}
+
+        def visit(nodes):
+            table[id(nodes[0])] = nodes
+            for kids in zip(*(n.children for n in nodes)):
+                visit(list(kids))
+
+        visit(roots)
+        return lambda comp: table[id(comp)]
+
+    def _bind_scripts(self) -> None:
+        """Every script of the controllers and measures reads its own simulation's state from now on; the
+        actuator inputs the controller scripts add go to ``script_inputs``."""
+        from scone_py.simulation.scripting import ScriptState
+
+        self.script_inputs = np.zeros_like(self.plant.excitation)
+        self.scripts: list[list] = []  # per script block, each simulation's Script
+        table = self._per_simulation([sc.objective for sc in self.scenarios])
+        stack = [self.scenarios[0].objective]
+        while stack:  # depth first, in the scenario's order
+            comp = stack.pop()
+            stack.extend(reversed(comp.children))
+            if getattr(comp, "script", None) is not None:
+                self.scripts.append([c.script for c in table(comp)])
+        if not self.scripts:
+            return
+        states = [ScriptState(self, s, self.script_inputs) for s in range(self.plant.nsim)]
+        for per_sim in self.scripts:
+            for script, state in zip(per_sim, states):
+                script.model.bind(state)
+
+    def _run_controller_scripts(self) -> None:
+        """Each ScriptController's update() for every running simulation in its window; a script that returns true
+        ends its simulation (SCONE's ComputeControls result)."""
+        self.script_inputs[:] = 0.0
+        t = self.time
+        for k in self.controller.scripts:
+            on = (k.window[:, 0] <= t + 1e-12) & (t + 1e-12 < k.window[:, 1]) & self.running
+            for s in np.flatnonzero(on):
+                if k.scripts[s].update(t):
+                    self.running[s] = False
+                    self.end_time[s] = t
 
     def _enable_external_forces(self, model, pushed: list, body_id) -> None:
         """External-force slots on the pushed bodies; SCONE's Hyfydy models need enable_external_forces = 1 (its
@@ -641,6 +690,9 @@ class BatchSimulation:
         u = c.reflexes.excitation(out)
         if c.feed_forward is not None:
             u = u + c.feed_forward.excitation(self.time, gates, getattr(self, "_gate_since", None))
+        if c.scripts:
+            self._run_controller_scripts()
+            u = u + self.script_inputs
         if c.noise is not None:
             u = c.noise.add(u, self.time)
         return clamp_excitation(u, self.amin, self.amax)

@@ -20,6 +20,7 @@ their units are listed in ``docs/storage.md``:
   and ``.force`` [N] for point-to-point devices;
 * per body a PerturbationController pushes, ``<body>.external_force_x`` .. ``_z`` [N] and
   ``<body>.external_moment_x`` .. ``_z`` [N m] (world frame), acting from the sample's time on;
+* what each script's ``store_data(frame)`` sets (``frame:set_value(name, value)``), under the script's names;
 * per reflex ``<target>[-<source>].reflex``: its clamped output (``#k`` appended where a name repeats);
 * per muscle ``<muscle>.metabolic_power`` [W] and the total ``metabolic_power`` [W] (muscles plus the basal rate),
   in the energy model of the scenario's first metabolic EffortMeasure (``energy_model``), else Uchida2016 with
@@ -110,6 +111,10 @@ class Recorder:
         names += [f"{pm.muscles[i]}.metabolic_power" for i in self.energy.idx] + ["metabolic_power"]
         for b in sim.pushed_bodies:
             names += [f"{b}.external_{q}_{a}" for q in ("force", "moment") for a in "xyz"]
+        #: the channels the scripts' store_data(frame) set at the start (each script's, in order)
+        self.script_channels = [list(per_sim[0].store_data(sim.time)) for per_sim in sim.scripts]
+        for keys in self.script_channels:
+            names += keys
         if sim.controller is not None:
             seen: dict[str, int] = {}
             for n in sim.controller.reflex_names:
@@ -154,6 +159,10 @@ class Recorder:
         cols += [power, power.sum(axis=1, keepdims=True) + self.energy.basal]
         if sim.pushed_bodies:
             cols.append(pl.external_force.reshape(nsim, -1))
+        for keys, per_sim in zip(self.script_channels, sim.scripts):
+            if keys:
+                frames = [script.store_data(sim.time) for script in per_sim]
+                cols.append(np.array([[f.get(k, np.nan) for k in keys] for f in frames]))
         if sim.controller is not None:
             R = len(sim.controller.reflex_names)
             cols.append(reflex_outputs if reflex_outputs is not None else np.zeros((nsim, R)))

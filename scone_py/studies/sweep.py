@@ -287,8 +287,12 @@ def _generation_pars(folder: Path) -> dict[int, tuple[float, Path]]:
 
 
 def best_par(folder: Path) -> Path | None:
-    """The .par of the generation with the lowest best fitness in history.txt (full precision; the file names
-    GGGG_MEDIAN_BEST.par clip large values), else the lowest best in the file names."""
+    """The .par of the generation with the best fitness in history.txt (the lowest, or the highest where the
+    optimisation maximised; full precision: the file names GGGG_MEDIAN_BEST.par clip large values), else the best in
+    the file names."""
+    from scone_py.optim.results import maximizes
+
+    high = maximizes(folder)
     pars = _generation_pars(folder)
     if not pars:
         return None
@@ -300,10 +304,10 @@ def best_par(folder: Path) -> Path | None:
                 history.append((float(parts[1]), int(parts[0])))
             except (ValueError, IndexError):
                 continue
-    for _, g in sorted(history):
+    for _, g in sorted(history, key=lambda r: (-r[0] if high else r[0], r[1])):
         if g in pars:
             return pars[g][1]
-    return min(pars.values(), key=lambda x: x[0])[1]
+    return (max if high else min)(pars.values(), key=lambda x: x[0])[1]
 
 
 def prune_pars(folder: Path) -> int:
@@ -328,13 +332,17 @@ def prune_sweep(folder: Path) -> int:
 
 
 def best_fitness(folder: Path) -> float:
-    """The lowest best fitness in a results folder's history.txt (inf without one)."""
-    out = float("inf")
+    """The best fitness in a results folder's history.txt: the lowest (inf without one), or the highest (-inf)
+    where the optimisation maximised."""
+    from scone_py.optim.results import maximizes
+
+    high = maximizes(folder)
+    out = -float("inf") if high else float("inf")
     history = folder / "history.txt"
     if history.is_file():
         for line in history.read_text().splitlines()[1:]:
             try:
-                out = min(out, float(line.split("\t")[1]))
+                out = (max if high else min)(out, float(line.split("\t")[1]))
             except (ValueError, IndexError):
                 continue
     return out
@@ -563,7 +571,7 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = 
 
 def best_of_seeds(spec: SweepSpec, folder: Path, run: Run, k: int) -> tuple[float, Path] | None:
     """(fitness, .par) of the best finished round k among the runs with ``run``'s varied values (all seeds)."""
-    from scone_py.optim.results import read_folder
+    from scone_py.optim.results import maximizes, read_folder
 
     best = None
     for other in spec.runs():
@@ -574,7 +582,7 @@ def best_of_seeds(spec: SweepSpec, folder: Path, run: Run, k: int) -> tuple[floa
             continue
         par = best_par(found)
         f = best_fitness(found)
-        if par is not None and (best is None or f < best[0]):
+        if par is not None and (best is None or (f > best[0] if maximizes(found) else f < best[0])):
             best = (f, par)
     return best
 

@@ -9,6 +9,6 @@ from scone_py.scenario.registry import REGISTRY
 def test_every_runnable_measure_block_has_a_runtime_and_every_runtime_a_block():
     runnable = {name for name, cls in REGISTRY.of_category("Measure").items() if cls.runnable}
     assert runnable == set(RUNTIMES)
-    assert len(RUNTIMES) == len(RUNTIME_CLASSES) == 15  # CompositeMeasure ... HeadAccelerationMeasure, MimicMeasure
+    assert len(RUNTIMES) == len(RUNTIME_CLASSES) == 16  # CompositeMeasure ... MimicMeasure, ScriptMeasure
     for name, cls in RUNTIMES.items():
         assert REGISTRY.get(name) is cls.declaration

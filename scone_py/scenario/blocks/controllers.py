@@ -755,3 +755,46 @@ class NoiseController(Controller):
         Prop("proportional_noise", "number", 0.0, doc="standard deviation per unit of input", minimum=0.0),
         Prop("random_seed", "int", 123, doc="seed of the noise; 0: derived from the parameter values"),
     ]
+
+
+_SCRIPT_PROPS = [
+    Prop("script_file", "path", required=True, doc="the script: a Lua file (.lua, SCONE's) or a Python file (.py)"),
+    Prop("external_files", "any", None, doc="[ files ] the script uses (kept with the results in SCONE)"),
+]
+
+
+def make_script(comp, ctx: BuildContext, required: str):
+    """The block's script for this simulation (scone_py.scenario.scripts.Script), its init() run with the block's
+    parameters. Every plain key of the block is a string in the script's ``scone`` table."""
+    from scone_py.scenario.scripts import Script
+
+    node = comp.child_node("script_file")
+    path = ctx.find_file(comp.values["script_file"], node)
+    properties = {c.key: c.value for c in comp.node.children if not c.children}
+    script = Script(path, properties, ctx.model, float("nan"), comp.node, required)
+    extra = comp.child_node("external_files")
+    if extra is not None:  # files the script reads, copied into the results folder with it (SCONE's resources)
+        nodes = extra.children if extra.children else [extra]
+        script.external_files = [ctx.find_file(n.value, n) for n in nodes]
+    side = {LEFT: -1, RIGHT: 1}.get(ctx.location.side, 0)
+    script.init(ctx.params, side, comp.node)
+    return script
+
+
+@register
+class ScriptController(CompositeController):
+    """A controller written as a script (SCONE's ScriptController; Lua or Python, docs/scripts.md): ``init(model,
+    par, side)`` creates its parameters, ``update(model, time)`` adds to the actuators' inputs every control step
+    (``actuator:add_input(u)``) and returns true to stop the simulation; ``store_data(frame)`` records values.
+    Child controllers, if any, run as in a CompositeController. Scripts run in Python (or Lua) every control step,
+    for every simulation: the one part of a simulation that is not compiled."""
+
+    type_name = "ScriptController"
+    runnable = True
+    open_keys = True
+    props = CompositeController.props + _SCRIPT_PROPS
+
+    def after_children(self, ctx: BuildContext) -> None:
+        self.read(ctx, "script_file")
+        self.read(ctx, "external_files")
+        self.script = make_script(self, ctx, "update")

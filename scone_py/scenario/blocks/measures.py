@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from scone_py.core.errors import did_you_mean
 from scone_py.core.sides import LEFT, RIGHT, Location
-from scone_py.scenario.blocks.controllers import _BASE, at_location, read_base
+from scone_py.scenario.blocks.controllers import _BASE, _SCRIPT_PROPS, at_location, make_script, read_base
 from scone_py.scenario.registry import (
     BuildContext,
     Component,
@@ -481,3 +481,19 @@ class HeadAccelerationMeasure(Measure):
         self.body_name = None
         if ctx.model is not None:
             self.body_name = self.resolve(ctx, "body", ctx.model.bodies, "body", sided=False)
+
+
+@register
+class ScriptMeasure(Measure):
+    """A measure written as a script (SCONE's ScriptMeasure; Lua or Python, docs/scripts.md): ``init(model, par,
+    side)``, ``update(model, time)`` every control step (true stops the simulation), ``result(model)`` the raw
+    result at the end, ``store_data(frame)`` recorded values. Every other key of the block (``target_body``) is a
+    string in the script's ``scone`` table."""
+
+    type_name = "ScriptMeasure"
+    runnable = True
+    open_keys = True
+    props = _MEASURE + _SCRIPT_PROPS
+
+    def resolve_names(self, ctx: BuildContext) -> None:
+        self.script = make_script(self, ctx, "result")

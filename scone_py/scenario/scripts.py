@@ -1,0 +1,603 @@
+"""User scripts of ScriptController and ScriptMeasure blocks: SCONE's Lua scripts (through ``lupa``, the ``script``
+extra) and Python scripts, with one API (a subset of SCONE's ``sconelua/lua_api.h``).
+
+A script defines ``init(model, par, side)`` (optional), ``update(model, time)`` (a controller's is required; returns
+whether to stop the simulation), ``result(model)`` (a measure's, required) and ``store_data(frame)`` (optional).
+Each simulation runs its own copy of the script (its own globals). ``init`` runs when the scenario is built, so
+that the parameters it creates (``par:create_from_mean_std``, ``par:create_from_string``) are optimisation
+parameters like any other; the model it sees then knows its names (actuators, muscles, coordinates, bodies) but not
+its state. From the first control step on, the same handles read the simulation's state (``bind``).
+
+Every property of the block is also a string in the script's ``scone`` table (``scone.target_body``), as in SCONE.
+A script is code that the scenario's author chose to run: scone-py runs it as it is, with the rights of the user
+running scone-py (docs/scripts.md). No other scenario key runs code.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from scone_py.core.errors import SconeError
+
+
+class ScriptError(SconeError):
+    """An error raised by or about a user script, located in the script when the line is known."""
+
+
+class Vec3(tuple):
+    """A 3-vector (x, y, z) with SCONE's vec3 operations."""
+
+    def __new__(cls, x=0.0, y=0.0, z=0.0):
+        return super().__new__(cls, (float(x), float(y), float(z)))
+
+    x = property(lambda v: v[0])
+    y = property(lambda v: v[1])
+    z = property(lambda v: v[2])
+
+    def __add__(self, o):
+        return Vec3(self[0] + o[0], self[1] + o[1], self[2] + o[2])
+
+    def __sub__(self, o):
+        return Vec3(self[0] - o[0], self[1] - o[1], self[2] - o[2])
+
+    def __mul__(self, k):
+        return Vec3(self[0] * k, self[1] * k, self[2] * k)
+
+    __rmul__ = __mul__
+
+    def __neg__(self):
+        return Vec3(-self[0], -self[1], -self[2])
+
+    def length(self) -> float:
+        return math.sqrt(self.squared_length())
+
+    def squared_length(self) -> float:
+        return self[0] * self[0] + self[1] * self[1] + self[2] * self[2]
+
+    def normalized(self) -> Vec3:
+        n = self.length()
+        return self * (1.0 / n) if n > 0 else Vec3()
+
+    def dot_product(self, o) -> float:
+        return self[0] * o[0] + self[1] * o[1] + self[2] * o[2]
+
+    def cross_product(self, o) -> Vec3:
+        return Vec3(self[1] * o[2] - self[2] * o[1], self[2] * o[0] - self[0] * o[2], self[0] * o[1] - self[1] * o[0])
+
+
+class _Handle:
+    """Base of the objects a script gets: a model part, read through the model's bound state."""
+
+    _what = "object"
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        raise ScriptError(f"{self._what}:{name}() is not in scone-py's script API yet",
+                          hint="docs/scripts.md lists the functions scripts can call")
+
+
+class ScriptActuator(_Handle):
+    """An actuator (every muscle of a planar model): ``add_input`` adds to its excitation this control step."""
+
+    _what = "actuator"
+
+    def __init__(self, model: ScriptModel, index: int, name: str):
+        self._model, self._i, self._name = model, index, name
+
+    def name(self) -> str:
+        return self._name
+
+    def add_input(self, value: float) -> None:
+        self._model.state().add_input(self._i, float(value))
+
+    def input(self) -> float:
+        return self._model.state().input(self._i)
+
+    def min_input(self) -> float:
+        return self._model.state().muscle("min_input", self._i)
+
+    def max_input(self) -> float:
+        return self._model.state().muscle("max_input", self._i)
+
+
+class ScriptMuscle(ScriptActuator):
+    """A muscle: its state as the plant computes it (lengths [m], velocities [m/s], forces [N], normalised by
+    optimal fibre length, maximal isometric force)."""
+
+    _what = "muscle"
+    _QUANTITIES = ("excitation", "activation", "fiber_length", "normalized_fiber_length", "optimal_fiber_length",
+                   "fiber_velocity", "normalized_fiber_velocity", "tendon_length", "tendon_slack_length",
+                   "muscle_tendon_length", "force", "normalized_force", "active_fiber_force", "max_isometric_force")
+
+    def __getattr__(self, name: str):
+        if name in ScriptMuscle._QUANTITIES:
+            return lambda: self._model.state().muscle(name, self._i)
+        return super().__getattr__(name)
+
+
+class ScriptDof(_Handle):
+    """A coordinate: position [rad or m], velocity, the limit force's moment [N m]."""
+
+    _what = "dof"
+
+    def __init__(self, model: ScriptModel, index: int, name: str):
+        self._model, self._i, self._name = model, index, name
+
+    def name(self) -> str:
+        return self._name
+
+    def position(self) -> float:
+        return self._model.state().dof("position", self._i)
+
+    def velocity(self) -> float:
+        return self._model.state().dof("velocity", self._i)
+
+    def limit_torque(self) -> float:
+        return self._model.state().dof("limit_torque", self._i)
+
+    def is_rotational(self) -> bool:
+        return not self._name.endswith(("_tx", "_ty", "_tz"))
+
+
+class ScriptBody(_Handle):
+    """A body: centre of mass position [m] and velocity [m/s] (world frame), a point's position and velocity
+    (point in the body's frame), orientation as a rotation vector [rad] and angular velocity [rad/s]."""
+
+    _what = "body"
+
+    def __init__(self, model: ScriptModel, name: str):
+        self._model, self._name = model, name
+
+    def name(self) -> str:
+        return self._name
+
+    def mass(self) -> float:
+        return self._model.state().body_mass(self._name)
+
+    def com_pos(self) -> Vec3:
+        return Vec3(*self._model.state().body_point(self._name, None)[0])
+
+    def com_vel(self) -> Vec3:
+        return Vec3(*self._model.state().body_point(self._name, None)[1])
+
+    def point_pos(self, point) -> Vec3:
+        return Vec3(*self._model.state().body_point(self._name, tuple(point))[0])
+
+    def point_vel(self, point) -> Vec3:
+        return Vec3(*self._model.state().body_point(self._name, tuple(point))[1])
+
+    def ang_pos(self) -> Vec3:
+        return Vec3(*self._model.state().body_rotation_vector(self._name))
+
+    def ang_vel(self) -> Vec3:
+        return Vec3(*self._model.state().body_point(self._name, None)[2])
+
+
+class _BuildState:
+    """The model's state while the scenario is built: only the clock (0) and the duration are known."""
+
+    def __init__(self, max_duration: float):
+        self._max_duration = max_duration
+
+    def time(self) -> float:
+        return 0.0
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        raise ScriptError("a script's init() can ask the model for its names, not its state",
+                          hint="read the state in update(); scone-py runs init() while it builds the scenario")
+
+
+class ScriptModel(_Handle):
+    """The model a script sees (SCONE's LuaModel): its parts by 1-based index or by name, the clock, the centre of
+    mass. Its state comes from ``bind(state)`` (scone_py.simulation.scripting.ScriptState)."""
+
+    _what = "model"
+
+    def __init__(self, names, max_duration: float):
+        self._names = names
+        self._state = _BuildState(max_duration)
+        self._muscles = [ScriptMuscle(self, i, n) for i, n in enumerate(names.muscles)]
+        self._dofs = [ScriptDof(self, i, n) for i, n in enumerate(names.dofs)]
+        self._bodies = [ScriptBody(self, n) for n in names.bodies]
+
+    def bind(self, state) -> None:
+        self._state = state
+
+    def state(self):
+        return self._state
+
+    @staticmethod
+    def _at(items: list, i, what: str):
+        k = int(i)
+        if not 1 <= k <= len(items):
+            raise ScriptError(f"{what} index {i} is out of range 1..{len(items)} (Lua counts from 1)")
+        return items[k - 1]
+
+    @staticmethod
+    def _named(items: list, name: str, what: str):
+        for h in items:
+            if h.name() == name:
+                return h
+        raise ScriptError(f"the model has no {what} '{name}'")
+
+    def time(self) -> float:
+        return self._state.time()
+
+    def delta_time(self) -> float:
+        return self._state.delta_time()
+
+    def max_duration(self) -> float:
+        return self._state.max_duration()
+
+    def com_pos(self) -> Vec3:
+        return Vec3(*self._state.com()[0])
+
+    def com_vel(self) -> Vec3:
+        return Vec3(*self._state.com()[1])
+
+    def mass(self) -> float:
+        return self._state.mass()
+
+    def gravity(self) -> Vec3:
+        return Vec3(*self._state.gravity())
+
+    def actuator_count(self) -> int:
+        return len(self._muscles)
+
+    def actuator(self, i) -> ScriptActuator:
+        return self._at(self._muscles, i, "actuator")
+
+    def find_actuator(self, name: str) -> ScriptActuator:
+        return self._named(self._muscles, name, "actuator")
+
+    muscle_count, muscle, find_muscle = actuator_count, actuator, find_actuator
+
+    def dof_count(self) -> int:
+        return len(self._dofs)
+
+    def dof(self, i) -> ScriptDof:
+        return self._at(self._dofs, i, "dof")
+
+    def find_dof(self, name: str) -> ScriptDof:
+        return self._named(self._dofs, name, "dof")
+
+    def body_count(self) -> int:
+        return len(self._bodies)
+
+    def body(self, i) -> ScriptBody:
+        return self._at(self._bodies, i, "body")
+
+    def find_body(self, name: str) -> ScriptBody:
+        return self._named(self._bodies, name, "body")
+
+    def find_body_index(self, name: str) -> int:
+        return [b.name() for b in self._bodies].index(self.find_body(name).name()) + 1
+
+
+class ScriptParams(_Handle):
+    """``par``: optimisation parameters a script creates, named after the block's parameter prefix."""
+
+    _what = "par"
+
+    def __init__(self, params, node):
+        self._params, self._node = params, node
+
+    def create_from_mean_std(self, name: str, mean, std, lo=-1e15, hi=1e15) -> float:
+        return self._params.get_value(str(name), float(mean), float(std), float(lo), float(hi))
+
+    def create_from_string(self, name: str, spec) -> float:
+        from scone_py.scenario.params import ParamSpecError, parse_spec
+
+        full = self._params.full_name(str(name))
+        existing = self._params.try_get(full)
+        if existing is not None:
+            return existing
+        try:
+            info = parse_spec(str(spec), self._params.options, full)
+        except ParamSpecError as e:
+            raise ScriptError(f"par:create_from_string('{name}', '{spec}'): {e}", self._node.key_loc) from None
+        return self._params.get_value(str(name), info.mean, info.std, info.min, info.max)
+
+    def get(self, name: str) -> float:
+        v = self._params.try_get(self._params.full_name(str(name)))
+        if v is None:
+            raise ScriptError(f"par:get('{name}'): no such parameter")
+        return v
+
+
+class ScriptFrame(_Handle):
+    """``frame`` of store_data: values recorded as channels of the .sto."""
+
+    _what = "frame"
+
+    def __init__(self, time: float):
+        self._time = time
+        self.values: dict[str, float] = {}
+
+    def set_value(self, name: str, value) -> None:
+        self.values[str(name)] = float(value)
+
+    def set_bool(self, name: str, value) -> None:
+        self.values[str(name)] = 1.0 if value else 0.0
+
+    def set_vec3(self, name: str, v) -> None:
+        for axis, x in zip("xyz", v):
+            self.values[f"{name}_{axis}"] = float(x)
+
+    def time(self) -> float:
+        return self._time
+
+
+class SconeNamespace:
+    """The ``scone`` table of a script: the block's properties (strings) and the log functions."""
+
+    def __init__(self, properties: dict[str, str], log):
+        self._log = log
+        self.__dict__.update(properties)
+
+    def trace(self, *msg):
+        self._log("trace", msg)
+
+    def debug(self, *msg):
+        self._log("debug", msg)
+
+    def info(self, *msg):
+        self._log("info", msg)
+
+    def warning(self, *msg):
+        self._log("warning", msg)
+
+    def error(self, *msg):
+        raise ScriptError(" ".join(str(m) for m in msg))
+
+
+# -- the two languages ------------------------------------------------------------------------------------------------
+
+_LUA_PRELUDE = r"""
+local py_kind, py_call, py_message, VEC3 = ...
+vec3 = {}
+vec3.__index = vec3
+function vec3.new(a, b, c, d)
+  if a == vec3 then a, b, c = b, c, d end
+  return setmetatable({ x = a or 0, y = b or 0, z = c or 0 }, vec3)
+end
+vec3.__add = function(u, v) return vec3.new(u.x + v.x, u.y + v.y, u.z + v.z) end
+vec3.__sub = function(u, v) return vec3.new(u.x - v.x, u.y - v.y, u.z - v.z) end
+vec3.__unm = function(u) return vec3.new(-u.x, -u.y, -u.z) end
+vec3.__mul = function(u, v)
+  if type(u) == "number" then return vec3.new(u * v.x, u * v.y, u * v.z) end
+  if type(v) == "number" then return vec3.new(v * u.x, v * u.y, v * u.z) end
+  return u.x * v.x + u.y * v.y + u.z * v.z
+end
+vec3.__eq = function(u, v) return u.x == v.x and u.y == v.y and u.z == v.z end
+vec3.__tostring = function(u) return u.x .. " " .. u.y .. " " .. u.z end
+function vec3:squared_length() return self.x * self.x + self.y * self.y + self.z * self.z end
+function vec3:length() return math.sqrt(self:squared_length()) end
+function vec3:normalize()
+  local n = self:length()
+  if n > 0 then self.x, self.y, self.z = self.x / n, self.y / n, self.z / n end
+  return n
+end
+function vec3:dot_product(v) return self.x * v.x + self.y * v.y + self.z * v.z end
+function vec3:cross_product(v)
+  return vec3.new(self.y * v.z - self.z * v.y, self.z * v.x - self.x * v.z, self.x * v.y - self.y * v.x)
+end
+function vec3:clear() self.x, self.y, self.z = 0, 0, 0 end
+local proxies = setmetatable({}, { __mode = "k" })
+local wrap
+local function to_lua(v)
+  if py_kind(v) == "handle" then return wrap(v) end
+  return v
+end
+local function to_py(v)
+  if getmetatable(v) == vec3 then return { v.x, v.y, v.z, [0] = VEC3 } end
+  if type(v) == "table" and rawget(v, "__py") ~= nil then return rawget(v, "__py") end
+  return v
+end
+wrap = function(obj)
+  local p = setmetatable({ __py = obj }, { __index = function(t, key)
+    local f = function(self, ...)
+      local n = select("#", ...)
+      local args = { ... }
+      for i = 1, n do args[i] = to_py(args[i]) end
+      local ok, out, y, z, w = pcall(py_call, obj, key, table.unpack(args, 1, n))
+      if not ok then error(py_message(out), 2) end  -- level 2: the script's line that called
+      if out == VEC3 then return vec3.new(y, z, w) end
+      return to_lua(out)
+    end
+    rawset(t, key, f)
+    return f
+  end })
+  return p
+end
+return wrap, to_lua
+"""
+
+
+class _LuaScript:
+    """A Lua script in its own Lua state (lupa)."""
+
+    language = "Lua"
+
+    def __init__(self, path: Path, source: str, scone: SconeNamespace, node):
+        try:
+            import lupa
+        except ImportError:
+            raise SconeError(f"{path.name} is a Lua script, and running Lua scripts needs the lupa package",
+                             node.key_loc, "pip install 'scone-py[script]' (or pip install lupa)") from None
+        self.path, self.node = path, node
+        self._lupa = lupa
+        self.lua = lupa.LuaRuntime(unpack_returned_tuples=True, register_eval=False)
+        self._wrap, self._to_lua = self.lua.execute(_LUA_PRELUDE, _kind, _call, _message, _VEC3)
+        g = self.lua.globals()
+        table = self.lua.table()
+        for k, v in vars(scone).items():
+            if not k.startswith("_"):
+                table[k] = v
+        for name in ("trace", "debug", "info", "warning", "error"):
+            table[name] = getattr(scone, name)
+        g.scone = table
+        g.package.path = str(path.parent / "?.lua")
+        self._run(lambda: self.lua.execute(source, name=f"@{path.name}"))
+        self.functions = {n: g[n] for n in ("init", "update", "result", "store_data") if g[n] is not None}
+        self._proxies: dict[int, tuple] = {}
+
+    def _run(self, fn):
+        try:
+            return fn()
+        except self._lupa.LuaError as e:
+            raise _located(self.path, str(e), self.node) from None
+
+    def call(self, name: str, *args):
+        """Call a script function; the handles passed (the model, the frame, par) are wrapped once each and kept
+        alive for the script's life."""
+        lua_args = []
+        for a in args:
+            if isinstance(a, _Handle):
+                proxy = self._proxies.get(id(a))
+                if proxy is None or proxy[0] is not a:
+                    proxy = self._proxies[id(a)] = (a, self._wrap(a))
+                a = proxy[1]
+            lua_args.append(a)
+        f = self.functions[name]
+        return self._run(lambda: f(*lua_args))
+
+
+class _PythonScript:
+    """A Python script: its module-level code run in a namespace of its own."""
+
+    language = "Python"
+
+    def __init__(self, path: Path, source: str, scone: SconeNamespace, node):
+        self.path, self.node = path, node
+        self.namespace: dict[str, Any] = {"__name__": f"scone_script_{path.stem}", "__file__": str(path),
+                                          "scone": scone, "vec3": Vec3}
+        try:
+            code = compile(source, str(path), "exec")
+        except SyntaxError as e:
+            raise ScriptError(f"{path.name}:{e.lineno}: {e.msg}", node.key_loc) from None
+        self._run(lambda: exec(code, self.namespace))
+        self.functions = {n: self.namespace[n] for n in ("init", "update", "result", "store_data")
+                          if callable(self.namespace.get(n))}
+        self._arity: dict[str, int] = {}
+
+    def _run(self, fn):
+        try:
+            return fn()
+        except SconeError:
+            raise
+        except Exception as e:  # the user's code: say where, never a traceback of ours
+            import traceback
+
+            tb = [f for f in traceback.extract_tb(e.__traceback__) if f.filename == str(self.path)]
+            where = f"{self.path.name}:{tb[-1].lineno}" if tb else self.path.name
+            raise ScriptError(f"{where}: {type(e).__name__}: {e}", self.node.key_loc) from None
+
+    def call(self, name: str, *args):
+        """Call a script function with as many of ``args`` as it takes (SCONE passes more than most scripts use,
+        which Lua drops)."""
+        f = self.functions[name]
+        n = self._arity.get(name)
+        if n is None:
+            import inspect
+
+            try:
+                ps = inspect.signature(f).parameters.values()
+                n = len(args) if any(p.kind == p.VAR_POSITIONAL for p in ps) else sum(
+                    p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in ps)
+            except (TypeError, ValueError):
+                n = len(args)
+            self._arity[name] = n
+        return self._run(lambda: f(*args[:n]))
+
+
+#: the first of the values a Python call returns to Lua for a vector (then x, y, z): lupa unpacks a returned tuple
+#: into several Lua values, so no short-lived Python object crosses into Lua (lupa keys the objects it hands Lua
+#: by identity, and a freed object's identity is reused)
+_VEC3 = "\x00vec3"
+
+
+def _kind(v) -> str | None:
+    return "handle" if isinstance(v, _Handle) else None
+
+
+def _call(obj, name, *args):
+    """obj.name(*args) for Lua: a vec3 argument (a table tagged _VEC3 at index 0) becomes a Vec3."""
+    if any(hasattr(a, "values") and not isinstance(a, (str, bytes)) for a in args):
+        args = tuple(Vec3(a[1], a[2], a[3]) if hasattr(a, "values") and a[0] == _VEC3 else a for a in args)
+    out = getattr(obj, name)(*args)
+    return (_VEC3, *out) if isinstance(out, Vec3) else out
+
+
+def _message(error) -> str:
+    """The text of an error a Python call raised inside Lua (lupa hands pcall the exception, or its text)."""
+    if isinstance(error, SconeError):
+        return error.message + (f" ({error.hint})" if error.hint else "")
+    if isinstance(error, BaseException):
+        return f"{type(error).__name__}: {error}"
+    if isinstance(error, tuple) and len(error) >= 2 and isinstance(error[1], BaseException):
+        return _message(error[1])
+    return str(error)
+
+
+def _located(path: Path, message: str, node) -> ScriptError:
+    """A Lua error ('file.lua:12: message', maybe with a traceback) as a ScriptError naming the script's line."""
+    first = message.strip().splitlines()[0] if message.strip() else message
+    return ScriptError(f"error in {path.name}: {first}", node.key_loc if node is not None else None,
+                       "fix the script; its line is given after its name")
+
+
+class Script:
+    """One simulation's copy of a block's script: loaded, its ``init`` run with the block's parameters."""
+
+    def __init__(self, path: Path, properties: dict[str, str], names, max_duration: float, node, required: str,
+                 log=None):
+        self.path = Path(path)
+        self.messages: list[tuple[str, str]] = []
+        self._log = log or (lambda level, msg: self.messages.append((level, " ".join(str(m) for m in msg))))
+        scone = SconeNamespace(properties, self._log)
+        source = self.path.read_text()
+        kind = _LuaScript if self.path.suffix.lower() == ".lua" else _PythonScript
+        self.impl = kind(self.path, source, scone, node)
+        if required not in self.impl.functions:
+            raise ScriptError(f"{self.path.name} has no function {required}(), which a script of this block needs",
+                              node.key_loc, f"define {required}(...) in the script")
+        self.model = ScriptModel(names, max_duration) if names is not None else None
+        self._frame = ScriptFrame(0.0)
+        self._params = None
+        #: files the script uses besides itself (the block's external_files), copied with it into results folders
+        self.external_files: list[Path] = []
+
+    @property
+    def language(self) -> str:
+        return self.impl.language
+
+    def has(self, name: str) -> bool:
+        return name in self.impl.functions
+
+    def init(self, params, side: int, node, *extra) -> None:
+        if self.has("init"):
+            self._params = ScriptParams(params, node)  # kept: the script may keep par
+            self.impl.call("init", self.model, self._params, float(side), *extra)
+
+    def update(self, time: float) -> bool:
+        return bool(self.impl.call("update", self.model, float(time)))
+
+    def result(self) -> float:
+        value = self.impl.call("result", self.model)
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ScriptError(f"{self.path.name}: result() returned {value!r}, not a number") from None
+
+    def store_data(self, time: float) -> dict[str, float]:
+        if not self.has("store_data"):
+            return {}
+        frame = self._frame
+        frame._time, frame.values = time, {}  # one frame object for the script's life (see _VEC3)
+        self.impl.call("store_data", frame)
+        return frame.values

@@ -1,0 +1,110 @@
+"""The state a script's model reads (scone_py.scenario.scripts.ScriptModel.bind): one simulation of a batch.
+
+Scripts run in Python (or Lua) per control step and per simulation; each value they ask for is read from the
+plant's arrays of that simulation (no batch-wide computation per call)."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from scone_py.model import muscles as mus
+
+
+class ScriptState:
+    """Simulation ``s`` of a BatchSimulation as a script sees it; ``inputs`` (nsim, n_muscles) collects the
+    actuator inputs scripts add during a control step."""
+
+    def __init__(self, sim, s: int, inputs: np.ndarray):
+        self.sim, self.s, self.inputs = sim, s, inputs
+        mj = sim.plant.model.mj
+        self._bodies = {mj.body(b).name: b for b in range(1, mj.nbody)}
+        self._frames = None
+
+    # -- the clock and the whole body -----------------------------------------------------------------------------
+    def time(self) -> float:
+        return float(self.sim.time)
+
+    def delta_time(self) -> float:
+        return float(self.sim.control_step)
+
+    def max_duration(self) -> float:
+        return float(self.sim.max_duration)
+
+    def mass(self) -> float:
+        return float(self.sim.plant.model.mass)
+
+    def gravity(self):
+        return tuple(float(g) for g in self.sim.plant.mj.opt.gravity)
+
+    def com(self):
+        """(position, velocity) of the model's centre of mass [m, m/s]."""
+        sim = self.sim
+        mj = sim.plant.model.mj
+        xipos, roots = sim.plant.xipos[self.s], mj.body_rootid
+        cvel, subtree = self._state()[2][self.s], sim.subtree_com[self.s]
+        mass = mj.body_mass
+        v = np.zeros(3)
+        for b in range(1, mj.nbody):
+            v += mass[b] * (cvel[b, 3:] + np.cross(cvel[b, :3], xipos[b] - subtree[roots[b]]))
+        return tuple(subtree[sim.root_body]), tuple(v / mass[1:].sum())
+
+    # -- parts ----------------------------------------------------------------------------------------------------
+    def _state(self):
+        if self._frames is None:
+            b = self.sim.plant.batch
+            self._frames = (b.bind("xpos"), b.bind("xmat"), b.bind("cvel"))
+        return self._frames
+
+    def add_input(self, m: int, value: float) -> None:
+        self.inputs[self.s, m] += value
+
+    def input(self, m: int) -> float:
+        return float(self.inputs[self.s, m])
+
+    def muscle(self, quantity: str, m: int) -> float:
+        pl, s = self.sim.plant, self.s
+        P = pl.muscle_table[s, m]
+        out = pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1)[s, m]
+        value = {
+            "excitation": lambda: pl.excitation[s, m], "activation": lambda: pl.activation[s, m],
+            "fiber_length": lambda: pl.fiber_length[s, m], "normalized_fiber_length": lambda: out[mus.OUT_NORM_LENGTH],
+            "optimal_fiber_length": lambda: P[mus.LOPT], "fiber_velocity": lambda: out[mus.OUT_FIBER_VELOCITY],
+            "normalized_fiber_velocity": lambda: out[mus.OUT_NORM_VELOCITY],
+            "tendon_length": lambda: out[mus.OUT_TENDON_LENGTH], "tendon_slack_length": lambda: P[mus.LSLACK],
+            "muscle_tendon_length": lambda: pl.mtu_length[s, m], "force": lambda: pl.tendon_force[s, m],
+            "normalized_force": lambda: pl.tendon_force[s, m] / P[mus.FMAX],
+            "active_fiber_force": lambda: out[mus.OUT_ACTIVE_FORCE], "max_isometric_force": lambda: P[mus.FMAX],
+            "min_input": lambda: self.sim.amin[s, m], "max_input": lambda: self.sim.amax[s, 0],
+        }[quantity]
+        return float(value())
+
+    def dof(self, quantity: str, d: int) -> float:
+        sim, s = self.sim, self.s
+        if quantity == "position":
+            return float(sim.plant.qpos[s, sim.qpos_adr[d]])
+        if quantity == "velocity":
+            return float(sim.plant.qvel[s, sim.dof_adr[d]])
+        return float(sim.plant.limit_torque()[s, sim.dof_adr[d]])
+
+    def body_mass(self, name: str) -> float:
+        return float(self.sim.plant.model.mj.body_mass[self._bodies[name]])
+
+    def body_point(self, name: str, point):
+        """(position, velocity, angular velocity) of a body point (body frame; None: its centre of mass)."""
+        b = self._bodies[name]
+        xpos, xmat, cvel = (a[self.s] for a in self._state())
+        mj = self.sim.plant.model.mj
+        R = xmat[b].reshape(3, 3)
+        local = mj.body_ipos[b] if point is None else np.asarray(point, dtype=float)
+        p = xpos[b] + R @ local
+        w = cvel[b, :3]
+        v = cvel[b, 3:] + np.cross(w, p - self.sim.subtree_com[self.s, mj.body_rootid[b]])
+        return tuple(p), tuple(v), tuple(w)
+
+    def body_rotation_vector(self, name: str):
+        """The body's orientation as a rotation vector [rad] (axis times angle)."""
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, self._state()[1][self.s, self._bodies[name]])
+        v = np.zeros(3)
+        mujoco.mju_quat2Vel(v, q, 1.0)
+        return tuple(v)

@@ -1,0 +1,158 @@
+"""ScriptController and ScriptMeasure: SCONE's Lua scripts (Tutorial 6a) and Python scripts, with SCONE's semantics
+(``sconelua/ScriptController.cpp``, ``ScriptMeasure.cpp``, ``lua_script.cpp``: every block key in ``scone``,
+``init(model, par, side)`` creating parameters, ``update`` every step, ``result`` at the end)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import scone_py
+from scone_py.core.errors import SconeError
+from scone_py.simulation.batch import BatchSimulation
+from tests.conftest import REPO, SCONE, write
+
+SCRIPTS = REPO / "scenarios" / "scripts"
+TUTORIAL_6A = SCONE / "scenarios" / "Tutorials3" / "Tutorial 6a - Script - Body Height - Hyfydy.scone"
+
+
+def lua():
+    return pytest.importorskip("lupa", reason="Lua scripts need the script extra (pip install lupa)")
+
+
+def test_a_python_controller_reproduces_the_reflex_controller_to_the_last_bit():
+    """stand_reflexes.py (a ScriptController) against stand_reflexes.scone's ReflexController: the same parameters,
+    fitness and recorded excitations (measured: fitness 86.669323, both fall at 0.855 s at the means)."""
+    built_in = scone_py.evaluate(SCRIPTS / "stand_reflexes.scone")
+    script = scone_py.evaluate(SCRIPTS / "stand_reflexes_python.scone")
+    assert scone_py.load(SCRIPTS / "stand_reflexes_python.scone").params.names() == \
+        scone_py.load(SCRIPTS / "stand_reflexes.scone").params.names()
+    assert script.fitness == built_in.fitness and script.sim_time == built_in.sim_time
+    for m in ("soleus_r", "vasti_l", "iliopsoas_r", "tib_ant_l"):
+        assert np.array_equal(script.channels[f"{m}.excitation"], built_in.channels[f"{m}.excitation"])
+    assert "soleus_r.length_feedback" in script.channels  # store_data(frame)
+
+
+def test_tutorial_6a_builds_its_parameters_from_the_lua_init(scone_files):
+    lua()
+    sc = scone_py.load(TUTORIAL_6A)
+    names = sc.params.names()
+    assert len(names) == 36 and names[:2] == ["hamstrings_r.offset", "hamstrings_r.slope"]
+    offset = sc.params.find("hamstrings_r.offset")
+    assert (offset.mean, offset.std, offset.min, offset.max) == (0.3, 0.01, 0.0, 1.0)
+
+
+def test_tutorial_6a_measure_is_the_recorded_height_averaged_over_the_duration(scone_files):
+    """Its ScriptMeasure result against the same quantity from the recording (at the control rate, so that every
+    update is a sample): the sum of dt x calcn_r's height over the updates (t = dt .. the fall), over 2 s; and
+    the fall stops it when the centre of mass is below 0.5 m (measured: 1.14 s)."""
+    lua()
+    sc = scone_py.load(TUTORIAL_6A)
+    sim = BatchSimulation(TUTORIAL_6A, [{p.name: p.mean for p in sc.params}], record=200.0, copies=False)
+    sim.run()
+    fitness = float(sim.fitness()[0])
+    ch = sim.recorder.arrays(0)
+    t, h = ch["time"], ch["body_height"]
+    assert 1.0 < sim.end_time[0] < 2.0 and t[-1] == pytest.approx(sim.end_time[0])
+    expected = 0.0
+    for x in h[1:]:
+        expected += 0.005 * x
+    assert fitness == pytest.approx(expected / 2.0, rel=1e-12)
+
+
+def test_the_python_body_height_measure_gives_the_lua_measures_result(scone_files, tmp_path):
+    lua()
+    text = TUTORIAL_6A.read_text().replace('"measures/ScriptMeasureBodyHeight.lua"', f'"{SCRIPTS / "body_height.py"}"')
+    text = text.replace("models/", f"{TUTORIAL_6A.parent}/models/").replace("init/", f"{TUTORIAL_6A.parent}/init/")
+    text = text.replace('"controllers/', f'"{TUTORIAL_6A.parent}/controllers/')
+    python = scone_py.evaluate(write(tmp_path / "6a_python.scone", text))
+    assert python.fitness == scone_py.evaluate(TUTORIAL_6A).fitness
+
+
+def controller(tmp_path, script: str, suffix: str = ".py", extra: str = ""):
+    path = write(tmp_path / f"ctrl{suffix}", script)
+    return write(tmp_path / "s.scone", f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 1
+		ModelMuJoCo {{ model_file = {REPO / 'scenarios/models/H0918v3.xml'} initial_load = 1
+			fixed_control_step_size = 0.005 }}
+		ScriptController {{ name = Mine script_file = {path} {extra} }}
+		CompositeMeasure {{ BalanceMeasure {{ termination_height = 0.6 }} }} }} }}""")
+
+
+def test_an_update_that_returns_true_stops_the_simulation(tmp_path):
+    f = controller(tmp_path, "def update(model, time):\n    return time >= 0.1\n")
+    assert scone_py.evaluate(f).sim_time == pytest.approx(0.1)
+
+
+def test_the_blocks_keys_reach_the_script_as_strings(tmp_path):
+    f = controller(tmp_path, "def init(model, par, side):\n    global k\n    k = float(scone.stop_at)\n"
+                             "def update(model, time):\n    return time >= k\n", extra="stop_at = 0.25")
+    assert scone_py.evaluate(f).sim_time == pytest.approx(0.25)
+
+
+def test_a_lua_controller_adds_its_inputs(tmp_path):
+    lua()
+    script = """function init(model, par, side)
+  gain = par:create_from_mean_std("gain", 0.4, 0.1, 0, 1)
+  soleus = model:find_actuator("soleus_r")
+end
+function update(model)
+  soleus:add_input(gain)
+  return false
+end"""
+    f = controller(tmp_path, script, ".lua")
+    assert scone_py.load(f).params.names() == ["Mine.gain"]
+    ev = scone_py.evaluate(f)
+    assert np.all(ev.channels["soleus_r.excitation"][1:] == pytest.approx(0.4))
+    assert np.all(ev.channels["soleus_l.excitation"][1:] == pytest.approx(0.01))  # the minimum activation
+
+
+def test_a_lua_error_names_the_scripts_line(tmp_path):
+    lua()
+    f = controller(tmp_path, "function update(model)\n  return model:no_such_thing()\nend", ".lua")
+    with pytest.raises(SconeError) as e:
+        scone_py.evaluate(f)
+    assert "ctrl.lua" in str(e.value) and "no_such_thing" in str(e.value)
+
+
+def test_a_python_error_names_the_scripts_line(tmp_path):
+    f = controller(tmp_path, "def update(model, time):\n    x = 1\n    return 1 / 0\n")
+    with pytest.raises(SconeError, match=r"ctrl.py:3: ZeroDivisionError"):
+        scone_py.evaluate(f)
+
+
+def test_a_controller_script_without_update_is_refused(tmp_path):
+    f = controller(tmp_path, "def init(model, par, side):\n    pass\n")
+    with pytest.raises(SconeError, match="no function update"):
+        scone_py.load(f)
+
+
+def test_init_sees_the_models_names_not_its_state(tmp_path):
+    f = controller(tmp_path, "def init(model, par, side):\n    model.com_pos()\ndef update(model, time):\n"
+                             "    return False\n")
+    with pytest.raises(SconeError, match="names, not its state"):
+        scone_py.load(f)
+
+
+def test_the_command_line_reports_a_script_error_without_a_traceback(tmp_path, capsys):
+    from scone_py.cli import main
+
+    f = controller(tmp_path, "def update(model, time):\n    return undefined_name\n")
+    assert main(["evaluate", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "ctrl.py:2: NameError" in err and "Traceback" not in err
+
+
+def test_tutorial_6a_optimises_upwards_with_its_scripts_copied_into_the_results(scone_files, tmp_path):
+    """Tutorial 6a's measure has minimize = 0: the optimisation maximises it, and the results folder holds both
+    Lua scripts, so that its config.scone evaluates there."""
+    lua()
+    from scone_py.optim.results import maximizes
+    from scone_py.optim.run import optimize
+
+    over = ["CmaOptimizer.max_generations=2", "CmaOptimizer.lambda=4",
+            "CmaOptimizer.SimulationObjective.max_duration=0.2"]
+    result = optimize(TUTORIAL_6A, over, output_root=tmp_path, jobs=1, log=lambda m: None)
+    folder = result.folder
+    assert maximizes(folder)
+    assert (folder / "ScriptControllerFeedForward.lua").is_file() and (folder / "ScriptMeasureBodyHeight.lua").is_file()
+    par = sorted(folder.glob("*.par"))[-1]
+    assert scone_py.evaluate(folder / "config.scone", par=par).fitness == pytest.approx(result.best, rel=1e-12)
