@@ -68,13 +68,14 @@ def apply_init(params: ParamSet, entries: list[ParEntry], s: InitSettings) -> In
     for e in entries:
         if not s.passes(e.name):
             continue
+        name = params.par_name(e.name)
         if s.locked or e.std == 0:
-            if params.lock(e.name, e.best):
+            if params.lock(name, e.best):
                 res.locked += 1
             else:
                 res.not_found.append(e.name)
             continue
-        p = params.find(e.name)
+        p = params.find(name)
         if p is None:
             res.not_found.append(e.name)
             continue
@@ -122,12 +123,13 @@ def values_from_par(params: ParamSet, entries: list[ParEntry], file: str = ".par
     seen = set()
     unknown = []
     for e in entries:
-        i = params.index(e.name)
+        name = params.par_name(e.name)
+        i = params.index(name)
         if i is None:
             unknown.append(e.name)
         else:
             values[i] = e.mean if use_mean else e.best
-            seen.add(e.name)
+            seen.add(name)
     missing = [p.name for p in params if p.name not in seen]
     result = ParValues(values, unknown, missing)
     if strict and (unknown or missing):

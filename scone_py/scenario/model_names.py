@@ -49,6 +49,8 @@ class ModelNames:
     body_parents: dict[str, str] = field(default_factory=dict)
     #: joint name -> the body it moves (its child body)
     joint_bodies: dict[str, str] = field(default_factory=dict)
+    #: coordinate -> the joint that owns it (OpenSim models)
+    dof_joints: dict[str, str] = field(default_factory=dict)
 
     def state_names(self) -> list[str]:
         """State variables in order: coordinate positions, velocities (``<dof>_u``), then per muscle
@@ -56,6 +58,18 @@ class ModelNames:
         out = list(self.dofs) + [d + VELOCITY_SUFFIX for d in self.dofs]
         for m in self.muscles:
             out += [f"{m}.{s}" for s in MUSCLE_STATES]
+        return out
+
+    def opensim4_state_names(self) -> list[tuple[str, str]]:
+        """(OpenSim 4 state path, state name of state_names()) in OpenSim 4's order: per coordinate its value and
+        speed (``/jointset/<joint>/<coordinate>/value``, ``/speed``), then per muscle ``/forceset/<muscle>/
+        activation`` and ``/fiber_length`` (OpenSim 4.6's ``getStateVariableNames`` for these models)."""
+        out = []
+        for d in self.dofs:
+            joint = self.dof_joints.get(d, "")
+            out += [(f"/jointset/{joint}/{d}/value", d), (f"/jointset/{joint}/{d}/speed", d + VELOCITY_SUFFIX)]
+        for m in self.muscles:
+            out += [(f"/forceset/{m}/{s}", f"{m}.{s}") for s in MUSCLE_STATES]
         return out
 
     def objects(self) -> list[str]:
@@ -193,6 +207,11 @@ def _osim_names(path: Path) -> ModelNames:
             names.contact_geometries.append(name)
         elif tag.endswith("Force") and tag not in ("ForceSet",):
             names.forces.append(name)
+    for joint in root.iter():  # the joint of each coordinate (OpenSim 3: inside the joint; OpenSim 4: likewise)
+        if joint.tag.endswith(_OSIM_JOINT_SUFFIX) and joint.tag != "Joint" and joint.get("name"):
+            for c in joint.iter("Coordinate"):
+                if c.get("name"):
+                    names.dof_joints.setdefault(c.get("name"), joint.get("name"))
     # OpenSim 4: joints list their child frame
     for joint in root.iter():
         if joint.tag.endswith(_OSIM_JOINT_SUFFIX) and joint.find("child_frame") is not None:

@@ -184,6 +184,9 @@ def _invalid_name(name: str) -> bool:
     return not name or any(ord(c) < 33 or c == '"' for c in name)
 
 
+_OPENSIM4_STATE = re.compile(r"^/jointset/[^/]+/([^/]+)/(value|speed)\.offset$")
+
+
 class ParamSet:
     """The ordered set of free parameters of an objective, with locked values and the naming context.
 
@@ -196,6 +199,9 @@ class ParamSet:
         self.infos: list[ParamInfo] = []
         self._index: dict[str, int] = {}
         self.locked: dict[str, float] = {}
+        #: other spellings of parameter names that .par files may use -> this scenario's name (a ModelOpenSim4's
+        #: initial-state offsets: 'pelvis_tilt.offset' -> '/jointset/ground_pelvis/pelvis_tilt/value.offset')
+        self.par_aliases: dict[str, str] = {}
         self._prefix: list[str] = []
         self._options: list[ParamOptions] = [ParamOptions()]
 
@@ -268,6 +274,22 @@ class ParamSet:
 
     def index(self, name: str) -> int | None:
         return self._index.get(name)
+
+    def par_name(self, name: str) -> str:
+        """The scenario's name for a name read from a .par file: itself, an alias (par_aliases), or for an
+        OpenSim 4 state path ``/jointset/<joint>/<coordinate>/value.offset`` (``speed``) the coordinate form
+        ``<coordinate>.offset`` (``<coordinate>_u.offset``) where the scenario has that one; else the name itself."""
+        if name in self._index:
+            return name
+        alias = self.par_aliases.get(name)
+        if alias is not None:
+            return alias
+        m = _OPENSIM4_STATE.match(name)
+        if m:
+            short = m.group(1) + ("_u" if m.group(2) == "speed" else "") + ".offset"
+            if short in self._index:
+                return short
+        return name
 
     def try_get(self, full_name: str) -> float | None:
         """The mean of a free parameter (or its search-point value), or the value of a locked one."""

@@ -235,10 +235,18 @@ class Model(Component):
         spec.accessed = True
         inc = split_patterns(include)
         exc = split_patterns(exclude) + list(ALWAYS_EXCLUDED_STATES)
-        for state in names.state_names():
-            if matches(state, inc) and not matches(state, exc):
-                par_name = without_side(state) if symmetric else state
+        if self.type_name == "ModelOpenSim4":  # SCONE names OpenSim 4 states by their paths
+            states = names.opensim4_state_names()
+            exc += ["*/activation", "*/fiber_length"]
+        else:
+            states = [(s, s) for s in names.state_names()]
+        for written, state in states:
+            if matches(written, inc) and not matches(written, exc):
+                par_name = without_side(written) if symmetric else written
                 self.state_offsets.append((state, ctx.params.get(par_name + ".offset", spec)))
+                if written != state:  # a .par written with the coordinate names fits too
+                    short = without_side(state) if symmetric else state
+                    ctx.params.par_aliases[short + ".offset"] = ctx.params.full_name(par_name + ".offset")
 
     # -- properties -----------------------------------------------------------------------------------------------
     def build_properties(self, ctx: BuildContext, names: ModelNames) -> None:
