@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from scone_py.core.errors import SconeError
 from scone_py.core.sides import side_of, without_side
 from scone_py.dsl.parser import load_file
@@ -43,6 +45,22 @@ def _float(node: PropNode, text: str | None = None) -> float:
         return float(raw)
     except ValueError:
         raise node.error(f"'{node.key}' must be a number, not {raw!r}") from None
+
+
+def _check_level_plane(g: PropNode) -> None:
+    """scone-py's contact is against the level ground through the origin: a plane geometry whose normal (its
+    ``normal``, default -x, turned by ``ori``, degrees, x-y-z) is not +y, or that does not pass through the origin,
+    is refused rather than simulated as level ground (SCONE's Tutorial 4d slope, for example)."""
+    from scipy.spatial.transform import Rotation
+
+    normal = np.array(_vec(g.get("normal"), (-1.0, 0.0, 0.0)), dtype=float)
+    ori = _vec(g.get("ori"))
+    world = Rotation.from_euler("xyz", ori, degrees=True).apply(normal / np.linalg.norm(normal))
+    pos = np.array(_vec(g.get("pos")))
+    if abs(world[1] - 1.0) > 1e-6 or np.abs(pos).max() > 0:
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, world[1]))))
+        raise g.error(f"ground plane {_text(g, 'name')} is tilted {tilt:.3g} deg or offset from the origin: "
+                      "sloped or raised ground is not supported by scone-py's plant yet", at_key=True)
 
 
 def _vec(node: PropNode | None, default=(0.0, 0.0, 0.0)) -> tuple[float, float, float]:
@@ -196,6 +214,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         if gtype == "plane":
             if body != ground:
                 raise g.error("only a static ground plane is supported", at_key=True)
+            _check_level_plane(g)
             plane_name = gname
             continue
         if gtype != "sphere":

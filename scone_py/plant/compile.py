@@ -437,9 +437,12 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
         pm = copy.copy(pm)
         pm.muscle_params = pm.muscle_params.copy()
         pm.muscle_params[:, mus.FMAX] *= float(v.muscle_force_multiplier)
-    pm = apply_properties(pm, block.property_values)
+    pm = apply_properties(pm, block.modifier_values + block.property_values)  # MuscleModifiers first
     set_min_muscle_activation(pm, block)
-    scale_body_masses(pm, v.mass_scale or 1.0)
+    factor = v.mass_scale or 1.0
+    if block.target_mass is not None:  # ModelModifier { mass }: the segments scaled to that total
+        factor *= block.target_mass / float(pm.mj.body_mass[1:].sum())
+    scale_body_masses(pm, factor)
     from scone_py.devices.compile import add_masses
 
     add_masses(pm, block)

@@ -175,6 +175,19 @@ class ScriptBody(_Handle):
         return Vec3(*self._model.state().body_point(self._name, None)[2])
 
 
+class ScriptControllerHandle(_Handle):
+    """The controller a ScriptController's script gets (SCONE's LuaController): its name; control parameters and
+    child controllers are not in scone-py's API yet (a call says so)."""
+
+    _what = "controller"
+
+    def __init__(self, name: str):
+        self._name = name
+
+    def name(self) -> str:
+        return self._name
+
+
 class _BuildState:
     """The model's state while the scenario is built: only the clock (0) and the duration are known."""
 
@@ -571,6 +584,8 @@ class Script:
         self._params = None
         #: files the script uses besides itself (the block's external_files), copied with it into results folders
         self.external_files: list[Path] = []
+        #: what init() and update() get after their SCONE arguments (a ScriptController's: its controller)
+        self.extra_args: tuple = ()
 
     @property
     def language(self) -> str:
@@ -579,13 +594,13 @@ class Script:
     def has(self, name: str) -> bool:
         return name in self.impl.functions
 
-    def init(self, params, side: int, node, *extra) -> None:
+    def init(self, params, side: int, node) -> None:
         if self.has("init"):
             self._params = ScriptParams(params, node)  # kept: the script may keep par
-            self.impl.call("init", self.model, self._params, float(side), *extra)
+            self.impl.call("init", self.model, self._params, float(side), *self.extra_args)
 
     def update(self, time: float) -> bool:
-        return bool(self.impl.call("update", self.model, float(time)))
+        return bool(self.impl.call("update", self.model, float(time), *self.extra_args))
 
     def result(self) -> float:
         value = self.impl.call("result", self.model)

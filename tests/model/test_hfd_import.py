@@ -99,3 +99,22 @@ def test_scone_tutorial_hyfydy_scenario_runs_unedited(scone_files, tmp_path, cap
                  "CmaOptimizer.SimulationObjective.max_duration=0.5"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["sim_time"] > 0 and math.isfinite(out["fitness"])
+
+
+@pytest.mark.parametrize("edit, tilt", [("ori { x = 0 y = 0 z = -95 }", "5"), ("pos { x = 0 y = 0.1 z = 0 }", "0")])
+def test_sloped_or_raised_ground_is_refused_not_levelled(scone_files, tmp_path, edit, tilt):
+    """SCONE's Tutorial 4d model is H0918v3 with its ground plane turned 5 deg (ori z = -95): scone-py's contact is
+    against level ground through the origin, so such a plane is a located error, not simulated as level."""
+    from tests.conftest import SCONE
+
+    text = (SCONE / "scenarios/Tutorials3/models/H0918v3.hfd").read_text()
+    ori = "ori { x = 0 y = 0 z = -90 }"
+    key = ori if "ori" in edit else "pos { x = 0 y = 0 z = 0 }\n\t\t" + ori
+    block_start = text.index("type = plane")
+    head, tail = text[:block_start], text[block_start:]
+    new = edit if "ori" in edit else edit + "\n\t\tori { x = 0 y = 0 z = -90 }"
+    assert key in tail
+    bad = write(tmp_path / "slope.hfd", head + tail.replace(key, new, 1))
+    with pytest.raises(SconeError) as e:
+        hfd_to_mjcf(bad)
+    assert f"tilted {tilt} deg or offset" in e.value.message and e.value.loc.line > 300

@@ -207,3 +207,27 @@ def test_opensim_models_always_start_from_the_controller_and_read_no_activations
     assert default_integration_step(hyfydy_block) == 0.00025
     assert compile_model(hyfydy_block)[0].friction_integration == "exponential"
     assert activations_from_controller(hyfydy_block) is False  # its state file (init.zml) has activations
+
+
+def test_muscle_and_model_modifiers_as_in_scones_scaled_gait_example(tmp_path):
+    """SCONE's 'Gait2D - GeyerHerr2010 - Scaled' example's modifiers: vasti, gastrocnemius and soleus 10 % weaker
+    (MuscleModifier, before Properties: a .factor there multiplies the modified value), the total mass set to 65 kg
+    (ModelModifier: every segment's mass and inertia scaled), and BodyModifier named as not applied."""
+    from scone_py.scenario.load import load_scenario
+
+    plain, _ = compile_model(scenario(tmp_path, ""))
+    block = scenario(tmp_path, 'MuscleModifier { include = "vasti*;gastroc*;soleus*" max_isometric_force { '
+                               'factor = 0.9 } } ModelModifier { mass = 65 } BodyModifier { include = femur_r '
+                               'scale = [ 1 1.2 1 ] } Properties { soleus_r { max_isometric_force.factor = 0.5 } }')
+    pm, _ = compile_model(block)
+    before = {m: plain.muscle_params[i, mus.FMAX] for i, m in enumerate(plain.muscles)}
+    after = {m: pm.muscle_params[i, mus.FMAX] for i, m in enumerate(pm.muscles)}
+    for m in ("vasti_l", "gastroc_r", "soleus_l"):
+        assert after[m] == pytest.approx(0.9 * before[m])
+    assert after["soleus_r"] == pytest.approx(0.5 * 0.9 * before["soleus_r"])
+    assert after["tib_ant_l"] == before["tib_ant_l"] and after["hamstrings_r"] == before["hamstrings_r"]
+    assert pm.mass == pytest.approx(65.0) and plain.mass != pytest.approx(65.0)
+    ratio = pm.mj.body_inertia[1:] / plain.mj.body_inertia[1:]
+    assert ratio == pytest.approx(65.0 / plain.mass)
+    warnings = [str(w) for w in load_scenario(tmp_path / "s.scone").warnings]
+    assert any("BodyModifier" in w and "not applied" in w for w in warnings)

@@ -777,6 +777,10 @@ def make_script(comp, ctx: BuildContext, required: str):
         nodes = extra.children if extra.children else [extra]
         script.external_files = [ctx.find_file(n.value, n) for n in nodes]
     side = {LEFT: -1, RIGHT: 1}.get(ctx.location.side, 0)
+    if comp.category == "Controller":  # SCONE passes a controller's script its controller too
+        from scone_py.scenario.scripts import ScriptControllerHandle
+
+        script.extra_args = (ScriptControllerHandle(comp.values.get("name") or ""),)
     script.init(ctx.params, side, comp.node)
     return script
 

@@ -12,7 +12,17 @@ from scone_py.core.sides import without_side
 from scone_py.dsl.propnode import PropNode
 from scone_py.scenario.init import matches, split_patterns
 from scone_py.scenario.model_names import ModelNames, read_model_names
-from scone_py.scenario.registry import BuildContext, Component, P, Prop, SubBlock, create, is_block_of, register
+from scone_py.scenario.registry import (
+    BuildContext,
+    Component,
+    P,
+    Prop,
+    SubBlock,
+    create,
+    is_block_of,
+    register,
+    to_number,
+)
 
 #: foot contact models (``contact_model``): scone-py's Hunt-Crossley kernel (scone_py.model.contact), or MuJoCo's
 #: own soft contact between the contact spheres and the ground
@@ -107,6 +117,13 @@ class Model(Component):
              only=("",), ignored="each leg's foot is the body two levels below leg_upper_body"),
         Prop("leg_contact_force", "string", "foot", doc="contact force of each leg (side added)"),
         Prop("Properties", "any", None, doc="{ object { key = spec  key.factor = spec  vec.offset { x y z } } }"),
+        Prop("MuscleModifier", "any", None, repeat=True,
+             doc="{ include = \"vasti*;soleus*\" exclude = ... <muscle property> { factor = x } or { value = x } }: "
+                 "muscle properties of the matching muscles, applied before Properties (fixed values)"),
+        Prop("ModelModifier", "any", None,
+             doc="{ mass = total mass [kg] }: every segment's mass and inertia scaled to it"),
+        Prop("BodyModifier", "any", None, repeat=True, doc="{ include = bodies scale = [x y z] }: segment scaling",
+             ignored="segment scaling (geometry, attachments, inertia) is not applied by scone-py yet"),
         Prop("muscle_activation", "block", block=MuscleActivationBlock, repeat=True,
              doc="per-muscle activation limits; may repeat"),
         Prop("muscle_curves", "enum", None, choices=("m2012fast", "millard2012"), extension=True,
@@ -166,12 +183,13 @@ class Model(Component):
         ctx.model = names
         v["model_file"] = str(path)
         skip = {"Properties", "max_individual_muscle_activation", "muscle_activation", "initial_state_offset",
-                "state_init_optimization"}
+                "state_init_optimization", "MuscleModifier", "ModelModifier", "BodyModifier"}
         for p in self.props:
             if p.name not in skip and p.name not in v:
                 self.read(ctx, p.name)
         ctx.legs = names.legs(self.values["leg_upper_body"])
         self.check_state_init_file(ctx)
+        self.build_modifiers(ctx, names)
         self.build_properties(ctx, names)
         self.build_muscle_limits(ctx, names)
         self.build_initial_state_offsets(ctx, names)
@@ -249,6 +267,50 @@ class Model(Component):
                     ctx.params.par_aliases[short + ".offset"] = ctx.params.full_name(par_name + ".offset")
 
     # -- properties -----------------------------------------------------------------------------------------------
+    def build_modifiers(self, ctx: BuildContext, names: ModelNames) -> None:
+        """SCONE's ModelHyfydy modifiers: MuscleModifier blocks become muscle properties of every matching muscle
+        (applied before Properties, in file order), ModelModifier's ``mass`` the total mass the segments are scaled
+        to (``target_mass``). Their values are fixed numbers."""
+        self.modifier_values: list[tuple[str, str, float, PropNode]] = []
+        self.target_mass: float | None = None
+        for mod in self.node.select("MuscleModifier"):
+            mod.mark_accessed(True)
+            inc = split_patterns(mod.get("include").value if mod.get("include") is not None else "*")
+            exc = split_patterns(mod.get("exclude").value if mod.get("exclude") is not None else "")
+            muscles = [m for m in names.muscles if matches(m, inc) and not (exc and matches(m, exc))]
+            if not muscles:
+                raise mod.error("MuscleModifier: no muscle of the model matches include / exclude", at_key=True)
+            for prop in mod.children:
+                if prop.key in ("include", "exclude"):
+                    continue
+                base, _, qualifier = prop.key.rpartition(".")
+                if not base:
+                    base, qualifier = prop.key, ""
+                if prop.children:  # max_isometric_force { factor = 0.9 } / { value = 1000 }
+                    entries = [(base if c.key == "value" else f"{base}.{c.key}", c) for c in prop.children]
+                else:
+                    entries = [(prop.key, prop)]
+                for key, node in entries:
+                    if key.rpartition(".")[2] not in (base, "factor") or qualifier not in ("", "factor"):
+                        raise node.error(f"MuscleModifier: '{node.key}' is not a value or a factor",
+                                         "write { factor = x } or { value = x }", at_key=True)
+                    value = to_number(node, fixed_reason="scone-py reads MuscleModifier values as fixed numbers")
+                    self.modifier_values += [(m, key, value, node) for m in muscles]
+        for bm in self.node.select("BodyModifier"):  # each one named, not only the first
+            bm.mark_accessed(True)
+            ctx.warn(f"'BodyModifier' has no effect in scone-py: {self.prop_map()['BodyModifier'].ignored}",
+                     bm.key_loc, "ignored-key")
+        mm = self.node.get("ModelModifier")
+        if mm is not None:
+            mm.mark_accessed(True)
+            for c in mm.children:
+                if c.key != "mass":
+                    raise c.error(f"ModelModifier: '{c.key}' is not applied by scone-py (it applies mass)",
+                                  at_key=True)
+                self.target_mass = to_number(c, fixed_reason="the total mass is a fixed value")
+                if not self.target_mass > 0:
+                    raise c.error("ModelModifier mass must be positive")
+
     def build_properties(self, ctx: BuildContext, names: ModelNames) -> None:
         props = self.node.get("Properties")
         if props is None:
