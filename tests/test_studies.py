@@ -49,7 +49,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
     spec = load_spec(sweep)
     sizes = {"stiffness_sweep.sweep": (24, 2, "best_of_seeds", "cost_of_transport", 2),
              "org.sweep": (1, 1, "per_seed", None, None),
-             "viscoelastic_afo/healthy_1.5ms.sweep": (1, 1, "per_seed", None, None),
+             "viscoelastic_afo/healthy_1.5ms.sweep": (1, 5, "per_seed", None, None),  # continued round by round
              "viscoelastic_afo/afo_sizes.sweep": (6, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case1_gas_shortening.sweep": (5, 1, "along_values", "cost_of_transport",
                                                                            2),
