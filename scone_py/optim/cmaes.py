@@ -65,14 +65,12 @@ def _copy_resources(sc: Scenario, folder: Path) -> None:
     files = [model.settings.model_file, model.settings.state_init_file]
     files += [r.file for r in getattr(sc.optimizer, "init_results", [])]
     stack = [sc.objective]
-    while stack:  # the scripts of ScriptControllers and ScriptMeasures (SCONE's external resources)
+    while stack:  # the files blocks read: scripts, motion files (SCONE's external resources)
         comp = stack.pop()
         stack.extend(comp.children)
-        script = getattr(comp, "script", None)
-        if script is not None:
-            files += [script.path, *script.external_files]
+        files += comp.resource_files()
     for f in files:
-        if f:
+        if f and not (folder / Path(f).name).exists():
             shutil.copy2(f, folder / Path(f).name)
 
 

@@ -269,6 +269,11 @@ class Component:
         self.children: list[Component] = []
         self.side = None
 
+    def resource_files(self) -> list:
+        """Files the block reads when it is built (a motion file, a script), which a results folder keeps beside its
+        config.scone so that the folder evaluates on its own (SCONE's external resources); none by default."""
+        return []
+
     # -- declarations ---------------------------------------------------------------------------------------------
     @classmethod
     def prop_map(cls) -> dict[str, Prop]:

@@ -93,3 +93,23 @@ def test_a_missing_motion_file_is_a_located_error(tmp_path):
         scone_py.load(mimic_scenario(tmp_path, tmp_path / "missing.sto"))
     assert "missing.sto" in e.value.message and e.value.loc.line > 0
     assert np.isfinite(e.value.loc.column)
+
+
+def test_a_results_folder_keeps_the_motion_file_and_evaluates_on_its_own(tmp_path, walk):
+    """An optimisation copies the motion file into its results folder (SCONE's external resources), so that the
+    folder's config.scone finds it there when the file is written as a relative path (seed 000's sweep failed for
+    want of it)."""
+    import shutil
+
+    from scone_py.optim.run import optimize
+
+    sto, _ = walk
+    here = tmp_path / "study"
+    here.mkdir()
+    shutil.copy2(sto, here / "motion.sto")
+    f = mimic_scenario(here, "motion.sto", duration=0.2)
+    over = ["CmaOptimizer.max_generations=1", "CmaOptimizer.lambda=4"]
+    result = optimize(f, over, output_root=tmp_path / "out", jobs=1, log=lambda m: None)
+    assert (result.folder / "motion.sto").is_file()
+    par = sorted(result.folder.glob("*.par"))[-1]
+    assert scone_py.evaluate(result.folder / "config.scone", par=par).fitness == pytest.approx(result.best, rel=1e-12)

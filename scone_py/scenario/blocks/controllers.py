@@ -798,6 +798,9 @@ class ScriptController(CompositeController):
     open_keys = True
     props = CompositeController.props + _SCRIPT_PROPS
 
+    def resource_files(self) -> list:
+        return [self.script.path, *self.script.external_files]
+
     def after_children(self, ctx: BuildContext) -> None:
         self.read(ctx, "script_file")
         self.read(ctx, "external_files")

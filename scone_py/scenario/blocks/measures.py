@@ -457,6 +457,9 @@ class MimicMeasure(Measure):
              "also the penalty per second not simulated"),
     ]
 
+    def resource_files(self) -> list:
+        return [self.file_path]
+
     def resolve_names(self, ctx: BuildContext) -> None:
         node = self.child_node("file")
         self.file_path = ctx.find_file(node.value, node)
@@ -494,6 +497,9 @@ class ScriptMeasure(Measure):
     runnable = True
     open_keys = True
     props = _MEASURE + _SCRIPT_PROPS
+
+    def resource_files(self) -> list:
+        return [self.script.path, *self.script.external_files]
 
     def resolve_names(self, ctx: BuildContext) -> None:
         self.script = make_script(self, ctx, "result")
