@@ -6,7 +6,8 @@ What is read (OpenSim's own property names and units):
 * bodies: ``mass``, ``mass_center``, inertia (``inertia_xx`` ... in OpenSim 3, six values ``inertia`` in 4); the
   MJCF body frame is the OpenSim body frame;
 * joints: ``PinJoint`` (a hinge about the joint frame's z axis), ``WeldJoint`` (fixed), ``CustomJoint`` whose
-  transform axes are the identity of one coordinate each (``LinearFunction`` 1 0) or constant zero; the joint
+  transform axes are the identity of one coordinate each (``LinearFunction`` 1 0) or constant (a translation by
+  any constant, a rotation by zero); the joint
   frames are ``location_in_parent`` / ``orientation_in_parent`` and ``location`` / ``orientation`` in OpenSim 3,
   ``PhysicalOffsetFrame``s in 4 (orientations: body-fixed x-y-z rotations in rad); translations come first, in the
   parent frame, then the rotations, as OpenSim applies them;
@@ -180,10 +181,12 @@ def _frame_of(doc: OsimDocument, joint: ET.Element, socket: str) -> tuple[str, n
 
 
 class _Joint:
-    def __init__(self, name, kind, parent, child, t_p, r_p, t_c, r_c, coords, axes, el):
+    def __init__(self, name, kind, parent, child, t_p, r_p, t_c, r_c, coords, axes, el, constant=None):
         self.name, self.kind, self.parent, self.child = name, kind, parent, child
         self.t_p, self.r_p, self.t_c, self.r_c = t_p, r_p, t_c, r_c
         self.coords, self.axes, self.el = coords, axes, el
+        #: constant translation of the child in the joint frame [m] (CustomJoint Constant translation axes)
+        self.constant = np.zeros(3) if constant is None else constant
 
 
 def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
@@ -197,21 +200,28 @@ def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
     return out
 
 
-def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict) -> list[tuple[str, str, np.ndarray]]:
-    """CustomJoint: (slide or hinge, coordinate, axis in the joint frame), translations first."""
+def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
+                    ) -> tuple[list[tuple[str, str, np.ndarray]], np.ndarray]:
+    """CustomJoint: (slide or hinge, coordinate, axis in the joint frame), translations first; and the constant
+    translation [m] of its translation axes without a coordinate (``Constant`` functions), in the joint frame."""
     st = joint.find("SpatialTransform")
     if st is None:
         raise doc.error(joint, f"CustomJoint {joint.get('name')} has no SpatialTransform")
     out = {"translation": [], "rotation": []}
+    constant = np.zeros(3)
     for ta in st.findall("TransformAxis"):
         kind = "rotation" if ta.get("name", "").startswith("rotation") else "translation"
         names = (doc.text(ta, "coordinates", "")).split()
         fn = ta.find("function")
         fn = fn[0] if fn is not None and len(fn) else (ta.find("LinearFunction") or ta.find("Constant"))
         if not names:
-            if fn is not None and fn.tag == "Constant" and doc.number(fn, "value", 0.0) != 0.0:
-                raise doc.error(fn, f"{joint.get('name')} {ta.get('name')}: a non-zero constant transform is not "
-                                "supported by the importer")
+            value = doc.number(fn, "value", 0.0) if fn is not None and fn.tag == "Constant" else 0.0
+            if value != 0.0 and kind == "translation":  # a fixed offset of the child along the axis
+                axis = doc.vector(ta, "axis")
+                constant += value * axis / np.linalg.norm(axis)
+            elif value != 0.0:
+                raise doc.error(fn, f"{joint.get('name')} {ta.get('name')}: a non-zero constant rotation is not "
+                                "supported by the importer (constant translations are)")
             continue
         if len(names) != 1 or fn is None or fn.tag != "LinearFunction" or doc.numbers(fn, "coefficients") != [1.0, 0.0]:
             raise doc.error(fn if fn is not None else ta,
@@ -223,7 +233,7 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict) -> list[
             raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: unknown coordinate {names[0]}")
         axis = doc.vector(ta, "axis")
         out[kind].append(("slide" if kind == "translation" else "hinge", names[0], axis / np.linalg.norm(axis)))
-    return out["translation"] + out["rotation"]
+    return out["translation"] + out["rotation"], constant
 
 
 def _joints(doc: OsimDocument) -> list[_Joint]:
@@ -246,6 +256,7 @@ def _joints(doc: OsimDocument) -> list[_Joint]:
     joints = []
     for j, parent, child, t_p, r_p, t_c, r_c in out:
         coords = _coordinates(doc, j)
+        constant = None
         if j.tag == "PinJoint":
             if len(coords) != 1:
                 raise doc.error(j, f"PinJoint {j.get('name')} needs one coordinate")
@@ -253,13 +264,13 @@ def _joints(doc: OsimDocument) -> list[_Joint]:
         elif j.tag == "WeldJoint":
             axes = []
         elif j.tag == "CustomJoint":
-            axes = _transform_axes(doc, j, coords)
+            axes, constant = _transform_axes(doc, j, coords)
         else:
             raise doc.error(j, f"{j.tag} {j.get('name')} is not supported by the importer",
                             "PinJoint, WeldJoint and CustomJoint (identity transform axes) are")
         if doc.text(j, "reverse", "false").lower() == "true":
             raise doc.error(j, f"joint {j.get('name')} is reversed; the importer does not support reversed joints")
-        joints.append(_Joint(j.get("name"), j.tag, parent, child, t_p, r_p, t_c, r_c, coords, axes, j))
+        joints.append(_Joint(j.get("name"), j.tag, parent, child, t_p, r_p, t_c, r_c, coords, axes, j, constant))
     return joints
 
 
@@ -414,7 +425,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
         mass, com, inertia, _ = bodies[name]
         j = by_child[name]
         rel = j.r_p @ j.r_c.T  # child body frame in the parent body frame at zero coordinates
-        pos = j.t_p - rel @ j.t_c
+        pos = j.t_p + j.r_p @ j.constant - rel @ j.t_c  # a constant translation moves the child in the joint frame
         q = _quat(rel)
         quat = "" if np.allclose(q, [1, 0, 0, 0]) else f' quat="{" ".join(_f(x) for x in q)}"'
         lines = [f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in pos)}"{quat}>']

@@ -164,3 +164,38 @@ def test_every_model_in_scones_folders_imports(scone_files):
         d = mujoco.MjData(pm.mj)
         mujoco.mj_forward(pm.mj, d)
         assert len(pm.muscles) in (14, 18) and (d.ten_length > 0).all(), path.name
+
+
+def test_a_constant_translation_axis_moves_the_child_as_opensim_46_does(scone_files, tmp_path):
+    """The pelvis joint's third translation axis (z, no coordinate) set to the constant 0.05 m (it is 0 in
+    H0918v3.osim): every body's origin lies where OpenSim 4.6 puts it in the default pose, 5 cm out of the plane."""
+    osim = opensim_or_skip()
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    start = text.index('<TransformAxis name="translation3">')
+    value = text.index("<value>0</value>", start)
+    path = tmp_path / "shifted.osim"
+    path.write_text(text[:value] + "<value>0.05</value>" + text[value + len("<value>0</value>"):])
+    xml, _ = osim_to_mjcf(path)
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")
+    d.qpos[:] = m.key_qpos[key]
+    mujoco.mj_kinematics(m, d)
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    model.realizePosition(state)
+    for name in ("pelvis", "femur_r", "tibia_l", "calcn_r", "torso"):
+        p = model.getBodySet().get(name).getPositionInGround(state)
+        ours = d.xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)]
+        np.testing.assert_allclose(ours, [p.get(0), p.get(1), p.get(2)], atol=1e-9)
+    assert d.xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "pelvis")][2] == pytest.approx(0.05)
+
+
+def test_a_constant_rotation_axis_is_a_located_error(scone_files, tmp_path):
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    start = text.index('<TransformAxis name="rotation2">')
+    value = text.index("<value>0</value>", start)
+    path = tmp_path / "turned.osim"
+    path.write_text(text[:value] + "<value>0.1</value>" + text[value + len("<value>0</value>"):])
+    with pytest.raises(SconeError, match="non-zero constant rotation"):
+        osim_to_mjcf(path)
