@@ -4,7 +4,8 @@ SCONE's OpenSim 3 gait (``Examples3/init/H0918GaitRS2Osim3.par``, optimised by S
 ``H0918v3.osim`` with the plant's defaults for OpenSim models: it walks 12.04 s (it fell at 1.56 s before SCONE's
 initial muscle state and the friction's integration were fixed). The slow checks run scone-py's controller with
 OpenSim 4.6 itself as the plant: there it walks the full 20 s, and with 0.5 % noise on the controller's parameters
-OpenSim and scone-py's plant fall in the same five trials at the same times (within 0.1 s measured)."""
+OpenSim and scone-py's plant fall in the same five trials, each within OpenSim's own spread of fall times across its
+integrator accuracies (plus 0.1 s)."""
 from __future__ import annotations
 
 import sys
@@ -43,15 +44,29 @@ def test_scone_py_controller_walks_scones_opensim3_gait_on_opensim_46(scone_file
 
 @pytest.mark.slow
 def test_the_plant_and_opensim_46_fall_alike_under_parameter_noise(scone_files):
-    pytest.importorskip("opensim")
+    """With 0.5 % noise on the controller's parameters (tests/test_gaits.py's five trials) both OpenSim 4.6, driven
+    by scone-py's controller, and the plant fall in every trial; per trial the plant's fall time differs from
+    OpenSim's (integrator accuracy 1e-3) by less than OpenSim's own spread across integrator accuracies 1e-4, 1e-3
+    and 3e-3 plus 0.1 s: OpenSim's side is chaotic at this resolution (measured 2026-12-21: OpenSim 7.985, 3.020,
+    3.065, 6.375, 4.060 s at 1e-3, spreads 0.57, 0.04, 0.03, 0.58, 0.15 s; the plant 8.055, 3.095, 3.105, 6.335,
+    4.065 s, 0.005-0.075 s from OpenSim)."""
+    osim = pytest.importorskip("opensim")
     sys.path.insert(0, str(REPO / "benchmarks"))
     import fidelity_opensim
 
-    scenario, par, osim = osim3(scone_files)
+    scenario, par, model = osim3(scone_files)
     values = perturbed_values(scenario, par)  # tests/test_gaits.py's robustness trials
     plant = BatchSimulation(scenario, values, nthread=2)
     plant.run()
-    on_opensim = [fidelity_opensim.closed_loop_on_opensim(scenario, par, osim, 20.0, [], values=v)[0]
-                  for v in values]
-    assert max(on_opensim) < 20.0  # SCONE's gait is marginal on OpenSim itself: measured 3.0-8.0 s
-    assert np.abs(plant.end_time - np.array(on_opensim)).max() < 0.25  # measured at most 0.08 s
+    set_accuracy = osim.Manager.setIntegratorAccuracy
+    ends = {}
+    try:
+        for accuracy in (1e-4, 1e-3, 3e-3):
+            osim.Manager.setIntegratorAccuracy = lambda self, a, acc=accuracy: set_accuracy(self, acc)
+            ends[accuracy] = np.array([fidelity_opensim.closed_loop_on_opensim(scenario, par, model, 20.0, [],
+                                                                               values=v)[0] for v in values])
+    finally:
+        osim.Manager.setIntegratorAccuracy = set_accuracy
+    spread = np.ptp(np.stack(list(ends.values())), axis=0)
+    assert ends[1e-3].max() < 20.0 and plant.end_time.max() < 20.0  # marginal on both: every trial falls
+    assert np.all(np.abs(plant.end_time - ends[1e-3]) <= spread + 0.1)
