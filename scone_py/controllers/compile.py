@@ -129,6 +129,31 @@ class CompiledController:
     pushed_bodies: list = None  # per external-force slot (body, point in its frame, PerturbationController)
     noise: object = None  # rt.MotorNoise of the NoiseControllers, or None
     scripts: list = None  # a ScriptSet per ScriptController
+    control_parameters: dict = None  # name -> [("gain" | "offset" | "C0", reflex row, column)]
+    reflex_components: list = None  # the first simulation's reflex block of each row
+
+    def control_parameter(self, s: int, name: str, rows=None) -> float | None:
+        """SCONE's control parameter ``name`` (a reflex gain, offset or C0: ``S11111.soleus.KF``) of simulation s,
+        among the reflex rows ``rows`` (default all); None if there is none."""
+        for kind, r, j in self.control_parameters.get(name, ()):
+            if rows is None or r in rows:
+                return float(self._control_array(kind)[s, r] if j < 0 else self._control_array(kind)[s, r, j])
+        return None
+
+    def set_control_parameter(self, s: int, name: str, value: float, rows=None) -> int:
+        """Set a control parameter of simulation s in every matching reflex row; returns how many were set."""
+        n = 0
+        for kind, r, j in self.control_parameters.get(name, ()):
+            if rows is None or r in rows:
+                if j < 0:
+                    self._control_array(kind)[s, r] = value
+                else:
+                    self._control_array(kind)[s, r, j] = value
+                n += 1
+        return n
+
+    def _control_array(self, kind: str):
+        return {"gain": self.reflexes.gain, "offset": self.reflexes.offset, "C0": self.reflexes.C0}[kind]
 
     def gates(self) -> np.ndarray:
         """(nsim, G) which conditional-controller instances are active in the current leg states."""
@@ -322,6 +347,16 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     if any(len(r) != R for r in per_sim_rows):
         raise ValueError("controller trees differ in structure")
     ch.body_sensors = list(dict.fromkeys(body_sensor(c) for c, _, _ in per_sim_rows[0] if isinstance(c, BodyReflex)))
+    # the reflexes a ScriptController's script may retune (its control parameters): every gain column reads its
+    # sensor, zero or not (a zero gain adds 0.0: the same result)
+    under = set()
+    for comp, _ in per_sim_scripts[0]:
+        stack = list(comp.children)
+        while stack:
+            c = stack.pop()
+            under.add(id(c))
+            stack.extend(c.children)
+    scripted = [id(c) in under for c, _, _ in per_sim_rows[0]]
     target = np.zeros(R, dtype=np.int64)
     kind = np.zeros(R, dtype=np.int64)
     gate = np.zeros(R, dtype=np.int64)
@@ -349,7 +384,8 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
             sensor = body_sensor(comp)
             gains = ("KP", "KV", "KA") if isinstance(comp, BodyPointReflex) else ("KP", "KV")
             for j, k in enumerate(gains):
-                if any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim)):
+                used = any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim))
+                if used or (scripted[r] and k != "KA"):
                     if k == "KA":
                         raise SconeError("BodyPointReflex KA (acceleration feedback) is not runnable in scone-py "
                                          "yet", (comp.child_node("KA") or comp.node).loc,
@@ -368,7 +404,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                     ("A0", "KA", "allow_neg_A", "A"))
             parent = getattr(comp, "source_parent_dof", None)
             for j, (_ofs, k, neg, sensor) in enumerate(keys):
-                if any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim)):
+                if scripted[r] or any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim)):
                     channels[r, j] = ch.dof(sensor, d)
                     if parent:
                         parent_ch[r, j] = ch.dof(sensor, dofs.index(parent))
@@ -396,7 +432,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                     ("F0", "KF", "allow_neg_F", "F"), ("S0", "KS", "allow_neg_S", "S"),
                     ("A0", "KA", "allow_neg_A", "A"))
             for j, (_ofs, k, neg, sensor) in enumerate(keys):
-                if any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim)):
+                if scripted[r] or any(getattr(per_sim_rows[s][r][0].settings, k) != 0 for s in range(nsim)):
                     channels[r, j] = ch.muscle(sensor, m)
                 allow[r, j] = getattr(comp.settings, neg)
             if kind[r] == 2:
@@ -431,10 +467,23 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
         leg_delay = float(gait_roots[0].settings.leg_load_sensor_delay)
     max_delay = float(max(delay.max(initial=0.0), cdelay.max(initial=0.0), leg_delay))
     reflexes.window = window
+    control_parameters: dict[str, list] = {}  # SCONE's control parameters: name -> [(array, reflex, column)]
+    for r in range(R):
+        comp = per_sim_rows[0][r][0]
+        muscle = kind[r] in (0, 2)
+        offsets = ("L0", "V0", "F0", "S0", "A0") if muscle else ("P0", "V0", "A0")
+        gains = ("KL", "KV", "KF", "KS", "KA") if muscle else ("KP", "KV", "KA")
+        prefix = getattr(comp, "param_prefix", "")
+        for j, (o, k) in enumerate(zip(offsets, gains)):
+            control_parameters.setdefault(prefix + o, []).append(("offset", r, j))
+            control_parameters.setdefault(prefix + k, []).append(("gain", r, j))
+        control_parameters.setdefault(prefix + "C0", []).append(("C0", r, -1))
     reflexes.filter_cutoff = filter_cutoff
     out = CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names,
                              compile_feed_forward(per_sim_feed, model_names))
+    out.control_parameters = control_parameters
+    out.reflex_components = [c for c, _, _ in per_sim_rows[0]]
     out.perturbations, out.pushed_bodies = compile_perturbations(per_sim_pushes, duration)
     out.noise = compile_noise(per_sim_noise, param_values, len(model_names))
     out.scripts = [ScriptSet([sims[k][0].script for sims in per_sim_scripts],

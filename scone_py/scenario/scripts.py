@@ -176,16 +176,47 @@ class ScriptBody(_Handle):
 
 
 class ScriptControllerHandle(_Handle):
-    """The controller a ScriptController's script gets (SCONE's LuaController): its name; control parameters and
-    child controllers are not in scone-py's API yet (a call says so)."""
+    """The controller a ScriptController's script gets (SCONE's LuaController): its name and the control parameters
+    of the reflexes it contains (their gains, offsets and C0, named as their parameters: ``S11111.soleus.KF``),
+    which the script may read and set while the simulation runs (Tutorial 6c). Child controllers' enabling is not
+    in scone-py's API yet (a call says so)."""
 
     _what = "controller"
 
-    def __init__(self, name: str):
+    def __init__(self, name: str, build_values: dict[str, float] | None = None):
         self._name = name
+        self._controller, self._s, self._rows = None, 0, None
+        #: while the scenario is built (init): the reflexes' values by control-parameter name
+        self._build_values = dict(build_values or {})
+        self._names = list(self._build_values)
+
+    def bind(self, controller, s: int, rows: set) -> None:
+        """The compiled controller (scone_py.controllers.compile.CompiledController), the simulation's index and
+        the reflex rows under this ScriptController."""
+        self._controller, self._s, self._rows = controller, s, rows
+        self._names = [n for n, entries in controller.control_parameters.items()
+                       if any(r in rows for _, r, _ in entries)]
 
     def name(self) -> str:
         return self._name
+
+    def get_control_parameter_names(self) -> list:
+        return list(self._names)
+
+    def get_control_parameter(self, name: str) -> float:
+        if self._controller is None:
+            value = self._build_values.get(str(name))
+        else:
+            value = self._controller.control_parameter(self._s, str(name), self._rows)
+        if value is None:
+            raise ScriptError(f"controller:get_control_parameter('{name}'): no such control parameter",
+                              hint="controller:get_control_parameter_names() lists them")
+        return value
+
+    def set_control_parameter(self, name: str, value) -> int:
+        if self._controller is None:
+            raise ScriptError("controller:set_control_parameter() runs in update(), not init()")
+        return self._controller.set_control_parameter(self._s, str(name), float(value), self._rows)
 
 
 class _BuildState:
@@ -371,7 +402,7 @@ class SconeNamespace:
 # -- the two languages ------------------------------------------------------------------------------------------------
 
 _LUA_PRELUDE = r"""
-local py_kind, py_call, py_message, VEC3 = ...
+local py_kind, py_call, py_message, VEC3, py_len, py_at = ...
 vec3 = {}
 vec3.__index = vec3
 function vec3.new(a, b, c, d)
@@ -403,7 +434,13 @@ function vec3:clear() self.x, self.y, self.z = 0, 0, 0 end
 local proxies = setmetatable({}, { __mode = "k" })
 local wrap
 local function to_lua(v)
-  if py_kind(v) == "handle" then return wrap(v) end
+  local k = py_kind(v)
+  if k == "handle" then return wrap(v) end
+  if k == "list" then
+    local t = {}
+    for i = 1, py_len(v) do t[i] = to_lua(py_at(v, i - 1)) end
+    return t
+  end
   return v
 end
 local function to_py(v)
@@ -445,7 +482,7 @@ class _LuaScript:
         self.path, self.node = path, node
         self._lupa = lupa
         self.lua = lupa.LuaRuntime(unpack_returned_tuples=True, register_eval=False)
-        self._wrap, self._to_lua = self.lua.execute(_LUA_PRELUDE, _kind, _call, _message, _VEC3)
+        self._wrap, self._to_lua = self.lua.execute(_LUA_PRELUDE, _kind, _call, _message, _VEC3, len, _at)
         g = self.lua.globals()
         table = self.lua.table()
         for k, v in vars(scone).items():
@@ -535,7 +572,13 @@ _VEC3 = "\x00vec3"
 
 
 def _kind(v) -> str | None:
-    return "handle" if isinstance(v, _Handle) else None
+    if isinstance(v, _Handle):
+        return "handle"
+    return "list" if isinstance(v, list) else None
+
+
+def _at(v, i):
+    return v[int(i)]
 
 
 def _call(obj, name, *args):

@@ -338,6 +338,29 @@ class BatchSimulation:
         for per_sim in self.scripts:
             for script, state in zip(per_sim, states):
                 script.model.bind(state)
+        c = self.controller
+        for k in (c.scripts if c is not None else []):  # each ScriptController's reflexes, for its control parameters
+            for s, script in enumerate(k.scripts):
+                if not script.extra_args:
+                    continue
+                comp0 = next(comp for comp in self._controller_components() if getattr(comp, "script", None)
+                             is k.scripts[0])
+                below = set()
+                stack = list(comp0.children)
+                while stack:
+                    x = stack.pop()
+                    below.add(id(x))
+                    stack.extend(x.children)
+                rows = {r for r, comp in enumerate(c.reflex_components) if id(comp) in below}
+                script.extra_args[0].bind(c, s, rows)
+
+    def _controller_components(self):
+        """Every component of the first simulation's controller tree."""
+        stack = [self.scenarios[0].controller] if self.scenarios[0].controller is not None else []
+        while stack:
+            comp = stack.pop()
+            yield comp
+            stack.extend(comp.children)
 
     def _run_controller_scripts(self) -> None:
         """Each ScriptController's update() for every running simulation in its window; a script that returns true
@@ -665,6 +688,8 @@ class BatchSimulation:
         c = self.controller
         if c is None:
             return np.zeros_like(self.plant.excitation)
+        if c.scripts:  # first, as SCONE's ScriptController: what it sets (control parameters) counts this step
+            self._run_controller_scripts()
         if c.machine is not None:
             if self._leg_load_read is None:  # the leg-load channels and their delays, once
                 legs = len(self.legs)
@@ -691,7 +716,6 @@ class BatchSimulation:
         if c.feed_forward is not None:
             u = u + c.feed_forward.excitation(self.time, gates, getattr(self, "_gate_since", None))
         if c.scripts:
-            self._run_controller_scripts()
             u = u + self.script_inputs
         if c.noise is not None:
             u = c.noise.add(u, self.time)

@@ -156,3 +156,40 @@ def test_tutorial_6a_optimises_upwards_with_its_scripts_copied_into_the_results(
     assert (folder / "ScriptControllerFeedForward.lua").is_file() and (folder / "ScriptMeasureBodyHeight.lua").is_file()
     par = sorted(folder.glob("*.par"))[-1]
     assert scone_py.evaluate(folder / "config.scone", par=par).fitness == pytest.approx(result.best, rel=1e-12)
+
+
+def test_a_script_retunes_its_child_reflexes_through_control_parameters(tmp_path):
+    """Tutorial 6c's mechanism: a ScriptController around the RS2 controller reads a reflex gain in init() and sets
+    it in update(). Setting it to its own value changes nothing (bit for bit); setting the soleus force gain of the
+    early-stance reflexes to twice its value from the first step gives the simulation of the .par with that gain
+    doubled."""
+    from scone_py.scenario.init import par_point
+    from tests.devices.conftest import PAR, scenario_with
+
+    script = write(tmp_path / "retune.py", """def init(model, par, side, cont):
+    global kf, names
+    names = cont.get_control_parameter_names()
+    kf = cont.get_control_parameter("S11111.soleus.KF")
+
+
+def update(model, time, cont):
+    cont.set_control_parameter("S11111.soleus.KF", float(scone.factor) * kf)
+    return False
+""")
+    rs2 = f"<< {REPO / 'scenarios/controllers/H0918v3_RS2.scone'} >>"
+    plain = scenario_with(tmp_path, "", duration=0.6, name="plain.scone")
+    values = par_point(scone_py.load(plain).params, PAR)
+    base = scone_py.evaluate(plain, values=values)
+    for factor in (1, 2):
+        f = scenario_with(tmp_path, "", duration=0.6, name=f"retune{factor}.scone",
+                          controller=f"ScriptController {{ script_file = {script} factor = {factor}\n{rs2}\n}}")
+        ev = scone_py.evaluate(f, values=values)
+        if factor == 1:
+            assert ev.fitness == base.fitness
+            assert np.array_equal(ev.channels["soleus_r.excitation"], base.channels["soleus_r.excitation"])
+        else:
+            doubled = dict(values)
+            doubled["S11111.soleus.KF"] *= 2
+            ref = scone_py.evaluate(plain, values=doubled)
+            assert ev.fitness == ref.fitness and ev.fitness != base.fitness
+            assert np.array_equal(ev.channels["soleus_r.excitation"], ref.channels["soleus_r.excitation"])

@@ -295,6 +295,8 @@ class Reflex(Component):
         """The reflex's own properties, its parameters named ``<par_name>.<key>``; then check the delay."""
         self.base_name = self.par_name(ctx)
         with ctx.params.scoped_prefix(self.base_name + "."):
+            #: the full parameter prefix of its keys (``S11111.soleus.``): its control parameters' names
+            self.param_prefix = ctx.params.full_name("")
             self.read_all(ctx, skip=skip)
         self.check_delay()
 
@@ -780,9 +782,29 @@ def make_script(comp, ctx: BuildContext, required: str):
     if comp.category == "Controller":  # SCONE passes a controller's script its controller too
         from scone_py.scenario.scripts import ScriptControllerHandle
 
-        script.extra_args = (ScriptControllerHandle(comp.values.get("name") or ""),)
+        script.extra_args = (ScriptControllerHandle(comp.values.get("name") or "", control_values(comp)),)
     script.init(ctx.params, side, comp.node)
     return script
+
+
+#: the keys of a reflex that are control parameters (SCONE's TrySetControlParameter): gains, offsets, C0
+CONTROL_KEYS = ("KL", "L0", "KV", "V0", "KF", "F0", "KS", "S0", "KA", "A0", "KP", "P0", "C0")
+
+
+def control_values(comp) -> dict[str, float]:
+    """The control parameters of the reflexes below a controller: ``<parameter prefix><key>`` -> value."""
+    out: dict[str, float] = {}
+    stack = list(comp.children)
+    while stack:
+        c = stack.pop(0)
+        stack.extend(c.children)
+        prefix = getattr(c, "param_prefix", None)
+        if prefix is None:
+            continue
+        for key in CONTROL_KEYS:
+            if key in c.values and isinstance(c.values[key], (int, float)):
+                out.setdefault(prefix + key, float(c.values[key]))
+    return out
 
 
 @register
