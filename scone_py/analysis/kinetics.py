@@ -172,8 +172,9 @@ def induced_accelerations(info: ModelInfo, channels: dict, names: list[str]) -> 
                              "name a muscle of the model or a device channel set such as afo_r")
         dof_of_device = None
         if act is None:
-            dev_dof = next((k[:-len(".device_moment")] for k in channels if k.endswith(".device_moment")
-                            and k.rsplit("_", 1)[-1].split(".")[0] == name.rsplit("_", 1)[-1]), None)
+            suffix = ".device_moment"  # the coordinate on the device's side that a device moment acts on
+            dev_dof = next((k[:-len(suffix)] for k in channels if k.endswith(suffix)
+                            and k[:-len(suffix)].rsplit("_", 1)[-1] == name.rsplit("_", 1)[-1]), None)
             if dev_dof is None:
                 raise SconeError(f"induced accelerations: the coordinate of device {name} is not recorded")
             dof_of_device = int(mj.jnt_dofadr[joints.index(dev_dof)])

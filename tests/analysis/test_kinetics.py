@@ -183,3 +183,21 @@ def test_induced_acceleration_of_the_soleus_plantarflexes_the_ankle(gait):
     assert loaded.any() and (ankle[loaded] < 0).all()  # plantarflexion is negative ankle_angle
     with pytest.raises(SconeError, match="no muscle"):
         induced_accelerations(info, ch, ["no_such_muscle"])
+
+
+def test_induced_acceleration_of_an_orthosis_follows_its_moment(tmp_path):
+    """The right ankle's M orthosis (seed 000's ViscoelasticAfo): its induced ankle acceleration M(q)^-1 T, T its
+    recorded moment on ankle_angle_r alone, has the sign of the stride-mean moment wherever that is clearly
+    non-zero (the ankle's diagonal entry of M^-1 is positive). The device's coordinate is found from its
+    device_moment channel (before 2026-12-21 the channel name's own underscore hid it: 'afo_r' was refused)."""
+    from tests.devices.conftest import PAR, scenario_with
+
+    f = scenario_with(tmp_path, "ViscoelasticAfo { name = afo side = right size = M }", duration=6.0)
+    ev = scone_py.evaluate(f, par=PAR)
+    ia = induced_accelerations(model_info(f), ev.channels, ["afo_r"])["afo_r"]
+    ankle = np.asarray(ia["ankle_angle_r"])
+    t = ev.channels["time"]
+    m = np.mean([np.interp(np.linspace(t[a], t[b], 101), t, ev.channels["afo_r.moment"])
+                 for a, b in strides(ev.channels, "leg1_r")], axis=0)
+    clear = np.abs(m) > 0.2 * np.abs(m).max()
+    assert clear.sum() > 10 and np.all(np.sign(ankle[clear]) == np.sign(m[clear]))
