@@ -395,6 +395,8 @@ class ModelHyfydy(Model):
     """A Hyfydy model (.hfd) as SCONE runs it, here on scone-py's MuJoCo plant."""
 
     type_name = "ModelHyfydy"
+    #: SCONE's Hyfydy model with its engine's precise settings: the same model on scone-py's plant
+    aliases = ("ModelHyfydyPrecise",)
     runnable = True
     props = _backend([
         Prop("use_opensim_activation_dynamics", "bool", False, doc="OpenSim's activation dynamics instead of "
