@@ -193,3 +193,13 @@ def update(model, time, cont):
             ref = scone_py.evaluate(plain, values=doubled)
             assert ev.fitness == ref.fitness and ev.fitness != base.fitness
             assert np.array_equal(ev.channels["soleus_r.excitation"], ref.channels["soleus_r.excitation"])
+
+
+def test_without_lupa_a_lua_script_says_what_to_install(tmp_path, monkeypatch):
+    import sys
+
+    f = controller(tmp_path, "function update(model) return false end", ".lua")
+    monkeypatch.setitem(sys.modules, "lupa", None)  # import lupa now raises ImportError
+    with pytest.raises(SconeError) as e:
+        scone_py.load(f)
+    assert "needs the lupa package" in str(e.value) and "scone-py[script]" in e.value.hint
