@@ -33,6 +33,8 @@ STEP_PER_MASS = 8
 DAMPING_STEP_PER_MASS = 9
 #: plant table column: the friction integration (FRICTION_SCHEMES index)
 FRICTION_SCHEME = 10
+#: plant table column: the ground plane's slope [rad] about z (0: level ground through the origin)
+GROUND_SLOPE = 11
 #: integration of the friction law (the model block's ``friction_integration``, default per model kind in
 #: model.compile): ``explicit``, Simbody's law as it is (chatters above a 0.25 ms step); ``semi_implicit``, per sphere
 #: the backward-Euler force of the law's damper; ``implicit``, backward Euler of the damper on each foot with the

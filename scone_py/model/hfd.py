@@ -47,20 +47,22 @@ def _float(node: PropNode, text: str | None = None) -> float:
         raise node.error(f"'{node.key}' must be a number, not {raw!r}") from None
 
 
-def _check_level_plane(g: PropNode) -> None:
-    """scone-py's contact is against the level ground through the origin: a plane geometry whose normal (its
-    ``normal``, default -x, turned by ``ori``, degrees, x-y-z) is not +y, or that does not pass through the origin,
-    is refused rather than simulated as level ground (SCONE's Tutorial 4d slope, for example)."""
+def _plane_slope(g: PropNode) -> float:
+    """The slope [rad] of a plane geometry: its normal (``normal``, default -x, turned by ``ori``, degrees, x-y-z)
+    is +y turned about z by it (a sloped ground, SCONE's Tutorial 4d). A plane that is not through the origin, or
+    whose normal leaves the sagittal plane, is refused."""
     from scipy.spatial.transform import Rotation
 
     normal = np.array(_vec(g.get("normal"), (-1.0, 0.0, 0.0)), dtype=float)
     ori = _vec(g.get("ori"))
-    world = Rotation.from_euler("xyz", ori, degrees=True).apply(normal / np.linalg.norm(normal))
+    n = Rotation.from_euler("xyz", ori, degrees=True).apply(normal / np.linalg.norm(normal))
     pos = np.array(_vec(g.get("pos")))
-    if abs(world[1] - 1.0) > 1e-6 or np.abs(pos).max() > 0:
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, world[1]))))
-        raise g.error(f"ground plane {_text(g, 'name')} is tilted {tilt:.3g} deg or offset from the origin: "
-                      "sloped or raised ground is not supported by scone-py's plant yet", at_key=True)
+    if abs(n[2]) > 1e-9 or n[1] <= 0.0 or np.abs(pos).max() > 0:
+        raise g.error(f"ground plane {_text(g, 'name')} is offset from the origin or tilted out of the sagittal "
+                      "plane: scone-py's contact is against a ground through the origin, level or sloped about z",
+                      at_key=True)
+    slope = math.atan2(-n[0], n[1])
+    return 0.0 if abs(slope) < 1e-12 else slope
 
 
 def _vec(node: PropNode | None, default=(0.0, 0.0, 0.0)) -> tuple[float, float, float]:
@@ -207,6 +209,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     contact_groups: dict[str, list[str]] = {}
     contact_params: dict[str, tuple] = {}
     plane_name = None
+    slope = 0.0
     for g in model.select("geometry"):
         gname, gtype = _text(g, "name"), _text(g, "type")
         body = _text(g, "body")
@@ -214,7 +217,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         if gtype == "plane":
             if body != ground:
                 raise g.error("only a static ground plane is supported", at_key=True)
-            _check_level_plane(g)
+            slope = _plane_slope(g)
             plane_name = gname
             continue
         if gtype != "sphere":
@@ -302,6 +305,8 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         custom.append(f'    <text name="hunt_crossley:{force}" data="{" ".join([plane_name] + members)}"/>')
         custom.append(f'    <numeric name="hunt_crossley:{force}" '
                       f'data="{" ".join(_f(x) for x in contact_params[force])}"/>')
+    if slope:
+        custom.append(f'    <numeric name="ground_slope" data="{_f(slope)}"/>')
     custom.append('    <text name="scone-py:joint_limit_columns" data="lower_limit upper_limit limit_stiffness '
                   'limit_damping"/>')
     for jname, dname, lo, hi, k, d in limits:

@@ -7,7 +7,8 @@ File format (docs/models.md): standard MJCF with
 * ``<numeric name="muscle:<name>" data="Fmax l_opt l_slack pennation v_max a_min"/>`` per muscle (columns listed in
   ``<text name="scone-py:muscle_columns">``), and ``<text name="scone-py:muscle_curves">`` naming the curve family;
 * per Hunt-Crossley force ``<text name="hunt_crossley:<force>" data="plane sphere sphere ..."/>`` and
-  ``<numeric name="hunt_crossley:<force>" data="stiffness dissipation mu_s mu_d mu_v v_transition"/>``; spheres are
+  ``<numeric name="hunt_crossley:<force>" data="stiffness dissipation mu_s mu_d mu_v v_transition"/>`` (and
+  ``<numeric name="ground_slope" data="angle"/>`` for a ground plane turned about z [rad]); spheres are
   sphere geoms (MuJoCo collisions off), the plane a plane geom;
 * per limit force ``<text name="limit_force:<name>" data="<coordinate>"/>`` and ``<numeric
   name="limit_force:<name>" data="upper_deg k_upper lower_deg k_lower damping transition_deg"/>``.
@@ -66,6 +67,9 @@ class PlantModel:
     millard: list = field(default_factory=list)
     #: foot contact: "hunt_crossley" (scone-py's kernel, Simbody's law) or "mujoco" (MuJoCo's own soft contact)
     contact_model: str = "hunt_crossley"
+    #: the ground plane's slope [rad]: through the origin, turned about z (its normal (-sin, cos, 0)); from a
+    #: ``<numeric name="ground_slope" data="angle"/>`` (SCONE's sloped ground, Tutorial 4d)
+    ground_slope: float = 0.0
     #: the Hunt-Crossley dissipation integrated "semi_implicit" (default: a backward-Euler damper) or "explicit"
     contact_damping: str = "semi_implicit"
     #: the friction law's integration (contact.FRICTION_SCHEMES); compile_model sets it per model kind
@@ -395,6 +399,11 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
     pm.paths = muscle_paths(m, len(muscles))
     if pm.paths is not None:
         pm.mj_plant = without_muscle_tendons(spec, muscles)
+    if "ground_slope" in numerics:
+        pm.ground_slope = float(numerics["ground_slope"][0])
+        if pm.ground_slope and contact_model == "mujoco":
+            raise SconeError(f"{p.name}: a sloped ground is simulated by scone-py's Hunt-Crossley contact only",
+                             hint="leave contact_model out (hunt_crossley)")
     given = {k.split(":", 1)[1]: v for k, v in texts.items() if k.startswith("millard_curves:")}
     if given:
         from scone_py.model.millard import curves_from_opensim

@@ -359,17 +359,21 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
     # contact
     geoms: dict[str, list[str]] = {}
     plane = None
+    slope_text = ""
     spheres = {}
     for g in doc.objects(model, "ContactGeometrySet"):
         name, body = g.get("name"), _body_of(doc, g)
         loc = doc.vector(g, "location", default=(0, 0, 0))
         if g.tag == "ContactHalfSpace":
             ori = doc.vector(g, "orientation", default=(0, 0, 0))
-            normal = _rotation(ori) @ np.array([1.0, 0.0, 0.0])  # a half-space's normal is its frame's -x... +x
-            if body != "ground" or abs(abs(normal[1]) - 1.0) > 1e-6 or np.abs(loc).max() > 0:
-                raise doc.error(g, f"contact half-space {name} must be the ground plane through the origin with a "
-                                "vertical normal (orientation 0 0 -pi/2)")
+            normal = _rotation(ori) @ np.array([-1.0, 0.0, 0.0])  # a half-space's outward normal: its frame's -x
+            if body != "ground" or abs(normal[2]) > 1e-6 or normal[1] <= 0.0 or np.abs(loc).max() > 0:
+                raise doc.error(g, f"contact half-space {name} must be the ground through the origin, level "
+                                "(orientation 0 0 -pi/2) or sloped about z")
             plane = name
+            slope = math.atan2(-normal[0], normal[1])  # the ground turned about z (SCONE's Tutorial 4d)
+            if abs(slope) > 1e-12:
+                slope_text = f'    <numeric name="ground_slope" data="{_f(slope)}"/>'
         elif g.tag == "ContactSphere":
             if body not in bodies:
                 raise doc.error(g, f"contact sphere {name} on unknown body '{body}'")
@@ -455,6 +459,8 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
               '    <text name="scone-py:muscle_columns" data="max_isometric_force optimal_fiber_length '
               'tendon_slack_length pennation_angle max_contraction_velocity minimum_activation"/>',
               '    <text name="scone-py:muscle_curves" data="millard2012"/>'] + numerics + curve_texts
+    if slope_text:
+        custom.append(slope_text)
     custom.append('    <text name="scone-py:hunt_crossley_columns" data="stiffness dissipation static_friction '
                   'dynamic_friction viscous_friction transition_velocity"/>')
     for force, members, vals in hunt_crossley:

@@ -23,12 +23,18 @@ def contact_forces(s, site_xpos, sensordata, sph_idx, sph_prm, cout, tmp, steppi
     (contact.FRICTION_SCHEME 2) the friction is solved per body (contact.implicit_friction); ``stepping`` (an
     integration step follows, not a sensor update) then keeps it as the step state."""
     n = sph_idx.shape[0]
+    slope = sph_prm[0, hc.GROUND_SLOPE] if n and sph_prm.shape[1] > hc.GROUND_SLOPE else 0.0
+    ca, sa = math.cos(slope), math.sin(slope)  # the plane's frame: x along the slope, y its normal
     for i in range(n):
         site, la, aa = sph_idx[i, 0], sph_idx[i, 2], sph_idx[i, 3]
         px, py, pz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
-        hc.sphere_force(px, py, pz, sensordata[s, la], sensordata[s, la + 1], sensordata[s, la + 2],
-                        sensordata[s, aa], sensordata[s, aa + 1], sensordata[s, aa + 2], sph_prm[i, 7], sph_prm[i],
-                        tmp)
+        vx, vy, vz = sensordata[s, la], sensordata[s, la + 1], sensordata[s, la + 2]
+        wx, wy, wz = sensordata[s, aa], sensordata[s, aa + 1], sensordata[s, aa + 2]
+        if slope != 0.0:  # into the plane's frame (rotation by -slope about z); the force comes back below
+            px, py = ca * px + sa * py, -sa * px + ca * py
+            vx, vy = ca * vx + sa * vy, -sa * vx + ca * vy
+            wx, wy = ca * wx + sa * wy, -sa * wx + ca * wy
+        hc.sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, sph_prm[i, 7], sph_prm[i], tmp)
         for j in range(min(tmp.shape[0], cout.shape[2], hc.OUT_SLIP_Z + 1)):
             cout[s, i, j] = tmp[j]
     if n == 0 or sph_prm.shape[1] <= hc.FRICTION_SCHEME or sph_prm[0, hc.FRICTION_SCHEME] < 2.0:
@@ -40,13 +46,19 @@ def contact_forces(s, site_xpos, sensordata, sph_idx, sph_prm, cout, tmp, steppi
                 first = False
         if first:
             hc.implicit_friction(s, sph_idx, sph_prm, cout, sph_idx[i, 1], sph_prm[0, hc.FRICTION_SCHEME] == 3.0)
-    if stepping:
+    if stepping:  # the friction's step state, in the plane's frame
         for i in range(n):
             cout[s, i, hc.OUT_LAST_FX] = cout[s, i, 0]
             cout[s, i, hc.OUT_LAST_FZ] = cout[s, i, 2]
             cout[s, i, hc.OUT_LAST_UX] = cout[s, i, hc.OUT_SLIP_X]
             cout[s, i, hc.OUT_LAST_UZ] = cout[s, i, hc.OUT_SLIP_Z]
             cout[s, i, hc.OUT_VALID] = 1.0
+    if slope != 0.0:  # force and point back into the world frame
+        for i in range(n):
+            fx, fy = cout[s, i, 0], cout[s, i, 1]
+            cout[s, i, 0], cout[s, i, 1] = ca * fx - sa * fy, sa * fx + ca * fy
+            qx, qy = cout[s, i, 3], cout[s, i, 4]
+            cout[s, i, 3], cout[s, i, 4] = ca * qx - sa * qy, sa * qx + ca * qy
 
 
 @njit(cache=True)
@@ -241,14 +253,14 @@ def sphere_index(model: PlantModel) -> np.ndarray:
 
 
 def sphere_table(model: PlantModel, dt: float) -> np.ndarray:
-    """The kernel's contact rows (n_spheres, 11): Hunt-Crossley parameters with the effective stiffness, radius,
+    """The kernel's contact rows (n_spheres, 12): Hunt-Crossley parameters with the effective stiffness, radius,
     dt / m for the semi-implicit and implicit friction and, with ``contact_damping = semi_implicit``, for the
-    semi-implicit normal damping (else 0: explicit), and the friction integration (contact.FRICTION_SCHEMES
-    index); m is the subtree mass of the sphere's body."""
+    semi-implicit normal damping (else 0: explicit), the friction integration (contact.FRICTION_SCHEMES index) and
+    the ground's slope [rad]; m is the subtree mass of the sphere's body."""
     mj, sp = model.mj, model.spheres
     step_per_mass = [dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
     damping_step = step_per_mass if model.contact_damping == "semi_implicit" else [0.0] * len(sp)
     scheme = [float(hc.FRICTION_SCHEMES.index(model.friction_integration))] * len(sp)
     return np.ascontiguousarray(np.column_stack(
         [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass,
-         damping_step, scheme])).reshape(-1, 11)
+         damping_step, scheme, [float(model.ground_slope)] * len(sp)])).reshape(-1, 12)

@@ -101,20 +101,64 @@ def test_scone_tutorial_hyfydy_scenario_runs_unedited(scone_files, tmp_path, cap
     assert out["sim_time"] > 0 and math.isfinite(out["fitness"])
 
 
-@pytest.mark.parametrize("edit, tilt", [("ori { x = 0 y = 0 z = -95 }", "5"), ("pos { x = 0 y = 0.1 z = 0 }", "0")])
-def test_sloped_or_raised_ground_is_refused_not_levelled(scone_files, tmp_path, edit, tilt):
-    """SCONE's Tutorial 4d model is H0918v3 with its ground plane turned 5 deg (ori z = -95): scone-py's contact is
-    against level ground through the origin, so such a plane is a located error, not simulated as level."""
-    from tests.conftest import SCONE
-
-    text = (SCONE / "scenarios/Tutorials3/models/H0918v3.hfd").read_text()
-    ori = "ori { x = 0 y = 0 z = -90 }"
-    key = ori if "ori" in edit else "pos { x = 0 y = 0 z = 0 }\n\t\t" + ori
-    block_start = text.index("type = plane")
-    head, tail = text[:block_start], text[block_start:]
-    new = edit if "ori" in edit else edit + "\n\t\tori { x = 0 y = 0 z = -90 }"
+def _ground_edit(scone_files, tmp_path, edit: str, name: str):
+    """SCONE's H0918v3.hfd with its ground plane's ``ori`` or ``pos`` replaced."""
+    text = (scone_files / "Tutorials3/models/H0918v3.hfd").read_text()
+    start = text.index("type = plane")
+    head, tail = text[:start], text[start:]
+    key = "ori { x = 0 y = 0 z = -90 }" if edit.startswith("ori") else "pos { x = 0 y = 0 z = 0 }"
     assert key in tail
-    bad = write(tmp_path / "slope.hfd", head + tail.replace(key, new, 1))
-    with pytest.raises(SconeError) as e:
-        hfd_to_mjcf(bad)
-    assert f"tilted {tilt} deg or offset" in e.value.message and e.value.loc.line > 300
+    return write(tmp_path / name, head + tail.replace(key, edit, 1))
+
+
+def test_a_raised_or_sideways_ground_is_refused(scone_files, tmp_path):
+    for edit in ("pos { x = 0 y = 0.1 z = 0 }", "ori { x = 0 y = 10 z = -90 }"):
+        bad = _ground_edit(scone_files, tmp_path, edit, "bad.hfd")
+        with pytest.raises(SconeError) as e:
+            hfd_to_mjcf(bad)
+        assert "offset from the origin or tilted out of the sagittal plane" in e.value.message
+        assert e.value.loc.line > 300
+
+
+def test_a_sloped_ground_is_level_ground_with_gravity_turned(scone_files, tmp_path):
+    """SCONE's Tutorial 4d slope (the ground plane turned 5 deg, ori z = -95): the model dropped passively onto it
+    moves as the same model on level ground with gravity turned by the slope, seen from the slope: its contact is
+    computed in the plane's frame. From SCONE's standing pose (its initial state file, no load fitting) the pelvis
+    and every coordinate agree within 1e-6 over 0.4 s of settling onto the slope."""
+    from scone_py.simulation.batch import BatchSimulation
+
+    angle = math.radians(-5.0)
+    slope = _ground_edit(scone_files, tmp_path, "ori { x = 0 y = 0 z = -95 }", "slope.hfd")
+    level_text = (scone_files / "Tutorials3/models/H0918v3.hfd").read_text()
+    g = 9.81
+    gx, gy = -g * math.sin(angle), -g * math.cos(angle)  # R(-angle) (0, -g): gravity seen from the slope
+    assert "gravity" not in level_text  # the default (0, -9.81, 0)
+    level = write(tmp_path / "level.hfd", level_text.replace("model {", f"model {{\n\tgravity {{ x = {gx!r} y = "
+                                                                     f"{gy!r} z = 0 }}", 1))
+    sims = []
+    for f in (slope, level):
+        sc = write(tmp_path / f"{f.stem}.scone", f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 0.4
+            ModelHyfydy {{ model_file = {f} initial_load = 0 fixed_control_step_size = 0.005
+                state_init_file = {scone_files / "Tutorials3/init/InitStateStand.zml"} }}
+            BalanceMeasure {{ termination_height = 0.01 }} }} }}""")
+        sims.append(BatchSimulation(sc, [{}], copies=False))
+    a, b = sims
+    ca, sa = math.cos(-angle), math.sin(-angle)  # R(-angle): world of a -> world of b
+    q = a.plant.qpos[0].copy()
+    dofs = a.dofs
+    ix, iy, it = (a.qpos_adr[dofs.index(n)] for n in ("pelvis_tx", "pelvis_ty", "pelvis_tilt"))
+    body = a.plant.model.mj.body_pos[mujoco.mj_name2id(a.plant.model.mj, mujoco.mjtObj.mjOBJ_BODY, "pelvis")]
+    wx, wy = body[0] + q[ix], body[1] + q[iy]
+    q[ix], q[iy] = ca * wx - sa * wy - body[0], sa * wx + ca * wy - body[1]
+    q[it] += -angle
+    b.plant.set_state(qpos=q[None, :], qvel=a.plant.qvel.copy(), activation=a.plant.activation.copy())
+    for _ in range(80):
+        a.step()
+        b.step()
+    qa, qb = a.plant.qpos[0], b.plant.qpos[0]
+    wx, wy = body[0] + qa[ix], body[1] + qa[iy]
+    np.testing.assert_allclose([ca * wx - sa * wy - body[0], sa * wx + ca * wy - body[1], qa[it] - angle],
+                               [qb[ix], qb[iy], qb[it]], atol=1e-6)
+    others = [a.qpos_adr[k] for k, n in enumerate(dofs) if not n.startswith("pelvis")]
+    np.testing.assert_allclose(qa[others], qb[others], atol=1e-6)
+    assert abs(qa[ix] - a.trajectory.qpos[0][0, ix]) > 1e-3  # it moved: fell and slid
