@@ -174,6 +174,22 @@ class ScriptBody(_Handle):
     def ang_vel(self) -> Vec3:
         return Vec3(*self._model.state().body_point(self._name, None)[2])
 
+    def add_external_force(self, *xyz) -> None:
+        """Add a force [N] (world frame; x, y, z or a vec3) that stays until its opposite is added."""
+        self._model.state().add_external(self._name, "force", _vector(xyz))
+
+    def add_external_moment(self, *xyz) -> None:
+        """Add a moment [N m] (world frame; x, y, z or a vec3) that stays until its opposite is added."""
+        self._model.state().add_external(self._name, "moment", _vector(xyz))
+
+
+def _vector(xyz: tuple) -> tuple[float, float, float]:
+    """(x, y, z) from three numbers or one vector."""
+    v = tuple(xyz[0]) if len(xyz) == 1 else xyz
+    if len(v) != 3:
+        raise ScriptError(f"a vector needs x, y and z, not {len(v)} value(s)")
+    return tuple(float(x) for x in v)  # type: ignore[return-value]
+
 
 class ScriptControllerHandle(_Handle):
     """The controller a ScriptController's script gets (SCONE's LuaController): its name and the control parameters

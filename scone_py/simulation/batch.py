@@ -334,6 +334,7 @@ class BatchSimulation:
                 self.scripts.append([c.script for c in table(comp)])
         if not self.scripts:
             return
+        self._script_force_slots()
         states = [ScriptState(self, s, self.script_inputs) for s in range(self.plant.nsim)]
         for per_sim in self.scripts:
             for script, state in zip(per_sim, states):
@@ -361,6 +362,40 @@ class BatchSimulation:
             comp = stack.pop()
             yield comp
             stack.extend(comp.children)
+
+    def _script_force_slots(self) -> None:
+        """Scripts may push any body (``body:add_external_force``, ``add_external_moment``): where the model
+        allows external forces, every body gets an external-force slot (a pushed body keeps its
+        PerturbationController's point, the others act at their origin), and ``script_external`` (nsim, slots, 6)
+        holds what the scripts have added, which stays until they add its opposite (SCONE's rule)."""
+        import mujoco
+
+        from scone_py.plant.compile import OPENSIM_MODELS
+
+        model = self.model_block
+        if model.type_name not in OPENSIM_MODELS and not model.settings.enable_external_forces:
+            self.script_external = None  # scripts that push get SCONE's error (ScriptState.add_external)
+            return
+        mj = self.plant.model.mj
+        names = [mj.body(b).name for b in range(1, mj.nbody)]
+        slots = list(self.pushed_bodies) + [n for n in names if n not in self.pushed_bodies]
+        points = [tuple(self.plant.ext_point[i]) for i in range(len(self.pushed_bodies))]
+        points += [(0.0, 0.0, 0.0)] * (len(slots) - len(points))
+        self.plant.set_external_forces([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, n) for n in slots], points)
+        self.external_slots = {n: i for i, n in enumerate(slots)}
+        self.script_external = np.zeros((self.plant.nsim, len(slots), 6))
+
+    def _apply_external_forces(self) -> None:
+        """The plant's external forces now: the pushes acting from this time on plus what scripts have added."""
+        pl, c = self.plant, self.controller
+        if pl.external_force.shape[1] == 0:
+            return
+        out = np.zeros_like(pl.external_force)
+        if c is not None and c.perturbations is not None:
+            out[:, :len(self.pushed_bodies)] = c.perturbations.forces(self.time)
+        if getattr(self, "script_external", None) is not None:
+            out += self.script_external
+        pl.external_force[:] = out
 
     def _run_controller_scripts(self) -> None:
         """Each ScriptController's update() for every running simulation in its window; a script that returns true
@@ -565,9 +600,7 @@ class BatchSimulation:
 
     def _record(self) -> None:
         pl = self.plant
-        c = self.controller
-        if c is not None and c.perturbations is not None:  # the pushes acting from now on (in xfrc_applied too)
-            pl.external_force[:] = c.perturbations.forces(self.time)
+        self._apply_external_forces()  # the pushes acting from now on (in xfrc_applied too)
         pl.update_sensors(stepped_only=True)
         self._frame += 1
         if self.controller is not None:
@@ -690,6 +723,8 @@ class BatchSimulation:
             return np.zeros_like(self.plant.excitation)
         if c.scripts:  # first, as SCONE's ScriptController: what it sets (control parameters) counts this step
             self._run_controller_scripts()
+            if getattr(self, "script_external", None) is not None:
+                self._apply_external_forces()  # a script's push acts from this step on
         if c.machine is not None:
             if self._leg_load_read is None:  # the leg-load channels and their delays, once
                 legs = len(self.legs)

@@ -108,3 +108,15 @@ class ScriptState:
         v = np.zeros(3)
         mujoco.mju_quat2Vel(v, q, 1.0)
         return tuple(v)
+
+    def add_external(self, name: str, kind: str, vector) -> None:
+        """Add a force [N] (at the body's force point: its origin, or a PerturbationController's point) or a moment
+        [N m], world frame, to what scripts apply to a body; it stays until a script adds its opposite."""
+        ext = getattr(self.sim, "script_external", None)
+        if ext is None:
+            from scone_py.scenario.scripts import ScriptError
+
+            raise ScriptError("External forces are not enabled for this model",
+                              hint="add enable_external_forces = 1 to the model block (SCONE needs it too)")
+        k = 0 if kind == "force" else 3
+        ext[self.s, self.sim.external_slots[name], k:k + 3] += np.asarray(vector, dtype=float)

@@ -203,3 +203,43 @@ def test_without_lupa_a_lua_script_says_what_to_install(tmp_path, monkeypatch):
     with pytest.raises(SconeError) as e:
         scone_py.load(f)
     assert "needs the lupa package" in str(e.value) and "scone-py[script]" in e.value.hint
+
+
+def test_a_script_pushes_a_body_as_a_perturbation_controller_does(tmp_path):
+    """Tutorial 6b's mechanism: body:add_external_moment adds a moment that stays until the script adds its
+    opposite. A script that turns a 50 N m moment on the torso on at 0.1 s and off at 0.2 s simulates exactly as a
+    PerturbationController with that moment from 0.1 s for 0.1 s (the same RS2 gait, both with
+    enable_external_forces = 1); without enable_external_forces the push is SCONE's error."""
+    from tests.devices.conftest import PAR, scenario_with
+
+    script = write(tmp_path / "gyro.py", """def init(model, par, side):
+    global torso, on
+    torso, on = model.find_body("torso"), False
+
+
+def update(model, time):
+    global on
+    if not on and 0.1 - 1e-9 <= time < 0.2 - 1e-9:
+        torso.add_external_moment(0, 0, 50.0)
+        on = True
+    elif on and time >= 0.2 - 1e-9:
+        torso.add_external_moment(vec3(0, 0, -50.0))
+        on = False
+    return False
+""")
+    rs2 = f"<< {REPO / 'scenarios/controllers/H0918v3_RS2.scone'} >>"
+    pushed = scenario_with(tmp_path, "enable_external_forces = 1", duration=0.5, name="push.scone",
+                           controller=f"CompositeController {{ {rs2} PerturbationController {{ body = torso "
+                                      "start_time = 0.1 duration = 0.1 moment = [ 0 0 50 ] } }")
+    scripted = scenario_with(tmp_path, "enable_external_forces = 1", duration=0.5, name="script.scone",
+                             controller=f"CompositeController {{ {rs2} ScriptController {{ script_file = {script} "
+                                        "} }")
+    a, b = scone_py.evaluate(pushed, par=PAR), scone_py.evaluate(scripted, par=PAR)
+    plain = scone_py.evaluate(scenario_with(tmp_path, "", duration=0.5, name="plain.scone"), par=PAR)
+    assert a.fitness == b.fitness and np.array_equal(a.channels["pelvis_tilt"], b.channels["pelvis_tilt"])
+    assert not np.array_equal(a.channels["pelvis_tilt"], plain.channels["pelvis_tilt"])
+    disabled = scenario_with(tmp_path, "", duration=0.5, name="off.scone",
+                             controller=f"CompositeController {{ {rs2} ScriptController {{ script_file = {script} "
+                                        "} }")
+    with pytest.raises(SconeError, match="External forces are not enabled"):
+        scone_py.evaluate(disabled, par=PAR)
