@@ -130,30 +130,30 @@ class CompiledController:
     noise: object = None  # rt.MotorNoise of the NoiseControllers, or None
     scripts: list = None  # a ScriptSet per ScriptController
     control_parameters: dict = None  # name -> [("gain" | "offset" | "C0", reflex row, column)]
-    reflex_components: list = None  # the first simulation's reflex block of each row
 
     def control_parameter(self, s: int, name: str, rows=None) -> float | None:
         """SCONE's control parameter ``name`` (a reflex gain, offset or C0: ``S11111.soleus.KF``) of simulation s,
         among the reflex rows ``rows`` (default all); None if there is none."""
-        for kind, r, j in self.control_parameters.get(name, ()):
-            if rows is None or r in rows:
-                return float(self._control_array(kind)[s, r] if j < 0 else self._control_array(kind)[s, r, j])
+        for a, r, j in self._control_entries(name, rows):
+            return float(a[s, r] if j < 0 else a[s, r, j])
         return None
 
     def set_control_parameter(self, s: int, name: str, value: float, rows=None) -> int:
         """Set a control parameter of simulation s in every matching reflex row; returns how many were set."""
         n = 0
-        for kind, r, j in self.control_parameters.get(name, ()):
-            if rows is None or r in rows:
-                if j < 0:
-                    self._control_array(kind)[s, r] = value
-                else:
-                    self._control_array(kind)[s, r, j] = value
-                n += 1
+        for a, r, j in self._control_entries(name, rows):
+            if j < 0:
+                a[s, r] = value
+            else:
+                a[s, r, j] = value
+            n += 1
         return n
 
-    def _control_array(self, kind: str):
-        return {"gain": self.reflexes.gain, "offset": self.reflexes.offset, "C0": self.reflexes.C0}[kind]
+    def _control_entries(self, name: str, rows):
+        """(array, reflex row, column; -1 for C0) of control parameter ``name`` in ``rows`` (None: all)."""
+        arrays = {"gain": self.reflexes.gain, "offset": self.reflexes.offset, "C0": self.reflexes.C0}
+        return [(arrays[kind], r, j) for kind, r, j in self.control_parameters.get(name, ())
+                if rows is None or r in rows]
 
     def gates(self) -> np.ndarray:
         """(nsim, G) which conditional-controller instances are active in the current leg states."""
@@ -349,14 +349,8 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     ch.body_sensors = list(dict.fromkeys(body_sensor(c) for c, _, _ in per_sim_rows[0] if isinstance(c, BodyReflex)))
     # the reflexes a ScriptController's script may retune (its control parameters): every gain column reads its
     # sensor, zero or not (a zero gain adds 0.0: the same result)
-    under = set()
-    for comp, _ in per_sim_scripts[0]:
-        stack = list(comp.children)
-        while stack:
-            c = stack.pop()
-            under.add(id(c))
-            stack.extend(c.children)
-    scripted = [id(c) in under for c, _, _ in per_sim_rows[0]]
+    script_rows = [_rows_below(comp, per_sim_rows[0]) for comp, _ in per_sim_scripts[0]]
+    scripted = [any(r in rows for rows in script_rows) for r in range(R)]
     target = np.zeros(R, dtype=np.int64)
     kind = np.zeros(R, dtype=np.int64)
     gate = np.zeros(R, dtype=np.int64)
@@ -483,22 +477,33 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names,
                              compile_feed_forward(per_sim_feed, model_names))
     out.control_parameters = control_parameters
-    out.reflex_components = [c for c, _, _ in per_sim_rows[0]]
     out.perturbations, out.pushed_bodies = compile_perturbations(per_sim_pushes, duration)
     out.noise = compile_noise(per_sim_noise, param_values, len(model_names))
     out.scripts = [ScriptSet([sims[k][0].script for sims in per_sim_scripts],
-                             np.array([sims[k][1][:2] for sims in per_sim_scripts]))
+                             np.array([sims[k][1][:2] for sims in per_sim_scripts]), script_rows[k])
                    for k in range(len(per_sim_scripts[0]))]
     return out
 
 
 @dataclass
 class ScriptSet:
-    """One ScriptController of a batch: each simulation's script (scone_py.scenario.scripts.Script) and its time
-    window (nsim, 2)."""
+    """One ScriptController of a batch: each simulation's script (scone_py.scenario.scripts.Script), its time
+    window (nsim, 2) and the reflex rows inside it (whose control parameters its script may set)."""
 
     scripts: list
     window: np.ndarray
+    rows: set
+
+
+def _rows_below(comp, rows: list) -> set:
+    """The indices of the reflex rows (component, gate, window) whose component lies below ``comp``."""
+    below = set()
+    stack = list(comp.children)
+    while stack:
+        c = stack.pop()
+        below.add(id(c))
+        stack.extend(c.children)
+    return {r for r, (c, _, _) in enumerate(rows) if id(c) in below}
 
 
 def compile_noise(per_sim_noise: list, param_values: list | None, n_muscles: int):

@@ -78,16 +78,20 @@ class _Handle:
                           hint="docs/scripts.md lists the functions scripts can call")
 
 
-class ScriptActuator(_Handle):
-    """An actuator (every muscle of a planar model): ``add_input`` adds to its excitation this control step."""
-
-    _what = "actuator"
+class _Part(_Handle):
+    """A numbered, named part of the model (an actuator, a coordinate)."""
 
     def __init__(self, model: ScriptModel, index: int, name: str):
         self._model, self._i, self._name = model, index, name
 
     def name(self) -> str:
         return self._name
+
+
+class ScriptActuator(_Part):
+    """An actuator (every muscle of a planar model): ``add_input`` adds to its excitation this control step."""
+
+    _what = "actuator"
 
     def add_input(self, value: float) -> None:
         self._model.state().add_input(self._i, float(value))
@@ -111,22 +115,24 @@ class ScriptMuscle(ScriptActuator):
                    "fiber_velocity", "normalized_fiber_velocity", "tendon_length", "tendon_slack_length",
                    "muscle_tendon_length", "force", "normalized_force", "active_fiber_force", "max_isometric_force")
 
-    def __getattr__(self, name: str):
-        if name in ScriptMuscle._QUANTITIES:
-            return lambda: self._model.state().muscle(name, self._i)
-        return super().__getattr__(name)
 
 
-class ScriptDof(_Handle):
+def _muscle_quantity(quantity: str):
+    def read(self) -> float:
+        return self._model.state().muscle(quantity, self._i)
+
+    read.__name__ = quantity
+    return read
+
+
+for _q in ScriptMuscle._QUANTITIES:
+    setattr(ScriptMuscle, _q, _muscle_quantity(_q))
+
+
+class ScriptDof(_Part):
     """A coordinate: position [rad or m], velocity, the limit force's moment [N m]."""
 
     _what = "dof"
-
-    def __init__(self, model: ScriptModel, index: int, name: str):
-        self._model, self._i, self._name = model, index, name
-
-    def name(self) -> str:
-        return self._name
 
     def position(self) -> float:
         return self._model.state().dof("position", self._i)
@@ -294,10 +300,10 @@ class ScriptModel(_Handle):
         return self._state.max_duration()
 
     def com_pos(self) -> Vec3:
-        return Vec3(*self._state.com()[0])
+        return Vec3(*self._state.com_position())
 
     def com_vel(self) -> Vec3:
-        return Vec3(*self._state.com()[1])
+        return Vec3(*self._state.com_velocity())
 
     def mass(self) -> float:
         return self._state.mass()

@@ -180,6 +180,10 @@ class BatchSimulation:
         self._leg_load_read = None
         self._leg_sphere_lists = None
         self._leg_sphere_table = None
+        self._body_sensor_table = None  # the body reflexes' sensors (_body_sensors)
+        #: what scripts have pushed the bodies with (nsim, slots, 6), where the model allows external forces
+        self.script_external = None
+        self.external_slots: dict[str, int] = {}  # body -> its external-force slot (scripts)
         self._xmat = None
         self._xpos = None
         values = list(values)
@@ -342,26 +346,7 @@ class BatchSimulation:
         c = self.controller
         for k in (c.scripts if c is not None else []):  # each ScriptController's reflexes, for its control parameters
             for s, script in enumerate(k.scripts):
-                if not script.extra_args:
-                    continue
-                comp0 = next(comp for comp in self._controller_components() if getattr(comp, "script", None)
-                             is k.scripts[0])
-                below = set()
-                stack = list(comp0.children)
-                while stack:
-                    x = stack.pop()
-                    below.add(id(x))
-                    stack.extend(x.children)
-                rows = {r for r, comp in enumerate(c.reflex_components) if id(comp) in below}
-                script.extra_args[0].bind(c, s, rows)
-
-    def _controller_components(self):
-        """Every component of the first simulation's controller tree."""
-        stack = [self.scenarios[0].controller] if self.scenarios[0].controller is not None else []
-        while stack:
-            comp = stack.pop()
-            yield comp
-            stack.extend(comp.children)
+                script.extra_args[0].bind(c, s, k.rows)
 
     def _script_force_slots(self) -> None:
         """Scripts may push any body (``body:add_external_force``, ``add_external_moment``): where the model
@@ -393,7 +378,7 @@ class BatchSimulation:
         out = np.zeros_like(pl.external_force)
         if c is not None and c.perturbations is not None:
             out[:, :len(self.pushed_bodies)] = c.perturbations.forces(self.time)
-        if getattr(self, "script_external", None) is not None:
+        if self.script_external is not None:
             out += self.script_external
         pl.external_force[:] = out
 
@@ -629,7 +614,7 @@ class BatchSimulation:
         import mujoco
 
         ch = self.controller.channels
-        if getattr(self, "_body_sensor_table", None) is None:
+        if self._body_sensor_table is None:
             mj = self.plant.model.mj
             bid = lambda n: mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, n)
             pts = [b for b in ch.body_sensors if b.kind == "point"]
@@ -723,7 +708,7 @@ class BatchSimulation:
             return np.zeros_like(self.plant.excitation)
         if c.scripts:  # first, as SCONE's ScriptController: what it sets (control parameters) counts this step
             self._run_controller_scripts()
-            if getattr(self, "script_external", None) is not None:
+            if self.script_external is not None:
                 self._apply_external_forces()  # a script's push acts from this step on
         if c.machine is not None:
             if self._leg_load_read is None:  # the leg-load channels and their delays, once

@@ -9,6 +9,18 @@ import numpy as np
 
 from scone_py.model import muscles as mus
 
+#: muscle quantity -> where it is read: a column of the muscle kernel's outputs, of the muscle table, or a plant array
+_MUSCLE_QUANTITIES = {
+    "excitation": ("excitation", None), "activation": ("activation", None), "fiber_length": ("fiber_length", None),
+    "normalized_fiber_length": ("out", mus.OUT_NORM_LENGTH), "optimal_fiber_length": ("table", mus.LOPT),
+    "fiber_velocity": ("out", mus.OUT_FIBER_VELOCITY), "normalized_fiber_velocity": ("out", mus.OUT_NORM_VELOCITY),
+    "tendon_length": ("out", mus.OUT_TENDON_LENGTH), "tendon_slack_length": ("table", mus.LSLACK),
+    "muscle_tendon_length": ("mtu_length", None), "force": ("out", mus.OUT_TENDON_FORCE),
+    "normalized_force": ("", None),
+    "active_fiber_force": ("out", mus.OUT_ACTIVE_FORCE), "max_isometric_force": ("table", mus.FMAX),
+    "min_input": ("amin", None), "max_input": ("", None),
+}
+
 
 class ScriptState:
     """Simulation ``s`` of a BatchSimulation as a script sees it; ``inputs`` (nsim, n_muscles) collects the
@@ -36,8 +48,12 @@ class ScriptState:
     def gravity(self):
         return tuple(float(g) for g in self.sim.plant.mj.opt.gravity)
 
-    def com(self):
-        """(position, velocity) of the model's centre of mass [m, m/s]."""
+    def com_position(self):
+        """The model's centre of mass [m]."""
+        return tuple(self.sim.subtree_com[self.s, self.sim.root_body])
+
+    def com_velocity(self):
+        """The velocity of the model's centre of mass [m/s] (BatchSimulation.com_velocity for one simulation)."""
         sim = self.sim
         mj = sim.plant.model.mj
         xipos, roots = sim.plant.xipos[self.s], mj.body_rootid
@@ -46,7 +62,7 @@ class ScriptState:
         v = np.zeros(3)
         for b in range(1, mj.nbody):
             v += mass[b] * (cvel[b, 3:] + np.cross(cvel[b, :3], xipos[b] - subtree[roots[b]]))
-        return tuple(subtree[sim.root_body]), tuple(v / mass[1:].sum())
+        return tuple(v / mass[1:].sum())
 
     # -- parts ----------------------------------------------------------------------------------------------------
     def _state(self):
@@ -62,21 +78,18 @@ class ScriptState:
         return float(self.inputs[self.s, m])
 
     def muscle(self, quantity: str, m: int) -> float:
+        """One muscle quantity (scone_py.scenario.scripts.ScriptMuscle) of this simulation."""
         pl, s = self.sim.plant, self.s
-        P = pl.muscle_table[s, m]
-        out = pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1)[s, m]
-        value = {
-            "excitation": lambda: pl.excitation[s, m], "activation": lambda: pl.activation[s, m],
-            "fiber_length": lambda: pl.fiber_length[s, m], "normalized_fiber_length": lambda: out[mus.OUT_NORM_LENGTH],
-            "optimal_fiber_length": lambda: P[mus.LOPT], "fiber_velocity": lambda: out[mus.OUT_FIBER_VELOCITY],
-            "normalized_fiber_velocity": lambda: out[mus.OUT_NORM_VELOCITY],
-            "tendon_length": lambda: out[mus.OUT_TENDON_LENGTH], "tendon_slack_length": lambda: P[mus.LSLACK],
-            "muscle_tendon_length": lambda: pl.mtu_length[s, m], "force": lambda: pl.tendon_force[s, m],
-            "normalized_force": lambda: pl.tendon_force[s, m] / P[mus.FMAX],
-            "active_fiber_force": lambda: out[mus.OUT_ACTIVE_FORCE], "max_isometric_force": lambda: P[mus.FMAX],
-            "min_input": lambda: self.sim.amin[s, m], "max_input": lambda: self.sim.amax[s, 0],
-        }[quantity]
-        return float(value())
+        source, column = _MUSCLE_QUANTITIES[quantity]
+        if source == "out":
+            return float(pl.muscle_out[s * pl.n_muscles + m, column])
+        if source == "table":
+            return float(pl.muscle_table[s, m, column])
+        if quantity == "normalized_force":
+            return float(pl.muscle_out[s * pl.n_muscles + m, mus.OUT_TENDON_FORCE] / pl.muscle_table[s, m, mus.FMAX])
+        if quantity == "max_input":
+            return float(self.sim.amax[s, 0])
+        return float(getattr(pl if quantity != "min_input" else self.sim, source)[s, m])
 
     def dof(self, quantity: str, d: int) -> float:
         sim, s = self.sim, self.s
@@ -112,7 +125,7 @@ class ScriptState:
     def add_external(self, name: str, kind: str, vector) -> None:
         """Add a force [N] (at the body's force point: its origin, or a PerturbationController's point) or a moment
         [N m], world frame, to what scripts apply to a body; it stays until a script adds its opposite."""
-        ext = getattr(self.sim, "script_external", None)
+        ext = self.sim.script_external
         if ext is None:
             from scone_py.scenario.scripts import ScriptError
 
