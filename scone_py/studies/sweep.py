@@ -409,6 +409,21 @@ def cpu_hours(folder: Path) -> float:
     return total / 3600.0
 
 
+def resumable_overrides(overrides: list[str]) -> list[str]:
+    """The overrides a resumed round honours: the optimizer's stop conditions and output settings
+    (``cmaes.RESUMABLE_SETTINGS``). So a sweep file's ``overrides { CmaOptimizer.max_generations = N }``, written or
+    changed after a round started, caps that round too when the sweep resumes it (a round already past N stops at
+    once); the objective and parameters of a started round stay those it started with."""
+    from scone_py.optim.cmaes import RESUMABLE_SETTINGS
+
+    out = []
+    for item in overrides:
+        parts = item.split("=", 1)[0].strip().split(".")
+        if len(parts) == 2 and parts[1] in RESUMABLE_SETTINGS:
+            out.append(item)
+    return out
+
+
 def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
     """Carry out (or continue) every round of one run, then evaluate its final best: the run's summary row. A task
     of one round (``run.round``, chain = best_of_seeds) carries out that round from ``run.start_par`` and returns
@@ -435,7 +450,8 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
         outcome = "interrupted"
         try:
             if folder is not None and (folder / "optimizer.state").is_file():
-                result = optimize(None, output_root=root, jobs=spec.threads_per_run, resume=folder, log=quiet)
+                result = optimize(None, resumable_overrides(run.overrides), output_root=root,
+                                  jobs=spec.threads_per_run, resume=folder, log=quiet)
             else:
                 if folder is not None:
                     shutil.rmtree(folder)  # killed before its first generation: start it again

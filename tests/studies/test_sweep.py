@@ -212,6 +212,28 @@ def test_tiny_sweep_is_interrupted_and_resumed(tmp_path, monkeypatch):
     check_finished(folder, out)
 
 
+def test_a_generation_cap_written_after_a_round_started_caps_it_on_resume(tmp_path, monkeypatch):
+    """Seed 001's sweep got its max_generations after its first rounds had run past it: interrupted in round 1 at
+    generation 3 of 4 and run again with max_generations = 2 in the sweep file, the resumed round 1 stops at once
+    ("maximum number of generations"), keeps its 3 generations, and round 2 runs its 2 generations."""
+    one = TINY.replace("values = [2 4 6]", "values = [4]").replace("random_seeds = [1 2]", "random_seeds = [1]")
+    four = one.replace("max_generations = 2", "max_generations = 4")
+    real = interrupt_at(monkeypatch, 4)  # generations 0-2 of round 1 saved
+    folder = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(load_spec(write(tmp_path / "tiny.scone", four)), folder, cores=1, log=lambda m: None)
+    first = results_folder(folder / "runs" / "stiffness=4_seed1" / "round1")
+    assert len((first / "history.txt").read_text().splitlines()) == 1 + 3
+    monkeypatch.setattr(cmaes, "evaluate_population", real)
+    out = run_sweep(load_spec(write(tmp_path / "tiny.scone", one)), folder, cores=1, log=lambda m: None)
+    assert out["finished"] == 1
+    assert len((first / "history.txt").read_text().splitlines()) == 1 + 3  # no generation added
+    assert "maximum number of generations (2) reached" in (first / "optimization.log").read_text()
+    assert int(rows(folder)[0]["generations"]) == 3 + 2
+    sessions = json.loads((folder / "runs" / "stiffness=4_seed1" / "round1" / "provenance.json").read_text())
+    assert [x["outcome"] for x in sessions["sessions"]] == ["interrupted", "maximum number of generations (2) reached"]
+
+
 def test_the_tiny_sweep_on_a_local_ray_cluster(tmp_path):
     pytest.importorskip("ray", reason="the ray extra is not installed (pip install 'scone-py[ray]')")
     spec = load_spec(write(tmp_path / "tiny.scone", TINY))
