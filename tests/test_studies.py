@@ -147,3 +147,54 @@ def test_the_asymmetric_init_walks_the_unimpaired_gait_on_both_sides(tmp_path):
     assert len(sc.params) == 63
     b = scone_py.evaluate(sc, par=per_side, strict=True)
     assert not a.fell and b.fitness == a.fitness
+
+
+def _seed001_compare():
+    """scenarios/studies/afo_stiffness_pf_weakness/compare.py as a module."""
+    import importlib.util
+
+    path = STUDIES / "afo_stiffness_pf_weakness" / "compare.py"
+    spec = importlib.util.spec_from_file_location("seed001_compare", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_seed001_table_in_the_docs_is_derived_from_the_committed_rounds():
+    """docs/studies/afo_stiffness_pf_weakness.md's table is compare.py's table of the committed comparison/rounds.csv
+    (no number typed in by hand), and every row of that CSV stands for a committed round: its generations and, for a
+    run's last round, its summary.json fitness."""
+    import json
+
+    from scone_py.studies.sweep import load_spec, results_folder, sweep_folder
+
+    compare = _seed001_compare()
+    rows = compare.load_rows(evaluate=False)
+    assert rows, "comparison/rounds.csv is empty"
+    doc = compare.DOC.read_text()
+    block = doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)]
+    assert block == "\n" + compare.table(compare.analysis(rows))
+    spec = load_spec(compare.SWEEP)
+    folder = sweep_folder(spec, None)
+    for r in rows:
+        found = results_folder(folder / "runs" / r["run"] / f"round{int(r['round'])}")
+        assert (found / r["par"]).is_file()
+        assert len((found / "history.txt").read_text().splitlines()) - 1 == r["generations"]
+        summary = folder / "runs" / r["run"] / "summary.json"
+        if int(r["round"]) == spec.rounds and summary.is_file():
+            assert json.loads(summary.read_text())["fitness"] == r["fitness"]
+
+
+def test_a_committed_seed001_round_reevaluates_to_its_recorded_fitness():
+    """The best .par of a committed round of the seed-001 sweep, simulated again on its results folder's
+    config.scone, gives the fitness the optimiser recorded in history.txt to the last bit (the first row of
+    comparison/rounds.csv)."""
+    from scone_py.api import evaluate
+    from scone_py.studies.sweep import best_fitness, load_spec, results_folder, sweep_folder
+
+    compare = _seed001_compare()
+    r = compare.load_rows(evaluate=False)[0]
+    found = results_folder(sweep_folder(load_spec(compare.SWEEP), None) / "runs" / r["run"]
+                           / f"round{int(r['round'])}")
+    ev = evaluate(found / "config.scone", par=found / r["par"])
+    assert ev.fitness == best_fitness(found) == r["fitness"]

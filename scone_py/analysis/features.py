@@ -17,6 +17,8 @@ feature                                   unit     definition
 ``peak_knee_flexion_stance``              deg      maximum knee flexion in the first half of stance
 ``peak_knee_flexion_moment_35_50``        N m/kg   maximum internal knee flexion moment at 35-50 % of the cycle
                                                    (= the external knee extension moment of seed 004)
+``peak_knee_flexion_moment_stance``       N m/kg   maximum internal knee flexion moment in stance (seed 001's
+                                                   "peak internal knee flexion moment in stance")
 ``loading_rate``                          BW/s     median over strides of the peak rate of rise of the vertical
                                                    GRF in the loading response
 ``stance_percent``                        %        mean toe off
@@ -34,7 +36,8 @@ from scone_py.analysis.phases import stride_phases
 UNITS = {"peak_ankle_dorsiflexion": "deg", "peak_ankle_moment": "N m/kg", "peak_biological_ankle_moment": "N m/kg",
          "peak_afo_ankle_moment": "N m/kg", "peak_ankle_power": "W/kg", "peak_biological_ankle_power": "W/kg",
          "peak_afo_ankle_power": "W/kg", "peak_knee_extension_stance": "deg", "peak_knee_flexion_stance": "deg",
-         "peak_knee_flexion_moment_35_50": "N m/kg", "loading_rate": "BW/s", "stance_percent": "%"}
+         "peak_knee_flexion_moment_35_50": "N m/kg",
+         "peak_knee_flexion_moment_stance": "N m/kg", "loading_rate": "BW/s", "stance_percent": "%"}
 
 
 def _stance_percent(channels: dict, leg: str) -> float | None:
@@ -92,5 +95,6 @@ def side_features(channels: dict, leg: str, mass: float) -> dict:
         out["peak_knee_flexion_stance"] = float(k[:end // 2 + 1].max())
         km = curve(f"{knee}.id_moment")
         out["peak_knee_flexion_moment_35_50"] = float(-km[35:51].min()) / mass
+        out["peak_knee_flexion_moment_stance"] = float(-km[:end + 1].min()) / mass
     out["loading_rate"] = _loading_rate(channels, leg)
     return out

@@ -10,7 +10,11 @@ summary), writes one PNG atomically and returns its path:
 * :func:`device_loops`: each device's moment against its coordinate's angle over the analysed strides, with the
   static curves of ``scone-py device-curve`` when given;
 * :func:`optimization_history`: best and median fitness per generation of results folders;
-* :func:`sweep_trends`: a quantity against the swept property, every run and the fit.
+* :func:`sweep_trends`: a quantity against the swept property, every run and the fit;
+* :func:`curves_by_value`: the right leg's joint curves and vertical GRF of several results (one per swept value)
+  in one figure, against the norms where they have the channel (seed 001's Figure 3.2);
+* :func:`seed_spread_plot`: per round the mean, SD band and minimum over the seeds against the swept value (seed
+  001's Figure 3.12).
 """
 from __future__ import annotations
 
@@ -278,6 +282,72 @@ def sweep_trends(x: np.ndarray, y: np.ndarray, path: str | Path, xlabel: str, yl
                 label=f"degree {fit['degree']} fit, R² = {fit['r2']:.2f}")
         if fit.get("optimum") is not None:
             ax.axvline(fit["optimum"], color="k", ls=":", lw=1, label=f"optimum {fit['optimum']:.3g}")
+    _style(ax, xlabel, ylabel, title)
+    ax.legend(fontsize=7)
+    return save(fig, path)
+
+
+def curves_by_value(results: list, path: str | Path, mass: float, norms: list | None = None, title: str = "",
+                    legend_title: str = "") -> Path:
+    """``results``: [(label, analyze result)], e.g. one per AFO stiffness. Rows: angle [deg], internal moment
+    [N m/kg], power [W/kg]; columns: the right leg's joints (hip, knee, ankle, by ``analyze``'s joint names), and a
+    fourth column with the vertical GRF [BW]. Where a norm names a channel its band is drawn and the curves are the
+    model's curves in the norm's convention (both legs' strides, as ``analyze`` compares them)."""
+    plt = pyplot()
+    x = np.arange(101)
+    dofs = [d for d in (results[0][1].get("joints", {}) if results else {}) if d.endswith("_r")]
+    if not dofs:
+        raise SconeError("no joint curves to plot", None, "analyze the results with their scenario")
+    fig, axes = plt.subplots(3, len(dofs) + 1, figsize=(3.0 * (len(dofs) + 1), 7.2), squeeze=False)
+    cmap = plt.get_cmap("viridis")
+    rows = (("angle", "", "angle (deg)", 1.0), ("moment", ".id_moment", "internal moment (N m/kg)", 1 / mass),
+            ("power", ".id_power", "power (W/kg)", 1 / mass))
+    grf = _norm_for(norms, "leg1_r.grf_norm_y")
+    for col, dof in enumerate(dofs):
+        for row, (key, suffix, ylabel, scale) in enumerate(rows):
+            ax = axes[row][col]
+            norm = _norm_for(norms, dof + suffix)
+            if norm is not None:
+                ax.fill_between(x, norm.low, norm.high, color="0.85", label="norm (mean ± SD)")
+            for k, (label, result) in enumerate(results):
+                color = cmap(k / max(len(results) - 1, 1))
+                curve = result.get("curves", {}).get(norm.title, {}) if norm is not None else {}
+                y = curve["model"] if "model" in curve else np.asarray(result["joints"][dof][key]) * scale
+                ax.plot(x, y, color=color, lw=1.2, label=str(label))
+            _style(ax, "gait cycle (%)", _with_unit(norm) if norm is not None and row == 0 else ylabel,
+                   dof[:-2] if row == 0 else "")
+            ax.axhline(0, color="0.6", lw=0.5)
+    ax = axes[0][len(dofs)]
+    if grf is not None:
+        ax.fill_between(x, grf.low, grf.high, color="0.85", label="norm (mean ± SD)")
+    for k, (label, result) in enumerate(results):
+        curve = result.get("curves", {}).get(grf.title, {}) if grf is not None else {}
+        if "model" in curve:
+            ax.plot(x, curve["model"], color=cmap(k / max(len(results) - 1, 1)), lw=1.2, label=str(label))
+    _style(ax, "gait cycle (%)", "vertical GRF (BW)", "GRF")
+    axes[0][len(dofs)].legend(fontsize=6, loc="upper right", title=legend_title or None, title_fontsize=6)
+    for row in (1, 2):
+        axes[row][len(dofs)].axis("off")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return save(fig, path)
+
+
+def seed_spread_plot(spread: dict, x: str, path: str | Path, xlabel: str, ylabel: str, title: str = "") -> Path:
+    """``spread``: ``studies.report.seed_spread``'s {round: {"values": [{x, mean, sd, min, n}]}}; per round the mean
+    (thin), mean +- SD (shaded) and the minimum (thick) over the seeds."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(4.8, 3.6))
+    for k, (rnd, data) in enumerate(sorted(spread.items())):
+        v = data["values"]
+        xs = np.array([p[x] for p in v])
+        mean = np.array([p["mean"] for p in v])
+        sd = np.array([p["sd"] if p["sd"] is not None else 0.0 for p in v])
+        color = f"C{k}"
+        ax.fill_between(xs, mean - sd, mean + sd, color=color, alpha=0.25)
+        ax.plot(xs, mean, color=color, lw=0.8, label=f"round {rnd}: mean ± SD"
+                + (f" (mean SD {data['mean_sd']:.3f})" if data.get("mean_sd") is not None else ""))
+        ax.plot(xs, [p["min"] for p in v], color=color, lw=2.0, label=f"round {rnd}: minimum")
     _style(ax, xlabel, ylabel, title)
     ax.legend(fontsize=7)
     return save(fig, path)

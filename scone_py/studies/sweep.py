@@ -71,6 +71,9 @@ class FitBlock(SubBlock):
              "values)"),
         Prop("use", "enum", "best", choices=("best", "all"), doc="best: per varied value the run with the lowest "
              "fitness; all: every run"),
+        Prop("x_min", "number", None, doc="fit only the runs with x >= x_min (seed 001 fits the ankle moment and "
+             "power over 1-7 N m/deg: without the AFO its share is zero)"),
+        Prop("x_max", "number", None, doc="fit only the runs with x <= x_max"),
     ]
 
 
@@ -236,7 +239,8 @@ def load_spec(path: str | Path) -> SweepSpec:
             raise block.node.error(f"Fit x = {f['x']}: the values are not numbers", at_key=True)
         fits.append(f)
     if not fits and varied and all(isinstance(x, float) for x in varied[0][2]):
-        fits.append({"x": varied[0][0], "y": "cost_of_transport", "degree": 2, "target": None, "use": "best"})
+        fits.append({"x": varied[0][0], "y": "cost_of_transport", "degree": 2, "target": None, "use": "best",
+                     "x_min": None, "x_max": None})
     seeds = [int(s) for s in v.random_seeds]
     if not seeds:
         raise sweep.child_node("random_seeds").error("random_seeds is empty", at_key=True)
@@ -477,11 +481,29 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
     return summarize_run(spec, run, run_dir, previous)
 
 
-def summarize_run(spec: SweepSpec, run: Run, run_dir: Path, folder: Path) -> dict:
-    """Evaluate the final best .par (with recording) and keep what the summary table needs in summary.json."""
+def evaluate_row(config: Path, par: Path) -> dict:
+    """Fitness, the simulated time [s] and whether it ended early (``fell``), every measure's raw value
+    (``measure.<name>...``), the gait parameters (with the cost of transport) and each side's seed features
+    (``r.peak_ankle_dorsiflexion`` ...) of ``par`` simulated on ``config``."""
     from scone_py.analysis.inverse_dynamics import model_info
     from scone_py.analysis.report import analyze
     from scone_py.api import evaluate
+
+    ev = evaluate(config, par=par)
+    row: dict = {"fitness": ev.fitness, "sim_time": ev.sim_time, "fell": ev.fell}
+    (top, tree), = ev.measures.items()
+    row["measure." + top] = tree["raw"]
+    row.update(_flat_measures(tree["children"]))
+    result = analyze(ev.channels, None, model_info(config))
+    row.update(result["gait"])
+    for side, feats in result.get("features", {}).items():
+        for key, value in feats.items():
+            row[f"{side}.{key}"] = value
+    return row
+
+
+def summarize_run(spec: SweepSpec, run: Run, run_dir: Path, folder: Path) -> dict:
+    """Evaluate the final best .par (with recording) and keep what the summary table needs in summary.json."""
     from scone_py.core.parfile import write_atomic
     from scone_py.optim.results import read_folder
 
@@ -489,21 +511,11 @@ def summarize_run(spec: SweepSpec, run: Run, run_dir: Path, folder: Path) -> dic
     if cached.is_file():
         return json.loads(cached.read_text())
     par = best_par(folder)
-    config = folder / "config.scone"
-    ev = evaluate(config, par=par)
-    row = {"run": run.id, **run.values, "seed": run.seed, "status": "finished", "fitness": ev.fitness,
+    values = evaluate_row(folder / "config.scone", par)
+    row = {"run": run.id, **run.values, "seed": run.seed, "status": "finished", "fitness": values.pop("fitness"),
            "generations": sum(read_folder(results_folder(run_dir / f"round{k}")).generations
                               for k in range(1, spec.rounds + 1)),
-           "par": str(par), "error": ""}
-    (top, tree), = ev.measures.items()
-    row["measure." + top] = tree["raw"]
-    row.update(_flat_measures(tree["children"]))
-    result = analyze(ev.channels, None, model_info(config))
-    for key, value in result["gait"].items():
-        row[key] = value
-    for side, feats in result.get("features", {}).items():
-        for key, value in feats.items():
-            row[f"{side}.{key}"] = value
+           "par": str(par), "error": "", **values}
     write_atomic(cached, json.dumps(row, indent=1))
     return row
 
@@ -682,8 +694,8 @@ def _columns(rows: list[dict], spec: SweepSpec) -> list[str]:
 
 def write_results(spec: SweepSpec, folder: Path, runs: list[Run], status: dict, log=print) -> dict:
     """summary.csv, fits.json and plots/ from the finished runs' summary.json files."""
-    from scone_py.analysis.fits import fit
     from scone_py.core.parfile import write_atomic
+    from scone_py.studies.report import fit_rows
 
     rows = []
     for r in runs:
@@ -702,21 +714,8 @@ def write_results(spec: SweepSpec, folder: Path, runs: list[Run], status: dict, 
         w.writerow({k: ("" if row.get(k) is None else row.get(k, "")) for k in cols})
     write_atomic(folder / "summary.csv", buf.getvalue())
     finished = [r for r in rows if r.get("status") == "finished"]
-    fits = []
-    for f in spec.fits:
-        use = finished
-        if f["use"] == "best":
-            best: dict = {}
-            for r in finished:
-                key = r[f["x"]]
-                if key not in best or r["fitness"] < best[key]["fitness"]:
-                    best[key] = r
-            use = list(best.values())
-        xs = np.array([float(r[f["x"]]) for r in use])
-        ys = np.array([float(r[f["y"]]) if isinstance(r.get(f["y"]), (int, float)) else np.nan for r in use])
-        result = {"x": f["x"], "y": f["y"], "use": f["use"], **fit(xs, ys, int(f["degree"]), f.get("target"))}
-        result["points"] = [[float(a), float(b)] for a, b in zip(xs, ys)]
-        fits.append(result)
+    fits = [fit_rows(finished, f["x"], f["y"], int(f["degree"]), f["use"], f.get("x_min"), f.get("x_max"),
+                     f.get("target")) for f in spec.fits]
     write_atomic(folder / "fits.json", json.dumps(fits, indent=1))
     plots = _plots(spec, folder, finished, fits, log)
     failed = [(r.id, status[r.id].get("error", "")) for r in runs if status.get(r.id, {}).get("status") == "failed"]
@@ -751,7 +750,7 @@ def _plots(spec: SweepSpec, folder: Path, finished: list[dict], fits: list[dict]
         name = re.sub(r"[^A-Za-z0-9_.-]", "_", f"{f['y']}_vs_{f['x']}")
         seeds = None
         if f["use"] == "all":
-            seeds = np.array([r["seed"] for r in finished])
+            seeds = np.array(f["seeds"])
         out.append(str(plots.sweep_trends(pts[:, 0], pts[:, 1], folder / "plots" / f"{name}.png",
                                           label(f["x"], spec.units), label(f["y"], spec.units),
                                           f if f.get("coefficients") else None, seeds,

@@ -63,3 +63,17 @@ def test_without_a_device_the_afo_features_are_zero_and_biological_equals_total(
     f = side_features(ch, "leg1_r", MASS)
     assert f["peak_afo_ankle_moment"] == 0.0
     assert f["peak_biological_ankle_moment"] == f["peak_ankle_moment"]
+
+
+def test_knee_flexion_moment_in_stance_and_in_the_35_50_window():
+    """Seed 001's peak internal knee flexion moment in stance looks over the whole stance (0-60 % here); seed 004's
+    external knee extension moment only at 35-50 %: a 40 N m peak at 20 % of the cycle is the first, not the
+    second."""
+    ch = recording()
+    p = np.round(ch["time"] % 1.0, 6)
+    ch["knee_angle_r.id_moment"] = -40 * np.exp(-((p - 0.2) / 0.03) ** 2)
+    f = side_features(ch, "leg1_r", MASS)
+    assert f["peak_knee_flexion_moment_stance"] == pytest.approx(0.4, rel=1e-3)
+    assert f["peak_knee_flexion_moment_35_50"] < 1e-3
+    ch["knee_angle_r.id_moment"] = -40 * np.exp(-((p - 0.8) / 0.03) ** 2)  # in swing: not in stance
+    assert side_features(ch, "leg1_r", MASS)["peak_knee_flexion_moment_stance"] < 1e-3

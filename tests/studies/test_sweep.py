@@ -324,3 +324,12 @@ def test_sigterm_to_a_background_sweep_saves_the_round_and_its_session(tmp_path,
     session = json.loads((round_dir / "provenance.json").read_text())["sessions"][-1]
     assert session["outcome"] == "interrupted" and session["cpu_seconds"] > 0
     assert (history.parent / "optimizer.state").is_file()
+
+
+def test_a_fit_over_part_of_the_swept_range(tmp_path):
+    """Fit { ... x_min = 4 }: seed 001's ankle moment and power lines over 1-7 N m/deg; the sweep keeps the range
+    and passes it to the fit (report.fit_rows, tested in test_report.py)."""
+    spec = load_spec(write(tmp_path / "tiny.scone", TINY.replace("Fit { y = fitness degree = 1 }",
+                                                                 "Fit { y = fitness degree = 1 x_min = 4 }")))
+    assert [(f["y"], f["x_min"], f["x_max"]) for f in spec.fits] == [("measure.Effort", None, None),
+                                                                     ("fitness", 4.0, None)]

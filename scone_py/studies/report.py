@@ -1,0 +1,164 @@
+"""A chained sweep's results round by round: what seeds 001 and 003 report beside the final fits.
+
+* :func:`round_rows`: one row per run and finished round, from that round's best ``.par`` evaluated with recording
+  (fitness, the gait parameters with the cost of transport, each side's seed features). The sweep's own
+  ``summary.csv`` has the last round only; 001 compares the rounds (its Figure 3.12 and Appendix D).
+* :func:`seed_spread`: per round and swept value the mean, standard deviation (n - 1, MATLAB's ``std``), minimum and
+  count of a column over the seeds, and the mean of the standard deviations over the swept values (001 Figure 3.12:
+  0.209 J/(kg m) in round 1, 0.094 in round 2).
+* :func:`fit_rows`: a polynomial fit of one round's rows, per swept value the run with the best fitness (or all
+  runs), optionally over a sub-range of the swept values (001 fits the ankle moment and power over 1-7 N m/deg,
+  because with no AFO the AFO's share is zero).
+
+Each round's evaluated row is cached beside its results folder (``round{k}/best_row.json``, keyed by the
+``.par``'s name), so a report of a running sweep re-simulates only the rounds that changed.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from scone_py.analysis.fits import fit
+from scone_py.studies.sweep import SweepSpec, best_par, evaluate_row, results_folder, sweep_folder
+
+#: the row keys that are not numbers
+TEXT_COLUMNS = ("run", "par", "status")
+
+
+def round_rows(spec: SweepSpec, folder: Path | None = None, log=None) -> list[dict]:
+    """One row per run and round whose results folder is finished: the run's varied values, seed, round, the
+    round's generations and its best ``.par`` evaluated (:func:`evaluate_row`)."""
+    from scone_py.core.parfile import write_atomic
+    from scone_py.optim.results import read_folder
+
+    folder = Path(folder) if folder is not None else sweep_folder(spec, None)
+    rows = []
+    for run in spec.runs():
+        for k in range(1, spec.rounds + 1):
+            root = folder / "runs" / run.id / f"round{k}"
+            found = results_folder(root)
+            if found is None or not (found / "history.txt").is_file():
+                continue
+            info = read_folder(found)
+            par = best_par(found)
+            if info.status != "finished" or par is None:
+                continue
+            cache = root / "best_row.json"
+            row = json.loads(cache.read_text()) if cache.is_file() else {}
+            if row.get("par") != par.name:
+                if log:
+                    log(f"evaluating {run.id} round {k}: {par.name}")
+                row = {"par": par.name, **evaluate_row(found / "config.scone", par)}
+                write_atomic(cache, json.dumps(row, indent=1))
+            rows.append({"run": run.id, **run.values, "seed": run.seed, "round": k,
+                         "generations": info.generations, **row})
+    return rows
+
+
+def _number(value) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        return math.nan
+    return out
+
+
+def best_per_value(rows: list[dict], x: str) -> list[dict]:
+    """Per value of ``x`` the row with the lowest fitness, in the order of the values."""
+    best: dict = {}
+    for r in rows:
+        key = _number(r[x])
+        if key not in best or _number(r["fitness"]) < _number(best[key]["fitness"]):
+            best[key] = r
+    return [best[k] for k in sorted(best)]
+
+
+def fit_rows(rows: list[dict], x: str, y: str, degree: int, use: str = "best", x_min: float | None = None,
+             x_max: float | None = None, target: float | None = None) -> dict:
+    """``analysis.fits.fit`` of ``y`` against ``x`` over the rows with ``x_min <= x <= x_max``: per x the best run
+    (``use = "best"``) or every run (``"all"``); with the fitted minimum's value (``minimum``) for degrees 2 and 3
+    and the points used."""
+    sel = [r for r in rows if (x_min is None or _number(r[x]) >= x_min) and (x_max is None or _number(r[x]) <= x_max)]
+    if use == "best":
+        sel = best_per_value(sel, x)
+    xs = np.array([_number(r[x]) for r in sel])
+    ys = np.array([_number(r.get(y)) for r in sel])
+    out = {"x": x, "y": y, "use": use, "x_min": x_min, "x_max": x_max,
+           **fit(xs, ys, degree, target), "points": [[float(a), float(b)] for a, b in zip(xs, ys)],
+           "seeds": [r.get("seed") for r in sel]}
+    if out.get("coefficients") is not None and out.get("optimum") is not None:
+        out["minimum"] = float(np.polyval(out["coefficients"], out["optimum"]))
+    return out
+
+
+def walking(rows: list[dict]) -> list[dict]:
+    """The rows whose simulation ran its whole duration (not ``fell``; a row without the column is kept): a gait,
+    not a fall, whose cost of transport and features mean something."""
+    return [r for r in rows if r.get("fell") is not True]
+
+
+def seed_spread(rows: list[dict], x: str, y: str = "cost_of_transport") -> dict:
+    """{round: {"values": [{x, mean, sd, min, n}], "mean_sd": mean over the values with two or more seeds}}, over
+    the rows that walk (:func:`walking`)."""
+    out: dict = {}
+    rows = walking(rows)
+    for k in sorted({int(r["round"]) for r in rows}):
+        groups: dict = {}
+        for r in rows:
+            v = _number(r.get(y))
+            if int(r["round"]) == k and math.isfinite(v):
+                groups.setdefault(_number(r[x]), []).append(v)
+        values = []
+        for key in sorted(groups):
+            a = np.array(groups[key])
+            values.append({x: key, "mean": float(a.mean()), "sd": float(a.std(ddof=1)) if a.size > 1 else None,
+                           "min": float(a.min()), "n": int(a.size)})
+        sds = [v["sd"] for v in values if v["sd"] is not None]
+        out[k] = {"values": values, "mean_sd": float(np.mean(sds)) if sds else None}
+    return out
+
+
+def write_rows_csv(rows: list[dict], path: Path, first: list[str]) -> None:
+    """The rows as CSV: the ``first`` columns, then every other key in the order met (``par`` last)."""
+    import csv
+    import io
+
+    from scone_py.core.parfile import write_atomic
+
+    cols = list(first)
+    for r in rows:
+        cols += [k for k in r if k not in cols and k != "par"]
+    cols.append("par")
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, cols, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if r.get(k) is None else r.get(k, "")) for k in cols})
+    write_atomic(path, buf.getvalue())
+
+
+def read_rows_csv(path: Path) -> list[dict]:
+    """Rows written by :func:`write_rows_csv`, numbers as floats (empty cells: None)."""
+    import csv
+
+    out = []
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            row: dict = {}
+            for k, v in r.items():
+                if k in TEXT_COLUMNS:
+                    row[k] = v
+                elif v == "":
+                    row[k] = None
+                elif v in ("True", "False"):
+                    row[k] = v == "True"
+                else:
+                    try:
+                        row[k] = float(v)
+                    except ValueError:
+                        row[k] = v
+            out.append(row)
+    return out
