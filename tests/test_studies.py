@@ -11,7 +11,9 @@ from scone_py.cli import main
 from tests.conftest import REPO
 
 STUDIES = REPO / "scenarios" / "studies"
-SCENARIOS = sorted(STUDIES.rglob("*.scone"))
+#: include files (the content of a block, not a scenario): each is included by a scenario of its folder
+FRAGMENTS = ["afo_stiffness_pf_weakness/patient_model.scone"]
+SCENARIOS = sorted(p for p in STUDIES.rglob("*.scone") if str(p.relative_to(STUDIES)) not in FRAGMENTS)
 #: baseline scenario -> the .par it starts from (the init block's file)
 BASELINES = {
     "equinus_negative_stiffness_afo/unimpaired.scone": "equinus_negative_stiffness_afo/init/unimpaired.par",
@@ -49,6 +51,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
     spec = load_spec(sweep)
     sizes = {"stiffness_sweep.sweep": (24, 2, "best_of_seeds", "cost_of_transport", 2),
              "org.sweep": (1, 1, "per_seed", None, None),
+             "patient.sweep": (3, 2, "best_of_seeds", None, None),
              "viscoelastic_afo/healthy_1.5ms.sweep": (1, 5, "per_seed", None, None),  # continued round by round
              "viscoelastic_afo/afo_sizes.sweep": (6, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case1_gas_shortening.sweep": (5, 1, "along_values", "cost_of_transport",
@@ -198,3 +201,25 @@ def test_a_committed_seed001_round_reevaluates_to_its_recorded_fitness():
                            / f"round{int(r['round'])}")
     ev = evaluate(found / "config.scone", par=found / r["par"])
     assert ev.fitness == best_fitness(found) == r["fitness"]
+
+
+@pytest.mark.parametrize("fragment", FRAGMENTS)
+def test_every_include_fragment_is_included_by_a_scenario_of_its_folder(fragment):
+    path = STUDIES / fragment
+    users = [p.name for p in path.parent.glob("*.scone") if f"<< {path.name} >>" in p.read_text()]
+    assert users, f"{fragment} is included by no scenario"
+
+
+def test_the_patient_without_afo_is_the_study_model_without_the_afo_and_its_masses():
+    """patient_no_afo.scone (001's patient model without AFO, the second chain's start) builds the model of
+    pf_weakness_afo.scone less the AFO: the same parameters and muscles, no device, 2 x (0.2 + 0.5) kg less."""
+    from scone_py.scenario.load import load_scenario
+    from scone_py.simulation.batch import BatchSimulation
+
+    folder = STUDIES / "afo_stiffness_pf_weakness"
+    with_afo, without = (load_scenario(folder / n) for n in ("pf_weakness_afo.scone", "patient_no_afo.scone"))
+    assert [p.name for p in with_afo.params] == [p.name for p in without.params]
+    a, b = (BatchSimulation(folder / n, [{}]) for n in ("pf_weakness_afo.scone", "patient_no_afo.scone"))
+    assert a.plant.model.muscles == b.plant.model.muscles
+    assert (len(a.plant.devices), len(b.plant.devices)) == (2, 0)
+    assert a.plant.model.mass - b.plant.model.mass == pytest.approx(1.4, abs=1e-9)
