@@ -223,3 +223,24 @@ def test_the_patient_without_afo_is_the_study_model_without_the_afo_and_its_mass
     assert a.plant.model.muscles == b.plant.model.muscles
     assert (len(a.plant.devices), len(b.plant.devices)) == (2, 0)
     assert a.plant.model.mass - b.plant.model.mass == pytest.approx(1.4, abs=1e-9)
+
+
+def test_the_seed000_tables_in_the_docs_are_derived_from_the_committed_csv():
+    """docs/studies/viscoelastic_afo.md's tables are compare_sizes.py's tables of the committed compare_sizes.csv;
+    the CSV has the healthy gait and every finished run of afo_sizes.sweep, each with its summary's fitness."""
+    import importlib.util
+    import json
+
+    path = STUDIES / "viscoelastic_afo" / "compare_sizes.py"
+    spec = importlib.util.spec_from_file_location("seed000_compare", path)
+    compare = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(compare)
+    rows = compare.read_csv()
+    doc = compare.DOC.read_text()
+    assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == "\n" + compare.table(rows)
+    runs = sorted((STUDIES / "viscoelastic_afo" / "afo_sizes_sweep" / "runs").glob("*/summary.json"))
+    assert sorted(r["run"] for r in rows if r["run"]) == sorted(p.parent.name for p in runs)
+    for r in rows:
+        if r["run"]:
+            summary = STUDIES / "viscoelastic_afo" / "afo_sizes_sweep" / "runs" / r["run"] / "summary.json"
+            assert json.loads(summary.read_text())["fitness"] == r["fitness"]

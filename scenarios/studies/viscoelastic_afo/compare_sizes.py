@@ -1,24 +1,30 @@
-"""Seed 000's comparison, from afo_sizes.sweep's results: per condition (no AFO: the healthy gait itself; S, M, L:
-the best run over the seeds) the net excitation (area under the excitation curve over a gait cycle) of the right
-tibialis anterior, soleus, gastrocnemius and vasti, and the peak plantar-flexing (negative) ankle acceleration the
-soleus, the gastrocnemius and the AFO induce over the right gait cycle (M(q)^-1 T, scone-py analyze --induced).
-Writes compare_sizes.csv and prints a table. Run from this folder after the sweep: python compare_sizes.py"""
+"""Seed 000's comparison, from afo_sizes.sweep's results: per run (each size and seed) and for the healthy gait the
+runs follow ("none"), the net excitation (area under the excitation curve over a gait cycle) of the right tibialis
+anterior, soleus, gastrocnemius and vasti, and the peak plantar-flexing (most negative) ankle acceleration the soleus,
+the gastrocnemius and the AFO induce over the right gait cycle (M(q)^-1 T, scone-py analyze --induced).
+
+Writes compare_sizes.csv (one row per condition and run) and, from that CSV alone (so a test can re-derive it), the
+table and the findings of docs/studies/viscoelastic_afo.md between its markers: per size the run with the best
+fitness, its change against "none", and the range over the seeds. Run after the sweep: python compare_sizes.py
+"""
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
-from scone_py.analysis.inverse_dynamics import model_info
-from scone_py.analysis.report import analyze
-from scone_py.api import evaluate
-from scone_py.studies.sweep import best_par, results_folder
-
 HERE = Path(__file__).resolve().parent
+CSV = HERE / "compare_sizes.csv"
+DOC = HERE.parents[2] / "docs" / "studies" / "viscoelastic_afo.md"
+BEGIN, END = "<!-- compare_sizes.py: table begin -->", "<!-- compare_sizes.py: table end -->"
 MUSCLES = ("tib_ant_r", "soleus_r", "gastroc_r", "vasti_r")
+SIZES = ("S", "M", "L")
 
 
 def condition(scenario: Path, par: Path, with_afo: bool) -> dict:
+    from scone_py.analysis.inverse_dynamics import model_info
+    from scone_py.analysis.report import analyze
+    from scone_py.api import evaluate
+
     ev = evaluate(scenario, par=par)
     names = list(MUSCLES) + (["afo_r"] if with_afo else [])
     a = analyze(ev.channels, None, model_info(scenario), induced=names)
@@ -30,29 +36,122 @@ def condition(scenario: Path, par: Path, with_afo: bool) -> dict:
     return row
 
 
-def main() -> None:
-    rows = {"none": condition(HERE / "healthy_1.5ms.scone", HERE / "init" / "healthy_1.5ms.par", False)}
-    runs = HERE / "afo_sizes_sweep" / "runs"
-    for size in ("S", "M", "L"):
-        best = None
-        for run in sorted(runs.glob(f"size={size}_seed*")):
+def evaluate_all() -> list[dict]:
+    """The healthy gait and every finished run of the sweep, simulated and analysed."""
+    import json
+
+    from scone_py.studies.sweep import best_par, results_folder
+
+    rows = [{"condition": "none", "run": "", "seed": "",
+             **condition(HERE / "healthy_1.5ms.scone", HERE / "init" / "healthy_1.5ms.par", False)}]
+    for size in SIZES:
+        for run in sorted((HERE / "afo_sizes_sweep" / "runs").glob(f"size={size}_seed*")):
             summary = run / "summary.json"
-            if summary.is_file():
-                f = json.loads(summary.read_text())["fitness"]
-                if best is None or f < best[0]:
-                    best = (f, run)
-        if best is None:
+            if not summary.is_file():
+                continue
+            folder = results_folder(run / "round1")
+            row = condition(folder / "config.scone", best_par(folder), True)
+            if row["fitness"] != json.loads(summary.read_text())["fitness"]:
+                raise SystemExit(f"{run.name}: its best .par no longer gives the fitness in its summary.json")
+            rows.append({"condition": size, "run": run.name, "seed": run.name.rsplit("seed", 1)[1], **row})
+    return rows
+
+
+def write_csv(rows: list[dict]) -> None:
+    keys = ["condition", "run", "seed"] + sorted({k for r in rows for k in r} - {"condition", "run", "seed"})
+    with open(CSV, "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(keys)
+        for r in rows:
+            w.writerow([r.get(k, "") for k in keys])
+
+
+def read_csv() -> list[dict]:
+    out = []
+    with open(CSV, newline="") as f:
+        for r in csv.DictReader(f):
+            out.append({k: (v if k in ("condition", "run", "seed") or v == "" else float(v)) for k, v in r.items()})
+    return out
+
+
+def _pct(value: float, base: float) -> str:
+    return f"{100 * (value - base) / abs(base):+.0f} %"
+
+
+def _magnitude(value: float, base: float) -> str:
+    """The change of |value| against |base| (an induced acceleration: a reduction is a smaller magnitude)."""
+    return f"{100 * (abs(value) - abs(base)) / abs(base):+.1f} %"
+
+
+def table(rows: list[dict]) -> str:
+    """The markdown table and the findings, from the CSV's rows."""
+    none = next(r for r in rows if r["condition"] == "none")
+    lines = ["| condition | run | fitness | speed [m/s] | CoT [J/(kg m)] | TA net exc. | SOL net exc. | GAS net exc. "
+             "| VAS net exc. | SOL-induced ankle acc. [deg/s^2] (change of magnitude) | AFO-induced ankle acc. [deg/s^2] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+
+    def cells(r: dict, change: bool) -> list[str]:
+        out = [f"{r['fitness']:.3f}", f"{r['speed']:.3f}", f"{r['cost_of_transport']:.2f}"]
+        for m in MUSCLES:
+            v = r[f"{m}.net_excitation"]
+            out.append(f"{v:.3f}" + (f" ({_pct(v, none[m + '.net_excitation'])})" if change else ""))
+        v = r["soleus_r.peak_ankle_acc"]
+        out.append(f"{v:,.0f}".replace(",", " ") + (f" ({_magnitude(v, none['soleus_r.peak_ankle_acc'])})"
+                                                     if change else ""))
+        afo = r.get("afo_r.peak_ankle_acc")
+        out.append("" if afo in ("", None) else f"{afo:,.0f}".replace(",", " "))
+        return out
+
+    lines.append("| none | healthy gait | " + " | ".join(cells(none, False)) + " |")
+    best: dict = {}
+    for size in SIZES:
+        runs = [r for r in rows if r["condition"] == size]
+        if not runs:
             continue
-        folder = results_folder(best[1] / "round1")
-        rows[size] = condition(folder / "config.scone", best_par(folder), True) | {"run": best[1].name}
-    keys = sorted({k for r in rows.values() for k in r})
-    with open(HERE / "compare_sizes.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["condition", *keys])
-        for name, r in rows.items():
-            w.writerow([name, *[r.get(k, "") for k in keys]])
-    for name, r in rows.items():
-        print(name, {k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()})
+        best[size] = min(runs, key=lambda r: r["fitness"])
+        lines.append(f"| {size} (best of {len(runs)}) | {best[size]['run']} | "
+                     + " | ".join(cells(best[size], True)) + " |")
+    lines.append("")
+    lines.append("Range over the seeds of each size (every run, not only the best):")
+    lines.append("")
+    lines.append("| size | runs | TA net exc. | SOL net exc. | SOL-induced ankle acc., change of magnitude |")
+    lines.append("|---|---|---|---|---|")
+    for size in SIZES:
+        runs = [r for r in rows if r["condition"] == size]
+        if not runs:
+            continue
+        ta = [_pct(r["tib_ant_r.net_excitation"], none["tib_ant_r.net_excitation"]) for r in runs]
+        sol = [_pct(r["soleus_r.net_excitation"], none["soleus_r.net_excitation"]) for r in runs]
+        acc = [_magnitude(r["soleus_r.peak_ankle_acc"], none["soleus_r.peak_ankle_acc"]) for r in runs]
+        lines.append(f"| {size} | {len(runs)} | {' / '.join(ta)} | {' / '.join(sol)} | {' / '.join(acc)} |")
+    lines.append("")
+    findings = (("net tibialis anterior excitation decreased with an AFO", "tib_ant_r.net_excitation", "<", _pct),
+                ("net soleus excitation not diminished with an AFO", "soleus_r.net_excitation", ">=", _pct),
+                ("soleus-induced ankle accelerations reduced (smaller magnitude)", "soleus_r.peak_ankle_acc", ">",
+                 _magnitude))
+    lines.append("| 000's finding | " + " | ".join(f"{s} (best run)" for s in best) + " |")
+    lines.append("|---|" + "---|" * len(best))
+    for text, key, op, change in findings:
+        marks = []
+        for s in best:
+            v, base = best[s][key], none[key]
+            ok = v < base if op == "<" else v >= base if op == ">=" else v > base
+            marks.append(("yes" if ok else "no") + f" ({change(v, base)})")
+        lines.append(f"| {text} | " + " | ".join(marks) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_doc(text: str) -> None:
+    doc = DOC.read_text()
+    a, b = doc.index(BEGIN) + len(BEGIN), doc.index(END)
+    DOC.write_text(doc[:a] + "\n" + text + doc[b:])
+
+
+def main() -> None:
+    write_csv(evaluate_all())
+    text = table(read_csv())
+    write_doc(text)
+    print(text)
 
 
 if __name__ == "__main__":
