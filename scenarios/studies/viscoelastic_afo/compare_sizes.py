@@ -87,7 +87,8 @@ def table(rows: list[dict]) -> str:
     """The markdown table and the findings, from the CSV's rows."""
     none = next(r for r in rows if r["condition"] == "none")
     lines = ["| condition | run | fitness | speed [m/s] | CoT [J/(kg m)] | TA net exc. | SOL net exc. | GAS net exc. "
-             "| VAS net exc. | SOL-induced ankle acc. [deg/s^2] (change of magnitude) | AFO-induced ankle acc. [deg/s^2] |",
+             "| VAS net exc. | SOL-induced ankle acc. [deg/s^2] (change of magnitude) "
+             "| AFO-induced ankle acc. [deg/s^2] |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def cells(r: dict, change: bool) -> list[str]:
