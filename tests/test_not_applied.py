@@ -29,7 +29,6 @@ NOT_APPLIED = [
     ("optimizer", "update_eigen_modulo = 10", "update_eigen_modulo"),
     ("model", "max_integration_step_size = 0.001", "max_integration_step_size"),
     ("model", "use_fixed_control_step_size = 0", "use_fixed_control_step_size"),
-    ("model", "neural_delays { soleus = 0.02 }", "neural_delays"),
     ("model", "muscle_input_soft_limits = [0 1 2]", "muscle_input_soft_limits"),
     ("model", "zero_velocity_equilibration = 1", "zero_velocity_equilibration"),
     ("model", "integration_accuracy = 0.01", "integration_accuracy"),

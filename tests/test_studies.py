@@ -11,9 +11,9 @@ from scone_py.cli import main
 from tests.conftest import REPO
 
 STUDIES = REPO / "scenarios" / "studies"
-#: include files (the content of a block, not a scenario): each is included by a scenario of its folder
-FRAGMENTS = ["afo_stiffness_pf_weakness/patient_model.scone"]
-SCENARIOS = sorted(p for p in STUDIES.rglob("*.scone") if str(p.relative_to(STUDIES)) not in FRAGMENTS)
+SCENARIOS = sorted(STUDIES.rglob("*.scone"))
+#: include files holding the content of a block (.zml, as SCONE's own such files): each is included by a scenario
+FRAGMENTS = sorted(str(p.relative_to(STUDIES)) for p in STUDIES.glob("*/*.zml"))
 #: baseline scenario -> the .par it starts from (the init block's file)
 BASELINES = {
     "equinus_negative_stiffness_afo/unimpaired.scone": "equinus_negative_stiffness_afo/init/unimpaired.par",

@@ -223,6 +223,9 @@ class BuildContext:
     legs: list = field(default_factory=list)  # the model's legs (scone_py.scenario.model_names.Leg), left first
     location: SideLocation = field(default_factory=SideLocation)
     used_types: dict[str, bool] = field(default_factory=dict)  # type name -> runnable
+    #: the model block's neural_delays (name -> two-way delay [s]) and control step [s], for scripts
+    neural_delays: dict[str, float] = field(default_factory=dict)
+    control_step: float | None = None
 
     def warn(self, message: str, loc=None, category: str = "warning", **data) -> None:
         self.warnings.append(SconeWarning(message, loc, category, data))

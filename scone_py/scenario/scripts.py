@@ -117,6 +117,28 @@ class ScriptMuscle(ScriptActuator):
 
 
 
+def _delayed_muscle_sensor(quantity: str):
+    def create(self, delay) -> ScriptDelayedSensor:
+        return self._model.delayed_sensor(("muscle", quantity, self._i), self._name, delay)
+
+    create.__name__ = f"create_delayed_{quantity}_sensor"
+    return create
+
+
+#: SCONE's delayed muscle sensors (MuscleForceSensor, ...): what each reads, normalised as SCONE's sensors are
+DELAYED_MUSCLE_SENSORS = {"force": "normalized_force", "length": "normalized_fiber_length",
+                          "velocity": "normalized_fiber_velocity", "activation": "activation"}
+for _kind, _q in DELAYED_MUSCLE_SENSORS.items():
+    setattr(ScriptMuscle, f"create_delayed_{_kind}_sensor", _delayed_muscle_sensor(_q))
+
+
+def _create_delayed_actuator(self, delay) -> ScriptDelayedActuator:
+    return self._model.delayed_actuator(self._i, self._name, delay)
+
+
+ScriptMuscle.create_delayed_actuator = _create_delayed_actuator  # type: ignore[attr-defined]
+
+
 def _muscle_quantity(quantity: str):
     def read(self) -> float:
         return self._model.state().muscle(quantity, self._i)
@@ -145,6 +167,133 @@ class ScriptDof(_Part):
 
     def is_rotational(self) -> bool:
         return not self._name.endswith(("_tx", "_ty", "_tz"))
+
+    def create_delayed_position_sensor(self, delay) -> ScriptDelayedSensor:
+        return self._model.delayed_sensor(("dof", "position", self._i), self._name, delay)
+
+    def create_delayed_velocity_sensor(self, delay) -> ScriptDelayedSensor:
+        return self._model.delayed_sensor(("dof", "velocity", self._i), self._name, delay)
+
+
+class ScriptDelayedSensor(_Handle):
+    """A sensor read with a neural delay (SCONE's LuaDelayedSensor): ``value()`` is the sensor's value
+    ``delay_buffer_size()`` control steps ago (the first value before that)."""
+
+    _what = "delayed sensor"
+
+    def __init__(self, model: ScriptModel, channel: int, size: int):
+        self._model, self._channel, self._size = model, channel, size
+
+    def value(self) -> float:
+        return self._model.delays.sensor_value(self._channel)
+
+    def delay_buffer_size(self) -> int:
+        return self._size
+
+
+class ScriptDelayedActuator(_Handle):
+    """An actuator input with a neural delay (SCONE's LuaDelayedActuator): what ``add_input(u)`` adds this control
+    step reaches the actuator ``delay_buffer_size()`` control steps later."""
+
+    _what = "delayed actuator"
+
+    def __init__(self, model: ScriptModel, channel: int, size: int):
+        self._model, self._channel, self._size = model, channel, size
+
+    def add_input(self, value) -> None:
+        self._model.delays.add_actuator_input(self._channel, float(value))
+
+    def delay_buffer_size(self) -> int:
+        return self._size
+
+
+def delay_buffer_size(delay: float, control_step: float) -> int:
+    """Control steps of a one-way delay [s] (SCONE's GetDelaySampleSize of the two-way delay 2 * delay: the
+    nearest whole number of steps, at least 1)."""
+    return max(1, int(math.floor(max(1.0, 0.5 * (2.0 * delay) / control_step) + 0.5)))
+
+
+class DelayLines:
+    """The delay buffers of one simulation's script (SCONE's DelayedSensorGroup / DelayedActuatorGroup): per
+    channel a ring of ``size`` values with SCONE's circular-buffer rule (front: the oldest value kept, back: the one
+    being written; advancing a full ring drops its front). The batch calls :meth:`before_update` and
+    :meth:`after_update` around the script's update() each control step (SCONE's Model::UpdateControlValues)."""
+
+    def __init__(self):
+        self.sensors: list[tuple] = []  # (key, size): key = ("muscle" | "dof", quantity, index)
+        self.actuators: list[tuple] = []  # (muscle index, size)
+        self._rings: list[list] = []  # per sensor then per actuator channel: [values, in, out]
+
+    def add_sensor(self, key: tuple, size: int) -> int:
+        for k, (other, n) in enumerate(self.sensors):
+            if other == key:
+                if n != size:
+                    raise ScriptError(f"a delayed sensor of the same quantity cannot have different delays "
+                                      f"({n} and {size} control steps)")
+                return k
+        self.sensors.append((key, size))
+        return len(self.sensors) - 1
+
+    def add_actuator(self, muscle: int, size: int) -> int:
+        for k, (other, n) in enumerate(self.actuators):
+            if other == muscle:
+                if n != size:
+                    raise ScriptError(f"a delayed actuator cannot have different delays ({n} and {size} control "
+                                      "steps)")
+                return k
+        self.actuators.append((muscle, size))
+        return len(self.actuators) - 1
+
+    def reset(self) -> None:
+        self._rings = [[[0.0] * n, 0, 0] for _, n in self.sensors + self.actuators]
+
+    @staticmethod
+    def _advance(ring: list) -> None:
+        n = len(ring[0])
+        ring[1] = (ring[1] + 1) % n
+        if ring[1] == ring[2]:
+            ring[2] = (ring[2] + 1) % n
+
+    def sensor_value(self, k: int) -> float:
+        ring = self._rings[k]
+        return ring[0][ring[2]]
+
+    def add_actuator_input(self, k: int, value: float) -> None:
+        ring = self._rings[len(self.sensors) + k]
+        ring[0][ring[1]] += value
+
+    def _write_sensors(self, state) -> None:
+        for (key, _), ring in zip(self.sensors, self._rings):
+            kind, quantity, i = key
+            ring[0][ring[1]] = state.muscle(quantity, i) if kind == "muscle" else state.dof(quantity, i)
+
+    def _actuators(self):
+        return zip(self.actuators, self._rings[len(self.sensors):])
+
+    def before_update(self, state, first: bool) -> None:
+        """Before the script's update(): at t > 0 each delayed actuator's oldest input goes to its actuator, its
+        ring advances and the new slot starts at 0; at t = 0 the slots start at 0 and the sensors take the
+        current values."""
+        if not self._rings:
+            self.reset()
+        for (muscle, _), ring in self._actuators():
+            if not first:
+                state.add_input(muscle, ring[0][ring[2]])
+                self._advance(ring)
+            ring[0][ring[1]] = 0.0
+        if first:
+            self._write_sensors(state)
+
+    def after_update(self, state, first: bool) -> None:
+        """After the script's update(): at t > 0 the sensor rings advance and take the current values; at t = 0
+        what the script added goes to the actuators at once."""
+        if first:
+            for (muscle, _), ring in self._actuators():
+                state.add_input(muscle, ring[0][ring[2]])
+            return
+        for ring in self._rings[:len(self.sensors)]:
+            self._advance(ring)
+        self._write_sensors(state)
 
 
 class ScriptBody(_Handle):
@@ -263,9 +412,15 @@ class ScriptModel(_Handle):
 
     _what = "model"
 
-    def __init__(self, names, max_duration: float):
+    def __init__(self, names, max_duration: float, neural_delays: dict | None = None,
+                 control_step: float | None = None):
         self._names = names
         self._state = _BuildState(max_duration)
+        #: the model's neural_delays block: name -> two-way delay [s]
+        self._neural_delays = dict(neural_delays or {})
+        self._control_step = control_step
+        #: the delayed sensors and actuators the script made; None where its block cannot have them
+        self.delays: DelayLines | None = DelayLines()
         self._muscles = [ScriptMuscle(self, i, n) for i, n in enumerate(names.muscles)]
         self._dofs = [ScriptDof(self, i, n) for i, n in enumerate(names.dofs)]
         self._bodies = [ScriptBody(self, n) for n in names.bodies]
@@ -342,6 +497,52 @@ class ScriptModel(_Handle):
 
     def find_body_index(self, name: str) -> int:
         return [b.name() for b in self._bodies].index(self.find_body(name).name()) + 1
+
+    # -- neural delays (SCONE's neural_delays block of the model: two-way delays) ----------------------------------
+    def find_two_way_neural_delay(self, name: str) -> float:
+        """The model's neural_delays entry of ``name`` [s], 0 where it has none."""
+        return float(self._neural_delays.get(str(name), 0.0))
+
+    def find_one_way_neural_delay(self, name: str) -> float:
+        return 0.5 * self.find_two_way_neural_delay(name)
+
+    def _delay_size(self, delay, what: str, sensor: bool) -> int:
+        if self.delays is None:
+            raise ScriptError(f"{what}: delayed sensors and actuators belong to a ScriptController's script",
+                              hint="create them in the init() of a ScriptController")
+        if self._control_step is None:
+            raise ScriptError(f"{what}: the model's control step is not known here")
+        delay = float(delay)
+        if sensor and not delay > 0.0:
+            raise ScriptError(f"{what}: invalid neural delay {delay} (a delayed sensor needs a positive delay)")
+        return delay_buffer_size(delay, self._control_step)
+
+    def delayed_sensor(self, key: tuple, name: str, delay) -> ScriptDelayedSensor:
+        size = self._delay_size(delay, f"the delayed {key[1]} sensor of {name}", True)
+        return ScriptDelayedSensor(self, self.delays.add_sensor(key, size), size)
+
+    def delayed_actuator(self, muscle: int, name: str, delay) -> ScriptDelayedActuator:
+        size = self._delay_size(delay, f"the delayed actuator of {name}", False)
+        return ScriptDelayedActuator(self, self.delays.add_actuator(muscle, size), size)
+
+    def _muscle_index(self, name: str) -> int:
+        return self._muscles.index(self.find_muscle(name))
+
+    def create_delayed_muscle_force_sensor(self, muscle: str, delay) -> ScriptDelayedSensor:
+        return self.delayed_sensor(("muscle", "normalized_force", self._muscle_index(muscle)), muscle, delay)
+
+    def create_delayed_muscle_length_sensor(self, muscle: str, delay) -> ScriptDelayedSensor:
+        return self.delayed_sensor(("muscle", "normalized_fiber_length", self._muscle_index(muscle)), muscle, delay)
+
+    def create_delayed_muscle_velocity_sensor(self, muscle: str, delay) -> ScriptDelayedSensor:
+        return self.delayed_sensor(("muscle", "normalized_fiber_velocity", self._muscle_index(muscle)), muscle,
+                                   delay)
+
+    def create_delayed_muscle_activation_sensor(self, muscle: str, delay) -> ScriptDelayedSensor:
+        return self.delayed_sensor(("muscle", "activation", self._muscle_index(muscle)), muscle, delay)
+
+    def create_delayed_muscle_actuator(self, muscle: str, delay) -> ScriptDelayedActuator:
+        return self.delayed_actuator(self._muscle_index(muscle), muscle, delay)
 
 
 class ScriptParams(_Handle):
@@ -633,7 +834,7 @@ class Script:
     """One simulation's copy of a block's script: loaded, its ``init`` run with the block's parameters."""
 
     def __init__(self, path: Path, properties: dict[str, str], names, max_duration: float, node, required: str,
-                 log=None):
+                 log=None, neural_delays: dict | None = None, control_step: float | None = None):
         self.path = Path(path)
         self.messages: list[tuple[str, str]] = []
         self._log = log or (lambda level, msg: self.messages.append((level, " ".join(str(m) for m in msg))))
@@ -644,7 +845,7 @@ class Script:
         if required not in self.impl.functions:
             raise ScriptError(f"{self.path.name} has no function {required}(), which a script of this block needs",
                               node.key_loc, f"define {required}(...) in the script")
-        self.model = ScriptModel(names, max_duration) if names is not None else None
+        self.model = ScriptModel(names, max_duration, neural_delays, control_step) if names is not None else None
         self._frame = ScriptFrame(0.0)
         self._params = None
         #: files the script uses besides itself (the block's external_files), copied with it into results folders

@@ -387,12 +387,19 @@ class BatchSimulation:
         ends its simulation (SCONE's ComputeControls result)."""
         self.script_inputs[:] = 0.0
         t = self.time
+        first = t <= 0.0  # SCONE's Model::UpdateControlValues: GetTime() > 0 or not
         for k in self.controller.scripts:
             on = (k.window[:, 0] <= t + 1e-12) & (t + 1e-12 < k.window[:, 1]) & self.running
-            for s in np.flatnonzero(on):
-                if k.scripts[s].update(t):
+            for s in np.flatnonzero(self.running):
+                script = k.scripts[s]
+                lines = script.model.delays if script.model is not None else None
+                if lines is not None and (lines.sensors or lines.actuators):
+                    lines.before_update(script.model.state(), first)
+                if on[s] and script.update(t):
                     self.running[s] = False
                     self.end_time[s] = t
+                if lines is not None and (lines.sensors or lines.actuators):
+                    lines.after_update(script.model.state(), first)
 
     def _enable_external_forces(self, model, pushed: list, body_id) -> None:
         """External-force slots on the pushed bodies; SCONE's Hyfydy models need enable_external_forces = 1 (its

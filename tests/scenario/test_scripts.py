@@ -243,3 +243,119 @@ def update(model, time):
                                         "} }")
     with pytest.raises(SconeError, match="External forces are not enabled"):
         scone_py.evaluate(disabled, par=PAR)
+
+
+def delays_scenario(tmp_path, script: str, suffix: str = ".py"):
+    """A standing H0918v3 with SCONE's neural_delays block and a ScriptController; control step 5 ms."""
+    path = write(tmp_path / f"delays{suffix}", script)
+    return write(tmp_path / "d.scone", f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 0.3
+		ModelMuJoCo {{ model_file = {REPO / 'scenarios/models/H0918v3.xml'} initial_load = 1
+			fixed_control_step_size = 0.005
+			neural_delays {{ soleus = 0.040 ankle_angle = 0.030 }} }}
+		ScriptController {{ name = Mine script_file = {path} }}
+		CompositeMeasure {{ BalanceMeasure {{ termination_height = 0.6 }} }} }} }}""")
+
+
+def test_a_delayed_actuator_applies_its_input_its_buffer_size_of_control_steps_later(tmp_path):
+    """Tutorial 6d's delayed actuator (SCONE's DelayedActuatorGroup, Model::UpdateControlValues): a one-way delay
+    of 20 ms (half of neural_delays' two-way 40 ms) is 4 control steps of 5 ms; what update() adds at step k reaches
+    the muscle at step k + 4, and the first input from the start. The left soleus gets the same input at once."""
+    script = """def init(model, par, side):
+    global late, now, size
+    late = model.find_muscle("soleus_r").create_delayed_actuator(model.find_one_way_neural_delay("soleus"))
+    now = model.find_muscle("soleus_l")
+    size = late.delay_buffer_size()
+def update(model, time):
+    late.add_input(0.1 + 0.5 * time)
+    now.add_input(0.1 + 0.5 * time)
+    return False
+"""
+    f = delays_scenario(tmp_path, script)
+    sim = BatchSimulation(f, [{}], record=200.0)  # a sample per control step
+    sim.run()
+    ns = sim.scripts[0][0].impl.namespace
+    assert ns["size"] == 4
+    ch = sim.recorder.arrays(0)
+    # sample 0 is the initial state; sample k >= 1 holds the excitation of control step k - 1
+    right, left = ch["soleus_r.excitation"][1:], ch["soleus_l.excitation"][1:]
+    assert len(right) == 60
+    np.testing.assert_array_equal(right[4:], left[:-4])  # 4 control steps later, the same numbers
+    np.testing.assert_array_equal(right[:5], np.full(5, left[0]))  # the first input until then
+    assert np.all(np.diff(left) > 0)  # the input grows: a shift is visible
+
+
+def test_a_delayed_sensor_reads_its_value_its_buffer_size_of_control_steps_ago(tmp_path):
+    """Delayed length and position sensors (SCONE's DelayedSensorGroup): at control step k a one-way delay of
+    20 ms (4 steps) reads the value of step k - 4, the first value until then; 15 ms (the ankle's 30 ms two-way) is
+    3 steps. A sensor asked for twice with the same delay is one channel."""
+    script = """def init(model, par, side):
+    global length, again, ankle, soleus, dof, log
+    soleus = model.find_muscle("soleus_r")
+    dof = model.find_dof("ankle_angle_r")
+    length = soleus.create_delayed_length_sensor(model.find_one_way_neural_delay("soleus"))
+    again = model.create_delayed_muscle_length_sensor("soleus_r", 0.02)
+    ankle = dof.create_delayed_position_sensor(model.find_one_way_neural_delay("ankle_angle"))
+    log = []
+def update(model, time):
+    log.append((length.value(), again.value(), soleus.normalized_fiber_length(), ankle.value(), dof.position()))
+    return False
+"""
+    sim = BatchSimulation(delays_scenario(tmp_path, script), [{}])
+    sim.run()
+    ns = sim.scripts[0][0].impl.namespace
+    log = np.array(ns["log"])
+    # update() runs once more at t = 0 before the first step: the initial activations come from the controller
+    # (initialize_activations_from_controller, as SCONE does), after which the muscles are equilibrated again; at
+    # t = 0 the rings take the current values, so each call reads what it sees
+    assert log[0][0] == log[0][2] and log[1][0] == log[1][2]
+    log = log[1:]
+    assert len(log) == 60 and ns["ankle"].delay_buffer_size() == 3
+    assert len(sim.scripts[0][0].model.delays.sensors) == 2  # length (twice) and position
+    delayed, again, current, ankle, position = log.T
+    np.testing.assert_array_equal(delayed, again)
+    np.testing.assert_array_equal(delayed[4:], current[:-4])
+    np.testing.assert_array_equal(delayed[:5], np.full(5, current[0]))
+    np.testing.assert_array_equal(ankle[3:], position[:-3])
+    assert np.ptp(current) > 1e-3 and np.ptp(position) > 1e-3  # the values change: the shifts are visible
+
+
+def test_delayed_sensors_need_a_positive_delay_and_one_delay_per_sensor(tmp_path):
+    bad = "def init(model, par, side):\n    model.find_muscle('soleus_r').create_delayed_force_sensor(0)\n" \
+          "def update(model, time):\n    return False\n"
+    with pytest.raises(SconeError, match="invalid neural delay 0"):
+        scone_py.load(delays_scenario(tmp_path, bad))
+    twice = "def init(model, par, side):\n    m = model.find_muscle('soleus_r')\n" \
+            "    m.create_delayed_force_sensor(0.01)\n    m.create_delayed_force_sensor(0.02)\n" \
+            "def update(model, time):\n    return False\n"
+    with pytest.raises(SconeError, match="cannot have different delays"):
+        scone_py.load(delays_scenario(tmp_path, twice))
+    assert scone_py.load(delays_scenario(tmp_path, "def update(model, time):\n    return False\n")) is not None
+
+
+def test_the_neural_delays_lua_script_of_tutorial_6d_runs(tmp_path):
+    """Tutorial 6d's controller (every muscle a delayed length and force reflex through a delayed actuator, its
+    delays from the model's neural_delays), written here in Lua as the tutorial has it: it builds its 3 parameters
+    per muscle and simulates."""
+    lua()
+    script = """function init(model, par, side)
+  sensorL, sensorF, actuator, KL = {}, {}, {}, {}
+  for i = 1, model:muscle_count() do
+    local mus = model:muscle(i)
+    local delay = model:find_one_way_neural_delay(string.sub(mus:name(), 1, -3))
+    if delay == 0 then delay = 0.01 end
+    sensorL[i] = mus:create_delayed_length_sensor(delay)
+    sensorF[i] = mus:create_delayed_force_sensor(delay)
+    actuator[i] = mus:create_delayed_actuator(delay)
+    KL[i] = par:create_from_mean_std(mus:name() .. ".KL", 0.5, 0.01, 0, 4)
+  end
+end
+function update(model)
+  for i = 1, #actuator do
+    actuator[i]:add_input(KL[i] * (sensorL[i]:value() - 0.9) + 0.2 * sensorF[i]:value())
+  end
+  return false
+end"""
+    f = delays_scenario(tmp_path, script, ".lua")
+    assert len(scone_py.load(f).params.names()) == 18
+    ev = scone_py.evaluate(f)
+    assert ev.error is None and ev.sim_time > 0.05

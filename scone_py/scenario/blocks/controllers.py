@@ -773,7 +773,10 @@ def make_script(comp, ctx: BuildContext, required: str):
     node = comp.child_node("script_file")
     path = ctx.find_file(comp.values["script_file"], node)
     properties = {c.key: c.value for c in comp.node.children if not c.children}
-    script = Script(path, properties, ctx.model, float("nan"), comp.node, required)
+    script = Script(path, properties, ctx.model, float("nan"), comp.node, required,
+                    neural_delays=ctx.neural_delays, control_step=ctx.control_step)
+    if script.model is not None and comp.category != "Controller":
+        script.model.delays = None  # delayed sensors and actuators are a controller's (SCONE steps them there)
     extra = comp.child_node("external_files")
     if extra is not None:  # files the script reads, copied into the results folder with it (SCONE's resources)
         nodes = extra.children if extra.children else [extra]

@@ -83,9 +83,10 @@ class Model(Component):
         Prop("MuscleGroup", "any", None, repeat=True, doc="a named group of muscles { name muscles }",
              ignored=GROUPS),
         Prop("initialize_activations_from_controller", "bool", None, doc="start from the controller's output"),
-        Prop("neural_delays", "any", None, doc="{ name = two-way delay } for spinal / script controllers",
-             ignored="two-way neural delays serve SCONE's spinal, neural-network and script controllers, which "
-                     "scone-py does not run; reflexes take their delays from their own delay keys"),
+        Prop("neural_delays", "any", None, "s", doc="{ name = two-way delay } [s]: what scripts read with "
+             "model:find_one_way_neural_delay(name) (half the entry) and find_two_way_neural_delay (SCONE's; its "
+             "spinal and neural-network controllers, which scone-py does not run, read it too); reflexes take their "
+             "delays from their own delay keys"),
         Prop("planar", "bool", None, doc="planar model (automatic when not given)", only=(True,),
              ignored="scone-py's plant is planar (3D models are not supported yet)"),
         Prop("user_input_file", "path", "", doc="file with user inputs", ignored="user inputs are not supported"),
@@ -188,6 +189,8 @@ class Model(Component):
             if p.name not in skip and p.name not in v:
                 self.read(ctx, p.name)
         ctx.legs = names.legs(self.values["leg_upper_body"])
+        ctx.neural_delays = self.neural_delay_table()
+        ctx.control_step = float(self.values["fixed_control_step_size"])
         self.check_state_init_file(ctx)
         self.build_modifiers(ctx, names)
         self.build_properties(ctx, names)
@@ -203,6 +206,19 @@ class Model(Component):
 
     def check_model_file(self, path, node) -> None:
         pass
+
+    def neural_delay_table(self) -> dict[str, float]:
+        """The neural_delays block as name -> two-way delay [s] (a located error for a value that is not a
+        number)."""
+        node = self.node.get("neural_delays")
+        out: dict[str, float] = {}
+        for c in node.children if node is not None else []:
+            try:
+                out[c.key] = float(c.value)
+            except (TypeError, ValueError):
+                raise c.error(f"neural_delays {c.key}: {c.value!r} is not a delay in seconds",
+                              "write name = seconds, e.g. soleus = 0.040") from None
+        return out
 
     def build_devices(self, ctx: BuildContext) -> None:
         """Device blocks (orthoses, added parts), in file order; their parameters follow the model's own."""
