@@ -174,6 +174,7 @@ class BatchSimulation:
         # what the measures read beyond the default frame: all until the measures are built and say (the limit
         # moments are read while they are being built)
         self._needs_limit_torque, self._needs_muscle_moment, self._needs_com_velocity = True, False, False
+        self._inputs_cache = None  # (frame and what is read, the measures' Inputs of that frame)
         # made on first use (None until then)
         self._body_ids = None
         self._gate_since = None
@@ -654,20 +655,27 @@ class BatchSimulation:
             frame[:, ocol + 1] = (np.einsum("sbij,bj->sbi", R, axis) * self._cvel[:, ob, :3]).sum(axis=2)
 
     def inputs(self):
+        """What the measures (and the recorder's metabolic channels) read at the current state: made once per frame
+        and shared by everything that asks in that frame (nothing changes the state in between)."""
         from scone_py.measures.base import Inputs
 
+        key = (self._frame, self._needs_limit_torque, self._needs_muscle_moment, self._needs_com_velocity)
+        if self._inputs_cache is not None and self._inputs_cache[0] == key:
+            return self._inputs_cache[1]
         pl = self.plant
         grf, cop, _ = self.leg_grf_cop()
         # the limit-force moments only where a measure reads them (read while the measures are being built)
         limit = pl.limit_torque()[:, self.dof_adr] if self._needs_limit_torque else None
         # leg loads, GRF and COP are new arrays every frame, and fancy indexing copies the foot positions
-        return Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
+        x = Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
                       pl.xipos[:, self.foot_bodies], pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
                       self.qacc[:, self.dof_adr], limit, pl.excitation.copy(), pl.activation.copy(),
                       pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf, cop, self.body_point,
                       pl.muscle_moment()[:, self.dof_adr] if self._needs_muscle_moment else None,
                       self.com_velocity() if self._needs_com_velocity else None,
                       self.body_com_offset, self.body_rotation)
+        self._inputs_cache = (key, x)
+        return x
 
     def update_measures(self) -> None:
         if self.measure is None or not self.measure.active(self.time):

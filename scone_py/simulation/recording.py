@@ -29,6 +29,7 @@ their units are listed in ``docs/storage.md``:
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from scone_py.devices.laws import OUT_MOMENT
 from scone_py.model import muscles as mus
@@ -36,6 +37,31 @@ from scone_py.model import muscles as mus
 MUSCLE_CHANNELS = ("excitation", "activation", "fiber_length", "fiber_length_norm", "fiber_velocity",
                    "fiber_velocity_norm", "force", "force_norm", "active_fiber_force", "tendon_length", "mtu_length")
 LEG_CHANNELS = ("grf_x", "grf_y", "grf_norm_y", "cop_x", "free_moment", "state", "moment_z")
+
+
+@njit(cache=True)
+def leg_channels(contact_out, spheres, first, grf, cop, bw, state, out):
+    """The LEG_CHANNELS of every simulation and leg (out: nsim, nlegs, 7) from the contact spheres' outputs (force
+    xyz, point xyz), the legs' GRF [BW] and centre of pressure (BatchSimulation.leg_grf_cop) and the gait states
+    (state: nsim, nlegs; -1 without a gait state machine). Each leg's spheres (spheres[first[i]:first[i + 1]]) are
+    summed in that order from 0.0, as numpy's sum over them does (the same numbers, the sign of a zero included)."""
+    nsim, nlegs = out.shape[0], out.shape[1]
+    for s in range(nsim):
+        for i in range(nlegs):
+            free = 0.0
+            moment = 0.0
+            for j in range(first[i], first[i + 1]):
+                k = spheres[j]
+                fx, fz = contact_out[s, k, 0], contact_out[s, k, 2]
+                free += (contact_out[s, k, 5] - cop[s, i, 2]) * fx - (contact_out[s, k, 3] - cop[s, i, 0]) * fz
+                moment += contact_out[s, k, 4] * fx
+            out[s, i, 0] = grf[s, i, 0] * bw
+            out[s, i, 1] = grf[s, i, 1] * bw
+            out[s, i, 2] = grf[s, i, 1]
+            out[s, i, 3] = cop[s, i, 0]
+            out[s, i, 4] = free
+            out[s, i, 5] = state[s, i]
+            out[s, i, 6] = -moment
 
 
 def energy_measure(sim):
@@ -132,41 +158,55 @@ class Recorder:
         pl = sim.plant
         P = pl.muscle_table
         nsim = pl.nsim
-        q, qd = pl.qpos[:, sim.qpos_adr], pl.qvel[:, sim.dof_adr]
-        # the acceleration at this state and its forces (the integrator's qacc is one step older); the simulation's
-        # own qacc, which controllers and measures read, is left as it was
-        qdd = self._acceleration()[:, sim.dof_adr]
-        dof_of = sim.dof_adr
-        cols = [np.stack([q, qd, qdd], axis=2).reshape(nsim, -1), pl.limit_torque()[:, self.limit_dofs],
-                pl.muscle_moment()[:, dof_of[self.joint_dofs]],
-                pl.device_out[:, :, OUT_MOMENT] @ self.device_on_dof]
+        row = np.empty((nsim, len(self.names)))
+        k = 0
 
-        L = pl.mtu_length
+        def put(block: np.ndarray) -> None:  # the next columns of the row
+            nonlocal k
+            w = block.shape[1]
+            row[:, k:k + w] = block
+            k += w
+
+        # per dof: position, velocity and the acceleration at this state and its forces (the integrator's qacc is
+        # one step older); the simulation's own qacc, which controllers and measures read, is left as it was
+        nd = len(sim.dof_adr)
+        row[:, 0:3 * nd:3] = pl.qpos[:, sim.qpos_adr]
+        row[:, 1:3 * nd:3] = pl.qvel[:, sim.dof_adr]
+        row[:, 2:3 * nd:3] = self._acceleration()[:, sim.dof_adr]
+        k = 3 * nd
+        put(pl.limit_torque()[:, self.limit_dofs])
+        put(pl.muscle_moment()[:, sim.dof_adr[self.joint_dofs]])
+        put(pl.device_out[:, :, OUT_MOMENT] @ self.device_on_dof)
         ch = pl.muscle_channel
         force = pl.tendon_force
-        muscle = [pl.excitation, pl.activation, pl.fiber_length, ch(mus.OUT_NORM_LENGTH), ch(mus.OUT_FIBER_VELOCITY),
+        muscle = (pl.excitation, pl.activation, pl.fiber_length, ch(mus.OUT_NORM_LENGTH), ch(mus.OUT_FIBER_VELOCITY),
                   ch(mus.OUT_NORM_VELOCITY), force, force / P[:, :, mus.FMAX], ch(mus.OUT_ACTIVE_FORCE),
-                  ch(mus.OUT_TENDON_LENGTH), L]
-        cols.append(np.stack(muscle, axis=2).reshape(nsim, -1))
+                  ch(mus.OUT_TENDON_LENGTH), pl.mtu_length)
+        nc, nm = len(muscle), pl.n_muscles
+        for c, values in enumerate(muscle):  # per muscle its channels in MUSCLE_CHANNELS order
+            row[:, k + c:k + nc * nm:nc] = values
+        k += nc * nm
         if sim.legs:
-            cols.append(self._legs().reshape(nsim, -1))
-        com = sim.subtree_com[:, sim.root_body]
-        cols.append(com[:, :2])
-        if self.device_channels:
-            cols.append(np.stack([pl.device_out[:, i, c] for i, c in self.device_channels], axis=1))
-        x = sim.inputs()
-        power = self.energy.muscle_power(x)
-        cols += [power, power.sum(axis=1, keepdims=True) + self.energy.basal]
+            put(self._legs().reshape(nsim, -1))
+        put(sim.subtree_com[:, sim.root_body, :2])
+        for i, c in self.device_channels:
+            row[:, k] = pl.device_out[:, i, c]
+            k += 1
+        power = self.energy.muscle_power(sim.inputs())
+        put(power)
+        row[:, k] = power.sum(axis=1) + self.energy.basal
+        k += 1
         if sim.pushed_bodies:
-            cols.append(pl.external_force.reshape(nsim, -1))
+            put(pl.external_force.reshape(nsim, -1))
         for keys, per_sim in zip(self.script_channels, sim.scripts):
             if keys:
                 frames = [script.store_data(sim.time) for script in per_sim]
-                cols.append(np.array([[f.get(k, np.nan) for k in keys] for f in frames]))
+                put(np.array([[f.get(key, np.nan) for key in keys] for f in frames]))
         if sim.controller is not None:
             R = len(sim.controller.reflex_names)
-            cols.append(reflex_outputs if reflex_outputs is not None else np.zeros((nsim, R)))
-        self.rows.append(np.concatenate(cols, axis=1))
+            put(reflex_outputs if reflex_outputs is not None else np.zeros((nsim, R)))
+        assert k == row.shape[1], (k, row.shape)
+        self.rows.append(row)
         self.times.append(sim.time)
 
     def _acceleration(self) -> np.ndarray:
@@ -190,17 +230,13 @@ class Recorder:
     def _legs(self) -> np.ndarray:
         sim = self.sim
         pl = sim.plant
-        out = np.zeros((pl.nsim, len(sim.legs), len(LEG_CHANNELS)))
+        out = np.empty((pl.nsim, len(sim.legs), len(LEG_CHANNELS)))
         grf, cop, _ = sim.leg_grf_cop()
-        c = pl.contact_out
-        state = sim.controller.machine.state if sim.controller is not None and sim.controller.machine else None
-        for i, spheres in enumerate(sim._leg_spheres):
-            F, r = c[:, spheres, 0:3], c[:, spheres, 3:6]
-            free = ((r[..., 2] - cop[:, i, 2:3]) * F[..., 0] - (r[..., 0] - cop[:, i, 0:1]) * F[..., 2]).sum(axis=1)
-            out[:, i, 0], out[:, i, 1] = grf[:, i, 0] * sim.bw, grf[:, i, 1] * sim.bw
-            out[:, i, 2], out[:, i, 3], out[:, i, 4] = grf[:, i, 1], cop[:, i, 0], free
-            out[:, i, 5] = state[:, i] if state is not None else -1
-            out[:, i, 6] = -(r[..., 1] * F[..., 0]).sum(axis=1)
+        machine = sim.controller.machine if sim.controller is not None else None
+        state = (machine.state.astype(float) if machine is not None
+                 else np.full((pl.nsim, len(sim.legs)), -1.0))
+        spheres, first = sim._leg_spheres_table()
+        leg_channels(pl.contact_out, spheres, first, grf, cop, float(sim.bw), state, out)
         return out
 
     def arrays(self, sim_index: int = 0) -> dict[str, np.ndarray]:
