@@ -8,9 +8,13 @@
 * with a ``target`` (seed 004: the stiffness at which a feature's fit reaches its normative value): every x in the
   swept range where the fitted polynomial equals the target.
 
-R^2 = 1 - SS_res / SS_tot of the least-squares fit (numpy.polyfit), 1 for a perfect fit.
+R^2 = 1 - SS_res / SS_tot of the least-squares fit (numpy.polyfit), 1 for a perfect fit. :func:`fit_rows` fits a
+table's rows (a sweep's summary, one row per run): per swept value the run with the best fitness, or all, over a
+sub-range of the swept values if asked.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -62,4 +66,42 @@ def fit(x, y, degree: int = 2, target: float | None = None) -> dict:
     if target is not None:
         out["target"] = float(target)
         out["reaches_target_at"] = crossings(c, float(target), lo, hi)
+    return out
+
+
+def cell_value(value) -> float:
+    """A table cell as a float (NaN where it is not a number)."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        return math.nan
+    return out
+
+
+def best_per_value(rows: list[dict], x: str) -> list[dict]:
+    """Per value of ``x`` the row with the lowest fitness, in the order of the values."""
+    best: dict = {}
+    for r in rows:
+        key = cell_value(r[x])
+        if key not in best or cell_value(r["fitness"]) < cell_value(best[key]["fitness"]):
+            best[key] = r
+    return [best[k] for k in sorted(best)]
+
+
+def fit_rows(rows: list[dict], x: str, y: str, degree: int, use: str = "best", x_min: float | None = None,
+             x_max: float | None = None, target: float | None = None) -> dict:
+    """``analysis.fits.fit`` of ``y`` against ``x`` over the rows with ``x_min <= x <= x_max``: per x the best run
+    (``use = "best"``) or every run (``"all"``); with the fitted minimum's value (``minimum``) for degrees 2 and 3
+    and the points used."""
+    sel = [r for r in rows
+           if (x_min is None or cell_value(r[x]) >= x_min) and (x_max is None or cell_value(r[x]) <= x_max)]
+    if use == "best":
+        sel = best_per_value(sel, x)
+    xs = np.array([cell_value(r[x]) for r in sel])
+    ys = np.array([cell_value(r.get(y)) for r in sel])
+    out = {"x": x, "y": y, "use": use, "x_min": x_min, "x_max": x_max,
+           **fit(xs, ys, degree, target), "points": [[float(a), float(b)] for a, b in zip(xs, ys)],
+           "seeds": [r.get("seed") for r in sel]}
+    if out.get("coefficients") is not None and out.get("optimum") is not None:
+        out["minimum"] = float(np.polyval(out["coefficients"], out["optimum"]))
     return out

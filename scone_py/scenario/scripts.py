@@ -329,6 +329,16 @@ class ScriptBody(_Handle):
     def ang_vel(self) -> Vec3:
         return Vec3(*self._model.state().body_point(self._name, None)[2])
 
+    def contact_force(self) -> Vec3:
+        """The ground contact force on the body [N] (world frame): the sum over its contact spheres (SCONE's
+        Body::GetContactForce; zero for a body without contact spheres)."""
+        return Vec3(*self._model.state().body_contact(self._name)[0])
+
+    def contact_point(self) -> Vec3:
+        """Where that force acts [m] (world frame): its centre of pressure on the ground, as the legs' (zero
+        without vertical force)."""
+        return Vec3(*self._model.state().body_contact(self._name)[1])
+
     def add_external_force(self, *xyz) -> None:
         """Add a force [N] (world frame; x, y, z or a vec3) that stays until its opposite is added."""
         self._model.state().add_external(self._name, "force", _vector(xyz))

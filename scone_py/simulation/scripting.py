@@ -114,6 +114,22 @@ class ScriptState:
         v = cvel[b, 3:] + np.cross(w, p - self.sim.subtree_com[self.s, mj.body_rootid[b]])
         return tuple(p), tuple(v), tuple(w)
 
+    def body_contact(self, name: str):
+        """(force [N], centre of pressure [m]) of the contact spheres on a body, world frame; the force summed over
+        its spheres in model order, the centre of pressure from their moments about the vertical axis (as
+        BatchSimulation.leg_grf_cop for a leg)."""
+        b = self._bodies[name]
+        c = self.sim.plant.contact_out[self.s]
+        force, mx, mz = np.zeros(3), 0.0, 0.0
+        for k, sphere in enumerate(self.sim.plant.model.spheres):
+            if sphere.body == b:
+                force += c[k, 0:3]
+                mx += c[k, 3] * c[k, 1]
+                mz += c[k, 5] * c[k, 1]
+        loaded = abs(force[1]) > 1e-9
+        cop = (mx / force[1] if loaded else 0.0, 0.0, mz / force[1] if loaded else 0.0)
+        return tuple(force), cop
+
     def body_rotation_vector(self, name: str):
         """The body's orientation as a rotation vector [rad] (axis times angle)."""
         q = np.zeros(4)

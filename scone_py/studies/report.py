@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scone_py.analysis.fits import fit
+from scone_py.analysis.fits import best_per_value, cell_value, fit_rows  # noqa: F401 (best_per_value, fit_rows: re-exported)
 from scone_py.studies.sweep import SweepSpec, best_par, evaluate_row, results_folder, sweep_folder
 
 #: the row keys that are not numbers
@@ -58,42 +58,6 @@ def round_rows(spec: SweepSpec, folder: Path | None = None, log=None) -> list[di
     return rows
 
 
-def _number(value) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        return math.nan
-    return out
-
-
-def best_per_value(rows: list[dict], x: str) -> list[dict]:
-    """Per value of ``x`` the row with the lowest fitness, in the order of the values."""
-    best: dict = {}
-    for r in rows:
-        key = _number(r[x])
-        if key not in best or _number(r["fitness"]) < _number(best[key]["fitness"]):
-            best[key] = r
-    return [best[k] for k in sorted(best)]
-
-
-def fit_rows(rows: list[dict], x: str, y: str, degree: int, use: str = "best", x_min: float | None = None,
-             x_max: float | None = None, target: float | None = None) -> dict:
-    """``analysis.fits.fit`` of ``y`` against ``x`` over the rows with ``x_min <= x <= x_max``: per x the best run
-    (``use = "best"``) or every run (``"all"``); with the fitted minimum's value (``minimum``) for degrees 2 and 3
-    and the points used."""
-    sel = [r for r in rows if (x_min is None or _number(r[x]) >= x_min) and (x_max is None or _number(r[x]) <= x_max)]
-    if use == "best":
-        sel = best_per_value(sel, x)
-    xs = np.array([_number(r[x]) for r in sel])
-    ys = np.array([_number(r.get(y)) for r in sel])
-    out = {"x": x, "y": y, "use": use, "x_min": x_min, "x_max": x_max,
-           **fit(xs, ys, degree, target), "points": [[float(a), float(b)] for a, b in zip(xs, ys)],
-           "seeds": [r.get("seed") for r in sel]}
-    if out.get("coefficients") is not None and out.get("optimum") is not None:
-        out["minimum"] = float(np.polyval(out["coefficients"], out["optimum"]))
-    return out
-
-
 def walking(rows: list[dict]) -> list[dict]:
     """The rows whose simulation ran its whole duration (not ``fell``; a row without the column is kept): a gait,
     not a fall, whose cost of transport and features mean something."""
@@ -108,9 +72,9 @@ def seed_spread(rows: list[dict], x: str, y: str = "cost_of_transport") -> dict:
     for k in sorted({int(r["round"]) for r in rows}):
         groups: dict = {}
         for r in rows:
-            v = _number(r.get(y))
+            v = cell_value(r.get(y))
             if int(r["round"]) == k and math.isfinite(v):
-                groups.setdefault(_number(r[x]), []).append(v)
+                groups.setdefault(cell_value(r[x]), []).append(v)
         values = []
         for key in sorted(groups):
             a = np.array(groups[key])

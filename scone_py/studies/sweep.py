@@ -694,8 +694,8 @@ def _columns(rows: list[dict], spec: SweepSpec) -> list[str]:
 
 def write_results(spec: SweepSpec, folder: Path, runs: list[Run], status: dict, log=print) -> dict:
     """summary.csv, fits.json and plots/ from the finished runs' summary.json files."""
+    from scone_py.analysis.fits import fit_rows
     from scone_py.core.parfile import write_atomic
-    from scone_py.studies.report import fit_rows
 
     rows = []
     for r in runs:

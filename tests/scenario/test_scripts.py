@@ -359,3 +359,30 @@ end"""
     assert len(scone_py.load(f).params.names()) == 18
     ev = scone_py.evaluate(f)
     assert ev.error is None and ev.sim_time > 0.05
+
+
+def test_a_bodys_contact_force_and_point_are_its_legs_ground_reaction(tmp_path):
+    """body:contact_force() and contact_point() (SCONE's LuaBody; ScriptMeasureJump.lua records the first's y):
+    for the foot of H0918v3, whose contact spheres are all on calcn_r, they are the right leg's recorded GRF [N] and
+    centre of pressure, sample for sample; a body without contact spheres has none."""
+    script = """def update(model, time):
+    return False
+def store_data(frame):
+    foot = model.find_body("calcn_r")
+    f, p = foot.contact_force(), foot.contact_point()
+    frame.set_value("foot.fx", f.x)
+    frame.set_value("foot.fy", f.y)
+    frame.set_value("foot.px", p.x)
+    frame.set_value("femur.fy", model.find_body("femur_r").contact_force().y)
+def init(m, par, side):
+    global model
+    model = m
+"""
+    f = controller(tmp_path, script)
+    ev = scone_py.evaluate(f)
+    ch = ev.channels
+    assert np.ptp(ch["foot.fy"]) > 100  # the foot is loaded and unloaded: the comparison means something
+    np.testing.assert_allclose(ch["foot.fy"], ch["leg1_r.grf_y"], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(ch["foot.fx"], ch["leg1_r.grf_x"], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(ch["foot.px"], ch["leg1_r.cop_x"], rtol=1e-12, atol=1e-12)
+    assert np.all(ch["femur.fy"] == 0.0)
