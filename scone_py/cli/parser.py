@@ -123,6 +123,9 @@ def build_parser(commands) -> argparse.ArgumentParser:
     p.add_argument("--address", help="ray: address of a running cluster (default: start a local one)")
     p.add_argument("--cores", type=int, default=0, help="cores the runs may use (default: all of this machine; "
                    "runs at once = cores / threads_per_run)")
+    p.add_argument("--status", action="store_true", help="only say where the sweep stands: each run's rounds "
+                   "(state, generations, best fitness, core-hours), the totals and, with a generation cap, the "
+                   "core-hours still to run; nothing runs")
     p.add_argument("--prune", action="store_true", help="only delete the intermediate .par files of every round "
                    "(each keeps its best and its newest), print the core-hours spent, and stop")
 

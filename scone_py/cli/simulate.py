@@ -241,11 +241,14 @@ def cmd_sweep(args) -> int:
         prune_sweep,
         run_sweep,
         sweep_folder,
+        sweep_status,
     )
 
     spec = load_spec(args.spec)
     for w in spec.warnings:
         print(f"warning: {w}", file=sys.stderr)
+    if args.status:
+        return _print_sweep_status(sweep_status(spec, args.output), args.json)
     if args.prune:
         folder = sweep_folder(spec, args.output)
         removed = prune_sweep(folder) if folder.is_dir() else 0
@@ -278,6 +281,33 @@ def cmd_sweep(args) -> int:
     for run, message in out["failed"]:
         print(f"run {run} failed: {message}", file=sys.stderr)
     return 1 if out["failed"] else 0
+
+
+def _print_sweep_status(st: dict, as_json: bool) -> int:
+    if as_json:
+        print(json.dumps(st, indent=2))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=st["folder"])
+    for col in ("run", "round", "state", "generations", "best fitness", "core-hours"):
+        table.add_column(col, justify="left" if col in ("run", "state") else "right", no_wrap=True)
+    for r in st["rounds"]:
+        best = "" if r["best_fitness"] is None else f"{r['best_fitness']:.6g}"
+        table.add_row(r["run"], str(r["round"]), r["state"], str(r["generations"]), best, f"{r['core_hours']:.2f}")
+    console = Console()
+    console.print(table)
+    done = sum(r["state"] == "finished" for r in st["rounds"])
+    line = (f"{done} of {len(st['rounds'])} rounds finished; {st['generations']} generations, "
+            f"{st['core_hours']:.2f} core-hours recorded")
+    if st["cap"] is not None:
+        line += f"; at most {st['cap']} generations a round: {st['remaining_generations']} to go"
+        if st["remaining_core_hours"] is not None:
+            line += (f", about {st['remaining_core_hours']:.1f} core-hours at the "
+                     f"{st['core_seconds_per_generation']:.1f} core-s a generation measured so far")
+    console.print(line)
+    return 0
 
 
 def cmd_results(args) -> int:

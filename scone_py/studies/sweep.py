@@ -428,6 +428,60 @@ def resumable_overrides(overrides: list[str]) -> list[str]:
     return out
 
 
+def max_generations(spec: SweepSpec) -> int | None:
+    """The sweep file's generation cap (``overrides { CmaOptimizer.max_generations = N }``), else None."""
+    for item in spec.overrides:
+        key, _, value = item.partition("=")
+        if key.strip().split(".")[-1] == "max_generations":
+            try:
+                return int(float(value))
+            except ValueError:
+                return None
+    return None
+
+
+def sweep_status(spec: SweepSpec, output: str | Path | None = None) -> dict:
+    """Where a sweep stands, read from its folder (nothing runs): per run and round its state (finished, running,
+    interrupted, error, pending), generations, best fitness and core-hours; the totals; and, where the sweep file
+    caps the generations, the rounds' generations still to run and what they cost at the core-seconds per
+    generation measured on the rounds whose CPU time is recorded (a round records it when its session ends).
+    Returns {"folder", "rounds": [...], "core_hours", "generations", "cap", "remaining_generations",
+    "core_seconds_per_generation", "remaining_core_hours"}."""
+    from scone_py.optim.results import read_folder
+
+    folder = sweep_folder(spec, output)
+    rows = []
+    total_gens, total_cpu, timed_gens = 0, 0.0, 0
+    for run in spec.runs():
+        for k in range(1, spec.rounds + 1):
+            root = folder / "runs" / run.id / f"round{k}"
+            found = results_folder(root)
+            prov = root / "provenance.json"
+            cpu = float(json.loads(prov.read_text()).get("cpu_seconds", 0.0)) if prov.is_file() else 0.0
+            row = {"run": run.id, "round": k, "state": "pending", "generations": 0, "best_fitness": None,
+                   "core_hours": cpu / 3600.0}
+            if found is not None and (found / "history.txt").is_file():
+                info = read_folder(found)
+                row.update(state=info.status, generations=info.generations, best_fitness=info.best_fitness)
+            rows.append(row)
+            total_gens += row["generations"]
+            total_cpu += cpu
+            if cpu > 0:  # a round's CPU time is recorded when its session ends: a running one has none yet
+                timed_gens += row["generations"]
+    cap = max_generations(spec)
+    out = {"folder": str(folder), "rounds": rows, "core_hours": total_cpu / 3600.0, "generations": total_gens,
+           "cap": cap, "remaining_generations": None, "core_seconds_per_generation": None,
+           "remaining_core_hours": None}
+    if cap is not None:
+        left = sum(max(cap - r["generations"], 0) for r in rows if r["state"] not in ("finished", "error"))
+        out["remaining_generations"] = left
+        if timed_gens:
+            rate = total_cpu / timed_gens
+            out["core_seconds_per_generation"] = rate
+            out["remaining_core_hours"] = left * rate / 3600.0
+    return out
+
+
 def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
     """Carry out (or continue) every round of one run, then evaluate its final best: the run's summary row. A task
     of one round (``run.round``, chain = best_of_seeds) carries out that round from ``run.start_par`` and returns

@@ -333,3 +333,32 @@ def test_a_fit_over_part_of_the_swept_range(tmp_path):
                                                                  "Fit { y = fitness degree = 1 x_min = 4 }")))
     assert [(f["y"], f["x_min"], f["x_max"]) for f in spec.fits] == [("measure.Effort", None, None),
                                                                      ("fitness", 4.0, None)]
+
+
+def test_status_says_where_an_interrupted_sweep_stands(tmp_path, monkeypatch, capsys):
+    """scone-py sweep FILE --status (nothing runs): the tiny sweep (2 generations a round) interrupted in round 2 of
+    its second run: run 1's rounds finished with 2 generations each, run 2's round 2 interrupted after 1; the cap
+    leaves 1 + 2 x 4 rounds' generations to go (the interrupted round's 1 and the 4 pending rounds' 2), priced at
+    the core-seconds a generation of the rounds whose CPU time is recorded."""
+    text = TINY.replace("values = [2 4 6]", "values = [2 4]")
+    spec = load_spec(write(tmp_path / "tiny.scone", text))
+    interrupt_at(monkeypatch, 8)
+    folder = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, folder, cores=1, log=lambda m: None)
+    from scone_py.studies.sweep import sweep_status
+
+    st = sweep_status(spec, folder)
+    states = [(r["run"], r["round"], r["state"], r["generations"]) for r in st["rounds"]]
+    assert states[:4] == [("stiffness=2_seed1", 1, "finished", 2), ("stiffness=2_seed1", 2, "finished", 2),
+                          ("stiffness=2_seed2", 1, "finished", 2), ("stiffness=2_seed2", 2, "interrupted", 1)]
+    assert all(s == "pending" and g == 0 for _, _, s, g in states[4:]) and len(states) == 8
+    assert st["cap"] == 2 and st["remaining_generations"] == 1 + 4 * 2 and st["generations"] == 7
+    rate = sum(r["core_hours"] for r in st["rounds"]) * 3600 / 7
+    assert st["core_seconds_per_generation"] == pytest.approx(rate)
+    assert st["remaining_core_hours"] == pytest.approx(9 * rate / 3600)
+    from scone_py.cli import main
+
+    assert main(["sweep", str(tmp_path / "tiny.scone"), "-o", str(folder), "--status"]) == 0
+    out = capsys.readouterr().out
+    assert "3 of 8 rounds finished; 7 generations" in out and "9 to go" in out
