@@ -244,3 +244,29 @@ def test_the_seed000_tables_in_the_docs_are_derived_from_the_committed_csv():
         if r["run"]:
             summary = STUDIES / "viscoelastic_afo" / "afo_sizes_sweep" / "runs" / r["run"] / "summary.json"
             assert json.loads(summary.read_text())["fitness"] == r["fitness"]
+
+
+def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
+    """docs/studies/equinus_negative_stiffness_afo.md's table is compare_cases.py's table of the committed
+    compare_cases.csv: the unimpaired gait first, then every finished level of the two alteration chains, each with
+    its summary's fitness."""
+    import importlib.util
+    import json
+
+    path = STUDIES / "equinus_negative_stiffness_afo" / "compare_cases.py"
+    spec = importlib.util.spec_from_file_location("seed002_compare", path)
+    compare = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(compare)
+    rows = compare.read_csv()
+    assert rows[0]["chain"] == "unimpaired" and rows[0]["walks"] is True
+    doc = compare.DOC.read_text()
+    assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == "\n" + compare.table(rows)
+    folder = STUDIES / "equinus_negative_stiffness_afo"
+    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("case*_sweep/runs/*/summary.json"))
+    listed = sorted(f"{stem}_sweep/runs/{r['run']}" for r in rows[1:]
+                    for chain, stem, _ in compare.CHAINS if chain == r["chain"])
+    assert listed == finished
+    for r in rows[1:]:
+        stem = next(s for c, s, _ in compare.CHAINS if c == r["chain"])
+        summary = folder / f"{stem}_sweep" / "runs" / r["run"] / "summary.json"
+        assert json.loads(summary.read_text())["fitness"] == r["fitness"]

@@ -1,0 +1,130 @@
+"""Seed 002's alteration chains, level by level, from case1_gas_shortening.sweep and
+case2_ta_weakness_overactivity.sweep: per level the best .par simulated again (it must give its recorded fitness)
+and, with the unimpaired gait for reference, whether it walks the scenario's 10 s, its speed, and the right ankle
+over the mean gait cycle (deg, dorsiflexion positive): the largest plantarflexion, the largest dorsiflexion, the range
+of motion and the angle at initial contact (a plantarflexed ankle there is 002's toe strike, its equinus feature).
+
+Writes compare_cases.csv, and from that CSV alone (so a test can re-derive it) the table of
+docs/studies/equinus_negative_stiffness_afo.md between its markers. Run after (or during) the sweeps:
+python compare_cases.py
+"""
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+CSV = HERE / "compare_cases.csv"
+DOC = HERE.parents[2] / "docs" / "studies" / "equinus_negative_stiffness_afo.md"
+BEGIN, END = "<!-- compare_cases.py: table begin -->", "<!-- compare_cases.py: table end -->"
+CHAINS = (("case1", "case1_gas_shortening", "right GAS optimal fibre length [m]"),
+          ("case2", "case2_ta_weakness_overactivity", "right TA force [N]; GAS, SOL minimum activation"))
+TEXT = ("chain", "level", "run")
+
+
+def condition(scenario: Path, par: Path) -> dict:
+    from scone_py.analysis.inverse_dynamics import model_info
+    from scone_py.analysis.report import analyze
+    from scone_py.api import evaluate
+
+    ev = evaluate(scenario, par=par)
+    a = analyze(ev.channels, None, model_info(scenario))
+    row = {"fitness": ev.fitness, "sim_time": ev.sim_time, "walks": not ev.fell, "speed": ev.speed,
+           "stride_length": a["gait"].get("stride_length")}
+    ankle = a.get("joints", {}).get("ankle_angle_r")
+    if ankle is not None:
+        angle = ankle["angle"]
+        row.update(max_plantarflexion=-min(angle), max_dorsiflexion=max(angle), ankle_rom=max(angle) - min(angle),
+                   ankle_at_initial_contact=angle[0])
+    return row
+
+
+def evaluate_all() -> list[dict]:
+    from scone_py.studies.sweep import best_par, load_spec, results_folder, sweep_folder
+
+    rows = [{"chain": "unimpaired", "level": "", "run": "",
+             **condition(HERE / "unimpaired.scone", HERE / "init" / "unimpaired.par")}]
+    for chain, stem, _ in CHAINS:
+        spec = load_spec(HERE / f"{stem}.sweep")
+        folder = sweep_folder(spec, None)
+        for run in spec.runs():
+            found = results_folder(folder / "runs" / run.id / "round1")
+            summary = folder / "runs" / run.id / "summary.json"
+            if found is None or not summary.is_file():
+                continue
+            row = condition(found / "config.scone", best_par(found))
+            if row["fitness"] != json.loads(summary.read_text())["fitness"]:
+                raise SystemExit(f"{run.id}: its best .par no longer gives the fitness in its summary.json")
+            level = next(iter(run.values.values()))
+            rows.append({"chain": chain, "level": str(level), "run": run.id, **row})
+    return rows
+
+
+def write_csv(rows: list[dict]) -> None:
+    keys = list(TEXT) + sorted({k for r in rows for k in r} - set(TEXT))
+    with open(CSV, "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(keys)
+        for r in rows:
+            w.writerow([r.get(k, "") for k in keys])
+
+
+def read_csv() -> list[dict]:
+    out = []
+    with open(CSV, newline="") as f:
+        for r in csv.DictReader(f):
+            row: dict = {}
+            for k, v in r.items():
+                if k in TEXT or v == "":
+                    row[k] = v
+                elif v in ("True", "False"):
+                    row[k] = v == "True"
+                else:
+                    row[k] = float(v)
+            out.append(row)
+    return out
+
+
+def _deg(v) -> str:
+    return "-" if v in ("", None) else f"{v:.1f}"
+
+
+def table(rows: list[dict]) -> str:
+    """Per chain and level (the unimpaired gait first): the gait and the right ankle, with the change of each ankle
+    number against the unimpaired gait."""
+    base = next(r for r in rows if r["chain"] == "unimpaired")
+    lines = ["| chain | level | walks 10 s | fitness | speed [m/s] | max plantarflexion [deg] | max dorsiflexion [deg] "
+             "| ankle ROM [deg] | ankle at initial contact [deg] |", "|---|---|---|---|---|---|---|---|---|"]
+
+    def ankle(r: dict, key: str) -> str:
+        if r.get(key) in ("", None):
+            return "-"
+        if r is base:
+            return _deg(r[key])
+        return f"{_deg(r[key])} ({r[key] - base[key]:+.1f})"
+
+    for r in rows:
+        sim = "yes" if r["walks"] else f"no ({r['sim_time']:.2f} s)"
+        level = r["level"].replace(";", " / ") if r["level"] else "-"
+        lines.append(f"| {r['chain']} | {level} | {sim} | {r['fitness']:.3f} | {r['speed']:.3f} | "
+                     + " | ".join(ankle(r, k) for k in ("max_plantarflexion", "max_dorsiflexion", "ankle_rom",
+                                                           "ankle_at_initial_contact")) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_doc(text: str) -> None:
+    doc = DOC.read_text()
+    a, b = doc.index(BEGIN) + len(BEGIN), doc.index(END)
+    DOC.write_text(doc[:a] + "\n" + text + doc[b:])
+
+
+def main() -> None:
+    write_csv(evaluate_all())
+    text = table(read_csv())
+    write_doc(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
