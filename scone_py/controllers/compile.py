@@ -130,6 +130,17 @@ class CompiledController:
     noise: object = None  # rt.MotorNoise of the NoiseControllers, or None
     scripts: list = None  # a ScriptSet per ScriptController
     control_parameters: dict = None  # name -> [("gain" | "offset" | "C0", reflex row, column)]
+    #: (nsim, R) False where a script disabled the controller a reflex row belongs to; None while none is disabled
+    row_enabled: np.ndarray | None = None
+
+    def set_rows_enabled(self, s: int, rows: set, enabled: bool) -> None:
+        """Enable or disable the reflex rows ``rows`` of simulation s (a script's controller:set_child_enabled)."""
+        if self.row_enabled is None:
+            if enabled:
+                return
+            self.row_enabled = np.ones((self.reflexes.C0.shape[0], len(self.reflex_names)), dtype=bool)
+        for r in rows:
+            self.row_enabled[s, r] = enabled
 
     def control_parameter(self, s: int, name: str, rows=None) -> float | None:
         """SCONE's control parameter ``name`` (a reflex gain, offset or C0: ``S11111.soleus.KF``) of simulation s,
@@ -480,7 +491,10 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     out.perturbations, out.pushed_bodies = compile_perturbations(per_sim_pushes, duration)
     out.noise = compile_noise(per_sim_noise, param_values, len(model_names))
     out.scripts = [ScriptSet([sims[k][0].script for sims in per_sim_scripts],
-                             np.array([sims[k][1][:2] for sims in per_sim_scripts]), script_rows[k])
+                             np.array([sims[k][1][:2] for sims in per_sim_scripts]), script_rows[k],
+                             [(child.values.get("name") or child.type_name,
+                               (child_reflex_rows(child, per_sim_rows[0]), child.type_name))
+                              for child in per_sim_scripts[0][k][0].children])
                    for k in range(len(per_sim_scripts[0]))]
     return out
 
@@ -493,6 +507,14 @@ class ScriptSet:
     scripts: list
     window: np.ndarray
     rows: set
+    #: per child controller of the ScriptController (in order): its name and the reflex rows below it
+    children: list = None
+
+
+def child_reflex_rows(child, rows: list) -> set:
+    """The reflex rows of a ScriptController's child controller: the reflexes below it, or the child itself where it
+    is a reflex."""
+    return _rows_below(child, rows) | {r for r, (c, _, _) in enumerate(rows) if c is child}
 
 
 def _rows_below(comp, rows: list) -> set:

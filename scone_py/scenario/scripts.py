@@ -359,22 +359,27 @@ def _vector(xyz: tuple) -> tuple[float, float, float]:
 class ScriptControllerHandle(_Handle):
     """The controller a ScriptController's script gets (SCONE's LuaController): its name and the control parameters
     of the reflexes it contains (their gains, offsets and C0, named as their parameters: ``S11111.soleus.KF``),
-    which the script may read and set while the simulation runs (Tutorial 6c). Child controllers' enabling is not
-    in scone-py's API yet (a call says so)."""
+    which the script may read and set while the simulation runs (Tutorial 6c), and its child controllers, which
+    it may disable and enable again (``set_child_enabled(i, false)``: their reflexes give nothing from that control
+    step on, for that simulation)."""
 
     _what = "controller"
 
-    def __init__(self, name: str, build_values: dict[str, float] | None = None):
+    def __init__(self, name: str, build_values: dict[str, float] | None = None, children: list | None = None):
         self._name = name
         self._controller, self._s, self._rows = None, 0, None
+        #: per child controller: (name, (its reflex rows, its block type)); rows once bound
+        self._children = [(n, (None, t)) for n, t in (children or [])]
         #: while the scenario is built (init): the reflexes' values by control-parameter name
         self._build_values = dict(build_values or {})
         self._names = list(self._build_values)
 
-    def bind(self, controller, s: int, rows: set) -> None:
-        """The compiled controller (scone_py.controllers.compile.CompiledController), the simulation's index and
-        the reflex rows under this ScriptController."""
+    def bind(self, controller, s: int, rows: set, children: list | None = None) -> None:
+        """The compiled controller (scone_py.controllers.compile.CompiledController), the simulation's index, the
+        reflex rows under this ScriptController and per child controller its (name, (reflex rows, type))."""
         self._controller, self._s, self._rows = controller, s, rows
+        if children is not None:
+            self._children = list(children)
         self._names = [n for n, entries in controller.control_parameters.items()
                        if any(r in rows for _, r, _ in entries)]
 
@@ -398,6 +403,54 @@ class ScriptControllerHandle(_Handle):
         if self._controller is None:
             raise ScriptError("controller:set_control_parameter() runs in update(), not init()")
         return self._controller.set_control_parameter(self._s, str(name), float(value), self._rows)
+
+    # -- child controllers (SCONE's LuaController child_count, child, set_child_enabled, is_child_enabled) --------
+    def child_count(self) -> int:
+        return len(self._children)
+
+    def _child(self, i, what: str) -> tuple:
+        k = int(i)
+        if not 1 <= k <= len(self._children):
+            raise ScriptError(f"controller:{what}({i}): child index out of range 1..{len(self._children)} (Lua "
+                              "counts from 1)")
+        return self._children[k - 1]
+
+    def child(self, i) -> ScriptChildController:
+        name, _ = self._child(i, "child")
+        return ScriptChildController(self, int(i), name)
+
+    def set_child_enabled(self, i, enabled) -> None:
+        name, (rows, kind) = self._child(i, "set_child_enabled")
+        if self._controller is None:
+            raise ScriptError("controller:set_child_enabled() runs in update(), not init()")
+        if not rows:
+            raise ScriptError(f"controller:set_child_enabled({i}): child '{name}' ({kind}) has no reflexes; "
+                              "scone-py enables and disables a ScriptController's reflex controllers")
+        self._controller.set_rows_enabled(self._s, rows, bool(enabled))
+
+    def is_child_enabled(self, i) -> bool:
+        name, (rows, _) = self._child(i, "is_child_enabled")
+        table = self._controller.row_enabled if self._controller is not None else None
+        return table is None or not rows or bool(all(table[self._s, r] for r in rows))
+
+
+class ScriptChildController(_Handle):
+    """A child controller of a ScriptController, as ``controller:child(i)`` gives it (SCONE's LuaController):
+    ``name()``, ``enable(b)``, ``enabled()``."""
+
+    _what = "child controller"
+
+    def __init__(self, parent: ScriptControllerHandle, index: int, name: str):
+        self._parent, self._index, self._name = parent, index, name
+
+    def name(self) -> str:
+        return self._name
+
+    def enable(self, enabled) -> None:
+        self._parent.set_child_enabled(self._index, enabled)
+
+    def enabled(self) -> bool:
+        return self._parent.is_child_enabled(self._index)
 
 
 class _BuildState:

@@ -347,7 +347,7 @@ class BatchSimulation:
         c = self.controller
         for k in (c.scripts if c is not None else []):  # each ScriptController's reflexes, for its control parameters
             for s, script in enumerate(k.scripts):
-                script.extra_args[0].bind(c, s, k.rows)
+                script.extra_args[0].bind(c, s, k.rows, k.children)
 
     def _script_force_slots(self) -> None:
         """Scripts may push any body (``body:add_external_force``, ``add_external_moment``): where the model
@@ -746,6 +746,8 @@ class BatchSimulation:
         active = c.reflexes.in_window(self.time)
         if active is not None:
             out = np.where(active, out, 0.0)
+        if c.row_enabled is not None:  # a script disabled some of its child controllers
+            out = np.where(c.row_enabled, out, 0.0)
         self._reflex_out = out
         u = c.reflexes.excitation(out)
         if c.feed_forward is not None:

@@ -386,3 +386,63 @@ def init(m, par, side):
     np.testing.assert_allclose(ch["foot.fx"], ch["leg1_r.grf_x"], rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(ch["foot.px"], ch["leg1_r.cop_x"], rtol=1e-12, atol=1e-12)
     assert np.all(ch["femur.fy"] == 0.0)
+
+
+CHILD_A = "ReflexController { name = A MuscleReflex { target = soleus delay = 0.02 KL = 0.5 L0 = 0.9 } }"
+CHILD_B = "ReflexController { name = B MuscleReflex { target = tib_ant delay = 0.02 KL = 0.8 L0 = 0.8 } }"
+
+
+def children_scenario(tmp_path, script: str, children: str, suffix: str = ".py", name: str = "c.scone"):
+    path = write(tmp_path / f"children{suffix}", script)
+    return write(tmp_path / name, f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 0.5
+		ModelMuJoCo {{ model_file = {REPO / 'scenarios/models/H0918v3.xml'} initial_load = 1
+			fixed_control_step_size = 0.005 }}
+		ScriptController {{ name = Mine script_file = {path} {children} }}
+		CompositeMeasure {{ BalanceMeasure {{ termination_height = 0.6 }} }} }} }}""")
+
+
+def test_a_script_disables_a_child_controller_as_if_it_were_not_there(tmp_path):
+    """SCONE's controller:set_child_enabled(i, b) / is_child_enabled / child(i):enable(b): with child B disabled
+    from the first step the simulation is the one without B, bit for bit; B's reflex records 0; enabling it again
+    from 0.25 s brings its reflex back; a Lua script does the same through child(2):enable(false)."""
+    script = """def update(model, time, cont):
+    global seen
+    seen = (cont.child_count(), cont.child(1).name(), cont.child(2).name())
+    cont.set_child_enabled(2, time >= float(scone.back_at))
+    assert cont.is_child_enabled(2) == (time >= float(scone.back_at))
+    return False
+"""
+    without = scone_py.evaluate(children_scenario(tmp_path, "def update(model, time, cont):\n    return False\n",
+                                                  CHILD_A, name="a.scone"))
+    never = children_scenario(tmp_path, script, CHILD_A + " " + CHILD_B + " back_at = 99", name="never.scone")
+    ev = scone_py.evaluate(never)
+    assert ev.fitness == without.fitness
+    for m in ("soleus_r", "tib_ant_r", "tib_ant_l"):
+        assert np.array_equal(ev.channels[f"{m}.excitation"], without.channels[f"{m}.excitation"])
+    assert np.all(ev.channels["tib_ant_r.reflex"] == 0.0) and np.all(ev.channels["tib_ant_l.reflex"] == 0.0)
+    assert np.ptp(ev.channels["soleus_r.reflex"]) > 0
+    sim = BatchSimulation(never, [{}])
+    sim.run(0.01)
+    assert sim.scripts[0][0].impl.namespace["seen"] == (2, "A", "B")
+    back = scone_py.evaluate(children_scenario(tmp_path, script, CHILD_A + " " + CHILD_B + " back_at = 0.25",
+                                               name="back.scone"))
+    t = back.channels["time"]
+    ta = back.channels["tib_ant_r.excitation"]
+    assert np.array_equal(ta[t <= 0.25], ev.channels["tib_ant_r.excitation"][t <= 0.25])
+    assert not np.array_equal(ta[t > 0.3], ev.channels["tib_ant_r.excitation"][t > 0.3])
+    lua()
+    lua_script = """function update(model, time, cont)
+  cont:child(2):enable(false)
+  return false
+end"""
+    ev_lua = scone_py.evaluate(children_scenario(tmp_path, lua_script, CHILD_A + " " + CHILD_B, ".lua",
+                                                 name="lua.scone"))
+    assert ev_lua.fitness == without.fitness
+
+
+def test_a_child_without_reflexes_cannot_be_disabled(tmp_path):
+    script = "def update(model, time, cont):\n    cont.set_child_enabled(1, False)\n    return False\n"
+    ff = "FeedForwardController { symmetric = 1 Polynomial { degree = 0 coefficient0 = 0.1 } }"
+    f = children_scenario(tmp_path, script, ff)
+    with pytest.raises(SconeError, match="has no reflexes"):
+        scone_py.evaluate(f)

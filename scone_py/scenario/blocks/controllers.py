@@ -785,7 +785,8 @@ def make_script(comp, ctx: BuildContext, required: str):
     if comp.category == "Controller":  # SCONE passes a controller's script its controller too
         from scone_py.scenario.scripts import ScriptControllerHandle
 
-        script.extra_args = (ScriptControllerHandle(comp.values.get("name") or "", control_values(comp)),)
+        children = [(c.values.get("name") or c.type_name, c.type_name) for c in comp.children]
+        script.extra_args = (ScriptControllerHandle(comp.values.get("name") or "", control_values(comp), children),)
     script.init(ctx.params, side, comp.node)
     return script
 
