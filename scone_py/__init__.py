@@ -4,6 +4,10 @@ The Python API (``scone_py.api``): ``load``, ``parameters``, ``evaluate``, ``opt
 """
 from scone_py.core.version import __version__  # noqa: F401  (re-exported)
 
+#: scone-py's numba cache folder for this source state, and whether it held no compiled kernels when this process
+#: started (the commands then say that they compile them once)
+NUMBA_CACHE: dict = {"folder": None, "fresh": False}
+
 
 def _numba_cache_dir() -> None:
     """Point numba's cache at a folder named by a hash of this package's sources (unless NUMBA_CACHE_DIR is set).
@@ -26,11 +30,13 @@ def _numba_cache_dir() -> None:
         base = root / "scone-py" / "numba"
         try:
             folder = base / digest.hexdigest()[:16]
+            fresh = not folder.is_dir() or not any(folder.iterdir())
             folder.mkdir(parents=True, exist_ok=True)
             folder.touch()
         except OSError:
             continue
         os.environ["NUMBA_CACHE_DIR"] = str(folder)
+        NUMBA_CACHE.update(folder=str(folder), fresh=fresh)
         old = sorted((p for p in base.iterdir() if p.is_dir()), key=lambda p: p.stat().st_mtime)[:-4]
         for p in old:
             shutil.rmtree(p, ignore_errors=True)

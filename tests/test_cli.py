@@ -233,3 +233,19 @@ def test_check_builds_the_simulation_too(scone_files, tmp_path, capsys):
     assert main(["check", str(scenario)]) == 2
     err = capsys.readouterr().err
     assert "'max_isometric_force' must be a number, not 'lots'" in err and f"H0918v3.hfd:{k + 1}:" in err
+
+
+def test_the_first_simulating_command_of_a_version_says_it_compiles(tmp_path, monkeypatch, capsys):
+    """With an empty kernel cache (a fresh install, or changed sources) evaluate says on stderr that it compiles the
+    kernels once and where they are cached; once said, or with a filled cache, it says nothing of the kind."""
+    import scone_py
+
+    scenario = REPO / "scenarios/gait/H0918v3_RS2.scone"
+    monkeypatch.setitem(scone_py.NUMBA_CACHE, "fresh", True)
+    monkeypatch.setitem(scone_py.NUMBA_CACHE, "folder", "/some/cache")
+    short = ["CmaOptimizer.SimulationObjective.max_duration=0.05", "-r", str(tmp_path)]
+    assert main(["evaluate", str(scenario), *short]) == 0
+    err = capsys.readouterr().err
+    assert "compiling scone-py's kernels, once for this version" in err and "/some/cache" in err
+    assert main(["evaluate", str(scenario), *short]) == 0
+    assert "compiling" not in capsys.readouterr().err

@@ -96,8 +96,21 @@ def sigterm_as_interrupt() -> None:
         pass
 
 
+def announce_compiling() -> None:
+    """On the first simulating command of a scone-py version (its kernel cache is empty), say on stderr what the
+    wait before the first simulation is."""
+    import scone_py
+
+    cache = scone_py.NUMBA_CACHE
+    if cache.get("fresh"):
+        print("compiling scone-py's kernels, once for this version (about a minute; cached in "
+              f"{cache['folder']})", file=sys.stderr, flush=True)
+        cache["fresh"] = False
+
+
 def cmd_optimize(args) -> int:
     sigterm_as_interrupt()
+    announce_compiling()
     if args.results:
         check_results_root(Path(args.results))
 
@@ -140,6 +153,7 @@ def _optimize_with_progress_bar(args):
 
 def cmd_evaluate_all(args) -> int:
     """scone-py evaluate FOLDER --all: every .par of a results folder, in file order."""
+    announce_compiling()
     folder = Path(args.par)
     pars = sorted(folder.glob("*.par"))
     if not pars:
@@ -179,6 +193,7 @@ def cmd_noise_trials(args, scenario: Path, par: Path) -> int:
 
 
 def cmd_evaluate(args) -> int:
+    announce_compiling()
     if Path(args.par).is_dir():
         if not args.all:
             raise SconeError(f"'{args.par}' is a folder", hint="add --all to evaluate every .par in it, or name "
@@ -255,6 +270,7 @@ def cmd_sweep(args) -> int:
         print(f"{folder}: {removed} intermediate .par file(s) deleted; {cpu_hours(folder):.2f} core-hours recorded")
         return 0
     log = (lambda m: None) if args.json else print
+    announce_compiling()
     try:
         out = run_sweep(spec, args.output, args.backend, args.cores, args.address, log)
     except KeyboardInterrupt:
