@@ -23,13 +23,22 @@ CHAINS = (("case1", "case1_gas_shortening", "right GAS optimal fibre length [m]"
 TEXT = ("chain", "level", "run")
 
 
-def condition(scenario: Path, par: Path) -> dict:
+#: per chain, (label, analyze result) of the unimpaired gait and each level, for the figures (filled by evaluate_all)
+CURVES: dict = {}
+
+
+def condition(scenario: Path, par: Path, curves: list | None = None, label: str = "") -> dict:
     from scone_py.analysis.inverse_dynamics import model_info
+    from scone_py.analysis.norms import load_norms
     from scone_py.analysis.report import analyze
     from scone_py.api import evaluate
 
+    norms_file = HERE.parents[3] / "shared" / "scone" / "gaitanalysis" / "default.zml"
+    norms = load_norms(norms_file) if norms_file.is_file() else []
     ev = evaluate(scenario, par=par)
-    a = analyze(ev.channels, None, model_info(scenario))
+    a = analyze(ev.channels, norms, model_info(scenario))
+    if curves is not None and a.get("joints"):
+        curves.append((label, a))
     row = {"fitness": ev.fitness, "sim_time": ev.sim_time, "walks": not ev.fell, "speed": ev.speed,
            "stride_length": a["gait"].get("stride_length")}
     ankle = a.get("joints", {}).get("ankle_angle_r")
@@ -43,17 +52,20 @@ def condition(scenario: Path, par: Path) -> dict:
 def evaluate_all() -> list[dict]:
     from scone_py.studies.sweep import best_par, load_spec, results_folder, sweep_folder
 
+    unimpaired: list = []
     rows = [{"chain": "unimpaired", "level": "", "run": "",
-             **condition(HERE / "unimpaired.scone", HERE / "init" / "unimpaired.par")}]
+             **condition(HERE / "unimpaired.scone", HERE / "init" / "unimpaired.par", unimpaired, "unimpaired")}]
     for chain, stem, _ in CHAINS:
         spec = load_spec(HERE / f"{stem}.sweep")
         folder = sweep_folder(spec, None)
+        CURVES[chain] = list(unimpaired)
         for run in spec.runs():
             found = results_folder(folder / "runs" / run.id / "round1")
             summary = folder / "runs" / run.id / "summary.json"
             if found is None or not summary.is_file():
                 continue
-            row = condition(found / "config.scone", best_par(found))
+            label = str(next(iter(run.values.values()))).replace(";", " / ")
+            row = condition(found / "config.scone", best_par(found), CURVES[chain], label)
             if row["fitness"] != json.loads(summary.read_text())["fitness"]:
                 raise SystemExit(f"{run.id}: its best .par no longer gives the fitness in its summary.json")
             level = next(iter(run.values.values()))
@@ -119,11 +131,32 @@ def write_doc(text: str) -> None:
     DOC.write_text(doc[:a] + "\n" + text + doc[b:])
 
 
+def figures() -> list[Path]:
+    """Per chain the right leg's joint angles, moments and powers and the vertical GRF over the gait cycle, the
+    unimpaired gait and every level (SCONE Studio's norms where they have the channel): 002 Figures 3.3-3.6."""
+    from scone_py.analysis import plots
+    from scone_py.analysis.inverse_dynamics import model_info
+    from scone_py.analysis.norms import load_norms
+
+    norms_file = HERE.parents[3] / "shared" / "scone" / "gaitanalysis" / "default.zml"
+    norms = load_norms(norms_file) if norms_file.is_file() else []
+    mass = model_info(HERE / "unimpaired.scone").mass
+    out = []
+    for chain, _, what in CHAINS:
+        curves = CURVES.get(chain, [])
+        if len(curves) > 1:
+            out.append(plots.curves_by_value(curves, HERE / f"{chain}_levels.png", mass, norms,
+                                             f"{chain}: the unimpaired gait and each level ({what})", "level"))
+    return out
+
+
 def main() -> None:
     write_csv(evaluate_all())
     text = table(read_csv())
     write_doc(text)
     print(text)
+    for path in figures():
+        print("wrote", path)
 
 
 if __name__ == "__main__":
