@@ -6,8 +6,8 @@ What is read (OpenSim's own property names and units):
 * bodies: ``mass``, ``mass_center``, inertia (``inertia_xx`` ... in OpenSim 3, six values ``inertia`` in 4); the
   MJCF body frame is the OpenSim body frame;
 * joints: ``PinJoint`` (a hinge about the joint frame's z axis), ``WeldJoint`` (fixed), ``CustomJoint`` whose
-  transform axes are the identity of one coordinate each (``LinearFunction`` 1 0) or constant (a translation by
-  any constant, a rotation by zero); the joint
+  transform axes are the identity of one coordinate each (``LinearFunction`` 1 0) or constant (a fixed translation
+  or rotation, any value); the joint
   frames are ``location_in_parent`` / ``orientation_in_parent`` and ``location`` / ``orientation`` in OpenSim 3,
   ``PhysicalOffsetFrame``s in 4 (orientations: body-fixed x-y-z rotations in rad); translations come first, in the
   parent frame, then the rotations, as OpenSim applies them;
@@ -181,12 +181,22 @@ def _frame_of(doc: OsimDocument, joint: ET.Element, socket: str) -> tuple[str, n
 
 
 class _Joint:
-    def __init__(self, name, kind, parent, child, t_p, r_p, t_c, r_c, coords, axes, el, constant=None):
+    def __init__(self, name, kind, parent, child, t_p, r_p, t_c, r_c, coords, axes, el, constant=None,
+                 turn=None):
         self.name, self.kind, self.parent, self.child = name, kind, parent, child
         self.t_p, self.r_p, self.t_c, self.r_c = t_p, r_p, t_c, r_c
         self.coords, self.axes, self.el = coords, axes, el
         #: constant translation of the child in the joint frame [m] (CustomJoint Constant translation axes)
         self.constant = np.zeros(3) if constant is None else constant
+        #: the product of the constant rotations (CustomJoint Constant rotation axes), in the joint frame
+        self.turn = np.eye(3) if turn is None else turn
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rotation matrix of ``angle`` [rad] about the unit vector ``axis`` (Rodrigues)."""
+    x, y, z = axis
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
 
 
 def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
@@ -201,14 +211,18 @@ def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
 
 
 def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
-                    ) -> tuple[list[tuple[str, str, np.ndarray]], np.ndarray]:
-    """CustomJoint: (slide or hinge, coordinate, axis in the joint frame), translations first; and the constant
-    translation [m] of its translation axes without a coordinate (``Constant`` functions), in the joint frame."""
+                    ) -> tuple[list[tuple[str, str, np.ndarray]], np.ndarray, np.ndarray]:
+    """CustomJoint: (slide or hinge, coordinate, axis in the joint frame), translations first; the constant
+    translation [m] of its translation axes without a coordinate (``Constant`` functions), in the joint frame; and
+    the product K of its constant rotations. The rotations compose in their order, R1 R2 R3; a constant rotation C
+    before a coordinate's rotation R(a, q) turns that coordinate's axis (C R(a, q) = R(C a, q) C), so the joint's
+    rotation is the coordinates' rotations about the turned axes, then K."""
     st = joint.find("SpatialTransform")
     if st is None:
         raise doc.error(joint, f"CustomJoint {joint.get('name')} has no SpatialTransform")
     out = {"translation": [], "rotation": []}
     constant = np.zeros(3)
+    turn = np.eye(3)  # the product of the constant rotations so far
     for ta in st.findall("TransformAxis"):
         kind = "rotation" if ta.get("name", "").startswith("rotation") else "translation"
         names = (doc.text(ta, "coordinates", "")).split()
@@ -219,9 +233,9 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
             if value != 0.0 and kind == "translation":  # a fixed offset of the child along the axis
                 axis = doc.vector(ta, "axis")
                 constant += value * axis / np.linalg.norm(axis)
-            elif value != 0.0:
-                raise doc.error(fn, f"{joint.get('name')} {ta.get('name')}: a non-zero constant rotation is not "
-                                "supported by the importer (constant translations are)")
+            elif value != 0.0:  # a fixed turn of the child about the axis [rad]
+                axis = doc.vector(ta, "axis")
+                turn = turn @ _axis_rotation(axis / np.linalg.norm(axis), value)
             continue
         if len(names) != 1 or fn is None or fn.tag != "LinearFunction" or doc.numbers(fn, "coefficients") != [1.0, 0.0]:
             raise doc.error(fn if fn is not None else ta,
@@ -232,8 +246,11 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
         if names[0] not in coords:
             raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: unknown coordinate {names[0]}")
         axis = doc.vector(ta, "axis")
-        out[kind].append(("slide" if kind == "translation" else "hinge", names[0], axis / np.linalg.norm(axis)))
-    return out["translation"] + out["rotation"], constant
+        axis = axis / np.linalg.norm(axis)
+        if kind == "rotation":
+            axis = turn @ axis  # turned by the constant rotations before it
+        out[kind].append(("slide" if kind == "translation" else "hinge", names[0], axis))
+    return out["translation"] + out["rotation"], constant, turn
 
 
 def _joints(doc: OsimDocument) -> list[_Joint]:
@@ -256,7 +273,7 @@ def _joints(doc: OsimDocument) -> list[_Joint]:
     joints = []
     for j, parent, child, t_p, r_p, t_c, r_c in out:
         coords = _coordinates(doc, j)
-        constant = None
+        constant = turn = None
         if j.tag == "PinJoint":
             if len(coords) != 1:
                 raise doc.error(j, f"PinJoint {j.get('name')} needs one coordinate")
@@ -264,13 +281,14 @@ def _joints(doc: OsimDocument) -> list[_Joint]:
         elif j.tag == "WeldJoint":
             axes = []
         elif j.tag == "CustomJoint":
-            axes, constant = _transform_axes(doc, j, coords)
+            axes, constant, turn = _transform_axes(doc, j, coords)
         else:
             raise doc.error(j, f"{j.tag} {j.get('name')} is not supported by the importer",
                             "PinJoint, WeldJoint and CustomJoint (identity transform axes) are")
         if doc.text(j, "reverse", "false").lower() == "true":
             raise doc.error(j, f"joint {j.get('name')} is reversed; the importer does not support reversed joints")
-        joints.append(_Joint(j.get("name"), j.tag, parent, child, t_p, r_p, t_c, r_c, coords, axes, j, constant))
+        joints.append(_Joint(j.get("name"), j.tag, parent, child, t_p, r_p, t_c, r_c, coords, axes, j, constant,
+                             turn))
     return joints
 
 
@@ -428,7 +446,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
     def body_xml(name: str, indent: str) -> str:
         mass, com, inertia, _ = bodies[name]
         j = by_child[name]
-        rel = j.r_p @ j.r_c.T  # child body frame in the parent body frame at zero coordinates
+        rel = j.r_p @ j.turn @ j.r_c.T  # child body frame in the parent body frame at zero coordinates
         pos = j.t_p + j.r_p @ j.constant - rel @ j.t_c  # a constant translation moves the child in the joint frame
         q = _quat(rel)
         quat = "" if np.allclose(q, [1, 0, 0, 0]) else f' quat="{" ".join(_f(x) for x in q)}"'
@@ -437,7 +455,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
             c = j.coords[cname]
             lo, hi = doc.vector(c, "range", 2, default=(-math.pi, math.pi))
             defaults.append((cname, doc.number(c, "default_value", 0.0)))
-            ax = j.r_c @ axis  # joint-frame axis in the child body frame
+            ax = j.r_c @ j.turn.T @ axis  # joint-frame axis in the child body frame
             lines.append(f'{indent}  <joint name="{cname}" type="{kind}" pos="{" ".join(_f(x) for x in j.t_c)}" '
                          f'axis="{" ".join(_f(x) for x in ax)}" range="{_f(lo)} {_f(hi)}" limited="false"/>')
         full = inertia[3:] != [0, 0, 0]

@@ -191,11 +191,61 @@ def test_a_constant_translation_axis_moves_the_child_as_opensim_46_does(scone_fi
     assert d.xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "pelvis")][2] == pytest.approx(0.05)
 
 
-def test_a_constant_rotation_axis_is_a_located_error(scone_files, tmp_path):
+def _bodies_match_opensim(osim, path, xml, pose: dict) -> None:
+    """Every body's origin and orientation in OpenSim 4.6 and in the imported MJCF agree (1e-9) with the
+    coordinates at ``pose`` (the rest at the model's defaults)."""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    d.qpos[:] = m.key_qpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")]
+    for name, value in pose.items():
+        d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = value
+    mujoco.mj_kinematics(m, d)
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    for name, value in pose.items():
+        model.getCoordinateSet().get(name).setValue(state, value, False)
+    model.realizePosition(state)
+    for b in range(model.getBodySet().getSize()):
+        body = model.getBodySet().get(b)
+        k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body.getName())
+        p = body.getPositionInGround(state)
+        np.testing.assert_allclose(d.xpos[k], [p.get(i) for i in range(3)], atol=1e-9, err_msg=body.getName())
+        r = body.getTransformInGround(state).R()
+        rot = np.array([[r.get(i, j) for j in range(3)] for i in range(3)])
+        np.testing.assert_allclose(d.xmat[k].reshape(3, 3), rot, atol=1e-9, err_msg=body.getName())
+
+
+def _pelvis_axes(text: str) -> tuple[int, list[tuple[int, int]]]:
+    """Where ground_pelvis's rotation1..3 TransformAxis contents start and end in an .osim text."""
+    joint = text.index('<CustomJoint name="ground_pelvis">')
+    spans = []
+    for name in ("rotation1", "rotation2", "rotation3"):
+        start = text.index(f'<TransformAxis name="{name}">', joint) + len(f'<TransformAxis name="{name}">')
+        spans.append((start, text.index("</TransformAxis>", start)))
+    return joint, spans
+
+
+@pytest.mark.parametrize("variant", ["x after the tilt", "y after the tilt", "x before the tilt"])
+def test_a_constant_rotation_axis_turns_the_child_as_opensim_46_does(scone_files, tmp_path, variant):
+    """A constant rotation of 0.1 rad in the pelvis joint (H0918v3.osim has its rotation2 / rotation3 axes, x and y,
+    at 0): after pelvis_tilt (rotation2 or rotation3 set to 0.1) or before it (pelvis_tilt moved to rotation2 and
+    rotation1 a constant about x, so the tilt's axis turns with it): every body's origin and orientation lie where
+    OpenSim 4.6 puts them, in the default pose and with the pelvis, hip and knee moved."""
+    osim = opensim_or_skip()
     text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
-    start = text.index('<TransformAxis name="rotation2">')
-    value = text.index("<value>0</value>", start)
+    _, spans = _pelvis_axes(text)
+    parts = [text[a:b] for a, b in spans]
+    if variant == "x before the tilt":
+        parts[0], parts[1] = parts[1], parts[0]  # rotation1: the constant about x, rotation2: pelvis_tilt about z
+        k = 0
+    else:
+        k = 1 if variant.startswith("x") else 2
+    assert "<coordinates></coordinates>" in parts[k]
+    parts[k] = parts[k].replace("<value>0</value>", "<value>0.1</value>", 1)
+    out = text[:spans[0][0]] + parts[0] + text[spans[0][1]:spans[1][0]] + parts[1] + text[spans[1][1]:spans[2][0]] \
+        + parts[2] + text[spans[2][1]:]
     path = tmp_path / "turned.osim"
-    path.write_text(text[:value] + "<value>0.1</value>" + text[value + len("<value>0</value>"):])
-    with pytest.raises(SconeError, match="non-zero constant rotation"):
-        osim_to_mjcf(path)
+    path.write_text(out)
+    xml, _ = osim_to_mjcf(path)
+    _bodies_match_opensim(osim, path, xml, {})
+    _bodies_match_opensim(osim, path, xml, {"pelvis_tilt": 0.3, "hip_flexion_r": 0.4, "knee_angle_r": -0.6})
