@@ -196,8 +196,8 @@ class Recorder:
         put(power)
         row[:, k] = power.sum(axis=1) + self.energy.basal
         k += 1
-        if sim.pushed_bodies:
-            put(pl.external_force.reshape(nsim, -1))
+        if sim.pushed_bodies:  # the pushed bodies' slots come first (scripts may push other bodies too)
+            put(pl.external_force[:, :len(sim.pushed_bodies)].reshape(nsim, -1))
         for keys, per_sim in zip(self.script_channels, sim.scripts):
             if keys:
                 frames = [script.store_data(sim.time) for script in per_sim]

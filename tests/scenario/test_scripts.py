@@ -446,3 +446,35 @@ def test_a_child_without_reflexes_cannot_be_disabled(tmp_path):
     f = children_scenario(tmp_path, script, ff)
     with pytest.raises(SconeError, match="has no reflexes"):
         scone_py.evaluate(f)
+
+
+def test_a_perturbed_body_and_a_script_pushed_body_record_their_own_channels(tmp_path):
+    """Tutorial 6b has both: a PerturbationController on one body and a script pushing another (every body gets an
+    external-force slot with enable_external_forces). The .sto has the perturbed body's external_* channels only,
+    and every channel after them is the one its name says: the same reflex outputs as the same simulation recorded
+    without the script's push where it does not act yet (before 0.1 s), bit for bit."""
+    from tests.devices.conftest import PAR, scenario_with
+
+    script = write(tmp_path / "gyro.py", """def update(model, time):
+    if 0.1 - 1e-9 <= time < 0.105 - 1e-9:
+        model.find_body("femur_r").add_external_moment(0, 0, 20.0)
+    return False
+""")
+    rs2 = f"<< {REPO / 'scenarios/controllers/H0918v3_RS2.scone'} >>"
+    push = "PerturbationController { body = torso start_time = 0.2 duration = 0.1 force = [ 30 0 0 ] }"
+    both = scenario_with(tmp_path, "enable_external_forces = 1", duration=0.4, name="both.scone",
+                         controller=f"CompositeController {{ {rs2} {push} ScriptController {{ script_file = "
+                                    f"{script} }} }}")
+    only = scenario_with(tmp_path, "enable_external_forces = 1", duration=0.4, name="only.scone",
+                         controller=f"CompositeController {{ {rs2} {push} }}")
+    a, b = scone_py.evaluate(both, par=PAR), scone_py.evaluate(only, par=PAR)
+    assert [k for k in a.channels if ".external_" in k] == [f"torso.external_{q}_{x}" for q in ("force", "moment")
+                                                              for x in "xyz"]
+    t = a.channels["time"]
+    assert np.all(a.channels["torso.external_force_x"][(t >= 0.2) & (t < 0.3 - 1e-9)] == 30.0)
+    reflexes = [k for k in a.channels if k.endswith(".reflex")]
+    assert reflexes and list(a.channels) == list(b.channels)
+    early = t < 0.1 - 1e-9
+    for k in reflexes + ["metabolic_power", "soleus_r.excitation"]:
+        assert np.array_equal(a.channels[k][early], b.channels[k][early]), k
+    assert not np.array_equal(a.channels["pelvis_tilt"], b.channels["pelvis_tilt"])  # the script's push acts
