@@ -363,7 +363,8 @@ class JumpRT(MeasureRT):
         v = comp.settings
         self.v = v
         self.long_jump = v.jump_type == 2
-        self.body, self.offset = getattr(comp, "body_name", None), np.asarray(v.offset, dtype=float)
+        # the point on the body (self.offset is the measure's result_offset)
+        self.body, self.point = getattr(comp, "body_name", None), np.asarray(v.offset, dtype=float)
         a = math.radians(v.jump_angle)
         self.direction = np.array([math.sin(a), math.cos(a), 0.0])  # unit y rotated by -jump_angle about z
         self.init_com = inputs0.com.copy()
@@ -380,7 +381,7 @@ class JumpRT(MeasureRT):
 
     def _target(self, x):
         if self.body:
-            return x.body_point(self.body, self.offset)[0]
+            return x.body_point(self.body, self.point)[0]
         return x.com.copy()
 
     def update(self, x, running):

@@ -145,6 +145,16 @@ def test_high_jump_scores_the_peak_in_cm(tiny):
     assert m.raw(np.array([0.5]), 2.0)[0] == pytest.approx(100 * 1.3)
 
 
+def test_the_jump_result_is_one_number_per_simulation_with_its_result_offset(tiny):
+    """JumpMeasure's offset is a point on the body (a vector); the measure's own result_offset is a separate key
+    (SCONE's Measure::result_offset): the weighted result is 130 + 2 for the one simulation, not a vector (SCONE's
+    Tutorial 2c failed here when the point overwrote the result offset)."""
+    m = jump(tiny, "offset = [0.1 0.2 0] result_offset = 2")
+    run_jump(m, JUMP)
+    w = m.weighted(np.array([0.5]), 2.0)
+    assert np.shape(w) == (1,) and w[0] == pytest.approx(100 * 1.3 + 2)
+
+
 def test_high_jump_through_landing_and_recovery(tiny):
     m = jump(tiny, "terminate_on_peak = 0 recover_time = 0.1")
     assert run_jump(m, JUMP + [(0.85, 0.95, 0.0, 1.0), (0.95, 0.95, 0.0, 1.0)]) == 0.95  # 0.1 s after landing
