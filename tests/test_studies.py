@@ -58,6 +58,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
                                                                            2),
              "equinus_negative_stiffness_afo/case2_ta_weakness_overactivity.sweep": (4, 1, "along_values", None,
                                                                                      None),
+             "equinus_negative_stiffness_afo/unimpaired_asymmetric.sweep": (1, 1, "per_seed", None, None),
              **{f"pathophysiology_afo/weakness_{w}.sweep": (22, 1, "per_seed", "cost_of_transport", 3)
                 for w in ("40", "60", "80", "90", "40_1.2ms", "90_1.2ms")}}
     key = sweep.name if sweep.parent.name == "afo_stiffness_pf_weakness" else f"{sweep.parent.name}/{sweep.name}"
@@ -262,11 +263,11 @@ def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
     doc = compare.DOC.read_text()
     assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == "\n" + compare.table(rows)
     folder = STUDIES / "equinus_negative_stiffness_afo"
-    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("case*_sweep/runs/*/summary.json"))
+    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_sweep/runs/*/summary.json"))
     listed = sorted(f"{stem}_sweep/runs/{r['run']}" for r in rows[1:]
-                    for chain, stem, _ in compare.CHAINS if chain == r["chain"])
+                    for chain, stem, _ in compare.CHAINS + compare.REFERENCE if chain == r["chain"])
     assert listed == finished
     for r in rows[1:]:
-        stem = next(s for c, s, _ in compare.CHAINS if c == r["chain"])
+        stem = next(s for c, s, _ in compare.CHAINS + compare.REFERENCE if c == r["chain"])
         summary = folder / f"{stem}_sweep" / "runs" / r["run"] / "summary.json"
         assert json.loads(summary.read_text())["fitness"] == r["fitness"]

@@ -20,6 +20,8 @@ DOC = HERE.parents[2] / "docs" / "studies" / "equinus_negative_stiffness_afo.md"
 BEGIN, END = "<!-- compare_cases.py: table begin -->", "<!-- compare_cases.py: table end -->"
 CHAINS = (("case1", "case1_gas_shortening", "right GAS optimal fibre length [m]"),
           ("case2", "case2_ta_weakness_overactivity", "right TA force [N]; GAS, SOL minimum activation"))
+#: the controlled reference: the unimpaired model optimised as a level is (asymmetric controller, 300 generations)
+REFERENCE = (("reference", "unimpaired_asymmetric", "the unimpaired model, asymmetric controller"),)
 TEXT = ("chain", "level", "run")
 
 
@@ -55,20 +57,21 @@ def evaluate_all() -> list[dict]:
     unimpaired: list = []
     rows = [{"chain": "unimpaired", "level": "", "run": "",
              **condition(HERE / "unimpaired.scone", HERE / "init" / "unimpaired.par", unimpaired, "unimpaired")}]
-    for chain, stem, _ in CHAINS:
+    for chain, stem, _ in REFERENCE + CHAINS:
         spec = load_spec(HERE / f"{stem}.sweep")
         folder = sweep_folder(spec, None)
-        CURVES[chain] = list(unimpaired)
+        # each chain's figure: the unimpaired gait, the reference (when it has run), then the levels
+        CURVES[chain] = list(unimpaired) if chain == "reference" else list(CURVES.get("reference", unimpaired))
         for run in spec.runs():
             found = results_folder(folder / "runs" / run.id / "round1")
             summary = folder / "runs" / run.id / "summary.json"
             if found is None or not summary.is_file():
                 continue
-            label = str(next(iter(run.values.values()))).replace(";", " / ")
+            label = str(next(iter(run.values.values()), "")).replace(";", " / ") or chain
             row = condition(found / "config.scone", best_par(found), CURVES[chain], label)
             if row["fitness"] != json.loads(summary.read_text())["fitness"]:
                 raise SystemExit(f"{run.id}: its best .par no longer gives the fitness in its summary.json")
-            level = next(iter(run.values.values()))
+            level = next(iter(run.values.values()), "")
             rows.append({"chain": chain, "level": str(level), "run": run.id, **row})
     return rows
 
