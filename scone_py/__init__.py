@@ -6,7 +6,7 @@ from scone_py.core.version import __version__  # noqa: F401  (re-exported)
 
 #: scone-py's numba cache folder for this source state, and whether it held no compiled kernels when this process
 #: started (the commands then say that they compile them once)
-NUMBA_CACHE: dict = {"folder": None, "fresh": False}
+NUMBA_CACHE: dict = {"folder": None, "fresh": False, "digest": None}
 
 
 def _numba_cache_dir() -> None:
@@ -21,11 +21,12 @@ def _numba_cache_dir() -> None:
     import tempfile
     from pathlib import Path
 
-    if "NUMBA_CACHE_DIR" in os.environ:
-        return
     digest = hashlib.sha1()
     for path in sorted(Path(__file__).parent.rglob("*.py")):
         digest.update(path.read_bytes())
+    NUMBA_CACHE["digest"] = digest.hexdigest()[:16]  # this source state (what cached results were made with)
+    if "NUMBA_CACHE_DIR" in os.environ:
+        return
     for root in (Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")), Path(tempfile.gettempdir())):
         base = root / "scone-py" / "numba"
         try:

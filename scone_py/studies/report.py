@@ -6,12 +6,14 @@
 * :func:`seed_spread`: per round and swept value the mean, standard deviation (n - 1, MATLAB's ``std``), minimum and
   count of a column over the seeds, and the mean of the standard deviations over the swept values (001 Figure 3.12:
   0.209 J/(kg m) in round 1, 0.094 in round 2).
-* :func:`fit_rows`: a polynomial fit of one round's rows, per swept value the run with the best fitness (or all
+* ``fit_rows``: a polynomial fit of one round's rows, per swept value the run with the best fitness (or all
   runs), optionally over a sub-range of the swept values (001 fits the ankle moment and power over 1-7 N m/deg,
   because with no AFO the AFO's share is zero).
 
 Each round's evaluated row is cached beside its results folder (``round{k}/best_row.json``, keyed by the
-``.par``'s name), so a report of a running sweep re-simulates only the rounds that changed.
+``.par``'s name and the digest of scone-py's sources), so a report of a running sweep re-simulates only the rounds
+that changed, and a changed scone-py (a new feature, a fix) re-simulates them all. :func:`fit_rows` and
+:func:`best_per_value` live in ``scone_py.analysis.fits``.
 """
 from __future__ import annotations
 
@@ -31,10 +33,12 @@ TEXT_COLUMNS = ("run", "par", "status")
 def round_rows(spec: SweepSpec, folder: Path | None = None, log=None) -> list[dict]:
     """One row per run and round whose results folder is finished: the run's varied values, seed, round, the
     round's generations and its best ``.par`` evaluated (:func:`evaluate_row`)."""
+    import scone_py
     from scone_py.core.parfile import write_atomic
     from scone_py.optim.results import read_folder
 
     folder = Path(folder) if folder is not None else sweep_folder(spec, None)
+    source = scone_py.NUMBA_CACHE["digest"]  # a cached row made by other sources is made again
     rows = []
     for run in spec.runs():
         for k in range(1, spec.rounds + 1):
@@ -48,11 +52,12 @@ def round_rows(spec: SweepSpec, folder: Path | None = None, log=None) -> list[di
                 continue
             cache = root / "best_row.json"
             row = json.loads(cache.read_text()) if cache.is_file() else {}
-            if row.get("par") != par.name:
+            if row.get("par") != par.name or row.get("source") != source:
                 if log:
                     log(f"evaluating {run.id} round {k}: {par.name}")
-                row = {"par": par.name, **evaluate_row(found / "config.scone", par)}
+                row = {"par": par.name, "source": source, **evaluate_row(found / "config.scone", par)}
                 write_atomic(cache, json.dumps(row, indent=1))
+            row = {k: v for k, v in row.items() if k != "source"}
             rows.append({"run": run.id, **run.values, "seed": run.seed, "round": k,
                          "generations": info.generations, **row})
     return rows

@@ -79,3 +79,8 @@ def test_round_rows_of_a_chained_sweep(tmp_path, monkeypatch):
 
     monkeypatch.setattr(report, "evaluate_row", no_simulation)
     assert round_rows(spec, folder) == rows
+    import scone_py  # other sources (a changed scone-py) make every row again
+
+    monkeypatch.setitem(scone_py.NUMBA_CACHE, "digest", "other sources")
+    with pytest.raises(AssertionError, match="re-simulated a cached round"):
+        round_rows(spec, folder)
