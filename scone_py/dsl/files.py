@@ -5,13 +5,14 @@ from pathlib import Path
 
 
 def find_file(name: str, folder: Path) -> Path | None:
-    """``name`` relative to ``folder``, else its bare file name in ``folder``, else in ``folder/..``.
+    """``name`` relative to ``folder`` (or absolute), else its bare file name in ``folder``, else in ``folder/..``.
 
     The bare-name fallback is what lets a results folder's ``config.scone`` (which keeps paths such as
-    ``models/H0918v3.hfd``) find the flat copies SCONE writes beside it.
+    ``models/H0918v3.hfd``, or the absolute path of the ``.par`` a chained round started from) find the flat copies
+    written beside it, also when the folder has moved to another machine or checkout.
     """
     p = Path(name)
-    candidates = [p] if p.is_absolute() else [folder / p, folder / p.name, folder.parent / p.name]
+    candidates = [p if p.is_absolute() else folder / p, folder / p.name, folder.parent / p.name]
     for c in candidates:
         if c.is_file():
             return c

@@ -121,3 +121,17 @@ def test_an_override_path_runs_through_a_key_that_holds_a_dot(tmp_path):
                                                              ("max_isometric_force", "1")]
     assert root.query("A.Properties.soleus_r.max_isometric_force").value == "1"
     assert root.query("A.Properties.soleus_r.no_such.factor") is None
+
+
+def test_a_moved_results_folder_finds_its_copies_by_their_bare_names(tmp_path):
+    """SCONE's FindFile as scone-py reads it: a path relative to the scenario's folder, or absolute; else the bare
+    file name in that folder, else one folder up. A chained round's config.scone names the .par it started from by
+    its absolute path, and the results folder holds a copy: moved to another checkout, the copy is found."""
+    from scone_py.dsl.files import find_file
+
+    (tmp_path / "start.par").write_text("x 1 0.1 1\n")
+    (tmp_path / "models").mkdir()
+    assert find_file("/elsewhere/checkout/runs/round1/start.par", tmp_path) == tmp_path / "start.par"
+    assert find_file("../../models/start.par", tmp_path) == tmp_path / "start.par"
+    assert find_file(str(tmp_path / "start.par"), tmp_path / "models") == tmp_path / "start.par"
+    assert find_file("/elsewhere/none.par", tmp_path) is None
