@@ -21,7 +21,10 @@ BEGIN, END = "<!-- compare_cases.py: table begin -->", "<!-- compare_cases.py: t
 CHAINS = (("case1", "case1_gas_shortening", "right GAS optimal fibre length [m]"),
           ("case2", "case2_ta_weakness_overactivity", "right TA force [N]; GAS, SOL minimum activation"))
 #: the controlled reference: the unimpaired model optimised as a level is (asymmetric controller, 300 generations)
-REFERENCE = (("reference", "unimpaired_asymmetric", "the unimpaired model, asymmetric controller"),)
+REFERENCE = (("reference", "unimpaired_asymmetric", "the unimpaired model, asymmetric controller"),
+             # the controlled runs of a chain's first failing level, with 1500 generations instead of 300
+             ("case1 long", "case1_step3_long", "Case 1's third level, 1500 generations"),
+             ("case2 long", "case2_step2_long", "Case 2's second step, 1500 generations"))
 TEXT = ("chain", "level", "run")
 
 
@@ -61,17 +64,22 @@ def evaluate_all() -> list[dict]:
         spec = load_spec(HERE / f"{stem}.sweep")
         folder = sweep_folder(spec, None)
         # each chain's figure: the unimpaired gait, the reference (when it has run), then the levels
-        CURVES[chain] = list(unimpaired) if chain == "reference" else list(CURVES.get("reference", unimpaired))
+        CURVES[chain] = list(unimpaired) if chain in ("reference", "case1 long", "case2 long") \
+            else list(CURVES.get("reference", unimpaired))
         for run in spec.runs():
             found = results_folder(folder / "runs" / run.id / "round1")
             summary = folder / "runs" / run.id / "summary.json"
             if found is None or not summary.is_file():
                 continue
             label = str(next(iter(run.values.values()), "")).replace(";", " / ") or chain
+            if spec.file.stem.endswith("_long"):
+                label = chain
             row = condition(found / "config.scone", best_par(found), CURVES[chain], label)
             if row["fitness"] != json.loads(summary.read_text())["fitness"]:
                 raise SystemExit(f"{run.id}: its best .par no longer gives the fitness in its summary.json")
-            level = next(iter(run.values.values()), "")
+            # a chain's level is its varied value; a controlled run's, the alterations its sweep file sets
+            level = next(iter(run.values.values()), "") or ";".join(
+                o.split("=", 1)[1] for o in spec.overrides if ".Properties." in o)
             rows.append({"chain": chain, "level": str(level), "run": run.id, **row})
     return rows
 
