@@ -115,8 +115,9 @@ def _deg(v) -> str:
 
 def table(rows: list[dict]) -> str:
     """Per chain and level (the unimpaired gait first): the gait and the right ankle, with the change of each ankle
-    number against the unimpaired gait."""
+    number against the unimpaired gait and, after a semicolon, against the controlled reference (when it walks)."""
     base = next(r for r in rows if r["chain"] == "unimpaired")
+    ref = next((r for r in rows if r["chain"] == "reference" and r.get("walks")), None)
     lines = ["| chain | level | walks 10 s | fitness | speed [m/s] | max plantarflexion [deg] | max dorsiflexion [deg] "
              "| ankle ROM [deg] | ankle at initial contact [deg] |", "|---|---|---|---|---|---|---|---|---|"]
 
@@ -125,7 +126,10 @@ def table(rows: list[dict]) -> str:
             return "-"
         if r is base:
             return _deg(r[key])
-        return f"{_deg(r[key])} ({r[key] - base[key]:+.1f})"
+        against = f"{r[key] - base[key]:+.1f}"
+        if ref is not None and r is not ref and r["chain"] not in ("reference",):
+            against += f"; {r[key] - ref[key]:+.1f}"
+        return f"{_deg(r[key])} ({against})"
 
     for r in rows:
         sim = "yes" if r["walks"] else f"no ({r['sim_time']:.2f} s)"
