@@ -2,11 +2,8 @@
 
 The Python API (``scone_py.api``): ``load``, ``parameters``, ``evaluate``, ``optimize``.
 """
+from scone_py.core.sources import NUMBA_CACHE  # noqa: F401  (re-exported; filled below)
 from scone_py.core.version import __version__  # noqa: F401  (re-exported)
-
-#: scone-py's numba cache folder for this source state, and whether it held no compiled kernels when this process
-#: started (the commands then say that they compile them once)
-NUMBA_CACHE: dict = {"folder": None, "fresh": False, "digest": None}
 
 
 def _numba_cache_dir() -> None:

@@ -99,9 +99,8 @@ def sigterm_as_interrupt() -> None:
 def announce_compiling() -> None:
     """On the first simulating command of a scone-py version (its kernel cache is empty), say on stderr what the
     wait before the first simulation is."""
-    import scone_py
+    from scone_py.core.sources import NUMBA_CACHE as cache
 
-    cache = scone_py.NUMBA_CACHE
     if cache.get("fresh"):
         print("compiling scone-py's kernels, once for this version (about a minute; cached in "
               f"{cache['folder']})", file=sys.stderr, flush=True)

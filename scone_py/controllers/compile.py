@@ -492,7 +492,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     out.noise = compile_noise(per_sim_noise, param_values, len(model_names))
     out.scripts = [ScriptSet([sims[k][0].script for sims in per_sim_scripts],
                              np.array([sims[k][1][:2] for sims in per_sim_scripts]), script_rows[k],
-                             [(child.values.get("name") or child.type_name,
+                             [(getattr(child.settings, "name", "") or child.type_name,
                                (child_reflex_rows(child, per_sim_rows[0]), child.type_name))
                               for child in per_sim_scripts[0][k][0].children])
                    for k in range(len(per_sim_scripts[0]))]

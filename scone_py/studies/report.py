@@ -33,12 +33,12 @@ TEXT_COLUMNS = ("run", "par", "status")
 def round_rows(spec: SweepSpec, folder: Path | None = None, log=None) -> list[dict]:
     """One row per run and round whose results folder is finished: the run's varied values, seed, round, the
     round's generations and its best ``.par`` evaluated (:func:`evaluate_row`)."""
-    import scone_py
     from scone_py.core.parfile import write_atomic
+    from scone_py.core.sources import NUMBA_CACHE
     from scone_py.optim.results import read_folder
 
     folder = Path(folder) if folder is not None else sweep_folder(spec, None)
-    source = scone_py.NUMBA_CACHE["digest"]  # a cached row made by other sources is made again
+    source = NUMBA_CACHE["digest"]  # a cached row made by other sources is made again
     rows = []
     for run in spec.runs():
         for k in range(1, spec.rounds + 1):
