@@ -380,13 +380,17 @@ RESUMABLE_SETTINGS = ("max_generations", "min_progress", "min_progress_samples",
                       "output_objective_result_files")
 
 
+def is_resumable(override: str) -> bool:
+    """Whether ``key.path=value`` sets one of the optimizer's RESUMABLE_SETTINGS (``CmaOptimizer.max_generations``)."""
+    parts = override.split("=", 1)[0].strip().split(".")
+    return len(parts) == 2 and parts[1] in RESUMABLE_SETTINGS
+
+
 def check_resume_overrides(folder: Path, overrides: list[str]) -> None:
     """Refuse an override that a resumed run could not honour (anything but RESUMABLE_SETTINGS of the optimizer):
     the simulations read the folder's config.scone, so such a change would otherwise be silently ignored."""
     for item in overrides:
-        path = item.split("=", 1)[0].strip()
-        parts = path.split(".")
-        if len(parts) == 2 and parts[1] in RESUMABLE_SETTINGS:
+        if is_resumable(item):
             continue
         raise SconeError(
             f"override {item!r}: a resumed run keeps the objective, parameters and CMA-ES settings it started with "

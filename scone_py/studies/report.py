@@ -6,14 +6,11 @@
 * :func:`seed_spread`: per round and swept value the mean, standard deviation (n - 1, MATLAB's ``std``), minimum and
   count of a column over the seeds, and the mean of the standard deviations over the swept values (001 Figure 3.12:
   0.209 J/(kg m) in round 1, 0.094 in round 2).
-* ``fit_rows``: a polynomial fit of one round's rows, per swept value the run with the best fitness (or all
-  runs), optionally over a sub-range of the swept values (001 fits the ankle moment and power over 1-7 N m/deg,
-  because with no AFO the AFO's share is zero).
 
 Each round's evaluated row is cached beside its results folder (``round{k}/best_row.json``, keyed by the
 ``.par``'s name and the digest of scone-py's sources), so a report of a running sweep re-simulates only the rounds
-that changed, and a changed scone-py (a new feature, a fix) re-simulates them all. :func:`fit_rows` and
-:func:`best_per_value` live in ``scone_py.analysis.fits``.
+that changed, and a changed scone-py (a new feature, a fix) re-simulates them all. ``fit_rows`` and
+``best_per_value`` (the fits of such rows) are in ``scone_py.analysis.fits``.
 """
 from __future__ import annotations
 
@@ -23,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scone_py.analysis.fits import best_per_value, cell_value, fit_rows  # noqa: F401 (best_per_value, fit_rows: re-exported)
+from scone_py.analysis.fits import cell_value
 from scone_py.studies.sweep import SweepSpec, best_par, evaluate_row, results_folder, sweep_folder
 
 #: the row keys that are not numbers
@@ -91,7 +88,8 @@ def seed_spread(rows: list[dict], x: str, y: str = "cost_of_transport") -> dict:
 
 
 def write_rows_csv(rows: list[dict], path: Path, first: list[str]) -> None:
-    """The rows as CSV: the ``first`` columns, then every other key in the order met (``par`` last)."""
+    """The rows as CSV (atomically): the ``first`` columns, then every other key in the order met, ``par`` (where
+    the rows have it) last."""
     import csv
     import io
 
@@ -100,7 +98,8 @@ def write_rows_csv(rows: list[dict], path: Path, first: list[str]) -> None:
     cols = list(first)
     for r in rows:
         cols += [k for k in r if k not in cols and k != "par"]
-    cols.append("par")
+    if any("par" in r for r in rows):
+        cols.append("par")
     buf = io.StringIO()
     w = csv.DictWriter(buf, cols, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
@@ -109,8 +108,9 @@ def write_rows_csv(rows: list[dict], path: Path, first: list[str]) -> None:
     write_atomic(path, buf.getvalue())
 
 
-def read_rows_csv(path: Path) -> list[dict]:
-    """Rows written by :func:`write_rows_csv`, numbers as floats (empty cells: None)."""
+def read_rows_csv(path: Path, text: tuple = TEXT_COLUMNS) -> list[dict]:
+    """Rows written by :func:`write_rows_csv`: the ``text`` columns as written, True / False as booleans, numbers as
+    floats, other empty cells None."""
     import csv
 
     out = []
@@ -118,7 +118,7 @@ def read_rows_csv(path: Path) -> list[dict]:
         for r in csv.DictReader(f):
             row: dict = {}
             for k, v in r.items():
-                if k in TEXT_COLUMNS:
+                if k in text:
                     row[k] = v
                 elif v == "":
                     row[k] = None

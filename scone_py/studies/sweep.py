@@ -418,14 +418,9 @@ def resumable_overrides(overrides: list[str]) -> list[str]:
     (``cmaes.RESUMABLE_SETTINGS``). So a sweep file's ``overrides { CmaOptimizer.max_generations = N }``, written or
     changed after a round started, caps that round too when the sweep resumes it (a round already past N stops at
     once); the objective and parameters of a started round stay those it started with."""
-    from scone_py.optim.cmaes import RESUMABLE_SETTINGS
+    from scone_py.optim.cmaes import is_resumable
 
-    out = []
-    for item in overrides:
-        parts = item.split("=", 1)[0].strip().split(".")
-        if len(parts) == 2 and parts[1] in RESUMABLE_SETTINGS:
-            out.append(item)
-    return out
+    return [item for item in overrides if is_resumable(item)]
 
 
 def max_generations(spec: SweepSpec) -> int | None:

@@ -7,8 +7,9 @@ import math
 
 import pytest
 
+from scone_py.analysis.fits import fit_rows
 from scone_py.studies import report
-from scone_py.studies.report import fit_rows, read_rows_csv, round_rows, seed_spread, write_rows_csv
+from scone_py.studies.report import read_rows_csv, round_rows, seed_spread, write_rows_csv
 from scone_py.studies.sweep import load_spec, run_sweep
 from tests.conftest import write
 from tests.studies.test_sweep import TINY

@@ -66,7 +66,8 @@ def load_rows(evaluate: bool = True) -> list[dict]:
 
 def analysis(rows: list[dict]) -> dict:
     """Fits and spread of every round, from the rows alone."""
-    from scone_py.studies.report import fit_rows, seed_spread, walking
+    from scone_py.analysis.fits import fit_rows
+    from scone_py.studies.report import seed_spread, walking
 
     out: dict = {"rounds": {}, "spread": {str(k): v for k, v in seed_spread(rows, X).items()}}
     for k in sorted({int(r["round"]) for r in rows}):
@@ -133,11 +134,12 @@ def figures(rows: list[dict], result: dict) -> list[Path]:
     import numpy as np
 
     from scone_py.analysis import plots
+    from scone_py.analysis.fits import best_per_value
     from scone_py.analysis.inverse_dynamics import model_info
     from scone_py.analysis.norms import load_norms
     from scone_py.analysis.report import analyze
     from scone_py.api import evaluate
-    from scone_py.studies.report import best_per_value, walking
+    from scone_py.studies.report import walking
     from scone_py.studies.sweep import load_spec, results_folder, sweep_folder
 
     out = []

@@ -10,7 +10,7 @@ python compare_cases.py
 """
 from __future__ import annotations
 
-import csv
+import functools
 import json
 from pathlib import Path
 
@@ -32,16 +32,22 @@ TEXT = ("chain", "level", "run")
 CURVES: dict = {}
 
 
+@functools.cache
+def norms() -> list:
+    """SCONE Studio's norms from ../shared (none where they are absent)."""
+    from scone_py.analysis.norms import load_norms
+
+    path = HERE.parents[3] / "shared" / "scone" / "gaitanalysis" / "default.zml"
+    return load_norms(path) if path.is_file() else []
+
+
 def condition(scenario: Path, par: Path, curves: list | None = None, label: str = "") -> dict:
     from scone_py.analysis.inverse_dynamics import model_info
-    from scone_py.analysis.norms import load_norms
     from scone_py.analysis.report import analyze
     from scone_py.api import evaluate
 
-    norms_file = HERE.parents[3] / "shared" / "scone" / "gaitanalysis" / "default.zml"
-    norms = load_norms(norms_file) if norms_file.is_file() else []
     ev = evaluate(scenario, par=par)
-    a = analyze(ev.channels, norms, model_info(scenario))
+    a = analyze(ev.channels, norms(), model_info(scenario))
     if curves is not None and a.get("joints"):
         curves.append((label, a))
     row = {"fitness": ev.fitness, "sim_time": ev.sim_time, "walks": not ev.fell, "speed": ev.speed,
@@ -85,28 +91,15 @@ def evaluate_all() -> list[dict]:
 
 
 def write_csv(rows: list[dict]) -> None:
-    keys = list(TEXT) + sorted({k for r in rows for k in r} - set(TEXT))
-    with open(CSV, "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(keys)
-        for r in rows:
-            w.writerow([r.get(k, "") for k in keys])
+    from scone_py.studies.report import write_rows_csv
+
+    write_rows_csv(rows, CSV, list(TEXT))
 
 
 def read_csv() -> list[dict]:
-    out = []
-    with open(CSV, newline="") as f:
-        for r in csv.DictReader(f):
-            row: dict = {}
-            for k, v in r.items():
-                if k in TEXT or v == "":
-                    row[k] = v
-                elif v in ("True", "False"):
-                    row[k] = v == "True"
-                else:
-                    row[k] = float(v)
-            out.append(row)
-    return out
+    from scone_py.studies.report import read_rows_csv
+
+    return read_rows_csv(CSV, TEXT)
 
 
 def _deg(v) -> str:
@@ -151,16 +144,13 @@ def figures() -> list[Path]:
     unimpaired gait and every level (SCONE Studio's norms where they have the channel): 002 Figures 3.3-3.6."""
     from scone_py.analysis import plots
     from scone_py.analysis.inverse_dynamics import model_info
-    from scone_py.analysis.norms import load_norms
 
-    norms_file = HERE.parents[3] / "shared" / "scone" / "gaitanalysis" / "default.zml"
-    norms = load_norms(norms_file) if norms_file.is_file() else []
     mass = model_info(HERE / "unimpaired.scone").mass
     out = []
     for chain, _, what in CHAINS:
         curves = CURVES.get(chain, [])
         if len(curves) > 1:
-            out.append(plots.curves_by_value(curves, HERE / f"{chain}_levels.png", mass, norms,
+            out.append(plots.curves_by_value(curves, HERE / f"{chain}_levels.png", mass, norms(),
                                              f"{chain}: the unimpaired gait and each level ({what})", "level"))
     return out
 

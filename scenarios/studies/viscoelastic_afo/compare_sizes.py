@@ -9,7 +9,6 @@ fitness, its change against "none", and the range over the seeds. Run after the 
 """
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -58,20 +57,15 @@ def evaluate_all() -> list[dict]:
 
 
 def write_csv(rows: list[dict]) -> None:
-    keys = ["condition", "run", "seed"] + sorted({k for r in rows for k in r} - {"condition", "run", "seed"})
-    with open(CSV, "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(keys)
-        for r in rows:
-            w.writerow([r.get(k, "") for k in keys])
+    from scone_py.studies.report import write_rows_csv
+
+    write_rows_csv(rows, CSV, list(("condition", "run", "seed")))
 
 
 def read_csv() -> list[dict]:
-    out = []
-    with open(CSV, newline="") as f:
-        for r in csv.DictReader(f):
-            out.append({k: (v if k in ("condition", "run", "seed") or v == "" else float(v)) for k, v in r.items()})
-    return out
+    from scone_py.studies.report import read_rows_csv
+
+    return read_rows_csv(CSV, ("condition", "run", "seed"))
 
 
 def _pct(value: float, base: float) -> str:
