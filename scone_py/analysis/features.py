@@ -54,6 +54,8 @@ def _stance_percent(channels: dict, leg: str) -> float | None:
 def _loading_rate(channels: dict, leg: str) -> float | None:
     t = np.asarray(channels["time"])
     y = np.asarray(channels[f"{leg}.grf_norm_y"], dtype=float)
+    if t.size < 2:  # a simulation that ended at its first sample: no rate, no stride
+        return None
     rate = np.gradient(y, t)
     rows = [float(rate[b[0]:b[1] + 1].max()) for _, b in stride_phases(channels, leg) if b is not None]
     return float(np.median(rows)) if rows else None

@@ -93,6 +93,9 @@ class SweepBlock(SubBlock):
                  "all runs then go in step. along_values (seed 002's alteration levels): the first Vary's values "
                  "are levels in the order given, and each level's runs start from the previous level's final best "
                  "of the same seed (the first level from the scenario's init), with the scenario's initial stds"),
+        Prop("chain_stop_on_fall", "bool", False, doc="with chain = along_values: a level starts only from a "
+             "previous level whose final best walked the whole simulation (its summary's fell is false); the "
+             "later levels of a run whose level fell are reported as not started, with the fall time"),
         Prop("threads_per_run", "int", 1, doc="simulation threads of each run"),
         Prop("keep_all_par", "bool", False, doc="keep every generation's .par of a finished round (default: only "
              "the best generation's and the last one's)"),
@@ -132,6 +135,7 @@ class SweepSpec:
     warnings: list = field(default_factory=list)  # located remarks about the sweep file (SconeWarning)
     chain: str = "per_seed"
     keep_all_par: bool = False
+    chain_stop_on_fall: bool = False
 
     def runs(self) -> list[Run]:
         out = []
@@ -251,7 +255,10 @@ def load_spec(path: str | Path) -> SweepSpec:
 
     spec = SweepSpec(path, scenario, seeds, int(v.rounds), max(1, int(v.threads_per_run)),
                      max(0, int(v.retries)), overrides, varied, units, fits, list(ctx.warnings), v.chain,
-                     bool(v.keep_all_par))
+                     bool(v.keep_all_par), bool(v.chain_stop_on_fall))
+    if spec.chain_stop_on_fall and spec.chain != "along_values":
+        raise sweep.child_node("chain_stop_on_fall").error("chain_stop_on_fall needs chain = along_values",
+                                                          at_key=True)
     probe = load_scenario(scenario, overrides=spec.runs()[0].overrides)
     spec.optimizer_key = probe.optimizer.node.key if probe.optimizer is not None else "CmaOptimizer"
     for run in spec.runs():
@@ -664,6 +671,13 @@ def best_of_seeds(spec: SweepSpec, folder: Path, run: Run, k: int) -> tuple[floa
     return best
 
 
+def _fell(summary: Path) -> float | None:
+    """The simulated time [s] at which a finished run's final best fell, from its summary.json; None if it walked
+    the whole simulation (or the summary does not say)."""
+    row = json.loads(summary.read_text())
+    return float(row["sim_time"]) if row.get("fell") else None
+
+
 def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list[Run], done, log) -> None:
     """chain = along_values: the first Vary's values are levels; the runs of level i start once level i - 1 is
     done, each from the final best .par of the run with the previous level and the same seed and other values."""
@@ -686,6 +700,11 @@ def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list
                 if par is None:
                     done(r, None, f"the previous level ({name} = {_fmt(levels[i - 1])}) has no finished result to "
                                   "start from", 1)
+                    continue
+                fell = _fell(folder / "runs" / prev.id / "summary.json")
+                if spec.chain_stop_on_fall and fell is not None:
+                    done(r, None, f"not started: the previous level ({name} = {_fmt(levels[i - 1])}) falls at "
+                                  f"{fell:.3f} s (chain_stop_on_fall)", 1)
                     continue
                 start = str(par.resolve())
             tasks.append(dataclasses.replace(r, start_par=start))

@@ -77,3 +77,12 @@ def test_knee_flexion_moment_in_stance_and_in_the_35_50_window():
     assert f["peak_knee_flexion_moment_35_50"] < 1e-3
     ch["knee_angle_r.id_moment"] = -40 * np.exp(-((p - 0.8) / 0.03) ** 2)  # in swing: not in stance
     assert side_features(ch, "leg1_r", MASS)["peak_knee_flexion_moment_stance"] < 1e-3
+
+
+def test_a_recording_of_one_sample_has_no_features_and_no_error():
+    """A simulation that ended at its first sample (a sweep level whose gait falls at once): every feature that needs
+    a stride or a rate is None, not an error."""
+    one = {k: np.asarray(v)[:1] for k, v in recording().items()}
+    out = side_features(one, "leg1_r", MASS)
+    assert out["loading_rate"] is None and out["stance_percent"] is None
+    assert "peak_knee_extension_stance" not in out
