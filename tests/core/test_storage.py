@@ -42,3 +42,13 @@ def test_missing_file_and_folder(tmp_path):
         read_sto(tmp_path / "none.sto")
     with pytest.raises(SconeError, match="is a folder"):
         read_sto(tmp_path)
+
+
+def test_values_are_written_with_8_significant_digits_as_scone_does():
+    """Each value as C's %.8g (SCONE's storage writer): rounding, exponents, signed zero, NaN and infinity."""
+    from scone_py.core.storage import format_sto
+
+    text = format_sto("t", {"time": np.array([0.0, 0.005]), "q": np.array([1 / 3, -0.0]),
+                            "f": np.array([123456789.0, 1e-300]), "x": np.array([np.nan, -np.inf])})
+    assert text.splitlines()[6:] == ["time\tq\tf\tx", "0\t0.33333333\t1.2345679e+08\tnan",
+                                     "0.005\t-0\t1e-300\t-inf"]

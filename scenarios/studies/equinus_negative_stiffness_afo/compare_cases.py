@@ -1,5 +1,5 @@
 """Seed 002's alteration chains, level by level, from case1_gas_shortening.sweep and
-case2_ta_weakness_overactivity.sweep: per level the best .par simulated again (it must give its recorded fitness)
+case2_ta_weakness_overactivity.sweep, and their finer continuations case1_fine.sweep and case2_fine.sweep: per level the best .par simulated again (it must give its recorded fitness)
 and, with the unimpaired gait for reference, whether it walks the scenario's 10 s, its speed, and the right ankle
 over the mean gait cycle (deg, dorsiflexion positive): the largest plantarflexion, the largest dorsiflexion, the range
 of motion and the angle at initial contact (a plantarflexed ankle there is 002's toe strike, its equinus feature).
@@ -19,7 +19,10 @@ CSV = HERE / "compare_cases.csv"
 DOC = HERE.parents[2] / "docs" / "studies" / "equinus_negative_stiffness_afo.md"
 BEGIN, END = "<!-- compare_cases.py: table begin -->", "<!-- compare_cases.py: table end -->"
 CHAINS = (("case1", "case1_gas_shortening", "right GAS optimal fibre length [m]"),
-          ("case2", "case2_ta_weakness_overactivity", "right TA force [N]; GAS, SOL minimum activation"))
+          ("case2", "case2_ta_weakness_overactivity", "right TA force [N]; GAS, SOL minimum activation"),
+          # the same chains in steps of a third, from their last walking level (stopped where a level falls)
+          ("case1 fine", "case1_fine", "right GAS optimal fibre length [m], steps of a third"),
+          ("case2 fine", "case2_fine", "right TA force [N]; GAS, SOL minimum activation, steps of a third"))
 #: the controlled reference: the unimpaired model optimised as a level is (asymmetric controller, 300 generations)
 REFERENCE = (("reference", "unimpaired_asymmetric", "the unimpaired model, asymmetric controller"),
              # the controlled runs of a chain's first failing level, with 1500 generations instead of 300
@@ -150,7 +153,7 @@ def figures() -> list[Path]:
     for chain, _, what in CHAINS:
         curves = CURVES.get(chain, [])
         if len(curves) > 1:
-            out.append(plots.curves_by_value(curves, HERE / f"{chain}_levels.png", mass, norms(),
+            out.append(plots.curves_by_value(curves, HERE / f"{chain.replace(' ', '_')}_levels.png", mass, norms(),
                                              f"{chain}: the unimpaired gait and each level ({what})", "level"))
     return out
 
