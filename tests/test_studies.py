@@ -194,18 +194,23 @@ def test_the_seed001_table_in_the_docs_is_derived_from_the_committed_rounds():
 
 
 def test_a_committed_seed001_round_reevaluates_to_its_recorded_fitness():
-    """The best .par of a committed round of the seed-001 sweep, simulated again on its results folder's
-    config.scone, gives the fitness the optimiser recorded in history.txt to the last bit (the first row of
-    comparison/rounds.csv)."""
+    """The best .par of a committed round of the seed-001 sweep (the first row of comparison/rounds.csv), simulated
+    again on its results folder's config.scone, gives the fitness the optimiser recorded in history.txt: to the last
+    bit in the numeric environment the round was made in, within REFIT_TOLERANCE in another."""
     from scone_py.api import evaluate
-    from scone_py.studies.sweep import best_fitness, load_spec, results_folder, sweep_folder
+    from scone_py.core.environment import refit_agrees
+    from scone_py.studies.sweep import best_fitness, load_spec, results_folder, run_environments, sweep_folder
 
     compare = _seed001_compare()
     r = compare.load_rows(evaluate=False)[0]
     found = results_folder(sweep_folder(load_spec(compare.SWEEP), None) / "runs" / r["run"]
                            / f"round{int(r['round'])}")
     ev = evaluate(found / "config.scone", par=found / r["par"])
-    assert ev.fitness == best_fitness(found) == r["fitness"]
+    assert best_fitness(found) == r["fitness"]
+    # to the last bit where every session of the round ran in this numeric environment, else within
+    # REFIT_TOLERANCE (scone_py.core.environment: numpy's SIMD math differs between CPUs)
+    ok, diff = refit_agrees(r["fitness"], ev.fitness, run_environments(found.parent.parent))
+    assert ok, f"relative difference {diff:.1e}"
 
 
 @pytest.mark.parametrize("fragment", FRAGMENTS)

@@ -69,7 +69,7 @@ def cmd_analyze(args) -> int:
                   f"(muscles only, no basal rate; {result['model']['mass']:.1f} kg)")
         for side, f in result["features"].items():
             shown = ", ".join(f"{k} {v:.3g}" for k, v in f.items() if isinstance(v, float))
-            print(f"features {side}: {shown}")
+            print(f"features {side}: {shown or 'none (no complete stride)'}")
         for dof, j in result["joints"].items():
             w = j["work_per_phase"]
             print(f"{dof}: peak moment {j['peak_moment']:.3g} N m, work per stride {j['net_work_per_stride']:.3g} J ("

@@ -1,7 +1,9 @@
 """A chained sweep's results round by round: what seeds 001 and 003 report beside the final fits.
 
 * :func:`round_rows`: one row per run and finished round, from that round's best ``.par`` evaluated with recording
-  (fitness, the gait parameters with the cost of transport, each side's seed features). The sweep's own
+  (the gait parameters with the cost of transport, each side's seed features), with the fitness its optimiser
+  recorded and the re-evaluation's (``refit_fitness``: the same to the last bit in the numeric environment the run
+  was made in, within ``environment.REFIT_TOLERANCE`` elsewhere; checked when the row is made). The sweep's own
   ``summary.csv`` has the last round only; 001 compares the rounds (its Figure 3.12 and Appendix D).
 * :func:`seed_spread`: per round and swept value the mean, standard deviation (n - 1, MATLAB's ``std``), minimum and
   count of a column over the seeds, and the mean of the standard deviations over the swept values (001 Figure 3.12:
@@ -21,7 +23,16 @@ from pathlib import Path
 import numpy as np
 
 from scone_py.analysis.fits import cell_value
-from scone_py.studies.sweep import SweepSpec, best_par, evaluate_row, results_folder, sweep_folder
+from scone_py.core.errors import SconeError
+from scone_py.studies.sweep import (
+    SweepSpec,
+    best_fitness,
+    best_par,
+    evaluate_row,
+    results_folder,
+    run_environments,
+    sweep_folder,
+)
 
 #: the row keys that are not numbers
 TEXT_COLUMNS = ("run", "par", "status")
@@ -49,15 +60,33 @@ def round_rows(spec: SweepSpec, folder: Path | None = None, log=None) -> list[di
                 continue
             cache = root / "best_row.json"
             row = json.loads(cache.read_text()) if cache.is_file() else {}
+            recorded = best_fitness(found)
             if row.get("par") != par.name or row.get("source") != source:
                 if log:
                     log(f"evaluating {run.id} round {k}: {par.name}")
                 row = {"par": par.name, "source": source, **evaluate_row(found / "config.scone", par)}
+                check_refit(f"{run.id} round {k}", recorded, row["fitness"], run_environments(root.parent))
                 write_atomic(cache, json.dumps(row, indent=1))
             row = {k: v for k, v in row.items() if k != "source"}
+            # the round's result is the fitness its optimiser recorded; the re-evaluation's agrees with it exactly in
+            # the environment it was recorded in, else to REFIT_TOLERANCE (scone_py.core.environment)
+            row["refit_fitness"], row["fitness"] = row["fitness"], recorded
             rows.append({"run": run.id, **run.values, "seed": run.seed, "round": k,
                          "generations": info.generations, **row})
     return rows
+
+
+def check_refit(what: str, recorded: float, now: float, environments: list) -> float:
+    """Raise unless a re-evaluated fitness stands for the recorded one (``environment.refit_agrees``): exact in the
+    environment it was recorded in, within REFIT_TOLERANCE relative elsewhere. Returns the relative difference."""
+    from scone_py.core.environment import REFIT_TOLERANCE, refit_agrees
+
+    ok, diff = refit_agrees(recorded, now, environments)
+    if not ok:
+        raise SconeError(f"{what}: its best .par gives fitness {now!r} now, {recorded!r} when recorded (relative "
+                         f"difference {diff:.1e}, more than {'0' if diff <= REFIT_TOLERANCE else REFIT_TOLERANCE} "
+                         "allowed)", None, "the model or the simulation changed since the run: run it again")
+    return diff
 
 
 def walking(rows: list[dict]) -> list[dict]:

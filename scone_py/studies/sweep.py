@@ -376,13 +376,15 @@ def _chain_overrides(scenario: Path, opt_key: str, par: Path, keep_std: bool = F
 
 def source_commit() -> dict:
     """The scone-py source the runs use: its git commit and whether tracked files differ from it (None outside a
-    git checkout), and the package version."""
+    git checkout), the package version, and the numeric environment (library versions, CPU; what the last bits of a
+    fitness depend on besides the sources: scone_py.core.environment)."""
     import subprocess
 
+    from scone_py.core.environment import numeric_environment
     from scone_py.core.version import __version__
 
     here = Path(__file__).resolve().parents[2]
-    out = {"commit": None, "dirty": None, "version": __version__}
+    out = {"commit": None, "dirty": None, "version": __version__, "environment": numeric_environment()}
     try:
         out["commit"] = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
                                        text=True, timeout=30, check=True).stdout.strip()
@@ -410,6 +412,15 @@ def _record_session(root: Path, source: dict, started: float, cpu0: float, wall0
     doc["cpu_seconds"] = round(sum(x["cpu_seconds"] for x in doc["sessions"]), 1)
     root.mkdir(parents=True, exist_ok=True)
     write_atomic(path, json.dumps(doc, indent=1))
+
+
+def run_environments(run_dir: Path) -> list:
+    """The numeric environment of every working session of every round of a run (from the rounds'
+    provenance.json; None for a session that did not record it): what its recorded fitnesses were computed in."""
+    out: list = []
+    for prov in sorted(Path(run_dir).glob("round*/provenance.json")):
+        out += [s.get("environment") for s in json.loads(prov.read_text()).get("sessions", [])]
+    return out
 
 
 def cpu_hours(folder: Path) -> float:

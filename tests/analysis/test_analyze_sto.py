@@ -39,3 +39,14 @@ def test_analyze_says_what_it_could_not_compute_and_plots_what_it_could(plain_st
     out = capsys.readouterr().out
     assert "not computed: cost of transport (needs the body mass" in out and "net excitation per stride" in out
     assert (tmp_path / "plots" / "plain.sto.muscles.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_recording_without_a_stride_says_so_per_side(tmp_path, capsys):
+    """A simulation of 0.05 s (six samples, no complete stride) analysed with its scenario: no error; each side's
+    features line says there are none and why."""
+    ev = api.evaluate(GAIT / "H0918v3_RS2.scone", par=GAIT / "init" / "H0918v3_RS2.par",
+                      overrides=["CmaOptimizer.SimulationObjective.max_duration=0.05"])
+    sto = api.write_sto(tmp_path / "short.sto", ev.channels)
+    assert main(["analyze", str(sto), "--scenario", str(GAIT / "H0918v3_RS2.scone")]) == 0
+    out = capsys.readouterr().out
+    assert "features l: none (no complete stride)" in out and "features r: none (no complete stride)" in out

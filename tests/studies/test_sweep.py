@@ -7,6 +7,7 @@ import json
 
 import pytest
 
+from scone_py.core.environment import numeric_environment
 from scone_py.core.errors import SconeError
 from scone_py.optim import cmaes
 from scone_py.studies.backends import LocalBackend
@@ -133,6 +134,7 @@ def test_best_of_seeds_starts_every_seed_of_round_two_from_the_best_round_one(tm
             sessions = json.loads((folder / "runs" / f"stiffness=4_seed{k}" / f"round{r}" / "provenance.json")
                                   .read_text())["sessions"]
             assert sessions[-1]["outcome"] and sessions[-1]["cpu_seconds"] > 0 and "commit" in sessions[-1]
+            assert sessions[-1]["environment"] == numeric_environment()  # what the last bits depend on
     assert cpu_hours(folder) > 0
     assert json.loads((folder / "manifest.json").read_text())["chain"] == "best_of_seeds"
     for f in folder.glob("runs/*/round*/*/config.scone"):  # finished rounds keep the best and newest .par only

@@ -1,8 +1,10 @@
 """Seed 002's alteration chains, level by level, from case1_gas_shortening.sweep and
-case2_ta_weakness_overactivity.sweep, and their finer continuations case1_fine.sweep and case2_fine.sweep: per level the best .par simulated again (it must give its recorded fitness)
-and, with the unimpaired gait for reference, whether it walks the scenario's 10 s, its speed, and the right ankle
-over the mean gait cycle (deg, dorsiflexion positive): the largest plantarflexion, the largest dorsiflexion, the range
-of motion and the angle at initial contact (a plantarflexed ankle there is 002's toe strike, its equinus feature).
+case2_ta_weakness_overactivity.sweep, and their finer continuations case1_fine.sweep and case2_fine.sweep: per level
+the best .par simulated again (it must give its recorded fitness: to the last bit in the numeric environment the
+level was made in, to scone_py.core.environment.REFIT_TOLERANCE elsewhere) and, with the unimpaired gait for
+reference, whether it walks the scenario's 10 s, its speed, and the right ankle over the mean gait cycle (deg,
+dorsiflexion positive): the largest plantarflexion, the largest dorsiflexion, the range of motion and the angle at
+initial contact (a plantarflexed ankle there is 002's toe strike, its equinus feature).
 
 Writes compare_cases.csv, and from that CSV alone (so a test can re-derive it) the table of
 docs/studies/equinus_negative_stiffness_afo.md between its markers. Run after (or during) the sweeps:
@@ -64,7 +66,8 @@ def condition(scenario: Path, par: Path, curves: list | None = None, label: str 
 
 
 def evaluate_all() -> list[dict]:
-    from scone_py.studies.sweep import best_par, load_spec, results_folder, sweep_folder
+    from scone_py.studies.report import check_refit
+    from scone_py.studies.sweep import best_par, load_spec, results_folder, run_environments, sweep_folder
 
     unimpaired: list = []
     rows = [{"chain": "unimpaired", "level": "", "run": "",
@@ -84,8 +87,11 @@ def evaluate_all() -> list[dict]:
             if spec.file.stem.endswith("_long"):
                 label = chain
             row = condition(found / "config.scone", best_par(found), CURVES[chain], label)
-            if row["fitness"] != json.loads(summary.read_text())["fitness"]:
-                raise SystemExit(f"{run.id}: its best .par no longer gives the fitness in its summary.json")
+            # the level's result is its recorded fitness; the re-evaluation must give it (exactly in the numeric
+            # environment it was made in; scone_py.core.environment)
+            recorded = json.loads(summary.read_text())["fitness"]
+            check_refit(run.id, recorded, row["fitness"], run_environments(folder / "runs" / run.id))
+            row["refit_fitness"], row["fitness"] = row["fitness"], recorded
             # a chain's level is its varied value; a controlled run's, the alterations its sweep file sets
             level = next(iter(run.values.values()), "") or ";".join(
                 o.split("=", 1)[1] for o in spec.overrides if ".Properties." in o)

@@ -39,7 +39,8 @@ def evaluate_all() -> list[dict]:
     """The healthy gait and every finished run of the sweep, simulated and analysed."""
     import json
 
-    from scone_py.studies.sweep import best_par, results_folder
+    from scone_py.studies.report import check_refit
+    from scone_py.studies.sweep import best_par, results_folder, run_environments
 
     rows = [{"condition": "none", "run": "", "seed": "",
              **condition(HERE / "healthy_1.5ms.scone", HERE / "init" / "healthy_1.5ms.par", False)}]
@@ -50,8 +51,11 @@ def evaluate_all() -> list[dict]:
                 continue
             folder = results_folder(run / "round1")
             row = condition(folder / "config.scone", best_par(folder), True)
-            if row["fitness"] != json.loads(summary.read_text())["fitness"]:
-                raise SystemExit(f"{run.name}: its best .par no longer gives the fitness in its summary.json")
+            # the run's result is its recorded fitness; the re-evaluation must give it (exactly in the numeric
+            # environment it was made in; scone_py.core.environment)
+            recorded = json.loads(summary.read_text())["fitness"]
+            check_refit(run.name, recorded, row["fitness"], run_environments(run))
+            row["refit_fitness"], row["fitness"] = row["fitness"], recorded
             rows.append({"condition": size, "run": run.name, "seed": run.name.rsplit("seed", 1)[1], **row})
     return rows
 
