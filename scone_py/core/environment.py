@@ -6,7 +6,14 @@ need not: numpy dispatches its transcendental functions (``power``, ``exp``, ``s
 chosen by the CPU at run time, whose results differ in the last bits between instruction levels, and the Millard
 curve tables are built with them; a walking simulation then grows those differences. Measured on 2026-12-23: seed
 002's committed levels (made on another machine of the same kind on 2026-12-22) re-evaluate here to within 2.2e-5
-relative for 10 s walks and 1.2e-13 for early falls, while today's runs re-evaluate to the last bit.
+relative for 10 s walks and 1.2e-13 for early falls, while today's runs re-evaluate to the last bit, and so do every
+run with the m2012fast curves (seed 000's, the shipped RS2 gait), made on either machine.
+
+Since then the Millard tables' powers, the contact's effective stiffness and the muscles' fibre width use C's
+``pow`` / ``sin`` (the same values numpy gives on CPUs without AVX-512; checked bit for bit here), so they no longer
+depend on the CPU. Not yet audited for it (numpy's matmul / einsum / LAPACK, whose kernels are chosen per CPU): the
+orthoses' inertia (``devices.compile``: matrix products and ``eigh``), the body measures' ``einsum``, the OpenSim
+import's rotations, the perturbations' matrix product.
 """
 from __future__ import annotations
 

@@ -57,7 +57,9 @@ def derived_table(params):
     import numpy as np
 
     p = np.asarray(params, dtype=float).reshape(-1, 6)
-    return np.ascontiguousarray(np.column_stack([p, p[:, STIFFNESS] ** (2.0 / 3.0) * 0.5]))
+    # C's pow, not numpy's power: the latter's last bits depend on the CPU (scone_py.core.environment)
+    effective = np.array([math.pow(k, 2.0 / 3.0) for k in p[:, STIFFNESS]], dtype=float)
+    return np.ascontiguousarray(np.column_stack([p, effective * 0.5]))
 
 
 @njit(cache=True)

@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 #: points per tabulated curve
 TABLE_POINTS = 2001
@@ -51,18 +52,37 @@ def corner(x0, y0, dydx0, x1, y1, dydx1, c):
 _BINOM = np.array([1, 5, 10, 10, 5, 1], dtype=float)
 
 
+@njit(cache=True)
+def _pow_table(base, exponents):
+    """out[k, j] = base[k] ** exponents[j] by C's pow. numpy's power gives the same on CPUs without AVX-512 but
+    dispatches to SIMD code with other last bits on those with it; the tables, and so every simulation with these
+    curves, must not depend on the CPU (scone_py.core.environment)."""
+    out = np.empty((base.size, exponents.size))
+    for k in range(base.size):
+        for j in range(exponents.size):
+            out[k, j] = math.pow(base[k], exponents[j])
+    return out
+
+
+def _powers(base: np.ndarray, exponents: np.ndarray) -> np.ndarray:
+    """base[..., None] ** exponents, (..., len(exponents)), the same on every CPU (see _pow_table)."""
+    base = np.asarray(base, dtype=float)
+    flat = np.ascontiguousarray(base.reshape(-1))
+    return _pow_table(flat, np.asarray(exponents, dtype=float)).reshape(base.shape + (len(exponents),))
+
+
 def _bezier(u, pts):
-    u = np.asarray(u, dtype=float)[..., None]
+    u = np.asarray(u, dtype=float)
     i = np.arange(6)
-    return np.sum(_BINOM * (1 - u) ** (5 - i) * u ** i * pts, axis=-1)
+    return np.sum(_BINOM * _powers(1 - u, 5 - i) * _powers(u, i) * pts, axis=-1)
 
 
 def _bezier_du(u, pts):
     d = 5 * np.diff(pts)
-    u = np.asarray(u, dtype=float)[..., None]
+    u = np.asarray(u, dtype=float)
     i = np.arange(5)
     b4 = np.array([1, 4, 6, 4, 1], dtype=float)
-    return np.sum(b4 * (1 - u) ** (4 - i) * u ** i * d, axis=-1)
+    return np.sum(b4 * _powers(1 - u, 4 - i) * _powers(u, i) * d, axis=-1)
 
 
 _TABLES: dict = {}  # Curve.tabulate's tables by the curve's numbers

@@ -169,7 +169,8 @@ def solve_fiber_velocity(A, c, beta):
 def derived_table(params: np.ndarray) -> np.ndarray:
     """The parameter table with the derived columns WIDTH (l_opt sin alpha_opt) and LMIN (shortest fibre)."""
     p = np.asarray(params, dtype=float)[:, :6]
-    width = p[:, LOPT] * np.sin(p[:, PENNATION])
+    # C's sin, not numpy's: the latter's last bits depend on the CPU (scone_py.core.environment)
+    width = p[:, LOPT] * np.array([math.sin(a) for a in p[:, PENNATION]], dtype=float)
     lmin = np.maximum(0.01 * p[:, LOPT], width / math.sqrt(1.0 - MAX_PENNATION_COS ** 2))
     return np.ascontiguousarray(np.column_stack([p, width, lmin]))
 
