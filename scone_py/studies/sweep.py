@@ -287,14 +287,27 @@ def _generation_pars(folder: Path) -> dict[int, tuple[float, Path]]:
     copy of the file the optimisation started from (a chained round starts from another round's generation file,
     whose name looks the same)."""
     config = folder / "config.scone"
-    started = set(re.findall(r'file = "?([^"\s]+)"?', config.read_text())) if config.is_file() else set()
-    started = {Path(f).name for f in started}
+    files = re.findall(r'file = "?([^"\s]+)"?', config.read_text()) if config.is_file() else []
+    started = {Path(f).name: Path(f) if Path(f).is_absolute() else folder / f for f in files}
     pars = {}
     for p in folder.glob("*.par"):
         m = re.fullmatch(r"(\d+)_([-0-9.e+]+)_([-0-9.e+]+)\.par", p.name)
-        if m and p.name not in started:
+        if m and not _is_start_copy(p, started.get(p.name)):
             pars[int(m.group(1))] = (float(m.group(3)), p)
     return pars
+
+
+def _is_start_copy(par: Path, start: Path | None) -> bool:
+    """Whether ``par`` is the copy of the file its optimisation started from (same name; the same bytes where the
+    start file is still there): a generation's own file can carry the same name (generation 0 of a round that
+    started from another round's generation 0, both with every simulation fallen, for example) and then replaced
+    the copy."""
+    if start is None:
+        return False
+    try:
+        return start.resolve() == par.resolve() or start.read_bytes() == par.read_bytes()
+    except OSError:
+        return True  # the start file is gone: by its name, as before
 
 
 def best_par(folder: Path) -> Path | None:
@@ -697,12 +710,16 @@ def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list
     others = {r.id: (r.seed, tuple((k, v) for k, v in r.values.items() if k != name)) for r in runs}
     by_key = {(others[r.id], level_of[r.id]): r for r in runs}
     waiting = {r.id for r in todo}
+    stopped: dict = {}  # others -> why the chain of those values stopped (chain_stop_on_fall)
     for i, level in enumerate(levels):
         tasks = []
         for r in runs:
             if level_of[r.id] != level or r.id not in waiting:
                 continue
             start = ""
+            if others[r.id] in stopped:
+                done(r, None, f"not started: {stopped[others[r.id]]}", 1)
+                continue
             if i > 0:
                 prev = by_key[(others[r.id], levels[i - 1])]
                 last = results_folder(folder / "runs" / prev.id / f"round{spec.rounds}")
@@ -714,8 +731,9 @@ def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list
                     continue
                 fell = _fell(folder / "runs" / prev.id / "summary.json")
                 if spec.chain_stop_on_fall and fell is not None:
-                    done(r, None, f"not started: the previous level ({name} = {_fmt(levels[i - 1])}) falls at "
-                                  f"{fell:.3f} s (chain_stop_on_fall)", 1)
+                    stopped[others[r.id]] = (f"the chain stopped at {name} = {_fmt(levels[i - 1])}, whose best gait "
+                                             f"falls at {fell:.3f} s (chain_stop_on_fall)")
+                    done(r, None, f"not started: {stopped[others[r.id]]}", 1)
                     continue
                 start = str(par.resolve())
             tasks.append(dataclasses.replace(r, start_par=start))

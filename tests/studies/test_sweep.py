@@ -369,12 +369,12 @@ def test_status_says_where_an_interrupted_sweep_stands(tmp_path, monkeypatch, ca
 def test_chain_stop_on_fall_starts_no_level_after_one_that_falls(tmp_path):
     """chain = along_values with chain_stop_on_fall = 1: the first level's GaitMeasure ends every simulation at once
     (termination_height 1.5: the centre of mass is below 1.5 times its initial height from the start), so its final
-    best falls; the second level is not started, and is reported with the previous level's fall time. Without the
-    key the second level starts (from the falling gait)."""
+    best falls; the second and third levels are not started, reported with the level where the chain stopped and its
+    fall time. Without the key the later levels start (from the falling gait)."""
     gait = "CmaOptimizer.SimulationObjective.CompositeMeasure.GaitMeasure.termination_height"
     base = (TINY.replace("random_seeds = [1 2]", "random_seeds = [1]")
             .replace("rounds = 2", "rounds = 1 chain = along_values chain_stop_on_fall = 1")
-            .replace(f"property = {STIFFNESS} values = [2 4 6]", f"property = {gait} values = [1.5 0.85]")
+            .replace(f"property = {STIFFNESS} values = [2 4 6]", f"property = {gait} values = [1.5 0.85 0.9]")
             .replace("\tFit { y = measure.Effort degree = 2 use = all }\n", "")
             .replace("\tFit { y = fitness degree = 1 }\n", "")
             .replace("CmaOptimizer.max_generations = 2", "CmaOptimizer.max_generations = 1"))
@@ -384,12 +384,14 @@ def test_chain_stop_on_fall_starts_no_level_after_one_that_falls(tmp_path):
     out = run_sweep(spec, folder, cores=1, log=lambda m: None)
     first = json.loads((folder / "runs" / "stiffness=1.5_seed1" / "summary.json").read_text())
     assert first["fell"] and first["sim_time"] < 0.5
-    assert out["finished"] == 1 and len(out["failed"]) == 1
-    run, message = out["failed"][0]
-    assert "stiffness=0.85" in str(run) and "falls at" in message and "chain_stop_on_fall" in message
+    assert out["finished"] == 1 and [run for run, _ in out["failed"]] == ["stiffness=0.85_seed1", "stiffness=0.9_seed1"]
+    for _, message in out["failed"]:  # the level after the falling one, and every later one
+        assert message.startswith("not started: the chain stopped at stiffness = 1.5, whose best gait falls at")
+        assert message.endswith("(chain_stop_on_fall)")
     assert results_folder(folder / "runs" / "stiffness=0.85_seed1" / "round1") is None
     without = load_spec(write(tmp_path / "tiny2.scone", base.replace(" chain_stop_on_fall = 1", "")))
-    assert run_sweep(without, folder, cores=1, log=lambda m: None)["finished"] == 2
+    again = run_sweep(without, folder, cores=1, log=lambda m: None)
+    assert again["finished"] == 3, again["failed"]
 
 
 def test_chain_stop_on_fall_needs_along_values(tmp_path):
