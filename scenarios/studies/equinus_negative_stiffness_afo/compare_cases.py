@@ -29,7 +29,10 @@ CHAINS = (("case1", "case1_gas_shortening", "right GAS optimal fibre length [m]"
 REFERENCE = (("reference", "unimpaired_asymmetric", "the unimpaired model, asymmetric controller"),
              # the controlled runs of a chain's first failing level, with 1500 generations instead of 300
              ("case1 long", "case1_step3_long", "Case 1's third level, 1500 generations"),
-             ("case2 long", "case2_step2_long", "Case 2's second step, 1500 generations"))
+             ("case2 long", "case2_step2_long", "Case 2's second step, 1500 generations"),
+             # the first falling level of each finer chain again, with other random seeds
+             ("case1 fine seeds", "case1_fine_seeds", "Case 1's finer chain at 0.0357 m, seeds 2 and 3"),
+             ("case2 fine seeds", "case2_fine_seeds", "Case 2's finer chain at its second level, seeds 2 and 3"))
 TEXT = ("chain", "level", "run")
 
 
@@ -76,7 +79,8 @@ def evaluate_all() -> list[dict]:
         spec = load_spec(HERE / f"{stem}.sweep")
         folder = sweep_folder(spec, None)
         # each chain's figure: the unimpaired gait, the reference (when it has run), then the levels
-        CURVES[chain] = list(unimpaired) if chain in ("reference", "case1 long", "case2 long") \
+        CURVES[chain] = list(unimpaired) if chain in ("reference", "case1 long", "case2 long", "case1 fine seeds",
+                                                      "case2 fine seeds") \
             else list(CURVES.get("reference", unimpaired))
         for run in spec.runs():
             found = results_folder(folder / "runs" / run.id / "round1")
@@ -84,7 +88,7 @@ def evaluate_all() -> list[dict]:
             if found is None or not summary.is_file():
                 continue
             label = str(next(iter(run.values.values()), "")).replace(";", " / ") or chain
-            if spec.file.stem.endswith("_long"):
+            if spec.file.stem.endswith(("_long", "_seeds")):
                 label = chain
             row = condition(found / "config.scone", best_par(found), CURVES[chain], label)
             # the level's result is its recorded fitness; the re-evaluation must give it (exactly in the numeric
