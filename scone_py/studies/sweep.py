@@ -29,6 +29,7 @@ import dataclasses
 import io
 import itertools
 import json
+import math
 import re
 import shutil
 import time
@@ -93,6 +94,10 @@ class SweepBlock(SubBlock):
                  "all runs then go in step. along_values (seed 002's alteration levels): the first Vary's values "
                  "are levels in the order given, and each level's runs start from the previous level's final best "
                  "of the same seed (the first level from the scenario's init), with the scenario's initial stds"),
+        Prop("chain_from", "enum", "same_seed", choices=("same_seed", "best_seed"),
+             doc="with chain = along_values: each level's runs start from the previous level's final best of the "
+                 "same seed (same_seed), or of the best run of all seeds with the same other values (best_seed: "
+                 "the lowest fitness, among the runs that walk with chain_stop_on_fall); the levels then go in step"),
         Prop("chain_stop_on_fall", "bool", False, doc="with chain = along_values: a level starts only from a "
              "previous level whose final best walked the whole simulation (its summary's fell is false); the "
              "later levels of a run whose level fell are reported as not started, with the fall time"),
@@ -136,6 +141,7 @@ class SweepSpec:
     chain: str = "per_seed"
     keep_all_par: bool = False
     chain_stop_on_fall: bool = False
+    chain_from: str = "same_seed"
 
     def runs(self) -> list[Run]:
         out = []
@@ -255,10 +261,10 @@ def load_spec(path: str | Path) -> SweepSpec:
 
     spec = SweepSpec(path, scenario, seeds, int(v.rounds), max(1, int(v.threads_per_run)),
                      max(0, int(v.retries)), overrides, varied, units, fits, list(ctx.warnings), v.chain,
-                     bool(v.keep_all_par), bool(v.chain_stop_on_fall))
-    if spec.chain_stop_on_fall and spec.chain != "along_values":
-        raise sweep.child_node("chain_stop_on_fall").error("chain_stop_on_fall needs chain = along_values",
-                                                          at_key=True)
+                     bool(v.keep_all_par), bool(v.chain_stop_on_fall), v.chain_from)
+    for key, on in (("chain_stop_on_fall", spec.chain_stop_on_fall), ("chain_from", v.chain_from != "same_seed")):
+        if on and spec.chain != "along_values":
+            raise sweep.child_node(key).error(f"{key} needs chain = along_values", at_key=True)
     probe = load_scenario(scenario, overrides=spec.runs()[0].overrides)
     spec.optimizer_key = probe.optimizer.node.key if probe.optimizer is not None else "CmaOptimizer"
     for run in spec.runs():
@@ -702,40 +708,54 @@ def _fell(summary: Path) -> float | None:
     return float(row["sim_time"]) if row.get("fell") else None
 
 
+def _summary_fitness(summary: Path) -> float:
+    """A finished run's final fitness from its summary.json (infinity where it has none)."""
+    row = json.loads(summary.read_text())
+    return float(row["fitness"]) if row.get("fitness") not in (None, "") else math.inf
+
+
 def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list[Run], done, log) -> None:
     """chain = along_values: the first Vary's values are levels; the runs of level i start once level i - 1 is
-    done, each from the final best .par of the run with the previous level and the same seed and other values."""
+    done, each from the final best .par of the run with the previous level and the same other values: of the same
+    seed (chain_from = same_seed) or of the seed with the lowest final fitness (best_seed; among those that walk with
+    chain_stop_on_fall)."""
     name, _, levels = spec.varied[0]
     level_of = {r.id: v for r in runs for k, v in r.values.items() if k == name}
     others = {r.id: (r.seed, tuple((k, v) for k, v in r.values.items() if k != name)) for r in runs}
-    by_key = {(others[r.id], level_of[r.id]): r for r in runs}
     waiting = {r.id for r in todo}
-    stopped: dict = {}  # others -> why the chain of those values stopped (chain_stop_on_fall)
+    best_seed = spec.chain_from == "best_seed"
+    chain_of = (lambda r: others[r.id][1]) if best_seed else (lambda r: others[r.id])  # the runs that share a start
+    stopped: dict = {}  # chain -> why it stopped (chain_stop_on_fall)
     for i, level in enumerate(levels):
         tasks = []
         for r in runs:
             if level_of[r.id] != level or r.id not in waiting:
                 continue
             start = ""
-            if others[r.id] in stopped:
-                done(r, None, f"not started: {stopped[others[r.id]]}", 1)
+            if chain_of(r) in stopped:
+                done(r, None, f"not started: {stopped[chain_of(r)]}", 1)
                 continue
             if i > 0:
-                prev = by_key[(others[r.id], levels[i - 1])]
-                last = results_folder(folder / "runs" / prev.id / f"round{spec.rounds}")
-                par = best_par(last) if last is not None and (folder / "runs" / prev.id / "summary.json").is_file() \
-                    else None
-                if par is None:
+                before = [p for p in runs if level_of[p.id] == levels[i - 1] and chain_of(p) == chain_of(r)]
+                found = [(p, results_folder(folder / "runs" / p.id / f"round{spec.rounds}")) for p in before
+                         if (folder / "runs" / p.id / "summary.json").is_file()]
+                found = [(p, f) for p, f in found if f is not None and best_par(f) is not None]
+                if not found or (not best_seed and len(found) < len(before)):
                     done(r, None, f"the previous level ({name} = {_fmt(levels[i - 1])}) has no finished result to "
                                   "start from", 1)
                     continue
-                fell = _fell(folder / "runs" / prev.id / "summary.json")
-                if spec.chain_stop_on_fall and fell is not None:
-                    stopped[others[r.id]] = (f"the chain stopped at {name} = {_fmt(levels[i - 1])}, whose best gait "
-                                             f"falls at {fell:.3f} s (chain_stop_on_fall)")
-                    done(r, None, f"not started: {stopped[others[r.id]]}", 1)
-                    continue
-                start = str(par.resolve())
+                fell = {p.id: _fell(folder / "runs" / p.id / "summary.json") for p, _ in found}
+                if spec.chain_stop_on_fall:
+                    walking = [(p, f) for p, f in found if fell[p.id] is None]
+                    if not walking:
+                        when = ", ".join(f"{fell[p.id]:.3f} s" for p, _ in found)
+                        stopped[chain_of(r)] = (f"the chain stopped at {name} = {_fmt(levels[i - 1])}, whose best "
+                                                f"gait falls at {when} (chain_stop_on_fall)")
+                        done(r, None, f"not started: {stopped[chain_of(r)]}", 1)
+                        continue
+                    found = walking
+                _, last = min(found, key=lambda pf: _summary_fitness(folder / "runs" / pf[0].id / "summary.json"))
+                start = str(best_par(last).resolve())
             tasks.append(dataclasses.replace(r, start_par=start))
         if tasks:
             log(f"{name} = {_fmt(level)}: {len(tasks)} run(s)" + (f", each from {name} = {_fmt(levels[i - 1])}"

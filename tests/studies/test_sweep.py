@@ -399,3 +399,30 @@ def test_chain_stop_on_fall_needs_along_values(tmp_path):
     with pytest.raises(SconeError) as e:
         load_spec(write(tmp_path / "tiny.scone", text))
     assert "needs chain = along_values" in e.value.message and e.value.loc.line == 4
+
+
+def test_chain_from_best_seed_starts_every_seed_from_the_best_of_the_previous_level(tmp_path):
+    """chain = along_values, chain_from = best_seed (seed 002's chains with several seeds): both seeds of the second
+    level start from the final best .par of whichever seed of the first level has the lower final fitness."""
+    text = (TINY.replace("values = [2 4 6]", "values = [2 4]")
+            .replace("rounds = 2", "rounds = 1 chain = along_values chain_from = best_seed")
+            .replace("\tFit { y = measure.Effort degree = 2 use = all }\n", "")
+            .replace("\tFit { y = fitness degree = 1 }\n", "")
+            .replace("CmaOptimizer.max_generations = 2", "CmaOptimizer.max_generations = 1"))
+    spec = load_spec(write(tmp_path / "tiny.scone", text))
+    assert spec.chain_from == "best_seed"
+    folder = tmp_path / "out"
+    assert run_sweep(spec, folder, cores=1, log=lambda m: None)["finished"] == 4
+    firsts = {k: json.loads((folder / "runs" / f"stiffness=2_seed{k}" / "summary.json").read_text()) for k in (1, 2)}
+    assert firsts[1]["fitness"] != firsts[2]["fitness"]  # the choice matters
+    best = min((1, 2), key=lambda k: firsts[k]["fitness"])
+    start = best_par(results_folder(folder / "runs" / f"stiffness=2_seed{best}" / "round1")).resolve()
+    for k in (1, 2):
+        config = (results_folder(folder / "runs" / f"stiffness=4_seed{k}" / "round1") / "config.scone").read_text()
+        assert f'file = "{start}"' in config
+
+
+def test_chain_from_needs_along_values(tmp_path):
+    with pytest.raises(SconeError) as e:
+        load_spec(write(tmp_path / "tiny.scone", TINY.replace("rounds = 2", "rounds = 2 chain_from = best_seed")))
+    assert "chain_from needs chain = along_values" in e.value.message
