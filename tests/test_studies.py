@@ -61,6 +61,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "equinus_negative_stiffness_afo/case1_fine.sweep": (9, 1, "along_values", "cost_of_transport", 2),
              "equinus_negative_stiffness_afo/case2_fine.sweep": (9, 1, "along_values", None, None),
              "equinus_negative_stiffness_afo/case1_fine_seeds.sweep": (2, 1, "per_seed", None, None),
+             "equinus_negative_stiffness_afo/case2_fine_best.sweep": (14, 1, "along_values", None, None),
              "equinus_negative_stiffness_afo/case2_fine_seeds.sweep": (2, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/unimpaired_asymmetric.sweep": (1, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case2_step2_long.sweep": (1, 1, "per_seed", None, None),

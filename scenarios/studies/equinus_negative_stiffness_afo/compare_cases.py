@@ -24,7 +24,9 @@ CHAINS = (("case1", "case1_gas_shortening", "right GAS optimal fibre length [m]"
           ("case2", "case2_ta_weakness_overactivity", "right TA force [N]; GAS, SOL minimum activation"),
           # the same chains in steps of a third, from their last walking level (stopped where a level falls)
           ("case1 fine", "case1_fine", "right GAS optimal fibre length [m], steps of a third"),
-          ("case2 fine", "case2_fine", "right TA force [N]; GAS, SOL minimum activation, steps of a third"))
+          ("case2 fine", "case2_fine", "right TA force [N]; GAS, SOL minimum activation, steps of a third"),
+          # Case 2's finer chain from its seed-2 gait, two seeds a level, each level from the better one
+          ("case2 best", "case2_fine_best", "right TA force [N]; GAS, SOL minimum activation, best of two seeds"))
 #: the controlled reference: the unimpaired model optimised as a level is (asymmetric controller, 300 generations)
 REFERENCE = (("reference", "unimpaired_asymmetric", "the unimpaired model, asymmetric controller"),
              # the controlled runs of a chain's first failing level, with 1500 generations instead of 300
@@ -90,6 +92,8 @@ def evaluate_all() -> list[dict]:
             label = str(next(iter(run.values.values()), "")).replace(";", " / ") or chain
             if spec.file.stem.endswith(("_long", "_seeds")):
                 label = chain
+            if len(spec.seeds) > 1:
+                label += f" (seed {run.seed})"
             row = condition(found / "config.scone", best_par(found), CURVES[chain], label)
             # the level's result is its recorded fitness; the re-evaluation must give it (exactly in the numeric
             # environment it was made in; scone_py.core.environment)
