@@ -67,13 +67,23 @@ def round_rows(spec: SweepSpec, folder: Path | None = None, log=None) -> list[di
                 row = {"par": par.name, "source": source, **evaluate_row(found / "config.scone", par)}
                 check_refit(f"{run.id} round {k}", recorded, row["fitness"], run_environments(root.parent))
                 write_atomic(cache, json.dumps(row, indent=1))
-            row = {k: v for k, v in row.items() if k != "source"}
-            # the round's result is the fitness its optimiser recorded; the re-evaluation's agrees with it exactly in
-            # the environment it was recorded in, else to REFIT_TOLERANCE (scone_py.core.environment)
-            row["refit_fitness"], row["fitness"] = row["fitness"], recorded
+            row = with_recorded_fitness({k: v for k, v in row.items() if k != "source"}, recorded)
             rows.append({"run": run.id, **run.values, "seed": run.seed, "round": k,
                          "generations": info.generations, **row})
     return rows
+
+
+def with_recorded_fitness(row: dict, recorded: float) -> dict:
+    """The row of a re-evaluated run with the run's result, the fitness it recorded, as ``fitness`` and the
+    re-evaluation's as ``refit_fitness`` (the same to the last bit in the numeric environment the run was made in,
+    within REFIT_TOLERANCE elsewhere: check_refit)."""
+    return {**row, "fitness": recorded, "refit_fitness": row["fitness"]}
+
+
+def checked_row(what: str, row: dict, recorded: float, environments: list) -> dict:
+    """check_refit, then with_recorded_fitness: a re-evaluated run's row that stands for its recorded result."""
+    check_refit(what, recorded, row["fitness"], environments)
+    return with_recorded_fitness(row, recorded)
 
 
 def check_refit(what: str, recorded: float, now: float, environments: list) -> float:

@@ -29,7 +29,6 @@ import dataclasses
 import io
 import itertools
 import json
-import math
 import re
 import shutil
 import time
@@ -708,12 +707,6 @@ def _fell(summary: Path) -> float | None:
     return float(row["sim_time"]) if row.get("fell") else None
 
 
-def _summary_fitness(summary: Path) -> float:
-    """A finished run's final fitness from its summary.json (infinity where it has none)."""
-    row = json.loads(summary.read_text())
-    return float(row["fitness"]) if row.get("fitness") not in (None, "") else math.inf
-
-
 def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list[Run], done, log) -> None:
     """chain = along_values: the first Vary's values are levels; the runs of level i start once level i - 1 is
     done, each from the final best .par of the run with the previous level and the same other values: of the same
@@ -754,7 +747,10 @@ def _along_values(spec: SweepSpec, be, folder: Path, runs: list[Run], todo: list
                         done(r, None, f"not started: {stopped[chain_of(r)]}", 1)
                         continue
                     found = walking
-                _, last = min(found, key=lambda pf: _summary_fitness(folder / "runs" / pf[0].id / "summary.json"))
+                from scone_py.optim.results import maximizes
+
+                pick = max if maximizes(found[0][1]) else min
+                _, last = pick(found, key=lambda pf: best_fitness(pf[1]))
                 start = str(best_par(last).resolve())
             tasks.append(dataclasses.replace(r, start_par=start))
         if tasks:

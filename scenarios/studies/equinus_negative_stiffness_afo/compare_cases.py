@@ -71,7 +71,7 @@ def condition(scenario: Path, par: Path, curves: list | None = None, label: str 
 
 
 def evaluate_all() -> list[dict]:
-    from scone_py.studies.report import check_refit
+    from scone_py.studies.report import checked_row
     from scone_py.studies.sweep import best_par, load_spec, results_folder, run_environments, sweep_folder
 
     unimpaired: list = []
@@ -97,9 +97,8 @@ def evaluate_all() -> list[dict]:
             row = condition(found / "config.scone", best_par(found), CURVES[chain], label)
             # the level's result is its recorded fitness; the re-evaluation must give it (exactly in the numeric
             # environment it was made in; scone_py.core.environment)
-            recorded = json.loads(summary.read_text())["fitness"]
-            check_refit(run.id, recorded, row["fitness"], run_environments(folder / "runs" / run.id))
-            row["refit_fitness"], row["fitness"] = row["fitness"], recorded
+            row = checked_row(run.id, row, json.loads(summary.read_text())["fitness"],
+                              run_environments(folder / "runs" / run.id))
             # a chain's level is its varied value; a controlled run's, the alterations its sweep file sets
             level = next(iter(run.values.values()), "") or ";".join(
                 o.split("=", 1)[1] for o in spec.overrides if ".Properties." in o)

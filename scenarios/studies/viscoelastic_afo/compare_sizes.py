@@ -39,7 +39,7 @@ def evaluate_all() -> list[dict]:
     """The healthy gait and every finished run of the sweep, simulated and analysed."""
     import json
 
-    from scone_py.studies.report import check_refit
+    from scone_py.studies.report import checked_row
     from scone_py.studies.sweep import best_par, results_folder, run_environments
 
     rows = [{"condition": "none", "run": "", "seed": "",
@@ -53,9 +53,7 @@ def evaluate_all() -> list[dict]:
             row = condition(folder / "config.scone", best_par(folder), True)
             # the run's result is its recorded fitness; the re-evaluation must give it (exactly in the numeric
             # environment it was made in; scone_py.core.environment)
-            recorded = json.loads(summary.read_text())["fitness"]
-            check_refit(run.name, recorded, row["fitness"], run_environments(run))
-            row["refit_fitness"], row["fitness"] = row["fitness"], recorded
+            row = checked_row(run.name, row, json.loads(summary.read_text())["fitness"], run_environments(run))
             rows.append({"condition": size, "run": run.name, "seed": run.name.rsplit("seed", 1)[1], **row})
     return rows
 
