@@ -355,9 +355,9 @@ def convert_model(path: str | Path, transition_velocity: float = 0.1) -> tuple[s
         raise SconeError(f"cannot find model file '{p}'")
     ext = p.suffix.lower()
     if ext == ".hfd":
-        from scone_py.model.hfd import hfd_to_mjcf
+        from scone_py.model.hfd import hfd_import
 
-        return hfd_to_mjcf(p, transition_velocity), []
+        return hfd_import(p, transition_velocity)
     if ext == ".osim":
         from scone_py.model.osim import osim_to_mjcf
 

@@ -28,7 +28,7 @@ from scone_py.core.sides import side_of, without_side
 from scone_py.dsl.parser import load_file
 from scone_py.dsl.propnode import PropNode
 from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
-from scone_py.scenario.model_names import check_planar
+from scone_py.scenario.model_names import check_planar, is_planar
 
 #: what SCONE's default Hyfydy contact force uses when the scenario does not set it
 DEFAULT_TRANSITION_VELOCITY = 0.1
@@ -113,8 +113,20 @@ def _sub(a, b):
 
 
 def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION_VELOCITY,
-                timestep: float = 0.0005) -> str:
-    """MJCF text (scone-py format) of a planar Hyfydy model."""
+                timestep: float = 0.0005, omnidirectional_root: bool = False) -> str:
+    """MJCF text (scone-py format) of a Hyfydy model, planar or 3D (:func:`hfd_import`)."""
+    return hfd_import(path, transition_velocity, timestep, omnidirectional_root)[0]
+
+
+def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION_VELOCITY,
+               timestep: float = 0.0005, omnidirectional_root: bool = False) -> tuple[str, list[str]]:
+    """MJCF text (scone-py format) of a Hyfydy model, and the importer's notes (what it approximated or leaves
+    unapplied). A planar model (every coordinate about z or along x and y) keeps its planar form. A 3D model
+    (docs/models.md, "3D models") gets a 6-DOF root (slides x, y, z, then hinges about z, x, y, or with
+    ``omnidirectional_root`` y, z, x: the heading first) and, per joint, one hinge per rotation axis that has a
+    ``dof``, nested about z, x, y (OpenSim's flexion, adduction, rotation order for these models); an inverted
+    source (``-hip_rx_l``) turns the hinge's axis round. Axes with neither a dof nor a range are welded (Hyfydy keeps
+    them compliant, at the joint's limit stiffness)."""
     p = Path(path)
     root = load_file(p)
     model = root.get("model")
@@ -156,13 +168,17 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     root_body = roots[0]
     # dofs
     dofs = model.select("dof")
-    check_planar(dofs)
-    root_dofs, joint_dofs = {}, {}
+    three_d = not is_planar(dofs)
+    if not three_d:
+        check_planar(dofs)
+    notes: list[str] = []
+    root_dofs: dict[str, tuple] = {}
+    joint_dofs: dict[str, dict[str, tuple]] = {}
     for d in dofs:
         dname, source = _text(d, "name"), _text(d, "source")
         sign = -1.0 if source.startswith("-") else 1.0
         source = source.lstrip("-")
-        if sign < 0:
+        if sign < 0 and not three_d:
             raise d.error("inverted dof sources are not supported by the importer yet", at_key=True)
         side = side_of(source)
         base = without_side(source) if side in ("l", "r") else source
@@ -170,11 +186,11 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         owner = base[:-3] + (f"_{side}" if side in ("l", "r") else "")
         rng = d.get("range")
         entry = (dname, axis, _range(rng) if rng is not None else (-90.0, 90.0),
-                 _num(d, "default", 0.0), d)
+                 _num(d, "default", 0.0), d, sign)
         if owner == root_body:
             root_dofs[axis] = entry
         else:
-            joint_dofs[owner] = entry
+            joint_dofs.setdefault(owner, {})[axis] = entry
     # muscles and sites
     sites: dict[str, list[tuple[str, tuple]]] = {}
     tendons, actuators, numerics = [], [], []
@@ -210,6 +226,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     contact_params: dict[str, tuple] = {}
     plane_name = None
     slope = 0.0
+    capsules: list[str] = []
     for g in model.select("geometry"):
         gname, gtype = _text(g, "name"), _text(g, "type")
         body = _text(g, "body")
@@ -219,6 +236,10 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
                 raise g.error("only a static ground plane is supported", at_key=True)
             slope = _plane_slope(g)
             plane_name = gname
+            continue
+        if gtype == "capsule" and three_d:
+            geoms.setdefault(body, []).append(_display_capsule(g, gname))
+            capsules.append(gname)
             continue
         if gtype != "sphere":
             raise g.error(f"contact geometry type '{gtype}' is not supported (spheres on a plane only)",
@@ -241,6 +262,9 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         contact_params[force] = (k_osim, _num(mat, "damping", 1.0), mu_s, mu_d, 0.0, transition_velocity)
     if geoms and plane_name is None:
         raise SconeError(f"{p.name}: contact spheres but no ground plane geometry")
+    if capsules:
+        notes.append(f"capsules {', '.join(capsules)} are display geometry only: scone-py's contact is the spheres "
+                     "against the ground (Hyfydy also collides them with each other)")
     # joint limits (Hyfydy law)
     limits = []
 
@@ -251,22 +275,25 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         lines = []
         if name == root_body:
             lines.append(f'{indent}<body name="{name}">')
-            for axis, jtype, ax in (("_tx", "slide", "1 0 0"), ("_ty", "slide", "0 1 0"), ("_rz", "hinge", "0 0 1")):
+            if three_d:
+                rotations = ("_ry", "_rz", "_rx") if omnidirectional_root else ("_rz", "_rx", "_ry")
+                axes = [("_tx", "slide"), ("_ty", "slide"), ("_tz", "slide")] + [(r, "hinge") for r in rotations]
+            else:
+                axes = [("_tx", "slide"), ("_ty", "slide"), ("_rz", "hinge")]
+            for axis, jtype in axes:
                 if axis not in root_dofs:
-                    raise SconeError(f"{p.name}: the root body needs a dof with source {root_body}{axis} "
-                                     "(planar models only)")
-                dname = root_dofs[axis][0]
+                    raise SconeError(f"{p.name}: the root body needs a dof with source {root_body}{axis}"
+                                     + (" (a 3D model's root has all six)" if three_d else " (planar models only)"))
+                dname, sign = root_dofs[axis][0], root_dofs[axis][5]
+                ax = _axis_text(axis[-1], sign)
                 lines.append(f'{indent}  <joint name="{dname}" type="{jtype}" axis="{ax}" limited="false"/>')
+        elif three_d:
+            lines.append(_joint_3d(name, indent))
         else:
             j = joints[name]
             pin = _vec(j.get("pos_in_parent"))
             pic = _vec(j.get("pos_in_child"))
-            lim = j.get("limits")
-            ranges = {}
-            if lim is not None:
-                for ax in "xyz":
-                    c = lim.get(ax)
-                    ranges[ax] = _range(c) if c is not None else (0.0, 0.0)
+            ranges = _limit_ranges(j)
             free_axes = [ax for ax, (lo, hi) in ranges.items() if lo != hi] if ranges else ["z"]
             lines.append(f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in _sub(pin, pic))}">')
             if free_axes:
@@ -274,7 +301,7 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
                     raise j.error(f"joint {j.get('name').value} rotates about {free_axes}; the importer supports "
                                   "planar models (rotation about z only)", at_key=True)
                 jname = _text(j, "name")
-                dof = joint_dofs.get(jname)
+                dof = joint_dofs.get(jname, {}).get("_rz")
                 dname = dof[0] if dof else jname
                 lo, hi = ranges.get("z", (-180.0, 180.0))
                 lines.append(f'{indent}  <joint name="{dname}" pos="{" ".join(_f(x) for x in pic)}" axis="0 0 1" '
@@ -291,7 +318,49 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
         lines.append(f"{indent}</body>")
         return "\n".join(lines)
 
+    def _joint_3d(name: str, indent: str) -> str:
+        """A 3D joint's body line and its hinges (one per rotation axis with a dof, nested about z, x, y)."""
+        j = joints[name]
+        jname = _text(j, "name")
+        for key in ("ref_ori",):
+            if j.get(key) is not None:
+                raise j.get(key).error(f"joint {jname}: '{key}' is not supported by the importer", at_key=True)
+        pin, pic = _vec(j.get("pos_in_parent")), _vec(j.get("pos_in_child"))
+        ranges = _limit_ranges(j)
+        own = joint_dofs.get(jname, {})
+        unknown = sorted(set(own) - {"_rx", "_ry", "_rz"})
+        if unknown:
+            raise own[unknown[0]][4].error(f"dof of joint {jname}: a joint rotates (_rx, _ry, _rz); "
+                                           f"'{unknown[0]}' is a root body's translation", at_key=True)
+        out = [f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in _sub(pin, pic))}">']
+        welded = []
+        k = _num(j, "limit_stiffness", default_limit_k)
+        d = _num(j, "limit_damping", default_limit_d)
+        for ax in "zxy":
+            entry = own.get(f"_r{ax}")
+            lo, hi = ranges.get(ax, (-180.0, 180.0)) if ranges else (-180.0, 180.0)
+            if entry is None:
+                if lo != hi:
+                    raise j.error(f"joint {jname} rotates about {ax} ({_f(lo)}..{_f(hi)} deg) but no dof names that "
+                                  f"rotation: add dof {{ name = ... source = {_source_name(jname, ax)} }}",
+                                  at_key=True)
+                welded.append(ax)
+                continue
+            dname, sign, (dlo, dhi) = entry[0], entry[5], entry[2]
+            out.append(f'{indent}  <joint name="{dname}" pos="{" ".join(_f(x) for x in pic)}" '
+                       f'axis="{_axis_text(ax, sign)}" range="{_f(math.radians(dlo))} {_f(math.radians(dhi))}"/>')
+            if ranges and k > 0:  # the limits are the joint's rotation about +axis; the coordinate is sign * it
+                qlo, qhi = (lo, hi) if sign > 0 else (-hi, -lo)
+                limits.append((f"{jname}_r{ax}", dname, qlo, qhi, k, d))
+        if welded:
+            welded_axes.append(f"{jname} ({', '.join(welded)})")
+        return "\n".join(out)
+
+    welded_axes: list[str] = []
     world = body_xml(root_body, "    ")
+    if welded_axes:
+        notes.append("rotations without a dof are welded (Hyfydy keeps them compliant at the joint's limit "
+                     "stiffness): " + "; ".join(welded_axes))
     joint_names = " ".join(f"{j.get('name').value} {child}" for child, j in joints.items() if j.get("name") is not None)
     custom = ['    <text name="scone-py:format" data="1"/>',
               '    <text name="scone-py:source" data="' + p.name + '"/>',
@@ -312,8 +381,61 @@ def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITIO
     for jname, dname, lo, hi, k, d in limits:
         custom.append(f'    <text name="joint_limit:{jname}" data="{dname}"/>')
         custom.append(f'    <numeric name="joint_limit:{jname}" data="{_f(lo)} {_f(hi)} {_f(k)} {_f(d)}"/>')
+    motors = model.select("joint_motor")
+    if motors:
+        custom.append('    <text name="scone-py:joint_motor_columns" data="max_torque stiffness damping target_x '
+                      'target_y target_z"/>')
+    for jm in motors:
+        mname, joint = _text(jm, "name"), _text(jm, "joint")
+        if joint not in {c.value for c in (j.get("name") for j in joints.values()) if c is not None}:
+            raise jm.get("joint").error(f"joint_motor {mname}: unknown joint '{joint}'")
+        target = _vec(jm.get("target_ori"))
+        vals = (_num(jm, "max_torque", 0.0), _num(jm, "stiffness", 0.0), _num(jm, "damping", 0.0)) + target
+        custom.append(f'    <text name="joint_motor:{mname}" data="{joint}"/>')
+        custom.append(f'    <numeric name="joint_motor:{mname}" data="{" ".join(_f(x) for x in vals)}"/>')
+        notes.append(f"joint_motor {mname} (on {joint}) is recorded in the model but not applied by the plant yet")
     gravity = _vec(model.get("gravity"), (0.0, -9.81, 0.0))
 
-    return mjcf_text(model_name, f"{model_name}: imported by scone-py from {p.name} (Hyfydy model). Body frames at "
+    text = mjcf_text(model_name, f"{model_name}: imported by scone-py from {p.name} (Hyfydy model). Body frames at "
                      "the centres of mass,\n     as in Hyfydy. MuJoCo collisions off: scone-py computes contact and "
                      "joint limits (see <custom>).", timestep, gravity, plane_name, world, tendons, actuators, custom)
+    return text, notes
+
+
+def _limit_ranges(joint: PropNode) -> dict[str, tuple[float, float]]:
+    """A joint's ``limits`` per axis [deg] (an axis left out is 0..0); empty when the joint has no limits."""
+    lim = joint.get("limits")
+    ranges = {}
+    if lim is not None:
+        for ax in "xyz":
+            c = lim.get(ax)
+            ranges[ax] = _range(c) if c is not None else (0.0, 0.0)
+    return ranges
+
+
+def _axis_text(axis: str, sign: float) -> str:
+    """A coordinate's MJCF axis: the unit vector of x, y or z, turned round for an inverted dof source."""
+    unit = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1)}[axis]
+    return " ".join(str(int(sign * u)) if u else "0" for u in unit)
+
+
+def _source_name(joint: str, axis: str) -> str:
+    """The dof source of a joint's rotation about ``axis``: the axis before the side suffix (``hip_rx_r``)."""
+    side = side_of(joint)
+    if side in ("l", "r"):
+        return f"{without_side(joint)}_r{axis}_{side}"
+    return f"{joint}_r{axis}"
+
+
+def _display_capsule(g: PropNode, name: str) -> str:
+    """A Hyfydy capsule (axis along its y, ``height`` the cylinder's length, ``ori`` x-y-z Euler degrees) as an
+    MJCF display geom (MuJoCo's capsule axis is z; no mass, no collisions)."""
+    from scipy.spatial.transform import Rotation
+
+    r, height = _num(g, "radius"), _num(g, "height")
+    turn = Rotation.from_euler("xyz", _vec(g.get("ori")), degrees=True) * Rotation.from_euler("x", -90, degrees=True)
+    x, y, z, w = turn.as_quat()
+    pos = _vec(g.get("pos"))
+    return (f'<geom name="{name}" type="capsule" pos="{" ".join(_f(v) for v in pos)}" '
+            f'quat="{" ".join(_f(round(v, 12)) for v in (w, x, y, z))}" size="{_f(r)} {_f(height / 2)}" '
+            'contype="0" conaffinity="0" group="1" mass="0" rgba="0.8 0.7 0.6 0.4"/>')

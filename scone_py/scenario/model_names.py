@@ -101,6 +101,18 @@ class ModelNames:
 PLANAR_AXES = ("rz", "tx", "ty")
 
 
+def dof_axis(source: str) -> str:
+    """The axis of a dof source (``hip_rx_r`` -> ``rx``, ``-pelvis_tz`` -> ``tz``)."""
+    base = source.lstrip("-")
+    side = side_of(base)
+    return (without_side(base) if side in ("l", "r") else base)[-2:]
+
+
+def is_planar(dofs: list[PropNode]) -> bool:
+    """Whether every coordinate of a model's dofs lies in the sagittal plane (about z, along x and y)."""
+    return all(dof_axis(d.get("source").value) in PLANAR_AXES for d in dofs if d.get("source") is not None)
+
+
 def check_planar(dofs: list[PropNode]) -> None:
     """Refuse a model with a coordinate outside the sagittal plane (``hip_rx_r``, ``pelvis_tz``): the plant is
     planar until 3D models are supported."""
