@@ -77,9 +77,7 @@ def test_every_shared_file_parses(scone_files, path):
 
 #: SCONE's shared scenarios that need what scone-py does not have yet (issues 28 and 32), with the error that says so.
 #: When one of them builds, its entry goes (the test below then fails until it does).
-NOT_YET = {
-    "Gait3D - H1922 - Hyfydy.scone": "3D models are not supported yet",
-}
+NOT_YET: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("path", ALL_SCENARIOS, ids=[p.name for p in ALL_SCENARIOS])

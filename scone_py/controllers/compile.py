@@ -330,9 +330,13 @@ def _collect(root, tree: _Tree, window=ALWAYS, gate: int = -1):
 
 def compile_controller(trees: list, model_names: list[str], muscle_params: np.ndarray, dofs: list[str],
                        legs: list, leg_lengths: np.ndarray, control_step: float = 0.005,
-                       duration: float = 0.0, param_values: list | None = None) -> CompiledController:
-    """Compile one controller component tree per simulation (same structure, different parameter values)."""
+                       duration: float = 0.0, param_values: list | None = None,
+                       motors: list[str] | None = None) -> CompiledController:
+    """Compile one controller component tree per simulation (same structure, different parameter values).
+    ``model_names`` are the muscles; the controls are the muscles' and then those of the joint motors'
+    coordinates ``motors`` (torque inputs, N m)."""
     nsim = len(trees)
+    actuators = list(model_names) + list(motors or [])
     ch = Channels(len(model_names), dofs, len(legs))
     per_sim_rows = []
     gate_leg, gate_mask = [], []
@@ -383,7 +387,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
             comp, BodyReflex) else comp.source_muscle
         reflex_names.append(comp.target_muscle if source == comp.target_muscle else f"{comp.target_muscle}-{source}")
         gate[r] = g
-        target[r] = model_names.index(comp.target_muscle)
+        target[r] = actuators.index(comp.target_muscle)
         if isinstance(comp, BodyReflex):
             kind[r] = 3
             sensor = body_sensor(comp)
@@ -460,7 +464,7 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
                 cdelay[s, r], pmin[s, r], pmax[s, r] = c.condition["delay"], c.condition["pos_min"], \
                     c.condition["pos_max"]
     reflexes = rt.ReflexSet(target, kind, gate, channels, allow, gain, offset, C0, delay, lo, hi, cond_ch, cdelay,
-                            pmin, pmax, len(model_names), parent_ch, parent_sign, mirror)
+                            pmin, pmax, len(actuators), parent_ch, parent_sign, mirror)
     machine = None
     leg_delay = 0.0
     if machines:
@@ -486,10 +490,10 @@ def compile_controller(trees: list, model_names: list[str], muscle_params: np.nd
     reflexes.filter_cutoff = filter_cutoff
     out = CompiledController(reflexes, machine, np.array(gate_leg, dtype=np.int64),
                              np.array(gate_mask, dtype=np.int64), ch, leg_delay, max_delay, reflex_names,
-                             compile_feed_forward(per_sim_feed, model_names))
+                             compile_feed_forward(per_sim_feed, actuators))
     out.control_parameters = control_parameters
     out.perturbations, out.pushed_bodies = compile_perturbations(per_sim_pushes, duration)
-    out.noise = compile_noise(per_sim_noise, param_values, len(model_names))
+    out.noise = compile_noise(per_sim_noise, param_values, len(actuators))
     out.scripts = [ScriptSet([sims[k][0].script for sims in per_sim_scripts],
                              np.array([sims[k][1][:2] for sims in per_sim_scripts]), script_rows[k],
                              [(getattr(child.settings, "name", "") or child.type_name,

@@ -82,6 +82,10 @@ class DeviceTable:
     def __len__(self) -> int:
         return len(self.names)
 
+    def motor_rows(self) -> np.ndarray:
+        """Rows of the joint motors (laws.MOTOR), in the order of the model's motors."""
+        return np.array([i for i, t in enumerate(self.types) if t == "JointMotor"], dtype=np.int64)
+
 
 LAWS = {"LinearAfo": laws.LINEAR, "RangeOfMotionLimit": laws.LINEAR, "ViscoelasticAfo": laws.VISCOELASTIC,
         "ExponentialAfo": laws.EXPONENTIAL, "PointToPointAfo": laws.POINT_TO_POINT}
@@ -186,9 +190,32 @@ def compile_devices(blocks: list, pm) -> DeviceTable:
                 p[:len(vals)] = vals
                 sim_values.append(p)
             prm.append(sim_values)
+    return _with_motors(table, rows, prm, pm, len(blocks))
+
+
+def motor_table(pm, nsim: int) -> DeviceTable:
+    """The device table of a model's joint motors alone (a plant built without a scenario's devices)."""
+    return _with_motors(DeviceTable(), [], [], pm, nsim)
+
+
+def _with_motors(table: DeviceTable, rows: list, prm: list, pm, nsim: int) -> DeviceTable:
+    """The table with the model's joint motors appended after the scenario's devices (input 0), and its arrays."""
+    m = pm.mj
+    for motor in getattr(pm, "motors", []):
+        row = np.zeros(laws.N_INDEX, dtype=np.int64)
+        row[laws.LAW] = laws.MOTOR
+        j = motor.joint
+        row[laws.QPOS], row[laws.DOF], row[laws.JOINT] = m.jnt_qposadr[j], m.jnt_dofadr[j], j
+        rows.append(row)
+        table.names.append(f"{motor.name}_motor")
+        table.dofs.append(motor.name)
+        table.types.append("JointMotor")
+        p = np.zeros(laws.N_PARAMS)
+        p[:len(laws.MOTOR_COLUMNS)] = (0.0, motor.stiffness, motor.damping, motor.target, motor.max_torque)
+        prm.append([p] * nsim)
     if rows:
         table.index = np.array(rows, dtype=np.int64)
         table.params = np.ascontiguousarray(np.transpose(np.array(prm), (1, 0, 2)))
     else:
-        table.params = np.zeros((len(blocks), 0, laws.N_PARAMS))
+        table.params = np.zeros((nsim, 0, laws.N_PARAMS))
     return table

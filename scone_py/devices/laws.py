@@ -14,6 +14,11 @@ generalised force it applies to its coordinate [N m], positive in the coordinate
   dynamometer measured it; the orthosis applies ``-tau`` to the ankle. Units: docs/devices.md explains why Table 1
   reads in degrees and degrees per second.
 * ``EXPONENTIAL`` -- seed 002, eq. 2.2: ``T = c1 exp(c2 (theta - c3))``, theta in degrees, T [N m] dorsiflexing.
+* ``MOTOR`` -- a Hyfydy ``joint_motor``, one row per coordinate of its joint: ``tau = input + k (target - q) -
+  d qd``, clamped to ``[-max_torque, max_torque]``, where ``input`` [N m] is what the controllers send to the
+  actuator named like the coordinate (SCONE's torso reflexes, ``BodyOrientationReflex { target = lumbar_extension }``).
+  Hyfydy's motor acts on the joint's 3D rotation vector and clamps the torque's magnitude; per coordinate it is the
+  same for rotations about one axis, and close to it for small rotations.
 * ``POINT_TO_POINT`` -- seed 002, eq. 2.3: ``F = a exp(b d)`` [N], tension positive (OpenSim's
   ``ExpressionBasedPointToPointForce``: a positive force pulls the two points together), applied along the line
   between two body points; ``d`` [m] is their distance or a named muscle's fibre length. The moment on the
@@ -29,8 +34,8 @@ from scone_py.model import limits as lim
 from scone_py.model.contact import add_point_force
 
 #: device laws (column LAW of a device row)
-LINEAR, VISCOELASTIC, EXPONENTIAL, POINT_TO_POINT = range(4)
-LAW_NAMES = ("linear", "viscoelastic", "exponential", "point_to_point")
+LINEAR, VISCOELASTIC, EXPONENTIAL, POINT_TO_POINT, MOTOR = range(5)
+LAW_NAMES = ("linear", "viscoelastic", "exponential", "point_to_point", "motor")
 
 #: integer columns of a device row
 LAW, QPOS, DOF, SITE1, SITE2, BODY1, BODY2, MUSCLE, BELOW1, BELOW2, JOINT, LENGTH_MODE = range(12)
@@ -43,6 +48,8 @@ VISCOELASTIC_COLUMNS = ("a_neg", "b_neg", "c_neg", "d_neg", "a_pos", "b_pos", "c
                         "neutral_angle")
 EXPONENTIAL_COLUMNS = ("c1", "c2", "c3")
 POINT_TO_POINT_COLUMNS = ("a", "b")
+MOTOR_COLUMNS = ("input", "stiffness", "damping", "target", "max_torque")
+MOTOR_INPUT = 0
 N_PARAMS = 10
 #: output channels per device and simulation
 OUT_MOMENT, OUT_POWER, OUT_WORK, OUT_FORCE, LAST_X, LAST_GEN = range(6)
@@ -85,6 +92,9 @@ def joint_moment(law, q, qd, prm):
         return -viscoelastic_torque(q / DEG - prm[9], qd / DEG, prm)
     if law == EXPONENTIAL:
         return prm[0] * math.exp(prm[1] * (q / DEG - prm[2]))
+    if law == MOTOR:
+        tau = prm[0] + prm[1] * (prm[3] - q) - prm[2] * qd
+        return min(max(tau, -prm[4]), prm[4])
     return 0.0
 
 

@@ -15,6 +15,7 @@ File format (docs/models.md): standard MJCF with
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,6 +53,19 @@ class LimitForce:
 
 
 @dataclass
+class JointMotor:
+    """One coordinate of a Hyfydy ``joint_motor`` (devices.laws.MOTOR): the actuator is named like the coordinate."""
+
+    name: str
+    motor: str
+    joint: int
+    stiffness: float  # [N m/rad]
+    damping: float  # [N m s/rad]
+    target: float  # [rad], in the coordinate's sign
+    max_torque: float  # [N m]
+
+
+@dataclass
 class PlantModel:
     """A compiled MuJoCo model with scone-py's muscle, contact and limit-force tables."""
 
@@ -80,6 +94,8 @@ class PlantModel:
     #: then steps ``mj`` and MuJoCo computes the paths
     paths: "MusclePaths | None" = None
     mj_plant: mujoco.MjModel | None = None
+    #: the joint motors' coordinates, whose torque inputs the controllers drive (``<custom>`` joint_motor:NAME)
+    motors: list[JointMotor] = field(default_factory=list)
 
     def stepping_model(self) -> mujoco.MjModel:
         """The MjModel the plant steps: ``mj_plant`` brought up to date with ``mj`` (a scenario changes masses and
@@ -395,7 +411,7 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
         limits.append(LimitForce(name, coord.strip(), int(m.jnt_dofadr[j]), int(m.jnt_qposadr[j]),
                                  m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE, prm, law))
     pm = PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits,
-                    contact_model=contact_model)
+                    contact_model=contact_model, motors=_joint_motors(p, m, texts, numerics))
     pm.paths = muscle_paths(m, len(muscles))
     if pm.paths is not None:
         pm.mj_plant = without_muscle_tendons(spec, muscles)
@@ -417,6 +433,34 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
         except (ValueError, KeyError) as e:
             raise SconeError(f"{p.name}: cannot read the millard_curves of a muscle: {e}") from None
     return pm
+
+
+def _joint_motors(p: Path, m: mujoco.MjModel, texts: dict, numerics: dict) -> list[JointMotor]:
+    """The coordinates of each ``joint_motor:NAME`` (its joint's hinges, through ``scone-py:joints``), with the
+    motor's stiffness, damping, torque limit and the target's component about each hinge's axis."""
+    pairs = (texts.get("scone-py:joints") or "").split()
+    body_of = dict(zip(pairs[::2], pairs[1::2]))
+    out = []
+    for key, joint in texts.items():
+        if not key.startswith("joint_motor:"):
+            continue
+        name, joint = key.split(":", 1)[1], joint.strip()
+        prm = numerics.get(key)
+        if prm is None or prm.size != 6:
+            raise SconeError(f"{p.name}: {key} needs 6 values (max_torque stiffness damping target_x target_y "
+                             "target_z)")
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_of.get(joint, ""))
+        if b < 0:
+            raise SconeError(f"{p.name}: joint_motor {name} names joint '{joint}', which the model lacks")
+        for j in range(m.njnt):
+            if m.jnt_bodyid[j] != b or m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+                continue
+            axis = m.jnt_axis[j]
+            a = int(np.argmax(np.abs(axis)))
+            target = float(np.sign(axis[a])) * math.radians(prm[3 + a])
+            out.append(JointMotor(m.joint(j).name, name, j, float(prm[1]), float(prm[2]), target,
+                                  float(prm[0]) if prm[0] > 0 else math.inf))
+    return out
 
 
 def _num_text(x: float) -> str:

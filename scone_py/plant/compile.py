@@ -330,10 +330,10 @@ def fix_initial_load(pm: PlantModel, qpos: np.ndarray, qvel: np.ndarray, dof: st
 
 
 @functools.lru_cache(maxsize=16)
-def _imported(path: str, mtime: float, transition_velocity: float) -> str:
+def _imported(path: str, mtime: float, transition_velocity: float, omnidirectional_root: bool = False) -> str:
     from scone_py.model.hfd import hfd_to_mjcf
 
-    return hfd_to_mjcf(path, transition_velocity)
+    return hfd_to_mjcf(path, transition_velocity, omnidirectional_root=omnidirectional_root)
 
 
 def hyfydy_transition_velocity(block) -> float:
@@ -359,7 +359,8 @@ def load_plant_model(block) -> PlantModel:
     if block.type_name == "ModelMuJoCo":
         return load_mjcf(path, extra_sites=sites, contact_model=contact)
     if block.type_name == "ModelHyfydy":
-        xml = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block))
+        xml = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block),
+                        bool(block.settings.use_omnidirectional_root_dofs))
         return load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
     if block.type_name in ("ModelOpenSim3", "ModelOpenSim4"):
         xml, _ = _imported_osim(str(path), path.stat().st_mtime)

@@ -119,16 +119,18 @@ class Plant:
         self._lim_prm = np.array([x.params for x in lf]).reshape(-1, len(lim.PARAM_COLUMNS))
         #: torque of each limit force at the last computed step (nsim, n_limits)
         self.limit_out = np.zeros((nsim, len(lf)))
-        from scone_py.devices.compile import DeviceTable
+        from scone_py.devices.compile import motor_table
 
-        #: the orthoses (scone_py.devices.compile.DeviceTable) and their outputs (nsim, n_devices, laws.N_OUT):
-        #: moment [N m], power [W], cumulative work [J], force [N] (then the work integrator's state)
-        self.devices = devices if devices is not None else DeviceTable(params=np.zeros((nsim, 0, dev.N_PARAMS)))
+        #: the orthoses and the model's joint motors (scone_py.devices.compile.DeviceTable) and their outputs
+        #: (nsim, n_devices, laws.N_OUT): moment [N m], power [W], cumulative work [J], force [N] (then the work
+        #: integrator's state)
+        self.devices = devices if devices is not None else motor_table(model, nsim)
         if self.devices.params.shape[0] != nsim:
             raise ValueError("device parameters need one row per simulation")
         self.device_out = np.zeros((nsim, len(self.devices), dev.N_OUT))
         self.device_out[:, :, dev.LAST_X] = np.nan
         self._device_params = np.ascontiguousarray(self.devices.params, dtype=float)
+        self._motor_rows = self.devices.motor_rows()
         self.xanchor, self.xaxis = b.bind("xanchor"), b.bind("xaxis")
         self._ctrl_muscles = np.zeros((nsim, nm))
         #: simulations that became unstable (see step); they are no longer stepped
@@ -314,6 +316,15 @@ class Plant:
             self.contact_out[:, i, 0:3] = force
             self.contact_out[:, i, 3:6] = point
             self.contact_out[:, i, 6] = touching
+
+    @property
+    def n_motors(self) -> int:
+        """Coordinates driven by the model's joint motors (their actuators follow the muscles')."""
+        return len(self._motor_rows)
+
+    def set_motor_input(self, torque: np.ndarray) -> None:
+        """The joint motors' torque inputs (nsim, n_motors) [N m], held until set again."""
+        self._device_params[:, self._motor_rows, dev.MOTOR_INPUT] = torque
 
     def step(self, nstep: int = 1, active: np.ndarray | None = None) -> None:
         """Advance the simulations by nstep integration steps with the current excitations: all of them, or those

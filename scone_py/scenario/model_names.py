@@ -51,6 +51,8 @@ class ModelNames:
     joint_bodies: dict[str, str] = field(default_factory=dict)
     #: coordinate -> the joint that owns it (OpenSim models)
     dof_joints: dict[str, str] = field(default_factory=dict)
+    #: coordinates that a joint motor drives (Hyfydy's ``joint_motor``): actuators besides the muscles
+    motors: list[str] = field(default_factory=list)
 
     def state_names(self) -> list[str]:
         """State variables in order: coordinate positions, velocities (``<dof>_u``), then per muscle
@@ -138,7 +140,6 @@ def _hfd_names(path: Path) -> ModelNames:
     if model is None:
         raise SconeError(f"{path.name} has no 'model' block", Location(str(path), 1, 1),
                          "a Hyfydy model file starts with model { ... }")
-    check_planar(model.select("dof"))
     names = ModelNames(path, "hfd")
 
     def name_of(node):
@@ -170,7 +171,21 @@ def _hfd_names(path: Path) -> ModelNames:
             names.contact_geometries.append(name_of(node))
         elif node.key == "dof":
             names.dofs.append(name_of(node))
+    motor_joints = {m.get("joint").value for m in model.select("joint_motor") if m.get("joint") is not None}
+    for d in model.select("dof"):
+        source = d.get("source")
+        if source is not None and dof_joint(source.value) in motor_joints:
+            names.motors.append(name_of(d))
     return names
+
+
+def dof_joint(source: str) -> str:
+    """The joint (or root body) of a dof source: ``hip_rx_r`` -> ``hip_r``, ``-lumbar_joint_ry`` -> ``lumbar_joint``."""
+    base = source.lstrip("-")
+    side = side_of(base)
+    if side in ("l", "r"):
+        return without_side(base)[:-3] + f"_{side}"
+    return base[:-3]
 
 
 _OSIM_JOINT_SUFFIX = "Joint"

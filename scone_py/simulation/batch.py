@@ -256,7 +256,7 @@ class BatchSimulation:
             self.controller = compile_controller(trees, pm.muscles, pm.muscle_params, self.dofs, legs,
                                                  self.leg_lengths, self.control_step, self.max_duration,
                                                  [[sc.params.try_get(p.name) for p in sc.params]
-                                                  for sc in self.scenarios])
+                                                  for sc in self.scenarios], [mo.name for mo in pm.motors])
             if self.controller.perturbations is not None:
                 self._enable_external_forces(model, self.controller.pushed_bodies, body)
         self.delay_scale = np.array([float(sc.model.settings.sensor_delay_scaling_factor)
@@ -752,10 +752,15 @@ class BatchSimulation:
         u = c.reflexes.excitation(out)
         if c.feed_forward is not None:
             u = u + c.feed_forward.excitation(self.time, gates, getattr(self, "_gate_since", None))
+        nm = self.plant.n_muscles
         if c.scripts:
-            u = u + self.script_inputs
+            u = u + self.script_inputs if u.shape[1] == nm else np.concatenate(
+                [u[:, :nm] + self.script_inputs, u[:, nm:]], axis=1)
         if c.noise is not None:
             u = c.noise.add(u, self.time)
+        if u.shape[1] > nm:  # the joint motors' torque inputs [N m] follow the muscles' excitations
+            self.plant.set_motor_input(u[:, nm:])
+            u = u[:, :nm]
         return clamp_excitation(u, self.amin, self.amax)
 
     def step(self) -> None:

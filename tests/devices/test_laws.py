@@ -203,3 +203,15 @@ def test_the_thesis_force_on_the_attachment_distance_would_be_absurd():
     assert (a, b) == (6.131e-5, 197.3)
     assert a * math.exp(b * 0.29) > 1e19
     assert a * math.exp(b * 0.06) < 100  # on a soleus fibre length of a few cm: newtons
+
+
+# -- Hyfydy's joint_motor, per coordinate (the 3D model's lumbar joint) --------------------------------------------
+def test_joint_motor_adds_its_input_to_the_pd_torque_and_clamps_it():
+    # tau = input + k (target - q) - d qd, clamped to +-max_torque (Hyfydy manual, joint_motor), SI units
+    p = np.zeros(laws.N_PARAMS)
+    p[:5] = (12.0, 100.0, 20.0, 0.1, 1000.0)  # input [N m], stiffness, damping, target [rad], max torque
+    assert laws.joint_moment(laws.MOTOR, 0.05, 0.5, p) == pytest.approx(12.0 + 100.0 * 0.05 - 20.0 * 0.5)
+    p[0] = 5000.0
+    assert laws.joint_moment(laws.MOTOR, 0.0, 0.0, p) == 1000.0
+    p[0] = -5000.0
+    assert laws.joint_moment(laws.MOTOR, 0.0, 0.0, p) == -1000.0

@@ -135,35 +135,19 @@ def test_a_wrap_object_is_a_located_error(scone_files, tmp_path):
     assert e.value.loc.line == text[:text.index(old)].count("\n") + 2
 
 
-#: SCONE's shared 3D models (issue 32): until the plant is 3D they are refused with a located error
-THREE_D_MODELS = ("H1922v2n.hfd",)
-
-
-def test_a_3d_model_is_refused_with_a_located_error(scone_files):
-    """H1922v2n.hfd (SCONE's 3D gait model) has coordinates outside the sagittal plane: the importer and the
-    scenario check name the first one, with its line, instead of failing on a later detail."""
-    from scone_py.model.hfd import hfd_to_mjcf
-
-    path = scone_files / "Examples3/models/H1922v2n.hfd"
-    with pytest.raises(SconeError, match="3D models are not supported yet") as err:
-        hfd_to_mjcf(path)
-    assert err.value.loc.line == 533 and "pelvis_list" in err.value.message  # dof { name = pelvis_list ... }
-    assert main(["check", str(scone_files / "Examples3/Gait3D - H1922 - Hyfydy.scone")]) == 2
-
-
 def test_every_model_in_scones_folders_imports(scone_files):
-    """All of SCONE's shared .hfd and .osim models load onto the plant (and their MTU lengths are positive)."""
+    """All of SCONE's shared .hfd and .osim models load onto the plant, the 3D H1922v2n.hfd too (its MTU lengths
+    are positive; tests/model/test_hfd_import_3d.py checks its geometry)."""
     from scone_py.model.hfd import hfd_to_mjcf
 
     models = sorted(scone_files.rglob("*.hfd")) + sorted(scone_files.rglob("*.osim"))
-    planar = [p for p in models if p.name not in THREE_D_MODELS]
-    assert len(planar) >= 7
-    for path in planar:
+    assert len(models) >= 8 and any(p.name == "H1922v2n.hfd" for p in models)
+    for path in models:
         xml = hfd_to_mjcf(path) if path.suffix == ".hfd" else osim_to_mjcf(path)[0]
         pm = load_mjcf(path, xml=xml)
         d = mujoco.MjData(pm.mj)
         mujoco.mj_forward(pm.mj, d)
-        assert len(pm.muscles) in (14, 18) and (d.ten_length > 0).all(), path.name
+        assert len(pm.muscles) in (14, 18, 22) and (d.ten_length > 0).all(), path.name
 
 
 def test_a_constant_translation_axis_moves_the_child_as_opensim_46_does(scone_files, tmp_path):

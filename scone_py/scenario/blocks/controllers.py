@@ -245,7 +245,8 @@ class GaitStateController(Controller):
 class Reflex(Component):
     category = "Reflex"
     props = [
-        Prop("target", "string", required=True, doc="target muscle (side taken from the location)"),
+        Prop("target", "string", required=True, doc="target actuator: a muscle, or a coordinate that a joint motor "
+             "drives (side taken from the location)"),
         P("min_control_value", LOWEST, "", "lower clamp of this reflex's output (prefix of the enclosing "
           "controller, as SCONE names it)", default_doc="-inf"),
         P("max_control_value", HIGHEST, "", "upper clamp of this reflex's output", default_doc="+inf"),
@@ -258,15 +259,18 @@ class Reflex(Component):
         loc = ctx.location
         self.location = loc
         self.side = loc.side
-        self.target_muscle = self.resolve_muscle(ctx, self.values["target"], "target")
+        self.target_muscle = self.resolve_muscle(ctx, self.values["target"], "target", actuators=True)
 
-    def resolve_muscle(self, ctx: BuildContext, name: str, key: str) -> str:
+    def resolve_muscle(self, ctx: BuildContext, name: str, key: str, actuators: bool = False) -> str:
+        """The side-resolved muscle ``name`` (with ``actuators``, also a coordinate a joint motor drives)."""
         full = ctx.location.sided_name(name)
         muscles = ctx.model.muscles if ctx.model else []
-        if ctx.model is not None and full not in muscles:
+        motors = ctx.model.motors if ctx.model is not None and actuators else []
+        if ctx.model is not None and full not in muscles and full not in motors:
+            what = "actuator" if motors else "muscle"
             raise self.child_node(key).error(
-                f"{self.type_name} {key}: model {ctx.model.file.name} has no muscle '{full}'",
-                did_you_mean(full, muscles) or "muscles: " + ", ".join(muscles))
+                f"{self.type_name} {key}: model {ctx.model.file.name} has no {what} '{full}'",
+                did_you_mean(full, muscles + motors) or f"{what}s: " + ", ".join(muscles + motors))
         return full
 
     def resolve_dof(self, ctx: BuildContext, name: str, key: str, try_as_given: bool) -> str:

@@ -419,8 +419,8 @@ class ModelHyfydy(Model):
              "Hyfydy's"),
         Prop("zero_velocity_equilibration", "bool", False, doc="equilibrate muscles assuming zero fibre velocity",
              only=(False,), ignored="the plant's muscle equilibration is the same with either value"),
-        Prop("use_omnidirectional_root_dofs", "bool", False, doc="3D root coordinates in the heading frame",
-             only=(False,), ignored="3D models are not supported yet"),
+        Prop("use_omnidirectional_root_dofs", "bool", False, doc="a 3D model's root rotations with the heading "
+             "first (about y, then z and x; docs/models.md, 3D Hyfydy models)"),
         Prop("composite_force", "any", None, doc="Hyfydy force configuration block (scone-py reads "
              "contact_force_hunt_crossley_sb.transition_velocity from it)"),
         Prop("error_control_integrator_psem", "any", None, doc="Hyfydy integrator configuration block",

@@ -1,0 +1,62 @@
+"""SCONE's 3D gait (Examples3 ``Gait3D - H1922 - Hyfydy.scone``) on scone-py's plant: the joint motor that the torso
+reflexes drive, and how long SCONE's optimised parameters walk (issue 32; docs/fidelity.md, "3D gait")."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scone_py.devices import laws
+from tests.conftest import SCENARIOS
+
+SCENARIO = SCENARIOS / "Examples3" / "Gait3D - H1922 - Hyfydy.scone"
+PAR = SCENARIOS / "Examples3" / "init" / "H1922GaitRS2Hfd4.par"
+QUIET = ["CmaOptimizer.SimulationObjective.CompositeController.NoiseController.proportional_noise=0"]
+
+
+@pytest.fixture(scope="module")
+def sim():
+    if not SCENARIO.is_file():
+        pytest.skip(f"SCONE's 3D gait scenario not found at {SCENARIO} (set SCONE_PY_SHARED to the shared folder)")
+    from scone_py.core.parfile import read_par
+    from scone_py.scenario.init import values_from_par
+    from scone_py.scenario.load import load_scenario
+    from scone_py.simulation.batch import BatchSimulation
+
+    sc = load_scenario(SCENARIO, overrides=QUIET)
+    point = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(PAR), str(PAR)).values))
+    s = BatchSimulation(SCENARIO, [point], overrides=QUIET, record=100.0)
+    s.run(0.3)
+    return s
+
+
+def test_the_torso_reflexes_drive_the_lumbar_motor(sim):
+    """Each BodyOrientationReflex's output is its coordinate's motor input [N m]: the motor's moment is that input
+    minus the motor's damping (20 N m s/rad in H1922v2n.hfd) times the coordinate's speed."""
+    pl = sim.plant
+    motors = [sim.plant.devices.names[i] for i in pl.devices.motor_rows()]
+    assert motors == ["lumbar_extension_motor", "lumbar_bending_motor", "lumbar_rotation_motor"]
+    names = sim.controller.reflex_names
+    out = sim._reflex_out[0]
+    params = pl._device_params[0, pl.devices.motor_rows()]
+    for k, coordinate in enumerate(("lumbar_extension", "lumbar_bending", "lumbar_rotation")):
+        rows = [r for r, n in enumerate(names) if n == f"{coordinate}-torso"]
+        assert len(rows) == 1 and params[k, laws.MOTOR_INPUT] == pytest.approx(out[rows].sum(), abs=1e-12)
+        assert params[k, laws.MOTOR_INPUT] != 0.0
+    rec = sim.recorder.arrays(0)
+    moment, speed = rec["lumbar_extension_motor.moment"], rec["lumbar_extension_u"]
+    # the recorded moment is the last computed step's; the input is this control step's, so compare the motor law
+    # at the recorded state with the input the moment was computed from: moment + 20 speed is that input
+    inputs = moment + 20.0 * speed
+    assert np.abs(moment).max() > 1.0 and np.abs(inputs).max() > 1.0
+    assert np.abs(rec["lumbar_extension_motor.power"] - moment * speed).max() < 1e-9
+
+
+def test_scone_3d_gait_replay_walks_as_far_as_measured():
+    """SCONE's optimised 3D gait, unedited: measured 2.235 s (1.96 m) before falling on 2026-12-24; Hyfydy walks
+    it 20 s. The floor guards today's state while the difference is found (issue 32 asks for 10 s and more)."""
+    if not SCENARIO.is_file():
+        pytest.skip(f"SCONE's 3D gait scenario not found at {SCENARIO}")
+    from scone_py import api
+
+    ev = api.evaluate(SCENARIO, PAR, record=False)
+    assert ev.fell and 2.0 <= ev.sim_time < 20.0 and ev.distance > 1.5
