@@ -32,6 +32,10 @@ from scone_py.scenario.model_names import check_planar, is_planar
 
 #: what SCONE's default Hyfydy contact force uses when the scenario does not set it
 DEFAULT_TRANSITION_VELOCITY = 0.1
+#: a 3D joint's hinges, outermost first (flexion, adduction, rotation), and the root's rotations (without and with
+#: use_omnidirectional_root_dofs): the importer's reading, which Hyfydy's manual does not fix (docs/models.md)
+JOINT_ROTATION_ORDER = "zxy"
+ROOT_ROTATION_ORDER = ("zxy", "yzx")
 
 
 def _f(x: float) -> str:
@@ -264,7 +268,8 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         raise SconeError(f"{p.name}: contact spheres but no ground plane geometry")
     if capsules:
         notes.append(f"capsules {', '.join(capsules)} are display geometry only: scone-py's contact is the spheres "
-                     "against the ground (Hyfydy also collides them with each other)")
+                     "against the ground (Hyfydy's default collision detection also puts the capsules against the "
+                     "ground, not against each other)")
     # joint limits (Hyfydy law)
     limits = []
 
@@ -276,7 +281,8 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         if name == root_body:
             lines.append(f'{indent}<body name="{name}">')
             if three_d:
-                rotations = ("_ry", "_rz", "_rx") if omnidirectional_root else ("_rz", "_rx", "_ry")
+                order = ROOT_ROTATION_ORDER[bool(omnidirectional_root)]
+                rotations = tuple(f"_r{ax}" for ax in order)
                 axes = [("_tx", "slide"), ("_ty", "slide"), ("_tz", "slide")] + [(r, "hinge") for r in rotations]
             else:
                 axes = [("_tx", "slide"), ("_ty", "slide"), ("_rz", "hinge")]
@@ -336,7 +342,7 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         welded = []
         k = _num(j, "limit_stiffness", default_limit_k)
         d = _num(j, "limit_damping", default_limit_d)
-        for ax in "zxy":
+        for ax in JOINT_ROTATION_ORDER:
             entry = own.get(f"_r{ax}")
             lo, hi = ranges.get(ax, (-180.0, 180.0)) if ranges else (-180.0, 180.0)
             if entry is None:
