@@ -228,6 +228,7 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
     geoms: dict[str, list[str]] = {}
     contact_groups: dict[str, list[str]] = {}
     contact_params: dict[str, tuple] = {}
+    sphere_params: dict[str, tuple] = {}  # spheres whose OpenSim-form stiffness differs from their force's
     plane_name = None
     slope = 0.0
     capsules: list[str] = []
@@ -263,7 +264,9 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         k_osim = 3.0 / (4.0 * math.sqrt(r)) * k_hfd ** 1.5
         mu_s = _num(mat, "static_friction", 1.0)
         mu_d = _num(mat, "dynamic_friction", mu_s)
-        contact_params[force] = (k_osim, _num(mat, "damping", 1.0), mu_s, mu_d, 0.0, transition_velocity)
+        params = (k_osim, _num(mat, "damping", 1.0), mu_s, mu_d, 0.0, transition_velocity)
+        if contact_params.setdefault(force, params) != params:  # a sphere of another radius in the same force
+            sphere_params[gname] = params
     if geoms and plane_name is None:
         raise SconeError(f"{p.name}: contact spheres but no ground plane geometry")
     if capsules:
@@ -380,6 +383,8 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         custom.append(f'    <text name="hunt_crossley:{force}" data="{" ".join([plane_name] + members)}"/>')
         custom.append(f'    <numeric name="hunt_crossley:{force}" '
                       f'data="{" ".join(_f(x) for x in contact_params[force])}"/>')
+    for gname, params in sphere_params.items():
+        custom.append(f'    <numeric name="hunt_crossley_sphere:{gname}" data="{" ".join(_f(x) for x in params)}"/>')
     if slope:
         custom.append(f'    <numeric name="ground_slope" data="{_f(slope)}"/>')
     custom.append('    <text name="scone-py:joint_limit_columns" data="lower_limit upper_limit limit_stiffness '

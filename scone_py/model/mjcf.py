@@ -97,6 +97,20 @@ class PlantModel:
     #: the joint motors' coordinates, whose torque inputs the controllers drive (``<custom>`` joint_motor:NAME)
     motors: list[JointMotor] = field(default_factory=list)
 
+    def is_3d(self) -> bool:
+        """Whether any coordinate leaves the sagittal plane (a hinge not about z, a slide along z, a ball or free
+        joint)."""
+        m = self.mj
+        for j in range(m.njnt):
+            t, axis = m.jnt_type[j], m.jnt_axis[j]
+            if t in (mujoco.mjtJoint.mjJNT_BALL, mujoco.mjtJoint.mjJNT_FREE):
+                return True
+            if t == mujoco.mjtJoint.mjJNT_HINGE and (abs(axis[0]) > 1e-12 or abs(axis[1]) > 1e-12):
+                return True
+            if t == mujoco.mjtJoint.mjJNT_SLIDE and abs(axis[2]) > 1e-12:
+                return True
+        return False
+
     def stepping_model(self) -> mujoco.MjModel:
         """The MjModel the plant steps: ``mj_plant`` brought up to date with ``mj`` (a scenario changes masses and
         inertias after loading, AddedMass and body-mass scaling; a benchmark the options), or ``mj`` itself."""
@@ -353,7 +367,10 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
                 raise SconeError(f"{p.name}: contact geometry '{gname}' must be a sphere or the ground plane")
             body = g.parent
             site = body.add_site(name=f"{gname}__contact", pos=g.pos, size=[g.size[0], 0, 0])
-            sphere_specs.append((gname, float(g.size[0]), force, prm, body.name))
+            own = numerics.get(f"hunt_crossley_sphere:{gname}", prm)  # a sphere's own parameters, if given
+            if own.size != len(hc.PARAM_COLUMNS):
+                raise SconeError(f"{p.name}: hunt_crossley_sphere:{gname} needs {len(hc.PARAM_COLUMNS)} values")
+            sphere_specs.append((gname, float(g.size[0]), force, own, body.name))
             spec.add_sensor(name=f"{gname}__linvel", type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
                             objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site.name)
             spec.add_sensor(name=f"{gname}__angvel", type=mujoco.mjtSensor.mjSENS_FRAMEANGVEL,

@@ -386,10 +386,14 @@ IMPORTED_MODELS = OPENSIM_MODELS + ("ModelHyfydy",)
 IMPORT_INTEGRATION_STEP = 0.00025
 
 
-def default_friction_integration(block) -> str:
-    """``exponential`` for the imported models (with their 0.25 ms step: Simbody's friction law integrated without
-    chatter at any load and without the per-sphere damper's too fast slip), ``semi_implicit`` for scone-py's own
-    (the scheme its shipped gaits were optimised with)."""
+def default_friction_integration(block, pm: PlantModel | None = None) -> str:
+    """``exponential`` for the imported planar models (with their 0.25 ms step: Simbody's friction law integrated
+    without chatter at any load and without the per-sphere damper's too fast slip), ``semi_implicit`` for scone-py's
+    own (the scheme its shipped gaits were optimised with) and for 3D models: the per-foot schemes move a foot's
+    spheres as one point mass, which in 3D ignores the foot's turning about the vertical (SCONE's 3D gait yawed to
+    -4.2 rad with them; docs/fidelity.md)."""
+    if pm is not None and pm.is_3d():
+        return "semi_implicit"
     return "exponential" if block.type_name in IMPORTED_MODELS else "semi_implicit"
 
 
@@ -431,7 +435,7 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     v = block.settings
     pm = load_plant_model(block)
     pm.contact_damping = v.contact_damping or "semi_implicit"
-    pm.friction_integration = v.friction_integration or default_friction_integration(block)
+    pm.friction_integration = v.friction_integration or default_friction_integration(block, pm)
     if v.muscle_curves:
         pm.muscle_curves = v.muscle_curves
     if v.muscle_force_multiplier != 1.0:  # at load, before Properties (on a copy: loaded models are cached)

@@ -195,3 +195,15 @@ def test_convert_command_prints_the_importers_notes(h1922, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert printed.count("note: ") == 3 and "welded" in printed and out.is_file()
     assert load_mjcf(out).mj.nq == 19
+
+
+def test_each_contact_sphere_keeps_its_own_radius_stiffness(h1922):
+    """H1922's feet have a heel of radius 0.03 m and toes of 0.02 m in one force each: each sphere's OpenSim-form
+    stiffness is Hyfydy's material stiffness (11006.4) converted with its own radius, k = 3 / (4 sqrt(r)) k^1.5
+    (reference/model.md 2.3), so that the heel is not as stiff as a toe."""
+    _, pm, _ = h1922
+    k_hfd = 11006.4
+    for s in pm.spheres:
+        assert s.params[0] == pytest.approx(3.0 / (4.0 * np.sqrt(s.radius)) * k_hfd ** 1.5, rel=1e-9), s.name
+    radii = {s.name: s.radius for s in pm.spheres}
+    assert radii["heel_r"] == 0.03 and radii["toe_lat_r"] == 0.02

@@ -52,11 +52,30 @@ def test_the_torso_reflexes_drive_the_lumbar_motor(sim):
 
 
 def test_scone_3d_gait_replay_walks_as_far_as_measured():
-    """SCONE's optimised 3D gait, unedited: measured 2.235 s (1.96 m) before falling on 2026-12-24; Hyfydy walks
+    """SCONE's optimised 3D gait, unedited: measured 2.765 s (1.70 m) before falling on 2026-12-24; Hyfydy walks
     it 20 s. The floor guards today's state while the difference is found (issue 32 asks for 10 s and more)."""
     if not SCENARIO.is_file():
         pytest.skip(f"SCONE's 3D gait scenario not found at {SCENARIO}")
     from scone_py import api
 
     ev = api.evaluate(SCENARIO, PAR, record=False)
-    assert ev.fell and 2.0 <= ev.sim_time < 20.0 and ev.distance > 1.5
+    assert ev.fell and 2.5 <= ev.sim_time < 20.0 and ev.distance > 1.4
+
+
+def test_3d_models_default_to_the_per_sphere_friction():
+    """The per-foot friction schemes move a foot's spheres as one point mass, which in 3D ignores the foot's turn
+    about the vertical: with them SCONE's 3D gait yawed to -4.2 rad within 2 s (docs/fidelity.md). 3D models take the
+    per-sphere semi_implicit scheme; the planar imports keep the exponential one."""
+    if not SCENARIO.is_file():
+        pytest.skip(f"SCONE's 3D gait scenario not found at {SCENARIO}")
+    from scone_py import api
+    from scone_py.plant.compile import compile_model
+    from scone_py.scenario.load import load_scenario
+
+    pm3, _ = compile_model(load_scenario(SCENARIO).model)
+    assert pm3.is_3d() and pm3.friction_integration == "semi_implicit"
+    pm2, _ = compile_model(load_scenario(SCENARIOS / "Examples3" / "Gait2D - H0918 - Hyfydy.scone").model)
+    assert not pm2.is_3d() and pm2.friction_integration == "exponential"
+    ev = api.evaluate(SCENARIO, PAR, record=True,
+                      overrides=["CmaOptimizer.SimulationObjective.ModelHyfydy.friction_integration=exponential"])
+    assert ev.channels["pelvis_rotation"].min() < -3.0  # the spin the default avoids
