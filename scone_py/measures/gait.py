@@ -3,7 +3,7 @@ duration and velocity per gait cycle), BalanceMeasure, HeightMeasure and JumpMea
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -140,9 +140,20 @@ class GaitCycle:
     end: float
     begin_pos: np.ndarray
     end_pos: np.ndarray
+    #: where the other leg's latest earlier cycle ended (SCONE's ``opposite_end_pos_``; zero where there is none)
+    opposite_end_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def duration(self) -> float:
         return self.end - self.begin
+
+    def width(self) -> float:
+        """Distance [m] from the other foot's touch-down to the line through this stride's two touch-downs
+        (``GaitCycle::width``)."""
+        d = self.end_pos - self.begin_pos
+        rel = self.opposite_end_pos - self.begin_pos
+        dd = float(d @ d)
+        along = float(rel @ d) / dd if dd > 0.0 else 0.0
+        return float(np.linalg.norm(rel - along * d))
 
     def length(self) -> float:
         return float(np.linalg.norm(self.end_pos - self.begin_pos))
@@ -190,6 +201,13 @@ def extract_gait_cycles(t: np.ndarray, grf_y: np.ndarray, cop: np.ndarray, thres
                 own.append(GaitCycle(leg, begin, swing, end, begin_pos, end_pos))
         cycles += own
     cycles.sort(key=lambda c: c.begin)
+    # each cycle's opposite end: the latest earlier cycle of the other leg. SCONE's loop stops before the first cycle
+    # (j > 0), so that one never serves; kept as SCONE computes it
+    for i in range(1, len(cycles)):
+        for j in range(i - 1, 0, -1):
+            if cycles[j].leg != cycles[i].leg:
+                cycles[i].opposite_end_pos = cycles[j].end_pos
+                break
     return cycles
 
 
@@ -205,9 +223,6 @@ class StepRT(MeasureRT):
         v = comp.settings
         self.penalties = {k: getattr(v, k).settings for k in self.KEYS
                           if getattr(v, k) is not None and not getattr(v, k).is_null}
-        if "stride_width" in self.penalties:
-            raise SconeError("StepMeasure stride_width is not runnable in scone-py yet (planar models)",
-                             comp.child_node("stride_width").loc)
         self.threshold = float(v.load_threshold)
         self.min_stance = float(v.min_stance_duration_threshold)
         self.skip = int(v.initiation_cycles)
@@ -235,6 +250,7 @@ class StepRT(MeasureRT):
             for s in range(self.nsim):
                 cyc = self.cycles(s)[self.skip:]
                 samples = {"stride_length": [c.length() for c in cyc],
+                           "stride_width": [c.width() for c in cyc],
                            "stride_duration": [c.duration() for c in cyc],
                            "stride_velocity": [c.velocity() for c in cyc]}
                 out.append({k: sample_penalty(vals, samples[k]) for k, vals in self.penalties.items()})

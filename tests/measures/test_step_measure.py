@@ -39,6 +39,22 @@ def test_cycles_of_a_regular_gait_have_the_stride_length_and_duration():
         assert c.swing - c.begin == pytest.approx(0.6, abs=0.006)
 
 
+def test_stride_width_is_the_other_foots_distance_from_the_strides_line():
+    """GaitCycle::width: the other leg's latest earlier touch-down's distance from the line through this stride's
+    two touch-downs. Feet 0.2 m apart sideways (z = -0.1 and +0.1): every cycle that has an opposite has width 0.2;
+    SCONE's search never reaches the first cycle (its loop stops at j > 0), so the second cycle has none (zero
+    position, distance from the origin to its line)."""
+    t, grf, cop = walking()
+    cop[:, 0, 2], cop[:, 1, 2] = -0.1, 0.1
+    cycles = extract_gait_cycles(t, grf, cop, threshold=0.01, min_stance=0.2)
+    assert len(cycles) >= 8
+    assert cycles[1].opposite_end_pos.tolist() == [0.0, 0.0, 0.0]
+    assert cycles[1].width() == pytest.approx(0.1)  # the origin to the line z = -0.1 of leg 0
+    for c in cycles[2:]:
+        assert c.width() == pytest.approx(0.2)
+        assert c.opposite_end_pos[2] == pytest.approx(-0.1 if c.leg == 1 else 0.1)
+
+
 def test_a_stance_shorter_than_min_stance_extends_the_previous_cycle():
     t, grf, cop = walking(bump_at=2.8)  # leg 0 swings from 2.6 to 3.0 s
     cycles = [c for c in extract_gait_cycles(t, grf, cop, 0.01, 0.2) if c.leg == 0]
