@@ -34,7 +34,13 @@ REFERENCE = (("reference", "unimpaired_asymmetric", "the unimpaired model, asymm
              ("case2 long", "case2_step2_long", "Case 2's second step, 1500 generations"),
              # the first falling level of each finer chain again, with other random seeds
              ("case1 fine seeds", "case1_fine_seeds", "Case 1's finer chain at 0.0357 m, seeds 2 and 3"),
-             ("case2 fine seeds", "case2_fine_seeds", "Case 2's finer chain at its second level, seeds 2 and 3"))
+             ("case2 fine seeds", "case2_fine_seeds", "Case 2's finer chain at its second level, seeds 2 and 3"),
+             # Case 2's three alterations one at a time at its failing level; Case 1's failing level with seeds 4, 5
+             ("case2 alone", "case2_single", "one of Case 2's alterations at TA -30 %, the others at -25 %"),
+             ("case1 more seeds", "case1_more_seeds", "Case 1's finer chain at 0.0357 m, seeds 4 and 5"),
+             # both Cases' failing levels, each time without one constraint of the objective (controlled runs)
+             ("case2 without", "case2_constraints", "Case 2 at TA -30 % without the speed floor or the stride range"),
+             ("case1 without", "case1_constraints", "Case 1 at 0.0357 m without the speed floor or the stride range"))
 TEXT = ("chain", "level", "run")
 
 
@@ -90,7 +96,7 @@ def evaluate_all() -> list[dict]:
             if found is None or not summary.is_file():
                 continue
             label = str(next(iter(run.values.values()), "")).replace(";", " / ") or chain
-            if spec.file.stem.endswith(("_long", "_seeds")):
+            if spec.file.stem.endswith(("_long", "_seeds", "_constraints")):
                 label = chain
             if len(spec.seeds) > 1:
                 label += f" (seed {run.seed})"
@@ -99,9 +105,13 @@ def evaluate_all() -> list[dict]:
             # environment it was made in; scone_py.core.environment)
             row = checked_row(run.id, row, json.loads(summary.read_text())["fitness"],
                               run_environments(folder / "runs" / run.id))
-            # a chain's level is its varied value; a controlled run's, the alterations its sweep file sets
-            level = next(iter(run.values.values()), "") or ";".join(
-                o.split("=", 1)[1] for o in spec.overrides if ".Properties." in o)
+            # a chain's level is its varied value; a controlled run's, the alterations its sweep file sets (and, for
+            # a varied objective setting, "name=value" after them)
+            altered = ";".join(o.split("=", 1)[1] for o in spec.overrides if ".Properties." in o)
+            level = next(iter(run.values.values()), "")
+            if level and not any(".Properties." in prop for _, prop, _ in spec.varied):
+                level = f"{altered};{next(iter(run.values))}={level}"
+            level = level or altered
             rows.append({"chain": chain, "level": str(level), "run": run.id, **row})
     return rows
 
