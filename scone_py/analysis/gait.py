@@ -8,7 +8,9 @@ stride runs from one heel strike to the next; over all strides that start at or 
 * ``stride_time`` [s] and ``cadence`` [steps/min] = 2 * 60 / stride_time (two steps per stride);
 * ``stride_length`` [m]: forward displacement of the centre of mass (``com_x``) over the stride;
 * ``duty_factor``: the fraction of the stride the leg is in stance;
-* ``speed`` [m/s]: stride_length / stride_time.
+* ``speed`` [m/s]: stride_length / stride_time;
+* ``step_width`` [m], for a 3D model's recording (``leg<i>_<side>.cop_z``): at each heel strike of a stride, the
+  sideways (z) distance of the leg's centre of pressure from the other leg's at that leg's latest heel strike.
 
 Values are medians over the strides of both legs, with the number of strides. As in gait labs (and scone-py's
 ``analyze``), the first ``drop`` strides of each leg (default 2) are left out: the gait is still settling from its
@@ -70,15 +72,27 @@ def gait_parameters(channels: dict[str, np.ndarray], threshold: float = 0.05, mi
     """Median stride time, cadence, stride length, duty factor and speed over the strides of both legs."""
     t = np.asarray(channels["time"])
     com_x = np.asarray(channels["com_x"])
-    rows = []
-    for leg in legs_of(channels):
+    legs = legs_of(channels)
+    three_d = all(f"{leg}.cop_z" in channels for leg in legs) and len(legs) == 2
+    strikes = {leg: heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing)[0] for leg in legs}
+    rows, widths = [], []
+    for k, leg in enumerate(legs):
         _, stance = heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing)
         for ia, ib in strides(channels, leg, threshold, min_swing, drop):
             a, b = t[ia], t[ib]
             stride_time = b - a
             rows.append((stride_time, com_x[ib] - com_x[ia], stance[ia:ib].mean()))
+            if three_d:  # the other leg's latest heel strike before this stride's start
+                other = legs[1 - k]
+                before = strikes[other][strikes[other] <= a]
+                if before.size:
+                    j = int(np.searchsorted(t, before[-1]))
+                    widths.append(abs(channels[f"{leg}.cop_z"][ia] - channels[f"{other}.cop_z"][j]))
     if not rows:
         return {"strides": 0}
     st, sl, duty = (np.median([r[k] for r in rows]) for k in range(3))
-    return {"strides": len(rows), "stride_time": float(st), "cadence": float(120.0 / st),
-            "stride_length": float(sl), "duty_factor": float(duty), "speed": float(sl / st)}
+    out = {"strides": len(rows), "stride_time": float(st), "cadence": float(120.0 / st),
+           "stride_length": float(sl), "duty_factor": float(duty), "speed": float(sl / st)}
+    if widths:
+        out["step_width"] = float(np.median(widths))
+    return out

@@ -15,7 +15,8 @@ their units are listed in ``docs/storage.md``:
   [N m] (about the vertical through the centre of pressure), ``.state`` (gait state, SCONE's numbering),
   ``.moment_z`` [N m] (the sagittal moment of the leg's contact forces about the floor point below the centre of
   pressure: the contact points lie half the penetration below the floor);
-* ``com_x``, ``com_y`` [m] and ``com_vel_x`` [m/s] of the whole body;
+* ``com_x``, ``com_y`` [m] and ``com_vel_x`` [m/s] of the whole body; for a 3D model also per leg ``.grf_z`` [N] and
+  ``.cop_z`` [m], and ``com_z`` [m];
 * per device ``<device>_<side>.moment`` [N m] (on its coordinate), ``.power`` [W] and ``.work`` [J] (cumulative),
   and ``.force`` [N] for point-to-point devices;
 * per body a PerturbationController pushes, ``<body>.external_force_x`` .. ``_z`` [N] and
@@ -126,6 +127,12 @@ class Recorder:
         for leg in sim.legs:
             names += [f"leg{leg.index}_{leg.side}.{c}" for c in LEG_CHANNELS]
         names += ["com_x", "com_y"]
+        #: a 3D model's out-of-plane channels: per leg the GRF and centre of pressure along z, and com_z
+        self.three_d = pm.is_3d()
+        if self.three_d:
+            for leg in sim.legs:
+                names += [f"leg{leg.index}_{leg.side}.{c}" for c in ("grf_z", "cop_z")]
+            names.append("com_z")
         self.device_channels = []
         for i, (name, kind) in enumerate(zip(devices.names, devices.types)):
             outs = ("moment", "power", "work") + (("force",) if kind == "PointToPointAfo" else ())
@@ -189,6 +196,11 @@ class Recorder:
         if sim.legs:
             put(self._legs().reshape(nsim, -1))
         put(sim.subtree_com[:, sim.root_body, :2])
+        if self.three_d:
+            if sim.legs:
+                grf, cop, _ = sim.leg_grf_cop()
+                put(np.stack([grf[:, :, 2] * float(sim.bw), cop[:, :, 2]], axis=2).reshape(nsim, -1))
+            put(sim.subtree_com[:, sim.root_body, 2:3])
         for i, c in self.device_channels:
             row[:, k] = pl.device_out[:, i, c]
             k += 1

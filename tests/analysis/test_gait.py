@@ -28,6 +28,16 @@ def test_stride_cadence_length_duty_factor_of_a_regular_gait():
     assert g["strides"] >= 2 * 7
 
 
+def test_step_width_of_a_3d_recording():
+    """Feet placed 0.18 m apart sideways (cop_z -0.09 left, +0.09 right): step width 0.18 m; a planar recording
+    (no cop_z) has none."""
+    ch = synthetic()
+    assert "step_width" not in gait_parameters(ch)
+    ch["leg0_l.cop_z"] = np.full(ch["time"].size, -0.09)
+    ch["leg1_r.cop_z"] = np.full(ch["time"].size, 0.09)
+    assert gait_parameters(ch)["step_width"] == pytest.approx(0.18)
+
+
 def test_contact_chatter_shorter_than_min_swing_is_not_a_new_step():
     clean, noisy = gait_parameters(synthetic()), gait_parameters(synthetic(chatter=True))
     assert noisy["stride_time"] == pytest.approx(clean["stride_time"], abs=0.011)

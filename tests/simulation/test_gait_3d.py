@@ -49,6 +49,14 @@ def test_the_torso_reflexes_drive_the_lumbar_motor(sim):
     inputs = moment + 20.0 * speed
     assert np.abs(moment).max() > 1.0 and np.abs(inputs).max() > 1.0
     assert np.abs(rec["lumbar_extension_motor.power"] - moment * speed).max() < 1e-9
+    # the out-of-plane channels of a 3D recording: sideways GRF and centre of pressure per leg, com_z
+    for leg in ("leg0_l", "leg1_r"):
+        assert f"{leg}.grf_z" in rec and f"{leg}.cop_z" in rec
+    assert "com_z" in rec and np.abs(rec["com_z"]).max() < 0.2
+    # SCONE's initial state starts in right stance with the right foot near the midline (hip adducted 0.05 rad,
+    # pelvis listed 0.056 rad): its centre of pressure 2.4 cm right of the origin; the unloaded left leg's is zero
+    assert rec["leg1_r.cop_z"][0] == pytest.approx(0.024, abs=0.002) and rec["leg0_l.cop_z"][0] == 0.0
+    assert np.abs(rec["leg1_r.cop_z"]).max() < 0.1 and np.abs(rec["leg1_r.grf_z"]).max() > 1.0
 
 
 def test_scone_3d_gait_replay_walks_as_far_as_measured():
