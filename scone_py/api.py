@@ -118,6 +118,7 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
         point = dict(zip(names, vec.tolist()))
     sim = BatchSimulation(file, [point], nthread=1, overrides=overrides,
                           record=STORAGE_FREQUENCY if record else None)
+    warnings += sim.warnings
     if sim.plant.callback:
         from scone_py.plant.callback import plant_callback
 

@@ -202,6 +202,8 @@ class BatchSimulation:
         self.control_step = float(model.settings.fixed_control_step_size)
         compiled = [compile_model(sc.model) for sc in self.scenarios]
         pm = compiled[0][0]
+        #: what building the plant and its initial state found (initial_load not met, keys without effect)
+        self.warnings = list(compiled[0][1].warnings)
         _check_one_plant([c[0] for c in compiled], model)
         nsim = len(values)
         hyfydy_dynamics = model.type_name == "ModelHyfydy" and not model.settings.use_opensim_activation_dynamics

@@ -49,6 +49,20 @@ def test_initial_load_reaches_scone_tolerance(tmp_path):
     assert abs(total_contact_force(pm, d) - bw) / bw <= 0.1  # SCONE: within 10 % of initial_load BW
 
 
+def test_what_building_the_plant_finds_reaches_evaluate_as_located_warnings(scone_files, tmp_path):
+    """What compile_model finds (here the omnidirectional root on a planar model) is a warning of `evaluate`, at its
+    scenario key (the initial state's warnings, initial_load's among them, used to stay there unseen)."""
+    from scone_py import api
+
+    path = write(tmp_path / "s.scone", f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 0.01
+        ModelHyfydy {{ model_file = "{scone_files / 'Tutorials3/models/H0918v3.hfd'}"
+            use_omnidirectional_root_dofs = 1 }}
+        GaitMeasure {{ }} }} }}""")
+    ev = api.evaluate(path, record=False)
+    text = "\n".join(ev.warnings)
+    assert "'use_omnidirectional_root_dofs = 1' has no effect on a planar model" in text and "s.scone:3:" in text
+
+
 def test_properties_weaken_muscles(tmp_path):
     block = scenario(tmp_path, "Properties { soleus_r { max_isometric_force.factor = 0.4 } "
                                "gastroc_l { tendon_slack_length = 0.4 } }")
