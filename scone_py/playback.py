@@ -102,21 +102,24 @@ class Replay:
             if bw <= 0.01 or scene.ngeom >= scene.maxgeom:
                 continue
             scale = GRF_SCALE * bw / fy if fy else 0.0
-            cop = np.array([self._at(self.channels[f"{leg}.cop_x"], t), 0.0, 0.1 if leg.endswith("_r") else -0.1])
+            cz = self.channels.get(f"{leg}.cop_z")  # a 3D recording's; a planar one draws the legs 0.1 m apart
+            cop = np.array([self._at(self.channels[f"{leg}.cop_x"], t), 0.0,
+                            self._at(cz, t) if cz is not None else (0.1 if leg.endswith("_r") else -0.1)])
+            fz = self._at(self.channels[f"{leg}.grf_z"], t) if f"{leg}.grf_z" in self.channels else 0.0
             geom = scene.geoms[scene.ngeom]
             mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
                                 np.array([0.1, 0.8, 0.1, 1.0], dtype=np.float32))
             mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.015, cop,
-                                 cop + np.array([fx * scale, fy * scale, 0.0]))
+                                 cop + np.array([fx * scale, fy * scale, fz * scale]))
             scene.ngeom += 1
 
     def camera(self):
-        """A side view (from the right) following the pelvis."""
+        """A side view (from the right) following the pelvis (forward, and sideways for a 3D model)."""
         import mujoco
 
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.lookat[:] = [self.data.xpos[self.pelvis, 0], 0.9, 0.0]
+        cam.lookat[:] = [self.data.xpos[self.pelvis, 0], 0.9, self.data.xpos[self.pelvis, 2]]
         cam.distance, cam.azimuth, cam.elevation = 3.2, 90.0, -89.9
         return cam
 

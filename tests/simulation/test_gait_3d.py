@@ -87,3 +87,27 @@ def test_3d_models_default_to_the_per_sphere_friction():
     ev = api.evaluate(SCENARIO, PAR, record=True,
                       overrides=["CmaOptimizer.SimulationObjective.ModelHyfydy.friction_integration=exponential"])
     assert ev.channels["pelvis_rotation"].min() < -3.0  # the spin the default avoids
+
+
+def test_the_replay_camera_follows_the_pelvis_sideways_and_the_grf_arrows_lean():
+    """render / report of a 3D recording: the camera looks at the pelvis's forward and sideways position, and a
+    stance leg's GRF arrow starts at its recorded centre of pressure, its sideways component included."""
+    if not SCENARIO.is_file():
+        pytest.skip(f"SCONE's 3D gait scenario not found at {SCENARIO}")
+    import mujoco
+
+    from scone_py import api, playback
+    from scone_py.plant.compile import compile_model
+    from scone_py.scenario.load import load_scenario
+
+    ev = api.evaluate(SCENARIO, PAR, overrides=["CmaOptimizer.SimulationObjective.max_duration=1.0"])
+    replay = playback.Replay(compile_model(load_scenario(SCENARIO).model)[0].mj, ev.channels)
+    replay.set_time(0.9)
+    cam = replay.camera()
+    assert cam.lookat[2] == pytest.approx(replay.data.xpos[replay.pelvis, 2]) and abs(cam.lookat[2]) > 0.05
+    scene = mujoco.MjvScene(replay.mj, maxgeom=100)
+    replay.add_grf_arrows(scene, 0.9)
+    assert scene.ngeom >= 1
+    loaded = [leg for leg in replay.legs if np.interp(0.9, replay.time, ev.channels[f"{leg}.grf_norm_y"]) > 0.01]
+    start = scene.geoms[0].pos
+    assert start[2] == pytest.approx(np.interp(0.9, replay.time, ev.channels[f"{loaded[0]}.cop_z"]), abs=0.03)
