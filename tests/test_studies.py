@@ -70,6 +70,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "equinus_negative_stiffness_afo/case1_more_seeds.sweep": (2, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case2_constraints.sweep": (4, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case1_constraints.sweep": (4, 1, "per_seed", None, None),
+             "equinus_negative_stiffness_afo/case2_gas_force.sweep": (2, 1, "per_seed", None, None),
              **{f"pathophysiology_afo/weakness_{w}.sweep": (22, 1, "per_seed", "cost_of_transport", 3)
                 for w in ("40", "60", "80", "90", "40_1.2ms", "90_1.2ms")}}
     key = sweep.name if sweep.parent.name == "afo_stiffness_pf_weakness" else f"{sweep.parent.name}/{sweep.name}"

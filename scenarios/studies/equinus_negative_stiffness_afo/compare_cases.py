@@ -40,7 +40,9 @@ REFERENCE = (("reference", "unimpaired_asymmetric", "the unimpaired model, asymm
              ("case1 more seeds", "case1_more_seeds", "Case 1's finer chain at 0.0357 m, seeds 4 and 5"),
              # both Cases' failing levels, each time without one constraint of the objective (controlled runs)
              ("case2 without", "case2_constraints", "Case 2 at TA -30 % without the speed floor or the stride range"),
-             ("case1 without", "case1_constraints", "Case 1 at 0.0357 m without the speed floor or the stride range"))
+             ("case1 without", "case1_constraints", "Case 1 at 0.0357 m without the speed floor or the stride range"),
+             # Case 2's failing level with the right gastrocnemius at 0.85 of its force (evidence, not a setting)
+             ("case2 weaker GAS", "case2_gas_force", "Case 2 at TA -30 % with the right GAS force x 0.85"))
 TEXT = ("chain", "level", "run")
 
 
@@ -96,7 +98,7 @@ def evaluate_all() -> list[dict]:
             if found is None or not summary.is_file():
                 continue
             label = str(next(iter(run.values.values()), "")).replace(";", " / ") or chain
-            if spec.file.stem.endswith(("_long", "_seeds", "_constraints")):
+            if spec.file.stem.endswith(("_long", "_seeds", "_constraints", "_gas_force")):
                 label = chain
             if len(spec.seeds) > 1:
                 label += f" (seed {run.seed})"
