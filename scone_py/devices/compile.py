@@ -201,7 +201,7 @@ def motor_table(pm, nsim: int) -> DeviceTable:
 def _with_motors(table: DeviceTable, rows: list, prm: list, pm, nsim: int) -> DeviceTable:
     """The table with the model's joint motors appended after the scenario's devices (input 0), and its arrays."""
     m = pm.mj
-    for motor in getattr(pm, "motors", []):
+    for motor in pm.motors:
         row = np.zeros(laws.N_INDEX, dtype=np.int64)
         row[laws.LAW] = laws.MOTOR
         j = motor.joint

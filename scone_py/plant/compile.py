@@ -457,10 +457,10 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     qpos, qvel = (m.key_qpos[key].copy() if key >= 0 else m.qpos0.copy()), np.zeros(m.nv)
     act = np.full(len(pm.muscles), float(v.initial_equilibration_activation))
     warnings: list[SconeWarning] = []
-    if getattr(v, "use_omnidirectional_root_dofs", False) and not pm.is_3d():
-        node = block.child_node("use_omnidirectional_root_dofs") if hasattr(block, "child_node") else None
+    if getattr(v, "use_omnidirectional_root_dofs", False) and not pm.is_3d():  # a ModelHyfydy key
+        node = block.child_node("use_omnidirectional_root_dofs")
         warnings.append(SconeWarning("'use_omnidirectional_root_dofs = 1' has no effect on a planar model (its root "
-                                     "turns about z only)", (node or block.node).loc if node else block.node.key_loc))
+                                     "turns about z only)", node.loc if node is not None else block.node.key_loc))
     joints = {m.joint(i).name: i for i in range(m.njnt)}
     if v.state_init_file:
         state = read_state_file(v.state_init_file)
