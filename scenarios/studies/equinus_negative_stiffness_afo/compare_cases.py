@@ -112,7 +112,10 @@ def evaluate_all() -> list[dict]:
             altered = ";".join(o.split("=", 1)[1] for o in spec.overrides if ".Properties." in o)
             level = next(iter(run.values.values()), "")
             if level and not any(".Properties." in prop for _, prop, _ in spec.varied):
-                level = f"{altered};{next(iter(run.values))}={level}"
+                # objective settings: each property's last two keys and its value
+                props = spec.varied[0][1].split(";")
+                level = altered + ";" + ", ".join(f"{'.'.join(k.split('.')[-2:])}={v}"
+                                                  for k, v in zip(props, str(level).split(";")))
             level = level or altered
             rows.append({"chain": chain, "level": str(level), "run": run.id, **row})
     return rows
