@@ -74,10 +74,11 @@ def gait_parameters(channels: dict[str, np.ndarray], threshold: float = 0.05, mi
     com_x = np.asarray(channels["com_x"])
     legs = legs_of(channels)
     three_d = all(f"{leg}.cop_z" in channels for leg in legs) and len(legs) == 2
-    strikes = {leg: heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing)[0] for leg in legs}
+    contacts = {leg: heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing) for leg in legs}
+    strikes = {leg: c[0] for leg, c in contacts.items()}
     rows, widths = [], []
     for k, leg in enumerate(legs):
-        _, stance = heel_strikes(t, channels[f"{leg}.grf_norm_y"], threshold, min_swing)
+        stance = contacts[leg][1]
         for ia, ib in strides(channels, leg, threshold, min_swing, drop):
             a, b = t[ia], t[ib]
             stride_time = b - a

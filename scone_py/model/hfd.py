@@ -28,7 +28,7 @@ from scone_py.core.sides import side_of, without_side
 from scone_py.dsl.parser import load_file
 from scone_py.dsl.propnode import PropNode
 from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
-from scone_py.scenario.model_names import check_planar, is_planar
+from scone_py.scenario.model_names import dof_axis, dof_joint, is_planar
 
 #: what SCONE's default Hyfydy contact force uses when the scenario does not set it
 DEFAULT_TRANSITION_VELOCITY = 0.1
@@ -173,8 +173,6 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
     # dofs
     dofs = model.select("dof")
     three_d = not is_planar(dofs)
-    if not three_d:
-        check_planar(dofs)
     notes: list[str] = []
     root_dofs: dict[str, tuple] = {}
     joint_dofs: dict[str, dict[str, tuple]] = {}
@@ -184,10 +182,7 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         source = source.lstrip("-")
         if sign < 0 and not three_d:
             raise d.error("inverted dof sources are not supported by the importer yet", at_key=True)
-        side = side_of(source)
-        base = without_side(source) if side in ("l", "r") else source
-        axis = base[-3:]
-        owner = base[:-3] + (f"_{side}" if side in ("l", "r") else "")
+        axis, owner = "_" + dof_axis(source), dof_joint(source)
         rng = d.get("range")
         entry = (dname, axis, _range(rng) if rng is not None else (-90.0, 90.0),
                  _num(d, "default", 0.0), d, sign)
@@ -331,9 +326,8 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         """A 3D joint's body line and its hinges (one per rotation axis with a dof, nested about z, x, y)."""
         j = joints[name]
         jname = _text(j, "name")
-        for key in ("ref_ori",):
-            if j.get(key) is not None:
-                raise j.get(key).error(f"joint {jname}: '{key}' is not supported by the importer", at_key=True)
+        if j.get("ref_ori") is not None:
+            raise j.get("ref_ori").error(f"joint {jname}: 'ref_ori' is not supported by the importer", at_key=True)
         pin, pic = _vec(j.get("pos_in_parent")), _vec(j.get("pos_in_child"))
         ranges = _limit_ranges(j)
         own = joint_dofs.get(jname, {})
@@ -347,7 +341,7 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         d = _num(j, "limit_damping", default_limit_d)
         for ax in JOINT_ROTATION_ORDER:
             entry = own.get(f"_r{ax}")
-            lo, hi = ranges.get(ax, (-180.0, 180.0)) if ranges else (-180.0, 180.0)
+            lo, hi = ranges[ax] if ranges else (-180.0, 180.0)
             if entry is None:
                 if lo != hi:
                     raise j.error(f"joint {jname} rotates about {ax} ({_f(lo)}..{_f(hi)} deg) but no dof names that "
@@ -404,7 +398,8 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         vals = (_num(jm, "max_torque", 0.0), _num(jm, "stiffness", 0.0), _num(jm, "damping", 0.0)) + target
         custom.append(f'    <text name="joint_motor:{mname}" data="{joint}"/>')
         custom.append(f'    <numeric name="joint_motor:{mname}" data="{" ".join(_f(x) for x in vals)}"/>')
-        notes.append(f"joint_motor {mname} (on {joint}) is recorded in the model but not applied by the plant yet")
+        notes.append(f"joint_motor {mname} (on {joint}) acts per coordinate of its joint, each an actuator named like "
+                     "the coordinate (Hyfydy's acts on the 3D rotation vector; docs/models.md)")
     gravity = _vec(model.get("gravity"), (0.0, -9.81, 0.0))
 
     text = mjcf_text(model_name, f"{model_name}: imported by scone-py from {p.name} (Hyfydy model). Body frames at "

@@ -115,23 +115,6 @@ def is_planar(dofs: list[PropNode]) -> bool:
     return all(dof_axis(d.get("source").value) in PLANAR_AXES for d in dofs if d.get("source") is not None)
 
 
-def check_planar(dofs: list[PropNode]) -> None:
-    """Refuse a model with a coordinate outside the sagittal plane (``hip_rx_r``, ``pelvis_tz``): the plant is
-    planar until 3D models are supported."""
-    for d in dofs:
-        source = d.get("source")
-        if source is None:
-            continue
-        base = source.value.lstrip("-")
-        side = side_of(base)
-        axis = (without_side(base) if side in ("l", "r") else base)[-2:]
-        if axis not in PLANAR_AXES:
-            raise d.error(f"3D models are not supported yet: dof '{d.get('name').value if d.get('name') else base}' "
-                          f"({base}) is outside the sagittal plane",
-                          "scone-py runs planar models (coordinates about z and along x and y); use a 2D model "
-                          "such as H0918 or H0914", at_key=True)
-
-
 def _hfd_names(path: Path) -> ModelNames:
     from scone_py.dsl.parser import load_file
 

@@ -145,7 +145,8 @@ class GaitMeasure(Measure):
         Prop("base_bodies", "string", "", doc="bodies for the gait distance (default: the feet)"),
         Prop("direction", "vec3", (1.0, 0.0, 0.0), doc="walking direction"),
         Prop("use_initial_heading", "bool", False, doc="direction from the initial heading", only=(False,),
-             ignored="the heading of a planar model is its x axis (3D models are not supported yet)"),
+             ignored="the walking direction is the x axis: scone-py does not turn it by a 3D model's initial "
+             "heading yet"),
         Prop("min_norm_velocity", "number", 0.1, "m/s", doc="lower bound of the velocity normalisation"),
         Prop("always_apply_early_termination_penalty", "bool", False, doc="count remaining time as unscored"),
     ]

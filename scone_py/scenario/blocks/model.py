@@ -87,8 +87,8 @@ class Model(Component):
              "model:find_one_way_neural_delay(name) (half the entry) and find_two_way_neural_delay (SCONE's; its "
              "spinal and neural-network controllers, which scone-py does not run, read it too); reflexes take their "
              "delays from their own delay keys"),
-        Prop("planar", "bool", None, doc="planar model (automatic when not given)", only=(True,),
-             ignored="scone-py's plant is planar (3D models are not supported yet)"),
+        Prop("planar", "bool", None, doc="planar model (automatic when not given)",
+             ignored="scone-py's plant is planar or 3D as the model's coordinates are"),
         Prop("user_input_file", "path", "", doc="file with user inputs", ignored="user inputs are not supported"),
         Prop("scone_version", "string", None, doc="SCONE version, written by SCONE into results folders",
              ignored="SCONE writes it into results folders; scone-py records it but does not change defaults by it"),
