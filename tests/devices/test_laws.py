@@ -82,6 +82,17 @@ def test_viscoelastic_afo_follows_eq_1_beyond_5_deg_per_s_and_is_continuous_insi
     assert kernel_moment(laws.VISCOELASTIC, prm, 10.0, 0.0) == pytest.approx(-10.0 * k_rest)
 
 
+def test_viscoelastic_afo_size_none_applies_no_moment_anywhere():
+    """size = none, the control condition of seed 000's re-optimisations: zero moment at every angle and velocity,
+    inside the blend band and beyond it."""
+    from scone_py.scenario.blocks.device_presets import VISCOELASTIC
+
+    prm = VISCOELASTIC["none"] + (5.0, 0.0)
+    for a in [*ANGLES, -35.0, 35.0]:
+        for w in [*VELOCITIES, -300.0, 300.0]:
+            assert kernel_moment(laws.VISCOELASTIC, prm, a, w) == 0.0
+
+
 def test_viscoelastic_afo_torques_have_the_size_of_a_dynamometer_test():
     """Read in degrees, the large AFO resists 35 deg of deformation at 30 deg/s with about 11-13 N m (a few N m
     per 10 deg, as polypropylene AFOs measure); read in radians, the same deformation gives below 1 N m."""

@@ -14,6 +14,9 @@ VISCOELASTIC = {
     "L": (-0.0313, -0.3672, -2.2084, 0.2719, -0.0024, -0.3071, 0.3599, 0.4143),
     "M": (0.0104, -0.2420, -2.0689, -0.1117, -0.0122, -0.1485, 0.2180, 0.6583),
     "S": (-0.0095, -0.2348, -2.4086, 0.0227, -0.0150, -0.1359, -1.193, -0.3672),
+    # not in Table 1: an orthosis that applies no moment, the control condition of a study that re-optimises with
+    # and without the AFO under one objective (viscoelastic_afo/afo_sizes.sweep)
+    "none": (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
 }
 VISCOELASTIC_KEYS = (
     ("a_neg", "N m/deg", "dynamic stiffness correction, negative velocity"),
