@@ -349,8 +349,10 @@ def plot_history(folders: list[Path], path: str | Path, title: str) -> Path:
     return optimization_history(folders, path, title)
 
 
-def convert_model(path: str | Path, transition_velocity: float = 0.1) -> tuple[str, list[str]]:
-    """A Hyfydy ``.hfd`` or OpenSim ``.osim`` model as scone-py MJCF text, and the importer's notes."""
+def convert_model(path: str | Path, transition_velocity: float = 0.1,
+                  joint_compliance: bool = False) -> tuple[str, list[str]]:
+    """A Hyfydy ``.hfd`` or OpenSim ``.osim`` model as scone-py MJCF text, and the importer's notes
+    (``joint_compliance``: a .hfd model's joints as Hyfydy's compliant joint constraints)."""
     p = Path(path)
     if not p.is_file():
         raise SconeError(f"cannot find model file '{p}'")
@@ -358,7 +360,7 @@ def convert_model(path: str | Path, transition_velocity: float = 0.1) -> tuple[s
     if ext == ".hfd":
         from scone_py.model.hfd import hfd_import
 
-        return hfd_import(p, transition_velocity)
+        return hfd_import(p, transition_velocity, joint_compliance=joint_compliance)
     if ext == ".osim":
         from scone_py.model.osim import osim_to_mjcf
 

@@ -169,7 +169,7 @@ def cmd_export(args) -> int:
 
 def cmd_convert(args) -> int:
     src = Path(args.model)
-    xml, notes = api.convert_model(src, args.transition_velocity)
+    xml, notes = api.convert_model(src, args.transition_velocity, args.joint_compliance)
     out = Path(args.output) if args.output else src.with_suffix(".xml")
     write_atomic(out, xml)
     for note in notes:

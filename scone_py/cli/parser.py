@@ -146,6 +146,9 @@ def build_parser(commands) -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="MJCF file to write (default: the model's name with .xml)")
     p.add_argument("--transition-velocity", type=float, default=0.1,
                    help="friction transition velocity [m/s] (Hyfydy's contact_force_hunt_crossley_sb default 0.1)")
+    p.add_argument("--joint-compliance", action="store_true",
+                   help="a .hfd model's joints as Hyfydy's compliant joint constraints (translational springs of "
+                   "its joint_stiffness), not rigid")
 
     p = command("device-curve", "write a device's moment over a grid of angles and velocities as CSV")
     p.add_argument("scenario", help=".scone file with the device in its model")

@@ -117,20 +117,32 @@ def _sub(a, b):
 
 
 def hfd_to_mjcf(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION_VELOCITY,
-                timestep: float = 0.0005, omnidirectional_root: bool = False) -> str:
+                timestep: float = 0.0005, omnidirectional_root: bool = False, joint_compliance: bool = False) -> str:
     """MJCF text (scone-py format) of a Hyfydy model, planar or 3D (:func:`hfd_import`)."""
-    return hfd_import(path, transition_velocity, timestep, omnidirectional_root)[0]
+    return hfd_import(path, transition_velocity, timestep, omnidirectional_root, joint_compliance)[0]
+
+
+#: the name of the slide joint that holds a compliant joint's translation along an axis (x, y or z)
+COMPLIANCE_JOINT = "{joint}_compliance_{axis}"
 
 
 def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION_VELOCITY,
-               timestep: float = 0.0005, omnidirectional_root: bool = False) -> tuple[str, list[str]]:
+               timestep: float = 0.0005, omnidirectional_root: bool = False,
+               joint_compliance: bool = False) -> tuple[str, list[str]]:
     """MJCF text (scone-py format) of a Hyfydy model, and the importer's notes (what it approximated or leaves
     unapplied). A planar model (every coordinate about z or along x and y) keeps its planar form. A 3D model
     (docs/models.md, "3D models") gets a 6-DOF root (slides x, y, z, then hinges about z, x, y, or with
     ``omnidirectional_root`` y, z, x: the heading first) and, per joint, one hinge per rotation axis that has a
     ``dof``, nested about z, x, y (OpenSim's flexion, adduction, rotation order for these models); an inverted
     source (``-hip_rx_l``) turns the hinge's axis round. Axes with neither a dof nor a range are welded (Hyfydy keeps
-    them compliant, at the joint's limit stiffness)."""
+    them compliant, at the joint's limit stiffness).
+
+    Hyfydy holds a joint together with a force, ``F = -k_p p - k_v v`` on the displacement p of the child's anchor
+    from the parent's (``joint_force_pnld``; ``stiffness`` / ``damping`` per joint, else ``model_options``
+    ``joint_stiffness`` [N/m] / ``joint_damping``). By default the joints are rigid (MuJoCo hinges); with
+    ``joint_compliance`` each joint with a positive stiffness gets slide joints (x and y, and z in 3D) before its
+    hinges, springs of stiffness k_p with damping ``joint_damping * 2 sqrt(k_p m)``, m the child body's mass
+    (``damping_mode = critical_mass``, read as the child's critical damping)."""
     p = Path(path)
     root = load_file(p)
     model = root.get("model")
@@ -141,6 +153,13 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
     options = model.get("model_options") or PropNode()
     default_limit_k = _num(options, "joint_limit_stiffness", 0.0)
     default_limit_d = _num(options, "joint_limit_damping", 0.0)
+    default_joint_k = _num(options, "joint_stiffness", 0.0)
+    default_joint_d = _num(options, "joint_damping", 1.0)
+    damping_mode = options.get("damping_mode")
+    if joint_compliance and damping_mode is not None and damping_mode.value != "critical_mass":
+        raise damping_mode.error(f"damping_mode '{damping_mode.value}' is not supported with joint_compliance "
+                                 "(critical_mass only)")
+    compliant_joints: list[str] = []
     materials = {}
     for m in model.select("material"):
         materials[_text(m, "name")] = m
@@ -271,6 +290,20 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
     # joint limits (Hyfydy law)
     limits = []
 
+    def compliance_lines(j, body: str, mass: float, indent: str) -> list[str]:
+        """The slide joints of a compliant joint (see hfd_import), or none: rigid joints, or a zero stiffness."""
+        k = _num(j, "stiffness", default_joint_k)
+        if k <= 0.0:
+            return []
+        jname = _text(j, "name") if j.get("name") is not None else body
+        c = _num(j, "damping", default_joint_d) * 2.0 * math.sqrt(k * mass)
+        compliant_joints.append(jname)
+        if not joint_compliance:
+            return []
+        return [f'{indent}  <joint name="{COMPLIANCE_JOINT.format(joint=jname, axis=ax)}" type="slide" '
+                f'axis="{_axis_text(ax, 1.0)}" limited="false" stiffness="{_f(k)}" damping="{_f(c)}"/>'
+                for ax in ("xyz" if three_d else "xy")]
+
     def body_xml(name: str, indent: str) -> str:
         b = bodies[name]
         mass = _num(b, "mass")
@@ -292,7 +325,7 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
                 ax = _axis_text(axis[-1], sign)
                 lines.append(f'{indent}  <joint name="{dname}" type="{jtype}" axis="{ax}" limited="false"/>')
         elif three_d:
-            lines.append(_joint_3d(name, indent))
+            lines.append(_joint_3d(name, indent, mass))
         else:
             j = joints[name]
             pin = _vec(j.get("pos_in_parent"))
@@ -300,6 +333,7 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
             ranges = _limit_ranges(j)
             free_axes = [ax for ax, (lo, hi) in ranges.items() if lo != hi] if ranges else ["z"]
             lines.append(f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in _sub(pin, pic))}">')
+            lines += compliance_lines(j, name, mass, indent)
             if free_axes:
                 if free_axes != ["z"]:
                     raise j.error(f"joint {j.get('name').value} rotates about {free_axes}; the importer supports "
@@ -322,7 +356,7 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         lines.append(f"{indent}</body>")
         return "\n".join(lines)
 
-    def _joint_3d(name: str, indent: str) -> str:
+    def _joint_3d(name: str, indent: str, mass: float) -> str:
         """A 3D joint's body line and its hinges (one per rotation axis with a dof, nested about z, x, y)."""
         j = joints[name]
         jname = _text(j, "name")
@@ -336,6 +370,7 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
             raise own[unknown[0]][4].error(f"dof of joint {jname}: a joint rotates (_rx, _ry, _rz); "
                                            f"'{unknown[0]}' is a root body's translation", at_key=True)
         out = [f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in _sub(pin, pic))}">']
+        out += compliance_lines(j, name, mass, indent)
         welded = []
         k = _num(j, "limit_stiffness", default_limit_k)
         d = _num(j, "limit_damping", default_limit_d)
@@ -361,6 +396,13 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
 
     welded_axes: list[str] = []
     world = body_xml(root_body, "    ")
+    if compliant_joints and joint_compliance:
+        notes.append(f"joints {', '.join(compliant_joints)} are compliant (joint_stiffness, joint_damping): slide "
+                     f"joints {COMPLIANCE_JOINT.format(joint='JOINT', axis='x')} ... hold their translations")
+    elif compliant_joints:
+        notes.append(f"the joint constraint forces (joint_stiffness of joints {', '.join(compliant_joints)}) are not "
+                     "applied: the joints are rigid; ModelHyfydy joint_compliance = 1 (convert --joint-compliance) "
+                     "makes them springs as Hyfydy's (docs/fidelity.md)")
     if welded_axes:
         notes.append("rotations without a dof are welded (Hyfydy keeps them compliant at the joint's limit "
                      "stiffness): " + "; ".join(welded_axes))

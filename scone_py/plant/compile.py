@@ -330,10 +330,12 @@ def fix_initial_load(pm: PlantModel, qpos: np.ndarray, qvel: np.ndarray, dof: st
 
 
 @functools.lru_cache(maxsize=16)
-def _imported(path: str, mtime: float, transition_velocity: float, omnidirectional_root: bool = False) -> str:
+def _imported(path: str, mtime: float, transition_velocity: float, omnidirectional_root: bool = False,
+              joint_compliance: bool = False) -> str:
     from scone_py.model.hfd import hfd_to_mjcf
 
-    return hfd_to_mjcf(path, transition_velocity, omnidirectional_root=omnidirectional_root)
+    return hfd_to_mjcf(path, transition_velocity, omnidirectional_root=omnidirectional_root,
+                       joint_compliance=joint_compliance)
 
 
 def hyfydy_transition_velocity(block) -> float:
@@ -360,7 +362,7 @@ def load_plant_model(block) -> PlantModel:
         return load_mjcf(path, extra_sites=sites, contact_model=contact)
     if block.type_name == "ModelHyfydy":
         xml = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block),
-                        bool(block.settings.use_omnidirectional_root_dofs))
+                        bool(block.settings.use_omnidirectional_root_dofs), bool(block.settings.joint_compliance))
         return load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
     if block.type_name in ("ModelOpenSim3", "ModelOpenSim4"):
         xml, _ = _imported_osim(str(path), path.stat().st_mtime)

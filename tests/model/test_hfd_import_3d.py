@@ -193,7 +193,8 @@ def test_convert_command_prints_the_importers_notes(h1922, tmp_path, capsys):
     out = tmp_path / "H1922v2n.xml"
     assert main(["convert", str(path), "-o", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert printed.count("note: ") == 3 and "welded" in printed and out.is_file()
+    # capsules, welded rotations, the joint motor, and the joint stiffness left unapplied (rigid joints)
+    assert printed.count("note: ") == 4 and "welded" in printed and "not applied" in printed and out.is_file()
     assert load_mjcf(out).mj.nq == 19
 
 

@@ -170,7 +170,8 @@ class ViscoelasticAfo(JointDevice):
     type_name = "ViscoelasticAfo"
     props = Device.common_props + [
         DOF_PROP,
-        Prop("size", "enum", "M", choices=tuple(presets.VISCOELASTIC), doc="Table 1 coefficients (S, M or L), or none: no moment (a control condition)"),
+        Prop("size", "enum", "M", choices=tuple(presets.VISCOELASTIC),
+             doc="Table 1 coefficients (S, M or L), or none: no moment (a control condition)"),
         *[P(k, None, u, default_doc="from size", doc=d) for k, u, d in presets.VISCOELASTIC_KEYS],
         P("blend_velocity", 5.0, "deg/s", doc="half-width of the velocity band where the two sides are blended"),
         P("neutral_angle", 0.0, "deg", doc="ankle angle at which the orthosis is undeformed"),

@@ -421,6 +421,9 @@ class ModelHyfydy(Model):
              only=(False,), ignored="the plant's muscle equilibration is the same with either value"),
         Prop("use_omnidirectional_root_dofs", "bool", False, doc="a 3D model's root rotations with the heading "
              "first (about y, then z and x; docs/models.md, 3D Hyfydy models)"),
+        Prop("joint_compliance", "bool", False, doc="scone-py: hold each joint together with Hyfydy's joint "
+             "constraint force (the model's joint_stiffness [N/m] and joint_damping) as translational springs, "
+             "instead of rigid joints (docs/fidelity.md, 'Compliant joints')"),
         Prop("composite_force", "any", None, doc="Hyfydy force configuration block (scone-py reads "
              "contact_force_hunt_crossley_sb.transition_velocity from it)"),
         Prop("error_control_integrator_psem", "any", None, doc="Hyfydy integrator configuration block",
