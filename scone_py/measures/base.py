@@ -163,6 +163,8 @@ class MeasureRT:
     needs_com_velocity: bool = False
     needs_muscle_moment: bool = False
     needs_limit_torque: bool = False
+    #: its penalties are sampled by the tree's PenaltyBank (scone_py.measures.bank), not by its own update
+    banked: bool = False
 
     @classmethod
     def create(cls, comp, setup: MeasureSetup) -> MeasureRT:
@@ -246,7 +248,7 @@ class CompositeRT(MeasureRT):
     def update(self, x, running):
         term = np.zeros(self.nsim, dtype=bool)
         for c in self.children:
-            if c.active(x.time):
+            if not c.banked and c.active(x.time):
                 term |= c.update(x, running)
         return term
 

@@ -162,13 +162,16 @@ class BatchSimulation:
 
     def __init__(self, scenario_file: str | Path, values: list[dict[str, float]], nthread: int = 1,
                  integration_step: float | None = None, record: float | None = None,
-                 overrides: list[str] | None = None, copies: bool = True, probes: bool = True):
+                 overrides: list[str] | None = None, copies: bool = True, probes: bool = True,
+                 bank: bool = True):
         """``record``: sample SCONE's channels (``scone_py.simulation.recording``) at this frequency [Hz] into
         ``self.recorder``; None records only the coordinates in ``self.trajectory``. ``copies=False`` simulates
         only the given sets, without the objective's ``robustness_trials`` copies. ``probes=False`` samples the
         integration-rate measures from Python after every integration step (the readable reference of the plant's
-        probes; slower, the same numbers)."""
+        probes; slower, the same numbers). ``bank=False`` lets every measure sample its own range penalties each
+        control step (the readable reference of ``scone_py.measures.bank``; slower, the same numbers)."""
         self.use_probes = bool(probes)
+        self._bank = None
         #: (measure, first column, width, lag) of each measure fed from the plant's probes
         self._probed: list = []
         # what the measures read beyond the default frame: all until the measures are built and say (the limit
@@ -311,6 +314,10 @@ class BatchSimulation:
             self._needs_com_velocity = any(m.needs_com_velocity for m in walk(self.measure))
             self._needs_limit_torque = any(m.needs_limit_torque for m in walk(self.measure))
             self._add_substep_measures()
+            if bank:
+                from scone_py.measures.bank import bank_measures
+
+                self._bank = bank_measures(self.measure, nsim)
 
     @staticmethod
     def _per_simulation(roots: list):
@@ -683,6 +690,10 @@ class BatchSimulation:
         if self.measure is None or not self.measure.active(self.time):
             return
         x = self.inputs()
+        if self._bank is not None:
+            self._bank.update(x, self.running)
+        if self.measure.banked:
+            return
         terminate = self.measure.update(x, self.running) & self.running
         if terminate.any():
             from scone_py.measures.base import walk
