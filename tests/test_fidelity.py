@@ -31,6 +31,29 @@ def test_scones_opensim3_gait_walks_on_the_plant(scone_files):
     assert ev.speed >= 1.0  # the scenario's GaitMeasure min_velocity; measured 1.035 m/s
 
 
+def test_scones_d30_benchmark_gait_walks_its_30_s_on_rigid_joints_and_falls_on_compliant_ones(scone_files,
+                                                                                               tmp_path):
+    """SCONE 2.1's results folder Benchmarks/230119.H0914.GH2010.D30 (H0914, GH2010, Hyfydy 1.2.2), copied with its
+    data/ files beside its config.scone as SCONE's results folders reference them: on the default plant (rigid
+    joints) it walks the full 30 s at 0.98 m/s (fitness 0.8599); with Hyfydy's joint compliance it falls at 5.23 s
+    (docs/fidelity.md, 'Compliant joints')."""
+    import shutil
+
+    src = scone_files / "Benchmarks" / "230119.H0914.GH2010.D30"
+    (tmp_path / "data").mkdir()
+    for name in ("config.scone", "230119.H0914.GH2010.D30.par"):
+        shutil.copy(src / name, tmp_path / name)
+    for name in ("H0914.hfd", "InitStateGait10.zml"):
+        shutil.copy(src / name, tmp_path / "data" / name)
+    scenario, par = tmp_path / "config.scone", tmp_path / "230119.H0914.GH2010.D30.par"
+    rigid = scone_py.evaluate(scone_py.load(scenario), par=par)
+    assert rigid.sim_time == pytest.approx(30.0) and rigid.error is None
+    assert rigid.fitness == pytest.approx(0.8599, abs=5e-5) and rigid.speed == pytest.approx(0.98, abs=0.01)
+    compliant = scone_py.evaluate(scone_py.load(
+        scenario, overrides=["CmaOptimizer.SimulationObjective.ModelHyfydy.joint_compliance=1"]), par=par)
+    assert compliant.sim_time == pytest.approx(5.23, abs=0.011)
+
+
 @pytest.mark.slow
 def test_scone_py_controller_walks_scones_opensim3_gait_on_opensim_46(scone_files):
     pytest.importorskip("opensim")
