@@ -401,8 +401,8 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
                      f"joints {COMPLIANCE_JOINT.format(joint='JOINT', axis='x')} ... hold their translations")
     elif compliant_joints:
         notes.append(f"the joint constraint forces (joint_stiffness of joints {', '.join(compliant_joints)}) are not "
-                     "applied: the joints are rigid; ModelHyfydy joint_compliance = 1 (convert --joint-compliance) "
-                     "makes them springs as Hyfydy's (docs/fidelity.md)")
+                     "applied: the joints are rigid (ModelHyfydy joint_compliance = 1, or scone-py convert "
+                     "--joint-compliance, makes them Hyfydy's springs; docs/fidelity.md, 'Compliant joints')")
     if welded_axes:
         notes.append("rotations without a dof are welded (Hyfydy keeps them compliant at the joint's limit "
                      "stiffness): " + "; ".join(welded_axes))

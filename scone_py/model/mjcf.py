@@ -96,6 +96,8 @@ class PlantModel:
     mj_plant: mujoco.MjModel | None = None
     #: the joint motors' coordinates, whose torque inputs the controllers drive (``<custom>`` joint_motor:NAME)
     motors: list[JointMotor] = field(default_factory=list)
+    #: what the importer of a .hfd model approximated or left unapplied (scone_py.model.hfd.hfd_import's notes)
+    import_notes: list[str] = field(default_factory=list)
 
     def is_3d(self) -> bool:
         """Whether any coordinate leaves the sagittal plane (a hinge not about z, a slide along z, a ball or free

@@ -331,11 +331,12 @@ def fix_initial_load(pm: PlantModel, qpos: np.ndarray, qvel: np.ndarray, dof: st
 
 @functools.lru_cache(maxsize=16)
 def _imported(path: str, mtime: float, transition_velocity: float, omnidirectional_root: bool = False,
-              joint_compliance: bool = False) -> str:
-    from scone_py.model.hfd import hfd_to_mjcf
+              joint_compliance: bool = False) -> tuple[str, list[str]]:
+    """The MJCF text of an imported .hfd model and the importer's notes."""
+    from scone_py.model.hfd import hfd_import
 
-    return hfd_to_mjcf(path, transition_velocity, omnidirectional_root=omnidirectional_root,
-                       joint_compliance=joint_compliance)
+    return hfd_import(path, transition_velocity, omnidirectional_root=omnidirectional_root,
+                      joint_compliance=joint_compliance)
 
 
 def hyfydy_transition_velocity(block) -> float:
@@ -361,9 +362,12 @@ def load_plant_model(block) -> PlantModel:
     if block.type_name == "ModelMuJoCo":
         return load_mjcf(path, extra_sites=sites, contact_model=contact)
     if block.type_name == "ModelHyfydy":
-        xml = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block),
-                        bool(block.settings.use_omnidirectional_root_dofs), bool(block.settings.joint_compliance))
-        return load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
+        xml, notes = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block),
+                               bool(block.settings.use_omnidirectional_root_dofs),
+                               bool(block.settings.joint_compliance))
+        pm = load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
+        pm.import_notes = list(notes)
+        return pm
     if block.type_name in ("ModelOpenSim3", "ModelOpenSim4"):
         xml, _ = _imported_osim(str(path), path.stat().st_mtime)
         return load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
@@ -459,6 +463,11 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     qpos, qvel = (m.key_qpos[key].copy() if key >= 0 else m.qpos0.copy()), np.zeros(m.nv)
     act = np.full(len(pm.muscles), float(v.initial_equilibration_activation))
     warnings: list[SconeWarning] = []
+    if pm.import_notes:  # what importing the model file approximated or left unapplied
+        node = block.child_node("model_file")
+        for note in pm.import_notes:
+            warnings.append(SconeWarning(f"{Path(block.model_path).name}: {note}",
+                                         node.loc if node is not None else block.node.key_loc, category="import-note"))
     if getattr(v, "use_omnidirectional_root_dofs", False) and not pm.is_3d():  # a ModelHyfydy key
         node = block.child_node("use_omnidirectional_root_dofs")
         warnings.append(SconeWarning("'use_omnidirectional_root_dofs = 1' has no effect on a planar model (its root "

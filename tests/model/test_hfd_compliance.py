@@ -72,6 +72,21 @@ def test_a_hanging_leg_stretches_each_joint_by_the_weight_below_it_over_k(scone_
         assert abs(x) < 1e-12
 
 
+def test_evaluate_warns_that_the_joint_stiffness_is_not_applied(scone_files):
+    """A Hyfydy scenario's run lists the importer's notes as warnings at its model_file: by default the rigid
+    joints (the model's joint_stiffness left unapplied); with joint_compliance, that the joints are compliant."""
+    from scone_py.plant.compile import compile_model
+    from scone_py.scenario.load import load_scenario
+
+    scenario = scone_files / "Tutorials3/Tutorial 4a - Gait - Hyfydy.scone"
+    for ov, text in (([], "not applied"),
+                     (["CmaOptimizer.SimulationObjective.ModelHyfydy.joint_compliance=1"], "are compliant")):
+        _, init = compile_model(load_scenario(scenario, overrides=ov).model)
+        notes = [w for w in init.warnings if w.category == "import-note"]
+        assert len(notes) == 1 and text in notes[0].message and notes[0].message.startswith("H0918v3.hfd: ")
+        assert notes[0].loc is not None and notes[0].loc.line == 10  # model_file = models/H0918v3.hfd
+
+
 def test_an_unknown_damping_mode_is_a_located_error(tmp_path):
     src = (tmp_path / "m.hfd")
     write(src, "model {\n\tmodel_options { joint_stiffness = 1e6 damping_mode = something }\n"
