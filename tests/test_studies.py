@@ -53,7 +53,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "org.sweep": (1, 1, "per_seed", None, None),
              "patient.sweep": (3, 2, "best_of_seeds", None, None),
              "viscoelastic_afo/healthy_1.5ms.sweep": (1, 5, "per_seed", None, None),  # continued round by round
-             "viscoelastic_afo/afo_sizes.sweep": (6, 1, "per_seed", None, None),
+             "viscoelastic_afo/afo_sizes.sweep": (16, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case1_gas_shortening.sweep": (5, 1, "along_values", "cost_of_transport",
                                                                            2),
              "equinus_negative_stiffness_afo/case2_ta_weakness_overactivity.sweep": (4, 1, "along_values", None,
@@ -262,6 +262,77 @@ def test_the_seed000_tables_in_the_docs_are_derived_from_the_committed_csv():
         if r["run"]:
             summary = STUDIES / "viscoelastic_afo" / "afo_sizes_sweep" / "runs" / r["run"] / "summary.json"
             assert json.loads(summary.read_text())["fitness"] == r["fitness"]
+
+
+def _seed004_compare():
+    """scenarios/studies/pathophysiology_afo/compare_weakness.py as a module."""
+    import importlib.util
+
+    path = STUDIES / "pathophysiology_afo" / "compare_weakness.py"
+    spec = importlib.util.spec_from_file_location("seed004_compare", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_seed004_table_in_the_docs_is_derived_from_the_committed_csvs():
+    """docs/studies/pathophysiology_afo.md's table is compare_weakness.py's table of the committed
+    comparison/<sweep>.csv files, and each CSV lists every finished run of its sweep with its summary's fitness."""
+    import json
+
+    from scone_py.core.environment import REFIT_TOLERANCE
+
+    compare = _seed004_compare()
+    doc = compare.DOC.read_text()
+    assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == \
+        "\n" + compare.table(compare.analysis(evaluate=False))
+    for _label, sweep, _paper in compare.MODELS:
+        rows = compare.load_rows(sweep, evaluate=False)
+        folder = STUDIES / "pathophysiology_afo" / (sweep.rsplit(".", 1)[0] + "_sweep")
+        finished = sorted(p.parent.name for p in folder.glob("runs/*/summary.json"))
+        assert sorted(r["run"] for r in rows) == finished
+        for r in rows:
+            # the summary holds the sweep's own evaluation of the run's best .par: the same as the row's, which is
+            # within REFIT_TOLERANCE of the recorded fitness (the first run's sessions ran on two machines)
+            summary = json.loads((folder / "runs" / r["run"] / "summary.json").read_text())["fitness"]
+            assert summary == pytest.approx(r["fitness"], rel=REFIT_TOLERANCE)
+
+
+def test_the_seed004_fits_find_the_optimum_and_the_normalising_stiffnesses():
+    """Synthetic rows (two seeds per stiffness, the second worse): energy cost 5 + 0.02 (K - 4)^2 has its minimum
+    at 4 N m/deg, 0.32 J/(kg m) below the fit at 0; the features cross 004's normative values at K = 3.9 (ankle angle
+    25 - 2K, 17.2 deg), 3.7 (ankle moment 0.8 + 0.1K, 1.17 N m/kg), 2.9 (knee angle 10 - 2K, 4.2 deg) and 2.6 (knee
+    moment 0.6 - 0.1K, 0.34 N m/kg); an ankle angle already below its target without AFO normalises at 0."""
+    compare = _seed004_compare()
+    goal = compare.targets("weakness_80.sweep")
+    assert goal == {"r.peak_ankle_dorsiflexion": 17.2, "r.peak_knee_extension_stance": 4.2,
+                    "r.peak_knee_flexion_moment_35_50": 0.34, "r.peak_ankle_moment": 1.17}
+    stiffnesses = [0, 0.87, 1.74, 2.61, 3.48, 4.35, 5.22, 6.09, 6.96, 7.83, 8.7]
+
+    def rows(dorsiflexion_at_0=25.0):
+        out = []
+        for k in stiffnesses:
+            for seed, worse in ((1, 0.0), (2, 1.0)):
+                out.append({"run": f"k{k}_seed{seed}", "stiffness": k, "seed": seed, "fitness": 1.0 + worse,
+                            "fell": False, "speed": 0.9 + 0.01 * k,
+                            "cost_of_transport": 5 + 0.02 * (k - 4) ** 2 + worse,
+                            "r.peak_ankle_dorsiflexion": dorsiflexion_at_0 - 2 * k + worse,
+                            "r.peak_ankle_moment": 0.8 + 0.1 * k, "r.peak_knee_extension_stance": 10 - 2 * k,
+                            "r.peak_knee_flexion_moment_35_50": 0.6 - 0.1 * k})
+        return out
+
+    r = compare.model_result(rows(), goal)
+    assert r["optimum"] == pytest.approx(4.0, abs=1e-6) and r["reduction"] == pytest.approx(0.32, abs=1e-6)
+    assert r["speed"] == pytest.approx(0.9 + 0.01 * 4.35)  # the best run at 4.35, the nearest simulated stiffness
+    assert (r["runs"], r["walking"], len(r["stiffnesses"])) == (22, 22, 11)
+    expected = {"r.peak_ankle_dorsiflexion": 3.9, "r.peak_ankle_moment": 3.7, "r.peak_knee_extension_stance": 2.9,
+                "r.peak_knee_flexion_moment_35_50": 2.6}
+    for feature, k in expected.items():
+        assert r[feature] == pytest.approx(k, abs=1e-6)
+    assert compare.model_result(rows(dorsiflexion_at_0=15.0), goal)["r.peak_ankle_dorsiflexion"] == 0.0
+    # fewer than four stiffnesses: no fit
+    few = [x for x in rows() if x["stiffness"] in (0, 0.87, 1.74)]
+    assert "optimum" not in compare.model_result(few, goal)
 
 
 def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
