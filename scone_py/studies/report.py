@@ -170,3 +170,13 @@ def read_rows_csv(path: Path, text: tuple = TEXT_COLUMNS) -> list[dict]:
                         row[k] = v
             out.append(row)
     return out
+
+
+def replace_marked(path: Path, begin: str, end: str, text: str) -> None:
+    """Write ``text`` into the document at ``path`` between its ``begin`` and ``end`` marker lines (a study
+    script's table in its docs page), atomically."""
+    from scone_py.core.parfile import write_atomic
+
+    doc = Path(path).read_text()
+    a, b = doc.index(begin) + len(begin), doc.index(end)
+    write_atomic(Path(path), doc[:a] + "\n" + text + doc[b:])

@@ -165,9 +165,9 @@ def table(rows: list[dict]) -> str:
 
 
 def write_doc(text: str) -> None:
-    doc = DOC.read_text()
-    a, b = doc.index(BEGIN) + len(BEGIN), doc.index(END)
-    DOC.write_text(doc[:a] + "\n" + text + doc[b:])
+    from scone_py.studies.report import replace_marked
+
+    replace_marked(DOC, BEGIN, END, text)
 
 
 def figures() -> list[Path]:

@@ -142,9 +142,9 @@ def analysis(evaluate: bool) -> dict[str, dict]:
 
 
 def write_doc(text: str) -> None:
-    doc = DOC.read_text()
-    a, b = doc.index(BEGIN) + len(BEGIN), doc.index(END)
-    DOC.write_text(doc[:a] + "\n" + text + doc[b:])
+    from scone_py.studies.report import replace_marked
+
+    replace_marked(DOC, BEGIN, END, text)
 
 
 def main(argv: list[str]) -> None:

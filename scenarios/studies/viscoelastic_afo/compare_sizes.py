@@ -1,11 +1,15 @@
-"""Seed 000's comparison, from afo_sizes.sweep's results: per run (each size and seed) and for the healthy gait the
-runs follow ("none"), the net excitation (area under the excitation curve over a gait cycle) of the right tibialis
-anterior, soleus, gastrocnemius and vasti, and the peak plantar-flexing (most negative) ankle acceleration the soleus,
-the gastrocnemius and the AFO induce over the right gait cycle (M(q)^-1 T, scone-py analyze --induced).
+"""Seed 000's comparison, from afo_sizes.sweep's results: per run (each size, the control "none" and each seed) and
+for the healthy gait the runs follow ("healthy"), the net excitation (area under the excitation curve over a gait
+cycle) of the right tibialis anterior, soleus, gastrocnemius and vasti, and the peak plantar-flexing (most negative)
+ankle acceleration the soleus, the gastrocnemius and the AFO induce over the right gait cycle (M(q)^-1 T, scone-py
+analyze --induced).
 
 Writes compare_sizes.csv (one row per condition and run) and, from that CSV alone (so a test can re-derive it), the
-table and the findings of docs/studies/viscoelastic_afo.md between its markers: per size the run with the best
-fitness, its change against "none", and the range over the seeds. Run after the sweep: python compare_sizes.py
+table and the findings of docs/studies/viscoelastic_afo.md between its markers: per condition the run with the best
+fitness; the control's change against the healthy gait (what the re-optimisation alone does); each size's change
+against the control (what the orthosis does under the same objective, seeds and generations), and the range over
+the seeds. Without a finished control run the sizes are compared with the healthy gait. Run after the sweep:
+python compare_sizes.py
 """
 from __future__ import annotations
 
@@ -17,6 +21,8 @@ DOC = HERE.parents[2] / "docs" / "studies" / "viscoelastic_afo.md"
 BEGIN, END = "<!-- compare_sizes.py: table begin -->", "<!-- compare_sizes.py: table end -->"
 MUSCLES = ("tib_ant_r", "soleus_r", "gastroc_r", "vasti_r")
 SIZES = ("S", "M", "L")
+#: the control condition: the same re-optimisation with an orthosis that applies no moment
+CONTROL = "none"
 
 
 def condition(scenario: Path, par: Path, with_afo: bool) -> dict:
@@ -42,9 +48,9 @@ def evaluate_all() -> list[dict]:
     from scone_py.studies.report import checked_row
     from scone_py.studies.sweep import best_par, results_folder, run_environments
 
-    rows = [{"condition": "none", "run": "", "seed": "",
+    rows = [{"condition": "healthy", "run": "", "seed": "",
              **condition(HERE / "healthy_1.5ms.scone", HERE / "init" / "healthy_1.5ms.par", False)}]
-    for size in SIZES:
+    for size in (CONTROL,) + SIZES:
         for run in sorted((HERE / "afo_sizes_sweep" / "runs").glob(f"size={size}_seed*")):
             summary = run / "summary.json"
             if not summary.is_file():
@@ -80,68 +86,78 @@ def _magnitude(value: float, base: float) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    """The markdown table and the findings, from the CSV's rows."""
-    none = next(r for r in rows if r["condition"] == "none")
+    """The markdown tables and the findings, from the CSV's rows."""
+    healthy = next(r for r in rows if r["condition"] == "healthy")
+    controls = [r for r in rows if r["condition"] == CONTROL]
+    control = min(controls, key=lambda r: r["fitness"]) if controls else None
+    base, base_name = (control, "the control") if control else (healthy, "the healthy gait")
     lines = ["| condition | run | fitness | speed [m/s] | CoT [J/(kg m)] | TA net exc. | SOL net exc. | GAS net exc. "
              "| VAS net exc. | SOL-induced ankle acc. [deg/s^2] (change of magnitude) "
              "| AFO-induced ankle acc. [deg/s^2] |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
 
-    def cells(r: dict, change: bool) -> list[str]:
+    def cells(r: dict, ref: dict | None) -> list[str]:
         out = [f"{r['fitness']:.3f}", f"{r['speed']:.3f}", f"{r['cost_of_transport']:.2f}"]
         for m in MUSCLES:
             v = r[f"{m}.net_excitation"]
-            out.append(f"{v:.3f}" + (f" ({_pct(v, none[m + '.net_excitation'])})" if change else ""))
+            out.append(f"{v:.3f}" + (f" ({_pct(v, ref[m + '.net_excitation'])})" if ref else ""))
         v = r["soleus_r.peak_ankle_acc"]
-        out.append(f"{v:,.0f}".replace(",", " ") + (f" ({_magnitude(v, none['soleus_r.peak_ankle_acc'])})"
-                                                     if change else ""))
+        out.append(f"{v:,.0f}".replace(",", " ") + (f" ({_magnitude(v, ref['soleus_r.peak_ankle_acc'])})"
+                                                     if ref else ""))
         afo = r.get("afo_r.peak_ankle_acc")
         out.append("" if afo in ("", None) else f"{afo:,.0f}".replace(",", " "))
         return out
 
-    lines.append("| none | healthy gait | " + " | ".join(cells(none, False)) + " |")
+    lines.append("| healthy gait (followed) | | " + " | ".join(cells(healthy, None)) + " |")
+    if control:
+        lines.append(f"| control: no moment (best of {len(controls)}), against the healthy gait | {control['run']} | "
+                     + " | ".join(cells(control, healthy)) + " |")
     best: dict = {}
     for size in SIZES:
         runs = [r for r in rows if r["condition"] == size]
         if not runs:
             continue
         best[size] = min(runs, key=lambda r: r["fitness"])
-        lines.append(f"| {size} (best of {len(runs)}) | {best[size]['run']} | "
-                     + " | ".join(cells(best[size], True)) + " |")
+        lines.append(f"| {size} (best of {len(runs)}), against {base_name} | {best[size]['run']} | "
+                     + " | ".join(cells(best[size], base)) + " |")
     lines.append("")
-    lines.append("Range over the seeds of each size (every run, not only the best):")
+    lines.append(f"Range over the seeds of each condition (every run, not only the best), against {base_name}"
+                 + (" (the control's runs: against the healthy gait)" if control else "") + ":")
     lines.append("")
-    lines.append("| size | runs | TA net exc. | SOL net exc. | SOL-induced ankle acc., change of magnitude |")
+    lines.append("| condition | runs | TA net exc. | SOL net exc. | SOL-induced ankle acc., change of magnitude |")
     lines.append("|---|---|---|---|---|")
-    for size in SIZES:
+    for size in ((CONTROL,) if control else ()) + SIZES:
         runs = [r for r in rows if r["condition"] == size]
         if not runs:
             continue
-        ta = [_pct(r["tib_ant_r.net_excitation"], none["tib_ant_r.net_excitation"]) for r in runs]
-        sol = [_pct(r["soleus_r.net_excitation"], none["soleus_r.net_excitation"]) for r in runs]
-        acc = [_magnitude(r["soleus_r.peak_ankle_acc"], none["soleus_r.peak_ankle_acc"]) for r in runs]
+        ref = healthy if size == CONTROL else base
+        ta = [_pct(r["tib_ant_r.net_excitation"], ref["tib_ant_r.net_excitation"]) for r in runs]
+        sol = [_pct(r["soleus_r.net_excitation"], ref["soleus_r.net_excitation"]) for r in runs]
+        acc = [_magnitude(r["soleus_r.peak_ankle_acc"], ref["soleus_r.peak_ankle_acc"]) for r in runs]
         lines.append(f"| {size} | {len(runs)} | {' / '.join(ta)} | {' / '.join(sol)} | {' / '.join(acc)} |")
     lines.append("")
     findings = (("net tibialis anterior excitation decreased with an AFO", "tib_ant_r.net_excitation", "<", _pct),
                 ("net soleus excitation not diminished with an AFO", "soleus_r.net_excitation", ">=", _pct),
                 ("soleus-induced ankle accelerations reduced (smaller magnitude)", "soleus_r.peak_ankle_acc", ">",
                  _magnitude))
+    lines.append(f"Against {base_name}:")
+    lines.append("")
     lines.append("| 000's finding | " + " | ".join(f"{s} (best run)" for s in best) + " |")
     lines.append("|---|" + "---|" * len(best))
     for text, key, op, change in findings:
         marks = []
         for s in best:
-            v, base = best[s][key], none[key]
-            ok = v < base if op == "<" else v >= base if op == ">=" else v > base
-            marks.append(("yes" if ok else "no") + f" ({change(v, base)})")
+            v, ref_v = best[s][key], base[key]
+            ok = v < ref_v if op == "<" else v >= ref_v if op == ">=" else v > ref_v
+            marks.append(("yes" if ok else "no") + f" ({change(v, ref_v)})")
         lines.append(f"| {text} | " + " | ".join(marks) + " |")
     return "\n".join(lines) + "\n"
 
 
 def write_doc(text: str) -> None:
-    doc = DOC.read_text()
-    a, b = doc.index(BEGIN) + len(BEGIN), doc.index(END)
-    DOC.write_text(doc[:a] + "\n" + text + doc[b:])
+    from scone_py.studies.report import replace_marked
+
+    replace_marked(DOC, BEGIN, END, text)
 
 
 def main() -> None:
