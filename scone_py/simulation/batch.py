@@ -254,6 +254,9 @@ class BatchSimulation:
         self.dofs = [mj.joint(i).name for i in range(mj.njnt)]
         self.qpos_adr = np.array([mj.jnt_qposadr[i] for i in range(mj.njnt)])
         self.dof_adr = np.array([mj.jnt_dofadr[i] for i in range(mj.njnt)])
+        # every coordinate in model order (hinges and slides only): the columns are the arrays themselves
+        self._qpos_all = bool(np.array_equal(self.qpos_adr, np.arange(mj.nq)))
+        self._dof_all = bool(np.array_equal(self.dof_adr, np.arange(mj.nv)))
         self.controller = None
         self.pushed_bodies: list[str] = []
         if controller is not None:
@@ -609,8 +612,8 @@ class BatchSimulation:
             P = pl.muscle_table
             sensor_frame(self.controller.channels, pl.muscle_channel(mus.OUT_NORM_LENGTH),
                          pl.muscle_channel(mus.OUT_FIBER_VELOCITY), P[:, :, mus.LOPT], pl.tendon_force,
-                         P[:, :, mus.FMAX], pl.activation, pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
-                         self.qacc[:, self.dof_adr], self.leg_load(), out=self.history.next_slot())
+                         P[:, :, mus.FMAX], pl.activation, self._at_qpos(pl.qpos), self._at_dof(pl.qvel),
+                         self._at_dof(self.qacc), self.leg_load(), out=self.history.next_slot())
             if self.controller.channels.body_sensors:
                 self._body_sensors(self.history.next_slot())
             self.history.commit()
@@ -674,17 +677,25 @@ class BatchSimulation:
         pl = self.plant
         grf, cop, _ = self.leg_grf_cop()
         # the limit-force moments only where a measure reads them (read while the measures are being built)
-        limit = pl.limit_torque()[:, self.dof_adr] if self._needs_limit_torque else None
+        limit = self._at_dof(pl.limit_torque()) if self._needs_limit_torque else None
         # leg loads, GRF and COP are new arrays every frame, and fancy indexing copies the foot positions
         x = Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
-                      pl.xipos[:, self.foot_bodies], pl.qpos[:, self.qpos_adr], pl.qvel[:, self.dof_adr],
-                      self.qacc[:, self.dof_adr], limit, pl.excitation.copy(), pl.activation.copy(),
+                      pl.xipos[:, self.foot_bodies], self._at_qpos(pl.qpos), self._at_dof(pl.qvel),
+                      self._at_dof(self.qacc), limit, pl.excitation.copy(), pl.activation.copy(),
                       pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf, cop, self.body_point,
-                      pl.muscle_moment()[:, self.dof_adr] if self._needs_muscle_moment else None,
+                      self._at_dof(pl.muscle_moment()) if self._needs_muscle_moment else None,
                       self.com_velocity() if self._needs_com_velocity else None,
                       self.body_com_offset, self.body_rotation)
         self._inputs_cache = (key, x)
         return x
+
+    def _at_qpos(self, a: np.ndarray) -> np.ndarray:
+        """The coordinates' columns of a (nsim, nq) array, in coordinate order (a new array)."""
+        return a.copy() if self._qpos_all else a[:, self.qpos_adr]
+
+    def _at_dof(self, a: np.ndarray) -> np.ndarray:
+        """The coordinates' columns of a (nsim, nv) array, in coordinate order (a new array)."""
+        return a.copy() if self._dof_all else a[:, self.dof_adr]
 
     def update_measures(self) -> None:
         if self.measure is None or not self.measure.active(self.time):
