@@ -176,6 +176,38 @@ class CompiledController:
         return out
 
 
+    def update_states(self, history: rt.SensorHistory, channels: np.ndarray, delays: np.ndarray,
+                      body_com: np.ndarray, foot_bodies: np.ndarray, pelvis: int) -> np.ndarray:
+        """The gait state machine advanced from the legs' delayed loads (history channels, delays (nsim, legs))
+        and the feet's forward position from the pelvis (the bodies' centres of mass body_com (nsim, nbody, 3)),
+        and the conditional-controller gates of the new states, (nsim, G): ``machine.update`` and ``gates`` in one
+        kernel call."""
+        m, th = self.machine, self.machine.th
+        out = np.empty((m.state.shape[0], self.gate_leg.size), dtype=np.bool_)
+        _states_and_gates(history.frames, history.count, history.capacity, history.time, history.dt, channels,
+                          delays, body_com, foot_bodies, pelvis, m.state, th.stance_load, th.swing_load, th.landing,
+                          th.late_stance, th.liftoff, m.leg_length, m.allow_stance_swing,
+                          self.gate_leg.astype(np.int64, copy=False), self.gate_mask.astype(np.int64, copy=False),
+                          out)
+        return out
+
+
+@njit(cache=True)
+def _states_and_gates(frames, count, capacity, t, dt, channels, delays, body_com, foot_bodies, pelvis, state,
+                      stance_th, swing_th, landing_th, late_th, liftoff_th, leg_length, allow_ss, gate_leg, gate_mask,
+                      out):
+    """SensorHistory.delayed of the leg loads, the feet's x relative to the pelvis, _gait_kernel and _gates."""
+    nsim = state.shape[0]
+    load = np.empty((nsim, channels.shape[0]))
+    rt._delayed(frames, count, capacity, t, dt, channels, delays, load)
+    pos = np.empty((nsim, foot_bodies.shape[0]))
+    for s in range(nsim):
+        for i in range(foot_bodies.shape[0]):
+            pos[s, i] = body_com[s, foot_bodies[i], 0] - body_com[s, pelvis, 0]
+    rt._gait_kernel(state, load, pos, stance_th, swing_th, landing_th, late_th, liftoff_th, leg_length, allow_ss)
+    _gates(state, gate_leg, gate_mask, out)
+
+
 @njit(cache=True)
 def _gates(state, gate_leg, gate_mask, out):
     """out[s, g]: leg gate_leg[g]'s state (-1: unknown) is one of the states in bitmask gate_mask[g]."""

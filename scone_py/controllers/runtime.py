@@ -242,6 +242,23 @@ def _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, cl
 
 
 @njit(cache=True)
+def _reflex_excitation(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset,
+                       gain, C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, fpch, fpsign,
+                       fmirror, override, out, target, amin, amax, u):
+    """The reflexes' outputs (_reflex_kernel into out), their sum per target muscle (_sum_by_target into u, from
+    zero) and that sum clamped to each muscle's activation range [amin, amax] (clamp_excitation), in one call."""
+    _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset, gain,
+                   C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, fpch, fpsign, fmirror,
+                   override, out)
+    u[:] = 0.0
+    _sum_by_target(out, target, u)
+    wide = amax.shape[1] > 1
+    for s in range(u.shape[0]):
+        for m in range(u.shape[1]):
+            u[s, m] = min(max(u[s, m], amin[s, m]), amax[s, m if wide else 0])
+
+
+@njit(cache=True)
 def _sum_by_target(outputs, target, out):
     """out[s, target[r]] += outputs[s, r], reflex by reflex in index order (np.add.at's order, compiled)."""
     for s in range(outputs.shape[0]):
@@ -363,8 +380,9 @@ class ReflexSet:
             self._parent = (pch[r, j].astype(np.int64), psign[r].astype(float), mirror[r].astype(float))
         return self._flat
 
-    def outputs(self, history: SensorHistory, active: np.ndarray, delay_scale: np.ndarray | float = 1.0) -> np.ndarray:
-        """Each reflex's clamped output (nsim, R); zero where its gate is inactive. active: (nsim, n_gates)."""
+    def _prepare(self, history: SensorHistory, active: np.ndarray, delay_scale):
+        """What the reflex kernels read besides the tables: the sensor reads (reflex, column, channel), the delay
+        scale per simulation (nsim,) and the gates (nsim, G >= 1)."""
         if history.count == 0:
             raise RuntimeError("no sensor frame recorded yet")
         r, j, ch = self._gather()
@@ -377,6 +395,11 @@ class ReflexSet:
             self._scale = (delay_scale, scale)
         if active.shape[1] == 0:
             active = np.ones((nsim, 1), dtype=bool)
+        return r, j, ch, scale, active
+
+    def outputs(self, history: SensorHistory, active: np.ndarray, delay_scale: np.ndarray | float = 1.0) -> np.ndarray:
+        """Each reflex's clamped output (nsim, R); zero where its gate is inactive. active: (nsim, n_gates)."""
+        r, j, ch, scale, active = self._prepare(history, active, delay_scale)
         out = np.empty_like(self.C0)
         _reflex_kernel(history.frames, history.count, history.capacity, history.dt, r, j, ch, self._flat_sign,
                        self._clamp_err, self._clamp_term, self.delay, scale, self.offset, self.gain, self.C0,
@@ -384,6 +407,21 @@ class ReflexSet:
                        self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, *self._parent,
                        self._filtered(history, scale), out)
         return out
+
+    def clamped_excitation(self, history: SensorHistory, active: np.ndarray, delay_scale, amin: np.ndarray,
+                           amax: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(outputs, excitation): ``outputs(...)`` and ``clamp_excitation(excitation(outputs), amin, amax)`` in one
+        kernel call, for a controller of reflexes only (no feed-forward, time windows, scripts or noise)."""
+        r, j, ch, scale, active = self._prepare(history, active, delay_scale)
+        out = np.empty_like(self.C0)
+        u = np.empty((self.C0.shape[0], self.n_muscles))
+        _reflex_excitation(history.frames, history.count, history.capacity, history.dt, r, j, ch, self._flat_sign,
+                           self._clamp_err, self._clamp_term, self.delay, scale, self.offset, self.gain, self.C0,
+                           self.min_u, self.max_u, self.gate, np.ascontiguousarray(active), self._cond,
+                           self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, *self._parent,
+                           self._filtered(history, scale), out, self.target.astype(np.int64, copy=False), amin, amax,
+                           u)
+        return out, u
 
     def excitation(self, outputs: np.ndarray) -> np.ndarray:
         """Summed reflex outputs per target muscle (nsim, n_muscles), added in reflex order (a fixed order keeps

@@ -163,15 +163,19 @@ class BatchSimulation:
     def __init__(self, scenario_file: str | Path, values: list[dict[str, float]], nthread: int = 1,
                  integration_step: float | None = None, record: float | None = None,
                  overrides: list[str] | None = None, copies: bool = True, probes: bool = True,
-                 bank: bool = True):
+                 bank: bool = True, fused_control: bool = True):
         """``record``: sample SCONE's channels (``scone_py.simulation.recording``) at this frequency [Hz] into
         ``self.recorder``; None records only the coordinates in ``self.trajectory``. ``copies=False`` simulates
         only the given sets, without the objective's ``robustness_trials`` copies. ``probes=False`` samples the
         integration-rate measures from Python after every integration step (the readable reference of the plant's
         probes; slower, the same numbers). ``bank=False`` lets every measure sample its own range penalties each
-        control step (the readable reference of ``scone_py.measures.bank``; slower, the same numbers)."""
+        control step (the readable reference of ``scone_py.measures.bank``; slower, the same numbers).
+        ``fused_control=False`` runs the controller's steps one call each (the gait states, the gates, the reflexes,
+        their sum, the clamp), the readable reference of its fused kernels; the same numbers."""
         self.use_probes = bool(probes)
         self._bank = None
+        self.fused_control = bool(fused_control)
+        self._plain_reflexes = None
         #: (measure, first column, width, lag) of each measure fed from the plant's probes
         self._probed: list = []
         # what the measures read beyond the default frame: all until the measures are built and say (the limit
@@ -755,9 +759,19 @@ class BatchSimulation:
                 self._leg_load_read = (np.array([c.channels.leg_load(i) for i in range(legs)], dtype=np.int64),
                                        np.ascontiguousarray(np.full((self.plant.nsim, legs), c.leg_load_delay)
                                                             * self.delay_scale))
-            loads = self.history.delayed(*self._leg_load_read)
-            c.machine.update(loads, self.sagittal_pos())
-        gates = c.gates()
+            if self.fused_control:
+                gates = c.update_states(self.history, *self._leg_load_read, self.plant.xipos, self.foot_bodies,
+                                        int(self.pelvis))
+            else:
+                loads = self.history.delayed(*self._leg_load_read)
+                c.machine.update(loads, self.sagittal_pos())
+                gates = c.gates()
+        else:
+            gates = c.gates()
+        if self.fused_control and self._reflexes_only(c):
+            self._reflex_out, u = c.reflexes.clamped_excitation(self.history, gates, self.delay_scale, self.amin,
+                                                                self.amax)
+            return u
         out = c.reflexes.outputs(self.history, gates, self.delay_scale)
         if c.feed_forward is not None and gates.shape[1]:
             # the time each conditional-controller instance became active (its children's clocks start there)
@@ -786,6 +800,15 @@ class BatchSimulation:
             self.plant.set_motor_input(u[:, nm:])
             u = u[:, :nm]
         return clamp_excitation(u, self.amin, self.amax)
+
+    def _reflexes_only(self, c) -> bool:
+        """Whether the controller's excitation is its reflexes' outputs summed and clamped, nothing else: no
+        feed-forward, time windows, scripts, motor noise or joint motors (the fused kernel's case)."""
+        if self._plain_reflexes is None:
+            self._plain_reflexes = (c.feed_forward is None and not c.scripts and c.noise is None
+                                    and c.row_enabled is None and c.reflexes.in_window(0.0) is None
+                                    and int(c.reflexes.target.max(initial=-1)) < self.plant.n_muscles)
+        return self._plain_reflexes
 
     def step(self) -> None:
         """One control step for all simulations."""
