@@ -53,6 +53,9 @@ def main() -> None:
     banked, own = (BatchSimulation(args.scenario, values, bank=bank) for bank in (True, False))
     for b in (banked, own):
         b.run(1.0)
+    for fused in (True, False):  # each path's kernels loaded before anything is timed
+        banked.fused_control = fused
+        banked.control()
     control = {True: [], False: []}
     measures = {True: [], False: []}
     for _ in range(args.repeats):
