@@ -397,8 +397,9 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
     welded_axes: list[str] = []
     world = body_xml(root_body, "    ")
     if compliant_joints and joint_compliance:
-        notes.append(f"joints {', '.join(compliant_joints)} are compliant (joint_stiffness, joint_damping): slide "
-                     f"joints {COMPLIANCE_JOINT.format(joint='JOINT', axis='x')} ... hold their translations")
+        notes.append(f"joints {', '.join(compliant_joints)} are compliant (joint_stiffness, joint_damping): each "
+                     f"gives along slide joints {COMPLIANCE_JOINT.format(joint='<joint>', axis='x')}, _y"
+                     + (", _z" if three_d else "") + " (docs/models.md, 'Compliant joints')")
     elif compliant_joints:
         notes.append(f"the joint constraint forces (joint_stiffness of joints {', '.join(compliant_joints)}) are not "
                      "applied: the joints are rigid (ModelHyfydy joint_compliance = 1, or scone-py convert "
