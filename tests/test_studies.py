@@ -24,6 +24,16 @@ BASELINES = {
 }
 
 
+def _study_script(path, name: str):
+    """A study folder's script (scenarios/studies/<study>/<file>.py) as a module."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_every_study_has_a_readme_and_scenarios():
     folders = sorted(p for p in STUDIES.iterdir() if p.is_dir())
     assert [f.name for f in folders] == ["afo_stiffness_pf_weakness", "equinus_negative_stiffness_afo",
@@ -119,12 +129,8 @@ def test_the_figure_2_6_controller_with_the_mapped_healthy_gait_walks_that_gait(
     """Seed 001's Figure 2.6 controller (each gait state's reflexes its own, 89 parameters against the grouped
     controller's 46) with the shipped healthy GH2010 gait mapped onto it (make_org_init.py, the study's ORG init)
     gives that gait's fitness to the last bit on the shipped scenario (5 s of it)."""
-    import importlib.util
-
     study = STUDIES / "afo_stiffness_pf_weakness"
-    spec = importlib.util.spec_from_file_location("make_org_init", study / "make_org_init.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _study_script(study / "make_org_init.py", "make_org_init")
     gait = REPO / "scenarios" / "gait"
     mapped = tmp_path / "org.par"
     module.main(gait / "init" / "H0918v3_GH2010.par", mapped)
@@ -147,12 +153,8 @@ def test_the_figure_2_6_controller_with_the_mapped_healthy_gait_walks_that_gait(
 def test_the_asymmetric_init_walks_the_unimpaired_gait_on_both_sides(tmp_path):
     """Seed 002's asymmetric controller (symmetric = 0: 63 parameters, right and left apart) from the unimpaired
     gait written per side (make_asymmetric_init.py) walks that gait to the last bit (5 s of altered.scone)."""
-    import importlib.util
-
     study = STUDIES / "equinus_negative_stiffness_afo"
-    spec = importlib.util.spec_from_file_location("make_asymmetric_init", study / "make_asymmetric_init.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _study_script(study / "make_asymmetric_init.py", "make_asymmetric_init")
     per_side = tmp_path / "asym.par"
     module.main(study / "init" / "unimpaired.par", per_side)
     assert per_side.read_text() == (study / "init" / "unimpaired_asymmetric.par").read_text()
@@ -167,13 +169,7 @@ def test_the_asymmetric_init_walks_the_unimpaired_gait_on_both_sides(tmp_path):
 
 def _seed001_compare():
     """scenarios/studies/afo_stiffness_pf_weakness/compare.py as a module."""
-    import importlib.util
-
-    path = STUDIES / "afo_stiffness_pf_weakness" / "compare.py"
-    spec = importlib.util.spec_from_file_location("seed001_compare", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return _study_script(STUDIES / "afo_stiffness_pf_weakness" / "compare.py", "seed001_compare")
 
 
 def test_the_seed001_table_in_the_docs_is_derived_from_the_committed_rounds():
@@ -246,13 +242,9 @@ def test_the_patient_without_afo_is_the_study_model_without_the_afo_and_its_mass
 def test_the_seed000_tables_in_the_docs_are_derived_from_the_committed_csv():
     """docs/studies/viscoelastic_afo.md's tables are compare_sizes.py's tables of the committed compare_sizes.csv;
     the CSV has the healthy gait and every finished run of afo_sizes.sweep, each with its summary's fitness."""
-    import importlib.util
     import json
 
-    path = STUDIES / "viscoelastic_afo" / "compare_sizes.py"
-    spec = importlib.util.spec_from_file_location("seed000_compare", path)
-    compare = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(compare)
+    compare = _study_script(STUDIES / "viscoelastic_afo" / "compare_sizes.py", "seed000_compare")
     rows = compare.read_csv()
     doc = compare.DOC.read_text()
     assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == "\n" + compare.table(rows)
@@ -266,13 +258,7 @@ def test_the_seed000_tables_in_the_docs_are_derived_from_the_committed_csv():
 
 def _seed004_compare():
     """scenarios/studies/pathophysiology_afo/compare_weakness.py as a module."""
-    import importlib.util
-
-    path = STUDIES / "pathophysiology_afo" / "compare_weakness.py"
-    spec = importlib.util.spec_from_file_location("seed004_compare", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return _study_script(STUDIES / "pathophysiology_afo" / "compare_weakness.py", "seed004_compare")
 
 
 def test_the_seed004_table_in_the_docs_is_derived_from_the_committed_csvs():
@@ -339,13 +325,9 @@ def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
     """docs/studies/equinus_negative_stiffness_afo.md's table is compare_cases.py's table of the committed
     compare_cases.csv: the unimpaired gait first, then every finished level of the two alteration chains, each with
     its summary's fitness."""
-    import importlib.util
     import json
 
-    path = STUDIES / "equinus_negative_stiffness_afo" / "compare_cases.py"
-    spec = importlib.util.spec_from_file_location("seed002_compare", path)
-    compare = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(compare)
+    compare = _study_script(STUDIES / "equinus_negative_stiffness_afo" / "compare_cases.py", "seed002_compare")
     rows = compare.read_csv()
     assert rows[0]["chain"] == "unimpaired" and rows[0]["walks"] is True
     doc = compare.DOC.read_text()

@@ -175,7 +175,6 @@ class CompiledController:
                self.gate_mask.astype(np.int64, copy=False), out)
         return out
 
-
     def update_states(self, history: rt.SensorHistory, channels: np.ndarray, delays: np.ndarray,
                       body_com: np.ndarray, foot_bodies: np.ndarray, pelvis: int) -> np.ndarray:
         """The gait state machine advanced from the legs' delayed loads (history channels, delays (nsim, legs))

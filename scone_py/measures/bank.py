@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from scone_py.measures.base import MODES, MeasureRT, RangePenalty
+from scone_py.measures.base import MeasureRT, RangePenalty
 from scone_py.model import muscles as mus
 
 #: what a row samples: a column of a (nsim, n) input (times its scale), a muscle output channel, a muscle's tendon
@@ -85,13 +85,10 @@ class PenaltyBank:
     def __init__(self, nsim: int):
         self.nsim = nsim
         self._rows: list[tuple] = []  # (kind, source, index, scale, window, RangePenalty, fmax)
-        self.reads_limit_torque = False
 
     def add(self, kind: int, source: int, index: int, scale: float, window: tuple, rp: RangePenalty,
             fmax: np.ndarray | None = None) -> None:
         self._rows.append((kind, source, index, float(scale), window, rp, fmax))
-        if kind == COLUMN and SOURCES[source] == "limit_torque":
-            self.reads_limit_torque = True
 
     def __len__(self) -> int:
         return len(self._rows)
@@ -171,6 +168,3 @@ def bank_measures(top: MeasureRT, nsim: int) -> PenaltyBank | None:
         return None
     bank.freeze()
     return bank
-
-
-__all__ = ["PenaltyBank", "bank_measures", "MODES"]

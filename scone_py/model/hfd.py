@@ -296,10 +296,10 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         if k <= 0.0:
             return []
         jname = _text(j, "name") if j.get("name") is not None else body
-        c = _num(j, "damping", default_joint_d) * 2.0 * math.sqrt(k * mass)
         compliant_joints.append(jname)
         if not joint_compliance:
             return []
+        c = _num(j, "damping", default_joint_d) * 2.0 * math.sqrt(k * mass)
         return [f'{indent}  <joint name="{COMPLIANCE_JOINT.format(joint=jname, axis=ax)}" type="slide" '
                 f'axis="{_axis_text(ax, 1.0)}" limited="false" stiffness="{_f(k)}" damping="{_f(c)}"/>'
                 for ax in ("xyz" if three_d else "xy")]

@@ -90,7 +90,6 @@ def model_result(rows: list[dict], goal: dict[str, float]) -> dict:
     opt = minimum_in_range(c, *SPAN)
     out["optimum"] = opt
     out["reduction"] = float(np.polyval(c, 0.0) - np.polyval(c, opt))
-    out["r"] = math.sqrt(max(cot["r2"], 0.0)) if cot.get("r2") is not None else None
     nearest = min(best, key=lambda r: abs(r[X] - opt))
     out["speed"] = nearest["speed"]
     for feature in FEATURES:
