@@ -126,6 +126,15 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
     stepping = time.perf_counter()
     sim.run()
     fitness = float(sim.fitness()[0])
+    if not np.isfinite(fitness):  # diverged at the plant's fixed step: again at a finer one, as the optimiser does
+        from scone_py.simulation.refine import resimulate
+
+        def make(chunk, step):
+            return BatchSimulation(file, chunk, nthread=1, overrides=overrides, integration_step=step,
+                                   record=STORAGE_FREQUENCY if record else None)
+
+        fitness, _, sim, _, note = resimulate(make, point, float(sim.plant.dt), sim.errors()[0])
+        warnings.append(note)
     done = time.perf_counter()
     if sim.measure is None:
         raise SconeError(f"{file.name}: the objective has no measure to evaluate", None,

@@ -126,6 +126,8 @@ def build_parser(commands) -> argparse.ArgumentParser:
     p.add_argument("--status", action="store_true", help="only say where the sweep stands: each run's rounds "
                    "(state, generations, best fitness, core-hours), the totals and, with a generation cap, the "
                    "core-hours still to run; nothing runs")
+    p.add_argument("--retry-errors", action="store_true", help="resume the rounds that stopped with an error "
+                   "(more failed evaluations than max_errors) from their saved state, as optimize --resume does")
     p.add_argument("--prune", action="store_true", help="only delete the intermediate .par files of every round "
                    "(each keeps its best and its newest), print the core-hours spent, and stop")
 

@@ -259,6 +259,7 @@ def cmd_sweep(args) -> int:
     )
 
     spec = load_spec(args.spec)
+    spec.retry_errors = bool(args.retry_errors)
     for w in spec.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.status:

@@ -211,17 +211,23 @@ SIMULATED = {"seconds": 0.0}
 
 def evaluate_population(config: Path, values: list[dict], threads: int,
                         max_batch: int = MAX_BATCH) -> tuple[np.ndarray, list]:
-    """Fitness (NaN for failures) and error messages of each parameter set, in batches of at most max_batch."""
+    """Fitness (NaN for failures) and a message per parameter set, in batches of at most max_batch: why its
+    evaluation failed, or for a set that diverged and was simulated again at a finer integration step
+    (``scone_py.simulation.refine``) what that gave; None for the others."""
     from scone_py.simulation.batch import BatchSimulation
+    from scone_py.simulation.refine import run_refining
 
-    fit, errors = [], []
+    def make(chunk, step):
+        return BatchSimulation(config, chunk, nthread=threads, integration_step=step)
+
+    fit, messages = [], []
     for i in range(0, len(values), max_batch):
-        sim = BatchSimulation(config, values[i:i + max_batch], nthread=threads)
-        sim.run()
-        fit.append(sim.fitness())
-        errors += sim.errors()
-        SIMULATED["seconds"] += float(np.sum(sim.end_time))  # with the robustness copies: all that was simulated
-    return np.concatenate(fit), errors
+        r = run_refining(make, values[i:i + max_batch])
+        fit.append(r.fitness)
+        messages += [e if e else r.notes.get(k) for k, e in enumerate(r.errors)]
+        # with the robustness copies and the re-simulations: all that was simulated
+        SIMULATED["seconds"] += sum(float(np.sum(s.end_time)) for s in {id(s): s for s in r.sims}.values())
+    return np.concatenate(fit), messages
 
 
 class CmaRun:
@@ -299,8 +305,9 @@ class CmaRun:
         self.evaluated += len(f)
         failed = ~np.isfinite(f)
         max_errors = int(v.max_errors) if int(v.max_errors) >= 0 else self.lam + int(v.max_errors)
+        refined = [m for m, bad in zip(errors, failed) if m and not bad]
         if failed.sum() > max_errors:
-            msgs = sorted({m for m in errors if m} or {"the fitness is not a finite number"})
+            msgs = sorted({m for m, bad in zip(errors, failed) if m and bad} or {"the fitness is not a finite number"})
             state.stop_reason = (f"errors found in {int(failed.sum())} of {len(f)} evaluations ({max_errors} "
                                  f"allowed): " + "; ".join(msgs))
             self.error = True
@@ -331,8 +338,11 @@ class CmaRun:
         elapsed = time.perf_counter() - self.started
         simulated = SIMULATED["seconds"] - self.simulated_at_start
         state.generation += 1
+        for m in refined:
+            self.out(f"generation {g}, {m}", echo=False)
         self.out(f"generation {g}: best {gen_best:.4f} median {gen_median:.4f} (all-time best {state.best:.4f}"
-                 f"{', new best' if new_best else ''}; {int(failed.sum())} error(s); {elapsed:.1f} s; "
+                 f"{', new best' if new_best else ''}; {int(failed.sum())} error(s); "
+                 + (f"{len(refined)} simulated again at a finer step; " if refined else "") + f"{elapsed:.1f} s; "
                  f"{simulated / max(elapsed, 1e-9):.1f} simulated s per s)", echo=on_generation is None)
         if on_generation is not None:
             on_generation({"generation": g, "best": gen_best, "median": gen_median, "all_time_best": state.best,

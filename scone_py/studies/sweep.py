@@ -141,6 +141,9 @@ class SweepSpec:
     keep_all_par: bool = False
     chain_stop_on_fall: bool = False
     chain_from: str = "same_seed"
+    #: resume rounds that stopped with an error (from their saved optimizer state) instead of reporting them;
+    #: set by ``scone-py sweep --retry-errors``, not a sweep-file key
+    retry_errors: bool = False
 
     def runs(self) -> list[Run]:
         out = []
@@ -533,8 +536,9 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
             if not spec.keep_all_par:
                 prune_pars(folder)
             continue
-        if status == "error":
-            raise RuntimeError(f"round {k} stopped with an error: {read_folder(folder).reason}")
+        if status == "error" and not (spec.retry_errors and (folder / "optimizer.state").is_file()):
+            raise RuntimeError(f"round {k} stopped with an error: {read_folder(folder).reason} (after a fix, "
+                               "scone-py sweep --retry-errors resumes it)")
         source, started, cpu0, wall0 = source_commit(), time.time(), time.process_time(), time.perf_counter()
         outcome = "interrupted"
         try:

@@ -426,3 +426,35 @@ def test_chain_from_needs_along_values(tmp_path):
     with pytest.raises(SconeError) as e:
         load_spec(write(tmp_path / "tiny.scone", TINY.replace("rounds = 2", "rounds = 2 chain_from = best_seed")))
     assert "chain_from needs chain = along_values" in e.value.message
+
+
+def test_a_round_stopped_by_an_error_is_reported_then_resumed_with_retry_errors(tmp_path, monkeypatch):
+    """Seed 001's stiffness 3 seed 1 stopped at generation 219 with one diverged sample (max_errors = 0). Run
+    again, the sweep reports the round as failed and names --retry-errors; with it (spec.retry_errors) the round
+    resumes from its saved state at the generation that failed, and the run finishes."""
+    one = TINY.replace("values = [2 4 6]", "values = [4]").replace("random_seeds = [1 2]", "random_seeds = [1]")
+    spec = load_spec(write(tmp_path / "tiny.scone", one))
+    real = cmaes.evaluate_population
+    calls = []
+
+    def diverging_once(config, values, threads, **kw):
+        calls.append(1)
+        f, messages = real(config, values, threads, **kw)
+        if len(calls) == 2:  # generation 1 of round 1: one sample "diverges"
+            f[0], messages[0] = float("nan"), "simulation became numerically unstable at t = 0.300 s"
+        return f, messages
+
+    monkeypatch.setattr(cmaes, "evaluate_population", diverging_once)
+    folder = tmp_path / "out"
+    out = run_sweep(spec, folder, cores=1, log=lambda m: None)
+    assert out["finished"] == 0 and len(out["failed"]) == 1
+    round1 = results_folder(folder / "runs" / "stiffness=4_seed1" / "round1")
+    assert "stopped with an error: errors found in 1 of 4 evaluations (0 allowed)" in \
+        (round1 / "optimization.log").read_text()
+    again = run_sweep(spec, folder, cores=1, log=lambda m: None)  # without the option: still reported
+    assert again["finished"] == 0 and "--retry-errors" in again["failed"][0][1]
+    spec.retry_errors = True
+    out = run_sweep(spec, folder, cores=1, log=lambda m: None)
+    assert out["finished"] == 1 and out["failed"] == []
+    assert "resuming at generation 1" in (round1 / "optimization.log").read_text()
+    assert int(rows(folder)[0]["generations"]) == 2 + 2

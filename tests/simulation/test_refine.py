@@ -1,0 +1,121 @@
+"""Diverged simulations simulated again at a finer integration step (scone_py.simulation.refine): the optimiser's
+population and `evaluate` of one .par both give a set that diverges at the plant's fixed step the fitness of a run
+at a quarter of that step, to the last bit; a set that diverges at every step is an error naming each step.
+
+The case that made this necessary (seed 001's study, stiffness 3 seed 1, generation 219, measured 2026-12-24): one
+of 17 samples had its left foot whipped into the ground at ~3 m/s, diverged at t = 9.230 s with the 0.5 ms step
+and stopped the run (max_errors = 0); at 0.25 ms and 0.125 ms it falls at 7.98 s and 7.38 s, finite fitness."""
+from __future__ import annotations
+
+import numpy as np
+
+from scone_py.api import evaluate
+from scone_py.core.parfile import read_par
+from scone_py.optim.cmaes import evaluate_population, start_folder
+from scone_py.scenario.init import values_from_par
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.refine import MAX_REFINEMENTS, REFINEMENT, resimulate, run_refining
+from tests.conftest import REPO
+
+GAIT = REPO / "scenarios" / "gait"
+RS2 = GAIT / "H0918v3_RS2.scone"
+PAR = GAIT / "init" / "H0918v3_RS2.par"
+MODEL = "CmaOptimizer.SimulationObjective.ModelMuJoCo"
+#: Simbody's explicit friction law at a 2.5 ms step: diverges at t = 0.025 s (measured); at 0.625 ms it walks
+DIVERGING = [f"{MODEL}.friction_integration=explicit", f"{MODEL}.integration_step=0.0025",
+             "CmaOptimizer.SimulationObjective.max_duration=1"]
+
+
+def _point():
+    sc = load_scenario(RS2)
+    return dict(zip(sc.params.names(), values_from_par(sc.params, read_par(PAR)).values))
+
+
+def test_evaluate_resimulates_a_diverged_par_at_a_quarter_step(tmp_path):
+    quarter = [o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625" for o in DIVERGING]
+    direct = evaluate(RS2, PAR, overrides=quarter, record=False)
+    assert np.isfinite(direct.fitness) and direct.error is None
+    refined = evaluate(RS2, PAR, overrides=DIVERGING, record=False)
+    assert refined.error is None
+    assert refined.fitness == direct.fitness
+    assert refined.sim_time == direct.sim_time == 1.0 and refined.distance == direct.distance
+    note = [w for w in refined.warnings if "simulated again" in w]
+    assert len(note) == 1 and "with a 2.5 ms integration step" in note[0] and "0.625 ms" in note[0]
+
+
+def test_population_sets_that_diverge_get_the_finer_steps_fitness(tmp_path):
+    """evaluate_population reads the config.scone of a results folder: one made as the optimiser makes it."""
+    folder = start_folder(load_scenario(RS2, overrides=DIVERGING), tmp_path, "run")
+    point = _point()
+    f, messages = evaluate_population(folder / "config.scone", [point, point], threads=1)
+    quarter = evaluate(RS2, PAR, overrides=[o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625"
+                                            for o in DIVERGING], record=False)
+    assert list(f) == [quarter.fitness, quarter.fitness]
+    assert all(m is not None and m.startswith(f"parameter set {i}: simulation became numerically unstable")
+               for i, m in enumerate(messages))
+
+
+class _Fake:
+    """A stand-in BatchSimulation that diverges at every step coarser than ``stable_below`` [s]."""
+
+    def __init__(self, n, step, stable_below):
+        self.plant = type("P", (), {"dt": step})()
+        self.n, self.ok = n, step < stable_below
+
+    def run(self):
+        pass
+
+    def fitness(self):
+        return np.full(self.n, 1.5 if self.ok else np.nan)
+
+    def errors(self):
+        return [None if self.ok else "simulation became numerically unstable at t = 1.000 s"] * self.n
+
+
+def test_a_set_that_diverges_at_every_step_is_an_error_naming_each_step():
+    made = []
+
+    def make(values, step):
+        made.append(step)
+        return _Fake(len(values), 0.001 if step is None else step, stable_below=0.0)
+
+    f, e, _, step, note = resimulate(make, {}, 0.001, "simulation became numerically unstable at t = 1.000 s")
+    assert np.isnan(f) and step == 0.001 / REFINEMENT ** MAX_REFINEMENTS
+    assert made == [0.001 / 4, 0.001 / 16]
+    assert e.startswith("simulation became numerically unstable at t = 1.000 s with a 1 ms integration step")
+    assert "0.0625 ms" in e and note.count("simulated again") == MAX_REFINEMENTS
+
+
+def test_run_refining_resimulates_only_the_failed_sets_and_stops_at_the_first_finite_step():
+    made = []
+
+    class Mixed(_Fake):
+        def fitness(self):
+            return np.array([2.0, np.nan, 3.0]) if self.n == 3 else super().fitness()
+
+        def errors(self):
+            return [None, "simulation became numerically unstable at t = 0.500 s", None] if self.n == 3 \
+                else super().errors()
+
+    def make(values, step):
+        made.append((len(values), step))
+        if step is None:
+            return Mixed(3, 0.0005, stable_below=0.0)
+        return _Fake(len(values), step, stable_below=0.0002)
+
+    r = run_refining(make, [{}, {}, {}])
+    assert made == [(3, None), (1, 0.000125)]
+    assert list(r.fitness) == [2.0, 1.5, 3.0] and r.errors == [None, None, None]
+    assert r.steps == [0.0005, 0.000125, 0.0005] and list(r.notes) == [1]
+
+
+def test_the_seed001_sample_that_stopped_its_run_now_falls_at_7_38_s():
+    """data/seed001_stiffness3_gen219_sample9.par: sample 9 of generation 219 of seed 001's stiffness 3 seed 1
+    (recovered by rewinding the run's saved generator; scone-py's own output). Measured 2026-12-24: diverges at
+    t = 9.230 s with the 0.5 ms step; at 0.125 ms it falls at 7.380 s, fitness 2.9646962e8."""
+    study = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness" / "pf_weakness_afo.scone"
+    par = REPO / "tests" / "simulation" / "data" / "seed001_stiffness3_gen219_sample9.par"
+    r = evaluate(study, par, overrides=[f"{MODEL}.LinearAfo.stiffness=3"], record=False)
+    assert r.error is None and r.fell and abs(r.sim_time - 7.38) < 1e-9
+    assert abs(r.fitness - 2.9646962e8) / 2.9646962e8 < 1e-6
+    assert any("numerically unstable at t = 9.230 s with a 0.5 ms integration step" in w for w in r.warnings)
