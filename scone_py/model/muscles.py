@@ -45,7 +45,7 @@ OUT_TENDON_FORCE, OUT_FIBER_VELOCITY, OUT_NORM_LENGTH, OUT_NORM_VELOCITY, OUT_AC
 N_OUT = 9
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tendon_force_norm(eps):
     """Normalised tendon force of the m2012fast tendon at strain ``eps`` (0 when slack)."""
     if eps <= 0.0:
@@ -53,7 +53,7 @@ def tendon_force_norm(eps):
     return 260.972 * eps * eps + 7.9706 * eps
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def active_force_length(l):
     if l <= FL_MIN or l >= FL_MAX:
         return 0.0
@@ -61,7 +61,7 @@ def active_force_length(l):
     return 1.5 * x * x * x - 2.75 * x * x + 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def passive_force_length(l):
     if l <= 1.0:
         return 0.0
@@ -69,7 +69,7 @@ def passive_force_length(l):
     return 1.08027 * x * x * x + 1.27368 * x * x
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def force_velocity(v):
     if v <= -1.0:
         return 0.0
@@ -89,7 +89,7 @@ def table_curve(tab, hdr, x):
     return curve_at(tab[None, None], hdr[None, None], 0, 0, x)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def curve_at(tabs, hdrs, m, c, x):
     """Value and slope of curve c of muscle m in the (n_muscles, 4, N, 2) tables (cubic Hermite)."""
     x0, h = hdrs[m, c, 0], hdrs[m, c, 1]
@@ -118,7 +118,7 @@ def solve_fiber_velocity_table(A, c, beta, tab, hdr):
     return solve_fv(A, c, beta, tab[None, None], hdr[None, None], 0, 0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_fv(A, c, beta, tabs, hdrs, m, curve, v0=0.0):
     """Safeguarded Newton from v0 (the previous step's velocity is a good start) within a safe bracket."""
     lo = -1.0 - abs(c) / beta - 1.0
@@ -141,7 +141,7 @@ def solve_fv(A, c, beta, tabs, hdrs, m, curve, v0=0.0):
     return v
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_fiber_velocity(A, c, beta):
     """The normalised fibre velocity v with ``A f_V(v) + beta v = c`` (A = a f_L >= 0, beta > 0).
 
@@ -175,7 +175,7 @@ def derived_table(params: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.column_stack([p, width, lmin]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fiber_state(L, lm, p, out, k):
     """Pennation, tendon force and curve values at fibre length lm; writes into out[k]. Returns F_T / Fmax."""
     lopt = p[LOPT]
@@ -189,7 +189,7 @@ def fiber_state(L, lm, p, out, k):
     return ft
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def activation_step(a, u, amin, dt, opensim_activation, tau):
     """Activation after dt: OpenSim's first-order model or Hyfydy's, excitation clamped to [amin, 1]."""
     e = min(max(u, amin), 1.0)
@@ -202,7 +202,7 @@ def activation_step(a, u, amin, dt, opensim_activation, tau):
     return min(max(a + dt * dadt, amin), 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _muscle_outputs(out, k, p, ft, A, fl, fv, v, a, u, lm, dt, opensim_activation, tau):
     """Write the force and velocity channels of muscle k and return its state after dt (both curve families):
     ft normalised tendon force, A = a * fl, v fibre velocity [vmax], lm fibre length [m]."""
@@ -216,7 +216,7 @@ def _muscle_outputs(out, k, p, ft, A, fl, fv, v, a, u, lm, dt, opensim_activatio
     return activation_step(a, u, p[AMIN], dt, opensim_activation, tau), max(lm + dt * vel, p[LMIN])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def muscle_one(L, u, a, lm, p, dt, opensim_activation, tau, out, k):
     """One muscle for one step: writes the channels OUT_* into out[k] at the current state and returns the
     state (activation, fibre length) after dt by explicit Euler.
@@ -270,7 +270,7 @@ def equilibrate(L, act, params, lm_out, iterations=60):
 # -- the Millard family (tabulated OpenSim curves; scone_py.model.millard) ------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fiber_state_millard(L, lm, p, out, k, tabs, hdrs, m):
     """As fiber_state, with muscle m's tabulated tendon curve (of normalised tendon length)."""
     ratio = p[WIDTH] / lm
@@ -282,7 +282,7 @@ def fiber_state_millard(L, lm, p, out, k, tabs, hdrs, m):
     return max(curve_at(tabs, hdrs, m, 2, lt / p[LSLACK])[0], 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def muscle_one_millard(L, u, a, lm, p, dt, opensim_activation, tau, out, k, tabs, hdrs, m):
     """As muscle_one, with muscle m's tabulated Millard curves."""
     ft = fiber_state_millard(L, lm, p, out, k, tabs, hdrs, m)
