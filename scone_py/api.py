@@ -199,15 +199,21 @@ def noise_trials(scenario: str | Path, par: str | Path, trials: int, noise: floa
     from scone_py.simulation.batch import BatchSimulation
     from scone_py.simulation.batch import noise_trials as perturbed
 
+    from scone_py.simulation.refine import run_refining
+
     sc = load_scenario(scenario, overrides=overrides)
     base = par_point(sc.params, par, strict, use_mean)
-    sim = BatchSimulation(scenario, perturbed(sc, base, trials, noise, first_seed), nthread=jobs or os.cpu_count() or 1,
-                          overrides=overrides, copies=False)
-    sim.run()
-    end = [float(t) for t in sim.end_time]
+
+    def make(values, step):
+        return BatchSimulation(scenario, values, nthread=jobs or os.cpu_count() or 1, overrides=overrides,
+                               copies=False, integration_step=step)
+
+    r = run_refining(make, perturbed(sc, base, trials, noise, first_seed))  # a diverged trial: again, finer
+    end = [float(s.end_time[0 if i in r.notes else i]) for i, s in enumerate(r.sims)]
+    duration = r.sims[0].max_duration
     return {"par": str(par), "trials": len(end), "noise": noise, "first_seed": first_seed,
-            "duration": sim.max_duration, "full_duration": int(sum(t >= sim.max_duration - 1e-9 for t in end)),
-            "end_times": end}
+            "duration": duration, "full_duration": int(sum(t >= duration - 1e-9 for t in end)),
+            "end_times": end, "resimulated": [r.notes[i] for i in sorted(r.notes)]}
 
 
 def plant_model(scenario: str | Path, overrides: list[str] | None = None):

@@ -188,6 +188,8 @@ def cmd_noise_trials(args, scenario: Path, par: Path) -> int:
         print(f"{full} of {len(end)} trials with {args.noise:g} relative parameter noise (seeds {args.first_seed}-"
               f"{args.first_seed + len(end) - 1}) simulated the full {report['duration']:g} s; end times [s]: "
               + " ".join(f"{t:.2f}" for t in end))
+        for note in report["resimulated"]:
+            print(f"note: trial {note}", file=sys.stderr)
     return 0
 
 

@@ -119,3 +119,15 @@ def test_the_seed001_sample_that_stopped_its_run_now_falls_at_7_38_s():
     assert r.error is None and r.fell and abs(r.sim_time - 7.38) < 1e-9
     assert abs(r.fitness - 2.9646962e8) / 2.9646962e8 < 1e-6
     assert any("numerically unstable at t = 9.230 s with a 0.5 ms integration step" in w for w in r.warnings)
+
+
+def test_noise_trials_resimulate_a_diverged_trial():
+    """The robustness check gives a trial that diverges at the plant's step the end time of its finer re-run: with
+    the diverging settings every trial diverges at 2.5 ms and is simulated again at 0.625 ms."""
+    from scone_py.api import noise_trials
+
+    quarter = [o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625" for o in DIVERGING]
+    direct = noise_trials(RS2, PAR, 2, overrides=quarter, jobs=1)
+    refined = noise_trials(RS2, PAR, 2, overrides=DIVERGING, jobs=1)
+    assert refined["end_times"] == direct["end_times"] and direct["resimulated"] == []
+    assert len(refined["resimulated"]) == 2 and all("0.625 ms" in n for n in refined["resimulated"])
