@@ -192,13 +192,13 @@ def noise_trials(scenario: str | Path, par: str | Path, trials: int, noise: floa
     """The robustness check: ``trials`` simulations of the ``.par``'s values with every parameter but the
     initial-state offsets times (1 + ``noise`` N(0, 1)), trial k seeded ``first_seed + k``, without the objective's
     own robustness copies, on ``jobs`` threads (0: all cores). Returns ``{"par", "trials", "noise", "first_seed",
-    "duration", "full_duration", "end_times"}`` (times in s; ``full_duration``: how many simulated it all)."""
+    "duration", "full_duration", "end_times", "resimulated"}`` (times in s; ``full_duration``: how many simulated
+    it all; ``resimulated``: a note per trial that diverged at the plant's step and was simulated again finer)."""
     import os
 
     from scone_py.scenario.init import par_point
     from scone_py.simulation.batch import BatchSimulation
     from scone_py.simulation.batch import noise_trials as perturbed
-
     from scone_py.simulation.refine import run_refining
 
     sc = load_scenario(scenario, overrides=overrides)
