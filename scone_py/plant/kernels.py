@@ -221,16 +221,25 @@ def _add_by_column(values, columns, out):
             out[s, columns[i]] += values[s, i]
 
 
+#: a generalised velocity beyond this [rad/s or m/s] is a numerical blow-up, not motion: human joints turn at tens
+#: of rad/s at most; MuJoCo itself resets a simulation only at 1e10, and in between an explicit force law that the
+#: step does not resolve can throw a body metres in a few steps, which a gait measure would score as a fall
+MAX_SPEED = 1e3
+
+
 @njit(cache=True)
-def _flag_diverged(diverged, stepped, time, expected, tolerance, activation, fiber_length):
-    """Flag the stepped simulations whose clock MuJoCo reset (it found them unstable) or whose muscle states are
-    no longer finite."""
+def _flag_diverged(diverged, stepped, time, expected, tolerance, activation, fiber_length, qvel):
+    """Flag the stepped simulations whose clock MuJoCo reset (it found them unstable), whose muscle states are
+    no longer finite, or with a generalised velocity beyond MAX_SPEED (or not finite)."""
     for s in range(diverged.shape[0]):
         if not stepped[s]:
             continue
         bad = abs(time[s] - expected[s]) > tolerance
         for m in range(activation.shape[1]):
             if not (math.isfinite(activation[s, m]) and math.isfinite(fiber_length[s, m])):
+                bad = True
+        for d in range(qvel.shape[1]):
+            if not abs(qvel[s, d]) < MAX_SPEED:
                 bad = True
         if bad:
             diverged[s] = True

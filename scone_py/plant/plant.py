@@ -363,7 +363,8 @@ class Plant:
                 for hook in self.substep_hooks:
                     hook(k + 1, mask)
         self._last_stepped = mask
-        _flag_diverged(self.diverged, mask, self.time, expected, 0.5 * self.dt, self.activation, self.fiber_length)
+        _flag_diverged(self.diverged, mask, self.time, expected, 0.5 * self.dt, self.activation, self.fiber_length,
+                       self.qvel)
         if ids is not None:
             self.active[:] = 1  # sensor updates (update_sensors) compute every simulation
 

@@ -111,14 +111,15 @@ def test_run_refining_resimulates_only_the_failed_sets_and_stops_at_the_first_fi
 
 def test_the_seed001_sample_that_stopped_its_run_now_falls_at_7_38_s():
     """data/seed001_stiffness3_gen219_sample9.par: sample 9 of generation 219 of seed 001's stiffness 3 seed 1
-    (recovered by rewinding the run's saved generator; scone-py's own output). Measured 2026-12-24: diverges at
-    t = 9.230 s with the 0.5 ms step; at 0.125 ms it falls at 7.380 s, fitness 2.9646962e8."""
+    (recovered by rewinding the run's saved generator; scone-py's own output). Measured 2026-12-24: with the 0.5 ms
+    step MuJoCo finds it unstable at t = 9.230 s; the plant's speed bound (kernels.MAX_SPEED) flags it at 9.100 s,
+    its left ankle turning at 1835 rad/s; at 0.125 ms it falls at 7.380 s, fitness 2.9646962e8."""
     study = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness" / "pf_weakness_afo.scone"
     par = REPO / "tests" / "simulation" / "data" / "seed001_stiffness3_gen219_sample9.par"
     r = evaluate(study, par, overrides=[f"{MODEL}.LinearAfo.stiffness=3"], record=False)
     assert r.error is None and r.fell and abs(r.sim_time - 7.38) < 1e-9
     assert abs(r.fitness - 2.9646962e8) / 2.9646962e8 < 1e-6
-    assert any("numerically unstable at t = 9.230 s with a 0.5 ms integration step" in w for w in r.warnings)
+    assert any("numerically unstable at t = 9.100 s with a 0.5 ms integration step" in w for w in r.warnings)
 
 
 def test_noise_trials_resimulate_a_diverged_trial():
@@ -131,3 +132,16 @@ def test_noise_trials_resimulate_a_diverged_trial():
     refined = noise_trials(RS2, PAR, 2, overrides=DIVERGING, jobs=1)
     assert refined["end_times"] == direct["end_times"] and direct["resimulated"] == []
     assert len(refined["resimulated"]) == 2 and all("0.625 ms" in n for n in refined["resimulated"])
+
+
+def test_a_blow_up_below_mujocos_own_bound_is_caught_by_the_speed_bound():
+    """Explicit friction and contact damping at 2.5 ms throw the model forward at ~900 m/s within 0.02 s, far
+    below MuJoCo's 1e10 reset bound; before the plant's speed bound (1e3 rad/s or m/s) the gait measure scored it as
+    a fall (fitness 1.0207014e8, "distance 17.986 m"). Now it diverges at 0.015 s and is simulated again at
+    0.625 ms, which gives the fitness of a direct run at that step."""
+    explicit = DIVERGING + [f"{MODEL}.contact_damping=explicit"]
+    refined = evaluate(RS2, PAR, overrides=explicit, record=False)
+    quarter = evaluate(RS2, PAR, overrides=[o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625"
+                                            for o in explicit], record=False)
+    assert refined.fitness == quarter.fitness and refined.sim_time == quarter.sim_time
+    assert any("numerically unstable at t = 0.015 s with a 2.5 ms" in w for w in refined.warnings)
