@@ -353,26 +353,39 @@ def hyfydy_transition_velocity(block) -> float:
 
 def load_plant_model(block) -> PlantModel:
     """The PlantModel of a model block's file: scone-py MJCF as is, Hyfydy .hfd imported; with a site per explicit
-    device attachment point."""
+    device attachment point. A copy of what the file gave when this process first loaded it (the file's path and
+    modification time, the sites and the loading options are the key): a batch builds one model per parameter set,
+    and each generation a batch, from the same file."""
     from scone_py.devices.compile import device_site_requests, site_name
 
     path = Path(block.model_path)
-    sites = list(dict.fromkeys((b, p, site_name(b, p)) for b, p in device_site_requests(block)))
+    if block.type_name not in ("ModelMuJoCo", "ModelHyfydy") + OPENSIM_MODELS:
+        raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py", block.node.key_loc,
+                         "use ModelHyfydy (.hfd), ModelOpenSim3 / ModelOpenSim4 (.osim) or ModelMuJoCo (.xml)")
+    sites = tuple(dict.fromkeys((b, tuple(p), site_name(b, p)) for b, p in device_site_requests(block)))
     contact = block.settings.contact_model or "hunt_crossley"
-    if block.type_name == "ModelMuJoCo":
-        return load_mjcf(path, extra_sites=sites, contact_model=contact)
-    if block.type_name == "ModelHyfydy":
-        xml, notes = _imported(str(path), path.stat().st_mtime, hyfydy_transition_velocity(block),
-                               bool(block.settings.use_omnidirectional_root_dofs),
-                               bool(block.settings.joint_compliance))
-        pm = load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
+    hyfydy = (hyfydy_transition_velocity(block), bool(block.settings.use_omnidirectional_root_dofs),
+              bool(block.settings.joint_compliance)) if block.type_name == "ModelHyfydy" else ()
+    try:
+        mtime = path.stat().st_mtime
+    except OSError:
+        mtime = None  # load_mjcf says what is wrong with the path
+    return copy.deepcopy(_loaded_plant_model(block.type_name, str(path), mtime, sites, contact, hyfydy))
+
+
+@functools.lru_cache(maxsize=8)
+def _loaded_plant_model(type_name: str, path: str, mtime, sites: tuple, contact: str, hyfydy: tuple) -> PlantModel:
+    """load_plant_model's model, once per key (never handed out: callers get copies, which they change)."""
+    extra = list(sites)
+    if type_name == "ModelMuJoCo":
+        return load_mjcf(path, extra_sites=extra, contact_model=contact)
+    if type_name == "ModelHyfydy":
+        xml, notes = _imported(path, mtime, *hyfydy)
+        pm = load_mjcf(path, xml=xml, extra_sites=extra, contact_model=contact)
         pm.import_notes = list(notes)
         return pm
-    if block.type_name in ("ModelOpenSim3", "ModelOpenSim4"):
-        xml, _ = _imported_osim(str(path), path.stat().st_mtime)
-        return load_mjcf(path, xml=xml, extra_sites=sites, contact_model=contact)
-    raise SconeError(f"{block.type_name} models are not runnable in this version of scone-py", block.node.key_loc,
-                     "use ModelHyfydy (.hfd), ModelOpenSim3 / ModelOpenSim4 (.osim) or ModelMuJoCo (.xml)")
+    xml, _ = _imported_osim(path, mtime)
+    return load_mjcf(path, xml=xml, extra_sites=extra, contact_model=contact)
 
 
 @functools.lru_cache(maxsize=16)
