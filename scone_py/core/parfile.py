@@ -7,6 +7,8 @@ evaluation uses; columns 3 and 4 are the search distribution's mean and std, whi
 """
 from __future__ import annotations
 
+import copy
+import functools
 import math
 import os
 import re
@@ -92,8 +94,21 @@ def read_text_file(path: str | Path, what: str) -> str:
 
 
 def read_par(path: str | Path) -> list[ParEntry]:
-    """The entries of a ``.par`` file; a SconeError with the location for anything that is not one."""
-    return parse_par(read_text_file(path, "parameter file"), str(Path(path)))
+    """The entries of a ``.par`` file; a SconeError with the location for anything that is not one. The parsed
+    entries are kept per file version (path, modification time, size): a batch reads the init file once per
+    parameter set, and each generation again."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        st = None
+    if st is None:
+        return parse_par(read_text_file(path, "parameter file"), str(Path(path)))
+    return [copy.copy(e) for e in _parsed_par(str(Path(path)), st.st_mtime_ns, st.st_size)]
+
+
+@functools.lru_cache(maxsize=32)
+def _parsed_par(path: str, mtime_ns: int, size: int) -> tuple[ParEntry, ...]:
+    return tuple(parse_par(read_text_file(path, "parameter file"), path))
 
 
 def format_par(entries: list[ParEntry]) -> str:

@@ -180,8 +180,12 @@ def info_from_node(name: str, node: PropNode, options: ParamOptions) -> ParamInf
     return info
 
 
+#: a character a parameter name may not hold: a control character, a space or a double quote
+_BAD_NAME_CHAR = re.compile(r'[\x00-\x20"]')
+
+
 def _invalid_name(name: str) -> bool:
-    return not name or any(ord(c) < 33 or c == '"' for c in name)
+    return not name or _BAD_NAME_CHAR.search(name) is not None
 
 
 _OPENSIM4_STATE = re.compile(r"^/jointset/[^/]+/([^/]+)/(value|speed)\.offset$")

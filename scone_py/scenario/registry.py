@@ -298,7 +298,10 @@ class Component:
 
     # -- reading --------------------------------------------------------------------------------------------------
     def child_node(self, key: str) -> PropNode | None:
-        prop = self.prop_map().get(key)
+        return self._node_of(self.prop_map().get(key), key)
+
+    def _node_of(self, prop: Prop | None, key: str) -> PropNode | None:
+        """The node of prop (under any of its keys), or of the undeclared key."""
         for k in (prop.keys if prop else (key,)):
             n = self.node.get(k)
             if n is not None:
@@ -308,7 +311,7 @@ class Component:
     def read(self, ctx: BuildContext, key: str, default: Any = MISSING, param_name: str | None = None) -> Any:
         """Read property ``key`` (as SCONE would), store it in ``self.values`` and return it."""
         prop = self.prop_map()[key]
-        node = self.child_node(key)
+        node = self._node_of(prop, key)
         if default is MISSING:
             default = prop.default
         if node is None:
