@@ -86,3 +86,15 @@ def test_written_files_get_the_umask_mode(tmp_path):
 def test_write_is_atomic_and_leaves_no_temporary_files(tmp_path):
     write_par(tmp_path / "x.par", [ParEntry("a", 1, 1, 1)])
     assert [p.name for p in tmp_path.iterdir()] == ["x.par"]
+
+
+def test_a_par_file_is_read_again_when_it_changes_and_its_entries_are_copies(tmp_path):
+    """read_par keeps the parsed entries per file version: changing a returned entry changes nothing for the next
+    reader, and a rewritten file (an optimiser writing its newest .par) is parsed again."""
+    f = tmp_path / "a.par"
+    f.write_text("x\t1\t2\t0.1\t\ny\t3\t4\t0.2\t\n")
+    first = read_par(f)
+    first[0].best = 99.0
+    assert [(e.name, e.best, e.mean, e.std) for e in read_par(f)] == [("x", 1.0, 2.0, 0.1), ("y", 3.0, 4.0, 0.2)]
+    f.write_text("x\t5\t6\t0.3\t\n")
+    assert [(e.name, e.best) for e in read_par(f)] == [("x", 5.0)]

@@ -245,3 +245,40 @@ def test_muscle_and_model_modifiers_as_in_scones_scaled_gait_example(tmp_path):
     assert ratio == pytest.approx(65.0 / plain.mass)
     warnings = [str(w) for w in load_scenario(tmp_path / "s.scone").warnings]
     assert any("BodyModifier" in w and "not applied" in w for w in warnings)
+
+
+def test_a_loaded_model_is_kept_per_file_version_and_each_build_gets_its_own_copy(tmp_path):
+    """load_plant_model keeps what a model file gave (a batch builds one plant per parameter set, each generation
+    again): a build that scales its masses, weakens a muscle and adds a device mass leaves the next build of the
+    same file untouched, and a file edited in between is read again."""
+    import shutil
+
+    from scone_py.plant.compile import _loaded_plant_model
+
+    model = tmp_path / "m.xml"
+    shutil.copy(MODELS / "H0918v3.xml", model)
+    text = f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 1
+        ModelMuJoCo {{ model_file = "{model}" initial_load = 0 {{extra}} }}
+        GaitMeasure {{ min_velocity = 1 }} }} }}"""
+
+    def build(extra):
+        sc = load_scenario(write(tmp_path / "s.scone", text.replace("{extra}", extra)))
+        return compile_model(sc.optimizer.children[0].children[0])[0]
+
+    fresh = build("")
+    changed = build("mass_scale = 1.5 Properties { soleus_r { max_isometric_force = 100 } }")
+    again = build("")
+    assert changed.mj.body_mass[1] == 1.5 * fresh.mj.body_mass[1]
+    assert changed.muscle_params[changed.muscles.index("soleus_r"), mus.FMAX] == 100
+    assert again.mj is not fresh.mj and again.mj_plant is not fresh.mj_plant
+    assert np.array_equal(again.mj.body_mass, fresh.mj.body_mass)
+    assert np.array_equal(again.muscle_params, fresh.muscle_params)
+    hits = _loaded_plant_model.cache_info().hits
+    build("")
+    assert _loaded_plant_model.cache_info().hits == hits + 1  # the same file version: not loaded again
+    soleus = '<numeric name="muscle:soleus_r" data="'
+    edited = model.read_text().replace(soleus + "3549", soleus + "3000")
+    assert edited != model.read_text()
+    model.write_text(edited)
+    reread = build("")
+    assert reread.muscle_params[reread.muscles.index("soleus_r"), mus.FMAX] == 3000
