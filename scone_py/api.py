@@ -213,7 +213,7 @@ def noise_trials(scenario: str | Path, par: str | Path, trials: int, noise: floa
     duration = r.sims[0].max_duration
     return {"par": str(par), "trials": len(end), "noise": noise, "first_seed": first_seed,
             "duration": duration, "full_duration": int(sum(t >= duration - 1e-9 for t in end)),
-            "end_times": end, "resimulated": [r.notes[i] for i in sorted(r.notes)]}
+            "end_times": end, "resimulated": [f"{i}: {r.notes[i]}" for i in sorted(r.notes)]}
 
 
 def plant_model(scenario: str | Path, overrides: list[str] | None = None):

@@ -305,7 +305,7 @@ class CmaRun:
         self.evaluated += len(f)
         failed = ~np.isfinite(f)
         max_errors = int(v.max_errors) if int(v.max_errors) >= 0 else self.lam + int(v.max_errors)
-        refined = [m for m, bad in zip(errors, failed) if m and not bad]
+        refined = [f"sample {j}: {m}" for j, (m, bad) in enumerate(zip(errors, failed)) if m and not bad]
         if failed.sum() > max_errors:
             msgs = sorted({m for m, bad in zip(errors, failed) if m and bad} or {"the fitness is not a finite number"})
             state.stop_reason = (f"errors found in {int(failed.sum())} of {len(f)} evaluations ({max_errors} "

@@ -49,7 +49,6 @@ def run_refining(make: Callable, values: list[dict]) -> Refined:
     notes: dict[int, str] = {}
     for i in np.flatnonzero(~np.isfinite(fitness)):
         fitness[i], errors[i], sims[i], steps[i], notes[int(i)] = resimulate(make, values[i], steps[i], errors[i])
-        notes[int(i)] = f"parameter set {i}: " + notes[int(i)]
     return Refined(fitness, errors, sims, steps, notes)
 
 

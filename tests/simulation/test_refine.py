@@ -51,8 +51,7 @@ def test_population_sets_that_diverge_get_the_finer_steps_fitness(tmp_path):
     quarter = evaluate(RS2, PAR, overrides=[o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625"
                                             for o in DIVERGING], record=False)
     assert list(f) == [quarter.fitness, quarter.fitness]
-    assert all(m is not None and m.startswith(f"parameter set {i}: simulation became numerically unstable")
-               for i, m in enumerate(messages))
+    assert all(m is not None and m.startswith("simulation became numerically unstable") for m in messages)
 
 
 class _Fake:
@@ -107,6 +106,7 @@ def test_run_refining_resimulates_only_the_failed_sets_and_stops_at_the_first_fi
     assert made == [(3, None), (1, 0.000125)]
     assert list(r.fitness) == [2.0, 1.5, 3.0] and r.errors == [None, None, None]
     assert r.steps == [0.0005, 0.000125, 0.0005] and list(r.notes) == [1]
+    assert r.notes[1].startswith("simulation became numerically unstable at t = 0.500 s with a 0.5 ms integration")
 
 
 def test_the_seed001_sample_that_stopped_its_run_now_falls_at_7_38_s():
@@ -145,3 +145,26 @@ def test_a_blow_up_below_mujocos_own_bound_is_caught_by_the_speed_bound():
                                             for o in explicit], record=False)
     assert refined.fitness == quarter.fitness and refined.sim_time == quarter.sim_time
     assert any("numerically unstable at t = 0.015 s with a 2.5 ms" in w for w in refined.warnings)
+
+
+def test_the_optimisation_log_says_which_sample_was_simulated_again(tmp_path, monkeypatch):
+    """A population in which sample 2 was re-simulated at a finer step: the run goes on (not an error), its log
+    names the sample and its note, and the generation's line counts it."""
+    from scone_py.optim import cmaes
+    from scone_py.optim.run import optimize
+
+    real = cmaes.evaluate_population
+    note = "simulation became numerically unstable at t = 0.100 s with a 0.5 ms integration step; ..."
+
+    def with_a_note(config, values, threads, **kw):
+        f, messages = real(config, values, threads, **kw)
+        messages[2] = note
+        return f, messages
+
+    monkeypatch.setattr(cmaes, "evaluate_population", with_a_note)
+    res = optimize(RS2, overrides=["CmaOptimizer.SimulationObjective.max_duration=0.2", "CmaOptimizer.lambda=4",
+                                   "CmaOptimizer.max_generations=1"], output_root=tmp_path, jobs=1,
+                   log=lambda m: 0)
+    log = (res.folder / "optimization.log").read_text()
+    assert not res.error and f"generation 0, sample 2: {note}" in log
+    assert "0 error(s); 1 simulated again at a finer step;" in log
