@@ -38,7 +38,30 @@ def condition(scenario: Path, par: Path, with_afo: bool) -> dict:
         row[f"{m}.net_excitation"] = a["excitations"][m]["net_excitation"]
     for n in ("soleus_r", "gastroc_r") + (("afo_r",) if with_afo else ()):
         row[f"{n}.peak_ankle_acc"] = min(a["induced_accelerations"][n]["ankle_angle_r"])
+    if with_afo:
+        row.update(afo_moment_by_phase(ev.channels))
     return row
+
+
+#: the AFO moment statistics start here [s], after the first steps (the net excitations drop the first two cycles)
+PHASE_START = 2.0
+
+
+def afo_moment_by_phase(ch: dict) -> dict:
+    """The right AFO's moment [N m, dorsiflexing positive] in stance (the right foot's vertical GRF above 1 N) and
+    in swing after PHASE_START: mean, min and max, and the right ankle's range in each [deg]."""
+    import numpy as np
+
+    keep = ch["time"] > PHASE_START
+    grf = next(v for k, v in ch.items() if k.startswith("leg") and k.endswith("_r.grf_y"))[keep]
+    moment, ankle = ch["afo_r.moment"][keep], np.degrees(ch["ankle_angle_r"][keep])
+    out = {}
+    for phase, sel in (("stance", grf > 1.0), ("swing", grf <= 1.0)):
+        m = moment[sel]
+        out.update({f"afo_r.{phase}_moment_mean": float(m.mean()), f"afo_r.{phase}_moment_min": float(m.min()),
+                    f"afo_r.{phase}_moment_max": float(m.max()), f"ankle_r.{phase}_min": float(ankle[sel].min()),
+                    f"ankle_r.{phase}_max": float(ankle[sel].max())})
+    return out
 
 
 def evaluate_all() -> list[dict]:
@@ -151,6 +174,20 @@ def table(rows: list[dict]) -> str:
             ok = v < ref_v if op == "<" else v >= ref_v if op == ">=" else v > ref_v
             marks.append(("yes" if ok else "no") + f" ({change(v, ref_v)})")
         lines.append(f"| {text} | " + " | ".join(marks) + " |")
+    if "afo_r.stance_moment_mean" in base or any("afo_r.stance_moment_mean" in b for b in best.values()):
+        lines += ["", f"The right AFO's moment [N m, dorsiflexing positive] after the first {PHASE_START:g} s, in "
+                  "stance (the right foot's vertical GRF above 1 N) and in swing, and the right ankle's range [deg], "
+                  "of the best run of each condition:", "",
+                  "| condition | run | stance: mean (min / max) | swing: mean (min / max) | ankle in stance | "
+                  "ankle in swing |", "|---|---|---|---|---|---|"]
+        for name, r in (((CONTROL, control),) if control else ()) + tuple(best.items()):
+            if r.get("afo_r.stance_moment_mean") in ("", None):
+                continue
+            ph = {p: f"{r[f'afo_r.{p}_moment_mean']:+.2f} ({r[f'afo_r.{p}_moment_min']:+.2f} / "
+                     f"{r[f'afo_r.{p}_moment_max']:+.2f})" for p in ("stance", "swing")}
+            rng = {p: f"{r[f'ankle_r.{p}_min']:.1f} to {r[f'ankle_r.{p}_max']:.1f}" for p in ("stance", "swing")}
+            lines.append(f"| {name} | {r['run']} | {ph['stance']} | {ph['swing']} | {rng['stance']} | "
+                         f"{rng['swing']} |")
     return "\n".join(lines) + "\n"
 
 
