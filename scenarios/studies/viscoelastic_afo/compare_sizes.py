@@ -40,11 +40,46 @@ def condition(scenario: Path, par: Path, with_afo: bool) -> dict:
         row[f"{n}.peak_ankle_acc"] = min(a["induced_accelerations"][n]["ankle_angle_r"])
     if with_afo:
         row.update(afo_moment_by_phase(ev.channels))
+        row.update(law_moments_by_phase(ev.channels))
     return row
 
 
 #: the AFO moment statistics start here [s], after the first steps (the net excitations drop the first two cycles)
 PHASE_START = 2.0
+
+
+#: the laws applied, open loop, to each run's recorded right-ankle motion: each size's Table 1 coefficients, and M's
+#: with its negative-velocity or its positive-velocity set (a, b, c, d) replaced by S's
+LAW_VARIANTS = ("S", "M", "L", "M_neg_from_S", "M_pos_from_S")
+
+
+def _law_coefficients(variant: str) -> list[float]:
+    from scone_py.scenario.blocks.device_presets import VISCOELASTIC
+
+    if variant in VISCOELASTIC:
+        return list(VISCOELASTIC[variant])
+    m, s = VISCOELASTIC["M"], VISCOELASTIC["S"]
+    return list(s[:4] + m[4:]) if variant == "M_neg_from_S" else list(m[:4] + s[4:])
+
+
+def law_moments_by_phase(ch: dict, blend_velocity: float = 5.0, neutral_angle: float = 0.0) -> dict:
+    """Mean moment [N m] in stance and swing (as afo_moment_by_phase) that each of LAW_VARIANTS would apply along
+    the run's recorded right-ankle angle and velocity (eq. 1 open loop: which coefficients make the moment's sign on
+    the same motion). evaluate_all checks that the run's own size gives the moment the plant applied."""
+    import numpy as np
+
+    from scone_py.devices import laws
+
+    keep = ch["time"] > PHASE_START
+    grf = next(v for k, v in ch.items() if k.startswith("leg") and k.endswith("_r.grf_y"))[keep]
+    q, qd = ch["ankle_angle_r"][keep], ch["ankle_angle_r_u"][keep]
+    out = {}
+    for variant in LAW_VARIANTS:
+        prm = np.array(_law_coefficients(variant) + [blend_velocity, neutral_angle])
+        moment = np.array([laws.joint_moment(laws.VISCOELASTIC, a, b, prm) for a, b in zip(q, qd)])
+        for phase, sel in (("stance", grf > 1.0), ("swing", grf <= 1.0)):
+            out[f"law_{variant}.{phase}_mean"] = float(moment[sel].mean())
+    return out
 
 
 def afo_moment_by_phase(ch: dict) -> dict:
@@ -83,6 +118,12 @@ def evaluate_all() -> list[dict]:
             # the run's result is its recorded fitness; the re-evaluation must give it (exactly in the numeric
             # environment it was made in; scone_py.core.environment)
             row = checked_row(run.name, row, json.loads(summary.read_text())["fitness"], run_environments(run))
+            if size in SIZES:  # the open-loop law of the run's own size is the moment the plant applied
+                for phase in ("stance", "swing"):
+                    own, applied = row[f"law_{size}.{phase}_mean"], row[f"afo_r.{phase}_moment_mean"]
+                    if abs(own - applied) > 1e-6 * max(1.0, abs(applied)):
+                        raise RuntimeError(f"{run.name}: eq. 1 on the recorded motion gives {own} N m in {phase}, "
+                                           f"the plant applied {applied} N m")
             rows.append({"condition": size, "run": run.name, "seed": run.name.rsplit("seed", 1)[1], **row})
     return rows
 
@@ -188,6 +229,15 @@ def table(rows: list[dict]) -> str:
             rng = {p: f"{r[f'ankle_r.{p}_min']:.1f} to {r[f'ankle_r.{p}_max']:.1f}" for p in ("stance", "swing")}
             lines.append(f"| {name} | {r['run']} | {ph['stance']} | {ph['swing']} | {rng['stance']} | "
                          f"{rng['swing']} |")
+    if any("law_M.stance_mean" in b for b in best.values()):
+        lines += ["", "Eq. 1 applied open loop to the right-ankle motion (angle and velocity) of each best run, mean "
+                  "moment in stance / swing [N m, dorsiflexing positive]: each size's Table 1 coefficients, and M's "
+                  "with its negative-velocity or positive-velocity coefficients (a, b, c, d) replaced by S's:", "",
+                  "| motion of | " + " | ".join(v.replace("_", " ") for v in LAW_VARIANTS) + " |",
+                  "|---|" + "---|" * len(LAW_VARIANTS)]
+        for name, r in best.items():
+            lines.append(f"| {name} ({r['run']}) | " + " | ".join(
+                f"{r[f'law_{v}.stance_mean']:+.2f} / {r[f'law_{v}.swing_mean']:+.2f}" for v in LAW_VARIANTS) + " |")
     return "\n".join(lines) + "\n"
 
 
