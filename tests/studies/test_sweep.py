@@ -458,3 +458,22 @@ def test_a_round_stopped_by_an_error_is_reported_then_resumed_with_retry_errors(
     assert out["finished"] == 1 and out["failed"] == []
     assert "resuming at generation 1" in (round1 / "optimization.log").read_text()
     assert int(rows(folder)[0]["generations"]) == 2 + 2
+
+
+def test_the_command_line_passes_retry_errors_to_the_sweep(tmp_path, monkeypatch, capsys):
+    """scone-py sweep FILE --retry-errors sets the spec's retry_errors (without it: not set)."""
+    import scone_py.studies.sweep as sweep_module
+    from scone_py.cli import main
+
+    seen = []
+
+    def fake_run_sweep(spec, *args, **kw):
+        seen.append(spec.retry_errors)
+        return {"folder": tmp_path, "runs": 0, "finished": 0, "failed": [], "summary": tmp_path / "summary.csv",
+                "fits": [], "plots": []}
+
+    monkeypatch.setattr(sweep_module, "run_sweep", fake_run_sweep)
+    spec = write(tmp_path / "tiny.scone", TINY)
+    assert main(["sweep", str(spec), "--retry-errors"]) == 0
+    assert main(["sweep", str(spec)]) == 0
+    assert seen == [True, False]
