@@ -149,6 +149,11 @@ def _magnitude(value: float, base: float) -> str:
     return f"{100 * (abs(value) - abs(base)) / abs(base):+.1f} %"
 
 
+def _nm(x: float) -> str:
+    """A moment [N m] to two decimals, signed; one that rounds to zero as +0.00 (not -0.00)."""
+    return f"{x if abs(x) >= 0.005 else 0.0:+.2f}"
+
+
 def table(rows: list[dict]) -> str:
     """The markdown tables and the findings, from the CSV's rows."""
     healthy = next(r for r in rows if r["condition"] == "healthy")
@@ -224,8 +229,8 @@ def table(rows: list[dict]) -> str:
         for name, r in (((CONTROL, control),) if control else ()) + tuple(best.items()):
             if r.get("afo_r.stance_moment_mean") in ("", None):
                 continue
-            ph = {p: f"{r[f'afo_r.{p}_moment_mean']:+.2f} ({r[f'afo_r.{p}_moment_min']:+.2f} / "
-                     f"{r[f'afo_r.{p}_moment_max']:+.2f})" for p in ("stance", "swing")}
+            ph = {p: f"{_nm(r[f'afo_r.{p}_moment_mean'])} ({_nm(r[f'afo_r.{p}_moment_min'])} / "
+                     f"{_nm(r[f'afo_r.{p}_moment_max'])})" for p in ("stance", "swing")}
             rng = {p: f"{r[f'ankle_r.{p}_min']:.1f} to {r[f'ankle_r.{p}_max']:.1f}" for p in ("stance", "swing")}
             lines.append(f"| {name} | {r['run']} | {ph['stance']} | {ph['swing']} | {rng['stance']} | "
                          f"{rng['swing']} |")
@@ -237,7 +242,7 @@ def table(rows: list[dict]) -> str:
                   "|---|" + "---|" * len(LAW_VARIANTS)]
         for name, r in best.items():
             lines.append(f"| {name} ({r['run']}) | " + " | ".join(
-                f"{r[f'law_{v}.stance_mean']:+.2f} / {r[f'law_{v}.swing_mean']:+.2f}" for v in LAW_VARIANTS) + " |")
+                f"{_nm(r[f'law_{v}.stance_mean'])} / {_nm(r[f'law_{v}.swing_mean'])}" for v in LAW_VARIANTS) + " |")
     return "\n".join(lines) + "\n"
 
 
