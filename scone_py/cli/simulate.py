@@ -325,6 +325,10 @@ def _print_sweep_status(st: dict, as_json: bool) -> int:
             line += (f", about {st['remaining_core_hours']:.1f} core-hours at the "
                      f"{st['core_seconds_per_generation']:.1f} core-s a generation measured so far")
     console.print(line)
+    errors = sum(r["state"] == "error" for r in st["rounds"])
+    if errors:
+        console.print(f"{errors} round(s) stopped with an error (more failed evaluations than max_errors); after a "
+                      "fix, scone-py sweep FILE --retry-errors resumes them from their saved state")
     return 0
 
 

@@ -428,7 +428,7 @@ def test_chain_from_needs_along_values(tmp_path):
     assert "chain_from needs chain = along_values" in e.value.message
 
 
-def test_a_round_stopped_by_an_error_is_reported_then_resumed_with_retry_errors(tmp_path, monkeypatch):
+def test_a_round_stopped_by_an_error_is_reported_then_resumed_with_retry_errors(tmp_path, monkeypatch, capsys):
     """Seed 001's stiffness 3 seed 1 stopped at generation 219 with one diverged sample (max_errors = 0). Run
     again, the sweep reports the round as failed and names --retry-errors; with it (spec.retry_errors) the round
     resumes from its saved state at the generation that failed, and the run finishes."""
@@ -453,6 +453,12 @@ def test_a_round_stopped_by_an_error_is_reported_then_resumed_with_retry_errors(
         (round1 / "optimization.log").read_text()
     again = run_sweep(spec, folder, cores=1, log=lambda m: None)  # without the option: still reported
     assert again["finished"] == 0 and "--retry-errors" in again["failed"][0][1]
+    from scone_py.cli import main
+
+    capsys.readouterr()
+    assert main(["sweep", str(tmp_path / "tiny.scone"), "-o", str(folder), "--status"]) == 0
+    out = capsys.readouterr().out
+    assert "error" in out and "1 round(s) stopped with an error" in out and "--retry-errors" in out
     spec.retry_errors = True
     out = run_sweep(spec, folder, cores=1, log=lambda m: None)
     assert out["finished"] == 1 and out["failed"] == []
