@@ -168,3 +168,22 @@ def test_the_optimisation_log_says_which_sample_was_simulated_again(tmp_path, mo
     log = (res.folder / "optimization.log").read_text()
     assert not res.error and f"generation 0, sample 2: {note}" in log
     assert "0 error(s); 1 simulated again at a finer step;" in log
+
+
+def test_a_sample_that_diverges_at_every_step_is_an_error_naming_the_steps():
+    """data/seed001_stiffness3_seed3_gen229_sample16.par (seed 001, stiffness 3 seed 3, generation 229, recovered
+    as the other): its initial offsets leave the left foot slipping and the right ankle far dorsiflexed against the
+    AFO; the left ankle's speed then grows exponentially at every step (measured 2026-12-24: unstable at 0.060 s
+    with 0.5 ms, at 0.010 s with 0.125 and 0.03125 ms). An evaluation error, as SCONE's max_errors counts; without
+    the AFO's spring, or with the exponential friction scheme, it simulates and falls (1.17 s and 1.14 s)."""
+    study = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness" / "pf_weakness_afo.scone"
+    par = REPO / "tests" / "simulation" / "data" / "seed001_stiffness3_seed3_gen229_sample16.par"
+    r = evaluate(study, par, overrides=[f"{MODEL}.LinearAfo.stiffness=3"], record=False)
+    assert np.isnan(r.fitness) and r.error == "simulation became numerically unstable at t = 0.010 s"
+    note = next(w for w in r.warnings if "simulated again" in w)
+    assert note.startswith("simulation became numerically unstable at t = 0.060 s with a 0.5 ms integration step")
+    assert "0.125 ms" in note and "0.03125 ms" in note
+    for fix, fell_at in ((f"{MODEL}.LinearAfo.stiffness=0", 1.17), (f"{MODEL}.friction_integration=exponential",
+                                                                    1.14)):
+        other = evaluate(study, par, overrides=[f"{MODEL}.LinearAfo.stiffness=3", fix], record=False)
+        assert other.error is None and other.fell and abs(other.sim_time - fell_at) < 1e-9
