@@ -99,9 +99,7 @@ def read_par(path: str | Path) -> list[ParEntry]:
     parameter set, and each generation again."""
     try:
         st = os.stat(path)
-    except OSError:
-        st = None
-    if st is None:
+    except OSError:  # read_text_file says what is wrong with the path
         return parse_par(read_text_file(path, "parameter file"), str(Path(path)))
     return [copy.copy(e) for e in _parsed_par(str(Path(path)), st.st_mtime_ns, st.st_size)]
 

@@ -27,13 +27,12 @@ MAX_REFINEMENTS = 2
 @dataclass
 class Refined:
     """What a batch gave after the re-simulations: per parameter set its fitness (NaN: failed), its error (None:
-    none), the simulation object that gave them and the integration step it ran at [s]; ``notes`` says, per set
+    none) and the simulation object that gave them (its ``plant.dt``: the step it ran at); ``notes`` says, per set
     that was simulated again (by index), why and what each re-simulation gave."""
 
     fitness: np.ndarray
     errors: list
     sims: list
-    steps: list
     notes: dict = field(default_factory=dict)
 
 
@@ -45,11 +44,11 @@ def run_refining(make: Callable, values: list[dict]) -> Refined:
     fitness = np.array(sim.fitness(), dtype=float)
     errors = list(sim.errors())
     sims = [sim] * len(values)
-    steps = [float(sim.plant.dt)] * len(values)
     notes: dict[int, str] = {}
     for i in np.flatnonzero(~np.isfinite(fitness)):
-        fitness[i], errors[i], sims[i], steps[i], notes[int(i)] = resimulate(make, values[i], steps[i], errors[i])
-    return Refined(fitness, errors, sims, steps, notes)
+        fitness[i], errors[i], sims[i], _, notes[int(i)] = resimulate(make, values[i], float(sim.plant.dt),
+                                                                      errors[i])
+    return Refined(fitness, errors, sims, notes)
 
 
 def resimulate(make: Callable, value: dict, step: float, error: str | None) -> tuple:

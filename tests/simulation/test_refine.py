@@ -26,13 +26,18 @@ DIVERGING = [f"{MODEL}.friction_integration=explicit", f"{MODEL}.integration_ste
              "CmaOptimizer.SimulationObjective.max_duration=1"]
 
 
+def _at_quarter_step(overrides):
+    """The overrides with the diverging 2.5 ms step replaced by 0.625 ms (a direct run at the first finer step)."""
+    return [o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625" for o in overrides]
+
+
 def _point():
     sc = load_scenario(RS2)
     return dict(zip(sc.params.names(), values_from_par(sc.params, read_par(PAR)).values))
 
 
 def test_evaluate_resimulates_a_diverged_par_at_a_quarter_step(tmp_path):
-    quarter = [o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625" for o in DIVERGING]
+    quarter = _at_quarter_step(DIVERGING)
     direct = evaluate(RS2, PAR, overrides=quarter, record=False)
     assert np.isfinite(direct.fitness) and direct.error is None
     refined = evaluate(RS2, PAR, overrides=DIVERGING, record=False)
@@ -48,8 +53,7 @@ def test_population_sets_that_diverge_get_the_finer_steps_fitness(tmp_path):
     folder = start_folder(load_scenario(RS2, overrides=DIVERGING), tmp_path, "run")
     point = _point()
     f, messages = evaluate_population(folder / "config.scone", [point, point], threads=1)
-    quarter = evaluate(RS2, PAR, overrides=[o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625"
-                                            for o in DIVERGING], record=False)
+    quarter = evaluate(RS2, PAR, overrides=_at_quarter_step(DIVERGING), record=False)
     assert list(f) == [quarter.fitness, quarter.fitness]
     assert all(m is not None and m.startswith("simulation became numerically unstable") for m in messages)
 
@@ -105,7 +109,7 @@ def test_run_refining_resimulates_only_the_failed_sets_and_stops_at_the_first_fi
     r = run_refining(make, [{}, {}, {}])
     assert made == [(3, None), (1, 0.000125)]
     assert list(r.fitness) == [2.0, 1.5, 3.0] and r.errors == [None, None, None]
-    assert r.steps == [0.0005, 0.000125, 0.0005] and list(r.notes) == [1]
+    assert [x.plant.dt for x in r.sims] == [0.0005, 0.000125, 0.0005] and list(r.notes) == [1]
     assert r.notes[1].startswith("simulation became numerically unstable at t = 0.500 s with a 0.5 ms integration")
 
 
@@ -127,7 +131,7 @@ def test_noise_trials_resimulate_a_diverged_trial():
     the diverging settings every trial diverges at 2.5 ms and is simulated again at 0.625 ms."""
     from scone_py.api import noise_trials
 
-    quarter = [o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625" for o in DIVERGING]
+    quarter = _at_quarter_step(DIVERGING)
     direct = noise_trials(RS2, PAR, 2, overrides=quarter, jobs=1)
     refined = noise_trials(RS2, PAR, 2, overrides=DIVERGING, jobs=1)
     assert refined["end_times"] == direct["end_times"] and direct["resimulated"] == []
@@ -141,8 +145,7 @@ def test_a_blow_up_below_mujocos_own_bound_is_caught_by_the_speed_bound():
     0.625 ms, which gives the fitness of a direct run at that step."""
     explicit = DIVERGING + [f"{MODEL}.contact_damping=explicit"]
     refined = evaluate(RS2, PAR, overrides=explicit, record=False)
-    quarter = evaluate(RS2, PAR, overrides=[o if "integration_step" not in o else f"{MODEL}.integration_step=0.000625"
-                                            for o in explicit], record=False)
+    quarter = evaluate(RS2, PAR, overrides=_at_quarter_step(explicit), record=False)
     assert refined.fitness == quarter.fitness and refined.sim_time == quarter.sim_time
     assert any("numerically unstable at t = 0.015 s with a 2.5 ms" in w for w in refined.warnings)
 

@@ -62,6 +62,14 @@ def _law_coefficients(variant: str) -> list[float]:
     return list(s[:4] + m[4:]) if variant == "M_neg_from_S" else list(m[:4] + s[4:])
 
 
+def _phases(ch: dict) -> tuple:
+    """The samples after PHASE_START (a mask of the recording), and among them the right leg's stance (its foot's
+    vertical GRF above 1 N) and swing: (("stance", mask), ("swing", mask))."""
+    keep = ch["time"] > PHASE_START
+    grf = next(v for k, v in ch.items() if k.startswith("leg") and k.endswith("_r.grf_y"))[keep]
+    return keep, (("stance", grf > 1.0), ("swing", grf <= 1.0))
+
+
 def law_moments_by_phase(ch: dict, blend_velocity: float = 5.0, neutral_angle: float = 0.0) -> dict:
     """Mean moment [N m] in stance and swing (as afo_moment_by_phase) that each of LAW_VARIANTS would apply along
     the run's recorded right-ankle angle and velocity (eq. 1 open loop: which coefficients make the moment's sign on
@@ -70,14 +78,13 @@ def law_moments_by_phase(ch: dict, blend_velocity: float = 5.0, neutral_angle: f
 
     from scone_py.devices import laws
 
-    keep = ch["time"] > PHASE_START
-    grf = next(v for k, v in ch.items() if k.startswith("leg") and k.endswith("_r.grf_y"))[keep]
+    keep, phases = _phases(ch)
     q, qd = ch["ankle_angle_r"][keep], ch["ankle_angle_r_u"][keep]
     out = {}
     for variant in LAW_VARIANTS:
         prm = np.array(_law_coefficients(variant) + [blend_velocity, neutral_angle])
         moment = np.array([laws.joint_moment(laws.VISCOELASTIC, a, b, prm) for a, b in zip(q, qd)])
-        for phase, sel in (("stance", grf > 1.0), ("swing", grf <= 1.0)):
+        for phase, sel in phases:
             out[f"law_{variant}.{phase}_mean"] = float(moment[sel].mean())
     return out
 
@@ -87,11 +94,10 @@ def afo_moment_by_phase(ch: dict) -> dict:
     in swing after PHASE_START: mean, min and max, and the right ankle's range in each [deg]."""
     import numpy as np
 
-    keep = ch["time"] > PHASE_START
-    grf = next(v for k, v in ch.items() if k.startswith("leg") and k.endswith("_r.grf_y"))[keep]
+    keep, phases = _phases(ch)
     moment, ankle = ch["afo_r.moment"][keep], np.degrees(ch["ankle_angle_r"][keep])
     out = {}
-    for phase, sel in (("stance", grf > 1.0), ("swing", grf <= 1.0)):
+    for phase, sel in phases:
         m = moment[sel]
         out.update({f"afo_r.{phase}_moment_mean": float(m.mean()), f"afo_r.{phase}_moment_min": float(m.min()),
                     f"afo_r.{phase}_moment_max": float(m.max()), f"ankle_r.{phase}_min": float(ankle[sel].min()),
