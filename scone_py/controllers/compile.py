@@ -83,13 +83,13 @@ def sensor_frame(ch: Channels, norm_length, fiber_velocity, lopt, tendon_force, 
     tendon force [F_max], spindle rate and activation; per DOF position, velocity and acceleration; per leg load."""
     if out is None:
         out = np.empty((norm_length.shape[0], ch.size))
-    _sensor_frame(norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos, dof_vel, dof_acc,
+    write_sensor_frame(norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos, dof_vel, dof_acc,
                   leg_load, SPINDLE_VELOCITY_FACTOR, out)
     return out
 
 
 @njit(cache=True)
-def _sensor_frame(norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos, dof_vel, dof_acc,
+def write_sensor_frame(norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos, dof_vel, dof_acc,
                   leg_load, spindle_factor, out):
     nsim, nm = norm_length.shape
     nd, nl = dof_pos.shape[1], leg_load.shape[1]
@@ -183,7 +183,7 @@ class CompiledController:
         kernel call."""
         m, th = self.machine, self.machine.th
         out = np.empty((m.state.shape[0], self.gate_leg.size), dtype=np.bool_)
-        _states_and_gates(history.frames, history.count, history.capacity, history.time, history.dt, channels,
+        states_and_gates(history.frames, history.count, history.capacity, history.time, history.dt, channels,
                           delays, body_com, foot_bodies, pelvis, m.state, th.stance_load, th.swing_load, th.landing,
                           th.late_stance, th.liftoff, m.leg_length, m.allow_stance_swing,
                           self.gate_leg.astype(np.int64, copy=False), self.gate_mask.astype(np.int64, copy=False),
@@ -192,7 +192,7 @@ class CompiledController:
 
 
 @njit(cache=True)
-def _states_and_gates(frames, count, capacity, t, dt, channels, delays, body_com, foot_bodies, pelvis, state,
+def states_and_gates(frames, count, capacity, t, dt, channels, delays, body_com, foot_bodies, pelvis, state,
                       stance_th, swing_th, landing_th, late_th, liftoff_th, leg_length, allow_ss, gate_leg, gate_mask,
                       out):
     """SensorHistory.delayed of the leg loads, the feet's x relative to the pelvis, _gait_kernel and _gates."""

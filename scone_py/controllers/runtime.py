@@ -242,7 +242,7 @@ def _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, cl
 
 
 @njit(cache=True)
-def _reflex_excitation(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset,
+def reflex_excitation(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset,
                        gain, C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, fpch, fpsign,
                        fmirror, override, out, target, amin, amax, u):
     """The reflexes' outputs (_reflex_kernel into out), their sum per target muscle (_sum_by_target into u, from
@@ -415,13 +415,23 @@ class ReflexSet:
         r, j, ch, scale, active = self._prepare(history, active, delay_scale)
         out = np.empty_like(self.C0)
         u = np.empty((self.C0.shape[0], self.n_muscles))
-        _reflex_excitation(history.frames, history.count, history.capacity, history.dt, r, j, ch, self._flat_sign,
-                           self._clamp_err, self._clamp_term, self.delay, scale, self.offset, self.gain, self.C0,
-                           self.min_u, self.max_u, self.gate, np.ascontiguousarray(active), self._cond,
-                           self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, *self._parent,
-                           self._filtered(history, scale), out, self.target.astype(np.int64, copy=False), amin, amax,
-                           u)
+        head, tail = self.excitation_tables(history, delay_scale, r, j, ch, scale)
+        reflex_excitation(history.frames, history.count, history.capacity, history.dt, *head,
+                          np.ascontiguousarray(active), *tail, out, self.target.astype(np.int64, copy=False), amin,
+                          amax, u)
         return out, u
+
+    def excitation_tables(self, history: SensorHistory, delay_scale, *prepared) -> tuple[tuple, tuple]:
+        """The tables ``reflex_excitation`` reads besides the history, the gates and the outputs: (those before the
+        gates, those after), for a history of at least one frame. A reflex set without filtered reflexes gives the
+        same arrays every control step (the compiled control step binds them once)."""
+        r, j, ch, scale = prepared if prepared else self._prepare(history, np.zeros((self.C0.shape[0], 0),
+                                                                                     dtype=bool), delay_scale)[:4]
+        head = (r, j, ch, self._flat_sign, self._clamp_err, self._clamp_term, self.delay, scale, self.offset,
+                self.gain, self.C0, self.min_u, self.max_u, self.gate)
+        tail = (self._cond, self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, *self._parent,
+                self._filtered(history, scale))
+        return head, tail
 
     def excitation(self, outputs: np.ndarray) -> np.ndarray:
         """Summed reflex outputs per target muscle (nsim, n_muscles), added in reflex order (a fixed order keeps

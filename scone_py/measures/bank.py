@@ -24,7 +24,7 @@ SOURCES = ("dof_pos", "dof_vel", "dof_acc", "limit_torque", "excitation", "activ
 
 
 @njit(cache=True)
-def _bank_add(t, mask, kind, source, index, scale, window, consts, fmax, state, count, dof_pos, dof_vel, dof_acc,
+def bank_add(t, mask, kind, source, index, scale, window, consts, fmax, state, count, dof_pos, dof_vel, dof_acc,
               limit, excitation, activation, muscle_out, leg_load):
     """Every active row's sample at time t for the simulations in mask (RangePenalty.add's arithmetic).
     state[:, o, s]: integral, previous time, previous penalty, first time, extreme; count[o, s]."""
@@ -119,12 +119,12 @@ class PenaltyBank:
         """Sample every active row at the frame x (the measures' Inputs) for the running simulations."""
         empty = np.zeros((self.nsim, 0))
         limit = x.limit_torque if x.limit_torque is not None else empty
-        _bank_add(float(x.time), running, self.kind, self.source, self.index, self.scale, self.window, self.consts,
+        bank_add(float(x.time), running, self.kind, self.source, self.index, self.scale, self.window, self.consts,
                   self.fmax, self.state, self.count, x.dof_pos, x.dof_vel, x.dof_acc, limit, x.excitation,
                   x.activation, x.muscle_out, x.leg_load)
 
 
-def _window(chain: list[MeasureRT]) -> tuple[float, float, float]:
+def chain_window(chain: list[MeasureRT]) -> tuple[float, float, float]:
     """The times at which every measure of the chain (a measure and its ancestors) is active: (latest start,
     earliest stop or 0 for none, 1 if any is disabled), as MeasureRT.active reads each."""
     start = max(m.start for m in chain)
@@ -145,20 +145,20 @@ def bank_measures(top: MeasureRT, nsim: int) -> PenaltyBank | None:
         chain = chain + [m]
         if type(m) is DofRT:
             for attr, scale, rp in m.penalties:
-                bank.add(COLUMN, sources[attr], m.d, scale, _window(chain), rp)
+                bank.add(COLUMN, sources[attr], m.d, scale, chain_window(chain), rp)
             m.banked = True
         elif type(m) is MuscleRT:
             for key, rp in m.penalties:
                 if key in ("input", "activation"):
                     bank.add(COLUMN, sources["excitation" if key == "input" else "activation"], m.m, 1.0,
-                             _window(chain), rp)
+                             chain_window(chain), rp)
                 elif key in muscle_keys:
-                    bank.add(MUSCLE_OUT, muscle_keys[key], m.m, 1.0, _window(chain), rp)
+                    bank.add(MUSCLE_OUT, muscle_keys[key], m.m, 1.0, chain_window(chain), rp)
                 else:
-                    bank.add(MUSCLE_FORCE, 0, m.m, 1.0, _window(chain), rp, m.fmax)
+                    bank.add(MUSCLE_FORCE, 0, m.m, 1.0, chain_window(chain), rp, m.fmax)
             m.banked = True
         elif type(m) is ReactionForceRT:
-            bank.add(LOAD_MAX if m.per_leg else LOAD_SUM, 0, 0, 1.0, _window(chain), m.rp)
+            bank.add(LOAD_MAX if m.per_leg else LOAD_SUM, 0, 0, 1.0, chain_window(chain), m.rp)
             m.banked = True
         for c in m.children:
             visit(c, chain)

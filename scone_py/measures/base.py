@@ -46,7 +46,7 @@ MODES = {"average": 0, "sum": 1, "highest": 2, "lowest": 3}
 
 
 @njit(cache=True)
-def _penalty_add(t, v, mask, lo, hi, a, sq, mode, integral, prev_t, prev_p, first_t, extreme, count):
+def penalty_add(t, v, mask, lo, hi, a, sq, mode, integral, prev_t, prev_p, first_t, extreme, count):
     for s in range(v.shape[0]):
         if not mask[s]:
             continue
@@ -91,7 +91,7 @@ class RangePenalty:
     def add(self, t: float, v: np.ndarray, mask: np.ndarray) -> None:
         if v.dtype != np.float64:
             v = v.astype(float)
-        _penalty_add(float(t), v, mask, *self._constants, self.integral, self.prev_t, self.prev_p, self.first_t,
+        penalty_add(float(t), v, mask, *self._constants, self.integral, self.prev_t, self.prev_p, self.first_t,
                      self.extreme, self.count)
 
     def result(self) -> np.ndarray:

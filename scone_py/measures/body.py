@@ -198,7 +198,7 @@ class BodyRT(MeasureRT):
         return penalty_total(self.nsim, (p[-1] for p in self.penalties))
 
 
-class _VariationRT(MeasureRT):
+class VariationRT(MeasureRT):
     """Base of the integration-rate measures: sums |change| of a (nsim, k) quantity over every integration step
     while a simulation runs (``substep``), divided at the end by the forward distance of the centre of mass."""
 
@@ -237,7 +237,7 @@ class _VariationRT(MeasureRT):
         return self.total / np.maximum(self.last_x - self.start_x, self.min_distance)
 
 
-class GrfRateRT(_VariationRT):
+class GrfRateRT(VariationRT):
     """GrfRateMeasure: sum over integration steps of |change| of each leg's GRF x and y [BW], per metre."""
     declaration = GrfRateMeasure
 
@@ -248,7 +248,7 @@ class GrfRateRT(_VariationRT):
     substep_input = SubstepInput.GRF
 
 
-class HeadAccelerationRT(_VariationRT):
+class HeadAccelerationRT(VariationRT):
     """HeadAccelerationMeasure: sum over integration steps of |change| of the head point's velocity x and y
     [m/s], per metre (the time integral of |acceleration| in both sagittal directions)."""
     declaration = HeadAccelerationMeasure

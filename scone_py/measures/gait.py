@@ -14,7 +14,7 @@ from scone_py.scenario.blocks.measures import BalanceMeasure, GaitMeasure, Heigh
 
 
 @njit(cache=True)
-def _gait_update(t, com, leg_load, running, height, continue_after_fall, load_threshold, termination_time,
+def gait_update(t, com, leg_load, running, height, continue_after_fall, load_threshold, termination_time,
                  prev_contact, terminate, new):
     """GaitRT.update's per-simulation part: schedule the termination of simulations whose centre of mass fell below
     ``height`` (nsim,), flag those due to terminate, and mark where a leg's load newly reached the threshold
@@ -41,7 +41,7 @@ class GaitRT(MeasureRT):
 
     def __init__(self, comp, nsim, inputs0: Inputs):
         # made on first use (None until then)
-        self._final_dist = None
+        self.final_dist = None
         super().__init__(comp, nsim)
         v = comp.settings
         self.vmin, self.vmax = float(v.min_velocity), float(v.max_velocity)
@@ -80,7 +80,7 @@ class GaitRT(MeasureRT):
         if first:
             self.prev_contact = np.zeros(x.leg_load.shape, dtype=np.bool_)
         new = np.empty(self.nsim, dtype=np.bool_)
-        _gait_update(t, x.com, x.leg_load, running, self.termination_height * self.init_height,
+        gait_update(t, x.com, x.leg_load, running, self.termination_height * self.init_height,
                      self.continue_after_fall, self.load_threshold, self.termination_time, self.prev_contact,
                      terminate, new)
         if first:
@@ -101,7 +101,7 @@ class GaitRT(MeasureRT):
     def raw(self, end_time, duration):
         out = np.zeros(self.nsim)
         for s in range(self.nsim):
-            steps = list(self.steps[s]) + [(float(end_time[s]), float(self._final_dist[s] - self.prev_dist[s]))]
+            steps = list(self.steps[s]) + [(float(end_time[s]), float(self.final_dist[s] - self.prev_dist[s]))]
             n = len(steps)
             start = min(max(n - self.init_steps, 0), self.init_steps)
             measure = step_time = 0.0
@@ -122,9 +122,9 @@ class GaitRT(MeasureRT):
 
     def finish(self, x: Inputs, mask: np.ndarray) -> None:
         """Keep the final gait distance of the simulations in mask (at their end or termination)."""
-        if self._final_dist is None:
-            self._final_dist = np.zeros(self.nsim)
-        self._final_dist[mask] = self.gait_dist(x)[mask]
+        if self.final_dist is None:
+            self.final_dist = np.zeros(self.nsim)
+        self.final_dist[mask] = self.gait_dist(x)[mask]
 
 
 #: the EffortMeasure types that are metabolic energy models (their muscle terms sum to a power in W)

@@ -28,7 +28,7 @@ def _length_factor(ln):
 
 
 @njit(cache=True)
-def _wang2012(u, a, muscle_out, cols, lnorm_ch, vel_ch, force_ch, active_ch, mass, slow, basal, terms):
+def wang2012_power(u, a, muscle_out, cols, lnorm_ch, vel_ch, force_ch, active_ch, mass, slow, basal, terms):
     """SCONE's Wang2012 effort [W] per simulation (EffortMeasure::GetWang2012) of the muscles ``cols``: excitation
     and activation (nsim, n_muscles), the muscle kernel's outputs (nsim, n_muscles, N_OUT) read at the given
     channels; mass (nsim, len(cols)) [kg] and slow-twitch ratio (len(cols),) per included muscle."""
@@ -55,7 +55,7 @@ def _wang2012(u, a, muscle_out, cols, lnorm_ch, vel_ch, force_ch, active_ch, mas
 
 
 @njit(cache=True)
-def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal, terms):
+def uchida2016_power(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal, terms):
     """SCONE's Uchida2016 effort [W] per simulation (EffortMeasure::GetUchida2016: Umberger 2003/2010 with
     Uchida et al. 2016's orderly recruitment, aerobic factor 1.5, slow-twitch shortening heat capped at 100 W/kg,
     negative total power absorbed in the shortening heat, total heat rate at least 1 W/kg)."""
@@ -100,7 +100,7 @@ def _uchida2016(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basa
 
 
 @njit(cache=True)
-def _umberger(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal, version, terms):
+def umberger_power(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal, version, terms):
     """Umberger, Gerritsen & Martin 2003 (version 2003) or Umberger 2010 (version 2010) metabolic rate [W] per
     simulation (metabolics.md 6.2, 6.3): aerobic factor 1.5; 2010 has the smaller lengthening coefficient and counts
     positive work only. OpenSim's clamps: a negative total is absorbed in the shortening heat, and the total heat
@@ -141,7 +141,7 @@ def _umberger(u, a, lnorm, fl, vel, active_force, lopt, vmax, mass, slow, basal,
 
 
 @njit(cache=True)
-def _bhargava2004(u, a, lnorm, fl, vel, active_force, fmax, mass, slow, basal, terms):
+def bhargava2004_power(u, a, lnorm, fl, vel, active_force, fmax, mass, slow, basal, terms):
     """Bhargava, Pandy & Anderson 2004 metabolic rate [W] per simulation (metabolics.md 6.5): activation and
     maintenance heat with the decay function 1 and the piecewise-linear length dependence of 6.6, force-dependent
     shortening heat, mechanical work including negative work; total at least 0 (through the shortening heat), heat
@@ -188,7 +188,7 @@ class EffortRT(MeasureRT):
 
     def __init__(self, comp, nsim, inputs0: Inputs, params: np.ndarray, muscles: list[str], body_mass: float):
         # made on first use (None until then)
-        self._final_com_x = None
+        self.final_com_x = None
         super().__init__(comp, nsim)
         v = comp.settings
         from scone_py.scenario.init import matches, split_patterns
@@ -291,7 +291,7 @@ class EffortRT(MeasureRT):
                                                       self.vmax[:, cols], self.fmax[:, cols]))
         idx, mass, slow, lopt, vmax, fmax = static
         if self.kind == "Wang2012":  # reads the muscle outputs in place
-            return _wang2012(x.excitation, x.activation, x.muscle_out, idx, mus.OUT_NORM_LENGTH,
+            return wang2012_power(x.excitation, x.activation, x.muscle_out, idx, mus.OUT_NORM_LENGTH,
                              mus.OUT_FIBER_VELOCITY, mus.OUT_TENDON_FORCE, mus.OUT_ACTIVE_FORCE, mass, slow, basal,
                              terms)
         i = self._cols if cols == slice(None) else idx
@@ -299,12 +299,12 @@ class EffortRT(MeasureRT):
         c = lambda k: np.ascontiguousarray(out[..., k])
         u, a = np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i])
         if self.kind == "Uchida2016":
-            return _uchida2016(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
+            return uchida2016_power(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
                                c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, terms)
         if self.kind in ("Umberger2003", "Umberger2010"):
-            return _umberger(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
+            return umberger_power(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
                              c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, int(self.kind[-4:]), terms)
-        return _bhargava2004(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
+        return bhargava2004_power(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
                              c(mus.OUT_ACTIVE_FORCE), fmax, mass, slow, basal, terms)
 
     def update(self, x, running):
@@ -312,13 +312,13 @@ class EffortRT(MeasureRT):
         return np.zeros(self.nsim, dtype=bool)
 
     def finish(self, x: Inputs, mask: np.ndarray) -> None:
-        if self._final_com_x is None:
-            self._final_com_x = np.zeros(self.nsim)
-        self._final_com_x[mask] = x.com[mask, 0]
+        if self.final_com_x is None:
+            self.final_com_x = np.zeros(self.nsim)
+        self.final_com_x[mask] = x.com[mask, 0]
 
     def raw(self, end_time, duration):
         if self.cot:
-            distance = np.maximum(self.min_distance, np.abs(self._final_com_x - self.init_com_x))
+            distance = np.maximum(self.min_distance, np.abs(self.final_com_x - self.init_com_x))
             result = self.stat.integral / (self.body_mass * distance)
         else:
             result = self.stat.result()

@@ -214,7 +214,7 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
 
 
 @njit(cache=True)
-def _add_by_column(values, columns, out):
+def add_by_column(values, columns, out):
     """out[s, columns[i]] += values[s, i], i in order."""
     for s in range(values.shape[0]):
         for i in range(columns.shape[0]):

@@ -26,9 +26,9 @@ from scone_py.model.mjcf import PlantModel, contact_sensor_force
 from scone_py.plant import callback as cb
 from scone_py.plant import probes
 from scone_py.plant.kernels import (
-    _add_by_column,
     _flag_diverged,
     _step_mask,
+    add_by_column,
     path_generalized_force,
     path_lengths,
     plant_forces,
@@ -418,7 +418,7 @@ class Plant:
         out = np.zeros((self.nsim, self.mj.nv))
         if self._limit_dofs is None:
             self._limit_dofs = np.array([x.dof for x in self.model.limit_forces], dtype=np.int64)
-        _add_by_column(self.limit_out, self._limit_dofs, out)
+        add_by_column(self.limit_out, self._limit_dofs, out)
         return out
 
     @property

@@ -12,7 +12,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 
 from scone_py.controllers.compile import compile_controller, sensor_frame
 from scone_py.controllers.runtime import SensorHistory, clamp_excitation
@@ -21,6 +20,7 @@ from scone_py.model import muscles as mus
 from scone_py.plant.compile import compile_model
 from scone_py.plant.plant import Plant
 from scone_py.scenario.load import load_scenario
+from scone_py.simulation.legs import leg_contact
 
 
 @dataclass
@@ -34,32 +34,6 @@ class Trajectory:
 
     def arrays(self):
         return {k: np.array(v) for k, v in self.__dict__.items()}
-
-
-@njit(cache=True)
-def leg_contact(contact_out, spheres, first, bw, grf, cop, raw, load):
-    """Per simulation and leg, from the contact spheres' outputs (nsim, spheres, 7: force xyz, point xyz, in
-    contact): the ground reaction force raw [N] and grf [body weight], its centre of pressure cop [m] (x and z from
-    the moments about the y axis; zero without vertical load) and the load |F| [body weight]. Leg i owns spheres
-    spheres[first[i]:first[i + 1]], summed in that order, so each simulation's sums do not depend on the batch."""
-    nsim, nlegs = raw.shape[0], raw.shape[1]
-    for s in range(nsim):
-        for i in range(nlegs):
-            fx = fy = fz = mx = mz = 0.0
-            for j in range(first[i], first[i + 1]):
-                k = spheres[j]
-                fx += contact_out[s, k, 0]
-                fy += contact_out[s, k, 1]
-                fz += contact_out[s, k, 2]
-                mx += contact_out[s, k, 3] * contact_out[s, k, 1]
-                mz += contact_out[s, k, 5] * contact_out[s, k, 1]
-            raw[s, i, 0], raw[s, i, 1], raw[s, i, 2] = fx, fy, fz
-            grf[s, i, 0], grf[s, i, 1], grf[s, i, 2] = fx / bw, fy / bw, fz / bw
-            loaded = abs(fy) > 1e-9
-            cop[s, i, 0] = mx / fy if loaded else 0.0
-            cop[s, i, 1] = 0.0
-            cop[s, i, 2] = mz / fy if loaded else 0.0
-            load[s, i] = np.sqrt(fx * fx + fy * fy + fz * fz) / bw
 
 
 def _check_one_plant(models: list, block) -> None:
@@ -163,7 +137,7 @@ class BatchSimulation:
     def __init__(self, scenario_file: str | Path, values: list[dict[str, float]], nthread: int = 1,
                  integration_step: float | None = None, record: float | None = None,
                  overrides: list[str] | None = None, copies: bool = True, probes: bool = True,
-                 bank: bool = True, fused_control: bool = True):
+                 bank: bool = True, fused_control: bool = True, compiled_step: bool = True):
         """``record``: sample SCONE's channels (``scone_py.simulation.recording``) at this frequency [Hz] into
         ``self.recorder``; None records only the coordinates in ``self.trajectory``. ``copies=False`` simulates
         only the given sets, without the objective's ``robustness_trials`` copies. ``probes=False`` samples the
@@ -171,8 +145,18 @@ class BatchSimulation:
         probes; slower, the same numbers). ``bank=False`` lets every measure sample its own range penalties each
         control step (the readable reference of ``scone_py.measures.bank``; slower, the same numbers).
         ``fused_control=False`` runs the controller's steps one call each (the gait states, the gates, the reflexes,
-        their sum, the clamp), the readable reference of its fused kernels; the same numbers."""
+        their sum, the clamp), the readable reference of its fused kernels; the same numbers. ``compiled_step=False``
+        runs each control step's work after the plant's step (sensor frame, trajectory, measures, terminations, the
+        next excitations) as Python calls, the readable reference of ``scone_py.simulation.compiled_step``, which
+        does it in one compiled call where the scenario allows (``compiled_step_reason`` says why not); the same
+        numbers."""
         self.use_probes = bool(probes)
+        self.use_compiled_step = bool(compiled_step)
+        #: the compiled step (made at the first run), or None
+        self._compiled = None
+        #: why the control steps run as Python calls (None while undecided or when they run compiled)
+        self.compiled_step_reason: str | None = None
+        self._excitation_ready = False  # the compiled step has computed the next control step's excitations
         self._bank = None
         self.fused_control = bool(fused_control)
         self._plain_reflexes = None
@@ -812,7 +796,24 @@ class BatchSimulation:
 
     def step(self) -> None:
         """One control step for all simulations."""
+        if self._compiled is not None:
+            if self._excitation_ready:
+                self.plant.excitation[:] = self._compiled.next_excitation
+            else:  # the first step: the Python controller (the same kernels)
+                self.plant.excitation[:] = self.control()
+                self._compiled.reflex_out[:] = self._reflex_out
+            self._advance()
+            self._compiled.after_step()
+            self._excitation_ready = True
+            return
         self.plant.excitation[:] = self.control()
+        self._advance()
+        self._record()
+        self.update_measures()
+
+    def _advance(self) -> None:
+        """The plant's integration steps of one control step, their probes, the clock and the divergence check;
+        then (with the compiled step) the plant's outputs at the new state."""
         self.plant.step(self.substeps, active=self.running)
         if self._probed:
             stepped = self.plant.last_stepped & self.running
@@ -826,8 +827,21 @@ class BatchSimulation:
             self.failed |= unstable
             self.running &= ~unstable
             self.end_time[unstable] = self.time
-        self._record()
-        self.update_measures()
+        if self._compiled is not None:  # what _record does before the sensor frame
+            self.plant.update_sensors(stepped_only=True)
+            self._frame += 1
+
+    def _use_compiled_step(self) -> None:
+        """Decide, at the first run, whether the control steps run compiled."""
+        if self._compiled is not None or self.compiled_step_reason is not None:
+            return
+        from scone_py.simulation import compiled_step
+
+        reason = "switched off (compiled_step=False)" if not self.use_compiled_step else compiled_step.why_not(self)
+        if reason is None:
+            self._compiled = compiled_step.CompiledStep(self)
+        else:
+            self.compiled_step_reason = reason
 
     def run(self, duration: float | None = None) -> Trajectory:
         end = self.max_duration if duration is None else duration
@@ -838,9 +852,14 @@ class BatchSimulation:
 
         # the plant's control callback stays installed for the whole run (each plant step would otherwise install
         # and remove it: about 10 us per control step)
-        with installed() if self.plant.callback else nullcontext():
-            for _ in range(n):
-                if not self.running.any():
-                    break
-                self.step()
+        self._use_compiled_step()
+        try:
+            with installed() if self.plant.callback else nullcontext():
+                for _ in range(n):
+                    if not self.running.any():
+                        break
+                    self.step()
+        finally:
+            if self._compiled is not None:
+                self._compiled.finish_run()
         return self.trajectory

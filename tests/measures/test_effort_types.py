@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from scone_py.measures.base import Inputs
-from scone_py.measures.metabolics import NO_TERMS, EffortRT, _bhargava2004, _umberger
+from scone_py.measures.metabolics import NO_TERMS, EffortRT, bhargava2004_power, umberger_power
 from scone_py.model import muscles as mus
 from scone_py.scenario.load import load_scenario
 from tests.conftest import scenario_text
@@ -70,7 +70,7 @@ def test_umberger_models(version):
     n = u.shape[1]
     lopt, vmax, mass = np.full((1, n), 0.08), np.full((1, n), 10.0), np.full((1, n), 0.7)
     r = np.linspace(0.3, 0.8, n)
-    got = _umberger(u, a, ln, fl, v, f, lopt, vmax, mass, r, 1.2 * 75, version, NO_TERMS)[0]
+    got = umberger_power(u, a, ln, fl, v, f, lopt, vmax, mass, r, 1.2 * 75, version, NO_TERMS)[0]
     expected = 1.2 * 75 + sum(umberger(version, *STATES[i], 0.08, 10.0, 0.7, r[i]) for i in range(n))
     assert got == pytest.approx(expected, rel=1e-12)
 
@@ -82,8 +82,8 @@ def test_umberger_2010_drops_negative_work_and_most_lengthening_heat():
     e2003, e2010 = (umberger(v, *state, 0.08, 10.0, 0.7, 0.5) for v in (2003, 2010))
     u, a, ln, fl, v, f = (np.array([[x]]) for x in state)
     one = (np.array([[0.08]]), np.array([[10.0]]), np.array([[0.7]]), np.array([0.5]), 0.0)
-    assert _umberger(u, a, ln, fl, v, f, *one, 2003, NO_TERMS)[0] == pytest.approx(e2003)
-    assert _umberger(u, a, ln, fl, v, f, *one, 2010, NO_TERMS)[0] == pytest.approx(e2010)
+    assert umberger_power(u, a, ln, fl, v, f, *one, 2003, NO_TERMS)[0] == pytest.approx(e2003)
+    assert umberger_power(u, a, ln, fl, v, f, *one, 2010, NO_TERMS)[0] == pytest.approx(e2010)
     assert e2003 != e2010
 
 
@@ -92,7 +92,7 @@ def test_bhargava2004():
     n = u.shape[1]
     fmax, mass = np.full((1, n), 4500.0), np.full((1, n), 1.1)
     r = np.linspace(0.3, 0.8, n)
-    got = _bhargava2004(u, a, ln, fl, v, f, fmax, mass, r, 1.2 * 75, NO_TERMS)[0]
+    got = bhargava2004_power(u, a, ln, fl, v, f, fmax, mass, r, 1.2 * 75, NO_TERMS)[0]
     expected = 1.2 * 75 + sum(bhargava(*STATES[i], 4500.0, 1.1, r[i]) for i in range(n))
     assert got == pytest.approx(expected, rel=1e-12)
 

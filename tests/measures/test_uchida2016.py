@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from scone_py.measures.metabolics import NO_TERMS, _uchida2016
+from scone_py.measures.metabolics import NO_TERMS, uchida2016_power
 
 
 def uchida_muscle(u, a, lnorm, f_iso, v, f_active, lopt, vmax, mass, r):
@@ -51,7 +51,7 @@ def test_uchida2016_matches_the_published_model_on_every_branch():
     r = np.array([0.721, 0.759, 0.546, 0.484, 0.5, 0.55])  # seed 001 Appendix A slow-twitch ratios
     body_mass = 75.0
     per_sim = lambda x: np.ascontiguousarray(np.broadcast_to(x, (nsim, nm)))  # each simulation's muscle table
-    got = _uchida2016(u, a, lnorm, f_iso, v, f_active, per_sim(lopt), per_sim(vmax), per_sim(mass), r,
+    got = uchida2016_power(u, a, lnorm, f_iso, v, f_active, per_sim(lopt), per_sim(vmax), per_sim(mass), r,
                       1.2 * body_mass, NO_TERMS)
     for s in range(nsim):
         expected = 1.2 * body_mass + sum(uchida_muscle(u[s, i], a[s, i], lnorm[s, i], f_iso[s, i], v[s, i],
@@ -63,8 +63,8 @@ def test_uchida2016_matches_the_published_model_on_every_branch():
 def test_a_resting_muscle_costs_its_heat_floor():
     """Zero excitation and activation, no motion: 1 W/kg per muscle plus the 1.2 W/kg basal rate."""
     z = np.zeros((1, 2))
-    got = _uchida2016(z, z, np.ones((1, 2)), np.ones((1, 2)), z, z, np.array([[0.1, 0.1]]), np.array([[10.0, 10.0]]),
-                      np.array([[0.5, 2.0]]), np.array([0.5, 0.5]), 1.2 * 80, NO_TERMS)
+    got = uchida2016_power(z, z, np.ones((1, 2)), np.ones((1, 2)), z, z, np.array([[0.1, 0.1]]),
+                           np.array([[10.0, 10.0]]), np.array([[0.5, 2.0]]), np.array([0.5, 0.5]), 1.2 * 80, NO_TERMS)
     assert got[0] == pytest.approx(1.2 * 80 + 0.5 + 2.0)
 
 

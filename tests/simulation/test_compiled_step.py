@@ -1,0 +1,136 @@
+"""The compiled control step (scone_py.simulation.compiled_step): the sensor frame, trajectory, measures,
+terminations and next excitations of each control step in one kernel call give the Python reference's
+(BatchSimulation(compiled_step=False)) fitness, end times, trajectory and every measure's result to the last bit."""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from scone_py.core.parfile import read_par
+from scone_py.measures.base import walk
+from scone_py.scenario.init import values_from_par
+from scone_py.scenario.load import load_scenario
+from scone_py.simulation.batch import BatchSimulation, noise_trials
+from tests.conftest import REPO
+
+STUDY = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness"
+RS2 = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
+RS2_PAR = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par"
+
+
+def _population(scenario, par, n, overrides=None):
+    sc = load_scenario(scenario, overrides=overrides)
+    v = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
+    return [v] + noise_trials(sc, v, n - 1, noise=0.02)
+
+
+def _result(b: BatchSimulation) -> dict:
+    f = b.fitness()
+    tr = b.trajectory
+    out = {"fitness": f.tolist(), "end": b.end_time.tolist(), "failed": b.failed.tolist(),
+           "time": list(tr.time), "qpos": np.array(tr.qpos).tolist(), "com": np.array(tr.com).tolist(),
+           "leg_state": np.array(tr.leg_state).tolist(), "excitation": b.plant.excitation.tolist()}
+    for m in walk(b.measure):
+        out[m.name + ":" + m.comp.type_name] = m.raw(b.end_time, b.max_duration).tolist()
+    return out
+
+
+def _both(scenario, values, duration, overrides=None, runs=(None,)):
+    results = []
+    for compiled in (True, False):
+        b = BatchSimulation(scenario, values, overrides=overrides, compiled_step=compiled)
+        for d in runs:
+            b.run(duration if d is None else d)
+        assert (b._compiled is not None) == compiled, b.compiled_step_reason
+        results.append(_result(b))
+    return results
+
+
+def test_the_shipped_gait_and_its_noisy_copies_agree_to_the_last_bit():
+    """The RS2 gait (GaitMeasure, two cubed-activation EffortMeasures, banked DofMeasures and a ReactionForceMeasure
+    from 1 s) and five copies with 2 % parameter noise, most of which fall: 3 s."""
+    compiled, reference = _both(RS2, _population(RS2, RS2_PAR, 6), 3.0)
+    assert compiled == reference
+    assert min(reference["end"]) < 3.0  # some copies fell: the termination path was taken
+
+
+def test_the_seed_001_objective_agrees_to_the_last_bit():
+    """Seed 001's objective: GaitMeasure, Uchida2016 cost of transport, banked activation, joint-limit and knee
+    ligament penalties (the limit moments), and the probe-fed GRF-rate and head-acceleration measures."""
+    scenario = STUDY / "pf_weakness_afo.scone"
+    compiled, reference = _both(scenario, _population(scenario, STUDY / "init" / "org.par", 3), 2.0)
+    assert compiled == reference
+    assert all(v > 0 for v in reference["GRFJerk:GrfRateMeasure"])
+
+
+@pytest.fixture()
+def mixed(tmp_path):
+    """The RS2 scenario with an objective of windowed and nested gait and effort measures of every kind the kernel
+    computes, and a disabled one."""
+    shutil.copytree(REPO / "scenarios", tmp_path / "scenarios")
+    sc = tmp_path / "scenarios" / "gait" / "H0918v3_RS2.scone"
+    sc.write_text(sc.read_text().replace("<< ../measures/gait_walk_1ms.scone >>", """CompositeMeasure {
+        GaitMeasure { name = Gait weight = 100 threshold = 0.05 termination_height = 0.85 min_velocity = 1.0 }
+        GaitMeasure { name = LateGait start_time = 0.7 weight = 1 min_velocity = 1.2 max_velocity = 1.3 }
+        CompositeMeasure { name = Late start_time = 0.5
+            EffortMeasure { name = W measure_type = Wang2012 use_cost_of_transport = 1 stop_time = 1.5 }
+            EffortMeasure { name = U measure_type = Uchida2016 }
+            EffortMeasure { name = U3 measure_type = Umberger2003 include = "*_r" }
+            EffortMeasure { name = U10 measure_type = Umberger2010 }
+            EffortMeasure { name = B measure_type = Bhargava2004 exclude = "soleus_*" }
+        }
+        EffortMeasure { name = A measure_type = MuscleActivation use_muscle_volume_weighting = 1 }
+        EffortMeasure { name = A2 measure_type = SquaredMuscleActivation }
+        EffortMeasure { name = A3 measure_type = CubedMuscleActivation use_muscle_volume_weighting = 1 }
+        EffortMeasure { name = F measure_type = TotalForce }
+        EffortMeasure { name = S2 measure_type = SquaredMuscleStress }
+        EffortMeasure { name = S3 measure_type = CubedMuscleStress }
+        EffortMeasure { name = C measure_type = Constant }
+        EffortMeasure { name = Off disabled = 1 measure_type = Wang2012 }
+        DofMeasure { name = Knee dof = knee_angle_r position { min = -50 max = -10 abs_penalty = 1 } }
+    }"""))
+    return sc
+
+
+def test_windows_nesting_and_every_effort_kind_agree_with_the_reference(mixed):
+    compiled, reference = _both(mixed, _population(mixed, RS2_PAR, 3), 2.0)
+    assert compiled == reference
+    assert reference["Off:EffortMeasure"] == [0.0] * 3
+    assert all(v > 0 for v in reference["W:EffortMeasure"])
+
+
+def test_a_run_in_parts_equals_one_run():
+    """run(0.8) then run(): the second run starts from the excitations the compiled step computed last."""
+    values = _population(RS2, RS2_PAR, 2)
+    whole = BatchSimulation(RS2, values)
+    whole.run(2.0)
+    parts = BatchSimulation(RS2, values)
+    parts.run(0.8)
+    parts.run(1.2)
+    assert parts._compiled is not None
+    assert _result(parts) == _result(whole)
+
+
+def test_the_recorded_channels_agree():
+    """SCONE's channels at 100 Hz (what evaluate writes to the .sto): the recorder samples between the compiled
+    step's measures and its controller, as between the Python step's record and control."""
+    values = _population(RS2, RS2_PAR, 2)
+    rows = []
+    for compiled in (True, False):
+        b = BatchSimulation(RS2, values, record=100, compiled_step=compiled)
+        b.run(1.5)
+        assert (b._compiled is not None) == compiled
+        rows.append((b.recorder.times, np.array(b.recorder.rows)))
+    assert rows[0][0] == rows[1][0] and len(rows[0][0]) == 151
+    assert np.array_equal(rows[0][1], rows[1][1], equal_nan=True)
+
+
+def test_what_keeps_the_python_step():
+    unbanked = BatchSimulation(RS2, [{}], bank=False)
+    unbanked.run(0.05)
+    assert unbanked._compiled is None and unbanked.compiled_step_reason.startswith("measure DofRT")
+    off = BatchSimulation(RS2, [{}], compiled_step=False)
+    off.run(0.05)
+    assert off.compiled_step_reason == "switched off (compiled_step=False)"
