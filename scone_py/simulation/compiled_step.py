@@ -160,6 +160,7 @@ class CompiledStep:
         head, tail = rf.excitation_tables(sim.history, sim.delay_scale)
         self.reflex = (head, tail, rf.target.astype(np.int64, copy=False), sim.amin, sim.amax)
         self.reflex_out = np.empty_like(rf.C0)
+        self.applied_reflex_out = np.empty_like(rf.C0)
         #: the next control step's excitations (nsim, n_muscles): the plant's are those of the step just taken
         self.next_excitation = np.zeros_like(sim.plant.excitation)
 
@@ -253,14 +254,13 @@ class CompiledStep:
         if row >= self.n_rows:  # a run longer than max_duration: the tables grow
             self._grow()
         recorder = sim.recorder
-        if recorder is None or sim.time < recorder.next_time - 1e-9:  # (Recorder.sample's test)
-            _after_step(sim.time, row, h.count, True, True, self._frame_args, self._control_args)
-            h.count += 1
-        else:  # the recorder samples the state before the controller moves on (its gait states, reflex outputs)
-            _after_step(sim.time, row, h.count, True, False, self._frame_args, self._control_args)
-            h.count += 1
-            recorder.sample(self.reflex_out)
-            _after_step(sim.time, row, h.count, False, True, self._frame_args, self._control_args)
+        sampling = recorder is not None and sim.time >= recorder.next_time - 1e-9  # (Recorder.sample's test)
+        if sampling:  # the outputs of the step just taken: the kernel's controller computes the next ones
+            self.applied_reflex_out[:] = self.reflex_out
+        _after_step(sim.time, row, h.count, self._frame_args, self._control_args)
+        h.count += 1
+        if sampling:  # the gait states before the controller moved them on: the trajectory row's
+            recorder.sample(self.applied_reflex_out, leg_state=self.traj_state[row] if self.has_machine else None)
         self._row = row + 1
 
     def _bind(self) -> None:
@@ -393,15 +393,12 @@ def _effort_value(kind, k, n, idx, u, a, mout, mass, lopt, vmax, fmax, slow, pcs
 
 
 @njit(cache=True)
-def _after_step(t, row, count, frame_part, control_part, frame_args, control_args):
-    """One control step's work after the plant's step (see the module's docstring): with frame_part the sensor
-    frame, the trajectory row, the measures and the terminations (_frame_part); with control_part the next
-    excitations (_control_part). count: the history's frame count before this step's frame."""
-    if frame_part:
-        _frame_part(t, row, count, *frame_args)
-        count += 1
-    if control_part:
-        _control_part(count, *control_args)
+def _after_step(t, row, count, frame_args, control_args):
+    """One control step's work after the plant's step (see the module's docstring): the sensor frame, the
+    trajectory row, the measures and the terminations (_frame_part), then the next excitations (_control_part).
+    count: the history's frame count before this step's frame."""
+    _frame_part(t, row, count, *frame_args)
+    _control_part(count + 1, *control_args)
 
 
 @njit(cache=True)

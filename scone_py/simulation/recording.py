@@ -34,6 +34,7 @@ from numba import njit
 
 from scone_py.devices.laws import OUT_MOMENT
 from scone_py.model import muscles as mus
+from scone_py.simulation.legs import leg_contact
 
 MUSCLE_CHANNELS = ("excitation", "activation", "fiber_length", "fiber_length_norm", "fiber_velocity",
                    "fiber_velocity_norm", "force", "force_norm", "active_fiber_force", "tendon_length", "mtu_length")
@@ -63,6 +64,95 @@ def leg_channels(contact_out, spheres, first, grf, cop, bw, state, out):
             out[s, i, 4] = free
             out[s, i, 5] = state[s, i]
             out[s, i, 6] = -moment
+
+
+class _MuscleState:
+    """What the metabolic kernels read (EffortRT._metabolic): excitation, activation (nsim, n_muscles) and the
+    muscle kernel's outputs (nsim, n_muscles, N_OUT)."""
+
+    def __init__(self, excitation, activation, muscle_out):
+        self.excitation, self.activation, self.muscle_out = excitation, activation, muscle_out
+
+
+@njit(cache=True)
+def fill_row(row, qpos, qvel, acc, qpos_adr, dof_adr, limit_out, limit_of, limit_cols, moment, moment_cols,
+             device_out, on_dof, excitation, activation, fiber_length, mout, mtable, mtu_length, contact_out,
+             spheres, first, bw, state, subtree_com, root, three_d, device_channels, power, total, reflex,
+             has_reflex):
+    """Recorder.sample's row (nsim, channels) in its column order (the module's docstring): each block as the
+    Python assembly computes it (the limit moments summed per dof in force order, the device moments as the sum of
+    each device's moment on its coordinate, the legs' GRF from leg_contact, their channels from leg_channels)."""
+    nsim, nd, nm = qpos.shape[0], qpos_adr.shape[0], activation.shape[1]
+    nlegs = first.shape[0] - 1
+    limit = np.zeros((nsim, qvel.shape[1]))
+    grf, cop = np.empty((nsim, nlegs, 3)), np.empty((nsim, nlegs, 3))
+    raw, load = np.empty((nsim, nlegs, 3)), np.empty((nsim, nlegs))
+    legs = np.empty((nsim, nlegs, len(LEG_CHANNELS)))
+    for s in range(nsim):
+        for i in range(limit_of.shape[0]):
+            limit[s, limit_of[i]] += limit_out[s, i]
+    if nlegs:
+        leg_contact(contact_out, spheres, first, bw, grf, cop, raw, load)
+        leg_channels(contact_out, spheres, first, grf, cop, bw, state.astype(np.float64), legs)
+    for s in range(nsim):
+        for d in range(nd):
+            row[s, 3 * d] = qpos[s, qpos_adr[d]]
+            row[s, 3 * d + 1] = qvel[s, dof_adr[d]]
+            row[s, 3 * d + 2] = acc[s, dof_adr[d]]
+        k = 3 * nd
+        for c in range(limit_cols.shape[0]):
+            row[s, k] = limit[s, limit_cols[c]]
+            k += 1
+        for c in range(moment_cols.shape[0]):
+            row[s, k] = moment[s, moment_cols[c]]
+            k += 1
+        for c in range(on_dof.shape[1]):
+            m = 0.0
+            for i in range(on_dof.shape[0]):
+                if on_dof[i, c] != 0.0:
+                    m += device_out[s, i, OUT_MOMENT] * on_dof[i, c]
+            row[s, k] = m
+            k += 1
+        for m in range(nm):
+            f = mout[s, m, mus.OUT_TENDON_FORCE]
+            row[s, k] = excitation[s, m]
+            row[s, k + 1] = activation[s, m]
+            row[s, k + 2] = fiber_length[s, m]
+            row[s, k + 3] = mout[s, m, mus.OUT_NORM_LENGTH]
+            row[s, k + 4] = mout[s, m, mus.OUT_FIBER_VELOCITY]
+            row[s, k + 5] = mout[s, m, mus.OUT_NORM_VELOCITY]
+            row[s, k + 6] = f
+            row[s, k + 7] = f / mtable[s, m, mus.FMAX]
+            row[s, k + 8] = mout[s, m, mus.OUT_ACTIVE_FORCE]
+            row[s, k + 9] = mout[s, m, mus.OUT_TENDON_LENGTH]
+            row[s, k + 10] = mtu_length[s, m]
+            k += len(MUSCLE_CHANNELS)
+        for i in range(nlegs):
+            for c in range(len(LEG_CHANNELS)):
+                row[s, k] = legs[s, i, c]
+                k += 1
+        row[s, k] = subtree_com[s, root, 0]
+        row[s, k + 1] = subtree_com[s, root, 1]
+        k += 2
+        if three_d:
+            for i in range(nlegs):
+                row[s, k] = grf[s, i, 2] * bw
+                row[s, k + 1] = cop[s, i, 2]
+                k += 2
+            row[s, k] = subtree_com[s, root, 2]
+            k += 1
+        for c in range(device_channels.shape[0]):
+            row[s, k] = device_out[s, device_channels[c, 0], device_channels[c, 1]]
+            k += 1
+        for c in range(power.shape[1]):
+            row[s, k] = power[s, c]
+            k += 1
+        row[s, k] = total[s]
+        k += 1
+        if has_reflex:
+            for c in range(reflex.shape[1]):
+                row[s, k] = reflex[s, c]
+                k += 1
 
 
 def energy_measure(sim):
@@ -101,6 +191,13 @@ class Recorder:
         self.period = 1.0 / float(frequency)
         self.next_time = 0.0
         self.names = self._names()
+        #: rows written by one kernel call (fill_row); the Python assembly (the reference, the same numbers) for a
+        #: simulation built with compiled_step=False
+        self.compiled = bool(getattr(sim, "use_compiled_step", True))
+        self._tables = None
+        nsim = sim.plant.nsim
+        self._no_state = np.full((nsim, len(sim.legs)), -1, dtype=np.int64)
+        self._no_reflex = np.zeros((nsim, len(sim.controller.reflex_names) if sim.controller is not None else 0))
         self.rows: list[np.ndarray] = []  # each (nsim, n_channels)
         self.times: list[float] = []
 
@@ -156,8 +253,9 @@ class Recorder:
                 names.append(f"{n}.reflex" if k == 0 else f"{n}.reflex#{k}")
         return names
 
-    def sample(self, reflex_outputs: np.ndarray | None = None) -> None:
-        """Record a row if the simulation time has reached the next sample time."""
+    def sample(self, reflex_outputs: np.ndarray | None = None, leg_state: np.ndarray | None = None) -> None:
+        """Record a row if the simulation time has reached the next sample time: the reflexes' outputs and the legs'
+        gait states (nsim, legs) are those given, by default the controller's current ones."""
         sim = self.sim
         if sim.time < self.next_time - 1e-9:
             return
@@ -166,6 +264,11 @@ class Recorder:
         P = pl.muscle_table
         nsim = pl.nsim
         row = np.empty((nsim, len(self.names)))
+        if self.compiled and not sim.pushed_bodies and not any(self.script_channels):
+            self._compiled_row(row, reflex_outputs, leg_state)
+            self.rows.append(row)
+            self.times.append(sim.time)
+            return
         k = 0
 
         def put(block: np.ndarray) -> None:  # the next columns of the row
@@ -194,7 +297,7 @@ class Recorder:
             row[:, k + c:k + nc * nm:nc] = values
         k += nc * nm
         if sim.legs:
-            put(self._legs().reshape(nsim, -1))
+            put(self._legs(leg_state).reshape(nsim, -1))
         put(sim.subtree_com[:, sim.root_body, :2])
         if self.three_d:
             if sim.legs:
@@ -221,6 +324,35 @@ class Recorder:
         self.rows.append(row)
         self.times.append(sim.time)
 
+    def _compiled_row(self, row: np.ndarray, reflex_outputs: np.ndarray | None, leg_state: np.ndarray | None) -> None:
+        """The row sample() assembles, written by one kernel call (fill_row) from what Python computes around it:
+        the accelerations (MuJoCo's forward dynamics on a scratch MjData), the muscles' moments and the metabolic
+        terms (the energy measure's kernel) with their total. The same numbers; no pushes, no script channels."""
+        sim = self.sim
+        pl = sim.plant
+        nsim, nm = pl.nsim, pl.n_muscles
+        mout = pl.muscle_out.reshape(nsim, nm, -1)
+        power = self.energy.muscle_power(_MuscleState(pl.excitation, pl.activation, mout))
+        total = power.sum(axis=1) + self.energy.basal
+        machine = sim.controller.machine if sim.controller is not None else None
+        state = leg_state if leg_state is not None else machine.state if machine is not None else self._no_state
+        reflex = reflex_outputs if reflex_outputs is not None else self._no_reflex
+        if self._tables is None:
+            spheres, first = sim._leg_spheres_table() if sim.legs else (np.zeros(0, dtype=np.int64),
+                                                                         np.zeros(1, dtype=np.int64))
+            self._tables = (np.asarray(sim.qpos_adr, dtype=np.int64), np.asarray(sim.dof_adr, dtype=np.int64),
+                            np.array([x.dof for x in pl.model.limit_forces], dtype=np.int64),
+                            np.array(self.limit_dofs, dtype=np.int64),
+                            np.asarray(sim.dof_adr[self.joint_dofs], dtype=np.int64).reshape(-1),
+                            np.ascontiguousarray(self.device_on_dof, dtype=float), spheres, first,
+                            np.array(self.device_channels, dtype=np.int64).reshape(-1, 2))
+        qpos_adr, dof_adr, limit_of, limit_cols, mm_cols, on_dof, spheres, first, dev_ch = self._tables
+        fill_row(row, pl.qpos, pl.qvel, self._acceleration(), qpos_adr, dof_adr, pl.limit_out, limit_of, limit_cols,
+                 pl.muscle_moment(), mm_cols, pl.device_out, on_dof, pl.excitation, pl.activation, pl.fiber_length,
+                 mout, pl.muscle_table, pl.mtu_length, pl.contact_out, spheres, first, float(sim.bw), state,
+                 sim.subtree_com, int(sim.root_body), self.three_d, dev_ch, power, total, reflex,
+                 sim.controller is not None)
+
     def _acceleration(self) -> np.ndarray:
         """(nsim, nv) accelerations of MuJoCo's forward dynamics at the current state with the current applied
         forces, on a scratch MjData (the batch's own qacc stays as the integrator left it)."""
@@ -239,14 +371,14 @@ class Recorder:
             out[s] = d.qacc
         return out
 
-    def _legs(self) -> np.ndarray:
+    def _legs(self, leg_state: np.ndarray | None = None) -> np.ndarray:
         sim = self.sim
         pl = sim.plant
         out = np.empty((pl.nsim, len(sim.legs), len(LEG_CHANNELS)))
         grf, cop, _ = sim.leg_grf_cop()
         machine = sim.controller.machine if sim.controller is not None else None
-        state = (machine.state.astype(float) if machine is not None
-                 else np.full((pl.nsim, len(sim.legs)), -1.0))
+        state = (leg_state.astype(float) if leg_state is not None else machine.state.astype(float)
+                 if machine is not None else np.full((pl.nsim, len(sim.legs)), -1.0))
         spheres, first = sim._leg_spheres_table()
         leg_channels(pl.contact_out, spheres, first, grf, cop, float(sim.bw), state, out)
         return out

@@ -134,3 +134,21 @@ def test_what_keeps_the_python_step():
     off = BatchSimulation(RS2, [{}], compiled_step=False)
     off.run(0.05)
     assert off.compiled_step_reason == "switched off (compiled_step=False)"
+
+
+@pytest.mark.parametrize("scenario, par", [
+    ("Gait3D - H1922 - Hyfydy.scone", "H1922GaitRS2Hfd4.par"),  # 3D channels; its noise controller: Python step
+    ("Gait2D - H0918 - OpenSim3.scone", "H0918GaitRS2Osim3.par"),  # an imported OpenSim model
+])
+def test_the_recorded_rows_of_scone_gaits_agree(scone_files, scenario, par):
+    """The recorder's compiled row (fill_row) against its Python assembly on SCONE's own scenarios (shared)."""
+    path = scone_files / "Examples3" / scenario
+    values = _population(path, scone_files / "Examples3" / "init" / par, 2)
+    rows = []
+    for compiled in (True, False):
+        b = BatchSimulation(path, values, record=100, compiled_step=compiled)
+        assert b.recorder.compiled == compiled
+        b.run(0.5)
+        rows.append(np.array(b.recorder.rows))
+    assert rows[0].shape == rows[1].shape and rows[0].shape[0] == 51
+    assert np.array_equal(rows[0], rows[1], equal_nan=True)
