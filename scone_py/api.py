@@ -123,6 +123,7 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
         from scone_py.plant.callback import plant_callback
 
         plant_callback()  # loaded (or compiled) now, so that it counts as start-up
+    sim.prepare()  # the compiled control step's kernel too
     stepping = time.perf_counter()
     sim.run()
     fitness = float(sim.fitness()[0])

@@ -102,7 +102,7 @@ def announce_compiling() -> None:
     from scone_py.core.sources import NUMBA_CACHE as cache
 
     if cache.get("fresh"):
-        print("compiling scone-py's kernels, once for this version (about a minute; cached in "
+        print("compiling scone-py's kernels, once for this version (one to two minutes on 2 cores; cached in "
               f"{cache['folder']})", file=sys.stderr, flush=True)
         cache["fresh"] = False
 

@@ -831,8 +831,9 @@ class BatchSimulation:
             self.plant.update_sensors(stepped_only=True)
             self._frame += 1
 
-    def _use_compiled_step(self) -> None:
-        """Decide, at the first run, whether the control steps run compiled."""
+    def prepare(self) -> None:
+        """Decide whether the control steps run compiled and load (or compile) the kernel now; run() does it at its
+        start when not done before (api.evaluate calls it first, so that loading counts as start-up)."""
         if self._compiled is not None or self.compiled_step_reason is not None:
             return
         from scone_py.simulation import compiled_step
@@ -840,6 +841,7 @@ class BatchSimulation:
         reason = "switched off (compiled_step=False)" if not self.use_compiled_step else compiled_step.why_not(self)
         if reason is None:
             self._compiled = compiled_step.CompiledStep(self)
+            self._compiled.load_kernels()
         else:
             self.compiled_step_reason = reason
 
@@ -852,7 +854,7 @@ class BatchSimulation:
 
         # the plant's control callback stays installed for the whole run (each plant step would otherwise install
         # and remove it: about 10 us per control step)
-        self._use_compiled_step()
+        self.prepare()
         try:
             with installed() if self.plant.callback else nullcontext():
                 for _ in range(n):

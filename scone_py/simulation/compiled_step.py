@@ -245,6 +245,14 @@ class CompiledStep:
         self.variation = (last_x, np.array([chain_window(ch) for kind, _, ch in leaves if kind == "variation"])
                           .reshape(-1, 3))
 
+    def load_kernels(self) -> None:
+        """Compile the kernel for this simulation's argument types, or load it from numba's cache, now (rather than
+        at the first step)."""
+        from numba import typeof
+
+        args = (float(self.sim.time), self._row, self.sim.history.count, self._frame_args, self._control_args)
+        _after_step.compile(tuple(typeof(a) for a in args))
+
     # -- the step ------------------------------------------------------------------------------------------------
     def after_step(self) -> None:
         """Sensor frame, trajectory row, measures, terminations and the next excitations at the current state."""
