@@ -37,10 +37,10 @@ EFFORT_KINDS = {"Constant": 0, "Wang2012": 1, "Uchida2016": 2, "Umberger2003": 3
 
 def _measure_leaves(sim):
     """(kind, measure, chain) for every measure of the tree below composites, kind one of "bank", "gait",
-    "effort", "variation", or ("other", reason)."""
+    "effort", "variation", "step", or ("other", reason)."""
     from scone_py.measures.base import CompositeRT
     from scone_py.measures.body import VariationRT
-    from scone_py.measures.gait import GaitRT
+    from scone_py.measures.gait import GaitRT, StepRT
     from scone_py.measures.metabolics import EffortRT
 
     probed = {id(m) for m, *_ in sim._probed}
@@ -60,6 +60,8 @@ def _measure_leaves(sim):
             out.append(("effort" if ok else ("other", f"EffortMeasure {m.kind}"), m, chain))
         elif isinstance(m, VariationRT) and id(m) in probed:
             out.append(("variation", m, chain))
+        elif type(m) is StepRT:
+            out.append(("step", m, chain))
         else:
             out.append((("other", type(m).__name__), m, chain))
 
@@ -201,14 +203,13 @@ class CompiledStep:
         cap = self.n_rows
         self.gait_state = (term, prev, contact, final, np.zeros((len(gaits), nsim, cap)),
                            np.zeros((len(gaits), nsim, cap)),
-                           np.array([[len(s) for s in g.steps] for g in gaits], dtype=np.int64).reshape(-1, nsim),
+                           np.zeros((len(gaits), nsim), dtype=np.int64),  # steps in this run's rows
                            np.array([[s[-1][0] if s else 0.0 for s in g.steps] for g in gaits]).reshape(-1, nsim))
         self.gait_params = (
             np.array([[g.termination_height * h for h in g.init_height] for g in gaits]).reshape(-1, nsim),
             np.array([[g.continue_after_fall, g.load_threshold, g.min_step] for g in gaits]).reshape(-1, 3),
             np.array([g.direction for g in gaits]).reshape(-1, 3),
             np.array([chain_window(ch) for kind, _, ch in leaves if kind == "gait"]).reshape(-1, 3))
-        self._gait_steps0 = [[len(s) for s in g.steps] for g in gaits]
 
         efforts = [m for kind, m, _ in leaves if kind == "effort"]
         self.efforts = efforts
@@ -239,6 +240,13 @@ class CompiledStep:
                        np.array([s._constants[:4] for s in stats], dtype=float).reshape(-1, 4),
                        np.array([chain_window(ch) for kind, _, ch in leaves if kind == "effort"]).reshape(-1, 3),
                        integral, prev_t, prev_p, first_t, extreme, count, final_x)
+
+        steps = [m for kind, m, _ in leaves if kind == "step"]
+        self.step_measures = steps
+        S = len(steps)
+        self.step_records = (np.zeros((S, cap)), np.zeros((S, cap, nsim, nlegs)), np.zeros((S, cap, nsim, nlegs, 3)),
+                             np.zeros((S, cap, nsim), dtype=np.bool_), np.zeros(S, dtype=np.int64),
+                             np.array([chain_window(ch) for kind, _, ch in leaves if kind == "step"]).reshape(-1, 3))
 
         variations = [m for kind, m, _ in leaves if kind == "variation"]
         (last_x,) = _stack_views(variations, ("last_x",), nsim)
@@ -284,7 +292,8 @@ class CompiledStep:
                             *self.buffers, h.frames, h.capacity, SPINDLE_VELOCITY_FACTOR,
                             self.traj_time, self.traj_qpos, self.traj_com, self.traj_state,
                             self.has_measure, self.top_window, self.top_banked, *self.bank, self.gait_first,
-                            *self.gait_state, *self.gait_params, *self.effort, *self.variation, self.machine[2])
+                            *self.gait_state, *self.gait_params, *self.effort, *self.variation, *self.step_records,
+                            self.machine[2])
         self._control_args = (h.frames, h.capacity, h.dt, pl.xipos, sim.foot_bodies, int(sim.pelvis),
                               self.has_machine, self.n_gates, *self.machine, *self.reflex, self.reflex_out,
                               self.next_excitation)
@@ -298,6 +307,9 @@ class CompiledStep:
         term, prev, contact, final, st, sl, ns, last = self.gait_state
         self.gait_state = (term, prev, contact, final, np.concatenate([st, np.zeros_like(st)], axis=2),
                            np.concatenate([sl, np.zeros_like(sl)], axis=2), ns, last)
+        rec_t, rec_grf, rec_cop, rec_mask, rec_n, win = self.step_records
+        self.step_records = (*(np.concatenate([a, np.zeros_like(a)], axis=1) for a in (rec_t, rec_grf, rec_cop,
+                                                                                        rec_mask)), rec_n, win)
         self.n_rows = 2 * n
         self._bind()
 
@@ -315,10 +327,17 @@ class CompiledStep:
         _, _, _, _, st, sl, ns, last = self.gait_state
         for g_i, g in enumerate(self.gaits):
             for s in range(sim.plant.nsim):
-                n0 = len(g.steps[s])
-                g.steps[s].extend((float(st[g_i, s, j]), float(sl[g_i, s, j])) for j in range(n0, ns[g_i, s]))
-        for g_i, g in enumerate(self.gaits):
+                g.steps[s].extend((float(st[g_i, s, j]), float(sl[g_i, s, j])) for j in range(ns[g_i, s]))
             g._compiled_first = bool(self.gait_first[g_i])
+        ns[:] = 0
+        rec_t, rec_grf, rec_cop, rec_mask, rec_n, _ = self.step_records
+        for k, m in enumerate(self.step_measures):
+            for j in range(rec_n[k]):
+                m.t.append(float(rec_t[k, j]))
+                m.grf_y.append(rec_grf[k, j].copy())
+                m.cop.append(rec_cop[k, j].copy())
+                m.mask.append(rec_mask[k, j].copy())
+        rec_n[:] = 0
 
 
 @njit(cache=True)
@@ -438,7 +457,8 @@ def _frame_part(t, row, count, running, end_time, qpos, qvel, qacc, xipos, subtr
                 b_count, gait_first, g_term, g_prev, g_contact, g_final, g_step_t, g_step_len, g_nstep, g_last,
                 g_height, g_prm, g_dir, g_window, e_kind, e_idx, e_n, e_mass, e_lopt, e_vmax, e_fmax, e_slow,
                 e_pcsa, e_volume, e_weighted, e_basal, e_body_mass, e_consts, e_window, e_integral, e_prev_t,
-                e_prev_p, e_first_t, e_extreme, e_count, e_final_x, v_last_x, v_window, state):
+                e_prev_p, e_first_t, e_extreme, e_count, e_final_x, v_last_x, v_window, rec_t, rec_grf, rec_cop,
+                rec_mask, rec_n, rec_window, state):
     """The sensor frame into the history slot of frame ``count``, the trajectory row, the measures' samples and
     the terminations."""
     nsim = qpos.shape[0]
@@ -506,6 +526,18 @@ def _frame_part(t, row, count, running, end_time, qpos, qvel, qacc, xipos, subtr
                                   e_fmax, e_slow, e_pcsa, e_volume, e_weighted[e], e_basal[e], e_body_mass[e])
                 penalty_add(t, v, running, e_consts[e, 0], e_consts[e, 1], e_consts[e, 2], e_consts[e, 3], 0,
                              e_integral[e], e_prev_t[e], e_prev_p[e], e_first_t[e], e_extreme[e], e_count[e])
+            for k in range(rec_t.shape[0]):  # StepRT.update: the samples its gait cycles are found from
+                if not _active(rec_window[k], t):
+                    continue
+                n = rec_n[k]
+                rec_t[k, n] = t
+                for s in range(nsim):
+                    rec_mask[k, n, s] = running[s]
+                    for i in range(grf.shape[1]):
+                        rec_grf[k, n, s, i] = grf[s, i, 1]
+                        for c in range(3):
+                            rec_cop[k, n, s, i, c] = cop[s, i, c]
+                rec_n[k] = n + 1
             for k in range(v_last_x.shape[0]):
                 if not _active(v_window[k], t):
                     continue

@@ -152,3 +152,23 @@ def test_the_recorded_rows_of_scone_gaits_agree(scone_files, scenario, par):
         rows.append(np.array(b.recorder.rows))
     assert rows[0].shape == rows[1].shape and rows[0].shape[0] == 51
     assert np.array_equal(rows[0], rows[1], equal_nan=True)
+
+
+def test_the_seed_002_objective_with_its_step_measure_agrees():
+    """Seed 002's objective (the thesis's verbatim measures, a StepMeasure among them) on its unimpaired gait and two
+    noisy copies: the StepMeasure's samples and every result the same."""
+    study = REPO / "scenarios" / "studies" / "equinus_negative_stiffness_afo"
+    scenario = study / "unimpaired.scone"
+    values = _population(scenario, study / "init" / "unimpaired.par", 3)
+    runs = []
+    for compiled in (True, False):
+        b = BatchSimulation(scenario, values, compiled_step=compiled)
+        b.run(3.0)
+        assert (b._compiled is not None) == compiled
+        step = next(m for m in walk(b.measure) if m.comp.type_name == "StepMeasure")
+        runs.append((_result(b), step.t, np.array(step.grf_y), np.array(step.cop), np.array(step.mask),
+                     [len(step.cycles(s)) for s in range(3)]))
+    (a, *sa), (r, *sr) = runs
+    assert a == r
+    assert sa[0] == sr[0] and all(np.array_equal(x, y) for x, y in zip(sa[1:4], sr[1:4])) and sa[4] == sr[4]
+    assert min(sr[4]) >= 2  # gait cycles were found in 3 s
