@@ -172,3 +172,23 @@ def test_the_seed_002_objective_with_its_step_measure_agrees():
     assert a == r
     assert sa[0] == sr[0] and all(np.array_equal(x, y) for x, y in zip(sa[1:4], sr[1:4])) and sa[4] == sr[4]
     assert min(sr[4]) >= 2  # gait cycles were found in 3 s
+
+
+@pytest.mark.parametrize("scenario, reason", [
+    ("studies/afo_stiffness_pf_weakness/pf_weakness_afo.scone", None),
+    ("studies/afo_stiffness_pf_weakness/healthy.scone", None),
+    ("studies/pathophysiology_afo/baseline.scone", None),
+    ("studies/equinus_negative_stiffness_afo/altered.scone", None),
+    ("studies/equinus_negative_stiffness_afo/afo_torque.scone", None),
+    ("studies/viscoelastic_afo/afo.scone", None),
+    ("studies/viscoelastic_afo/afo_tracking.scone", "measure MimicRT"),
+    ("gait/H0918v3_GH2010.scone", None),
+    ("gait/H0918v3_RS2_perturbed.scone", "external forces"),
+])
+def test_which_shipped_scenarios_run_compiled(scenario, reason):
+    """The studies' objectives run the compiled step (what their sweeps spend their core-hours on); seed 000's
+    tracking objective and the perturbed gait keep the Python step, and say why."""
+    b = BatchSimulation(REPO / "scenarios" / scenario, [{}])
+    b.prepare()
+    assert b.compiled_step_reason == reason
+    assert (b._compiled is None) == (reason is not None)
