@@ -10,10 +10,11 @@ hold (the measures' states are views of the kernel's tables), so everything afte
 unchanged; the numbers are the same to the last bit (``tests/simulation/test_compiled_step.py``).
 
 It runs what the optimiser's objectives are made of: a gait-state or reflex controller of reflexes only (the fused
-kernels' case) or none, and measure trees of composites, banked penalties (Dof, Muscle and ReactionForce measures),
-GaitMeasure, the metabolic EffortMeasures and the integration-rate measures fed by the plant's probes. Anything
-else (recording SCONE's channels, scripts, feed-forward or noise controllers, pushes, other measures) keeps the
-Python step; :func:`why_not` says why.
+kernels' case), and measure trees of composites, banked penalties (Dof, Muscle and ReactionForce measures),
+GaitMeasure, the EffortMeasure types in EFFORT_KINDS, StepMeasure's samples and the integration-rate measures fed by
+the plant's probes. With SCONE's channels recorded, the recorder samples after the call, from the step's gait states
+and reflex outputs kept for it. Anything else (no controller, scripts, feed-forward or noise controllers, pushes,
+other measures) keeps the Python step; :func:`why_not` says why.
 """
 from __future__ import annotations
 
