@@ -1,10 +1,12 @@
 """The closed loop with the compiled control step against its Python reference, in one run.
 
-Simulates the scenario's .par (and BATCH - 1 copies with 1 % parameter noise) for DURATION s, alternating
-``BatchSimulation(compiled_step=True)`` and ``compiled_step=False`` REPEATS times (each path's kernels loaded before
-anything is timed), with or without SCONE's channels recorded at 100 Hz. Prints the median run times (the batch's
-build excluded), the ratio, simulated seconds per wall second, and checks that both give the same fitness. Both
-paths give the same numbers to the last bit (tests/simulation/test_compiled_step.py).
+Simulates the scenario's .par (and BATCH - 1 copies with 1 % parameter noise) for DURATION s, alternating the
+compiled step's fast path (one ``Batch.step`` and one bound kernel call per control step), its per-step path
+(``use_fast_path = False``: the plant's step, its sensor update and the compiled step as separate calls) and the
+Python reference (``compiled_step=False``) REPEATS times (each path's kernels loaded before anything is timed),
+with or without SCONE's channels recorded at 100 Hz. Prints the median run times (the batch's build excluded), the
+ratios, simulated seconds per wall second, and checks that all give the same fitness. They give the same numbers
+to the last bit (tests/simulation/test_compiled_step.py).
 
 Run: python benchmarks/compiled_step.py [--scenario S --par P] [--batch 1] [--duration 20] [--repeats 3] [--record]
 """
@@ -25,11 +27,20 @@ from scone_py.simulation.batch import BatchSimulation, noise_trials
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(scenario, values, overrides, compiled: bool, record: bool) -> tuple[float, np.ndarray, str | None]:
+#: the paths compared: (label, compiled_step, use_fast_path)
+PATHS = (("fast path", True, True), ("compiled step", True, False), ("Python step", False, False))
+
+
+def _run(scenario, values, overrides, path, record: bool) -> tuple[float, np.ndarray, str | None]:
+    _, compiled, fast = path
     b = BatchSimulation(scenario, values, overrides=overrides, compiled_step=compiled, record=100 if record else None)
+    b.use_fast_path = fast
+    b.prepare()
     t = time.perf_counter()
     b.run()
     elapsed = time.perf_counter() - t
+    if fast and not b.ran_fast_path:
+        raise SystemExit(f"the scenario's control steps do not take the fast path: {b._compiled.fast_reason()}")
     return elapsed, b.fitness(), b.compiled_step_reason
 
 
@@ -47,27 +58,27 @@ def main() -> None:
     nominal = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(args.par)).values))
     values = [nominal] + (noise_trials(sc, nominal, args.batch - 1, noise=0.01) if args.batch > 1 else [])
     short = [f"CmaOptimizer.SimulationObjective.max_duration={min(args.duration, 0.2)}"]
-    for compiled in (True, False):
-        _run(args.scenario, values, short, compiled, args.record)
-    times = {True: [], False: []}
+    for path in PATHS:
+        _run(args.scenario, values, short, path, args.record)
+    times = {p[0]: [] for p in PATHS}
     fitness = {}
     for _ in range(args.repeats):
-        for compiled in (True, False):
-            elapsed, f, reason = _run(args.scenario, values, overrides, compiled, args.record)
-            if compiled and reason is not None:
+        for path in PATHS:
+            elapsed, f, reason = _run(args.scenario, values, overrides, path, args.record)
+            if path[1] and reason is not None:
                 raise SystemExit(f"the scenario's control steps do not run compiled: {reason}")
-            times[compiled].append(elapsed)
-            fitness[compiled] = f
-    same = np.array_equal(fitness[True], fitness[False], equal_nan=True)
+            times[path[0]].append(elapsed)
+            fitness[path[0]] = f
+    same = all(np.array_equal(fitness[p[0]], fitness["Python step"], equal_nan=True) for p in PATHS)
     sim_seconds = args.duration * args.batch
     print(f"{args.scenario.name}, {args.batch} simulation(s) of {args.duration:g} s, "
           f"{'with' if args.record else 'without'} recording, medians of {args.repeats}")
-    for compiled, label in ((True, "compiled step"), (False, "Python step")):
-        m = statistics.median(times[compiled])
-        print(f"  {label:14s} {m:7.3f} s  ({', '.join(f'{t:.3f}' for t in times[compiled])}); "
+    medians = {label: statistics.median(t) for label, t in times.items()}
+    for label, m in medians.items():
+        print(f"  {label:14s} {m:7.3f} s  ({', '.join(f'{t:.3f}' for t in times[label])}); "
               f"{sim_seconds / m:6.1f} simulated s per wall s")
-    print(f"  ratio Python / compiled: {statistics.median(times[False]) / statistics.median(times[True]):.2f}; "
-          f"same fitness: {same}")
+    print(f"  ratio Python / fast path: {medians['Python step'] / medians['fast path']:.2f}; compiled step / fast "
+          f"path: {medians['compiled step'] / medians['fast path']:.2f}; same fitness: {same}")
 
 
 if __name__ == "__main__":

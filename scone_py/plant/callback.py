@@ -300,26 +300,11 @@ def _callback_source(ud_offset: int) -> str:
 
 def _make_callback():
     """Compile the callback, or load it from numba's cache: its source is written once per MuJoCo struct layout into
-    the numba cache folder (scone-py's, per source state: ``scone_py._numba_cache_dir``) and imported from there."""
-    import importlib.util
-    import os
-    import sys
-    import tempfile
-    from pathlib import Path
+    the numba cache folder (scone_py.core.generated) and imported from there."""
+    from scone_py.core.generated import import_generated
 
     ud_offset = mjdata_offsets()[FIELDS.index("userdata")]
-    folder = Path(os.environ.get("NUMBA_CACHE_DIR") or tempfile.gettempdir()) / "scone_py_callback"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"plant_callback_{ud_offset}.py"
-    source = _callback_source(ud_offset)
-    if not path.is_file() or path.read_text() != source:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(source)
-        os.replace(tmp, path)  # atomic: processes starting together all read a whole file
-    spec = importlib.util.spec_from_file_location(f"scone_py_plant_callback_{ud_offset}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # numba's cache finds the module of a cached function by its name
-    spec.loader.exec_module(module)
+    module = import_generated("scone_py_callback", f"plant_callback_{ud_offset}", _callback_source(ud_offset))
     return module.plant_control
 
 

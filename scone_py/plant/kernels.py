@@ -228,7 +228,7 @@ MAX_SPEED = 1e3
 
 
 @njit(cache=True)
-def _flag_diverged(diverged, stepped, time, expected, tolerance, activation, fiber_length, qvel):
+def flag_diverged(diverged, stepped, time, expected, tolerance, activation, fiber_length, qvel):
     """Flag the stepped simulations whose clock MuJoCo reset (it found them unstable), whose muscle states are
     no longer finite, or with a generalised velocity beyond MAX_SPEED (or not finite)."""
     for s in range(diverged.shape[0]):

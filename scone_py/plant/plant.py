@@ -26,9 +26,9 @@ from scone_py.model.mjcf import PlantModel, contact_sensor_force
 from scone_py.plant import callback as cb
 from scone_py.plant import probes
 from scone_py.plant.kernels import (
-    _flag_diverged,
     _step_mask,
     add_by_column,
+    flag_diverged,
     path_generalized_force,
     path_lengths,
     plant_forces,
@@ -271,6 +271,17 @@ class Plant:
     def compute_forces(self) -> None:
         """Muscle, contact and limit forces at the current state of the simulations flagged in ``self.active``;
         advances their muscle states by one step."""
+        head, tail, ctrl = self.force_arguments()
+        if self.paths is None:  # MuJoCo's actuator lengths (the kernel computes its own paths)
+            self.update_mtu_length()
+        plant_forces(*head, self.dt, *tail)
+        if ctrl is not self.ctrl and self.paths is None:
+            self.ctrl[:, :self.n_muscles] = ctrl
+
+    def force_arguments(self) -> tuple[tuple, tuple, np.ndarray]:
+        """The force kernel's arguments before and after the step length (``plant_forces(*head, dt, *tail)``), and
+        the array the kernel writes the muscles' tendon forces into for MuJoCo's actuators (ctrl, or a separate
+        array that compute_forces copies into ctrl). Made once; the same objects while the plant's arrays are."""
         if self._force_args is None:
             nm = self.n_muscles
             ctrl = self.ctrl if self.ctrl.shape[1] == nm else self._ctrl_muscles
@@ -283,12 +294,7 @@ class Plant:
                     self._path_start, self._path_jnt, self._path_moves, self.muscle_qfrc, self.ext_body,
                     self.ext_point, self.external_force, self._frames[0], self._frames[1])
             self._force_args = (head, tail, ctrl)
-        head, tail, ctrl = self._force_args
-        if self.paths is None:  # MuJoCo's actuator lengths (the kernel computes its own paths)
-            self.update_mtu_length()
-        plant_forces(*head, self.dt, *tail)
-        if ctrl is not self.ctrl and self.paths is None:
-            self.ctrl[:, :self.n_muscles] = ctrl
+        return self._force_args
 
     def update_sensors(self, stepped_only: bool = False) -> None:
         """Muscle, contact and limit outputs at the current state, without advancing anything (a zero-length step
@@ -363,7 +369,7 @@ class Plant:
                 for hook in self.substep_hooks:
                     hook(k + 1, mask)
         self._last_stepped = mask
-        _flag_diverged(self.diverged, mask, self.time, expected, 0.5 * self.dt, self.activation, self.fiber_length,
+        flag_diverged(self.diverged, mask, self.time, expected, 0.5 * self.dt, self.activation, self.fiber_length,
                        self.qvel)
         if ids is not None:
             self.active[:] = 1  # sensor updates (update_sensors) compute every simulation

@@ -157,6 +157,12 @@ class BatchSimulation:
         #: why the control steps run as Python calls (None while undecided or when they run compiled)
         self.compiled_step_reason: str | None = None
         self._excitation_ready = False  # the compiled step has computed the next control step's excitations
+        #: whether run() may take the compiled step's fast path (CompiledStep.fast_step: one Batch.step and one bound
+        #: kernel call per control step); the same numbers as without it
+        self.use_fast_path = True
+        self._fast_run = False
+        #: whether the last run() took the fast path
+        self.ran_fast_path = False
         self._bank = None
         self.fused_control = bool(fused_control)
         self._plain_reflexes = None
@@ -802,8 +808,11 @@ class BatchSimulation:
             else:  # the first step: the Python controller (the same kernels)
                 self.plant.excitation[:] = self.control()
                 self._compiled.reflex_out[:] = self._reflex_out
-            self._advance()
-            self._compiled.after_step()
+            if self._fast_run:
+                self._compiled.fast_step()
+            else:
+                self._advance()
+                self._compiled.after_step()
             self._excitation_ready = True
             return
         self.plant.excitation[:] = self.control()
@@ -857,11 +866,15 @@ class BatchSimulation:
         self.prepare()
         try:
             with installed() if self.plant.callback else nullcontext():
+                # the fast path (CompiledStep.fast_step) needs the callback installed: only inside run()
+                self._fast_run = self._compiled is not None and self.use_fast_path and self._compiled.start_fast()
+                self.ran_fast_path = self._fast_run
                 for _ in range(n):
                     if not self.running.any():
                         break
                     self.step()
         finally:
+            self._fast_run = False
             if self._compiled is not None:
                 self._compiled.finish_run()
         return self.trajectory

@@ -137,6 +137,7 @@ class CompiledStep:
         self._controller_tables()
         self._measure_tables()
         self._bind()
+        self._fast = None  # the fast path's bound kernel (_bind_fast)
 
     # -- controller --------------------------------------------------------------------------------------------
     def _controller_tables(self):
@@ -261,9 +262,84 @@ class CompiledStep:
 
         args = (float(self.sim.time), self._row, self.sim.history.count, self._frame_args, self._control_args)
         _after_step.compile(tuple(typeof(a) for a in args))
+        if self.sim.use_fast_path and self.fast_reason() is None:
+            self._ensure_fast()
+
+    # -- the fast path: the plant's step and everything after it in two calls -------------------------------------
+    def fast_reason(self) -> str | None:
+        """Why a control step cannot be one ``Batch.step`` and one bound kernel call (None: it can)."""
+        pl = self.sim.plant
+        if not pl.callback:
+            return "the plant's forces computed from Python (Plant(callback=False))"
+        if pl.mujoco_contact:
+            return "MuJoCo's contact sensors (contact_model mujoco)"
+        if pl.probe_spec.shape[0] or self.sim._probed:
+            return "a measure sampled at every integration step (probes)"
+        return None
+
+    def _bind_fast(self) -> None:
+        """The bound kernel of the fast path (made on the first fast step; bound again when the tables grow)."""
+        from scone_py.simulation.bound_kernel import BoundKernel
+
+        sim = self.sim
+        pl = sim.plant
+        head, tail, ctrl_muscles = pl.force_arguments()
+        steps = (self.next_mask, self.stepped, self.ids, pl.diverged, pl.time, pl._expected, sim.running, sim.failed,
+                 sim.end_time, pl.activation, pl.fiber_length, pl.qvel, pl.active, pl.mtu_length, pl.actuator_length,
+                 pl.paths is None, pl.ctrl, ctrl_muscles, ctrl_muscles is not pl.ctrl and pl.paths is None)
+        args = (self.clock, self.counters, steps, head, tail, self._frame_args, self._control_args)
+        if self._fast is None:
+            self._fast = BoundKernel(_after_plant_step, args)
+        else:
+            self._fast.rebind(args)
+
+    def _ensure_fast(self) -> None:
+        """The fast path's arrays and bound kernel (loaded from numba's cache or compiled), once."""
+        if self._fast is not None:
+            return
+        nsim = self.sim.plant.nsim
+        self.next_mask = np.zeros(nsim, dtype=np.bool_)
+        self.stepped = np.zeros(nsim, dtype=np.bool_)
+        self.ids = np.zeros(nsim, dtype=np.int32)
+        self.clock = np.zeros(3)
+        self.counters = np.zeros(3, dtype=np.int64)
+        self._bind_fast()
+
+    def start_fast(self) -> bool:
+        """Prepare the fast path for a run (True) or say it cannot be taken (False, ``fast_reason``): the first step's
+        simulations and expected end times, as Plant.step computes them."""
+        if self.fast_reason() is not None:
+            return False
+        sim = self.sim
+        pl = sim.plant
+        self._ensure_fast()
+        self.clock[1], self.clock[2] = sim.substeps * pl.dt, 0.5 * pl.dt
+        go = sim.running & ~pl.diverged
+        self.next_mask[:] = go
+        n = int(go.sum())
+        self.ids[:n] = np.flatnonzero(go)
+        self.counters[2] = n
+        np.add(pl.time, sim.substeps * pl.dt, out=pl._expected)
+        pl._last_stepped = self.stepped  # what the plant's step sets (Plant.last_stepped)
+        return True
+
+    def fast_step(self) -> None:
+        """One control step after the excitations are set: the integration steps (``Batch.step`` of the simulations
+        the last call chose), the clock, then the bound kernel (:func:`_after_plant_step`), within the plant's
+        installed callback (BatchSimulation.run)."""
+        import mujoco
+
+        sim = self.sim
+        pl = sim.plant
+        n = int(self.counters[2])
+        pl.batch.step(ids=None if n == pl.nsim else self.ids[:n], nstep=sim.substeps,
+                      stage=mujoco.mjtStage.mjSTAGE_VEL)
+        sim.time += sim.control_step
+        sim._frame += 1
+        self.after_step(fast=True)
 
     # -- the step ------------------------------------------------------------------------------------------------
-    def after_step(self) -> None:
+    def after_step(self, fast: bool = False) -> None:
         """Sensor frame, trajectory row, measures, terminations and the next excitations at the current state."""
         sim = self.sim
         h = sim.history
@@ -274,7 +350,12 @@ class CompiledStep:
         sampling = recorder is not None and sim.time >= recorder.next_time - 1e-9  # (Recorder.sample's test)
         if sampling:  # the outputs of the step just taken: the kernel's controller computes the next ones
             self.applied_reflex_out[:] = self.reflex_out
-        _after_step(sim.time, row, h.count, self._frame_args, self._control_args)
+        if fast:
+            self.clock[0] = sim.time
+            self.counters[0], self.counters[1] = row, h.count
+            self._fast()
+        else:
+            _after_step(sim.time, row, h.count, self._frame_args, self._control_args)
         h.count += 1
         if sampling:  # the gait states before the controller moved them on: the trajectory row's
             recorder.sample(self.applied_reflex_out, leg_state=self.traj_state[row] if self.has_machine else None)
@@ -313,6 +394,8 @@ class CompiledStep:
                                                                                         rec_mask)), rec_n, win)
         self.n_rows = 2 * n
         self._bind()
+        if self._fast is not None:
+            self._bind_fast()
 
     def finish_run(self) -> None:
         """Hand the run's rows to the Python objects: the trajectory lists and the gait measures' steps."""
@@ -418,6 +501,57 @@ def _effort_value(kind, k, n, idx, u, a, mout, mass, lopt, vmax, fmax, slow, pcs
                              met.NO_TERMS)
     return met.bhargava2004_power(uu, aa, ln, fl, vel, af, np.ascontiguousarray(fmax[k, :, :m]), ms, sl, basal,
                              met.NO_TERMS)
+
+
+@njit(cache=True)
+def _after_plant_step(clock, counters, steps, force_head, force_tail, frame_args, control_args):
+    """What a control step does after ``Batch.step`` (the fast path of :meth:`CompiledStep.plant_step`), in the
+    order of ``Plant.step``, ``BatchSimulation._advance`` and :meth:`CompiledStep.after_step`: the divergence check of
+    the simulations just stepped, their ends, the plant's outputs at the new state (a zero-length force step of the
+    simulations stepped), the control step's work (_after_step), then the next step's simulations (their mask, ids
+    and count) and expected end times.
+
+    clock: (time after the step [s], the step's length nstep * dt [s], the divergence check's tolerance [s]);
+    counters: (trajectory row, history frame count, simulations the next step advances), the last written here."""
+    t, span, tolerance = clock[0], clock[1], clock[2]
+    (next_mask, stepped, ids, diverged, ptime, expected, running, failed, end_time, activation, fiber_length, qvel,
+     active, mtu_length, actuator_length, copy_length, ctrl, ctrl_muscles, copy_ctrl) = steps
+    nsim = running.shape[0]
+    for s in range(nsim):
+        stepped[s] = next_mask[s]
+    flag_diverged(diverged, stepped, ptime, expected, tolerance, activation, fiber_length, qvel)
+    for s in range(nsim):  # BatchSimulation._advance: the unstable end at the new time
+        if diverged[s] and running[s]:
+            failed[s] = True
+            running[s] = False
+            end_time[s] = t
+    # Plant.update_sensors(stepped_only=True)
+    for s in range(nsim):
+        active[s] = stepped[s]
+    nm = mtu_length.shape[1]
+    if copy_length:  # MuJoCo's tendons: its actuator lengths (Plant.update_mtu_length)
+        for s in range(nsim):
+            for m in range(nm):
+                mtu_length[s, m] = actuator_length[s, m]
+    plant_forces(*force_head, 0.0, *force_tail)
+    if copy_ctrl:
+        for s in range(nsim):
+            for m in range(nm):
+                ctrl[s, m] = ctrl_muscles[s, m]
+    for s in range(nsim):
+        active[s] = 1
+    _after_step(t, counters[0], counters[1], frame_args, control_args)
+    # the next Plant.step: the simulations it advances, and when they must end
+    n = 0
+    for s in range(nsim):
+        go = running[s] and not diverged[s]
+        next_mask[s] = go
+        if go:
+            ids[n] = s
+            n += 1
+    for s in range(nsim):
+        expected[s] = ptime[s] + span
+    counters[2] = n
 
 
 @njit(cache=True)
@@ -563,3 +697,4 @@ def _frame_part(t, row, count, running, end_time, qpos, qvel, qacc, xipos, subtr
 
 from scone_py.measures.bank import bank_add as _bank_rows  # noqa: E402
 from scone_py.measures.gait import gait_update  # noqa: E402
+from scone_py.plant.kernels import flag_diverged, plant_forces  # noqa: E402

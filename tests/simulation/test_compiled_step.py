@@ -37,21 +37,27 @@ def _result(b: BatchSimulation) -> dict:
     return out
 
 
-def _both(scenario, values, duration, overrides=None, runs=(None,)):
+def _both(scenario, values, duration, overrides=None, runs=(None,), fast=None):
+    """(compiled, reference) results; the compiled step's fast path (one Batch.step and one bound kernel call per
+    control step, where the scenario allows: ``fast`` says whether it must) and its per-step path give the same."""
     results = []
-    for compiled in (True, False):
+    for compiled, fast_path in ((True, True), (True, False), (False, False)):
         b = BatchSimulation(scenario, values, overrides=overrides, compiled_step=compiled)
+        b.use_fast_path = fast_path
         for d in runs:
             b.run(duration if d is None else d)
         assert (b._compiled is not None) == compiled, b.compiled_step_reason
+        if fast is not None and fast_path:
+            assert b.ran_fast_path == fast, b._compiled.fast_reason()
         results.append(_result(b))
-    return results
+    assert results[0] == results[1]
+    return results[0], results[2]
 
 
 def test_the_shipped_gait_and_its_noisy_copies_agree_to_the_last_bit():
     """The RS2 gait (GaitMeasure, two cubed-activation EffortMeasures, banked DofMeasures and a ReactionForceMeasure
     from 1 s) and five copies with 2 % parameter noise, most of which fall: 3 s."""
-    compiled, reference = _both(RS2, _population(RS2, RS2_PAR, 6), 3.0)
+    compiled, reference = _both(RS2, _population(RS2, RS2_PAR, 6), 3.0, fast=True)
     assert compiled == reference
     assert min(reference["end"]) < 3.0  # some copies fell: the termination path was taken
 
@@ -60,7 +66,7 @@ def test_the_seed_001_objective_agrees_to_the_last_bit():
     """Seed 001's objective: GaitMeasure, Uchida2016 cost of transport, banked activation, joint-limit and knee
     ligament penalties (the limit moments), and the probe-fed GRF-rate and head-acceleration measures."""
     scenario = STUDY / "pf_weakness_afo.scone"
-    compiled, reference = _both(scenario, _population(scenario, STUDY / "init" / "org.par", 3), 2.0)
+    compiled, reference = _both(scenario, _population(scenario, STUDY / "init" / "org.par", 3), 2.0, fast=False)
     assert compiled == reference
     assert all(v > 0 for v in reference["GRFJerk:GrfRateMeasure"])
 
@@ -99,6 +105,20 @@ def test_windows_nesting_and_every_effort_kind_agree_with_the_reference(mixed):
     assert compiled == reference
     assert reference["Off:EffortMeasure"] == [0.0] * 3
     assert all(v > 0 for v in reference["W:EffortMeasure"])
+
+
+def test_the_fast_path_with_mujocos_muscle_tendons(tmp_path):
+    """A model whose muscle paths MuJoCo computes (a tendon sensor on one of them keeps its tendons: the plant copies
+    the actuator lengths in and the tendon forces out), RS2 and two noisy copies: the fast path's branches for it."""
+    shutil.copytree(REPO / "scenarios", tmp_path / "scenarios")
+    xml = tmp_path / "scenarios" / "models" / "H0918v3.xml"
+    xml.write_text(xml.read_text().replace("</mujoco>", '  <sensor><tendonpos name="sol" tendon="soleus_r"/>'
+                                                        "</sensor>\n</mujoco>"))
+    scenario = tmp_path / "scenarios" / "gait" / "H0918v3_RS2.scone"
+    values = _population(scenario, RS2_PAR, 3)
+    assert BatchSimulation(scenario, values).plant.paths is None
+    compiled, reference = _both(scenario, values, 1.5, fast=True)
+    assert compiled == reference
 
 
 def test_a_run_in_parts_equals_one_run():

@@ -1,0 +1,61 @@
+"""A kernel with its arguments bound once (scone_py.simulation.bound_kernel): the same writes as the direct call,
+on the very arrays bound, strided views included, and clear errors for what it cannot bind."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scone_py.plant.kernels import add_by_column, flag_diverged
+from scone_py.simulation.bound_kernel import BoundKernel
+
+
+def test_a_bound_call_writes_what_the_direct_call_writes_into_the_bound_arrays():
+    rng = np.random.default_rng(0)
+    rows = rng.standard_normal((4, 11))
+    values = rows[:, 2:7]  # a strided view, as a MuJoCo batch's bound fields are
+    columns = np.array([3, 0, 3, 1, 2], dtype=np.int64)
+    out, expected = np.zeros((4, 4)), np.zeros((4, 4))
+    bound = BoundKernel(add_by_column, (values, columns, out))
+    bound()
+    add_by_column(values, columns, expected)
+    assert np.array_equal(out, expected)
+    rows[:, 2:7] = 1.0  # the bound view sees the change; the result accumulates in the same array
+    bound()
+    add_by_column(np.ones((4, 5)), columns, expected)
+    assert np.array_equal(out, expected)
+
+
+def test_scalars_booleans_and_one_dimensional_strided_views():
+    """flag_diverged: a float tolerance, boolean masks and the batch's time, a 1-D view with a row stride."""
+    state = np.zeros((3, 5))
+    time = state[:, 0]
+    time[:] = [0.005, 0.0, 0.005]  # simulation 1's clock was reset by MuJoCo
+    expected = np.full(3, 0.005)
+    activation, fiber_length, qvel = np.full((3, 2), 0.1), np.full((3, 2), 0.05), np.zeros((3, 4))
+    qvel[2, 3] = 2e3  # simulation 2 moves too fast
+    stepped = np.array([True, True, False])
+    diverged = np.zeros(3, dtype=bool)
+    BoundKernel(flag_diverged, (diverged, stepped, time, expected, 2.5e-4, activation, fiber_length, qvel))()
+    assert diverged.tolist() == [False, True, False]  # simulation 2 was not stepped: not checked
+
+
+def test_rebinding_takes_new_arrays_of_the_same_types_and_refuses_others():
+    columns = np.array([0, 1], dtype=np.int64)
+    out = np.zeros((2, 2))
+    bound = BoundKernel(add_by_column, (np.ones((2, 2)), columns, out))
+    bigger = np.zeros((5, 3))
+    bound.rebind((np.full((5, 2), 2.0), columns, bigger))
+    bound()
+    assert out.sum() == 0.0 and bigger[:, :2].tolist() == [[2.0, 2.0]] * 5 and not bigger[:, 2].any()
+    with pytest.raises(TypeError, match="types differ"):
+        bound.rebind((np.ones((2, 2)), columns.astype(np.int32), out))
+
+
+@pytest.mark.parametrize("args, message", [
+    ((np.ones((2, 2), dtype=np.float32), np.zeros(1, dtype=np.int64), np.zeros((2, 2))), "dtype float32"),
+    ((np.asfortranarray(np.ones((3, 2))), np.zeros(1, dtype=np.int64), np.zeros((3, 2))), "Fortran"),
+    ((np.ones((2, 2)), [0, 1], np.zeros((2, 2))), "argument type list"),
+])
+def test_what_cannot_be_bound_is_refused_before_anything_is_compiled(args, message):
+    with pytest.raises(TypeError, match=message):
+        BoundKernel(add_by_column, args)
