@@ -25,6 +25,8 @@ def import_generated(folder: str, name: str, source: str) -> ModuleType:
         tmp.write_text(source)
         os.replace(tmp, path)  # atomic: processes starting together all read a whole file
     spec = importlib.util.spec_from_file_location(f"scone_py_{name}", path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot import the generated module {path}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # numba's cache finds the module of a cached function by its name
     spec.loader.exec_module(module)
