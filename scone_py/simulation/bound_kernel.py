@@ -4,7 +4,9 @@ Calling a numba kernel from Python costs about 0.15 us per argument (each array 
 the control step's kernel of about 170 arrays and scalars that is more than the kernel's own work on one simulation.
 :class:`BoundKernel` writes the arguments' addresses, shapes and values into one int64 context array once, and
 calls a generated ``cfunc`` that rebuilds them (``numba.carray``, no copies) and calls the kernel: one ctypes call
-of about 1 us. Non-contiguous views (a MuJoCo batch's bound fields) are rebuilt with their strides. The kernel
+of about 1 us. Non-contiguous views (a MuJoCo batch's bound fields) are rebuilt with their strides, read-only arrays
+as read-only: each argument gets the type numba's typeof gives it, so the kernel's specialisation is the one a
+direct call compiles. The kernel
 sees the very arrays it was given, so its writes are theirs; scalars are copied into the
 context, so a scalar that changes between calls belongs in an array.
 
@@ -34,27 +36,36 @@ def pointer(typingctx, address):
     return types.voidptr(types.int64), codegen
 
 
-@intrinsic
-def strided(typingctx, address, shape, strides, dtype):
-    """The array of element type dtype (a numpy scalar class) at an int64 address with the given shape and strides
-    [bytes] (tuples of int64), layout 'A' (what numba's typeof gives a non-contiguous view, such as a MuJoCo batch's
-    bound state fields); not memory-managed, as numba.carray's."""
-    from numba.core.imputils import impl_ret_borrowed
-    from numba.np.arrayobj import make_array, populate_array
+def _view(name: str, layout: str, readonly: bool):
+    """An intrinsic ``view(address, shape, strides, dtype)``: the array of element type dtype (a numpy scalar class)
+    at an int64 address with the given shape and strides [bytes] (tuples of int64), typed with this layout and
+    writability, as numba's typeof types a numpy view of them (a MuJoCo batch's bound state fields are strided, its
+    derived fields read-only); not memory-managed, as numba.carray's arrays."""
+    def view(typingctx, address, shape, strides, dtype):
+        from numba.core.imputils import impl_ret_borrowed
+        from numba.np.arrayobj import make_array, populate_array
 
-    ndim = len(shape)
-    arrty = types.Array(dtype.instance_type, ndim, "A")
+        ndim = len(shape)
+        arrty = types.Array(dtype.instance_type, ndim, layout, readonly=readonly)
 
-    def codegen(context, builder, signature, args):
-        ptr, shp, strd = args[0], args[1], args[2]
-        ary = make_array(arrty)(context, builder)
-        itemsize = context.get_abi_sizeof(context.get_data_type(arrty.dtype))
-        data = builder.inttoptr(ptr, context.get_data_type(arrty.dtype).as_pointer())
-        populate_array(ary, data=data, shape=cgutils.unpack_tuple(builder, shp, ndim),
-                       strides=cgutils.unpack_tuple(builder, strd, ndim), itemsize=cgutils.intp_t(itemsize),
-                       meminfo=None)
-        return impl_ret_borrowed(context, builder, arrty, ary._getvalue())
-    return arrty(address, shape, strides, dtype), codegen
+        def codegen(context, builder, signature, args):
+            ptr, shp, strd = args[0], args[1], args[2]
+            ary = make_array(arrty)(context, builder)
+            itemsize = context.get_abi_sizeof(context.get_data_type(arrty.dtype))
+            data = builder.inttoptr(ptr, context.get_data_type(arrty.dtype).as_pointer())
+            populate_array(ary, data=data, shape=cgutils.unpack_tuple(builder, shp, ndim),
+                           strides=cgutils.unpack_tuple(builder, strd, ndim), itemsize=cgutils.intp_t(itemsize),
+                           meminfo=None)
+            return impl_ret_borrowed(context, builder, arrty, ary._getvalue())
+        return arrty(address, shape, strides, dtype), codegen
+    view.__name__ = view.__qualname__ = name  # distinct intrinsics, by name
+    return intrinsic(view)
+
+
+#: the views carray does not make: strided (layout "A") and read-only ones
+strided = _view("strided", "A", False)
+strided_readonly = _view("strided_readonly", "A", True)
+contiguous_readonly = _view("contiguous_readonly", "C", True)
 
 
 def _layout(args) -> tuple[list[str], list]:
@@ -74,13 +85,15 @@ def _layout(args) -> tuple[list[str], list]:
             entries.extend(int(n) for n in value.shape)
             nd = value.ndim
             shape = ", ".join(f"c[{j + 1 + k}]" for k in range(nd))
-            if value.flags.c_contiguous:
+            contiguous, writeable = value.flags.c_contiguous, value.flags.writeable
+            if contiguous and writeable:
                 return f"carray(pointer(c[{j}]), ({shape},), dtype={_DTYPES[name]})"
-            if value.flags.f_contiguous:  # numba types it 'F', which a strided view is not
+            if value.flags.f_contiguous and not contiguous:  # numba types it 'F', which a strided view is not
                 raise TypeError("bound kernel: Fortran-ordered arrays are not supported")
             entries.extend(int(n) for n in value.strides)
             steps = ", ".join(f"c[{j + 1 + nd + k}]" for k in range(nd))
-            return f"strided(c[{j}], ({shape},), ({steps},), {_DTYPES[name]})"
+            view = "contiguous_readonly" if contiguous else "strided" if writeable else "strided_readonly"
+            return f"{view}(c[{j}], ({shape},), ({steps},), {_DTYPES[name]})"
         if isinstance(value, tuple):
             return "(" + "".join(visit(v) + ", " for v in value) + ")"
         j = len(entries)
@@ -104,7 +117,7 @@ def _source(module: str, name: str, exprs: list[str], n: int) -> str:
     return (f"# generated by scone_py.simulation.bound_kernel for {module}.{name}; do not edit\n"
             "import numpy as np\n"
             "from numba import carray, cfunc, types\n\n"
-            "from scone_py.simulation.bound_kernel import pointer, strided\n"
+            "from scone_py.simulation.bound_kernel import contiguous_readonly, pointer, strided, strided_readonly\n"
             f"from {module} import {name} as kernel\n\n\n"
             "@cfunc(types.void(types.voidptr), nopython=True, cache=True)\n"
             "def bound(context):\n"

@@ -260,10 +260,12 @@ class CompiledStep:
         at the first step)."""
         from numba import typeof
 
+        if self.sim.use_fast_path and self.fast_reason() is None:
+            # the bound kernel's compile (or cache load) includes the step's kernels, for the types typeof gives
+            self._ensure_fast()
+            return
         args = (float(self.sim.time), self._row, self.sim.history.count, self._frame_args, self._control_args)
         _after_step.compile(tuple(typeof(a) for a in args))
-        if self.sim.use_fast_path and self.fast_reason() is None:
-            self._ensure_fast()
 
     # -- the fast path: the plant's step and everything after it in two calls -------------------------------------
     def fast_reason(self) -> str | None:

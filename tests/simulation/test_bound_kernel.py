@@ -59,3 +59,22 @@ def test_rebinding_takes_new_arrays_of_the_same_types_and_refuses_others():
 def test_what_cannot_be_bound_is_refused_before_anything_is_compiled(args, message):
     with pytest.raises(TypeError, match=message):
         BoundKernel(add_by_column, args)
+
+
+def test_read_only_and_strided_arrays_are_typed_as_numba_types_them():
+    """Each argument gets numba's typeof type (a MuJoCo batch's derived fields are read-only views), so that the bound
+    call runs the specialisation a direct call compiles, not a second one."""
+    from numba import typeof
+
+    from scone_py.simulation.bound_kernel import _layout
+
+    rows = np.arange(24.0).reshape(4, 6)
+    frozen = rows.copy()
+    frozen.flags.writeable = False
+    for value, view in ((rows, "carray"), (rows[:, 1:4], "strided"), (frozen, "contiguous_readonly"),
+                        (frozen[:, 1:4], "strided_readonly")):
+        (expr,), _ = _layout((value,))
+        assert expr.startswith(view + "("), (expr, typeof(value))
+    out = np.zeros((4, 2))
+    BoundKernel(add_by_column, (frozen[:, 1:3], np.array([1, 0], dtype=np.int64), out))()
+    assert out.tolist() == [[2.0, 1.0], [8.0, 7.0], [14.0, 13.0], [20.0, 19.0]]
