@@ -9,6 +9,7 @@ ratios, simulated seconds per wall second, and checks that all give the same fit
 to the last bit (tests/simulation/test_compiled_step.py).
 
 Run: python benchmarks/compiled_step.py [--scenario S --par P] [--batch 1] [--duration 20] [--repeats 3] [--record]
+     [key.path=value ...]   (scenario overrides)
 """
 from __future__ import annotations
 
@@ -52,12 +53,13 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--record", action="store_true", help="record SCONE's channels at 100 Hz (what evaluate does)")
+    ap.add_argument("overrides", nargs="*", help="scenario properties, key.path=value")
     args = ap.parse_args()
-    overrides = [f"CmaOptimizer.SimulationObjective.max_duration={args.duration}"]
+    overrides = list(args.overrides) + [f"CmaOptimizer.SimulationObjective.max_duration={args.duration}"]
     sc = load_scenario(args.scenario, overrides=overrides)
     nominal = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(args.par)).values))
     values = [nominal] + (noise_trials(sc, nominal, args.batch - 1, noise=0.01) if args.batch > 1 else [])
-    short = [f"CmaOptimizer.SimulationObjective.max_duration={min(args.duration, 0.2)}"]
+    short = list(args.overrides) + [f"CmaOptimizer.SimulationObjective.max_duration={min(args.duration, 0.2)}"]
     for path in PATHS:
         _run(args.scenario, values, short, path, args.record)
     times = {p[0]: [] for p in PATHS}

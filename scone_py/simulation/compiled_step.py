@@ -275,9 +275,39 @@ class CompiledStep:
             return "the plant's forces computed from Python (Plant(callback=False))"
         if pl.mujoco_contact:
             return "MuJoCo's contact sensors (contact_model mujoco)"
-        if pl.probe_spec.shape[0] or self.sim._probed:
-            return "a measure sampled at every integration step (probes)"
+        if bool(pl.probe_spec.shape[0]) != bool(self.sim._probed):
+            return "probes without a measure that reads them"
         return None
+
+    def _probe_tables(self) -> None:
+        """The probe-fed measures' state as tables whose rows the measures hold (their totals, previous quantities
+        and whether they have started), and their fixed settings."""
+        sim = self.sim
+        pl = sim.plant
+        nsim = pl.nsim
+        probed = sim._probed
+        if probed and pl._probe_state is None:  # the batch's fields the probes read (Plant.sample_probes)
+            b = pl.batch
+            pl._probe_state = (b.bind("xpos"), b.bind("xmat"), b.bind("cvel"), b.bind("subtree_com"))
+        if probed:
+            self.probe_fields = pl._probe_state
+        else:  # stand-ins of the same types (read-only, as the batch's derived fields), never read
+            self.probe_fields = tuple(np.zeros((nsim, 1, n)) for n in (3, 9, 6, 3))
+            for a in self.probe_fields:
+                a.flags.writeable = False
+        width = max([w for _, _, w, _ in probed], default=1)
+        prev = np.zeros((len(probed), nsim, width))
+        for k, (m, _, w, _) in enumerate(probed):
+            if m.prev is not None:
+                prev[k, :, :w] = m.prev
+            m.prev = prev[k, :, :w]
+        (total,) = _stack_views([m for m, *_ in probed], ("total",), nsim)
+        self.probe_started = np.array([m._started for m, *_ in probed], dtype=np.bool_)
+        self.probed = np.array([[c, w, lag] for _, c, w, lag in probed], dtype=np.int64).reshape(-1, 3)
+        self.probe_window = np.array([[m.start, m.stop, float(m.disabled)] for m, *_ in probed],
+                                     dtype=float).reshape(-1, 3)
+        self.probe_mask = np.zeros(nsim, dtype=np.bool_)
+        self.probe_state = (total.reshape(-1, nsim), prev)
 
     def _bind_fast(self) -> None:
         """The bound kernel of the fast path (made on the first fast step; bound again when the tables grow)."""
@@ -289,7 +319,10 @@ class CompiledStep:
         steps = (self.next_mask, self.stepped, self.ids, pl.diverged, pl.time, pl._expected, sim.running, sim.failed,
                  sim.end_time, pl.activation, pl.fiber_length, pl.qvel, pl.active, pl.mtu_length, pl.actuator_length,
                  pl.paths is None, pl.ctrl, ctrl_muscles, ctrl_muscles is not pl.ctrl and pl.paths is None)
-        args = (self.clock, self.counters, steps, head, tail, self._frame_args, self._control_args)
+        probes = (bool(self.probed.shape[0]), pl.probe_spec, pl.probe_prm, pl.probe_idx, pl.contact_out,
+                  *self.probe_fields, self.probe_mask, pl.probe_count, pl.probe_out, self.probed, self.probe_window,
+                  self.probe_started, *self.probe_state, int(sim.substeps), float(pl.dt))
+        args = (self.clock, self.counters, steps, probes, head, tail, self._frame_args, self._control_args)
         if self._fast is None:
             self._fast = BoundKernel(_after_plant_step, args)
         else:
@@ -303,8 +336,9 @@ class CompiledStep:
         self.next_mask = np.zeros(nsim, dtype=np.bool_)
         self.stepped = np.zeros(nsim, dtype=np.bool_)
         self.ids = np.zeros(nsim, dtype=np.int32)
-        self.clock = np.zeros(3)
+        self.clock = np.zeros(4)
         self.counters = np.zeros(3, dtype=np.int64)
+        self._probe_tables()
         self._bind_fast()
 
     def start_fast(self) -> bool:
@@ -322,6 +356,7 @@ class CompiledStep:
         self.ids[:n] = np.flatnonzero(go)
         self.counters[2] = n
         np.add(pl.time, sim.substeps * pl.dt, out=pl._expected)
+        pl.probe_count[:] = 0
         pl._last_stepped = self.stepped  # what the plant's step sets (Plant.last_stepped)
         return True
 
@@ -336,6 +371,7 @@ class CompiledStep:
         n = int(self.counters[2])
         pl.batch.step(ids=None if n == pl.nsim else self.ids[:n], nstep=sim.substeps,
                       stage=mujoco.mjtStage.mjSTAGE_VEL)
+        self.clock[3] = sim.time  # the step's start (the probe-fed measures' clock)
         sim.time += sim.control_step
         sim._frame += 1
         self.after_step(fast=True)
@@ -410,6 +446,9 @@ class CompiledStep:
         if self.has_machine:
             tr.leg_state.extend(self.traj_state[:k].copy())
         self._row = 0
+        if self._fast is not None:
+            for (m, *_), started in zip(sim._probed, self.probe_started):
+                m._started = bool(started)
         _, _, _, _, st, sl, ns, last = self.gait_state
         for g_i, g in enumerate(self.gaits):
             for s in range(sim.plant.nsim):
@@ -506,22 +545,34 @@ def _effort_value(kind, k, n, idx, u, a, mout, mass, lopt, vmax, fmax, slow, pcs
 
 
 @njit(cache=True)
-def _after_plant_step(clock, counters, steps, force_head, force_tail, frame_args, control_args):
+def _after_plant_step(clock, counters, steps, probes, force_head, force_tail, frame_args, control_args):
     """What a control step does after ``Batch.step`` (the fast path of :meth:`CompiledStep.plant_step`), in the
     order of ``Plant.step``, ``BatchSimulation._advance`` and :meth:`CompiledStep.after_step`: the divergence check of
     the simulations just stepped, their ends, the plant's outputs at the new state (a zero-length force step of the
     simulations stepped), the control step's work (_after_step), then the next step's simulations (their mask, ids
     and count) and expected end times.
 
-    clock: (time after the step [s], the step's length nstep * dt [s], the divergence check's tolerance [s]);
-    counters: (trajectory row, history frame count, simulations the next step advances), the last written here."""
-    t, span, tolerance = clock[0], clock[1], clock[2]
+    clock: (time after the step [s], the step's length nstep * dt [s], the divergence check's tolerance [s], time
+    at the step's start [s]); counters: (trajectory row, history frame count, simulations the next step advances),
+    the last written here. The probe-fed measures (BatchSimulation._advance) sample before the sensor update."""
+    t, span, tolerance, t0 = clock[0], clock[1], clock[2], clock[3]
     (next_mask, stepped, ids, diverged, ptime, expected, running, failed, end_time, activation, fiber_length, qvel,
      active, mtu_length, actuator_length, copy_length, ctrl, ctrl_muscles, copy_ctrl) = steps
+    (probing, spec, prm, index, contact_out, xpos, xmat, cvel, subtree_com, probe_mask, probe_count, probe_out,
+     probed, probe_window, probe_started, probe_total, probe_prev, nstep, dt) = probes
     nsim = running.shape[0]
     for s in range(nsim):
         stepped[s] = next_mask[s]
     flag_diverged(diverged, stepped, ptime, expected, tolerance, activation, fiber_length, qvel)
+    if probing:  # the state after the last integration step, then each probe-fed measure's integration steps
+        for s in range(nsim):
+            probe_mask[s] = stepped[s] and running[s]
+        sample_probes(spec, prm, index, contact_out, xpos, xmat, cvel, subtree_com, probe_mask, probe_count,
+                      probe_out)
+        for k in range(probed.shape[0]):
+            probe_started[k] = add_variation(probe_out, probed[k, 0], probed[k, 1], probed[k, 2], nstep, t0, dt,
+                                             probe_window[k, 0], probe_window[k, 1], probe_window[k, 2] != 0.0,
+                                             probe_mask, probe_started[k], probe_total[k], probe_prev[k])
     for s in range(nsim):  # BatchSimulation._advance: the unstable end at the new time
         if diverged[s] and running[s]:
             failed[s] = True
@@ -553,6 +604,8 @@ def _after_plant_step(clock, counters, steps, force_head, force_tail, frame_args
             n += 1
     for s in range(nsim):
         expected[s] = ptime[s] + span
+        if probing:
+            probe_count[s] = 0
     counters[2] = n
 
 
@@ -700,3 +753,4 @@ def _frame_part(t, row, count, running, end_time, qpos, qvel, qacc, xipos, subtr
 from scone_py.measures.bank import bank_add as _bank_rows  # noqa: E402
 from scone_py.measures.gait import gait_update  # noqa: E402
 from scone_py.plant.kernels import flag_diverged, plant_forces  # noqa: E402
+from scone_py.plant.probes import add_variation, sample_probes  # noqa: E402

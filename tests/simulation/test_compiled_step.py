@@ -20,10 +20,10 @@ RS2 = REPO / "scenarios" / "gait" / "H0918v3_RS2.scone"
 RS2_PAR = REPO / "scenarios" / "gait" / "init" / "H0918v3_RS2.par"
 
 
-def _population(scenario, par, n, overrides=None):
+def _population(scenario, par, n, overrides=None, noise=0.02):
     sc = load_scenario(scenario, overrides=overrides)
     v = dict(zip(sc.params.names(), values_from_par(sc.params, read_par(par)).values))
-    return [v] + noise_trials(sc, v, n - 1, noise=0.02)
+    return [v] + noise_trials(sc, v, n - 1, noise=noise)
 
 
 def _result(b: BatchSimulation) -> dict:
@@ -64,11 +64,14 @@ def test_the_shipped_gait_and_its_noisy_copies_agree_to_the_last_bit():
 
 def test_the_seed_001_objective_agrees_to_the_last_bit():
     """Seed 001's objective: GaitMeasure, Uchida2016 cost of transport, banked activation, joint-limit and knee
-    ligament penalties (the limit moments), and the probe-fed GRF-rate and head-acceleration measures."""
+    ligament penalties (the limit moments), and the probe-fed GRF-rate and head-acceleration measures (in the fast
+    path's kernel), on its healthy gait and four copies with 8 % parameter noise."""
     scenario = STUDY / "pf_weakness_afo.scone"
-    compiled, reference = _both(scenario, _population(scenario, STUDY / "init" / "org.par", 3), 2.0, fast=False)
+    values = _population(scenario, STUDY / "init" / "org.par", 5, noise=0.08)
+    compiled, reference = _both(scenario, values, 2.5, fast=True)
     assert compiled == reference
     assert all(v > 0 for v in reference["GRFJerk:GrfRateMeasure"])
+    assert sum(e < 2.5 for e in reference["end"]) >= 2  # falls ended some (the probes of the others go on)
 
 
 @pytest.fixture()
