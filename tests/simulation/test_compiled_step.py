@@ -215,3 +215,5 @@ def test_which_shipped_scenarios_run_compiled(scenario, reason):
     b.prepare()
     assert b.compiled_step_reason == reason
     assert (b._compiled is None) == (reason is not None)
+    if b._compiled is not None:  # and each takes the fast path
+        assert b._compiled.fast_reason() is None
