@@ -62,6 +62,21 @@ def _view(name: str, layout: str, readonly: bool):
     return intrinsic(view)
 
 
+@intrinsic
+def call_c(typingctx, function, first, second):
+    """Call the C function ``void f(void*, void*)`` at the int64 address ``function`` with two int64 addresses (such
+    as MuJoCo's ``mj_forward(m, d)``). The address is an argument, not a constant, so that numba can cache the
+    caller."""
+    from llvmlite import ir
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.VoidType(), [cgutils.voidptr_t, cgutils.voidptr_t])
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        builder.call(fn, [builder.inttoptr(args[1], cgutils.voidptr_t), builder.inttoptr(args[2], cgutils.voidptr_t)])
+        return context.get_dummy_value()
+    return types.void(types.int64, types.int64, types.int64), codegen
+
+
 #: the views carray does not make: strided (layout "A") and read-only ones
 strided = _view("strided", "A", False)
 strided_readonly = _view("strided_readonly", "A", True)

@@ -34,6 +34,8 @@ from numba import njit
 
 from scone_py.devices.laws import OUT_MOMENT
 from scone_py.model import muscles as mus
+from scone_py.plant.kernels import path_generalized_force
+from scone_py.simulation.bound_kernel import call_c
 from scone_py.simulation.legs import leg_contact
 
 MUSCLE_CHANNELS = ("excitation", "activation", "fiber_length", "fiber_length_norm", "fiber_velocity",
@@ -64,6 +66,35 @@ def leg_channels(contact_out, spheres, first, grf, cop, bw, state, out):
             out[s, i, 4] = free
             out[s, i, 5] = state[s, i]
             out[s, i, 6] = -moment
+
+
+@njit(cache=True)
+def bound_sample(counter, table, forward, scratch, applied, paths, fill_args):
+    """Recorder.sample's compiled row without Python around it: row ``counter[0]`` of ``table`` (rows, nsim,
+    channels). The accelerations by MuJoCo's forward dynamics on the scratch MjData, simulation by simulation
+    (forward: mj_forward's address, the model's and the scratch data's; scratch: its qpos, qvel, ctrl,
+    xfrc_applied, qfrc_applied and qacc; applied: the batch's qpos, qvel, ctrl, xfrc_applied, qfrc_applied and the
+    (nsim, nv) output), the muscles' generalised forces from the kernel's paths (paths: site_xpos, the path tables,
+    xanchor, xaxis, the muscle outputs, a force row and the (nsim, nv) output), then fill_row with fill_args (its
+    arguments after the row; the accelerations and moments are the outputs above)."""
+    fn, model, data = forward
+    d_qpos, d_qvel, d_ctrl, d_xfrc, d_qfrc, d_qacc = scratch
+    qpos, qvel, ctrl, xfrc, qfrc, acc = applied
+    site_xpos, pts, start, joints, moves, xanchor, xaxis, mout, force, moment = paths
+    nsim, nm = qpos.shape[0], force.shape[0]
+    for s in range(nsim):  # Recorder._acceleration
+        d_qpos[:] = qpos[s]
+        d_qvel[:] = qvel[s]
+        d_ctrl[:] = ctrl[s]
+        d_xfrc[:] = xfrc[s]
+        d_qfrc[:] = qfrc[s]
+        call_c(fn, model, data)
+        acc[s] = d_qacc
+    for s in range(nsim):  # Plant.muscle_moment
+        for m in range(nm):
+            force[m] = mout[s * nm + m, mus.OUT_TENDON_FORCE]
+        path_generalized_force(s, site_xpos, pts, start, joints, moves, xanchor, xaxis, force, moment)
+    fill_row(table[counter[0]], *fill_args)
 
 
 class _MuscleState:
@@ -181,6 +212,25 @@ def energy_measure(sim):
     return EffortRT(comp, pl.nsim, sim.inputs(), pl.muscle_table, pl.model.muscles, pl.model.mass)
 
 
+def mj_forward_address() -> int | None:
+    """The address of MuJoCo's ``mj_forward`` in the library the mujoco package loaded (None where it is not
+    found)."""
+    import ctypes
+    import glob
+    import os
+
+    import mujoco
+
+    here = os.path.dirname(mujoco.__file__)
+    for pattern in ("libmujoco.so*", "libmujoco.*dylib", "mujoco.dll"):
+        for path in sorted(glob.glob(os.path.join(here, pattern))):
+            try:
+                return ctypes.cast(ctypes.CDLL(path).mj_forward, ctypes.c_void_p).value
+            except (OSError, AttributeError):
+                continue
+    return None
+
+
 class Recorder:
     """Samples SCONE's channels of all simulations of a batch at ``frequency`` [Hz]."""
 
@@ -200,6 +250,9 @@ class Recorder:
         self._no_reflex = np.zeros((nsim, len(sim.controller.reflex_names) if sim.controller is not None else 0))
         self.rows: list[np.ndarray] = []  # each (nsim, n_channels)
         self.times: list[float] = []
+        #: the compiled row as one bound kernel call (bound_sample; None until the first sample decides, False where
+        #: it does not apply: MuJoCo's tendons or contact sensors)
+        self.bound = None
 
     def _names(self) -> list[str]:
         sim = self.sim
@@ -265,8 +318,13 @@ class Recorder:
         nsim = pl.nsim
         row = np.empty((nsim, len(self.names)))
         if self.compiled and not sim.pushed_bodies and not any(self.script_channels):
-            self._compiled_row(row, reflex_outputs, leg_state)
-            self.rows.append(row)
+            if self.bound is None:
+                self.bound = self._bind() if pl.paths is not None and not pl.mujoco_contact else False
+            if self.bound:
+                self._bound_row(reflex_outputs, leg_state)
+            else:
+                self._compiled_row(row, reflex_outputs, leg_state)
+                self.rows.append(row)
             self.times.append(sim.time)
             return
         k = 0
@@ -338,20 +396,90 @@ class Recorder:
         state = leg_state if leg_state is not None else machine.state if machine is not None else self._no_state
         reflex = reflex_outputs if reflex_outputs is not None else self._no_reflex
         if self._tables is None:
-            spheres, first = sim._leg_spheres_table() if sim.legs else (np.zeros(0, dtype=np.int64),
-                                                                         np.zeros(1, dtype=np.int64))
-            self._tables = (np.asarray(sim.qpos_adr, dtype=np.int64), np.asarray(sim.dof_adr, dtype=np.int64),
-                            np.array([x.dof for x in pl.model.limit_forces], dtype=np.int64),
-                            np.array(self.limit_dofs, dtype=np.int64),
-                            np.asarray(sim.dof_adr[self.joint_dofs], dtype=np.int64).reshape(-1),
-                            np.ascontiguousarray(self.device_on_dof, dtype=float), spheres, first,
-                            np.array(self.device_channels, dtype=np.int64).reshape(-1, 2))
+            self._compiled_tables()
         qpos_adr, dof_adr, limit_of, limit_cols, mm_cols, on_dof, spheres, first, dev_ch = self._tables
         fill_row(row, pl.qpos, pl.qvel, self._acceleration(), qpos_adr, dof_adr, pl.limit_out, limit_of, limit_cols,
                  pl.muscle_moment(), mm_cols, pl.device_out, on_dof, pl.excitation, pl.activation, pl.fiber_length,
                  mout, pl.muscle_table, pl.mtu_length, pl.contact_out, spheres, first, float(sim.bw), state,
                  sim.subtree_com, int(sim.root_body), self.three_d, dev_ch, power, total, reflex,
                  sim.controller is not None)
+
+    def _bind(self, capacity: int = 256) -> bool:
+        """The bound row kernel (bound_sample) on a table of ``capacity`` rows; the rows are views of it."""
+        import mujoco
+
+        from scone_py.simulation.bound_kernel import BoundKernel
+
+        sim = self.sim
+        pl = sim.plant
+        nsim, nm = pl.nsim, pl.n_muscles
+        if self._scratch is None:
+            self._scratch = mujoco.MjData(pl.mj)
+        if not hasattr(self, "_forward"):
+            self._forward = mj_forward_address()
+        if self._forward is None:
+            return False
+        d = self._scratch
+        if self._tables is None:
+            self._compiled_tables()
+        qpos_adr, dof_adr, limit_of, limit_cols, mm_cols, on_dof, spheres, first, dev_ch = self._tables
+        self._table = np.empty((capacity, nsim, len(self.names)))
+        self._counter = np.zeros(1, dtype=np.int64)
+        self._acc = np.empty((nsim, pl.mj.nv))
+        self._moment = np.zeros((nsim, pl.mj.nv))
+        self._power = np.empty((nsim, self.energy.idx.size))
+        self._total = np.empty(nsim)
+        self._state = np.array(self._no_state)
+        self._reflex = np.array(self._no_reflex)
+        mout = pl.muscle_out
+        fill = (pl.qpos, pl.qvel, self._acc, qpos_adr, dof_adr, pl.limit_out, limit_of, limit_cols, self._moment,
+                mm_cols, pl.device_out, on_dof, pl.excitation, pl.activation, pl.fiber_length,
+                mout.reshape(nsim, nm, -1), pl.muscle_table, pl.mtu_length, pl.contact_out, spheres, first,
+                float(sim.bw), self._state, sim.subtree_com, int(sim.root_body), self.three_d, dev_ch, self._power,
+                self._total, self._reflex, sim.controller is not None)
+        args = (self._counter, self._table, (int(self._forward), int(pl.mj._address), int(d._address)),
+                (d.qpos, d.qvel, d.ctrl, d.xfrc_applied, d.qfrc_applied, d.qacc),
+                (pl.qpos, pl.qvel, pl.ctrl, pl.xfrc_applied, pl.qfrc_applied, self._acc),
+                (pl.site_xpos, pl._path_pts, pl._path_start, pl._path_jnt, pl._path_moves, pl.xanchor, pl.xaxis, mout,
+                 np.empty(nm), self._moment), fill)
+        if getattr(self, "_kernel", None) is None:
+            self._kernel = BoundKernel(bound_sample, args)
+        else:
+            self._kernel.rebind(args)
+        return True
+
+    def _bound_row(self, reflex_outputs: np.ndarray | None, leg_state: np.ndarray | None) -> None:
+        """_compiled_row's row by the bound kernel: the metabolic terms and their total from Python (the energy
+        measure's kernels, numpy's sum), the rest in one call."""
+        sim = self.sim
+        pl = sim.plant
+        k = int(self._counter[0])
+        if k == self._table.shape[0]:  # a new table (the rows so far are views of the old one)
+            self._bind(2 * k)
+            k = 0
+        mout = pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1)
+        power = self.energy.muscle_power(_MuscleState(pl.excitation, pl.activation, mout))
+        self._power[:] = power
+        self._total[:] = power.sum(axis=1) + self.energy.basal
+        machine = sim.controller.machine if sim.controller is not None else None
+        self._state[:] = leg_state if leg_state is not None else machine.state if machine is not None else \
+            self._no_state
+        self._reflex[:] = reflex_outputs if reflex_outputs is not None else self._no_reflex
+        self._kernel()
+        self.rows.append(self._table[k])
+        self._counter[0] = k + 1
+
+    def _compiled_tables(self) -> None:
+        sim = self.sim
+        pl = sim.plant
+        spheres, first = sim._leg_spheres_table() if sim.legs else (np.zeros(0, dtype=np.int64),
+                                                                     np.zeros(1, dtype=np.int64))
+        self._tables = (np.asarray(sim.qpos_adr, dtype=np.int64), np.asarray(sim.dof_adr, dtype=np.int64),
+                        np.array([x.dof for x in pl.model.limit_forces], dtype=np.int64),
+                        np.array(self.limit_dofs, dtype=np.int64),
+                        np.asarray(sim.dof_adr[self.joint_dofs], dtype=np.int64).reshape(-1),
+                        np.ascontiguousarray(self.device_on_dof, dtype=float), spheres, first,
+                        np.array(self.device_channels, dtype=np.int64).reshape(-1, 2))
 
     def _acceleration(self) -> np.ndarray:
         """(nsim, nv) accelerations of MuJoCo's forward dynamics at the current state with the current applied

@@ -143,10 +143,11 @@ def test_the_recorded_channels_agree():
     rows = []
     for compiled in (True, False):
         b = BatchSimulation(RS2, values, record=100, compiled_step=compiled)
-        b.run(1.5)
+        b.run(3.0)  # 301 rows: the bound row kernel's table (256 rows) grows once
         assert (b._compiled is not None) == compiled
+        assert bool(b.recorder.bound) == compiled  # the compiled rows by one bound kernel call each
         rows.append((b.recorder.times, np.array(b.recorder.rows)))
-    assert rows[0][0] == rows[1][0] and len(rows[0][0]) == 151
+    assert rows[0][0] == rows[1][0] and len(rows[0][0]) == 301
     assert np.array_equal(rows[0][1], rows[1][1], equal_nan=True)
 
 
