@@ -35,6 +35,12 @@ DAMPING_STEP_PER_MASS = 9
 FRICTION_SCHEME = 10
 #: plant table column: the ground plane's slope [rad] about z (0: level ground through the origin)
 GROUND_SLOPE = 11
+#: plant table column: 1 where the explicit and semi-implicit friction read the normal force applied (never negative;
+#: the model block's ``friction_normal_force = clamped``), 0 (or absent) where they read the Hunt-Crossley force
+#: itself, as Simbody's HuntCrossleyForce does: negative while a sphere leaves the ground faster than 1 / (1.5 c)
+FRICTION_CLAMPED = 12
+#: the model block's friction_normal_force choices, by FRICTION_CLAMPED value
+FRICTION_NORMAL_FORCES = ("hunt_crossley", "clamped")
 #: integration of the friction law (the model block's ``friction_integration``, default per model kind in
 #: model.compile): ``explicit``, Simbody's law as it is (chatters above a 0.25 ms step); ``semi_implicit``, per sphere
 #: the backward-Euler force of the law's damper; ``implicit``, backward Euler of the damper on each foot with the
@@ -102,7 +108,11 @@ def sphere_force(px, py, pz, vx, vy, vz, wx, wy, wz, radius, prm, out):
     # FRICTION_SCHEMES index; rows without the column: semi-implicit when they have STEP_PER_MASS, else explicit
     scheme = prm[FRICTION_SCHEME] if prm.shape[0] > FRICTION_SCHEME else (1.0 if prm.shape[0] > STEP_PER_MASS else 0.0)
     if slip != 0.0 and scheme < 2.0:  # implicit and exponential: solved per body afterwards (implicit_friction)
-        ff = friction_magnitude(f, slip, prm)
+        # Simbody's friction is mu times the Hunt-Crossley force f, also where f < 0 (no normal force is applied
+        # then): a friction that pushes the slip on, a negative damper (docs/models.md, "The friction's normal
+        # force"); with FRICTION_CLAMPED, mu times the normal force applied, as the implicit schemes read it
+        normal = fy if prm.shape[0] > FRICTION_CLAMPED and prm[FRICTION_CLAMPED] > 0.0 else f
+        ff = friction_magnitude(normal, slip, prm)
         if scheme == 1.0:
             # semi-implicit friction: as a damper b = |ff| / slip on the contact point, the explicit force is
             # unstable once b dt / m > 2 (below the transition velocity b ~ mu f / v_t0, thousands of N s/m);

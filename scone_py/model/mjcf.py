@@ -88,6 +88,8 @@ class PlantModel:
     contact_damping: str = "semi_implicit"
     #: the friction law's integration (contact.FRICTION_SCHEMES); compile_model sets it per model kind
     friction_integration: str = "semi_implicit"
+    #: the normal force the explicit and semi-implicit friction read (contact.FRICTION_NORMAL_FORCES)
+    friction_normal_force: str = "hunt_crossley"
     #: the muscle paths computed by the plant's kernel (MusclePaths), and the model the plant then steps: ``mj``
     #: without the muscles' tendons and actuators (MuJoCo's tendon stage is about half of its step). None where a
     #: path is not one of fixed via points, or something else refers to a muscle's tendon or actuator: the plant

@@ -455,6 +455,7 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
     pm = load_plant_model(block)
     pm.contact_damping = v.contact_damping or "semi_implicit"
     pm.friction_integration = v.friction_integration or default_friction_integration(block, pm)
+    pm.friction_normal_force = v.friction_normal_force or "hunt_crossley"
     if v.muscle_curves:
         pm.muscle_curves = v.muscle_curves
     if v.muscle_force_multiplier != 1.0:  # at load, before Properties (on a copy: loaded models are cached)

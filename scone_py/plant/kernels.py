@@ -262,7 +262,7 @@ def sphere_index(model: PlantModel) -> np.ndarray:
 
 
 def sphere_table(model: PlantModel, dt: float) -> np.ndarray:
-    """The kernel's contact rows (n_spheres, 12): Hunt-Crossley parameters with the effective stiffness, radius,
+    """The kernel's contact rows (n_spheres, 13): Hunt-Crossley parameters with the effective stiffness, radius,
     dt / m for the semi-implicit and implicit friction and, with ``contact_damping = semi_implicit``, for the
     semi-implicit normal damping (else 0: explicit), the friction integration (contact.FRICTION_SCHEMES index) and
     the ground's slope [rad]; m is the subtree mass of the sphere's body."""
@@ -270,6 +270,7 @@ def sphere_table(model: PlantModel, dt: float) -> np.ndarray:
     step_per_mass = [dt / max(float(mj.body_subtreemass[s.body]), 1e-6) for s in sp]
     damping_step = step_per_mass if model.contact_damping == "semi_implicit" else [0.0] * len(sp)
     scheme = [float(hc.FRICTION_SCHEMES.index(model.friction_integration))] * len(sp)
+    clamped = [float(hc.FRICTION_NORMAL_FORCES.index(model.friction_normal_force))] * len(sp)
     return np.ascontiguousarray(np.column_stack(
         [hc.derived_table([s.params for s in sp]), [s.radius for s in sp], step_per_mass,
-         damping_step, scheme, [float(model.ground_slope)] * len(sp)])).reshape(-1, 12)
+         damping_step, scheme, [float(model.ground_slope)] * len(sp), clamped])).reshape(-1, 13)

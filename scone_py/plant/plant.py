@@ -112,7 +112,7 @@ class Plant:
         self.mujoco_contact = model.contact_model == "mujoco"
         if self.mujoco_contact:
             self._contact_sensors = [s.contact_sensor for s in sp]
-            self._sph_idx, self._sph_prm = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 12))
+            self._sph_idx, self._sph_prm = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 13))
         lf = model.limit_forces
         self._lim_idx = np.array([[x.qpos, x.dof, int(x.rotational), x.law] for x in lf],
                                  dtype=np.int64).reshape(-1, 4)

@@ -118,3 +118,34 @@ def test_contact_forces_keep_the_step_state_only_when_a_step_follows():
     assert cout[0, 0, 0] == sensor_force  # the step applies what the sensors showed
     assert cout[0, 0, hc.OUT_VALID] == 1.0 and cout[0, 0, hc.OUT_LAST_FX] == sensor_force
     assert cout[0, 0, hc.OUT_LAST_UX] == pytest.approx(0.02)
+
+
+def _rising_sphere(clamped: bool) -> np.ndarray:
+    """A sphere 2 mm into the ground, leaving it at 1 m/s (faster than 1 / (1.5 c) = 0.67 m/s, so the Hunt-Crossley
+    force fH (1 + 1.5 c v) is negative) while it slips at 0.5 m/s along x, explicit friction."""
+    prm = np.concatenate([row("explicit"), [0.0, 1.0 if clamped else 0.0]])
+    assert prm.shape[0] == hc.FRICTION_CLAMPED + 1
+    out = np.zeros(hc.N_OUT)
+    depth = 0.002
+    assert hc.sphere_force(0.0, RADIUS - depth, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0, RADIUS, prm, out)
+    return out
+
+
+def test_simbodys_friction_of_a_sphere_leaving_the_ground_fast_pushes_its_slip_on():
+    """Simbody's HuntCrossleyForce (OpenSim's; scone-py's default, friction_normal_force = hunt_crossley) applies no
+    normal force where f = fH (1 + 1.5 c v) < 0, but its friction is mu f all the same: along the slip, a negative
+    damper. Here f = fH (1 - 1.5) = -fH / 2 and the slip is past the transition velocity, so the friction is
+    (mu_d + 2 (mu_s - mu_d) / (1 + r^2)) fH / 2 along +x."""
+    out = _rising_sphere(clamped=False)
+    prm = row("explicit")
+    k = prm[hc.EFFECTIVE_STIFFNESS]
+    f_hertz = (4.0 / 3.0) * k * 0.002 * np.sqrt(RADIUS * k * 0.002)
+    r = 0.5 / PARAMS[5]
+    mu = PARAMS[3] + 2.0 * (PARAMS[2] - PARAMS[3]) / (1.0 + r * r) + PARAMS[4] * 0.5
+    assert out[1] == 0.0  # no normal force
+    assert out[0] == pytest.approx(mu * f_hertz / 2, rel=1e-12) and out[0] > 0.0  # along the slip (+x)
+
+
+def test_the_clamped_normal_force_gives_no_friction_without_a_normal_force():
+    out = _rising_sphere(clamped=True)
+    assert out[1] == 0.0 and out[0] == 0.0 and out[2] == 0.0

@@ -178,7 +178,11 @@ def test_a_sample_that_diverges_at_every_step_is_an_error_naming_the_steps():
     as the other): its initial offsets leave the left foot slipping and the right ankle far dorsiflexed against the
     AFO; the left ankle's speed then grows exponentially at every step (measured 2026-12-24: unstable at 0.060 s
     with 0.5 ms, at 0.010 s with 0.125 and 0.03125 ms). An evaluation error, as SCONE's max_errors counts; without
-    the AFO's spring, or with the exponential friction scheme, it simulates and falls (1.17 s and 1.14 s)."""
+    the AFO's spring, with the exponential friction scheme, or with the friction read from the normal force applied
+    (friction_normal_force = clamped) it simulates and falls (1.17, 1.14 and 1.12 s). The growth is Simbody's
+    friction law's: a left-foot sphere leaving the ground faster than 1 / (1.5 c) while still in it has a negative
+    Hunt-Crossley force, no normal force, and a friction of mu times that negative force that pushes its slip on
+    (test_friction_integration.py; docs/models.md)."""
     study = REPO / "scenarios" / "studies" / "afo_stiffness_pf_weakness" / "pf_weakness_afo.scone"
     par = REPO / "tests" / "simulation" / "data" / "seed001_stiffness3_seed3_gen229_sample16.par"
     r = evaluate(study, par, overrides=[f"{MODEL}.LinearAfo.stiffness=3"], record=False)
@@ -187,6 +191,7 @@ def test_a_sample_that_diverges_at_every_step_is_an_error_naming_the_steps():
     assert note.startswith("simulation became numerically unstable at t = 0.060 s with a 0.5 ms integration step")
     assert "0.125 ms" in note and "0.03125 ms" in note
     for fix, fell_at in ((f"{MODEL}.LinearAfo.stiffness=0", 1.17), (f"{MODEL}.friction_integration=exponential",
-                                                                    1.14)):
+                                                                    1.14), (f"{MODEL}.friction_normal_force=clamped",
+                                                                            1.12)):
         other = evaluate(study, par, overrides=[f"{MODEL}.LinearAfo.stiffness=3", fix], record=False)
         assert other.error is None and other.fell and abs(other.sim_time - fell_at) < 1e-9

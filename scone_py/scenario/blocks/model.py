@@ -146,6 +146,12 @@ class Model(Component):
                  "other accelerations predicted from the last step: the steady slip of the explicit law at any "
                  "step), exponential (the same with the damper's exact decay) or explicit (Simbody's law as it "
                  "is: chatters above a 0.25 ms step); docs/fidelity.md"),
+        Prop("friction_normal_force", "enum", "hunt_crossley", choices=("hunt_crossley", "clamped"), extension=True,
+             doc="the normal force of the explicit and semi-implicit friction: hunt_crossley (Simbody's "
+                 "HuntCrossleyForce, OpenSim's: mu times the Hunt-Crossley force, which is negative while a sphere "
+                 "leaves the ground faster than 1 / (1.5 dissipation), a friction that pushes the slip on) or "
+                 "clamped (mu times the normal force applied, never negative, as the implicit and exponential "
+                 "schemes read it); docs/models.md"),
         Prop("integration_step", "number", None, "s", extension=True, exclusive_minimum=0.0,
              default_doc="0.25 ms for ModelOpenSim3 / ModelOpenSim4 / ModelHyfydy, else the model file's "
                          "timestep (0.5 ms in scone-py's models)",
