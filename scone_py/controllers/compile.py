@@ -84,13 +84,13 @@ def sensor_frame(ch: Channels, norm_length, fiber_velocity, lopt, tendon_force, 
     if out is None:
         out = np.empty((norm_length.shape[0], ch.size))
     write_sensor_frame(norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos, dof_vel, dof_acc,
-                  leg_load, SPINDLE_VELOCITY_FACTOR, out)
+                       leg_load, SPINDLE_VELOCITY_FACTOR, out)
     return out
 
 
 @njit(cache=True)
 def write_sensor_frame(norm_length, fiber_velocity, lopt, tendon_force, fmax, activation, dof_pos, dof_vel, dof_acc,
-                  leg_load, spindle_factor, out):
+                       leg_load, spindle_factor, out):
     nsim, nm = norm_length.shape
     nd, nl = dof_pos.shape[1], leg_load.shape[1]
     for s in range(nsim):
@@ -184,17 +184,17 @@ class CompiledController:
         m, th = self.machine, self.machine.th
         out = np.empty((m.state.shape[0], self.gate_leg.size), dtype=np.bool_)
         states_and_gates(history.frames, history.count, history.capacity, history.time, history.dt, channels,
-                          delays, body_com, foot_bodies, pelvis, m.state, th.stance_load, th.swing_load, th.landing,
-                          th.late_stance, th.liftoff, m.leg_length, m.allow_stance_swing,
-                          self.gate_leg.astype(np.int64, copy=False), self.gate_mask.astype(np.int64, copy=False),
-                          out)
+                         delays, body_com, foot_bodies, pelvis, m.state, th.stance_load, th.swing_load, th.landing,
+                         th.late_stance, th.liftoff, m.leg_length, m.allow_stance_swing,
+                         self.gate_leg.astype(np.int64, copy=False), self.gate_mask.astype(np.int64, copy=False),
+                         out)
         return out
 
 
 @njit(cache=True)
 def states_and_gates(frames, count, capacity, t, dt, channels, delays, body_com, foot_bodies, pelvis, state,
-                      stance_th, swing_th, landing_th, late_th, liftoff_th, leg_length, allow_ss, gate_leg, gate_mask,
-                      out):
+                     stance_th, swing_th, landing_th, late_th, liftoff_th, leg_length, allow_ss, gate_leg, gate_mask,
+                     out):
     """SensorHistory.delayed of the leg loads, the feet's x relative to the pelvis, _gait_kernel and _gates."""
     nsim = state.shape[0]
     load = np.empty((nsim, channels.shape[0]))

@@ -243,8 +243,8 @@ def _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, cl
 
 @njit(cache=True)
 def reflex_excitation(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset,
-                       gain, C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, fpch, fpsign,
-                       fmirror, override, out, target, amin, amax, u):
+                      gain, C0, min_u, max_u, gate, active, cond, cond_ch, cond_delay, pos_min, pos_max, fpch, fpsign,
+                      fmirror, override, out, target, amin, amax, u):
     """The reflexes' outputs (_reflex_kernel into out), their sum per target muscle (_sum_by_target into u, from
     zero) and that sum clamped to each muscle's activation range [amin, amax] (clamp_excitation), in one call."""
     _reflex_kernel(frames, count, capacity, dt, fr, fj, fch, sign, clamp_err, clamp_term, delay, scale, offset, gain,
@@ -426,7 +426,7 @@ class ReflexSet:
         gates, those after), for a history of at least one frame. A reflex set without filtered reflexes gives the
         same arrays every control step (the compiled control step binds them once)."""
         r, j, ch, scale = prepared if prepared else self._prepare(history, np.zeros((self.C0.shape[0], 0),
-                                                                                     dtype=bool), delay_scale)[:4]
+                                                                                    dtype=bool), delay_scale)[:4]
         head = (r, j, ch, self._flat_sign, self._clamp_err, self._clamp_term, self.delay, scale, self.offset,
                 self.gain, self.C0, self.min_u, self.max_u, self.gate)
         tail = (self._cond, self.cond_channels, self.cond_delay, self.pos_min, self.pos_max, *self._parent,

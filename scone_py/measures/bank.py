@@ -25,7 +25,7 @@ SOURCES = ("dof_pos", "dof_vel", "dof_acc", "limit_torque", "excitation", "activ
 
 @njit(cache=True)
 def bank_add(t, mask, kind, source, index, scale, window, consts, fmax, state, count, dof_pos, dof_vel, dof_acc,
-              limit, excitation, activation, muscle_out, leg_load):
+             limit, excitation, activation, muscle_out, leg_load):
     """Every active row's sample at time t for the simulations in mask (RangePenalty.add's arithmetic).
     state[:, o, s]: integral, previous time, previous penalty, first time, extreme; count[o, s]."""
     nsim = mask.shape[0]
@@ -120,8 +120,8 @@ class PenaltyBank:
         empty = np.zeros((self.nsim, 0))
         limit = x.limit_torque if x.limit_torque is not None else empty
         bank_add(float(x.time), running, self.kind, self.source, self.index, self.scale, self.window, self.consts,
-                  self.fmax, self.state, self.count, x.dof_pos, x.dof_vel, x.dof_acc, limit, x.excitation,
-                  x.activation, x.muscle_out, x.leg_load)
+                 self.fmax, self.state, self.count, x.dof_pos, x.dof_vel, x.dof_acc, limit, x.excitation,
+                 x.activation, x.muscle_out, x.leg_load)
 
 
 def chain_window(chain: list[MeasureRT]) -> tuple[float, float, float]:

@@ -92,7 +92,7 @@ class RangePenalty:
         if v.dtype != np.float64:
             v = v.astype(float)
         penalty_add(float(t), v, mask, *self._constants, self.integral, self.prev_t, self.prev_p, self.first_t,
-                     self.extreme, self.count)
+                    self.extreme, self.count)
 
     def result(self) -> np.ndarray:
         if self.mode in ("highest", "lowest"):
@@ -101,7 +101,7 @@ class RangePenalty:
             return self.integral
         span = self.prev_t - self.first_t
         return np.where(self.count == 0, 0.0, np.where(span > 0, self.integral / np.where(span > 0, span, 1.0),
-                                                         self.prev_p))
+                                                       self.prev_p))
 
 
 def penalty_total(nsim: int, penalties) -> np.ndarray:

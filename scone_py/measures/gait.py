@@ -15,7 +15,7 @@ from scone_py.scenario.blocks.measures import BalanceMeasure, GaitMeasure, Heigh
 
 @njit(cache=True)
 def gait_update(t, com, leg_load, running, height, continue_after_fall, load_threshold, termination_time,
-                 prev_contact, terminate, new):
+                prev_contact, terminate, new):
     """GaitRT.update's per-simulation part: schedule the termination of simulations whose centre of mass fell below
     ``height`` (nsim,), flag those due to terminate, and mark where a leg's load newly reached the threshold
     (prev_contact, the legs' contact flags, is updated in place)."""
@@ -81,8 +81,8 @@ class GaitRT(MeasureRT):
             self.prev_contact = np.zeros(x.leg_load.shape, dtype=np.bool_)
         new = np.empty(self.nsim, dtype=np.bool_)
         gait_update(t, x.com, x.leg_load, running, self.termination_height * self.init_height,
-                     self.continue_after_fall, self.load_threshold, self.termination_time, self.prev_contact,
-                     terminate, new)
+                    self.continue_after_fall, self.load_threshold, self.termination_time, self.prev_contact,
+                    terminate, new)
         if first:
             return terminate
         stepping = np.nonzero(new & running & ~terminate)[0]

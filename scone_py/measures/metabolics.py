@@ -292,20 +292,20 @@ class EffortRT(MeasureRT):
         idx, mass, slow, lopt, vmax, fmax = static
         if self.kind == "Wang2012":  # reads the muscle outputs in place
             return wang2012_power(x.excitation, x.activation, x.muscle_out, idx, mus.OUT_NORM_LENGTH,
-                             mus.OUT_FIBER_VELOCITY, mus.OUT_TENDON_FORCE, mus.OUT_ACTIVE_FORCE, mass, slow, basal,
-                             terms)
+                                  mus.OUT_FIBER_VELOCITY, mus.OUT_TENDON_FORCE, mus.OUT_ACTIVE_FORCE, mass, slow, basal,
+                                  terms)
         i = self._cols if cols == slice(None) else idx
         out = x.muscle_out[:, i]
         c = lambda k: np.ascontiguousarray(out[..., k])
         u, a = np.ascontiguousarray(x.excitation[:, i]), np.ascontiguousarray(x.activation[:, i])
         if self.kind == "Uchida2016":
             return uchida2016_power(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                               c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, terms)
+                                    c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, terms)
         if self.kind in ("Umberger2003", "Umberger2010"):
             return umberger_power(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                             c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, int(self.kind[-4:]), terms)
+                                  c(mus.OUT_ACTIVE_FORCE), lopt, vmax, mass, slow, basal, int(self.kind[-4:]), terms)
         return bhargava2004_power(u, a, c(mus.OUT_NORM_LENGTH), c(mus.OUT_FL), c(mus.OUT_FIBER_VELOCITY),
-                             c(mus.OUT_ACTIVE_FORCE), fmax, mass, slow, basal, terms)
+                                  c(mus.OUT_ACTIVE_FORCE), fmax, mass, slow, basal, terms)
 
     def update(self, x, running):
         self.stat.add(x.time, self.effort(x), running)

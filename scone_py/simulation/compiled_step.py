@@ -429,7 +429,7 @@ class CompiledStep:
                            np.concatenate([sl, np.zeros_like(sl)], axis=2), ns, last)
         rec_t, rec_grf, rec_cop, rec_mask, rec_n, win = self.step_records
         self.step_records = (*(np.concatenate([a, np.zeros_like(a)], axis=1) for a in (rec_t, rec_grf, rec_cop,
-                                                                                        rec_mask)), rec_n, win)
+                                                                                       rec_mask)), rec_n, win)
         self.n_rows = 2 * n
         self._bind()
         if self._fast is not None:
@@ -525,7 +525,7 @@ def _effort_value(kind, k, n, idx, u, a, mout, mass, lopt, vmax, fmax, slow, pcs
     sl = np.ascontiguousarray(slow[k, :m])
     if kind == 1:
         return met.wang2012_power(u, a, mout, cols, mus.OUT_NORM_LENGTH, mus.OUT_FIBER_VELOCITY, mus.OUT_TENDON_FORCE,
-                             mus.OUT_ACTIVE_FORCE, ms, sl, basal, met.NO_TERMS)
+                                  mus.OUT_ACTIVE_FORCE, ms, sl, basal, met.NO_TERMS)
     uu, aa = np.empty((nsim, m)), np.empty((nsim, m))
     ln, fl, vel, af = np.empty((nsim, m)), np.empty((nsim, m)), np.empty((nsim, m)), np.empty((nsim, m))
     for s in range(nsim):
@@ -539,9 +539,9 @@ def _effort_value(kind, k, n, idx, u, a, mout, mass, lopt, vmax, fmax, slow, pcs
         return met.uchida2016_power(uu, aa, ln, fl, vel, af, lo, vm, ms, sl, basal, met.NO_TERMS)
     if kind == 3 or kind == 4:
         return met.umberger_power(uu, aa, ln, fl, vel, af, lo, vm, ms, sl, basal, 2003 if kind == 3 else 2010,
-                             met.NO_TERMS)
+                                  met.NO_TERMS)
     return met.bhargava2004_power(uu, aa, ln, fl, vel, af, np.ascontiguousarray(fmax[k, :, :m]), ms, sl, basal,
-                             met.NO_TERMS)
+                                  met.NO_TERMS)
 
 
 @njit(cache=True)
@@ -693,7 +693,7 @@ def _frame_part(t, row, count, running, end_time, qpos, qvel, qacc, xipos, subtr
                 if not _active(g_window[g], t):
                     continue
                 gait_update(t, com, load, running, g_height[g], g_prm[g, 0], g_prm[g, 1], g_term[g],
-                             g_contact[g], term_g, new)
+                            g_contact[g], term_g, new)
                 for s in range(nsim):
                     terminate[s] = terminate[s] or term_g[s]
                 if gait_first[g]:
@@ -715,7 +715,7 @@ def _frame_part(t, row, count, running, end_time, qpos, qvel, qacc, xipos, subtr
                 v = _effort_value(e_kind[e], e, e_n, e_idx, excitation, activation, mout, e_mass, e_lopt, e_vmax,
                                   e_fmax, e_slow, e_pcsa, e_volume, e_weighted[e], e_basal[e], e_body_mass[e])
                 penalty_add(t, v, running, e_consts[e, 0], e_consts[e, 1], e_consts[e, 2], e_consts[e, 3], 0,
-                             e_integral[e], e_prev_t[e], e_prev_p[e], e_first_t[e], e_extreme[e], e_count[e])
+                            e_integral[e], e_prev_t[e], e_prev_p[e], e_first_t[e], e_extreme[e], e_count[e])
             for k in range(rec_t.shape[0]):  # StepRT.update: the samples its gait cycles are found from
                 if not _active(rec_window[k], t):
                     continue
