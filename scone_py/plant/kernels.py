@@ -246,13 +246,49 @@ def flag_diverged(diverged, stepped, time, expected, tolerance, activation, fibe
 
 
 @njit(cache=True)
-def _step_mask(active, diverged, mask):
+def step_mask(active, diverged, mask):
     """mask = active and not diverged; returns how many are set."""
     n = 0
     for s in range(mask.shape[0]):
         mask[s] = active[s] and not diverged[s]
         n += mask[s]
     return n
+
+
+@njit(cache=True)
+def outputs_at_state(mask, active, copy_length, actuator_length, copy_ctrl, ctrl, ctrl_muscles, head, tail):
+    """Plant.update_sensors: the muscle, contact and limit outputs of the simulations in ``mask`` at their current
+    state, a zero-length step of plant_forces (``plant_forces(*head, 0.0, *tail)``, whose ``active`` is set to mask
+    for it and to 1 after). Where MuJoCo's tendons carry the muscles, their actuator lengths are copied in first
+    (``copy_length``) and, where the kernel writes the tendon forces into a separate array, they are copied into
+    ctrl after (``copy_ctrl``), for every simulation."""
+    for s in range(active.shape[0]):
+        active[s] = mask[s]
+    L = head[0]
+    nm = L.shape[1]
+    if copy_length:
+        for s in range(L.shape[0]):
+            for m in range(nm):
+                L[s, m] = actuator_length[s, m]
+    plant_forces(*head, 0.0, *tail)
+    if copy_ctrl:
+        for s in range(ctrl.shape[0]):
+            for m in range(nm):
+                ctrl[s, m] = ctrl_muscles[s, m]
+    for s in range(active.shape[0]):
+        active[s] = 1
+
+
+@njit(cache=True)
+def path_moments(site_xpos, points, start, joints, moves, xanchor, xaxis, muscle_out, force, out):
+    """Plant.muscle_moment with the kernel's paths: each simulation's muscles' generalised force into out (nsim, nv)
+    (path_generalized_force from the tendon forces of muscle_out (nsim * n_muscles, N_OUT); force: a scratch row
+    of n_muscles)."""
+    nm = force.shape[0]
+    for s in range(out.shape[0]):
+        for m in range(nm):
+            force[m] = muscle_out[s * nm + m, mus.OUT_TENDON_FORCE]
+        path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out)
 
 
 def sphere_index(model: PlantModel) -> np.ndarray:

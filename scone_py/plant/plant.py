@@ -26,14 +26,15 @@ from scone_py.model.mjcf import PlantModel, contact_sensor_force
 from scone_py.plant import callback as cb
 from scone_py.plant import probes
 from scone_py.plant.kernels import (
-    _step_mask,
     add_by_column,
     flag_diverged,
-    path_generalized_force,
+    outputs_at_state,
     path_lengths,
+    path_moments,
     plant_forces,
     sphere_index,
     sphere_table,
+    step_mask,
 )
 
 #: OpenSim's activation and deactivation time constants [s] (Millard2012EquilibriumMuscle defaults)
@@ -296,19 +297,21 @@ class Plant:
             self._force_args = (head, tail, ctrl)
         return self._force_args
 
+    def actuator_copies(self) -> tuple[bool, np.ndarray, bool, np.ndarray, np.ndarray]:
+        """Where MuJoCo's tendons carry the muscles (no kernel paths): whether the force kernel's MTU lengths are
+        MuJoCo's actuator lengths, those lengths, whether its tendon forces go to ctrl through a separate array,
+        ctrl and that array (outputs_at_state's arguments after the mask)."""
+        _, _, ctrl = self.force_arguments()
+        mujoco_paths = self.paths is None
+        return mujoco_paths, self.actuator_length, mujoco_paths and ctrl is not self.ctrl, self.ctrl, ctrl
+
     def update_sensors(self, stepped_only: bool = False) -> None:
         """Muscle, contact and limit outputs at the current state, without advancing anything (a zero-length step
         of the force kernel). With ``stepped_only``, only for the simulations the last ``step`` advanced: the
         others' states, and so their outputs, have not changed since they were last computed."""
-        if stepped_only and self._last_stepped is not None:
-            self.active[:] = self._last_stepped
-        dt = self.dt
-        self.dt = 0.0
-        try:
-            self.compute_forces()
-        finally:
-            self.dt = dt
-            self.active[:] = 1
+        mask = self._last_stepped if stepped_only and self._last_stepped is not None else self._everyone
+        head, tail, _ = self.force_arguments()
+        outputs_at_state(mask, self.active, *self.actuator_copies(), head, tail)
         if self.mujoco_contact:
             self.read_mujoco_contact()
 
@@ -341,7 +344,7 @@ class Plant:
         whose muscle states stop being finite.
         """
         mask = np.empty(self.nsim, dtype=bool)
-        n = _step_mask(self._everyone if active is None else np.asarray(active, dtype=bool), self.diverged, mask)
+        n = step_mask(self._everyone if active is None else np.asarray(active, dtype=bool), self.diverged, mask)
         if n == 0:
             return
         ids = None if n == self.nsim else np.flatnonzero(mask)
@@ -385,10 +388,8 @@ class Plant:
         Jacobians of the current position stage and the last computed tendon forces: ``-sum_m F_m dL_m/dq``."""
         if self.paths is not None:
             out = np.zeros((self.nsim, self.mj.nv))
-            force = np.ascontiguousarray(self.tendon_force)
-            for s in range(self.nsim):
-                path_generalized_force(s, self.site_xpos, self._path_pts, self._path_start, self._path_jnt,
-                                       self._path_moves, self.xanchor, self.xaxis, force[s], out)
+            path_moments(self.site_xpos, self._path_pts, self._path_start, self._path_jnt, self._path_moves,
+                         self.xanchor, self.xaxis, self.muscle_out, np.empty(self.n_muscles), out)
             return out
         if self._tendon_nz is None:
             mj = self.model.mj

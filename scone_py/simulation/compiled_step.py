@@ -18,6 +18,7 @@ other measures) keeps the Python step; :func:`why_not` says why.
 """
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 from numba import njit
 
@@ -29,6 +30,8 @@ from scone_py.measures.base import penalty_add
 from scone_py.model import muscles as mus
 from scone_py.plant.kernels import add_by_column
 from scone_py.simulation.legs import leg_contact
+
+_STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
 
 #: the EffortMeasure types the kernel computes, by code
 EFFORT_KINDS = {"Constant": 0, "Wang2012": 1, "Uchida2016": 2, "Umberger2003": 3, "Umberger2010": 4,
@@ -315,10 +318,9 @@ class CompiledStep:
 
         sim = self.sim
         pl = sim.plant
-        head, tail, ctrl_muscles = pl.force_arguments()
+        head, tail, _ = pl.force_arguments()
         steps = (self.next_mask, self.stepped, self.ids, pl.diverged, pl.time, pl._expected, sim.running, sim.failed,
-                 sim.end_time, pl.activation, pl.fiber_length, pl.qvel, pl.active, pl.mtu_length, pl.actuator_length,
-                 pl.paths is None, pl.ctrl, ctrl_muscles, ctrl_muscles is not pl.ctrl and pl.paths is None)
+                 sim.end_time, pl.activation, pl.fiber_length, pl.qvel, pl.active, pl.actuator_copies())
         probes = (bool(self.probed.shape[0]), pl.probe_spec, pl.probe_prm, pl.probe_idx, pl.contact_out,
                   *self.probe_fields, self.probe_mask, pl.probe_count, pl.probe_out, self.probed, self.probe_window,
                   self.probe_started, *self.probe_state, int(sim.substeps), float(pl.dt))
@@ -350,13 +352,9 @@ class CompiledStep:
         pl = sim.plant
         self._ensure_fast()
         self.clock[1], self.clock[2] = sim.substeps * pl.dt, 0.5 * pl.dt
-        go = sim.running & ~pl.diverged
-        self.next_mask[:] = go
-        n = int(go.sum())
-        self.ids[:n] = np.flatnonzero(go)
-        self.counters[2] = n
-        np.add(pl.time, sim.substeps * pl.dt, out=pl._expected)
         pl.probe_count[:] = 0
+        self.counters[2] = _next_step(sim.running, pl.diverged, pl.time, self.clock[1], self.next_mask, self.ids,
+                                      pl._expected)
         pl._last_stepped = self.stepped  # what the plant's step sets (Plant.last_stepped)
         return True
 
@@ -364,13 +362,10 @@ class CompiledStep:
         """One control step after the excitations are set: the integration steps (``Batch.step`` of the simulations
         the last call chose), the clock, then the bound kernel (:func:`_after_plant_step`), within the plant's
         installed callback (BatchSimulation.run)."""
-        import mujoco
-
         sim = self.sim
         pl = sim.plant
         n = int(self.counters[2])
-        pl.batch.step(ids=None if n == pl.nsim else self.ids[:n], nstep=sim.substeps,
-                      stage=mujoco.mjtStage.mjSTAGE_VEL)
+        pl.batch.step(ids=None if n == pl.nsim else self.ids[:n], nstep=sim.substeps, stage=_STAGE_VEL)
         self.clock[3] = sim.time  # the step's start (the probe-fed measures' clock)
         sim.time += sim.control_step
         sim._frame += 1
@@ -546,7 +541,7 @@ def _effort_value(kind, k, n, idx, u, a, mout, mass, lopt, vmax, fmax, slow, pcs
 
 @njit(cache=True)
 def _after_plant_step(clock, counters, steps, probes, force_head, force_tail, frame_args, control_args):
-    """What a control step does after ``Batch.step`` (the fast path of :meth:`CompiledStep.plant_step`), in the
+    """What a control step does after ``Batch.step`` (the fast path of :meth:`CompiledStep.fast_step`), in the
     order of ``Plant.step``, ``BatchSimulation._advance`` and :meth:`CompiledStep.after_step`: the divergence check of
     the simulations just stepped, their ends, the plant's outputs at the new state (a zero-length force step of the
     simulations stepped), the control step's work (_after_step), then the next step's simulations (their mask, ids
@@ -557,7 +552,7 @@ def _after_plant_step(clock, counters, steps, probes, force_head, force_tail, fr
     the last written here. The probe-fed measures (BatchSimulation._advance) sample before the sensor update."""
     t, span, tolerance, t0 = clock[0], clock[1], clock[2], clock[3]
     (next_mask, stepped, ids, diverged, ptime, expected, running, failed, end_time, activation, fiber_length, qvel,
-     active, mtu_length, actuator_length, copy_length, ctrl, ctrl_muscles, copy_ctrl) = steps
+     active, copies) = steps
     (probing, spec, prm, index, contact_out, xpos, xmat, cvel, subtree_com, probe_mask, probe_count, probe_out,
      probed, probe_window, probe_started, probe_total, probe_prev, nstep, dt) = probes
     nsim = running.shape[0]
@@ -578,35 +573,27 @@ def _after_plant_step(clock, counters, steps, probes, force_head, force_tail, fr
             failed[s] = True
             running[s] = False
             end_time[s] = t
-    # Plant.update_sensors(stepped_only=True)
-    for s in range(nsim):
-        active[s] = stepped[s]
-    nm = mtu_length.shape[1]
-    if copy_length:  # MuJoCo's tendons: its actuator lengths (Plant.update_mtu_length)
-        for s in range(nsim):
-            for m in range(nm):
-                mtu_length[s, m] = actuator_length[s, m]
-    plant_forces(*force_head, 0.0, *force_tail)
-    if copy_ctrl:
-        for s in range(nsim):
-            for m in range(nm):
-                ctrl[s, m] = ctrl_muscles[s, m]
-    for s in range(nsim):
-        active[s] = 1
+    outputs_at_state(stepped, active, *copies, force_head, force_tail)  # Plant.update_sensors(stepped_only=True)
     _after_step(t, counters[0], counters[1], frame_args, control_args)
-    # the next Plant.step: the simulations it advances, and when they must end
-    n = 0
-    for s in range(nsim):
-        go = running[s] and not diverged[s]
-        next_mask[s] = go
-        if go:
-            ids[n] = s
-            n += 1
-    for s in range(nsim):
-        expected[s] = ptime[s] + span
-        if probing:
+    if probing:
+        for s in range(nsim):
             probe_count[s] = 0
-    counters[2] = n
+    counters[2] = _next_step(running, diverged, ptime, span, next_mask, ids, expected)
+
+
+@njit(cache=True)
+def _next_step(running, diverged, ptime, span, mask, ids, expected):
+    """What Plant.step computes before its integration steps: the simulations it advances (mask, and their ids in
+    order), when each must end (time + span [s]); returns how many it advances."""
+    n = step_mask(running, diverged, mask)
+    k = 0
+    for s in range(mask.shape[0]):
+        if mask[s]:
+            ids[k] = s
+            k += 1
+    for s in range(ptime.shape[0]):
+        expected[s] = ptime[s] + span
+    return n
 
 
 @njit(cache=True)
@@ -752,5 +739,5 @@ def _frame_part(t, row, count, running, end_time, qpos, qvel, qacc, xipos, subtr
 
 from scone_py.measures.bank import bank_add as _bank_rows  # noqa: E402
 from scone_py.measures.gait import gait_update  # noqa: E402
-from scone_py.plant.kernels import flag_diverged, plant_forces  # noqa: E402
+from scone_py.plant.kernels import flag_diverged, outputs_at_state, step_mask  # noqa: E402
 from scone_py.plant.probes import add_variation, sample_probes  # noqa: E402

@@ -34,7 +34,7 @@ from numba import njit
 
 from scone_py.devices.laws import OUT_MOMENT
 from scone_py.model import muscles as mus
-from scone_py.plant.kernels import path_generalized_force
+from scone_py.plant.kernels import path_moments
 from scone_py.simulation.bound_kernel import call_c
 from scone_py.simulation.legs import leg_contact
 
@@ -74,14 +74,13 @@ def bound_sample(counter, table, forward, scratch, applied, paths, fill_args):
     channels). The accelerations by MuJoCo's forward dynamics on the scratch MjData, simulation by simulation
     (forward: mj_forward's address, the model's and the scratch data's; scratch: its qpos, qvel, ctrl,
     xfrc_applied, qfrc_applied and qacc; applied: the batch's qpos, qvel, ctrl, xfrc_applied, qfrc_applied and the
-    (nsim, nv) output), the muscles' generalised forces from the kernel's paths (paths: site_xpos, the path tables,
-    xanchor, xaxis, the muscle outputs, a force row and the (nsim, nv) output), then fill_row with fill_args (its
-    arguments after the row; the accelerations and moments are the outputs above)."""
+    (nsim, nv) output), the muscles' generalised forces from the kernel's paths (paths: path_moments' arguments),
+    then fill_row with fill_args (its arguments after the row; the accelerations and moments are the outputs
+    above)."""
     fn, model, data = forward
     d_qpos, d_qvel, d_ctrl, d_xfrc, d_qfrc, d_qacc = scratch
     qpos, qvel, ctrl, xfrc, qfrc, acc = applied
-    site_xpos, pts, start, joints, moves, xanchor, xaxis, mout, force, moment = paths
-    nsim, nm = qpos.shape[0], force.shape[0]
+    nsim = qpos.shape[0]
     for s in range(nsim):  # Recorder._acceleration
         d_qpos[:] = qpos[s]
         d_qvel[:] = qvel[s]
@@ -90,10 +89,7 @@ def bound_sample(counter, table, forward, scratch, applied, paths, fill_args):
         d_qfrc[:] = qfrc[s]
         call_c(fn, model, data)
         acc[s] = d_qacc
-    for s in range(nsim):  # Plant.muscle_moment
-        for m in range(nm):
-            force[m] = mout[s * nm + m, mus.OUT_TENDON_FORCE]
-        path_generalized_force(s, site_xpos, pts, start, joints, moves, xanchor, xaxis, force, moment)
+    path_moments(*paths)  # Plant.muscle_moment
     fill_row(table[counter[0]], *fill_args)
 
 
@@ -316,17 +312,18 @@ class Recorder:
         pl = sim.plant
         P = pl.muscle_table
         nsim = pl.nsim
-        row = np.empty((nsim, len(self.names)))
         if self.compiled and not sim.pushed_bodies and not any(self.script_channels):
             if self.bound is None:
                 self.bound = self._bind() if pl.paths is not None and not pl.mujoco_contact else False
             if self.bound:
                 self._bound_row(reflex_outputs, leg_state)
             else:
+                row = np.empty((nsim, len(self.names)))
                 self._compiled_row(row, reflex_outputs, leg_state)
                 self.rows.append(row)
             self.times.append(sim.time)
             return
+        row = np.empty((nsim, len(self.names)))
         k = 0
 
         def put(block: np.ndarray) -> None:  # the next columns of the row
@@ -424,13 +421,14 @@ class Recorder:
             self._compiled_tables()
         qpos_adr, dof_adr, limit_of, limit_cols, mm_cols, on_dof, spheres, first, dev_ch = self._tables
         self._table = np.empty((capacity, nsim, len(self.names)))
-        self._counter = np.zeros(1, dtype=np.int64)
-        self._acc = np.empty((nsim, pl.mj.nv))
-        self._moment = np.zeros((nsim, pl.mj.nv))
-        self._power = np.empty((nsim, self.energy.idx.size))
-        self._total = np.empty(nsim)
-        self._state = np.array(self._no_state)
-        self._reflex = np.array(self._no_reflex)
+        if getattr(self, "_kernel", None) is None:  # the kernel's own arrays, kept when the table grows
+            self._counter = np.zeros(1, dtype=np.int64)
+            self._acc = np.empty((nsim, pl.mj.nv))
+            self._moment = np.zeros((nsim, pl.mj.nv))
+            self._power = np.empty((nsim, self.energy.idx.size))
+            self._total = np.empty(nsim)
+            self._state = np.array(self._no_state)
+            self._reflex = np.array(self._no_reflex)
         mout = pl.muscle_out
         fill = (pl.qpos, pl.qvel, self._acc, qpos_adr, dof_adr, pl.limit_out, limit_of, limit_cols, self._moment,
                 mm_cols, pl.device_out, on_dof, pl.excitation, pl.activation, pl.fiber_length,
@@ -456,7 +454,7 @@ class Recorder:
         k = int(self._counter[0])
         if k == self._table.shape[0]:  # a new table (the rows so far are views of the old one)
             self._bind(2 * k)
-            k = 0
+            k = self._counter[0] = 0
         mout = pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1)
         power = self.energy.muscle_power(_MuscleState(pl.excitation, pl.activation, mout))
         self._power[:] = power
