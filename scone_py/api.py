@@ -119,11 +119,11 @@ def evaluate(scenario: str | Path | Scenario, par: str | Path | None = None,
     sim = BatchSimulation(file, [point], nthread=1, overrides=overrides,
                           record=STORAGE_FREQUENCY if record else None)
     warnings += sim.warnings
+    sim.prepare()  # the compiled control step's kernel: loaded (or compiled) now, so that it counts as start-up
     if sim.plant.callback:
         from scone_py.plant.callback import plant_callback
 
-        plant_callback()  # loaded (or compiled) now, so that it counts as start-up
-    sim.prepare()  # the compiled control step's kernel too
+        plant_callback()  # the same (after the kernel: a helper may be compiling it meanwhile)
     stepping = time.perf_counter()
     sim.run()
     fitness = float(sim.fitness()[0])

@@ -102,9 +102,12 @@ def announce_compiling() -> None:
     from scone_py.core.sources import NUMBA_CACHE as cache
 
     if cache.get("fresh"):
+        from scone_py.plant.callback import compile_in_background
+
         print("compiling scone-py's kernels, once for this version (one to two minutes on 2 cores; cached in "
               f"{cache['folder']})", file=sys.stderr, flush=True)
         cache["fresh"] = False
+        compile_in_background()  # the MuJoCo callback on a second core, the rest here
 
 
 def cmd_optimize(args) -> int:

@@ -162,37 +162,37 @@ def _pointer(typingctx, address):
     return types.voidptr(types.int64), codegen
 
 
-@njit(cache=True)
+@njit(inline="always", cache=True)
 def _field(d_words, ctx, f, n1, n2):
     """mjData field f (index in FIELDS) as a (1, n1, n2) float64 array."""
     return carray(_pointer(d_words[ctx[f]]), (1, n1, n2), dtype=np.float64)
 
 
-@njit(cache=True)
+@njit(inline="always", cache=True)
 def _address(ctx, i, row_bytes):
     return ctx[_ARR + 5 * i] + row_bytes
 
 
-@njit(cache=True)
+@njit(inline="always", cache=True)
 def _dim(ctx, i, k):
     return ctx[_ARR + 5 * i + 1 + k]
 
 
-@njit(cache=True)
+@njit(inline="always", cache=True)
 def _rows2(ctx, i, first, n):
     """Rows first .. first+n-1 of the 2-D float64 array i."""
     c = _dim(ctx, i, 1)
     return carray(_pointer(_address(ctx, i, first * c * 8)), (n, c), dtype=np.float64)
 
 
-@njit(cache=True)
+@njit(inline="always", cache=True)
 def _rows3(ctx, i, first, n):
     """Rows first .. first+n-1 of the 3-D float64 array i."""
     b, c = _dim(ctx, i, 1), _dim(ctx, i, 2)
     return carray(_pointer(_address(ctx, i, first * b * c * 8)), (n, b, c), dtype=np.float64)
 
 
-@njit(cache=True)
+@njit(inline="always", cache=True)
 def _whole2i(ctx, i):
     return carray(_pointer(_address(ctx, i, 0)), (_dim(ctx, i, 0), _dim(ctx, i, 1)), dtype=np.int64)
 
@@ -313,15 +313,44 @@ _compile_lock = threading.Lock()
 
 def plant_callback():
     """The compiled ``mjcb_control`` callback: loaded from numba's disk cache, or compiled on first use (see
-    :func:`_make_callback`)."""
-    global _callback
+    :func:`_make_callback`); where :func:`compile_in_background` started a helper, its result once it ends."""
+    global _callback, _helper
     with _compile_lock:  # plants made in several threads compile it once
         if _callback is None:
+            if _helper is not None:
+                _helper.wait()  # its compiled callback is then in the cache (or, where it failed, compiled here)
+                _helper = None
             _callback = _make_callback()
         return _callback
 
 
 _callback = None
+_helper = None  #: the helper process of compile_in_background, until plant_callback has waited for it
+
+
+def compile_in_background() -> bool:
+    """Compile the callback into numba's disk cache in a helper process while this one compiles its other kernels
+    (a fresh cache: the callback and the kernels it calls are about a quarter of the compile), so that the two run
+    on two cores at once; :func:`plant_callback` waits for the helper and loads its result. The callback's
+    signature does not depend on the scenario, so the helper needs nothing from this process but its environment
+    (the numba cache folder). Nothing is started on one core, or where the callback is already loaded; returns
+    whether a helper was started."""
+    import os
+    import subprocess
+    import sys
+
+    global _helper
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    with _compile_lock:
+        if _callback is not None or _helper is not None or cores < 2:
+            return False
+        try:
+            _helper = subprocess.Popen([sys.executable, "-c", "from scone_py.plant.callback import plant_callback; "
+                                        "plant_callback()"], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                       stderr=subprocess.DEVNULL)
+        except OSError:
+            return False
+    return True
 
 
 _install_lock = threading.Lock()

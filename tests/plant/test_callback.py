@@ -128,3 +128,46 @@ def test_replacing_an_array_the_callback_reads_is_refused(model):
     pl.excitation[:] = 0.2  # assigning into it is how inputs change
     with pytest.raises(AttributeError, match="assign into it"):
         pl.excitation = np.zeros((2, pl.n_muscles))
+
+
+class _FakeHelper:
+    """Stands in for the helper process of compile_in_background."""
+
+    def __init__(self, argv, **kwargs):
+        self.argv, self.waited = argv, False
+        _FakeHelper.started.append(self)
+
+    def wait(self):
+        self.waited = True
+        return 0
+
+
+def test_a_fresh_cache_compiles_the_callback_in_a_helper_that_plant_callback_waits_for(monkeypatch):
+    import os
+    import subprocess
+
+    _FakeHelper.started = []
+    loaded = cb.plant_callback()  # this process's callback (loaded from the cache)
+    monkeypatch.setattr(subprocess, "Popen", _FakeHelper)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    assert not cb.compile_in_background()  # loaded already: nothing to compile
+    monkeypatch.setattr(cb, "_callback", None)
+    assert cb.compile_in_background()
+    assert not cb.compile_in_background()  # one helper at a time
+    (helper,) = _FakeHelper.started
+    assert "plant_callback()" in helper.argv[-1] and not helper.waited
+    assert cb.plant_callback() is not None and helper.waited and cb._helper is None
+    assert type(cb._callback) is type(loaded) and cb._callback.address != 0  # loaded again from the cache
+
+
+def test_one_core_compiles_the_callback_in_this_process(monkeypatch):
+    import os
+    import subprocess
+
+    _FakeHelper.started = []
+    monkeypatch.setattr(subprocess, "Popen", _FakeHelper)
+    monkeypatch.setattr(cb, "_callback", None)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
+    assert not cb.compile_in_background() and _FakeHelper.started == []
+    cb.plant_callback()
