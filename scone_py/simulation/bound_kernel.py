@@ -77,6 +77,37 @@ def call_c(typingctx, function, first, second):
     return types.void(types.int64, types.int64, types.int64), codegen
 
 
+@intrinsic
+def call_native(typingctx, address, args):
+    """Call the numba-compiled function at the int64 ``address`` (:func:`native_address`) with the tuple ``args``,
+    through its address: the callee's code is not linked into the caller, so numba does not optimise it again in
+    every kernel that calls it (each caller's module is optimised with its linked callees: a big kernel called from
+    another costs its compile twice). An error status of the callee is propagated as a direct call's would be."""
+    argtys = list(args.types)
+
+    def codegen(context, builder, signature, llargs):
+        fnty = context.call_conv.get_function_type(types.none, argtys)
+        fn = builder.inttoptr(llargs[0], fnty.as_pointer())
+        values = cgutils.unpack_tuple(builder, llargs[1], len(argtys))
+        status, _ = context.call_conv.call_function(builder, fn, types.none, argtys, values)
+        with cgutils.if_unlikely(builder, status.is_error):
+            context.call_conv.return_status_propagate(builder, status)
+        return context.get_dummy_value()
+    return types.void(address, args), codegen
+
+
+def native_address(kernel, args: tuple) -> int:
+    """The address of ``kernel``'s compiled specialisation for ``args`` (numba's typeof types, as a bound kernel
+    rebuilds them), loaded from numba's cache or compiled now, for :func:`call_native`. It stays valid while the
+    process runs (numba keeps a dispatcher's compiled code)."""
+    from numba import typeof
+
+    signature = tuple(typeof(a) for a in args)
+    kernel.compile(signature)
+    compiled = kernel.overloads[signature]
+    return int(compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name))
+
+
 #: the views carray does not make: strided (layout "A") and read-only ones
 strided = _view("strided", "A", False)
 strided_readonly = _view("strided_readonly", "A", True)

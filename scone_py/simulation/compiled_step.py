@@ -314,7 +314,7 @@ class CompiledStep:
 
     def _bind_fast(self) -> None:
         """The bound kernel of the fast path (made on the first fast step; bound again when the tables grow)."""
-        from scone_py.simulation.bound_kernel import BoundKernel
+        from scone_py.simulation.bound_kernel import BoundKernel, native_address
 
         sim = self.sim
         pl = sim.plant
@@ -324,7 +324,13 @@ class CompiledStep:
         probes = (bool(self.probed.shape[0]), pl.probe_spec, pl.probe_prm, pl.probe_idx, pl.contact_out,
                   *self.probe_fields, self.probe_mask, pl.probe_count, pl.probe_out, self.probed, self.probe_window,
                   self.probe_started, *self.probe_state, int(sim.substeps), float(pl.dt))
-        args = (self.clock, self.counters, steps, probes, head, tail, self._frame_args, self._control_args)
+        if self._fast is None:  # the big kernels' compiled code, called through its address
+            self._kernels = (native_address(outputs_at_state, (self.stepped, pl.active) + pl.actuator_copies()
+                                            + (head, tail)),
+                             native_address(_frame_part, (0.0, 0, 0) + self._frame_args),
+                             native_address(_control_part, (0,) + self._control_args))
+        args = (self.clock, self.counters, steps, probes, self._kernels[0], head, tail, self._kernels[1],
+                self._frame_args, self._kernels[2], self._control_args)
         if self._fast is None:
             self._fast = BoundKernel(_after_plant_step, args)
         else:
@@ -540,7 +546,8 @@ def _effort_value(kind, k, n, idx, u, a, mout, mass, lopt, vmax, fmax, slow, pcs
 
 
 @njit(cache=True)
-def _after_plant_step(clock, counters, steps, probes, force_head, force_tail, frame_args, control_args):
+def _after_plant_step(clock, counters, steps, probes, outputs_kernel, force_head, force_tail, frame_kernel,
+                      frame_args, control_kernel, control_args):
     """What a control step does after ``Batch.step`` (the fast path of :meth:`CompiledStep.fast_step`), in the
     order of ``Plant.step``, ``BatchSimulation._advance`` and :meth:`CompiledStep.after_step`: the divergence check of
     the simulations just stepped, their ends, the plant's outputs at the new state (a zero-length force step of the
@@ -549,7 +556,10 @@ def _after_plant_step(clock, counters, steps, probes, force_head, force_tail, fr
 
     clock: (time after the step [s], the step's length nstep * dt [s], the divergence check's tolerance [s], time
     at the step's start [s]); counters: (trajectory row, history frame count, simulations the next step advances),
-    the last written here. The probe-fed measures (BatchSimulation._advance) sample before the sensor update."""
+    the last written here. The probe-fed measures (BatchSimulation._advance) sample before the sensor update.
+    outputs_kernel, frame_kernel, control_kernel: the addresses of the compiled code of outputs_at_state,
+    _frame_part and _control_part for these arguments (bound_kernel.native_address), called through them so that
+    each is compiled once, not again inside the kernel that calls it."""
     t, span, tolerance, t0 = clock[0], clock[1], clock[2], clock[3]
     (next_mask, stepped, ids, diverged, ptime, expected, running, failed, end_time, activation, fiber_length, qvel,
      active, copies) = steps
@@ -573,8 +583,10 @@ def _after_plant_step(clock, counters, steps, probes, force_head, force_tail, fr
             failed[s] = True
             running[s] = False
             end_time[s] = t
-    outputs_at_state(stepped, active, *copies, force_head, force_tail)  # Plant.update_sensors(stepped_only=True)
-    _after_step(t, counters[0], counters[1], frame_args, control_args)
+    # Plant.update_sensors(stepped_only=True), then the control step's work
+    call_native(outputs_kernel, (stepped, active) + copies + (force_head, force_tail))
+    call_native(frame_kernel, (t, counters[0], counters[1]) + frame_args)  # _after_step's two parts
+    call_native(control_kernel, (counters[1] + 1,) + control_args)
     if probing:
         for s in range(nsim):
             probe_count[s] = 0
@@ -741,3 +753,4 @@ from scone_py.measures.bank import bank_add as _bank_rows  # noqa: E402
 from scone_py.measures.gait import gait_update  # noqa: E402
 from scone_py.plant.kernels import flag_diverged, outputs_at_state, step_mask  # noqa: E402
 from scone_py.plant.probes import add_variation, sample_probes  # noqa: E402
+from scone_py.simulation.bound_kernel import call_native  # noqa: E402
