@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numba import njit
 
 from scone_py.plant.kernels import add_by_column, flag_diverged
-from scone_py.simulation.bound_kernel import BoundKernel
+from scone_py.simulation.bound_kernel import BoundKernel, call_native, native_address
 
 
 def test_a_bound_call_writes_what_the_direct_call_writes_into_the_bound_arrays():
@@ -78,3 +79,54 @@ def test_read_only_and_strided_arrays_are_typed_as_numba_types_them():
     out = np.zeros((4, 2))
     BoundKernel(add_by_column, (frozen[:, 1:3], np.array([1, 0], dtype=np.int64), out))()
     assert out.tolist() == [[2.0, 1.0], [8.0, 7.0], [14.0, 13.0], [20.0, 19.0]]
+
+
+@njit
+def _accumulate(out, values, columns, factor):
+    for s in range(values.shape[0]):
+        for k in range(values.shape[1]):
+            out[s, columns[k]] += factor * values[s, k]
+
+
+@njit
+def _refuse(values):
+    if values[0] < 0.0:
+        raise ValueError("negative")
+    values[0] += 1.0
+
+
+@njit
+def _call_twice(address, out, values, columns):
+    call_native(address, (out, values, columns, 2.0))
+    call_native(address, (out, values, columns, -0.5))
+
+
+@njit
+def _call_one(address, values):
+    call_native(address, (values,))
+
+
+def test_a_kernel_called_through_its_native_address_does_what_the_direct_call_does():
+    """call_native runs the callee's own compiled specialisation (native_address) on the caller's arrays, a strided
+    view and a float scalar included: 2 x and then -0.5 x the values added, as two direct calls add them."""
+    rng = np.random.default_rng(3)
+    values = rng.standard_normal((3, 9))[:, 1:6]
+    columns = np.array([0, 2, 2, 1, 3], dtype=np.int64)
+    out, expected = np.zeros((3, 4)), np.zeros((3, 4))
+    address = native_address(_accumulate, (out, values, columns, 2.0))
+    assert address == native_address(_accumulate, (expected, values, columns, -0.5))  # one specialisation
+    assert len(_accumulate.signatures) == 1
+    _call_twice(address, out, values, columns)
+    _accumulate(expected, values, columns, 2.0)
+    _accumulate(expected, values, columns, -0.5)
+    assert np.array_equal(out, expected)
+
+
+def test_an_error_raised_behind_a_native_address_reaches_the_caller():
+    values = np.array([1.0])
+    address = native_address(_refuse, (values,))
+    _call_one(address, values)
+    assert values[0] == 2.0
+    values[0] = -1.0
+    with pytest.raises(ValueError, match="negative"):
+        _call_one(address, values)
