@@ -545,7 +545,7 @@ def _effort_value(kind, k, n, idx, u, a, mout, mass, lopt, vmax, fmax, slow, pcs
                                   met.NO_TERMS)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)  # called only from compiled code
 def _after_plant_step(clock, counters, steps, probes, outputs_kernel, force_head, force_tail, frame_kernel,
                       frame_args, control_kernel, control_args):
     """What a control step does after ``Batch.step`` (the fast path of :meth:`CompiledStep.fast_step`), in the
@@ -617,7 +617,7 @@ def _after_step(t, row, count, frame_args, control_args):
     _control_part(count + 1, *control_args)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)  # called only from compiled code
 def _control_part(count, frames, capacity, hdt, xipos, foot_bodies, pelvis, has_machine, n_gates, ll_channels,
                   ll_delays, state, stance_th, swing_th, landing_th, late_th, liftoff_th, leg_length, allow_ss,
                   gate_leg, gate_mask, head, tail, target, amin, amax, reflex_out, next_excitation):
@@ -637,7 +637,7 @@ def _control_part(count, frames, capacity, hdt, xipos, foot_bodies, pelvis, has_
                          next_excitation)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True)  # called only from compiled code
 def _frame_part(t, row, count, running, end_time, qpos, qvel, qacc, xipos, subtree_com, root_body, foot_bodies,
                 qpos_adr, dof_adr, contact_out, spheres, first, bw, mout, mtable, activation, excitation,
                 limit_out, limit_dofs, need_limit, dof_pos, dof_vel, dof_acc, limit, limit_all, grf, cop, raw,

@@ -35,7 +35,7 @@ from numba import njit
 from scone_py.devices.laws import OUT_MOMENT
 from scone_py.model import muscles as mus
 from scone_py.plant.kernels import path_moments
-from scone_py.simulation.bound_kernel import call_c
+from scone_py.simulation.bound_kernel import call_c, call_native
 from scone_py.simulation.legs import leg_contact
 
 MUSCLE_CHANNELS = ("excitation", "activation", "fiber_length", "fiber_length_norm", "fiber_velocity",
@@ -68,15 +68,16 @@ def leg_channels(contact_out, spheres, first, grf, cop, bw, state, out):
             out[s, i, 6] = -moment
 
 
-@njit(cache=True)
-def bound_sample(counter, table, forward, scratch, applied, paths, fill_args):
+@njit(cache=True, no_cpython_wrapper=True)  # called only from its bound kernel
+def bound_sample(counter, table, forward, scratch, applied, paths, kernels, fill_args):
     """Recorder.sample's compiled row without Python around it: row ``counter[0]`` of ``table`` (rows, nsim,
     channels). The accelerations by MuJoCo's forward dynamics on the scratch MjData, simulation by simulation
     (forward: mj_forward's address, the model's and the scratch data's; scratch: its qpos, qvel, ctrl,
     xfrc_applied, qfrc_applied and qacc; applied: the batch's qpos, qvel, ctrl, xfrc_applied, qfrc_applied and the
     (nsim, nv) output), the muscles' generalised forces from the kernel's paths (paths: path_moments' arguments),
     then fill_row with fill_args (its arguments after the row; the accelerations and moments are the outputs
-    above)."""
+    above). kernels: the addresses of path_moments' and fill_row's compiled code for these arguments
+    (bound_kernel.native_address), called through them so that each is compiled once."""
     fn, model, data = forward
     d_qpos, d_qvel, d_ctrl, d_xfrc, d_qfrc, d_qacc = scratch
     qpos, qvel, ctrl, xfrc, qfrc, acc = applied
@@ -89,8 +90,8 @@ def bound_sample(counter, table, forward, scratch, applied, paths, fill_args):
         d_qfrc[:] = qfrc[s]
         call_c(fn, model, data)
         acc[s] = d_qacc
-    path_moments(*paths)  # Plant.muscle_moment
-    fill_row(table[counter[0]], *fill_args)
+    call_native(kernels[0], paths)  # path_moments: Plant.muscle_moment
+    call_native(kernels[1], (table[counter[0]],) + fill_args)  # fill_row
 
 
 class _MuscleState:
@@ -405,7 +406,7 @@ class Recorder:
         """The bound row kernel (bound_sample) on a table of ``capacity`` rows; the rows are views of it."""
         import mujoco
 
-        from scone_py.simulation.bound_kernel import BoundKernel
+        from scone_py.simulation.bound_kernel import BoundKernel, native_address
 
         sim = self.sim
         pl = sim.plant
@@ -435,11 +436,13 @@ class Recorder:
                 mout.reshape(nsim, nm, -1), pl.muscle_table, pl.mtu_length, pl.contact_out, spheres, first,
                 float(sim.bw), self._state, sim.subtree_com, int(sim.root_body), self.three_d, dev_ch, self._power,
                 self._total, self._reflex, sim.controller is not None)
+        paths = (pl.site_xpos, pl._path_pts, pl._path_start, pl._path_jnt, pl._path_moves, pl.xanchor, pl.xaxis, mout,
+                 np.empty(nm), self._moment)
+        if getattr(self, "_kernel", None) is None:
+            self._kernels = (native_address(path_moments, paths), native_address(fill_row, (self._table[0],) + fill))
         args = (self._counter, self._table, (int(self._forward), int(pl.mj._address), int(d._address)),
                 (d.qpos, d.qvel, d.ctrl, d.xfrc_applied, d.qfrc_applied, d.qacc),
-                (pl.qpos, pl.qvel, pl.ctrl, pl.xfrc_applied, pl.qfrc_applied, self._acc),
-                (pl.site_xpos, pl._path_pts, pl._path_start, pl._path_jnt, pl._path_moves, pl.xanchor, pl.xaxis, mout,
-                 np.empty(nm), self._moment), fill)
+                (pl.qpos, pl.qvel, pl.ctrl, pl.xfrc_applied, pl.qfrc_applied, self._acc), paths, self._kernels, fill)
         if getattr(self, "_kernel", None) is None:
             self._kernel = BoundKernel(bound_sample, args)
         else:
