@@ -24,6 +24,7 @@ from numba import carray, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from scone_py.core.native import contiguous_readonly
 from scone_py.plant.kernels import plant_forces
 from scone_py.plant.probes import probe_values
 
@@ -197,6 +198,27 @@ def _whole2i(ctx, i):
     return carray(_pointer(_address(ctx, i, 0)), (_dim(ctx, i, 0), _dim(ctx, i, 1)), dtype=np.int64)
 
 
+@njit(inline="always", cache=True)
+def _state(d_words, ctx, f, n):
+    """The first n values of mjData field f as a (1, n) float64 array, typed as the plant's own arrays are (qpos,
+    qvel, ctrl, qfrc_applied), so that plant_forces has one specialisation for the callback and for Python."""
+    return carray(_pointer(d_words[ctx[f]]), (1, n), dtype=np.float64)
+
+
+@njit(inline="always", cache=True)
+def _derived(d_words, ctx, f, n1, n2):
+    """mjData field f as a read-only (1, n1, n2) float64 array, typed as the plant's read-only views of the batch's
+    derived fields (site_xpos, xipos, xanchor, xaxis, xpos, xmat)."""
+    return contiguous_readonly(d_words[ctx[f]], (np.int64(1), n1, n2), (n1 * n2 * 8, n2 * 8, np.int64(8)),
+                               np.float64)
+
+
+@njit(inline="always", cache=True)
+def _derived2(d_words, ctx, f, n):
+    """mjData field f as a read-only (1, n) float64 array (sensordata), typed as the plant's view of it."""
+    return contiguous_readonly(d_words[ctx[f]], (np.int64(1), n), (n * 8, np.int64(8)), np.float64)
+
+
 #: the plant arrays' and mjData fields' indices in the context, as the callback reads them
 (i_u, i_act, i_lm, i_mp, i_mout, i_tau, i_tabs, i_hdrs, i_cidx, i_sidx, i_sprm, i_lidx, i_lprm, i_cout, i_lout, i_tmp,
  i_active, i_didx, i_dprm, i_dout, i_mtu, i_ppts, i_pstart, i_pjnt, i_pmoves, i_mqfrc, i_pspec, i_pprm, i_pidx,
@@ -223,9 +245,6 @@ def _plant_control_template(m, d):
     s = np.int64(ud[2])
     nq, nv, nu, nbody, nsite, nsens, njnt, nm = ctx[_SZ], ctx[_SZ + 1], ctx[_SZ + 2], ctx[_SZ + 3], \
         ctx[_SZ + 4], ctx[_SZ + 5], ctx[_SZ + 6], ctx[_SZ + 7]
-    qpos = _field(words, ctx, f_qpos, nq, 1)[:, :, 0]
-    qvel = _field(words, ctx, f_qvel, nv, 1)[:, :, 0]
-    ctrl = _field(words, ctx, f_ctrl, nu, 1)[:, :nm, 0]
     length = _rows2(ctx, i_mtu, s, 1)
     path_start = carray(_pointer(_address(ctx, i_pstart, 0)), (_dim(ctx, i_pstart, 0),), dtype=np.int64)
     if path_start.shape[0] == 0:  # MuJoCo computed the paths: its actuator lengths
@@ -233,12 +252,6 @@ def _plant_control_template(m, d):
         for k in range(nm):
             length[0, k] = mujoco_length[0, k, 0]
     xfrc = _field(words, ctx, f_xfrc, nbody, 6)
-    qfrc = _field(words, ctx, f_qfrc, nv, 1)[:, :, 0]
-    site_xpos = _field(words, ctx, f_site, nsite, 3)
-    sens = _field(words, ctx, f_sens, nsens, 1)[:, :, 0]
-    xipos = _field(words, ctx, f_xipos, nbody, 3)
-    xanchor = _field(words, ctx, f_xanchor, njnt, 3)
-    xaxis = _field(words, ctx, f_xaxis, njnt, 3)
     tabs = carray(_pointer(_address(ctx, i_tabs, 0)), (_dim(ctx, i_tabs, 0), _dim(ctx, i_tabs, 1),
                                                        _dim(ctx, i_tabs, 2), _dim(ctx, i_tabs, 3)),
                   dtype=np.float64)
@@ -249,17 +262,22 @@ def _plant_control_template(m, d):
     active = carray(_pointer(_address(ctx, i_active, s)), (1,), dtype=np.uint8)
     tmp = _rows2(ctx, i_tmp, s, 1)[0]
     dt = carray(_pointer(ctx_address + 8 * _FLAGS), (1,), dtype=np.float64)[0]
+    # (the MuJoCo fields typed as the plant's arrays are, one specialisation of plant_forces for both; the views
+    # above are the same memory)
     plant_forces(length, _rows2(ctx, i_u, s, 1), _rows2(ctx, i_act, s, 1), _rows2(ctx, i_lm, s, 1),
                  _rows2(ctx, i_mp, s * nm, nm), dt, ctx[_FLAGS + 1] != 0, tau, _rows2(ctx, i_mout, s * nm, nm),
-                 ctx[_FLAGS + 2] != 0, tabs, hdrs, cidx, site_xpos, sens, xipos, _whole2i(ctx, i_sidx),
-                 _rows2(ctx, i_sprm, 0, _dim(ctx, i_sprm, 0)), qpos, qvel, _whole2i(ctx, i_lidx),
-                 _rows2(ctx, i_lprm, 0, _dim(ctx, i_lprm, 0)), ctrl, xfrc, qfrc, _rows3(ctx, i_cout, s, 1),
+                 ctx[_FLAGS + 2] != 0, tabs, hdrs, cidx, _derived(words, ctx, f_site, nsite, 3),
+                 _derived2(words, ctx, f_sens, nsens), _derived(words, ctx, f_xipos, nbody, 3),
+                 _whole2i(ctx, i_sidx), _rows2(ctx, i_sprm, 0, _dim(ctx, i_sprm, 0)), _state(words, ctx, f_qpos, nq),
+                 _state(words, ctx, f_qvel, nv), _whole2i(ctx, i_lidx), _rows2(ctx, i_lprm, 0, _dim(ctx, i_lprm, 0)),
+                 _state(words, ctx, f_ctrl, nm), xfrc, _state(words, ctx, f_qfrc, nv), _rows3(ctx, i_cout, s, 1),
                  _rows2(ctx, i_lout, s, 1), tmp, active, _whole2i(ctx, i_didx), _rows3(ctx, i_dprm, s, 1),
-                 xanchor, xaxis, _rows3(ctx, i_dout, s, 1), _whole2i(ctx, i_ppts), path_start,
+                 _derived(words, ctx, f_xanchor, njnt, 3), _derived(words, ctx, f_xaxis, njnt, 3),
+                 _rows3(ctx, i_dout, s, 1), _whole2i(ctx, i_ppts), path_start,
                  _whole2i(ctx, i_pjnt), _whole2i(ctx, i_pmoves), _rows2(ctx, i_mqfrc, s, 1),
                  carray(_pointer(_address(ctx, i_ebody, 0)), (_dim(ctx, i_ebody, 0),), dtype=np.int64),
                  _rows2(ctx, i_epoint, 0, _dim(ctx, i_epoint, 0)), _rows3(ctx, i_eforce, s, 1),
-                 _field(words, ctx, f_xpos, nbody, 3), _field(words, ctx, f_xmat, nbody, 9))
+                 _derived(words, ctx, f_xpos, nbody, 3), _derived(words, ctx, f_xmat, nbody, 9))
     # the probes (scone_py.plant.probes): sampled after the contact, at the state being stepped
     spec = _whole2i(ctx, i_pspec)
     if spec.shape[0] > 0:
@@ -277,8 +295,8 @@ def _plant_control_template(m, d):
 
 #: the names the generated callback module takes from this one
 _TEMPLATE_NAMES = ("carray", "np", "N_USERDATA", "MARKER", "CONTEXT_LENGTH", "_SCAN_WORDS", "_SZ", "_FLAGS", "_pointer",
-                   "_field", "_rows2", "_rows3", "_whole2i", "_address", "_dim") + tuple(
-    n for n in dir() if n.startswith(("i_", "f_")))
+                   "_field", "_rows2", "_rows3", "_whole2i", "_address", "_dim", "_state", "_derived",
+                   "_derived2") + tuple(n for n in dir() if n.startswith(("i_", "f_")))
 
 
 def _callback_source(ud_offset: int) -> str:
