@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from scone_py.model import limits as lim
@@ -87,7 +88,7 @@ def viscoelastic_torque(theta_deg, w_deg, prm):
 def joint_moment(law, q, qd, prm):
     """Moment [N m] of a device of a rotational law at coordinate value q [rad] and speed qd [rad/s]."""
     if law == LINEAR:
-        return lim.limit_torque(q, qd, prm, True)
+        return lim.limit_torque(q, qd, prm, np.bool_(True))  # (a constant True would be compiled apart)
     if law == VISCOELASTIC:
         return -viscoelastic_torque(q / DEG - prm[9], qd / DEG, prm)
     if law == EXPONENTIAL:

@@ -287,8 +287,8 @@ def _plant_control_template(m, d):
         if k < samples.shape[0]:
             index = carray(_pointer(_address(ctx, i_pidx, 0)), (_dim(ctx, i_pidx, 0),), dtype=np.int64)
             probe_values(spec, _rows2(ctx, i_pprm, 0, _dim(ctx, i_pprm, 0)), index, _rows3(ctx, i_cout, s, 1)[0],
-                         _field(words, ctx, f_xpos, nbody, 3)[0], _field(words, ctx, f_xmat, nbody, 9)[0],
-                         _field(words, ctx, f_cvel, nbody, 6)[0], _field(words, ctx, f_subtree_com, nbody, 3)[0],
+                         _derived(words, ctx, f_xpos, nbody, 3)[0], _derived(words, ctx, f_xmat, nbody, 9)[0],
+                         _derived(words, ctx, f_cvel, nbody, 6)[0], _derived(words, ctx, f_subtree_com, nbody, 3)[0],
                          samples[k])
             count[0] = k + 1
 

@@ -281,8 +281,9 @@ def total_contact_force(pm: PlantModel, data: mujoco.MjData) -> float:
 
     prm = sphere_table(pm, float(pm.mj.opt.timestep))  # the plant's rows: the same damping and friction
     cout = np.zeros((1, len(pm.spheres), hc.N_OUT))
-    contact_forces(0, data.site_xpos[None], data.sensordata[None], sphere_index(pm), prm, cout, np.zeros(hc.N_OUT),
-                   False)
+    site_xpos, sensordata = data.site_xpos[None], data.sensordata[None]
+    site_xpos.flags.writeable = sensordata.flags.writeable = False  # typed as the plant's views: one compile
+    contact_forces(0, site_xpos, sensordata, sphere_index(pm), prm, cout, np.zeros(hc.N_OUT), False)
     for i, s in enumerate(pm.spheres):
         per_force[s.force] = per_force.get(s.force, np.zeros(3)) + cout[0, i, :3]
     return float(sum(np.linalg.norm(f) for f in per_force.values()))
