@@ -18,12 +18,21 @@ import's rotations, the perturbations' matrix product.
 from __future__ import annotations
 
 import functools
+import os
 import platform
 import sys
 
 #: the largest relative difference accepted between a recorded fitness and its re-evaluation in another numeric
 #: environment (10 s walks: up to 2.2e-5 measured, see above); in the same environment it must be exact
 REFIT_TOLERANCE = 1e-4
+
+
+def available_cores() -> int:
+    """The cores this process may use (its CPU affinity, else the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
 
 
 def _cpu_model() -> str:

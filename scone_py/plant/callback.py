@@ -20,11 +20,11 @@ import threading
 
 import mujoco
 import numpy as np
-from numba import carray, njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import carray, njit
 
+from scone_py.core.environment import available_cores
 from scone_py.core.native import contiguous_readonly
+from scone_py.core.native import pointer as _pointer
 from scone_py.plant.kernels import plant_forces
 from scone_py.plant.probes import probe_values
 
@@ -153,14 +153,6 @@ def context(plant) -> np.ndarray:
     ctx[_FLAGS + 1] = int(plant.opensim_activation)
     ctx[_FLAGS + 2] = int(plant.family_is_millard)
     return ctx
-
-
-@intrinsic
-def _pointer(typingctx, address):
-    """An int64 address as a void pointer (for numba.carray)."""
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-    return types.voidptr(types.int64), codegen
 
 
 @njit(inline="always", cache=True)
@@ -353,14 +345,12 @@ def compile_in_background() -> bool:
     signature does not depend on the scenario, so the helper needs nothing from this process but its environment
     (the numba cache folder). Nothing is started on one core, or where the callback is already loaded; returns
     whether a helper was started."""
-    import os
     import subprocess
     import sys
 
     global _helper
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     with _compile_lock:
-        if _callback is not None or _helper is not None or cores < 2:
+        if _callback is not None or _helper is not None or available_cores() < 2:
             return False
         try:
             _helper = subprocess.Popen([sys.executable, "-c", "from scone_py.plant.callback import plant_callback; "

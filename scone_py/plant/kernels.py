@@ -280,11 +280,10 @@ def outputs_at_state(mask, active, copy_length, actuator_length, copy_ctrl, ctrl
 
 
 @njit(cache=True)
-def path_moments(site_xpos, points, start, joints, moves, xanchor, xaxis, muscle_out, force, out):
+def path_moments(site_xpos, points, start, joints, moves, xanchor, xaxis, muscle_out, out):
     """Plant.muscle_moment with the kernel's paths: each simulation's muscles' generalised force into out (nsim, nv)
-    (path_generalized_force from the tendon forces of muscle_out (nsim * n_muscles, N_OUT); force: a row of
-    n_muscles, whose length gives the muscle count)."""
-    nm = force.shape[0]
+    (path_generalized_force from the tendon forces of muscle_out (nsim * n_muscles, N_OUT))."""
+    nm = muscle_out.shape[0] // out.shape[0]
     for s in range(out.shape[0]):  # (the tendon forces as plant_forces passes them: one specialisation)
         path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis,
                                muscle_out[s * nm:(s + 1) * nm, mus.OUT_TENDON_FORCE], out)

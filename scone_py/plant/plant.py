@@ -389,7 +389,7 @@ class Plant:
         if self.paths is not None:
             out = np.zeros((self.nsim, self.mj.nv))
             path_moments(self.site_xpos, self._path_pts, self._path_start, self._path_jnt, self._path_moves,
-                         self.xanchor, self.xaxis, self.muscle_out, np.empty(self.n_muscles), out)
+                         self.xanchor, self.xaxis, self.muscle_out, out)
             return out
         if self._tendon_nz is None:
             mj = self.model.mj

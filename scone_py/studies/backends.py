@@ -10,10 +10,10 @@ caller as failed with its message; none is dropped.
 from __future__ import annotations
 
 import multiprocessing
-import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
+from scone_py.core.environment import available_cores
 from scone_py.core.errors import SconeError
 
 
@@ -131,9 +131,4 @@ def make_backend(name: str, cores: int = 0, threads_per_run: int = 1, address: s
     raise SconeError(f"unknown backend '{name}'", None, "use --backend local or --backend ray")
 
 
-def default_cores() -> int:
-    """The cores this process may use (its CPU affinity, else the machine's count)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
+default_cores = available_cores  #: the cores this process may use
