@@ -43,6 +43,10 @@ def _numba_cache_dir() -> None:
 
 _numba_cache_dir()
 
+from scone_py.core import numba_start  # noqa: E402
+
+numba_start.install()  # numba's first kernel load without importing scipy.linalg (core/numba_start.py)
+
 from scone_py.api import Evaluation, evaluate, load, optimize, parameters  # noqa: E402
 
 __all__ = ["Evaluation", "evaluate", "load", "optimize", "parameters", "__version__"]

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -58,6 +59,45 @@ def test_console_script_runs_without_a_traceback(tmp_path):
     r = subprocess.run([sys.executable, "-m", "scone_py.cli", "check", str(bad)], capture_output=True, text=True,
                        cwd=REPO)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "bad.scone:1:14" in r.stderr
+
+
+def test_console_main_runs_the_command_standalone_and_freezes_the_heap(monkeypatch):
+    """The console script: main's exit code, with ``standalone`` (GL only for rendering commands), and gc.freeze
+    before the process ends (its final collections cost 0.2-0.4 s after numba has loaded kernels)."""
+    from scone_py.cli import main as cli_main_function  # noqa: F401  (the package's re-export stays main)
+
+    cli = sys.modules["scone_py.cli.main"]
+    calls = []
+    monkeypatch.setattr(cli, "main", lambda argv=None, standalone=False: calls.append(standalone) or 7)
+    monkeypatch.setattr(cli.gc, "freeze", lambda: calls.append("freeze"))
+    assert cli.console_main() == 7
+    assert calls == [True, "freeze"]
+
+
+def test_only_rendering_commands_load_an_opengl_back_end(monkeypatch):
+    """A standalone command that does not render sets MUJOCO_GL=disable before mujoco's import (no OpenGL library
+    loaded); render, view and report choose a headless back end; a user's MUJOCO_GL, an in-process call (tests, the
+    API) and an already imported mujoco are left alone."""
+    cli = sys.modules["scone_py.cli.main"]
+    chosen = []
+    monkeypatch.setattr("scone_py.playback.choose_gl_backend", lambda: chosen.append(True))
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    monkeypatch.delitem(sys.modules, "mujoco", raising=False)
+    cli.choose_gl("evaluate", standalone=True)
+    assert os.environ["MUJOCO_GL"] == "disable" and not chosen
+    monkeypatch.delenv("MUJOCO_GL")
+    for command in ("render", "view", "report"):
+        cli.choose_gl(command, standalone=True)
+    assert "MUJOCO_GL" not in os.environ and len(chosen) == 3
+    cli.choose_gl("evaluate", standalone=False)
+    assert "MUJOCO_GL" not in os.environ and len(chosen) == 4
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    cli.choose_gl("optimize", standalone=True)
+    assert os.environ["MUJOCO_GL"] == "egl"
+    monkeypatch.delenv("MUJOCO_GL")
+    monkeypatch.setitem(sys.modules, "mujoco", object())
+    cli.choose_gl("optimize", standalone=True)
+    assert "MUJOCO_GL" not in os.environ
 
 
 # -- acceptance: every SCONE file under ../shared/scone parses, every scenario builds ---------------------------------

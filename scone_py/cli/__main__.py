@@ -1,6 +1,6 @@
 """``python -m scone_py.cli``: the same as the ``scone-py`` command."""
 import sys
 
-from scone_py.cli.main import main
+from scone_py.cli.main import console_main
 
-sys.exit(main())
+sys.exit(console_main())

@@ -2,6 +2,7 @@
 and exit code 2 (never a traceback); an internal error is exit code 3, with the traceback under ``--debug``."""
 from __future__ import annotations
 
+import gc
 import sys
 import traceback
 
@@ -22,12 +23,31 @@ COMMANDS = {
 }
 
 
-def main(argv: list[str] | None = None) -> int:
+#: the commands that draw with MuJoCo's OpenGL renderer (``report`` for its ``--video``)
+RENDERING_COMMANDS = ("render", "view", "report")
+
+
+def choose_gl(command: str | None, standalone: bool) -> None:
+    """MuJoCo's OpenGL back end for a command, before mujoco is imported, unless the user set ``MUJOCO_GL``: a
+    headless one (EGL, OSMesa) on a machine without a display. In a process that runs this one command
+    (``standalone``: the console script) only the commands that render get one; the others then load no OpenGL
+    library with mujoco (about 0.1 s of each command's start)."""
+    import os
+
     from scone_py.playback import choose_gl_backend
 
-    choose_gl_backend()  # before mujoco is imported: headless rendering needs EGL when there is no display
+    if command in RENDERING_COMMANDS or not standalone:
+        choose_gl_backend()
+    elif "mujoco" not in sys.modules:
+        os.environ.setdefault("MUJOCO_GL", "disable")
+
+
+def main(argv: list[str] | None = None, standalone: bool = False) -> int:
+    """Run one command (``argv``: the arguments after ``scone-py``; by default the process's). ``standalone``: the
+    process runs only this command (see :func:`choose_gl`)."""
     ap = build_parser(COMMANDS)
     args, extra = ap.parse_known_args(argv)
+    choose_gl(args.command, standalone)
     # key.path=value overrides may come after options (argparse stops collecting positionals at an option)
     bad = [e for e in extra if e.startswith("-") or "=" not in e]
     if bad or (extra and not hasattr(args, "overrides")):
@@ -59,3 +79,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"internal error: {type(e).__name__}: {e}\n(run with --debug for the traceback; this is a "
                   "scone-py bug, please report it with the input that caused it)", file=sys.stderr)
         return EXIT_INTERNAL
+
+
+def console_main() -> int:
+    """The ``scone-py`` program (the console script and ``python -m scone_py.cli``): :func:`main`, then the end of
+    the process without the interpreter's final garbage collections. Those passes walk every object the compiled
+    kernels' loading made (numba's typing and code objects) and cost 0.2-0.4 s of every command that simulates; the
+    objects are moved out of the collector's reach (``gc.freeze``) since the process ends next anyway. Files are
+    closed by then (results are written atomically), and stdout and stderr are flushed as usual."""
+    code = main(standalone=True)
+    gc.freeze()
+    return code

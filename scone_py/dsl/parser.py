@@ -38,9 +38,54 @@ _TOKEN_NAMES = {
 
 @functools.lru_cache(maxsize=1)
 def grammar() -> Lark:
-    """The compiled lark parser (LALR, one instance per process)."""
+    """The compiled lark parser (LALR, one instance per process): loaded from the cache folder beside numba's
+    kernels when a parser of this grammar and lark version was saved there (2 ms), else built (about 35 ms) and
+    saved."""
     text = (resources.data_path("grammar") / "scone.lark").read_text(encoding="utf-8")
-    return Lark(text, parser="lalr", lexer="contextual", maybe_placeholders=False)
+    cached = _parser_cache_file(text)
+    if cached is not None:
+        try:
+            with open(cached, "rb") as f:
+                return Lark.load(f)
+        except Exception:  # absent, unreadable or from another lark: built again below
+            pass
+    parser = Lark(text, parser="lalr", lexer="contextual", maybe_placeholders=False)
+    if cached is not None:
+        _save_parser(parser, cached)
+    return parser
+
+
+def _parser_cache_file(text: str) -> Path | None:
+    """Where the built parser of this grammar text is kept (None without a cache folder)."""
+    import hashlib
+
+    import lark
+
+    folder = os.environ.get("NUMBA_CACHE_DIR")
+    if not folder:
+        return None
+    key = hashlib.sha1(f"{lark.__version__}\n{text}".encode()).hexdigest()[:16]
+    return Path(folder) / f"grammar-{key}.lark"
+
+
+def _save_parser(parser: Lark, path: Path) -> None:
+    """Save the parser atomically (readers see the whole file or none); a folder that cannot be written is no
+    error."""
+    import tempfile
+
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError:
+        return
+    try:
+        with os.fdopen(fd, "wb") as f:
+            parser.save(f)
+        os.replace(tmp, path)
+    except Exception:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
 
 
 # ----------------------------------------------------------------------------------------------------------------

@@ -67,19 +67,25 @@ _PROBE = """<mujoco><size nuserdata="3"/><worldbody><body mocap="true"><geom siz
 def _pointer_slots(d: mujoco.MjData, names) -> dict[str, np.ndarray]:
     """Word offsets in d's struct that hold the pointer of each field in names.
 
-    Reads the struct 32 words at a time and stops within 64 words past the last of the fields: more than a hundred
-    pointer fields follow them in ``mjData`` (MuJoCo's ``mjdata.h``), so nothing beyond the struct is read."""
+    Reads the struct 64 words at a time and stops within 64 words past the last of the fields: more than a hundred
+    pointer fields follow them in ``mjData`` (MuJoCo's ``mjdata.h``), so nothing beyond the struct is read. A chunk
+    is compared with all the pointers at once (the fields sit about 20000 words in)."""
     targets = {name: getattr(d, name).ctypes.data for name in names}
-    hits = {name: [] for name in names}
-    end, chunk, margin = _SCAN_WORDS, 32, 32
+    pointers = np.array(sorted(set(targets.values())), dtype=np.int64)
+    hits: dict[str, list[int]] = {name: [] for name in names}
+    end, chunk, margin = _SCAN_WORDS, 64, 32
     start = 0
     while start < end:
         n = min(chunk, end - start)
         words = np.ctypeslib.as_array((ctypes.c_int64 * n).from_address(d._address + 8 * start))
-        for name, ptr in targets.items():
-            hits[name].extend((np.flatnonzero(words == ptr) + start).tolist())
-        if all(hits.values()):
-            end = min(end, max(h[-1] for h in hits.values()) + margin)
+        found = np.flatnonzero(np.isin(words, pointers))
+        if found.size:
+            for k in found.tolist():
+                for name, ptr in targets.items():
+                    if ptr == int(words[k]):
+                        hits[name].append(start + k)
+            if all(hits.values()):
+                end = min(end, max(h[-1] for h in hits.values()) + margin)
         start += n
     return {name: np.array(h, dtype=np.int64) for name, h in hits.items()}
 

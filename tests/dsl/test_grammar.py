@@ -113,3 +113,36 @@ def test_query_paths_and_child_index():
     assert root.query("A.B.d").value == "2"
     assert root.query("A.B.#1").value == "1"
     assert root.query("A.X") is None
+
+
+def test_the_built_parser_is_kept_beside_the_kernels_and_loaded_from_there(tmp_path, monkeypatch):
+    """grammar() saves the built LALR parser in the cache folder (NUMBA_CACHE_DIR) and later processes load it:
+    the loaded parser gives the same trees and the same errors; a damaged file is rebuilt and replaced."""
+    from lark.exceptions import UnexpectedInput
+
+    from scone_py.dsl import parser
+
+    text = 'A { x = 1 y = "two words" B { z = [ 1 2 ] } } C = 3'
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    try:
+        parser.grammar.cache_clear()
+        built = parser.grammar()
+        saved = list(tmp_path.glob("grammar-*.lark"))
+        assert len(saved) == 1 and saved[0].stat().st_size > 1000
+        parser.grammar.cache_clear()
+        loaded = parser.grammar()
+        assert loaded is not built and loaded.parse(text) == built.parse(text)
+        for bad in ("A { x = 1", "A } x"):
+            errors = []
+            for p in (built, loaded):
+                try:
+                    p.parse(bad)
+                except UnexpectedInput as e:
+                    errors.append((type(e).__name__, e.line, e.column))
+            assert len(errors) == 2 and errors[0] == errors[1]
+        saved[0].write_bytes(b"not a parser")
+        parser.grammar.cache_clear()
+        assert parser.grammar().parse(text) == built.parse(text)
+        assert saved[0].stat().st_size > 1000  # replaced by the rebuilt parser
+    finally:
+        parser.grammar.cache_clear()
