@@ -81,6 +81,12 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "equinus_negative_stiffness_afo/case2_constraints.sweep": (4, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case1_constraints.sweep": (4, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case2_gas_force.sweep": (2, 1, "per_seed", None, None),
+             # the AFO runs on each case's deepest walking level: moment and force laws each on and off (from the
+             # level's gait, and from the AFO's masses reached in thirds), and the controlled runs of its parts
+             **{f"equinus_negative_stiffness_afo/afo_{kind}_case{c}.sweep": (4, 1, "per_seed", "cost_of_transport", 2)
+                for c in (1, 2) for kind in ("mild", "mild_parts", "springs")},
+             **{f"equinus_negative_stiffness_afo/afo_mass_chain_case{c}.sweep": (3, 1, "along_values", None, None)
+                for c in ("1", "2", "2_hinge_first")},
              **{f"pathophysiology_afo/weakness_{w}.sweep": (22, 1, "per_seed", "cost_of_transport", 3)
                 for w in ("40", "60", "80", "90", "40_1.2ms", "90_1.2ms")}}
     key = sweep.name if sweep.parent.name == "afo_stiffness_pf_weakness" else f"{sweep.parent.name}/{sweep.name}"
@@ -333,7 +339,10 @@ def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
     doc = compare.DOC.read_text()
     assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == "\n" + compare.table(rows)
     folder = STUDIES / "equinus_negative_stiffness_afo"
-    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_sweep/runs/*/summary.json"))
+    afo = _study_script(folder / "compare_afo.py", "seed002_compare_afo")  # the AFO runs: its own table (below)
+    afo_folders = {f"{stem}_sweep" for _, stems, _, _ in afo.CASES for stem in stems}
+    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_sweep/runs/*/summary.json")
+                      if p.parts[-4] not in afo_folders)
     listed = sorted(f"{stem}_sweep/runs/{r['run']}" for r in rows[1:]
                     for chain, stem, _ in compare.CHAINS + compare.REFERENCE if chain == r["chain"])
     assert listed == finished
@@ -341,3 +350,29 @@ def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
         stem = next(s for c, s, _ in compare.CHAINS + compare.REFERENCE if c == r["chain"])
         summary = folder / f"{stem}_sweep" / "runs" / r["run"] / "summary.json"
         assert json.loads(summary.read_text())["fitness"] == r["fitness"]
+
+
+def test_the_seed002_afo_tables_in_the_docs_are_derived_from_the_committed_csv():
+    """docs/studies/equinus_negative_stiffness_afo.md's AFO tables are compare_afo.py's tables of the committed
+    compare_afo.csv: per case the level's gait without an AFO (the run the AFO runs start from), then every finished
+    AFO run of afo_mild_case1/2.sweep and controlled run of afo_mild_parts_case1/2.sweep, each with its summary's
+    fitness."""
+    import json
+
+    compare = _study_script(STUDIES / "equinus_negative_stiffness_afo" / "compare_afo.py", "seed002_compare_afo")
+    rows = compare.read_csv()
+    doc = compare.DOC.read_text()
+    assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == "\n" + compare.table(rows)
+    folder = STUDIES / "equinus_negative_stiffness_afo"
+    folders = {f"{stem}_sweep" for _, stems, _, _ in compare.CASES for stem in stems}
+    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_sweep/runs/*/summary.json")
+                      if p.parts[-4] in folders)
+    assert sorted(r["run"] for r in rows if r["condition"] != "no AFO") == finished
+    assert [r["condition"] for r in rows if r["condition"] == "no AFO"] == ["no AFO", "no AFO"]
+    from scone_py.studies.sweep import load_spec
+
+    for r in rows:
+        assert json.loads((folder / r["run"] / "summary.json").read_text())["fitness"] == r["fitness"]
+        if r["condition"] != "no AFO":  # the label its sweep's varied values give
+            run = next(x for x in load_spec(folder / f"{r['sweep']}.sweep").runs() if r["run"].endswith(f"/{x.id}"))
+            assert r["condition"] == compare.label(r["sweep"], run.values)
