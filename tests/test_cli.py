@@ -64,8 +64,6 @@ def test_console_script_runs_without_a_traceback(tmp_path):
 def test_console_main_runs_the_command_standalone_and_freezes_the_heap(monkeypatch):
     """The console script: main's exit code, with ``standalone`` (GL only for rendering commands), and gc.freeze
     before the process ends (its final collections cost 0.2-0.4 s after numba has loaded kernels)."""
-    from scone_py.cli import main as cli_main_function  # noqa: F401  (the package's re-export stays main)
-
     cli = sys.modules["scone_py.cli.main"]
     calls = []
     monkeypatch.setattr(cli, "main", lambda argv=None, standalone=False: calls.append(standalone) or 7)

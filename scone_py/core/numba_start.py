@@ -65,7 +65,7 @@ def _check_scipy() -> None:
 def install() -> None:
     """Defer the BLAS check's SciPy import (see the module's docstring); nothing where numba's target is already
     initialised."""
-    if _MODULE in sys.modules or any(isinstance(f, _DeferredBlasCheck) for f in sys.meta_path):
+    if _MODULE in sys.modules or installed():
         return
     sys.meta_path.insert(0, _DeferredBlasCheck())
 

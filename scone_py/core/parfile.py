@@ -122,8 +122,9 @@ def _file_mode() -> int:
     return 0o666 & ~mask
 
 
-def write_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the new one, never a half-written one."""
+def write_atomic(path: str | Path, text: str | bytes) -> None:
+    """Write ``text`` (UTF-8 text, or bytes as they are) to ``path`` so that readers see the old file or the new one,
+    never a half-written one."""
     p = Path(path)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent if str(p.parent) else ".")
@@ -131,8 +132,9 @@ def write_atomic(path: str | Path, text: str) -> None:
         raise SconeError(f"cannot write '{p}': there is no folder '{p.parent}'", hint="create it first") from None
     try:
         os.fchmod(fd, _file_mode())  # mkstemp's file is private (0600); a written file gets the umask's mode
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
+        data = text if isinstance(text, bytes) else text.encode("utf-8")
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, p)

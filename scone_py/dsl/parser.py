@@ -23,7 +23,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from scone_py.core import resources
 from scone_py.core.errors import Location, SconeError, register_source
-from scone_py.core.parfile import read_text_file
+from scone_py.core.parfile import read_text_file, write_atomic
 from scone_py.dsl.propnode import PropNode
 
 #: Include depth limit (SCONE's legacy INCLUDE stops at 100 levels).
@@ -71,21 +71,14 @@ def _parser_cache_file(text: str) -> Path | None:
 def _save_parser(parser: Lark, path: Path) -> None:
     """Save the parser atomically (readers see the whole file or none); a folder that cannot be written is no
     error."""
-    import tempfile
+    import io
 
+    buffer = io.BytesIO()
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError:
-        return
-    try:
-        with os.fdopen(fd, "wb") as f:
-            parser.save(f)
-        os.replace(tmp, path)
-    except Exception:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        parser.save(buffer)
+        write_atomic(path, buffer.getvalue())
+    except (OSError, SconeError):
+        pass
 
 
 # ----------------------------------------------------------------------------------------------------------------

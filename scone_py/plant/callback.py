@@ -70,8 +70,10 @@ def _pointer_slots(d: mujoco.MjData, names) -> dict[str, np.ndarray]:
     Reads the struct 64 words at a time and stops within 64 words past the last of the fields: more than a hundred
     pointer fields follow them in ``mjData`` (MuJoCo's ``mjdata.h``), so nothing beyond the struct is read. A chunk
     is compared with all the pointers at once (the fields sit about 20000 words in)."""
-    targets = {name: getattr(d, name).ctypes.data for name in names}
-    pointers = np.array(sorted(set(targets.values())), dtype=np.int64)
+    fields_at: dict[int, list[str]] = {}  # a pointer -> the fields that start there (empty fields share one)
+    for name in names:
+        fields_at.setdefault(getattr(d, name).ctypes.data, []).append(name)
+    pointers = np.array(sorted(fields_at), dtype=np.int64)
     hits: dict[str, list[int]] = {name: [] for name in names}
     end, chunk, margin = _SCAN_WORDS, 64, 32
     start = 0
@@ -81,9 +83,8 @@ def _pointer_slots(d: mujoco.MjData, names) -> dict[str, np.ndarray]:
         found = np.flatnonzero(np.isin(words, pointers))
         if found.size:
             for k in found.tolist():
-                for name, ptr in targets.items():
-                    if ptr == int(words[k]):
-                        hits[name].append(start + k)
+                for name in fields_at[int(words[k])]:
+                    hits[name].append(start + k)
             if all(hits.values()):
                 end = min(end, max(h[-1] for h in hits.values()) + margin)
         start += n
