@@ -15,7 +15,7 @@ from numba import njit
 
 from scone_py.controllers import runtime as rt
 from scone_py.core.errors import SconeError
-from scone_py.core.sides import side_of
+from scone_py.core.sides import LEFT, side_of
 from scone_py.scenario.blocks.controllers import (
     NOT_RUNNABLE_DOF_REFLEX_KEYS,
     BodyOrientationReflex,
@@ -41,7 +41,8 @@ SPINDLE_VELOCITY_FACTOR = 65.0 / 200.0
 class BodySensor:
     """A body sensor of the body reflexes: ``point`` (a body point's position and velocity along ``direction``,
     world frame) or ``orientation`` (a body's Euler angle about axis ``axis_index`` and its angular velocity about
-    ``axis``); each gives two channels."""
+    ``axis``); each gives two channels. A left-side orientation sensor is mirrored as SCONE mirrors it: ``scale``
+    (-1 for the x and y angles) multiplies the angle, and ``axis`` is already the mirrored one (x and y negated)."""
 
     kind: str
     body: str
@@ -49,6 +50,7 @@ class BodySensor:
     direction: tuple = (0.0, 0.0, 0.0)
     axis_index: int = 2
     axis: tuple = (0.0, 0.0, 1.0)
+    scale: float = 1.0
 
 
 @dataclass
@@ -287,7 +289,22 @@ def body_sensor(comp) -> BodySensor:
     v = comp.settings
     if isinstance(comp, BodyPointReflex):
         return BodySensor("point", comp.source_body, tuple(v.offset), tuple(v.direction))
-    return BodySensor("orientation", comp.source_body, axis_index=comp.axis_index, axis=tuple(v.axis))
+    return orientation_sensor(comp.source_body, comp.axis_index, tuple(float(a) for a in v.axis), comp.side)
+
+
+def orientation_sensor(body: str, axis_index: int, axis: tuple, reflex_side: str | None) -> BodySensor:
+    """SCONE's BodyEulerOriSensor and BodyAngularVelocitySensor of a BodyOrientationReflex (SCONE 2.0.6 on,
+    ``Sensors.cpp``, ``Side.h``): the sensor's side is the body's (``femur_l``; so a right-side reflex reading
+    ``femur_o`` has a left sensor) or, for a body without a side (``torso``), the reflex's; on the left side the
+    Euler angles about x and y change sign (``GetSidedAxisScale``) and the angular velocity's axis has its x and y
+    negated (``GetSidedAxis``), so that both legs read the same value in a mirror-symmetric gait. A planar model's z
+    axis is not mirrored."""
+    side = side_of(body) or reflex_side
+    scale = 1.0
+    if side == LEFT:
+        axis = (-axis[0], -axis[1], axis[2])
+        scale = -1.0 if axis_index != 2 else 1.0
+    return BodySensor("orientation", body, axis_index=axis_index, axis=axis, scale=scale)
 
 
 def _perturbation(root, tree: _Tree, window, gate: int):

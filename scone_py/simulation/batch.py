@@ -624,7 +624,8 @@ class BatchSimulation:
         """The body reflexes' sensor channels into a history frame (nsim, channels), all sensors at once: per point
         sensor the point's world position and velocity along its direction [m, m/s]; per orientation sensor the
         body's YZX Euler angle about its axis [rad] (for z: asin of the rotation matrix's (1, 0) element) and the
-        angular velocity about the axis in the world frame [rad/s]."""
+        angular velocity about the axis in the world frame [rad/s], both mirrored for a left-side sensor
+        (``BodySensor.scale`` and its mirrored axis, as SCONE's)."""
         import mujoco
 
         ch = self.controller.channels
@@ -641,11 +642,12 @@ class BatchSimulation:
                 np.array([b.axis_index for b in ori], dtype=np.int64),
                 np.array([b.axis for b in ori], dtype=float).reshape(-1, 3),
                 np.array([ch.body(b, 0) for b in ori], dtype=np.int64),
-                np.array([mj.body_rootid[bid(b.body)] for b in pts], dtype=np.int64))
+                np.array([mj.body_rootid[bid(b.body)] for b in pts], dtype=np.int64),
+                np.array([b.scale for b in ori], dtype=float))
             if self._xpos is None:
                 batch = self.plant.batch
                 self._xpos, self._xmat, self._cvel = batch.bind("xpos"), batch.bind("xmat"), batch.bind("cvel")
-        pb, off, direction, pcol, ob, axis_index, axis, ocol, roots = self._body_sensor_table
+        pb, off, direction, pcol, ob, axis_index, axis, ocol, roots, scale = self._body_sensor_table
         if pb.size:
             R = self._xmat[:, pb].reshape(-1, pb.size, 3, 3)
             p = self._xpos[:, pb] + np.einsum("sbij,bj->sbi", R, off)
@@ -657,7 +659,7 @@ class BatchSimulation:
             R = self._xmat[:, ob].reshape(-1, ob.size, 3, 3)
             yzx = np.stack([np.arctan2(-R[..., 1, 2], R[..., 1, 1]), np.arctan2(-R[..., 2, 0], R[..., 0, 0]),
                             np.arcsin(np.clip(R[..., 1, 0], -1.0, 1.0))], axis=2)
-            frame[:, ocol] = np.take_along_axis(yzx, axis_index[None, :, None], axis=2)[..., 0]
+            frame[:, ocol] = np.take_along_axis(yzx, axis_index[None, :, None], axis=2)[..., 0] * scale
             frame[:, ocol + 1] = (np.einsum("sbij,bj->sbi", R, axis) * self._cvel[:, ob, :3]).sum(axis=2)
 
     def inputs(self):

@@ -99,3 +99,20 @@ def test_tutorial_3a_names_its_parameters_as_scone_does(scone_files):
     names = sc.params.names()
     assert "Balance.iliopsoas-torso.KP" in names and "Balance.soleus-torso.KV" in names
     assert len(names) == 36  # 9 length reflexes (KL, L0 shared: 18) and 9 vestibular ones (KP, KV: 18)
+
+
+def test_a_left_orientation_sensor_is_mirrored_about_x_and_y_not_z():
+    """SCONE's BodyEulerOriSensor / BodyAngularVelocitySensor (``Sensors.cpp``, ``Side.h``): the sensor's side is
+    the body's, or the reflex's for a body without one; on the left the x and y angles change sign and the angular
+    velocity's axis has x and y negated; the z angle (a planar model's) is never mirrored."""
+    from scone_py.controllers.compile import orientation_sensor
+
+    left_femur = orientation_sensor("femur_l", 0, (1.0, 0.0, 0.0), "r")  # a right reflex reading femur_o
+    assert left_femur.scale == -1.0 and left_femur.axis == (-1.0, 0.0, 0.0)
+    right_femur = orientation_sensor("femur_r", 0, (1.0, 0.0, 0.0), "l")  # a left reflex reading femur_o
+    assert right_femur.scale == 1.0 and right_femur.axis == (1.0, 0.0, 0.0)
+    assert orientation_sensor("torso", 1, (0.0, 1.0, 0.0), None).scale == 1.0  # no side anywhere
+    torso_left = orientation_sensor("torso", 1, (0.0, 1.0, 0.0), "l")  # an unsided body takes the reflex's side
+    assert torso_left.scale == -1.0 and torso_left.axis == (0.0, -1.0, 0.0)
+    planar = orientation_sensor("femur_l", 2, (0.0, 0.0, 1.0), "l")
+    assert planar.scale == 1.0 and planar.axis == (0.0, 0.0, 1.0)

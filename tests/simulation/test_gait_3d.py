@@ -59,15 +59,43 @@ def test_the_torso_reflexes_drive_the_lumbar_motor(sim):
     assert np.abs(rec["leg1_r.cop_z"]).max() < 0.1 and np.abs(rec["leg1_r.grf_z"]).max() > 1.0
 
 
+def test_the_swing_reflexes_read_the_other_femurs_roll_mirrored_on_the_left_as_scone(sim):
+    """H1922RS2v3's swing glut_med / add_mag reflexes read ``femur_o`` about x. SCONE's sensor takes the body's side
+    (``Sensors.cpp`` GetSensorSide, SCONE 2.0.6 on) and mirrors a left one (``Side.h``: the x and y Euler angles
+    negated, the angular velocity's axis with x and y negated): so the right leg's reflexes read femur_l's roll
+    negated and the left leg's read femur_r's as it is, the same value for both legs in a mirror-symmetric gait."""
+    import mujoco
+
+    ch = sim.controller.channels
+    femurs = {b.body: b for b in ch.body_sensors if b.body.startswith("femur")}
+    assert set(femurs) == {"femur_l", "femur_r"}
+    assert femurs["femur_l"].scale == -1.0 and femurs["femur_l"].axis == (-1.0, -0.0, 0.0)
+    assert femurs["femur_r"].scale == 1.0 and femurs["femur_r"].axis == (1.0, 0.0, 0.0)
+    torso = [b for b in ch.body_sensors if b.body == "torso"]
+    assert torso and all(b.scale == 1.0 for b in torso)  # TorsoBO1v3 has no side (dual_sided = 0)
+    frame = np.zeros((1, ch.size))
+    sim._body_sensors(frame)
+    mj, batch = sim.plant.model.mj, sim.plant.batch
+    for name, sign in (("femur_l", -1.0), ("femur_r", 1.0)):
+        b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, name)
+        R = batch.bind("xmat")[0, b].reshape(3, 3)
+        roll = np.arctan2(-R[1, 2], R[1, 1])  # the x angle of the YZX Euler angles (xo::euler_yzx_from_quat)
+        rate = R[:, 0] @ batch.bind("cvel")[0, b, :3]  # angular velocity about the body's x axis, world frame
+        assert abs(roll) > 1e-3
+        assert frame[0, ch.body(femurs[name], 0)] == pytest.approx(sign * roll, abs=1e-12)
+        assert frame[0, ch.body(femurs[name], 1)] == pytest.approx(sign * rate, abs=1e-12)
+
+
 def test_scone_3d_gait_replay_walks_as_far_as_measured():
-    """SCONE's optimised 3D gait, unedited: measured 2.765 s (1.70 m) before falling on 2026-12-24; Hyfydy walks
-    it 20 s. The floor guards today's state while the difference is found (issue 32 asks for 10 s and more)."""
+    """SCONE's optimised 3D gait, unedited: measured 2.370 s (1.94 m) before falling since the left orientation
+    sensors are mirrored as SCONE's (2.765 s, 1.70 m before); Hyfydy walks it 20 s. The floor guards today's state
+    while the difference is found (issue 32 asks for 10 s and more)."""
     if not SCENARIO.is_file():
         pytest.skip(f"SCONE's 3D gait scenario not found at {SCENARIO}")
     from scone_py import api
 
     ev = api.evaluate(SCENARIO, PAR, record=False)
-    assert ev.fell and 2.5 <= ev.sim_time < 20.0 and ev.distance > 1.4
+    assert ev.fell and 2.3 <= ev.sim_time < 20.0 and ev.distance > 1.8
 
 
 def test_3d_models_default_to_the_per_sphere_friction():
