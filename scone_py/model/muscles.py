@@ -14,9 +14,9 @@ force-length ``1.5 (l-1)^3 - 2.75 (l-1)^2 + 1`` on ``(0.46899, 1.80528)``; passi
 1.27368 (l-1)^2`` for ``l > 1``; force-velocity ``0.227 (v+1) / (0.227 - v)`` shortening, ``(1.6 v + 0.11) / (0.11 +
 v)`` lengthening; fibre damping ``beta = 0.1``.
 
-Activation dynamics: OpenSim's first-order model (``tau = tau_act (0.5 + 1.5 a)`` when rising, ``tau_deact /
-(0.5 + 1.5 a)`` when falling; 0.01 / 0.04 s) or Hyfydy's ``da/dt = (u - a)(c1 u + c2)`` with activation rate
-``c1 + c2 = 100`` and deactivation rate ``c2 = 25`` per second.
+Activation dynamics: OpenSim 4's first-order model (``tau = tau_act (0.5 + 1.5 a)`` when rising, ``tau_deact /
+(0.5 + 1.5 a)`` when falling; 0.01 / 0.04 s), OpenSim 3.3's (:func:`activation_step`) or Hyfydy's ``da/dt = (u -
+a)(c1 u + c2)`` with activation rate ``c1 + c2 = 100`` and deactivation rate ``c2 = 25`` per second.
 """
 from __future__ import annotations
 
@@ -191,7 +191,17 @@ def fiber_state(L, lm, p, out, k):
 
 @njit(cache=True, inline="always")
 def activation_step(a, u, amin, dt, opensim_activation, tau):
-    """Activation after dt: OpenSim's first-order model or Hyfydy's, excitation clamped to [amin, 1]."""
+    """Activation after dt: OpenSim's first-order model or Hyfydy's, excitation clamped to [amin, 1].
+
+    With a third entry ``tau[2] = 1`` OpenSim 3.3's ``MuscleFirstOrderActivationDynamicModel`` instead (the
+    Millard muscle's in OpenSim 3.x): the activation scaled to ``a_hat = (a - amin) / (1 - amin)``, the excitation
+    clamped to [0, 1], ``tau = tau_act (0.5 + 1.5 a_hat)`` when rising and ``tau_deact (0.5 + 1.5 a_hat)`` (a
+    product, where OpenSim 4 divides) when falling, ``da/dt = (u - a_hat) / tau``."""
+    if opensim_activation and tau.shape[0] > 2 and tau[2] != 0.0:
+        e3 = min(max(u, 0.0), 1.0)
+        a_hat = (a - amin) / (1.0 - amin)
+        t3 = tau[0] * (0.5 + 1.5 * a_hat) if e3 > a_hat else tau[1] * (0.5 + 1.5 * a_hat)
+        return min(max(a + dt * (e3 - a_hat) / t3, amin), 1.0)
     e = min(max(u, amin), 1.0)
     if opensim_activation:
         t = tau[0] * (0.5 + 1.5 * a) if e > a else tau[1] / (0.5 + 1.5 * a)

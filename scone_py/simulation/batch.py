@@ -203,7 +203,10 @@ class BatchSimulation:
         self.warnings = list(compiled[0][1].warnings)
         _check_one_plant([c[0] for c in compiled], model)
         nsim = len(values)
-        hyfydy_dynamics = model.type_name == "ModelHyfydy" and not model.settings.use_opensim_activation_dynamics
+        form = model.settings.activation_dynamics
+        if not form:
+            hyfydy = model.type_name == "ModelHyfydy" and not model.settings.use_opensim_activation_dynamics
+            form = "hyfydy" if hyfydy else "opensim"
         from scone_py.devices.compile import compile_devices
 
         devices = compile_devices([sc.model for sc in self.scenarios], pm)
@@ -216,7 +219,8 @@ class BatchSimulation:
 
             integration_step = default_integration_step(model)
         self.plant = Plant(pm, nsim=nsim, nthread=nthread, dt=integration_step,
-                           opensim_activation=not hyfydy_dynamics, devices=devices,
+                           opensim_activation=form != "hyfydy", opensim3_activation=form == "opensim3",
+                           devices=devices,
                            muscle_params=np.stack([c[0].muscle_params for c in compiled]))
         steps = self.control_step / self.plant.dt
         if abs(steps - round(steps)) > 1e-9:

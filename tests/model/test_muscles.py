@@ -100,3 +100,38 @@ def test_millard_fiber_velocity_solves_the_damped_equilibrium():
         v = mus.solve_fiber_velocity_table(A, c, 0.1, tabs[3], hdrs[3])
         fv = mus.table_curve(tabs[3], hdrs[3], v)[0]
         assert A * fv + 0.1 * v == pytest.approx(c, abs=1e-10)
+
+
+OPENSIM4 = np.array([0.01, 0.04])
+OPENSIM33 = np.array([0.01, 0.04, 1.0])
+
+
+@pytest.mark.parametrize("a,u", [(1.0, 0.01), (0.5, 0.01), (0.2, 0.01), (0.2, 1.0), (0.5, 0.5), (0.05, 0.3)])
+def test_opensim4_activation_is_opensim_46s_first_order_model(a, u):
+    """OpenSim 4.6's MuscleFirstOrderActivationDynamicModel (the Millard muscle's), called here: tau_act (0.5 +
+    1.5 a) rising and tau_deact / (0.5 + 1.5 a) falling; one explicit step of dt gives a + dt da/dt (excitations
+    from the minimum activation up: scone-py clamps them there, OpenSim's model takes them as given)."""
+    osim = pytest.importorskip("opensim")
+    dt = 1e-4
+    reference = osim.MuscleFirstOrderActivationDynamicModel(0.01, 0.04, 0.01, "m").calcDerivative(a, u)
+    assert (mus.activation_step(a, u, 0.01, dt, True, OPENSIM4) - a) / dt == pytest.approx(reference, rel=1e-9)
+
+
+def test_opensim33_activation_follows_its_source():
+    """OpenSim 3.3's MuscleFirstOrderActivationDynamicModel::calcDerivative (opensim-core before 4.0, the Millard
+    muscle's activation model, with the '[FIXIT] -- should be quotient' note): a_hat = (a - amin) / (1 - amin),
+    tau = tau_act (0.5 + 1.5 a_hat) if u > a_hat else tau_deact (0.5 + 1.5 a_hat), da/dt = (u - a_hat) / tau.
+    Hand-computed at amin = 0.01: a = 1, u = 0 gives a_hat = 1, tau = 0.08 s, -12.5 /s (OpenSim 4 at u = 0.01:
+    -49.5 /s)."""
+    dt = 1e-4
+    rate = (mus.activation_step(1.0, 0.0, 0.01, dt, True, OPENSIM33) - 1.0) / dt
+    assert rate == pytest.approx(-12.5, rel=1e-9)
+    assert (mus.activation_step(1.0, 0.0, 0.01, dt, True, OPENSIM4) - 1.0) / dt == pytest.approx(-49.5, rel=1e-9)
+    a_hat = (0.2 - 0.01) / 0.99
+    rising = (mus.activation_step(0.2, 1.0, 0.01, dt, True, OPENSIM33) - 0.2) / dt
+    assert rising == pytest.approx((1.0 - a_hat) / (0.01 * (0.5 + 1.5 * a_hat)), rel=1e-9)
+    # its fixed point is a_hat = u, i.e. a = amin + u (1 - amin), and the excitation is clamped to [0, 1] only
+    a_fixed = 0.01 + 0.3 * 0.99
+    assert mus.activation_step(a_fixed, 0.3, 0.01, dt, True, OPENSIM33) == pytest.approx(a_fixed, abs=1e-15)
+    assert mus.activation_step(0.5, 1.7, 0.01, dt, True, OPENSIM33) == mus.activation_step(0.5, 1.0, 0.01, dt,
+                                                                                          True, OPENSIM33)

@@ -251,3 +251,27 @@ def test_noise_trials_perturb_every_parameter_but_the_offsets_from_seeds_first_s
     assert noise_trials(sc, means, 2, 0.0) == [means, means]
     with pytest.raises(SconeError, match="noise >= 0"):
         noise_trials(sc, means, 2, -0.1)
+
+
+@pytest.mark.parametrize("form,tau", [(None, [0.01, 0.04]), ("opensim", [0.01, 0.04]), ("opensim3", [0.01, 0.04, 1.0]),
+                                      ("hyfydy", [100.0, 25.0])])
+def test_the_activation_dynamics_option_reaches_the_plant(means, form, tau):
+    """``activation_dynamics`` picks the plant's form (docs/models.md, 'Activation dynamics'): a ModelMuJoCo
+    defaults to OpenSim 4's time constants; OpenSim 3.3's form carries a third entry; Hyfydy's its two rates."""
+    overrides = [] if form is None else [f"CmaOptimizer.SimulationObjective.ModelMuJoCo.activation_dynamics={form}"]
+    short = ["CmaOptimizer.SimulationObjective.max_duration=0.1"]
+    sim = BatchSimulation(SCENARIO, [means], overrides=overrides + short)
+    assert sim.plant.tau.tolist() == tau
+    sim.run(0.1)
+    if form == "opensim3":  # the same excitations relax more slowly: some activation differs after 0.1 s
+        base = BatchSimulation(SCENARIO, [means], overrides=short)
+        base.run(0.1)
+        assert np.abs(sim.plant.activation - base.plant.activation).max() > 1e-3
+
+
+def test_an_unknown_activation_dynamics_is_a_located_error():
+    from scone_py.core.errors import SconeError
+
+    with pytest.raises(SconeError) as e:
+        load_scenario(SCENARIO, overrides=["CmaOptimizer.SimulationObjective.ModelMuJoCo.activation_dynamics=opensim5"])
+    assert "opensim3" in str(e.value) + (e.value.hint or "")

@@ -130,6 +130,13 @@ class Model(Component):
         Prop("muscle_curves", "enum", None, choices=("m2012fast", "millard2012"), extension=True,
              default_doc="the model's (OpenSim models: millard2012, Hyfydy models: m2012fast)",
              doc="muscle curve family of scone-py's plant"),
+        Prop("activation_dynamics", "enum", None, choices=("opensim", "opensim3", "hyfydy"), extension=True,
+             default_doc="Hyfydy's for ModelHyfydy (OpenSim's with use_opensim_activation_dynamics = 1), OpenSim's "
+                         "for the others",
+             doc="the muscles' activation dynamics: OpenSim 4's first-order model (deactivation tau_deact / (0.5 + "
+                 "1.5 a)), OpenSim 3.3's (the Millard muscle's MuscleFirstOrderActivationDynamicModel: activation "
+                 "scaled by the minimum activation, deactivation tau_deact (0.5 + 1.5 a)), or Hyfydy's "
+                 "(docs/models.md, 'Activation dynamics')"),
         Prop("contact_model", "enum", "hunt_crossley", choices=CONTACT_MODELS, extension=True,
              doc="foot contact: Simbody's Hunt-Crossley law computed by scone-py, or MuJoCo's own soft contact "
                  "between the contact spheres and the ground (the force's dynamic friction; MuJoCo's solref / "
