@@ -100,8 +100,10 @@ def test_scone_3d_gait_replay_walks_as_far_as_measured():
 
 def test_3d_models_default_to_the_per_sphere_friction():
     """The per-foot friction schemes move a foot's spheres as one point mass, which in 3D ignores the foot's turn
-    about the vertical: with them SCONE's 3D gait yawed to -4.2 rad within 2 s (docs/fidelity.md). 3D models take the
-    per-sphere semi_implicit scheme; the planar imports keep the exponential one."""
+    about the vertical: with them SCONE's 3D gait yawed to -4.2 rad within 2 s, and since the left orientation
+    sensors are mirrored to -1.26 rad, falling at 1.43 s, where the per-sphere scheme turns it at most 0.59 rad and it
+    falls at 2.37 s (docs/fidelity.md). 3D models take the per-sphere semi_implicit scheme; the planar imports keep
+    the exponential one."""
     if not SCENARIO.is_file():
         pytest.skip(f"SCONE's 3D gait scenario not found at {SCENARIO}")
     from scone_py import api
@@ -114,7 +116,9 @@ def test_3d_models_default_to_the_per_sphere_friction():
     assert not pm2.is_3d() and pm2.friction_integration == "exponential"
     ev = api.evaluate(SCENARIO, PAR, record=True,
                       overrides=["CmaOptimizer.SimulationObjective.ModelHyfydy.friction_integration=exponential"])
-    assert ev.channels["pelvis_rotation"].min() < -3.0  # the spin the default avoids
+    default = api.evaluate(SCENARIO, PAR, record=True)
+    assert ev.channels["pelvis_rotation"].min() < -1.0 < -0.8 < default.channels["pelvis_rotation"].min()
+    assert ev.sim_time < default.sim_time - 0.5
 
 
 def test_the_replay_camera_follows_the_pelvis_sideways_and_the_grf_arrows_lean():
