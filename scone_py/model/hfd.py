@@ -28,7 +28,7 @@ from scone_py.core.sides import side_of, without_side
 from scone_py.dsl.parser import load_file
 from scone_py.dsl.propnode import PropNode
 from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
-from scone_py.scenario.model_names import dof_axis, dof_joint, is_planar
+from scone_py.scenario.model_names import dof_axis, dof_joint, geometry_name, is_planar
 
 #: what SCONE's default Hyfydy contact force uses when the scenario does not set it
 DEFAULT_TRANSITION_VELOCITY = 0.1
@@ -90,6 +90,11 @@ def _range(node: PropNode) -> tuple[float, float]:
     """``lo..hi`` (or one number) of a range key."""
     lo, _, hi = node.value.partition("..")
     return _float(node, lo), _float(node, hi if hi else lo)
+
+
+#: Hyfydy's muscle components the importer reads (the manual's point_path_muscle and joint_point_path_muscle)
+MUSCLE_TYPES = ("point_path_muscle", "joint_point_path_muscle")
+
 
 
 def _text(node: PropNode, key: str) -> str:
@@ -212,12 +217,15 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
     # muscles and sites
     sites: dict[str, list[tuple[str, tuple]]] = {}
     tendons, actuators, numerics = [], [], []
+    joint_torque_muscles: list[str] = []
     for m in model.children:
         if not m.key.endswith("muscle"):
             continue
-        if m.key != "point_path_muscle":
-            raise m.error(f"{m.key} is not supported by the importer (point_path_muscle only)", at_key=True)
+        if m.key not in MUSCLE_TYPES:
+            raise m.error(f"{m.key} is not supported by the importer ({' or '.join(MUSCLE_TYPES)} only)", at_key=True)
         mname = _text(m, "name")
+        if m.key == "joint_point_path_muscle":
+            joint_torque_muscles.append(mname)
         path_node = m.get("path")
         if path_node is None or not path_node.children:
             raise m.error(f"muscle '{mname}' needs a path {{ ... }} of at least two points", at_key=True)
@@ -246,8 +254,13 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
     plane_name = None
     slope = 0.0
     capsules: list[str] = []
-    for g in model.select("geometry"):
-        gname, gtype = _text(g, "name"), _text(g, "type")
+    if joint_torque_muscles:
+        notes.append(f"muscles {', '.join(joint_torque_muscles)} are joint_point_path_muscle: Hyfydy applies their "
+                     "force as joint torques instead of forces at the path points, which on rigid joints is the same "
+                     "generalised force (with joint_compliance = 1 they also pull on the joints' springs, as point "
+                     "path muscles do)")
+    for index, g in enumerate(model.select("geometry")):
+        gname, gtype = geometry_name(g, index), _text(g, "type")
         body = _text(g, "body")
         mat = materials.get(_text(g, "material") if g.get("material") is not None else "default_material")
         if gtype == "plane":

@@ -340,6 +340,32 @@ def _imported(path: str, mtime: float, transition_velocity: float, omnidirection
                       joint_compliance=joint_compliance)
 
 
+def hyfydy_activation_rates(block) -> tuple[float, float] | None:
+    """(activation_rate, deactivation_rate) [1/s] of a ModelHyfydy block's integrator block (Hyfydy keeps its muscle
+    activation dynamics' rates there), or None when it has none (Hyfydy's defaults, 100 and 25, apply)."""
+    from scone_py.scenario.blocks.model import HYFYDY_INTEGRATORS
+
+    for name in HYFYDY_INTEGRATORS:
+        node = getattr(block.settings, name, None)
+        if node is None:
+            continue
+        rates = []
+        for key, default in (("activation_rate", 100.0), ("deactivation_rate", 25.0)):
+            child = node.get(key)
+            try:
+                rate = float(child.value) if child is not None else default
+            except ValueError:
+                raise child.error(f"{name}.{key} must be a number, not '{child.value}'") from None
+            if rate <= 0.0:
+                raise child.error(f"{name}.{key} must be positive, not {rate:g}")
+            rates.append(rate)
+        if rates[1] > rates[0]:
+            raise node.error(f"{name}: deactivation_rate ({rates[1]:g}) above activation_rate ({rates[0]:g}): "
+                             "Hyfydy's activation rate c1 + c2 includes the deactivation rate c2", at_key=True)
+        return rates[0], rates[1]
+    return None
+
+
 def hyfydy_transition_velocity(block) -> float:
     """transition_velocity of a contact_force_hunt_crossley_sb block in the model block, else Hyfydy's default."""
     from scone_py.model.hfd import DEFAULT_TRANSITION_VELOCITY

@@ -52,12 +52,13 @@ class Plant:
     Muscle states are ``activation`` and ``fiber_length`` (nsim, n_muscles); ``excitation`` (same shape) is the
     input, held over each step. ``dt`` is the integration step [s] (default: the model's timestep).
     ``opensim_activation``: OpenSim's first-order activation dynamics (OpenSim 3.3's form with
-    ``opensim3_activation``), else Hyfydy's.
+    ``opensim3_activation``), else Hyfydy's (with ``hyfydy_rates``, its activation and deactivation rates [1/s]).
     """
 
     def __init__(self, model: PlantModel, nsim: int = 1, nthread: int = 1, dt: float | None = None,
                  opensim_activation: bool = True, devices=None, muscle_params: np.ndarray | None = None,
-                 callback: bool | None = None, opensim3_activation: bool = False):
+                 callback: bool | None = None, opensim3_activation: bool = False,
+                 hyfydy_rates: tuple[float, float] | None = None):
         # made on first use (None until then)
         self._limit_dofs = None
         self._sphere_of_force = None
@@ -99,7 +100,7 @@ class Plant:
         #: the activation dynamics' constants: OpenSim's time constants (a third entry 1: OpenSim 3.3's form,
         #: muscles.activation_step) or Hyfydy's rates
         self.tau = np.array(OPENSIM_TAU + ((1.0,) if opensim3_activation else ()) if opensim_activation
-                            else HYFYDY_RATES)
+                            else hyfydy_rates or HYFYDY_RATES)
         #: the model's muscle table (n_muscles, 8), and each simulation's (nsim, n_muscles, 8): they differ where a
         #: scenario optimises muscle Properties (``muscle_params``: (nsim, n_muscles, 6) per simulation)
         self.muscle_params = mus.derived_table(model.muscle_params)

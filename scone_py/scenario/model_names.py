@@ -151,7 +151,7 @@ def _hfd_names(path: Path) -> ModelNames:
         elif node.key.endswith("muscle"):
             names.muscles.append(name_of(node))
         elif node.key == "geometry":
-            names.contact_geometries.append(name_of(node))
+            names.contact_geometries.append(geometry_name(node, len(names.contact_geometries)))
         elif node.key == "dof":
             names.dofs.append(name_of(node))
     motor_joints = {m.get("joint").value for m in model.select("joint_motor") if m.get("joint") is not None}
@@ -160,6 +160,13 @@ def _hfd_names(path: Path) -> ModelNames:
         if source is not None and dof_joint(source.value) in motor_joints:
             names.motors.append(name_of(d))
     return names
+
+
+def geometry_name(node: PropNode, index: int) -> str:
+    """A Hyfydy geometry's name; Hyfydy allows none, and scone-py then calls it ``geometry<index>`` (its place among
+    the model's geometries, from 0)."""
+    n = node.get("name")
+    return n.value if n is not None and n.value else f"geometry{index}"
 
 
 def dof_joint(source: str) -> str:

@@ -17,7 +17,7 @@ from scone_py.controllers.compile import compile_controller, sensor_frame
 from scone_py.controllers.runtime import SensorHistory, clamp_excitation
 from scone_py.core.errors import SconeError
 from scone_py.model import muscles as mus
-from scone_py.plant.compile import compile_model
+from scone_py.plant.compile import compile_model, hyfydy_activation_rates
 from scone_py.plant.plant import Plant
 from scone_py.scenario.load import load_scenario
 from scone_py.simulation.legs import leg_contact
@@ -220,6 +220,7 @@ class BatchSimulation:
             integration_step = default_integration_step(model)
         self.plant = Plant(pm, nsim=nsim, nthread=nthread, dt=integration_step,
                            opensim_activation=form != "hyfydy", opensim3_activation=form == "opensim3",
+                           hyfydy_rates=hyfydy_activation_rates(model) if model.type_name == "ModelHyfydy" else None,
                            devices=devices,
                            muscle_params=np.stack([c[0].muscle_params for c in compiled]))
         steps = self.control_step / self.plant.dt

@@ -162,3 +162,24 @@ def test_a_sloped_ground_is_level_ground_with_gravity_turned(scone_files, tmp_pa
     others = [a.qpos_adr[k] for k, n in enumerate(dofs) if not n.startswith("pelvis")]
     np.testing.assert_allclose(qa[others], qb[others], atol=1e-6)
     assert abs(qa[ix] - a.trajectory.qpos[0][0, ix]) > 1e-3  # it moved: fell and slid
+
+
+def test_joint_point_path_muscles_and_unnamed_geometry_import(scone_files, tmp_path):
+    """Hyfydy's joint_point_path_muscle (a point path muscle whose force Hyfydy applies as joint torques: on rigid
+    joints the same generalised force) imports as a point path muscle, with a note; an unnamed geometry (Hyfydy
+    allows one; SCONE's Benchmarks/230119.H1922v7b3UT box has none) is called geometry<index>. Same MTU lengths and
+    contact as the unedited model."""
+    from scone_py.model.hfd import hfd_import
+
+    text = (scone_files / "Tutorials3/models/H0918v3.hfd").read_text()
+    first = text.index("point_path_muscle")
+    edited = text[:first] + "joint_" + text[first:]
+    start = edited.index("name = heel_r")
+    edited = edited[:start] + edited[start + len("name = heel_r"):]
+    f = write(tmp_path / "H0918v3.hfd", edited)
+    mjcf, notes = hfd_import(f)
+    assert any("joint_point_path_muscle" in n and "rigid joints" in n for n in notes)
+    original = hfd_to_mjcf(scone_files / "Tutorials3/models/H0918v3.hfd")
+    index = next(i for i, g in enumerate(text.split("geometry {")[1:]) if "name = heel_r" in g)
+    assert f'name="geometry{index}"' in mjcf and 'name="heel_r"' not in mjcf
+    assert mjcf.replace(f"geometry{index}", "heel_r") == original

@@ -275,3 +275,44 @@ def test_an_unknown_activation_dynamics_is_a_located_error():
     with pytest.raises(SconeError) as e:
         load_scenario(SCENARIO, overrides=["CmaOptimizer.SimulationObjective.ModelMuJoCo.activation_dynamics=opensim5"])
     assert "opensim3" in str(e.value) + (e.value.hint or "")
+
+
+def _d30_with(scone_files, tmp_path, old: str, new: str):
+    """SCONE's Benchmarks/230119.H0914.GH2010.D30 results folder copied (its data/ beside it), config edited."""
+    import shutil
+
+    src = scone_files / "Benchmarks" / "230119.H0914.GH2010.D30"
+    (tmp_path / "data").mkdir(parents=True)
+    for name in ("H0914.hfd", "InitStateGait10.zml"):
+        shutil.copy(src / name, tmp_path / "data" / name)
+    text = (src / "config.scone").read_text()
+    assert old in text
+    (tmp_path / "config.scone").write_text(text.replace(old, new, 1))
+    return tmp_path / "config.scone"
+
+
+def test_hyfydy_integrator_blocks_give_their_activation_rates(scone_files, tmp_path):
+    """Hyfydy keeps the activation dynamics' rates in its integrator block, whichever it is (SCONE's results
+    folders carry error_control_integrator_psem, error_control_integrator_sem, adaptive_integrator_psem and
+    adaptive_integrator_sem): the plant takes activation_rate and deactivation_rate from it, the rest of the block
+    is Hyfydy's integration and has no effect, with a warning."""
+    f = _d30_with(scone_files, tmp_path, "error_control_integrator_psem {\n\t\t\t\tactivation_rate = 100\n\t\t\t\t"
+                  "deactivation_rate = 25", "adaptive_integrator_sem {\n\t\t\t\tactivation_rate = 80\n\t\t\t\t"
+                  "deactivation_rate = 20")
+    sc = load_scenario(f)
+    assert any("adaptive_integrator_sem" in str(w) and "activation_rate and deactivation_rate are applied" in str(w)
+               for w in sc.warnings)
+    sim = BatchSimulation(f, [None], overrides=["CmaOptimizer.SimulationObjective.max_duration=0.01"])
+    assert sim.plant.tau.tolist() == [80.0, 20.0]
+    sim.run(0.01)
+    unedited = _d30_with(scone_files, tmp_path / "unedited", "accuracy", "accuracy")
+    assert BatchSimulation(unedited, [None]).plant.tau.tolist() == [100.0, 25.0]
+
+
+def test_a_deactivation_rate_above_the_activation_rate_is_a_located_error(scone_files, tmp_path):
+    from scone_py.core.errors import SconeError
+
+    f = _d30_with(scone_files, tmp_path, "deactivation_rate = 25", "deactivation_rate = 200")
+    with pytest.raises(SconeError) as e:
+        BatchSimulation(f, [None])
+    assert "deactivation_rate (200) above activation_rate (100)" in e.value.message and e.value.loc.line > 20

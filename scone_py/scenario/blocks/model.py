@@ -32,6 +32,13 @@ FIXED_STEP = ("scone-py's plant integrates with a fixed step (the model's integr
               "semi-implicit Euler in MuJoCo")
 #: why Hyfydy's own configuration blocks have no effect
 HYFYDY_BLOCK = "a Hyfydy engine setting; scone-py reads only composite_force's contact transition_velocity"
+#: Hyfydy's integrator blocks (its manual's Integrator Configuration, and those SCONE's results folders carry)
+HYFYDY_INTEGRATORS = ("error_control_integrator_psem", "error_control_integrator_sem", "adaptive_integrator_psem",
+                      "adaptive_integrator_sem", "forward_euler_integrator", "symplectic_euler_integrator",
+                      "midpoint_euler_integrator", "planar_symplectic_euler_integrator")
+HYFYDY_INTEGRATOR = ("its integration settings (accuracy, step limits) are Hyfydy's; scone-py steps at its fixed "
+                     "integration_step (the block's activation_rate and deactivation_rate are applied to Hyfydy's "
+                     "activation dynamics)")
 GROUPS = "MuscleGroup blocks are not used by scone-py's controllers"
 
 #: State name patterns SCONE never offsets (``ModelOpenSim3.cpp``).
@@ -439,8 +446,9 @@ class ModelHyfydy(Model):
              "instead of rigid joints (docs/fidelity.md, 'Compliant joints')"),
         Prop("composite_force", "any", None, doc="Hyfydy force configuration block (scone-py reads "
              "contact_force_hunt_crossley_sb.transition_velocity from it)"),
-        Prop("error_control_integrator_psem", "any", None, doc="Hyfydy integrator configuration block",
-             ignored=HYFYDY_BLOCK),
+        *[Prop(name, "any", None, doc="Hyfydy integrator configuration block (scone-py applies its "
+               "activation_rate and deactivation_rate to Hyfydy's activation dynamics)", ignored=HYFYDY_INTEGRATOR)
+          for name in HYFYDY_INTEGRATORS],
         Prop("planar_joint_force_pnld", "any", None, doc="Hyfydy joint force configuration block",
              ignored=HYFYDY_BLOCK),
         Prop("contact_force_hunt_crossley_sb", "any", None, doc="Hyfydy contact force configuration block",
