@@ -194,9 +194,10 @@ class EffortRT(MeasureRT):
         from scone_py.scenario.init import matches, split_patterns
 
         inc, exc = split_patterns(v.include), split_patterns(v.exclude)
-        self.idx = np.array([i for i, m in enumerate(muscles) if matches(m, inc) and not (exc and matches(m, exc))])
-        if self.idx.size == 0:
-            raise SconeError("no muscles included in EffortMeasure", comp.node.key_loc)
+        self.idx = np.array([i for i, m in enumerate(muscles) if matches(m, inc) and not (exc and matches(m, exc))],
+                            dtype=np.int64)
+        if self.idx.size == 0 and comp.node is not None:  # the recorder's own (no node) may meet a model without
+            raise SconeError("no muscles included in EffortMeasure", comp.node.key_loc)  # muscles: basal rate only
         #: the included muscles as an index: a slice (a view, no copy) when they are all the muscles in order
         self._cols = slice(None) if np.array_equal(self.idx, np.arange(len(muscles))) else self.idx
         self._static_columns: dict = {}  # column range -> the muscles' fixed properties, contiguous (_metabolic)

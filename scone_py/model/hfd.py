@@ -447,7 +447,9 @@ def hfd_import(path: str | Path, transition_velocity: float = DEFAULT_TRANSITION
         custom.append('    <text name="scone-py:joint_motor_columns" data="max_torque stiffness damping target_x '
                       'target_y target_z"/>')
     for jm in motors:
-        mname, joint = _text(jm, "name"), _text(jm, "joint")
+        joint = _text(jm, "joint")
+        name_node = jm.get("name")
+        mname = name_node.value if name_node is not None and name_node.value else f"{joint}_motor"  # Hyfydy: optional
         if joint not in {c.value for c in (j.get("name") for j in joints.values()) if c is not None}:
             raise jm.get("joint").error(f"joint_motor {mname}: unknown joint '{joint}'")
         target = _vec(jm.get("target_ori"))

@@ -108,7 +108,8 @@ class Plant:
             if muscle_params is None else np.asarray(muscle_params, dtype=float)
         if per_sim.shape[:2] != (nsim, nm):
             raise ValueError("muscle_params needs one table per simulation")
-        self.sim_muscle_params = mus.derived_table(per_sim.reshape(nsim * nm, -1))  # row s * nm + m
+        # row s * nm + m (the column count given: a model without muscles has an empty table)
+        self.sim_muscle_params = mus.derived_table(per_sim.reshape(nsim * nm, per_sim.shape[-1]))
         self.family = mus.CURVE_FAMILIES[model.muscle_curves]
         self.curve_tables = model.curve_tables()
         sp = model.spheres
@@ -419,7 +420,7 @@ class Plant:
     @property
     def muscle_table(self) -> np.ndarray:
         """Each simulation's muscle table (nsim, n_muscles, 8), columns muscles.FMAX, LOPT, ..."""
-        return self.sim_muscle_params.reshape(self.nsim, self.n_muscles, -1)
+        return self.sim_muscle_params.reshape(self.nsim, self.n_muscles, self.sim_muscle_params.shape[-1])
 
     def muscle_channel(self, channel: int) -> np.ndarray:
         """A muscle output channel (muscles.OUT_*) as (nsim, n_muscles), from the last computed step."""

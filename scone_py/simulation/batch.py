@@ -683,7 +683,7 @@ class BatchSimulation:
         x = Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
                       pl.xipos[:, self.foot_bodies], self._at_qpos(pl.qpos), self._at_dof(pl.qvel),
                       self._at_dof(self.qacc), limit, pl.excitation.copy(), pl.activation.copy(),
-                      pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), grf, cop, self.body_point,
+                      pl.muscle_out.reshape(pl.nsim, pl.n_muscles, pl.muscle_out.shape[-1]), grf, cop, self.body_point,
                       self._at_dof(pl.muscle_moment()) if self._needs_muscle_moment else None,
                       self.com_velocity() if self._needs_com_velocity else None,
                       self.body_com_offset, self.body_rotation)

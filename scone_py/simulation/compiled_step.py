@@ -408,7 +408,8 @@ class CompiledStep:
         h = sim.history
         self._frame_args = (sim.running, sim.end_time, pl.qpos, pl.qvel, sim.qacc, pl.xipos, sim.subtree_com,
                             int(sim.root_body), sim.foot_bodies, sim.qpos_adr, sim.dof_adr, pl.contact_out,
-                            *self.legs, pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1), pl.muscle_table,
+                            *self.legs, pl.muscle_out.reshape(pl.nsim, pl.n_muscles, pl.muscle_out.shape[-1]),
+                            pl.muscle_table,
                             pl.activation, pl.excitation, pl.limit_out, self.limit_dofs, self.need_limit,
                             *self.buffers, h.frames, h.capacity, SPINDLE_VELOCITY_FACTOR,
                             self.traj_time, self.traj_qpos, self.traj_com, self.traj_state,

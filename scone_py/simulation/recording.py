@@ -387,7 +387,7 @@ class Recorder:
         sim = self.sim
         pl = sim.plant
         nsim, nm = pl.nsim, pl.n_muscles
-        mout = pl.muscle_out.reshape(nsim, nm, -1)
+        mout = pl.muscle_out.reshape(nsim, nm, pl.muscle_out.shape[-1])
         power = self.energy.muscle_power(_MuscleState(pl.excitation, pl.activation, mout))
         total = power.sum(axis=1) + self.energy.basal
         machine = sim.controller.machine if sim.controller is not None else None
@@ -433,7 +433,7 @@ class Recorder:
         mout = pl.muscle_out
         fill = (pl.qpos, pl.qvel, self._acc, qpos_adr, dof_adr, pl.limit_out, limit_of, limit_cols, self._moment,
                 mm_cols, pl.device_out, on_dof, pl.excitation, pl.activation, pl.fiber_length,
-                mout.reshape(nsim, nm, -1), pl.muscle_table, pl.mtu_length, pl.contact_out, spheres, first,
+                mout.reshape(nsim, nm, mout.shape[-1]), pl.muscle_table, pl.mtu_length, pl.contact_out, spheres, first,
                 float(sim.bw), self._state, sim.subtree_com, int(sim.root_body), self.three_d, dev_ch, self._power,
                 self._total, self._reflex, sim.controller is not None)
         paths = (pl.site_xpos, pl._path_pts, pl._path_start, pl._path_jnt, pl._path_moves, pl.xanchor, pl.xaxis, mout,
@@ -458,7 +458,7 @@ class Recorder:
         if k == self._table.shape[0]:  # a new table (the rows so far are views of the old one)
             self._bind(2 * k)
             k = self._counter[0] = 0
-        mout = pl.muscle_out.reshape(pl.nsim, pl.n_muscles, -1)
+        mout = pl.muscle_out.reshape(pl.nsim, pl.n_muscles, pl.muscle_out.shape[-1])
         power = self.energy.muscle_power(_MuscleState(pl.excitation, pl.activation, mout))
         self._power[:] = power
         self._total[:] = power.sum(axis=1) + self.energy.basal

@@ -140,3 +140,33 @@ def test_feed_forward_in_a_gait_state_runs_on_the_time_since_its_state_began(tmp
         sim.time += sim.control_step
         sim._record()
     assert checked > 10 and all(s is not None for s in since)
+
+
+def test_feed_forward_drives_joint_motors_as_scones_actuators(scone_files, tmp_path):
+    """SCONE's FeedForwardController drives the model's actuators, muscles and the coordinates its joint motors
+    drive (SCONE's Examples3 'Jump2D - H0906 - Joint Motor - Hyfydy': no muscles, six unnamed joint motors). Here
+    SCONE's H0918v3.hfd without its muscles and with unnamed motors on the hips: one polynomial per coordinate
+    pair (symmetric), its value the motor's input torque [N m]; the motors' damping and stiffness are zero, so the
+    recorded moment is that input."""
+    import re
+
+    text = (scone_files / "Tutorials3/models/H0918v3.hfd").read_text()
+    text = re.sub(r"\tpoint_path_muscle \{.*?\n\t\}\n", "", text, flags=re.S)
+    assert "point_path_muscle" not in text
+    motors = "".join(f"\tjoint_motor {{ joint = hip_{s} max_torque = 100 stiffness = 0 damping = 0 }}\n"
+                     for s in "rl")
+    text = text[:text.rindex("}")] + motors + "}\n"
+    (tmp_path / "motors.hfd").write_text(text)
+    state = scone_files / "Tutorials3/init/InitStateH0918Gait10.zml"
+    scenario = tmp_path / "motors.scone"
+    scenario.write_text(f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 0.1
+        ModelHyfydy {{ model_file = motors.hfd state_init_file = {state} fixed_control_step_size = 0.005 }}
+        FeedForwardController {{ symmetric = 1 Polynomial {{ degree = 1 coefficient0 = 7~1<-100,100>
+                                                          coefficient1 = 30~1<-100,100> }} }}
+        JumpMeasure {{ termination_height = 0.5 }} }} }}""")
+    sc = scone_py.load(scenario)
+    assert sc.params.names() == ["hip_flexion.C0", "hip_flexion.C1"]
+    ev = scone_py.evaluate(sc)
+    t, moment = ev.channels["time"], ev.channels["hip_flexion_r_motor.moment"]
+    assert ev.error is None and np.abs(moment - ev.channels["hip_flexion_l_motor.moment"]).max() == 0.0
+    assert moment[5] == pytest.approx(7.0 + 30.0 * t[5], abs=0.2)  # the control step's value held over it

@@ -567,15 +567,17 @@ class ReflexController(Controller):
 
 @register
 class FeedForwardController(Controller):
-    """Open-loop excitation: one function of time per muscle (shared by both sides when symmetric)."""
+    """Open-loop control: one function of time per actuator (shared by both sides when symmetric), as SCONE's over
+    the model's actuators: its muscles (excitation), then the coordinates its joint motors drive (torque input
+    [N m])."""
 
     type_name = "FeedForwardController"
     runnable = True
     child_categories = ("Function",)
     props = _BASE + _OPTIONS + [
-        Prop("symmetric", "bool", None, default_doc="the location's", doc="one function per muscle pair"),
-        Prop("include", "pattern", "*", doc="muscles driven"),
-        Prop("exclude", "pattern", "", doc="muscles not driven"),
+        Prop("symmetric", "bool", None, default_doc="the location's", doc="one function per actuator pair"),
+        Prop("include", "pattern", "*", doc="actuators driven (muscles, joint-motor coordinates)"),
+        Prop("exclude", "pattern", "", doc="actuators not driven"),
     ]
 
     def build(self, ctx: BuildContext) -> None:
@@ -583,15 +585,15 @@ class FeedForwardController(Controller):
         loc = ctx.location
         symmetric = self.read(ctx, "symmetric", loc.symmetric)
         inc, exc = split_patterns(self.read(ctx, "include")), split_patterns(self.read(ctx, "exclude"))
-        muscles = ctx.model.muscles if ctx.model else []
-        acts = [m for m in muscles if matches(m, inc) and not (exc and matches(m, exc))
+        actuators = (list(ctx.model.muscles) + list(ctx.model.motors)) if ctx.model else []
+        acts = [m for m in actuators if matches(m, inc) and not (exc and matches(m, exc))
                 and (loc.side is None or side_of(m) == loc.side)]
         if not acts:
             raise self.node.error(f"no matching actuators (include={self.values['include']!r}, "
                                   f"exclude={self.values['exclude']!r})", at_key=True)
         fnode = first_block(self.node, "Function", "FeedForwardController")
         done: dict[str, list[str]] = {}
-        #: per function (child), the muscles it drives: both sides of a muscle when symmetric
+        #: per function (child), the actuators it drives: both sides of one when symmetric
         self.function_targets: list[list[str]] = []
         for m in acts:
             base = without_side(m)
