@@ -88,10 +88,40 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              **{f"equinus_negative_stiffness_afo/afo_mass_chain_case{c}.sweep": (3, 1, "along_values", None, None)
                 for c in ("1", "2", "2_hinge_first")},
              **{f"pathophysiology_afo/weakness_{w}.sweep": (22, 1, "per_seed", "cost_of_transport", 3)
-                for w in ("40", "60", "80", "90", "40_1.2ms", "90_1.2ms")}}
+                for w in ("40", "60", "80", "90", "40_1.2ms", "90_1.2ms", "80_0.75ms", "80_1.0ms", "80_1.2ms")},
+             # 004's other factors, set up: passive stiffness, body mass, and some of them at the fixed 1.2 m/s
+             **{f"pathophysiology_afo/{f}.sweep": (22, 1, "per_seed", "cost_of_transport", 3)
+                for f in ("passive_20", "passive_50", "passive_150", "passive_200", "passive_20_1.2ms",
+                          "passive_200_1.2ms", "mass_110", "mass_130", "mass_130_1.2ms")}}
     key = sweep.name if sweep.parent.name == "afo_stiffness_pf_weakness" else f"{sweep.parent.name}/{sweep.name}"
     fit = spec.fits[0] if spec.fits else {"y": None, "degree": None}
     assert (len(spec.runs()), spec.rounds, spec.chain, fit["y"], fit["degree"]) == sizes[key]
+
+
+@pytest.mark.parametrize("name,strain,mass,speed", [
+    ("passive_20", 3.5, None, None), ("passive_50", 1.4, None, None), ("passive_150", 0.7 / 1.5, None, None),
+    ("passive_200", 0.35, None, None), ("passive_20_1.2ms", 3.5, None, 1.2), ("passive_200_1.2ms", 0.35, None, 1.2),
+    ("mass_110", None, 1.1, None), ("mass_130", None, 1.3, None), ("mass_130_1.2ms", None, 1.3, 1.2),
+    ("weakness_80_0.75ms", None, None, 0.75), ("weakness_80_1.0ms", None, None, 1.0),
+    ("weakness_80_1.2ms", None, None, 1.2)])
+def test_seed_004s_factor_sweeps_set_their_factor_on_every_run(name, strain, mass, speed):
+    """004's factors on the 80 % model (its Methods): passive plantar-flexor stiffness s % of normal as the four
+    plantar flexors' fibre strain at one normalised force 0.7 / s (the study README), body mass via mass_scale, the
+    speed set by the GaitMeasure's min = max velocity; each on all 22 runs, with the weakness at 0.2."""
+    from scone_py.studies.sweep import load_spec
+
+    runs = load_spec(STUDIES / "pathophysiology_afo" / f"{name}.sweep").runs()
+    assert len(runs) == 22
+    for run in runs:
+        ov = dict(o.split("=", 1) for o in run.overrides)
+        strains = [float(v) for k, v in ov.items() if k.endswith("fiber_strain_at_one_norm_force")]
+        assert strains == ([pytest.approx(strain, rel=1e-5)] * 4 if strain is not None else [])
+        factors = [float(v) for k, v in ov.items() if k.endswith("max_isometric_force.factor")]
+        assert factors == [0.2] * 4
+        assert (float(ov["CmaOptimizer.SimulationObjective.ModelMuJoCo.mass_scale"]) if mass else None) == mass
+        gait = "CmaOptimizer.SimulationObjective.CompositeMeasure.GaitMeasure."
+        velocities = [float(ov[gait + k]) for k in ("min_velocity", "max_velocity") if gait + k in ov]
+        assert velocities == ([speed, speed] if speed else [])
 
 
 @pytest.mark.parametrize("scenario", sorted(BASELINES))
