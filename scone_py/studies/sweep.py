@@ -417,22 +417,73 @@ def source_commit() -> dict:
     return out
 
 
+PROGRESS_INTERVAL_S = 60.0
+"""How often (wall seconds) a running round records its session's CPU time so far in provenance.json, so that a
+process cut off without a chance to close its session (a machine shut down, SIGKILL) loses at most this much."""
+
+CUT_OFF = "cut off (the process ended without closing its session: CPU and wall time up to its last record)"
+
+
+def _read_provenance(root: Path) -> dict:
+    path = root / "provenance.json"
+    return json.loads(path.read_text()) if path.is_file() else {"sessions": []}
+
+
+def _write_provenance(root: Path, doc: dict) -> None:
+    """Write ``doc`` with its ``cpu_seconds``: the closed sessions' plus the open one's so far."""
+    from scone_py.core.parfile import write_atomic
+
+    open_cpu = doc["open_session"]["cpu_seconds"] if "open_session" in doc else 0.0
+    doc["cpu_seconds"] = round(sum(x["cpu_seconds"] for x in doc["sessions"]) + open_cpu, 1)
+    root.mkdir(parents=True, exist_ok=True)
+    write_atomic(root / "provenance.json", json.dumps(doc, indent=1))
+
+
+def _session(source: dict, started: float, cpu0: float, wall0: float, outcome: str) -> dict:
+    return {**source, "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(started)),
+            "wall_seconds": round(time.perf_counter() - wall0, 1),
+            "cpu_seconds": round(time.process_time() - cpu0, 1), "outcome": outcome}
+
+
+def _close_cut_off_session(root: Path) -> None:
+    """A session still open in ``root/provenance.json`` belongs to a process that was cut off: keep it, with what it
+    last recorded, as a closed session (outcome CUT_OFF)."""
+    doc = _read_provenance(root)
+    if "open_session" in doc:
+        doc["sessions"].append({**doc.pop("open_session"), "outcome": CUT_OFF})
+        _write_provenance(root, doc)
+
+
+def _record_progress(root: Path, source: dict, started: float, cpu0: float, wall0: float) -> None:
+    """Record the running session so far as ``open_session`` in ``root/provenance.json``."""
+    doc = _read_provenance(root)
+    doc["open_session"] = _session(source, started, cpu0, wall0, "running")
+    _write_provenance(root, doc)
+
+
+def _progress_recorder(root: Path, source: dict, started: float, cpu0: float, wall0: float):
+    """An ``on_generation`` callback that records the session's progress at most every PROGRESS_INTERVAL_S wall
+    seconds."""
+    interval = PROGRESS_INTERVAL_S
+    last = [time.perf_counter()]
+
+    def on_generation(info) -> None:
+        now = time.perf_counter()
+        if now - last[0] >= interval:
+            last[0] = now
+            _record_progress(root, source, started, cpu0, wall0)
+
+    return on_generation
+
+
 def _record_session(root: Path, source: dict, started: float, cpu0: float, wall0: float, outcome: str) -> None:
     """Append one working session of a round to ``root/provenance.json``: the source commit it started on
     (``source``, source_commit() at its start), when it started, its wall time and the CPU time of the worker
-    process (every thread: core-seconds), and how it ended."""
-    import time
-
-    from scone_py.core.parfile import write_atomic
-
-    path = root / "provenance.json"
-    doc = json.loads(path.read_text()) if path.is_file() else {"sessions": []}
-    doc["sessions"].append({**source, "started": time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(started)),
-                            "wall_seconds": round(time.perf_counter() - wall0, 1),
-                            "cpu_seconds": round(time.process_time() - cpu0, 1), "outcome": outcome})
-    doc["cpu_seconds"] = round(sum(x["cpu_seconds"] for x in doc["sessions"]), 1)
-    root.mkdir(parents=True, exist_ok=True)
-    write_atomic(path, json.dumps(doc, indent=1))
+    process (every thread: core-seconds), and how it ended. It replaces the session's progress record."""
+    doc = _read_provenance(root)
+    doc.pop("open_session", None)
+    doc["sessions"].append(_session(source, started, cpu0, wall0, outcome))
+    _write_provenance(root, doc)
 
 
 def run_environments(run_dir: Path) -> list:
@@ -478,7 +529,8 @@ def sweep_status(spec: SweepSpec, output: str | Path | None = None) -> dict:
     """Where a sweep stands, read from its folder (nothing runs): per run and round its state (finished, running,
     interrupted, error, pending), generations, best fitness and core-hours; the totals; and, where the sweep file
     caps the generations, the rounds' generations still to run and what they cost at the core-seconds per
-    generation measured on the rounds whose CPU time is recorded (a round records it when its session ends).
+    generation measured on the rounds whose CPU time is recorded (a round records it every minute while it runs
+    and when its session ends).
     Returns {"folder", "rounds": [...], "core_hours", "generations", "cap", "remaining_generations",
     "core_seconds_per_generation", "remaining_core_hours"}."""
     from scone_py.optim.results import read_folder
@@ -500,7 +552,7 @@ def sweep_status(spec: SweepSpec, output: str | Path | None = None) -> dict:
             rows.append(row)
             total_gens += row["generations"]
             total_cpu += cpu
-            if cpu > 0:  # a round's CPU time is recorded when its session ends: a running one has none yet
+            if cpu > 0:  # recorded when a session ends, and every PROGRESS_INTERVAL_S while it runs
                 timed_gens += row["generations"]
     cap = max_generations(spec)
     out = {"folder": str(folder), "rounds": rows, "core_hours": total_cpu / 3600.0, "generations": total_gens,
@@ -539,12 +591,14 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
         if status == "error" and not (spec.retry_errors and (folder / "optimizer.state").is_file()):
             raise RuntimeError(f"round {k} stopped with an error: {read_folder(folder).reason} (after a fix, "
                                "scone-py sweep --retry-errors resumes it)")
+        _close_cut_off_session(root)
         source, started, cpu0, wall0 = source_commit(), time.time(), time.process_time(), time.perf_counter()
+        progress = _progress_recorder(root, source, started, cpu0, wall0)
         outcome = "interrupted"
         try:
             if folder is not None and (folder / "optimizer.state").is_file():
                 result = optimize(None, resumable_overrides(run.overrides), output_root=root,
-                                  jobs=spec.threads_per_run, resume=folder, log=quiet)
+                                  jobs=spec.threads_per_run, resume=folder, log=quiet, on_generation=progress)
             else:
                 if folder is not None:
                     shutil.rmtree(folder)  # killed before its first generation: start it again
@@ -554,7 +608,8 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
                     raise RuntimeError(f"round {k - 1} wrote no .par to start round {k} from")
                 if par is not None:
                     overrides += _chain_overrides(spec.scenario, spec.optimizer_key, par.resolve(), keep_std)
-                result = optimize(spec.scenario, overrides, output_root=root, jobs=spec.threads_per_run, log=quiet)
+                result = optimize(spec.scenario, overrides, output_root=root, jobs=spec.threads_per_run, log=quiet,
+                                  on_generation=progress)
             outcome = result.stop_reason or ("error" if result.error else "finished")
         finally:
             _record_session(root, source, started, cpu0, wall0, outcome)

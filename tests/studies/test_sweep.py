@@ -236,6 +236,39 @@ def test_a_generation_cap_written_after_a_round_started_caps_it_on_resume(tmp_pa
     assert [x["outcome"] for x in sessions["sessions"]] == ["interrupted", "maximum number of generations (2) reached"]
 
 
+def test_a_round_cut_off_without_closing_its_session_keeps_its_last_recorded_time(tmp_path, monkeypatch):
+    """Seed 001's sweep lost the CPU time of two rounds when its machine was shut down (2026-12-24): a session is
+    recorded only when it ends. Now it records itself while it runs (here after every generation): cut off in
+    round 1 at generation 3 of 4 with no chance to close the session (the closing record suppressed, as on a
+    SIGKILL), provenance.json holds the open session with its CPU time; the next start closes it as "cut off" and
+    cpu_seconds sums both sessions."""
+    from scone_py.studies import sweep as sweep_module
+
+    one = TINY.replace("values = [2 4 6]", "values = [4]").replace("random_seeds = [1 2]", "random_seeds = [1]")
+    one = one.replace("max_generations = 2", "max_generations = 4")
+    spec = load_spec(write(tmp_path / "tiny.scone", one))
+    monkeypatch.setattr(sweep_module, "PROGRESS_INTERVAL_S", 0.0)
+    real_close = sweep_module._record_session
+    monkeypatch.setattr(sweep_module, "_record_session", lambda *a, **kw: None)  # the process dies first
+    real = interrupt_at(monkeypatch, 4)
+    folder = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, folder, cores=1, log=lambda m: None)
+    prov = folder / "runs" / "stiffness=4_seed1" / "round1" / "provenance.json"
+    cut = json.loads(prov.read_text())
+    assert cut["sessions"] == [] and cut["open_session"]["outcome"] == "running"
+    assert cut["open_session"]["cpu_seconds"] > 0 and cut["cpu_seconds"] == cut["open_session"]["cpu_seconds"]
+    monkeypatch.setattr(cmaes, "evaluate_population", real)
+    monkeypatch.setattr(sweep_module, "_record_session", real_close)
+    run_sweep(spec, folder, cores=1, log=lambda m: None)
+    done = json.loads(prov.read_text())
+    assert "open_session" not in done
+    assert [x["outcome"] for x in done["sessions"]] == [sweep_module.CUT_OFF,
+                                                         "maximum number of generations (4) reached"]
+    assert done["sessions"][0]["cpu_seconds"] == cut["open_session"]["cpu_seconds"]
+    assert done["cpu_seconds"] == pytest.approx(sum(x["cpu_seconds"] for x in done["sessions"]), abs=0.11)
+
+
 def test_the_tiny_sweep_on_a_local_ray_cluster(tmp_path):
     pytest.importorskip("ray", reason="the ray extra is not installed (pip install 'scone-py[ray]')")
     spec = load_spec(write(tmp_path / "tiny.scone", TINY))
