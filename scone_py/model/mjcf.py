@@ -217,6 +217,25 @@ def muscle_paths(m: mujoco.MjModel, n_muscles: int) -> MusclePaths | None:
                        moves)
 
 
+def couple_joints(m: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray | None = None) -> None:
+    """Put the joints that joint equality constraints couple to another joint where the constraints hold (in place,
+    the last axis of qpos and qvel the model's): y - y0 = c0 + c1 x + ... + c4 x^4 with x the other joint's position
+    less its reference x0 (MuJoCo's mjEQ_JOINT), and its velocity (c1 + 2 c2 x + ... ) times the other's. An imported
+    OpenSim model's transform axes that are functions of a coordinate are such joints (scone_py.model.osim); an
+    initial state that starts them where the constraint holds starts without a jolt."""
+    for i in range(m.neq):
+        if int(m.eq_type[i]) != int(mujoco.mjtEq.mjEQ_JOINT) or int(m.eq_obj2id[i]) < 0 or not m.eq_active0[i]:
+            continue
+        j1, j2 = int(m.eq_obj1id[i]), int(m.eq_obj2id[i])
+        a1, a2 = int(m.jnt_qposadr[j1]), int(m.jnt_qposadr[j2])
+        coef = np.asarray(m.eq_data[i, :5], dtype=float)
+        x = qpos[..., a2] - m.qpos0[a2]
+        qpos[..., a1] = m.qpos0[a1] + np.polynomial.polynomial.polyval(x, coef)
+        if qvel is not None:
+            slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
+            qvel[..., int(m.jnt_dofadr[j1])] = slope * qvel[..., int(m.jnt_dofadr[j2])]
+
+
 def without_muscle_tendons(spec: mujoco.MjSpec, muscles: list[str]) -> mujoco.MjModel:
     """The model of ``spec`` without the named muscles' tendons and actuators (bodies, joints, sites, geometries
     and sensors keep their ids), with the same stages skipped."""

@@ -6,8 +6,11 @@ What is read (OpenSim's own property names and units):
 * bodies: ``mass``, ``mass_center``, inertia (``inertia_xx`` ... in OpenSim 3, six values ``inertia`` in 4); the
   MJCF body frame is the OpenSim body frame;
 * joints: ``PinJoint`` (a hinge about the joint frame's z axis), ``WeldJoint`` (fixed), ``CustomJoint`` whose
-  transform axes are the identity of one coordinate each (``LinearFunction`` 1 0) or constant (a fixed translation
-  or rotation, any value); the joint
+  transform axes are the identity of one coordinate each (``LinearFunction`` 1 0), constant (a fixed translation
+  or rotation, any value), or a function of one of the joint's coordinates (``SimmSpline``, ``LinearFunction``,
+  ``PolynomialFunction``: an OpenSim 3 knee's translations): a slide or hinge of its own, coupled to the
+  coordinate by a MuJoCo joint equality constraint on the function's quartic fit over the coordinate's range
+  (the largest difference reported; ``couple_joints`` starts such joints where the constraint holds); the joint
   frames are ``location_in_parent`` / ``orientation_in_parent`` and ``location`` / ``orientation`` in OpenSim 3,
   ``PhysicalOffsetFrame``s in 4 (orientations: body-fixed x-y-z rotations in rad); translations come first, in the
   parent frame, then the rotations, as OpenSim applies them;
@@ -22,7 +25,7 @@ What is read (OpenSim's own property names and units):
   OpenSim's units (the plant's law is Simbody's);
 * ``CoordinateLimitForce``.
 
-``ConditionalPathPoint``, ``MovingPathPoint``, wrap objects, spline or scaled joint functions, locked coordinates
+``ConditionalPathPoint``, ``MovingPathPoint``, wrap objects, other joint functions, locked coordinates
 and other joint or force types are a located error naming the element (file, line, column). Display geometry is
 ignored.
 """
@@ -38,6 +41,7 @@ import numpy as np
 
 from scone_py.core.errors import Location, SconeError
 from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
+from scone_py.model.osim_functions import FUNCTION_TAGS, Polynomial, SimmSpline, quartic_fit
 
 MUSCLES = ("Millard2012EquilibriumMuscle", "Thelen2003Muscle")
 IGNORED_FORCES = ()
@@ -212,7 +216,9 @@ def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
 
 def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
                     ) -> tuple[list[tuple[str, str, np.ndarray]], np.ndarray, np.ndarray]:
-    """CustomJoint: (slide or hinge, coordinate, axis in the joint frame), translations first; the constant
+    """CustomJoint: (slide or hinge, joint name, axis in the joint frame, coupling), translations first: the joint of
+    a coordinate where the axis is the coordinate itself (coupling None), else a joint of its own named
+    ``<joint>_<axis name>`` with coupling (coordinate, function of it); the constant
     translation [m] of its translation axes without a coordinate (``Constant`` functions), in the joint frame; and
     the product K of its constant rotations. The rotations compose in their order, R1 R2 R3; a constant rotation C
     before a coordinate's rotation R(a, q) turns that coordinate's axis (C R(a, q) = R(C a, q) C), so the joint's
@@ -223,6 +229,7 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
     out = {"translation": [], "rotation": []}
     constant = np.zeros(3)
     turn = np.eye(3)  # the product of the constant rotations so far
+    coupled_axes: dict[str, ET.Element] = {}  # the axes that are functions of a coordinate, by their joint's name
     for ta in st.findall("TransformAxis"):
         kind = "rotation" if ta.get("name", "").startswith("rotation") else "translation"
         names = (doc.text(ta, "coordinates", "")).split()
@@ -237,20 +244,51 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
                 axis = doc.vector(ta, "axis")
                 turn = turn @ _axis_rotation(axis / np.linalg.norm(axis), value)
             continue
-        if len(names) != 1 or fn is None or fn.tag != "LinearFunction" or doc.numbers(fn, "coefficients") != [1.0, 0.0]:
-            raise doc.error(fn if fn is not None else ta,
-                            f"{joint.get('name')} {ta.get('name')}: the importer supports transform axes that are "
-                            f"one coordinate itself (LinearFunction 1 0), not {fn.tag if fn is not None else 'this'}",
-                            "spline or scaled joint functions cannot be represented by MuJoCo's hinge and slide "
-                            "joints")
+        if len(names) != 1:
+            raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: the importer supports transform axes of one "
+                            f"coordinate, not {len(names)}")
         if names[0] not in coords:
             raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: unknown coordinate {names[0]}")
+        function = _function(doc, fn, joint, ta)
         axis = doc.vector(ta, "axis")
         axis = axis / np.linalg.norm(axis)
         if kind == "rotation":
             axis = turn @ axis  # turned by the constant rotations before it
-        out[kind].append(("slide" if kind == "translation" else "hinge", names[0], axis))
+        joint_kind = "slide" if kind == "translation" else "hinge"
+        if isinstance(function, Polynomial) and function.is_identity():
+            out[kind].append((joint_kind, names[0], axis, None))
+        else:  # a joint of its own, coupled to the coordinate's joint (a MuJoCo joint equality constraint)
+            out[kind].append((joint_kind, f"{joint.get('name')}_{ta.get('name')}", axis, (names[0], function)))
+            coupled_axes[f"{joint.get('name')}_{ta.get('name')}"] = fn if fn is not None else ta
+    own = {name for _, name, _, coupling in out["translation"] + out["rotation"] if coupling is None}
+    for _, name, _, coupling in out["translation"] + out["rotation"]:
+        if coupling is not None and coupling[0] not in own:
+            raise doc.error(coupled_axes[name], f"{joint.get('name')}: coordinate {coupling[0]} moves the joint "
+                            f"only through a function ({name}); the importer needs an axis that is the coordinate "
+                            "itself (LinearFunction 1 0) beside the axes that are functions of it",
+                            "give the coordinate an axis of its own")
     return out["translation"] + out["rotation"], constant, turn
+
+
+def _function(doc: OsimDocument, fn: ET.Element | None, joint: ET.Element, ta: ET.Element):
+    """The transform axis's function of its coordinate (scone_py.model.osim_functions)."""
+    where = f"{joint.get('name')} {ta.get('name')}"
+    if fn is None or fn.tag not in FUNCTION_TAGS:
+        raise doc.error(fn if fn is not None else ta,
+                        f"{where}: the importer reads {', '.join(FUNCTION_TAGS)} transform functions, not "
+                        f"{fn.tag if fn is not None else 'this'}", "give the axis one of these functions")
+    if fn.tag == "Constant":
+        return Polynomial((doc.number(fn, "value", 0.0),))
+    if fn.tag == "SimmSpline":
+        try:
+            return SimmSpline.through(doc.numbers(fn, "x"), doc.numbers(fn, "y"))
+        except ValueError as e:
+            raise doc.error(fn, f"{where}: {e}") from None
+    coefficients = tuple(doc.numbers(fn, "coefficients"))
+    if not coefficients or (fn.tag == "LinearFunction" and len(coefficients) != 2):
+        raise doc.error(fn, f"{where}: {fn.tag} needs its coefficients"
+                        + (" (slope and intercept)" if fn.tag == "LinearFunction" else ""))
+    return Polynomial(coefficients)
 
 
 def _joints(doc: OsimDocument) -> list[_Joint]:
@@ -277,7 +315,7 @@ def _joints(doc: OsimDocument) -> list[_Joint]:
         if j.tag == "PinJoint":
             if len(coords) != 1:
                 raise doc.error(j, f"PinJoint {j.get('name')} needs one coordinate")
-            axes = [("hinge", next(iter(coords)), np.array([0.0, 0.0, 1.0]))]
+            axes = [("hinge", next(iter(coords)), np.array([0.0, 0.0, 1.0]), None)]
         elif j.tag == "WeldJoint":
             axes = []
         elif j.tag == "CustomJoint":
@@ -442,6 +480,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
             raise SconeError(f"{p.name}: CoordinateLimitForce on unknown coordinate {coord}")
 
     defaults = []
+    couplings: list[tuple[str, str, np.ndarray, float, str]] = []  # (joint, coordinate, polycoef, fit error, kind)
 
     def body_xml(name: str, indent: str) -> str:
         mass, com, inertia, _ = bodies[name]
@@ -451,13 +490,23 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
         q = _quat(rel)
         quat = "" if np.allclose(q, [1, 0, 0, 0]) else f' quat="{" ".join(_f(x) for x in q)}"'
         lines = [f'{indent}<body name="{name}" pos="{" ".join(_f(x) for x in pos)}"{quat}>']
-        for kind, cname, axis in j.axes:
+        for kind, cname, axis, coupling in j.axes:
+            ax = j.r_c @ j.turn.T @ axis  # joint-frame axis in the child body frame
+            where = f'{indent}  <joint name="{cname}" type="{kind}" pos="{" ".join(_f(x) for x in j.t_c)}" ' \
+                    f'axis="{" ".join(_f(x) for x in ax)}"'
+            if coupling is not None:
+                coord, function = coupling
+                c = j.coords[coord]
+                lo, hi = doc.vector(c, "range", 2, default=(-math.pi, math.pi))
+                coef, err = quartic_fit(function, lo, hi)
+                couplings.append((cname, coord, coef, err, kind))
+                defaults.append((cname, float(function.value(doc.number(c, "default_value", 0.0)))))
+                lines.append(f'{where} limited="false"/>')
+                continue
             c = j.coords[cname]
             lo, hi = doc.vector(c, "range", 2, default=(-math.pi, math.pi))
             defaults.append((cname, doc.number(c, "default_value", 0.0)))
-            ax = j.r_c @ j.turn.T @ axis  # joint-frame axis in the child body frame
-            lines.append(f'{indent}  <joint name="{cname}" type="{kind}" pos="{" ".join(_f(x) for x in j.t_c)}" '
-                         f'axis="{" ".join(_f(x) for x in ax)}" range="{_f(lo)} {_f(hi)}" limited="false"/>')
+            lines.append(f'{where} range="{_f(lo)} {_f(hi)}" limited="false"/>')
         full = inertia[3:] != [0, 0, 0]
         ine = (f'fullinertia="{" ".join(_f(x) for x in inertia)}"' if full else
                f'diaginertia="{" ".join(_f(max(x, 1e-9)) for x in inertia[:3])}"')
@@ -492,8 +541,39 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
     gravity = doc.vector(model, "gravity", default=(0, -9.80665, 0))
     qpos = " ".join(_f(v) for _, v in defaults)
 
+    extra = f'  <keyframe>\n    <key name="default" qpos="{qpos}"/>\n  </keyframe>\n'
+    if couplings:
+        extra += _coupling_xml(couplings, timestep)
+        notes.append(_coupling_note(couplings))
     xml = mjcf_text(model_name, f"{model_name}: imported by scone-py from {p.name} (OpenSim model, file version "
                     f"{doc.version}). Body\n     frames are OpenSim's body frames. MuJoCo collisions off: scone-py "
                     "computes contact and limit forces.", timestep, gravity, plane, world, tendons, actuators, custom,
-                    extra=f'  <keyframe>\n    <key name="default" qpos="{qpos}"/>\n  </keyframe>\n')
+                    extra=extra)
     return xml, notes
+
+
+#: a coupling constraint's time constant, in integration steps (MuJoCo's solref; it takes at least 2)
+COUPLING_TIME_STEPS = 4
+#: its impedance (MuJoCo's solimp: d from 0.9999 to 0.9999 over 1 mm). MuJoCo's default (0.9 to 0.95) lets H0918v3's
+#: knee translation give 4.9 mm under 1800 N of muscle force along the tibia, this 0.01 mm (tests/model/test_osim.py)
+COUPLING_IMPEDANCE = "0.9999 0.9999 0.001 0.5 2"
+
+
+def _coupling_xml(couplings, timestep: float) -> str:
+    """MuJoCo joint equality constraints: each coupled joint at the quartic of its coordinate (y = c0 + c1 q + ...
+    + c4 q^4, both joints' reference positions 0)."""
+    lines = [f'    <joint name="{name}" joint1="{name}" joint2="{coord}" polycoef="{" ".join(_f(c) for c in coef)}" '
+             f'solref="{_f(COUPLING_TIME_STEPS * timestep)} 1" solimp="{COUPLING_IMPEDANCE}"/>'
+             for name, coord, coef, _, _ in couplings]
+    return "  <equality>\n" + "\n".join(lines) + "\n  </equality>\n"
+
+
+def _coupling_note(couplings) -> str:
+    """What importing the transform functions approximated (reported at load)."""
+    worst = max(couplings, key=lambda c: c[3] * (1000.0 if c[4] == "slide" else 180.0 / math.pi))
+    unit, scale = ("mm", 1000.0) if worst[4] == "slide" else ("deg", 180.0 / math.pi)
+    names = ", ".join(c[0] for c in couplings)
+    return (f"{len(couplings)} joint transform axes are functions of a coordinate ({names}): "
+            "each is a joint of its own, coupled to its coordinate by a MuJoCo equality constraint on the quartic "
+            f"fit of the function over the coordinate's range (largest difference {worst[3] * scale:.3g} {unit}, "
+            f"{worst[0]})")

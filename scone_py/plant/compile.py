@@ -24,7 +24,7 @@ import numpy as np
 from scone_py.core.errors import SconeError, SconeWarning, did_you_mean
 from scone_py.model import contact as hc
 from scone_py.model import muscles as mus
-from scone_py.model.mjcf import PlantModel, contact_sensor_force, load_mjcf
+from scone_py.model.mjcf import PlantModel, contact_sensor_force, couple_joints, load_mjcf
 
 #: Properties of a muscle that scone-py applies, and their column in the muscle table
 MUSCLE_PROPERTIES = {
@@ -532,6 +532,7 @@ def compile_model(block) -> tuple[PlantModel, InitialState]:
             qvel[m.jnt_dofadr[joints[state[:-2]]]] += offset
         elif state in joints:
             qpos[m.jnt_qposadr[joints[state]]] += offset
+    couple_joints(m, qpos, qvel)  # joints coupled to a coordinate (an .osim's spline knee) follow it
     init = InitialState(qpos, qvel, act, warnings, activations_from_controller=activations_from_controller(block))
     if v.initial_load > 0 and v.initial_load_dof and pm.spheres:
         qpos2, ok = fix_initial_load(pm, qpos, qvel, v.initial_load_dof, v.initial_load)

@@ -3,6 +3,7 @@ format (SCONE's shared files) and OpenSim 4's (as OpenSim 4.6 writes the same mo
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -12,7 +13,7 @@ from scone_py.cli import main
 from scone_py.core.errors import SconeError
 from scone_py.model.mjcf import load_mjcf
 from scone_py.model.osim import osim_to_mjcf
-from tests.conftest import REPO, opensim_or_skip
+from tests.conftest import REPO, opensim_or_skip, write
 
 MODELS = REPO / "scenarios" / "models"
 
@@ -103,7 +104,9 @@ def edited(scone_files, tmp_path, old: str, new: str, count: int = 1):
 
 @pytest.mark.parametrize("old, new, message", [
     ('<PathPoint name="bifemlh_r-P2">', '<ConditionalPathPoint name="bifemlh_r-P2">', "ConditionalPathPoint"),
-    ("<coefficients> 1 0</coefficients>", "<coefficients> 2 0</coefficients>", "LinearFunction 1 0"),
+    ("<coefficients> 1 0</coefficients>", "<coefficients> 2 0</coefficients>",
+     "pelvis_tilt moves the joint only through a function"),
+    ("<coefficients> 1 0</coefficients>", "<coefficients> 1 0 0</coefficients>", "slope and intercept"),
     ('<PinJoint name="knee_r">', '<BallJoint name="knee_r">', "BallJoint knee_r is not supported"),
 ])
 def test_features_the_importer_cannot_represent_are_located_errors(scone_files, tmp_path, old, new, message):
@@ -233,3 +236,121 @@ def test_a_constant_rotation_axis_turns_the_child_as_opensim_46_does(scone_files
     xml, _ = osim_to_mjcf(path)
     _bodies_match_opensim(osim, path, xml, {})
     _bodies_match_opensim(osim, path, xml, {"pelvis_tilt": 0.3, "hip_flexion_r": 0.4, "knee_angle_r": -0.6})
+
+
+#: knee_r of H0918v3.osim as an OpenSim 3 knee: the knee angle about z, and translations along x and y that are SIMM
+#: splines of it (Human0914.osim's, SCONE 1.x Tutorials; y less 0.4 m, the PinJoint's offset already placing the
+#: tibia)
+SPLINE_KNEE = """<SpatialTransform>
+<TransformAxis name="rotation1"><coordinates>knee_angle_r</coordinates><axis>0 0 1</axis><function><LinearFunction>
+<coefficients>1 0</coefficients></LinearFunction></function></TransformAxis>
+<TransformAxis name="rotation2"><coordinates></coordinates><axis>0 1 0</axis><function><Constant><value>0</value>
+</Constant></function></TransformAxis>
+<TransformAxis name="rotation3"><coordinates></coordinates><axis>1 0 0</axis><function><Constant><value>0</value>
+</Constant></function></TransformAxis>
+<TransformAxis name="translation1"><coordinates>knee_angle_r</coordinates><axis>1 0 0</axis><function><SimmSpline>
+<x>-2.0944 -1.74533 -1.39626 -1.0472 -0.698132 -0.349066 -0.174533 0.197344 0.337395 0.490178 1.52146 2.0944</x>
+<y>-0.0032 0.00179 0.00411 0.0041 0.00212 -0.001 -0.0031 -0.005227 -0.005435 -0.005574 -0.005435 -0.00525</y>
+</SimmSpline></function></TransformAxis>
+<TransformAxis name="translation2"><coordinates>knee_angle_r</coordinates><axis>0 1 0</axis><function><SimmSpline>
+<x>-2.0944 -1.22173 -0.523599 -0.349066 -0.174533 0.159149 2.0944</x>
+<y>-0.0226 -0.0082 0.001 0.0024 0.0034 0.004736 0.004</y></SimmSpline></function></TransformAxis>
+<TransformAxis name="translation3"><coordinates></coordinates><axis>0 0 1</axis><function><Constant><value>0</value>
+</Constant></function></TransformAxis>
+</SpatialTransform>
+"""
+
+
+def spline_knee_model(scone_files, tmp_path) -> Path:
+    """H0918v3.osim with knee_r a CustomJoint whose translations are SIMM splines of the knee angle."""
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    start = text.index('<PinJoint name="knee_r">')
+    end = text.index("</PinJoint>", start) + len("</PinJoint>")
+    knee = text[start:end].replace('<PinJoint name="knee_r">', '<CustomJoint name="knee_r">')
+    knee = knee.replace("</PinJoint>", SPLINE_KNEE + "</CustomJoint>")
+    return write(tmp_path / "models" / "H0918v3_spline_knee.osim", text[:start] + knee + text[end:])
+
+
+def _spline(text: str, axis: str):
+    from scone_py.model.osim_functions import SimmSpline
+
+    part = text[text.index(f'name="{axis}"'):]
+    numbers = [[float(v) for v in part[part.index(f"<{k}>") + 3:part.index(f"</{k}>")].split()] for k in "xy"]
+    return SimmSpline.through(*numbers)
+
+
+def test_a_spline_knee_moves_the_tibia_as_opensim_46_does(scone_files, tmp_path):
+    """H0918v3 with an OpenSim 3 knee (translations SIMM splines of the knee angle): imported as two slides coupled
+    to the knee angle (a note says so, with the fit's largest difference), started on the splines by
+    couple_joints, every body's origin lies within 0.3 mm of OpenSim 4.6's at knee angles from -110 to 9 deg (the
+    quartic's difference from the spline: 0.30 mm at most over the knee's range)."""
+    from scone_py.model.mjcf import couple_joints
+
+    osim = opensim_or_skip()
+    path = spline_knee_model(scone_files, tmp_path)
+    xml, notes = osim_to_mjcf(path)
+    assert any("knee_r_translation1, knee_r_translation2" in n and "largest difference" in n for n in notes)
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    assert m.neq == 2
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    knee = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "knee_angle_r")]
+    for angle in (-1.9, -1.2, -0.6, 0.0, 0.15):
+        qpos = m.key_qpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")].copy()
+        qpos[knee] = angle
+        couple_joints(m, qpos)
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        model.getCoordinateSet().get("knee_angle_r").setValue(state, angle, False)
+        model.realizePosition(state)
+        for b in range(model.getBodySet().getSize()):
+            body = model.getBodySet().get(b)
+            p = body.getPositionInGround(state)
+            k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body.getName())
+            np.testing.assert_allclose(d.xpos[k], [p.get(i) for i in range(3)], atol=3e-4,
+                                       err_msg=f"{body.getName()} at knee {angle}")
+        tibia = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "tibia_r")
+        femur = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "femur_r")
+        assert np.linalg.norm(d.xpos[tibia] - d.xpos[femur]) > 0.39  # the tibia did move with the spline
+
+
+def test_the_coupling_holds_under_a_muscles_load(scone_files, tmp_path):
+    """1800 N along the tibia on the knee's y slide (the knee extensors' pull in stance), 0.2 s: the slide stays
+    within 0.05 mm of the quartic (MuJoCo's default impedance gives 4.9 mm here; COUPLING_IMPEDANCE)."""
+    from scone_py.model.mjcf import couple_joints
+
+    xml, _ = osim_to_mjcf(spline_knee_model(scone_files, tmp_path))
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    qpos = m.key_qpos[0].copy()
+    couple_joints(m, qpos)
+    d.qpos[:] = qpos
+    d.qfrc_applied[m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "knee_r_translation2")]] = -1800.0
+    for _ in range(400):
+        mujoco.mj_step(m, d)
+    mujoco.mj_forward(m, d)
+    assert d.ne == 2 and np.abs(d.efc_pos[:d.ne]).max() < 5e-5
+
+
+def test_a_gait_on_the_spline_knee_keeps_the_tibia_on_its_splines(scone_files, tmp_path):
+    """SCONE's Tutorial 4a (OpenSim) on the spline-knee model, its Hyfydy parameters, 1 s: the scenario builds and
+    simulates (the slides are extra coordinates, not initial-state parameters), and the recorded knee translations
+    stay within 0.3 mm of the splines of the recorded knee angle (fit and constraint together) from t = 0 on."""
+    import scone_py
+    from scone_py.core.storage import read_sto  # noqa: F401  (the recorded channels are .sto columns)
+
+    spline_knee_model(scone_files, tmp_path)
+    scenario = scone_files / "Tutorials3" / "Tutorial 4a - Gait - OpenSim.scone"
+    model_file = tmp_path / "models" / "H0918v3_spline_knee.osim"
+    ev = scone_py.evaluate(scenario, scone_files / "Tutorials3" / "init" / "H0918GaitRS2Hfd4.par",
+                           overrides=[f"CmaOptimizer.SimulationObjective.ModelOpenSim3.model_file={model_file}",
+                                      "CmaOptimizer.SimulationObjective.max_duration=1"])
+    ch = ev.channels
+    assert ch["time"][-1] == pytest.approx(1.0, abs=0.011)
+    q = ch["knee_angle_r"]
+    assert q.min() < -0.6  # the knee flexed in swing
+    for axis in ("translation1", "translation2"):
+        off = ch[f"knee_r_{axis}"] - _spline(SPLINE_KNEE, axis).value(q)
+        assert np.abs(off).max() < 3e-4, axis
+        assert abs(off[0]) < 3e-4
