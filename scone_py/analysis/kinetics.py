@@ -154,6 +154,11 @@ def induced_accelerations(info: ModelInfo, channels: dict, names: list[str]) -> 
     from scone_py.core.errors import SconeError
 
     mj = info.mj
+    texts = [mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_TEXT, i) or "" for i in range(mj.ntext)]
+    if mj.neq > 0 or any(name.startswith("path_point:") for name in texts):
+        raise SconeError("induced accelerations: this model couples joints by constraints or has conditional or "
+                         "moving path points (an imported OpenSim 3 knee), which M(q)^-1 T with MuJoCo's tendons does "
+                         "not account for", None, "use a model with hinge knees and fixed path points")
     d = mujoco.MjData(mj)
     t = np.asarray(channels["time"])
     joints = [mj.joint(j).name for j in range(mj.njnt)]

@@ -158,21 +158,72 @@ class PlantModel:
 
 @dataclass
 class MusclePaths:
-    """Muscle paths of fixed via points, as the plant's kernel reads them: per point (site, body), the points of
-    muscle m at rows ``start[m]`` to ``start[m + 1] - 1``; per joint (1 for a hinge, 0 for a slide; its dof), and
-    per (body, joint) whether the joint moves the body."""
+    """Muscle paths of via points, as the plant's kernel reads them: per point (site, body, kind, coordinate's qpos
+    address, its dof address, first row in ``functions``), the points of muscle m at rows ``start[m]`` to
+    ``start[m + 1] - 1``; per joint (1 for a hinge, 0 for a slide; its dof), and per (body, joint) whether the joint
+    moves the body. A point's kind (plant.kernels): fixed, conditional (active while its coordinate lies in the
+    range of its ``functions`` row: low, high) or moving (its location in its body three SIMM splines of its
+    coordinate, x, y, z, each a header row (number of knots) and a row per knot (x, y, b, c, d))."""
 
-    points: np.ndarray  # (n_points, 2) int64
+    points: np.ndarray  # (n_points, 6) int64
     start: np.ndarray  # (n_muscles + 1,) int64
     joints: np.ndarray  # (njnt, 2) int64
     moves: np.ndarray  # (nbody, njnt) int64
+    functions: np.ndarray  # (rows, 5) float64
 
 
-def muscle_paths(m: mujoco.MjModel, n_muscles: int) -> MusclePaths | None:
+#: columns of a path point row (MusclePaths.points)
+POINT_COLUMNS = ("site", "body", "kind", "coordinate_qpos", "coordinate_dof", "function_row")
+#: kinds of path point (its "kind" column): fixed in its body, active only while a coordinate lies in a range
+#: (OpenSim's ConditionalPathPoint), located by functions of a coordinate (MovingPathPoint)
+FIXED_POINT, CONDITIONAL_POINT, MOVING_POINT = 0, 1, 2
+
+
+def path_point_functions(p: Path, m: mujoco.MjModel, texts: dict, numerics: dict) -> dict[int, tuple]:
+    """The conditional and moving path points of an MJCF's custom data, by site id: (kind, qpos address, dof
+    address, function rows). ``<text name="path_point:SITE" data="conditional COORD">`` with ``<numeric
+    name="path_point:SITE" data="low high">``, or ``data="moving COORD"`` with the numeric ``n x1..xn y1..yn``
+    three times (the x, y and z locations' SIMM spline knots, OpenSim's MovingPathPoint)."""
+    from scone_py.model.osim_functions import SimmSpline
+
+    out = {}
+    for key, value in texts.items():
+        if not key.startswith("path_point:"):
+            continue
+        site_name = key.split(":", 1)[1]
+        site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, site_name)
+        kind, _, coord = value.strip().partition(" ")
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, coord.strip())
+        prm = numerics.get(key)
+        if site < 0 or j < 0 or kind not in ("conditional", "moving") or prm is None:
+            raise SconeError(f"{p.name}: {key} needs a site, 'conditional COORD' or 'moving COORD' of a joint of the "
+                             "model, and its numeric")
+        if kind == "conditional":
+            if prm.size != 2:
+                raise SconeError(f"{p.name}: {key} needs its range (low high)")
+            rows = np.array([[prm[0], prm[1], 0.0, 0.0, 0.0]])
+            code = CONDITIONAL_POINT
+        else:
+            rows, at = [], 0
+            for _ in range(3):
+                n = int(prm[at]) if prm.size > at else 0
+                if n < 2 or prm.size < at + 1 + 2 * n:
+                    raise SconeError(f"{p.name}: {key} needs three splines (n x1..xn y1..yn each)")
+                spline = SimmSpline.through(prm[at + 1:at + 1 + n], prm[at + 1 + n:at + 1 + 2 * n])
+                rows.append(np.array([[n, 0.0, 0.0, 0.0, 0.0]]))
+                rows.append(np.column_stack([spline.x, spline.y, spline.b, spline.c, spline.d]))
+                at += 1 + 2 * n
+            rows = np.vstack(rows)
+            code = MOVING_POINT
+        out[site] = (code, int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j]), rows)
+    return out
+
+
+def muscle_paths(m: mujoco.MjModel, n_muscles: int, point_functions: dict | None = None) -> MusclePaths | None:
     """The paths of the first n_muscles actuators' tendons, or None where the kernel cannot compute them in
     MuJoCo's stead: a path with wrapping geometry or a pulley, a tendon with limits, springs, damping, friction
     loss or armature, a sensor, equality or other actuator that refers to a muscle's tendon or actuator, or a joint
-    other than a hinge or a slide."""
+    other than a hinge or a slide. ``point_functions``: the conditional and moving points (path_point_functions)."""
     if n_muscles == 0 or m.nu < n_muscles:
         return None
     tendons = [int(m.actuator_trnid[i, 0]) for i in range(n_muscles)]
@@ -202,8 +253,16 @@ def muscle_paths(m: mujoco.MjModel, n_muscles: int) -> MusclePaths | None:
         adr, num = int(m.tendon_adr[t]), int(m.tendon_num[t])
         if num < 2 or any(int(w) != int(mujoco.mjtWrap.mjWRAP_SITE) for w in m.wrap_type[adr:adr + num]):
             return None
-        points += [(int(s), int(m.site_bodyid[s])) for s in m.wrap_objid[adr:adr + num]]
+        points += [int(s) for s in m.wrap_objid[adr:adr + num]]
         start.append(len(points))
+    rows, functions = [], [np.zeros((0, 5))]
+    at = 0
+    for site in points:
+        kind, qadr, dadr, fn = (point_functions or {}).get(site, (FIXED_POINT, 0, 0, None))
+        rows.append((site, int(m.site_bodyid[site]), kind, qadr, dadr, at if fn is not None else 0))
+        if fn is not None:
+            functions.append(fn)
+            at += fn.shape[0]
     joints = np.array([[int(int(m.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_HINGE)), int(m.jnt_dofadr[j])]
                        for j in range(m.njnt)], dtype=np.int64).reshape(-1, 2)
     moves = np.zeros((m.nbody, m.njnt), dtype=np.int64)
@@ -213,8 +272,8 @@ def muscle_paths(m: mujoco.MjModel, n_muscles: int) -> MusclePaths | None:
             for j in range(m.body_jntadr[a], m.body_jntadr[a] + m.body_jntnum[a]):
                 moves[b, j] = 1
             a = int(m.body_parentid[a])
-    return MusclePaths(np.array(points, dtype=np.int64).reshape(-1, 2), np.array(start, dtype=np.int64), joints,
-                       moves)
+    return MusclePaths(np.array(rows, dtype=np.int64).reshape(-1, len(POINT_COLUMNS)), np.array(start, dtype=np.int64),
+                       joints, moves, np.ascontiguousarray(np.vstack(functions), dtype=np.float64))
 
 
 def couple_joints(m: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray | None = None) -> None:
@@ -452,7 +511,11 @@ def load_mjcf(path: str | Path, xml: str | None = None, extra_sites=(),
                                  m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE, prm, law))
     pm = PlantModel(p, m, muscles, np.array(rows).reshape(-1, len(mus.PARAM_COLUMNS)), curves, spheres, limits,
                     contact_model=contact_model, motors=_joint_motors(p, m, texts, numerics))
-    pm.paths = muscle_paths(m, len(muscles))
+    point_functions = path_point_functions(p, m, texts, numerics)
+    pm.paths = muscle_paths(m, len(muscles), point_functions)
+    if pm.paths is None and point_functions:
+        raise SconeError(f"{p.name}: its conditional and moving path points need the plant's own muscle paths, "
+                         "which this model rules out (muscle_paths: wrapping, tendon sensors, ...)")
     if pm.paths is not None:
         pm.mj_plant = without_muscle_tendons(spec, muscles)
     if "ground_slope" in numerics:

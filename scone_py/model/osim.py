@@ -25,9 +25,10 @@ What is read (OpenSim's own property names and units):
   OpenSim's units (the plant's law is Simbody's);
 * ``CoordinateLimitForce``.
 
-``ConditionalPathPoint``, ``MovingPathPoint``, wrap objects, other joint functions, locked coordinates
-and other joint or force types are a located error naming the element (file, line, column). Display geometry is
-ignored.
+Paths may hold ``ConditionalPathPoint``s and ``MovingPathPoint``s (one coordinate; SimmSpline, Constant or
+LinearFunction locations): the MJCF keeps them as ``path_point:SITE`` custom data, which the plant's path kernel
+reads (``mjcf.path_point_functions``). Wrap objects, other joint functions, locked coordinates and other joint or
+force types are a located error naming the element (file, line, column). Display geometry is ignored.
 """
 from __future__ import annotations
 
@@ -291,6 +292,43 @@ def _function(doc: OsimDocument, fn: ET.Element | None, joint: ET.Element, ta: E
     return Polynomial(coefficients)
 
 
+#: the path points the importer reads
+PATH_POINTS = ("PathPoint", "ConditionalPathPoint", "MovingPathPoint")
+
+
+def _point_coordinate(doc: OsimDocument, pt: ET.Element, key: str, coords: set) -> str:
+    """The coordinate a conditional or moving path point names (OpenSim 3 ``<coordinate>``, OpenSim 4
+    ``socket_coordinate``, a path ending in the coordinate's name)."""
+    el = pt.find(key) if pt.find(key) is not None else pt.find(f"socket_{key}")
+    name = (el.text or "").strip().split("/")[-1] if el is not None else ""
+    if name not in coords:
+        raise doc.error(pt, f"{pt.tag} {pt.get('name')}: unknown or missing coordinate '{name}'")
+    return name
+
+
+def _moving_point(doc: OsimDocument, pt: ET.Element, coords: set) -> tuple[str, list]:
+    """A MovingPathPoint's coordinate and the knots (x, y) of its x, y and z locations' SIMM splines (a Constant
+    or LinearFunction as the spline of two knots that is the same line)."""
+    names, knots = set(), []
+    for axis in "xyz":
+        names.add(_point_coordinate(doc, pt, f"{axis}_coordinate", coords))
+        holder = pt.find(f"{axis}_location")
+        fn = holder[0] if holder is not None and len(holder) else None
+        if fn is not None and fn.tag == "SimmSpline":
+            knots.append((doc.numbers(fn, "x"), doc.numbers(fn, "y")))
+        elif fn is not None and fn.tag in ("Constant", "LinearFunction"):
+            slope, value = (0.0, doc.number(fn, "value", 0.0)) if fn.tag == "Constant" else \
+                tuple(doc.numbers(fn, "coefficients"))[:2]
+            knots.append(([-1.0, 1.0], [value - slope, value + slope]))
+        else:
+            raise doc.error(fn if fn is not None else pt, f"{pt.tag} {pt.get('name')}: its {axis}_location must be a "
+                            "SimmSpline, Constant or LinearFunction")
+    if len(names) != 1:
+        raise doc.error(pt, f"{pt.tag} {pt.get('name')}: its locations follow different coordinates "
+                        f"({', '.join(sorted(names))}); the importer needs one")
+    return names.pop(), knots
+
+
 def _joints(doc: OsimDocument) -> list[_Joint]:
     out = []
     if doc.version < 40000:
@@ -364,7 +402,8 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
             raise doc.error(el, f"body {name} has no joint to a parent", "every body needs a joint")
     # muscles
     sites: dict[str, list[tuple[str, np.ndarray]]] = {}
-    tendons, actuators, numerics, curve_texts = [], [], [], []
+    tendons, actuators, numerics, curve_texts, point_texts = [], [], [], [], []
+    coord_names_all = {c for j in joints for c in j.coords}
     forces = doc.objects(model, "ForceSet")
     for m in forces:
         if m.tag not in MUSCLES:
@@ -379,15 +418,27 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                             "importer supports paths of fixed via points only")
         points = []
         for i, pt in enumerate(doc.objects(gp, "PathPointSet"), start=1):
-            if pt.tag != "PathPoint":
+            if pt.tag not in PATH_POINTS:
                 raise doc.error(pt, f"muscle {name}: {pt.tag} {pt.get('name')} is not supported by the importer",
-                                "conditional and moving path points depend on the coordinates; use fixed "
-                                "PathPoints")
+                                f"the importer reads {', '.join(PATH_POINTS)}")
             body = _body_of(doc, pt)
             if body not in bodies:
                 raise doc.error(pt, f"muscle {name}: path point on unknown body '{body}'")
             sname = f"{name}-P{i}"
-            sites.setdefault(body, []).append((sname, doc.vector(pt, "location")))
+            location = doc.vector(pt, "location", default=(0, 0, 0))
+            if pt.tag == "ConditionalPathPoint":
+                coord = _point_coordinate(doc, pt, "coordinate", coord_names_all)
+                lo, hi = doc.vector(pt, "range", 2)
+                point_texts.append(f'    <text name="path_point:{sname}" data="conditional {coord}"/>')
+                point_texts.append(f'    <numeric name="path_point:{sname}" data="{_f(lo)} {_f(hi)}"/>')
+            elif pt.tag == "MovingPathPoint":
+                coord, knots = _moving_point(doc, pt, coord_names_all)
+                if pt.find("location") is None:  # where plain MuJoCo draws it: at the coordinate's zero
+                    location = np.array([float(SimmSpline.through(x, y).value(0.0)) for x, y in knots])
+                data = " ".join(f"{len(x)} " + " ".join(_f(v) for v in list(x) + list(y)) for x, y in knots)
+                point_texts.append(f'    <text name="path_point:{sname}" data="moving {coord}"/>')
+                point_texts.append(f'    <numeric name="path_point:{sname}" data="{data}"/>')
+            sites.setdefault(body, []).append((sname, location))
             points.append(f'      <site site="{sname}"/>')
         if len(points) < 2:
             raise doc.error(gp, f"muscle {name} needs at least two path points")
@@ -525,7 +576,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
               f'    <text name="scone-py:joints" data="{joint_names}"/>',
               '    <text name="scone-py:muscle_columns" data="max_isometric_force optimal_fiber_length '
               'tendon_slack_length pennation_angle max_contraction_velocity minimum_activation"/>',
-              '    <text name="scone-py:muscle_curves" data="millard2012"/>'] + numerics + curve_texts
+              '    <text name="scone-py:muscle_curves" data="millard2012"/>'] + numerics + curve_texts + point_texts
     if slope_text:
         custom.append(slope_text)
     custom.append('    <text name="scone-py:hunt_crossley_columns" data="stiffness dissipation static_friction '

@@ -41,8 +41,8 @@ ARRAYS = (("excitation", 2), ("activation", 2), ("fiber_length", 2), ("muscle_pa
           ("tau", 1), ("tabs", 4), ("hdrs", 3), ("cidx", 1), ("sph_idx", 2), ("sph_prm", 2), ("lim_idx", 2),
           ("lim_prm", 2), ("contact_out", 3), ("limit_out", 2), ("tmp", 2), ("active", 1), ("dev_idx", 2),
           ("dev_prm", 3), ("dev_out", 3), ("mtu_length", 2), ("path_pts", 2), ("path_start", 1), ("path_jnt", 2),
-          ("path_moves", 2), ("mqfrc", 2), ("probe_spec", 2), ("probe_prm", 2), ("probe_idx", 1), ("probe_out", 3),
-          ("probe_count", 1), ("ext_body", 1), ("ext_point", 2), ("ext_force", 3))
+          ("path_moves", 2), ("path_fn", 2), ("mqfrc", 2), ("probe_spec", 2), ("probe_prm", 2), ("probe_idx", 1),
+          ("probe_out", 3), ("probe_count", 1), ("ext_body", 1), ("ext_point", 2), ("ext_force", 3))
 #: the int64 arrays among them (the others are float64, ``active`` uint8)
 _INT_ARRAYS = ("cidx", "sph_idx", "lim_idx", "dev_idx", "path_pts", "path_start", "path_jnt", "path_moves",
                "probe_spec", "probe_idx", "probe_count", "ext_body")
@@ -220,7 +220,7 @@ def _derived2(d_words, ctx, f, n):
 
 #: the plant arrays' and mjData fields' indices in the context, as the callback reads them
 (i_u, i_act, i_lm, i_mp, i_mout, i_tau, i_tabs, i_hdrs, i_cidx, i_sidx, i_sprm, i_lidx, i_lprm, i_cout, i_lout, i_tmp,
- i_active, i_didx, i_dprm, i_dout, i_mtu, i_ppts, i_pstart, i_pjnt, i_pmoves, i_mqfrc, i_pspec, i_pprm, i_pidx,
+ i_active, i_didx, i_dprm, i_dout, i_mtu, i_ppts, i_pstart, i_pjnt, i_pmoves, i_pfn, i_mqfrc, i_pspec, i_pprm, i_pidx,
  i_pout, i_pcount, i_ebody, i_epoint, i_eforce) = range(len(ARRAYS))
 (f_qpos, f_qvel, f_ctrl, f_xfrc, f_qfrc, f_len, f_site, f_sens, f_xipos, f_xanchor, f_xaxis, f_ud, f_xpos, f_xmat,
  f_cvel, f_subtree_com) = range(_NF)
@@ -273,7 +273,8 @@ def _plant_control_template(m, d):
                  _rows2(ctx, i_lout, s, 1), tmp, active, _whole2i(ctx, i_didx), _rows3(ctx, i_dprm, s, 1),
                  _derived(words, ctx, f_xanchor, njnt, 3), _derived(words, ctx, f_xaxis, njnt, 3),
                  _rows3(ctx, i_dout, s, 1), _whole2i(ctx, i_ppts), path_start,
-                 _whole2i(ctx, i_pjnt), _whole2i(ctx, i_pmoves), _rows2(ctx, i_mqfrc, s, 1),
+                 _whole2i(ctx, i_pjnt), _whole2i(ctx, i_pmoves), _rows2(ctx, i_pfn, 0, _dim(ctx, i_pfn, 0)),
+                 _rows2(ctx, i_mqfrc, s, 1),
                  carray(_pointer(_address(ctx, i_ebody, 0)), (_dim(ctx, i_ebody, 0),), dtype=np.int64),
                  _rows2(ctx, i_epoint, 0, _dim(ctx, i_epoint, 0)), _rows3(ctx, i_eforce, s, 1),
                  _derived(words, ctx, f_xpos, nbody, 3), _derived(words, ctx, f_xmat, nbody, 9))

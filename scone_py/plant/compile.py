@@ -245,6 +245,11 @@ def scale_body_masses(pm: PlantModel, factor: float) -> None:
 
 
 def read_state_file(path) -> dict[str, dict[str, float]]:
+    """An initial state file's values (coordinates), velocities (``<coordinate>_u``) and activations
+    (``<muscle>.activation``): a ``.zml`` (sections ``values``, ``velocities``, ``activations``) or a storage file
+    (``.sto``: its first row by column name, as SCONE's OpenSim models read one; other columns are ignored)."""
+    if Path(path).suffix.lower() == ".sto":
+        return _state_from_storage(path)
     from scone_py.dsl.parser import load_file
 
     root = load_file(path)
@@ -259,6 +264,26 @@ def read_state_file(path) -> dict[str, dict[str, float]]:
                 out[section][c.key] = float(c.value)
             except ValueError:
                 raise c.error(f"initial state '{section}.{c.key}' must be a number, not {c.value!r}") from None
+    return out
+
+
+def _state_from_storage(path) -> dict[str, dict[str, float]]:
+    from scone_py.core.errors import Location
+    from scone_py.core.storage import read_sto
+
+    columns = read_sto(path)
+    if not columns or next(iter(columns.values())).size == 0:
+        raise SconeError(f"{Path(path).name} has no rows: an initial state needs one", Location(str(path), 1, 1))
+    out: dict[str, dict[str, float]] = {"values": {}, "velocities": {}, "activations": {}}
+    for name, column in columns.items():
+        if name == "time":
+            continue
+        if name.endswith(".activation"):
+            out["activations"][name[:-len(".activation")]] = float(column[0])
+        elif name.endswith("_u") and "." not in name:
+            out["velocities"][name[:-2]] = float(column[0])
+        elif "." not in name:
+            out["values"][name] = float(column[0])
     return out
 
 

@@ -13,7 +13,7 @@ from scone_py.devices import laws as dev
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
-from scone_py.model.mjcf import PlantModel
+from scone_py.model.mjcf import CONDITIONAL_POINT, MOVING_POINT, PlantModel
 
 
 @njit(cache=True)
@@ -87,17 +87,87 @@ def external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qve
 
 
 @njit(cache=True)
-def path_lengths(s, site_xpos, points, start, L):
+def _spline_at(fn, r, q):
+    """Value and slope at q of the SIMM spline whose header is row r of fn: (n, ...) then n rows of knots
+    (x, y, b, c, d), y + b dx + c dx^2 + d dx^3 from knot x; beyond the knots along the end slopes."""
+    n = np.int64(fn[r, 0])
+    first, last = r + 1, r + n
+    if q < fn[first, 0]:
+        return fn[first, 1] + fn[first, 2] * (q - fn[first, 0]), fn[first, 2]
+    if q > fn[last, 0]:
+        return fn[last, 1] + fn[last, 2] * (q - fn[last, 0]), fn[last, 2]
+    i = first
+    while i < last and q >= fn[i + 1, 0]:
+        i += 1
+    dx = q - fn[i, 0]
+    b, c, d = fn[i, 2], fn[i, 3], fn[i, 4]
+    return fn[i, 1] + dx * (b + dx * (c + dx * d)), b + dx * (2.0 * c + 3.0 * d * dx)
+
+
+@njit(cache=True)
+def _point_active(s, k, points, fn, qpos):
+    """Whether path point k counts in simulation s: a conditional point while its coordinate lies in its range
+    (row points[k, 5] of fn: low, high; bounds included, as OpenSim's)."""
+    if points[k, 2] != CONDITIONAL_POINT:
+        return True
+    q, r = qpos[s, points[k, 3]], points[k, 5]
+    return fn[r, 0] <= q <= fn[r, 1]
+
+
+@njit(cache=True)
+def _moving_location(s, k, points, fn, qpos):
+    """A moving point's location in its body [m] and its rate per unit coordinate: three splines from row
+    points[k, 5] of fn (x, y, z, one after the other) of the coordinate at qpos address points[k, 3]."""
+    q, r = qpos[s, points[k, 3]], points[k, 5]
+    lx, dx = _spline_at(fn, r, q)
+    r += np.int64(fn[r, 0]) + 1
+    ly, dy = _spline_at(fn, r, q)
+    r += np.int64(fn[r, 0]) + 1
+    lz, dz = _spline_at(fn, r, q)
+    return lx, ly, lz, dx, dy, dz
+
+
+@njit(cache=True)
+def _point_at(s, k, points, fn, qpos, site_xpos, xpos, xmat):
+    """World position of path point k of simulation s: its site's, or for a moving point its body frame's
+    transform of its location (MuJoCo's site stays at the file's default location)."""
+    if points[k, 2] != MOVING_POINT:
+        site = points[k, 0]
+        return site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
+    lx, ly, lz, _, _, _ = _moving_location(s, k, points, fn, qpos)
+    b = points[k, 1]
+    R = xmat[s, b]
+    return (xpos[s, b, 0] + R[0] * lx + R[1] * ly + R[2] * lz, xpos[s, b, 1] + R[3] * lx + R[4] * ly + R[5] * lz,
+            xpos[s, b, 2] + R[6] * lx + R[7] * ly + R[8] * lz)
+
+
+@njit(cache=True)
+def _moving_rate(s, k, points, fn, qpos, xmat, ux, uy, uz):
+    """u . (R dl/dq): how fast moving point k moves along u per unit of its coordinate, through its location."""
+    _, _, _, dx, dy, dz = _moving_location(s, k, points, fn, qpos)
+    R = xmat[s, points[k, 1]]
+    return (ux * (R[0] * dx + R[1] * dy + R[2] * dz) + uy * (R[3] * dx + R[4] * dy + R[5] * dz)
+            + uz * (R[6] * dx + R[7] * dy + R[8] * dz))
+
+
+@njit(cache=True)
+def path_lengths(s, site_xpos, points, start, fn, qpos, xpos, xmat, L):
     """MTU length [m] of each muscle of simulation s into L[s]: the sum of the distances between its path's
-    consecutive via points (MuJoCo's spatial-tendon length for paths of sites)."""
+    consecutive active via points (MuJoCo's spatial-tendon length for paths of sites; conditional and moving
+    points as OpenSim's, see _point_active and _point_at)."""
     for m in range(start.shape[0] - 1):
         length = 0.0
-        for k in range(start[m], start[m + 1] - 1):
-            a, b = points[k, 0], points[k + 1, 0]
-            dx = site_xpos[s, b, 0] - site_xpos[s, a, 0]
-            dy = site_xpos[s, b, 1] - site_xpos[s, a, 1]
-            dz = site_xpos[s, b, 2] - site_xpos[s, a, 2]
-            length += math.sqrt(dx * dx + dy * dy + dz * dz)
+        first = True
+        ax = ay = az = 0.0
+        for k in range(start[m], start[m + 1]):
+            if not _point_active(s, k, points, fn, qpos):
+                continue
+            bx, by, bz = _point_at(s, k, points, fn, qpos, site_xpos, xpos, xmat)
+            if not first:
+                dx, dy, dz = bx - ax, by - ay, bz - az
+                length += math.sqrt(dx * dx + dy * dy + dz * dz)
+            ax, ay, az = bx, by, bz
+            first = False
         L[s, m] = length
 
 
@@ -108,40 +178,58 @@ def _rate_along(ux, uy, uz, wx, wy, wz, rx, ry, rz):
 
 
 @njit(cache=True)
-def path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out):
+def path_generalized_force(s, site_xpos, points, start, fn, qpos, xpos, xmat, joints, moves, xanchor, xaxis, force,
+                           out):
     """Generalised force of the muscles of simulation s on each dof into out[s] [N m or N]: ``-sum_m F_m
-    dL_m/dq``, F_m = force[m] the tendon force [N]. Each path segment pulls its two via points towards each other;
-    per joint moving a point's body, the point's Jacobian column is axis x (point - anchor) for a hinge and the
-    axis for a slide (joints: (hinge, dof) rows; moves[body, joint])."""
+    dL_m/dq``, F_m = force[m] the tendon force [N]. Each segment between consecutive active points pulls its two
+    points towards each other; per joint moving a point's body, the point's Jacobian column is axis x (point -
+    anchor) for a hinge and the axis for a slide (joints: (hinge, dof) rows; moves[body, joint]); a moving point
+    adds its location's rate to its coordinate's dof (points[k, 4])."""
     for d in range(out.shape[1]):
         out[s, d] = 0.0
     for m in range(start.shape[0] - 1):
         f = force[m]
-        for k in range(start[m], start[m + 1] - 1):
-            a, b = points[k, 0], points[k + 1, 0]
-            ba, bb = points[k, 1], points[k + 1, 1]
-            ax, ay, az = site_xpos[s, a, 0], site_xpos[s, a, 1], site_xpos[s, a, 2]
-            bx, by, bz = site_xpos[s, b, 0], site_xpos[s, b, 1], site_xpos[s, b, 2]
-            dx, dy, dz = bx - ax, by - ay, bz - az
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if d <= 0.0:
+        a = -1
+        ax = ay = az = 0.0
+        for kb in range(start[m], start[m + 1]):
+            if not _point_active(s, kb, points, fn, qpos):
                 continue
-            ux, uy, uz = dx / d, dy / d, dz / d
-            for j in range(joints.shape[0]):
-                ma, mb = moves[ba, j], moves[bb, j]
-                if ma == 0 and mb == 0:
-                    continue
-                wx, wy, wz = xaxis[s, j, 0], xaxis[s, j, 1], xaxis[s, j, 2]
-                if joints[j, 0] == 1:  # hinge: the velocity of point p per unit joint speed is w x (p - anchor)
-                    cx, cy, cz = xanchor[s, j, 0], xanchor[s, j, 1], xanchor[s, j, 2]
-                    g = 0.0
-                    if mb:
-                        g += _rate_along(ux, uy, uz, wx, wy, wz, bx - cx, by - cy, bz - cz)
-                    if ma:
-                        g -= _rate_along(ux, uy, uz, wx, wy, wz, ax - cx, ay - cy, az - cz)
-                else:
-                    g = (ux * wx + uy * wy + uz * wz) * (mb - ma)
-                out[s, joints[j, 1]] -= f * g
+            bx, by, bz = _point_at(s, kb, points, fn, qpos, site_xpos, xpos, xmat)
+            if a >= 0:
+                _segment_force(s, a, kb, ax, ay, az, bx, by, bz, points, fn, qpos, xmat, joints, moves, xanchor,
+                               xaxis, f, out)
+            a = kb
+            ax, ay, az = bx, by, bz
+
+
+@njit(cache=True)
+def _segment_force(s, ka, kb, ax, ay, az, bx, by, bz, points, fn, qpos, xmat, joints, moves, xanchor, xaxis, f, out):
+    """path_generalized_force's share of the segment from point ka (at a) to point kb (at b)."""
+    ba, bb = points[ka, 1], points[kb, 1]
+    dx, dy, dz = bx - ax, by - ay, bz - az
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if d <= 0.0:
+        return
+    ux, uy, uz = dx / d, dy / d, dz / d
+    for j in range(joints.shape[0]):
+        ma, mb = moves[ba, j], moves[bb, j]
+        if ma == 0 and mb == 0:
+            continue
+        wx, wy, wz = xaxis[s, j, 0], xaxis[s, j, 1], xaxis[s, j, 2]
+        if joints[j, 0] == 1:  # hinge: the velocity of point p per unit joint speed is w x (p - anchor)
+            cx, cy, cz = xanchor[s, j, 0], xanchor[s, j, 1], xanchor[s, j, 2]
+            g = 0.0
+            if mb:
+                g += _rate_along(ux, uy, uz, wx, wy, wz, bx - cx, by - cy, bz - cz)
+            if ma:
+                g -= _rate_along(ux, uy, uz, wx, wy, wz, ax - cx, ay - cy, az - cz)
+        else:
+            g = (ux * wx + uy * wy + uz * wz) * (mb - ma)
+        out[s, joints[j, 1]] -= f * g
+    if points[kb, 2] == MOVING_POINT:
+        out[s, points[kb, 4]] -= f * _moving_rate(s, kb, points, fn, qpos, xmat, ux, uy, uz)
+    if points[ka, 2] == MOVING_POINT:
+        out[s, points[ka, 4]] += f * _moving_rate(s, ka, points, fn, qpos, xmat, ux, uy, uz)
 
 
 @njit(cache=True)
@@ -168,7 +256,8 @@ def body_external_forces(s, ext_body, ext_point, ext_force, xpos, xmat, xipos, x
 @njit(cache=True)
 def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, hdrs, cidx, site_xpos, sensordata,
                  xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, ctrl, xfrc, qfrc, cout, lout, tmp, active,
-                 dev_idx, dev_prm, xanchor, xaxis, dev_out, path_pts, path_start, path_jnt, path_moves, mqfrc,
+                 dev_idx, dev_prm, xanchor, xaxis, dev_out, path_pts, path_start, path_jnt, path_moves, path_fn,
+                 mqfrc,
                  ext_body, ext_point, ext_force, xpos, xmat):
     """Forces of all simulations for one step; advances act and lm in place. mparams holds one muscle table row per
     simulation and muscle (row s * n_muscles + m). Muscles use the m2012fast
@@ -188,7 +277,7 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
         if not active[s]:
             continue
         if paths:
-            path_lengths(s, site_xpos, path_pts, path_start, L)
+            path_lengths(s, site_xpos, path_pts, path_start, path_fn, qpos, xpos, xmat, L)
         for m in range(nm):
             k = s * nm + m
             if millard:
@@ -202,8 +291,8 @@ def plant_forces(L, u, act, lm, mparams, dt, os_act, tau, mout, millard, tabs, h
         external_forces(s, site_xpos, sensordata, xipos, sph_idx, sph_prm, qpos, qvel, lim_idx, lim_params, xfrc,
                         qfrc, cout, lout, tmp, dt > 0.0)
         if paths:
-            path_generalized_force(s, site_xpos, path_pts, path_start, path_jnt, path_moves, xanchor, xaxis,
-                                   mout[s * nm:(s + 1) * nm, mus.OUT_TENDON_FORCE], mqfrc)
+            path_generalized_force(s, site_xpos, path_pts, path_start, path_fn, qpos, xpos, xmat, path_jnt,
+                                   path_moves, xanchor, xaxis, mout[s * nm:(s + 1) * nm, mus.OUT_TENDON_FORCE], mqfrc)
             for d in range(qfrc.shape[1]):
                 qfrc[s, d] += mqfrc[s, d]
         if dev_idx.shape[0]:
@@ -280,12 +369,12 @@ def outputs_at_state(mask, active, copy_length, actuator_length, copy_ctrl, ctrl
 
 
 @njit(cache=True)
-def path_moments(site_xpos, points, start, joints, moves, xanchor, xaxis, muscle_out, out):
+def path_moments(site_xpos, points, start, fn, qpos, xpos, xmat, joints, moves, xanchor, xaxis, muscle_out, out):
     """Plant.muscle_moment with the kernel's paths: each simulation's muscles' generalised force into out (nsim, nv)
     (path_generalized_force from the tendon forces of muscle_out (nsim * n_muscles, N_OUT))."""
     nm = muscle_out.shape[0] // out.shape[0]
     for s in range(out.shape[0]):  # (the tendon forces as plant_forces passes them: one specialisation)
-        path_generalized_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis,
+        path_generalized_force(s, site_xpos, points, start, fn, qpos, xpos, xmat, joints, moves, xanchor, xaxis,
                                muscle_out[s * nm:(s + 1) * nm, mus.OUT_TENDON_FORCE], out)
 
 

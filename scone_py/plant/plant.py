@@ -22,7 +22,7 @@ from scone_py.devices import laws as dev
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
-from scone_py.model.mjcf import PlantModel, contact_sensor_force
+from scone_py.model.mjcf import POINT_COLUMNS, PlantModel, contact_sensor_force
 from scone_py.plant import callback as cb
 from scone_py.plant import probes
 from scone_py.plant.kernels import (
@@ -82,10 +82,12 @@ class Plant:
         paths = model.paths if mj is not model.mj else None
         #: muscle paths computed by the kernel (mjcf.MusclePaths), or None: MuJoCo's tendons
         self.paths = paths
-        self._path_pts = paths.points if paths else np.zeros((0, 2), dtype=np.int64)
+        self._path_pts = paths.points if paths else np.zeros((0, len(POINT_COLUMNS)), dtype=np.int64)
         self._path_start = paths.start if paths else np.zeros(0, dtype=np.int64)
         self._path_jnt = paths.joints if paths else np.zeros((0, 2), dtype=np.int64)
         self._path_moves = paths.moves if paths else np.zeros((0, 0), dtype=np.int64)
+        #: the conditional and moving points' ranges and splines (mjcf.MusclePaths.functions)
+        self._path_fn = paths.functions if paths else np.zeros((0, 5))
         #: MTU length per muscle [m] at the last computed step (nsim, n_muscles)
         self.mtu_length = np.zeros((nsim, nm))
         #: the muscles' generalised force per dof [N m or N] at the last computed step, where the kernel computes
@@ -182,7 +184,7 @@ class Plant:
                                       "tau", "curve_tables", "_sph_idx", "_sph_prm", "_lim_idx", "_lim_prm",
                                       "contact_out", "limit_out", "_tmp_rows", "active", "_device_params",
                                       "device_out", "mtu_length", "muscle_qfrc", "_path_pts", "_path_start",
-                                      "_path_jnt", "_path_moves", "external_force"})
+                                      "_path_jnt", "_path_moves", "_path_fn", "external_force"})
 
     def __setattr__(self, name, value):
         if name in Plant._CALLBACK_ATTRIBUTES and "_context" in self.__dict__:
@@ -199,10 +201,10 @@ class Plant:
                     tmp=self._tmp_rows, active=self.active, dev_idx=self.devices.index,
                     dev_prm=self._device_params, dev_out=self.device_out, mtu_length=self.mtu_length,
                     path_pts=self._path_pts, path_start=self._path_start, path_jnt=self._path_jnt,
-                    path_moves=self._path_moves, mqfrc=self.muscle_qfrc, probe_spec=self.probe_spec,
-                    probe_prm=self.probe_prm, probe_idx=self.probe_idx, probe_out=self.probe_out,
-                    probe_count=self.probe_count, ext_body=self.ext_body, ext_point=self.ext_point,
-                    ext_force=self.external_force)
+                    path_moves=self._path_moves, path_fn=self._path_fn, mqfrc=self.muscle_qfrc,
+                    probe_spec=self.probe_spec, probe_prm=self.probe_prm, probe_idx=self.probe_idx,
+                    probe_out=self.probe_out, probe_count=self.probe_count, ext_body=self.ext_body,
+                    ext_point=self.ext_point, ext_force=self.external_force)
 
     def set_external_forces(self, bodies, points) -> None:
         """Let external forces act on ``bodies`` (MuJoCo body ids), each at its body-frame point ``points[i]`` [m]:
@@ -263,7 +265,8 @@ class Plant:
         """mtu_length at the current position stage."""
         if self.paths is not None:
             for s in range(self.nsim):
-                path_lengths(s, self.site_xpos, self._path_pts, self._path_start, self.mtu_length)
+                path_lengths(s, self.site_xpos, self._path_pts, self._path_start, self._path_fn, self.qpos,
+                             *self._frames, self.mtu_length)
         else:
             self.mtu_length[:] = self.actuator_length[:, :self.n_muscles]
 
@@ -299,7 +302,7 @@ class Plant:
                     self.qpos, self.qvel, self._lim_idx, self._lim_prm, ctrl, self.xfrc_applied, self.qfrc_applied,
                     self.contact_out, self.limit_out, self._tmp_rows[0], self.active, self.devices.index,
                     self._device_params, self.xanchor, self.xaxis, self.device_out, self._path_pts,
-                    self._path_start, self._path_jnt, self._path_moves, self.muscle_qfrc, self.ext_body,
+                    self._path_start, self._path_jnt, self._path_moves, self._path_fn, self.muscle_qfrc, self.ext_body,
                     self.ext_point, self.external_force, self._frames[0], self._frames[1])
             self._force_args = (head, tail, ctrl)
         return self._force_args
@@ -395,8 +398,8 @@ class Plant:
         Jacobians of the current position stage and the last computed tendon forces: ``-sum_m F_m dL_m/dq``."""
         if self.paths is not None:
             out = np.zeros((self.nsim, self.mj.nv))
-            path_moments(self.site_xpos, self._path_pts, self._path_start, self._path_jnt, self._path_moves,
-                         self.xanchor, self.xaxis, self.muscle_out, out)
+            path_moments(self.site_xpos, self._path_pts, self._path_start, self._path_fn, self.qpos, *self._frames,
+                         self._path_jnt, self._path_moves, self.xanchor, self.xaxis, self.muscle_out, out)
             return out
         if self._tendon_nz is None:
             mj = self.model.mj

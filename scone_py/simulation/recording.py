@@ -436,8 +436,8 @@ class Recorder:
                 mout.reshape(nsim, nm, mout.shape[-1]), pl.muscle_table, pl.mtu_length, pl.contact_out, spheres, first,
                 float(sim.bw), self._state, sim.subtree_com, int(sim.root_body), self.three_d, dev_ch, self._power,
                 self._total, self._reflex, sim.controller is not None)
-        paths = (pl.site_xpos, pl._path_pts, pl._path_start, pl._path_jnt, pl._path_moves, pl.xanchor, pl.xaxis, mout,
-                 self._moment)
+        paths = (pl.site_xpos, pl._path_pts, pl._path_start, pl._path_fn, pl.qpos, *pl._frames, pl._path_jnt,
+                 pl._path_moves, pl.xanchor, pl.xaxis, mout, self._moment)
         if getattr(self, "_kernel", None) is None:
             self._kernels = (native_address(path_moments, paths), native_address(fill_row, (self._table[0],) + fill))
         args = (self._counter, self._table, (int(self._forward), int(pl.mj._address), int(d._address)),

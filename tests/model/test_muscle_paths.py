@@ -38,7 +38,8 @@ def test_the_plant_steps_the_model_without_the_muscle_tendons():
     assert (pl.mj.nbody, pl.mj.njnt, pl.mj.nsite, pl.mj.nsensordata) == (pm.mj.nbody, pm.mj.njnt, pm.mj.nsite,
                                                                           pm.mj.nsensordata)
     # 18 muscles with 2 to 4 via points each, 54 in all
-    assert pm.paths.start.size == 19 and pm.paths.points.shape == (54, 2)
+    assert pm.paths.start.size == 19 and pm.paths.points.shape == (54, 6)
+    assert (pm.paths.points[:, 2] == 0).all() and pm.paths.functions.shape == (0, 5)  # every point fixed
 
 
 def test_lengths_and_joint_forces_equal_mujocos_tendons_at_100_poses():

@@ -354,3 +354,153 @@ def test_a_gait_on_the_spline_knee_keeps_the_tibia_on_its_splines(scone_files, t
         off = ch[f"knee_r_{axis}"] - _spline(SPLINE_KNEE, axis).value(q)
         assert np.abs(off).max() < 3e-4, axis
         assert abs(off[0]) < 3e-4
+
+
+#: Human0914.osim's (SCONE 1.x) knee-dependent vasti points on H0918v3's vasti_r, and its conditional psoas point on
+#: iliopsoas_r: P2 of the vasti active only in deep flexion, P3 on the tibia moving with the knee angle
+VASTI_P2 = """<ConditionalPathPoint name="vas_int_r-P2"><location> 0.038 -0.34 0.007</location><body>femur_r</body>
+<range> -2.61799 -1.42</range><coordinate>knee_angle_r</coordinate></ConditionalPathPoint>"""
+VASTI_P3 = """<MovingPathPoint name="vas_int_r-P3"><location> 0.0234582 0.0275151 0.0018</location><body>tibia_r</body>
+<x_location><SimmSpline><x> -2.0944 -1.99997 -1.5708 -1.45752 -1.39626 -1.0472 -0.698132 -0.526391 -0.349066 -0.174533
+0 0.00017453 0.00034907 0.0279253 0.0872665 0.174533 2.0944</x><y> 0.0082733 0.0106866 0.0202042 0.022353 0.0234583
+0.0292715 0.0349465 0.037871 0.0412569 0.0465287 0.0554632 0.0554735 0.0554837 0.0571717 0.061272 0.0684368
+0.0648818</y></SimmSpline></x_location><x_coordinate>knee_angle_r</x_coordinate>
+<y_location><SimmSpline><x> -2.0944 -1.99997 -1.5708 -1.45752 -1.39626 -1.0472 -0.698132 -0.526391 -0.349066 -0.174533
+0 0.00017453 0.00034907 0.0279253 0.0872665 0.174533 2.0944</x><y> 0.025599 0.0259487 0.0273124 0.0274796 0.0275151
+0.0271363 0.0265737 0.0263073 0.0261187 0.0260129 0.0252923 0.0252911 0.0252898 0.0250526 0.0242191 0.0218288
+-0.0685706</y></SimmSpline></y_location><y_coordinate>knee_angle_r</y_coordinate>
+<z_location><Constant><value>0.0018</value></Constant></z_location><z_coordinate>knee_angle_r</z_coordinate>
+</MovingPathPoint>"""
+PSOAS_P3 = """<ConditionalPathPoint name="psoas_r-P3"><location> -0.0288 -0.0805 0.0816</location><body>pelvis</body>
+<range> -1.5708 0.785398</range><coordinate>hip_flexion_r</coordinate></ConditionalPathPoint>"""
+
+
+def _replace_point(text: str, name: str, new: str) -> str:
+    start = text.index(f'<PathPoint name="{name}">')
+    end = text.index("</PathPoint>", start) + len("</PathPoint>")
+    return text[:start] + new + text[end:]
+
+
+def path_point_model(scone_files, tmp_path, spline_knee: bool) -> Path:
+    """H0918v3.osim (or its spline-knee version) with the conditional and moving points above."""
+    source = spline_knee_model(scone_files, tmp_path) if spline_knee else scone_files / "Tutorials3/models/H0918v3.osim"
+    text = _replace_point(source.read_text(), "vas_int_r-P2", VASTI_P2)
+    text = _replace_point(text, "vas_int_r-P3", VASTI_P3)
+    start = text.index('<PathPoint name="psoas_r-P4">')
+    text = text[:start] + PSOAS_P3 + text[start:]
+    return write(tmp_path / "models" / f"H0918v3_points{'_spline_knee' if spline_knee else ''}.osim", text)
+
+
+def _lengths_and_moment_arms_against_opensim(osim, path, n=40, seed=3):
+    """MTU length and moment arm (about the right hip, knee and ankle: the total derivative, with a coupled joint's
+    share through its quartic) differences from OpenSim 4.6 [m] at n random poses, per muscle."""
+    from scone_py.model import muscles as mus
+    from scone_py.model.mjcf import couple_joints
+    from scone_py.plant.plant import Plant
+
+    xml, _ = osim_to_mjcf(path)
+    pm = load_mjcf(path, xml=xml)
+    m = pm.mj
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    coords = model.getCoordinateSet()
+    rng = np.random.default_rng(seed)
+    q = np.tile(m.key_qpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")], (n, 1))
+    poses = []
+    for i in range(n):
+        pose = {}
+        for c in range(coords.getSize()):
+            name = coords.get(c).getName()
+            if not name.startswith("pelvis"):  # hip -86..57 deg covers the psoas point's limit (45 deg)
+                pose[name] = rng.uniform(max(coords.get(c).getRangeMin(), -1.5), min(coords.get(c).getRangeMax(), 1.0))
+                q[i, m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = pose[name]
+        poses.append(pose)
+    couple_joints(m, q)
+    pl = Plant(pm, nsim=n)
+    pl.set_state(qpos=q, qvel=np.zeros((n, m.nv)), activation=np.full((n, pl.n_muscles), 0.5))
+    pl.update_sensors()
+    out = pl.muscle_out.reshape(n, pl.n_muscles, mus.N_OUT)
+    dofs = {c: m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c)]
+            for c in ("hip_flexion_r", "knee_angle_r", "ankle_angle_r")}
+    chain = {c: [] for c in dofs}  # (dof of the coupled joint, its quartic's slope per pose)
+    for e in range(m.neq):
+        for c in dofs:
+            if m.eq_obj2id[e] == mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c):
+                slope = np.polynomial.polynomial.polyval(q[:, m.jnt_qposadr[m.eq_obj2id[e]]],
+                                                         np.polynomial.polynomial.polyder(m.eq_data[e, :5]))
+                chain[c].append((m.jnt_dofadr[m.eq_obj1id[e]], slope))
+    arms = {}
+    for k, name in enumerate(pm.muscles):
+        saved = out[:, :, mus.OUT_TENDON_FORCE].copy()
+        out[:, :, mus.OUT_TENDON_FORCE] = 0.0
+        out[:, k, mus.OUT_TENDON_FORCE] = 1.0  # 1 N: the generalised force is minus the moment arm... (-dL/dq)
+        unit = pl.muscle_moment()
+        out[:, :, mus.OUT_TENDON_FORCE] = saved
+        arms[name] = {c: unit[:, d] + sum(slope * unit[:, dd] for dd, slope in chain[c]) for c, d in dofs.items()}
+    length_diff, arm_diff = {}, {}
+    muscles = model.getMuscles()
+    for i, pose in enumerate(poses):
+        for name, value in pose.items():
+            coords.get(name).setValue(state, value, False)
+        model.realizePosition(state)
+        for k, name in enumerate(pm.muscles):
+            d = abs(pl.mtu_length[i, k] - muscles.get(name).getLength(state))
+            length_diff[name] = max(length_diff.get(name, 0.0), d)
+            for c in dofs:
+                ref = muscles.get(name).computeMomentArm(state, coords.get(c))
+                arm_diff[(name, c)] = max(arm_diff.get((name, c), 0.0), abs(arms[name][c][i] - ref))
+    return length_diff, arm_diff
+
+
+def test_conditional_and_moving_path_points_give_opensim_46s_lengths_and_moment_arms(scone_files, tmp_path):
+    """H0918v3 with Human0914's conditional vasti and psoas points and its moving patellar point on the tibia (the
+    knee a hinge): at 40 random poses every MTU length equals OpenSim 4.6's within 1e-9 m and every moment arm about
+    the right hip, knee and ankle within 1e-6 m (OpenSim computes them numerically); the vasti's knee moment arm
+    does depend on the moving point (its location's rate adds 12-16 mm to it at knee angles -69..0 deg)."""
+    osim = opensim_or_skip()
+    lengths, arms = _lengths_and_moment_arms_against_opensim(osim, path_point_model(scone_files, tmp_path, False))
+    assert max(lengths.values()) < 1e-9, max(lengths.items(), key=lambda x: x[1])
+    assert max(arms.values()) < 1e-6, max(arms.items(), key=lambda x: x[1])
+
+
+def test_the_spline_knee_model_with_its_path_points_against_opensim_46(scone_files, tmp_path):
+    """The same points on the spline-knee model: lengths within 0.35 mm of OpenSim 4.6's, moment arms about the
+    hip and ankle within 0.05 mm, about the knee within 1.8 mm (1.65 mm measured; the quartic's slope differs from
+    the spline's by up to 2.6 mm/rad over the knee's range): the coupled knee's approximation (docs/models.md)."""
+    osim = opensim_or_skip()
+    lengths, arms = _lengths_and_moment_arms_against_opensim(osim, path_point_model(scone_files, tmp_path, True))
+    assert max(lengths.values()) < 3.5e-4
+    assert max(v for (_, c), v in arms.items() if c != "knee_angle_r") < 5e-5
+    assert max(v for (_, c), v in arms.items() if c == "knee_angle_r") < 1.8e-3
+
+
+def test_a_moving_point_with_two_coordinates_is_a_located_error(scone_files, tmp_path):
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    bad = VASTI_P3.replace("<y_coordinate>knee_angle_r</y_coordinate>", "<y_coordinate>ankle_angle_r</y_coordinate>")
+    path = write(tmp_path / "two.osim", _replace_point(text, "vas_int_r-P3", bad))
+    with pytest.raises(SconeError, match="follow different coordinates") as e:
+        osim_to_mjcf(path)
+    assert e.value.loc is not None and e.value.loc.line > 1
+
+
+def test_induced_accelerations_refuse_a_model_with_coupled_joints(scone_files, tmp_path):
+    """analyze --induced takes a muscle's force from MuJoCo's tendon and solves M(q) without constraints: on the
+    spline-knee model it says so instead of giving wrong numbers."""
+    from scone_py.analysis.inverse_dynamics import ModelInfo
+    from scone_py.analysis.kinetics import induced_accelerations
+
+    xml, _ = osim_to_mjcf(spline_knee_model(scone_files, tmp_path))
+    m = mujoco.MjModel.from_xml_string(xml)
+    with pytest.raises(SconeError, match="couples joints by constraints"):
+        induced_accelerations(ModelInfo(m, {}, 75.0, None, ("vasti_r",)), {"time": np.zeros(2)}, ["vasti_r"])
+
+
+def test_induced_accelerations_refuse_a_model_with_moving_path_points(scone_files, tmp_path):
+    from scone_py.analysis.inverse_dynamics import ModelInfo
+    from scone_py.analysis.kinetics import induced_accelerations
+
+    xml, _ = osim_to_mjcf(path_point_model(scone_files, tmp_path, False))
+    m = mujoco.MjModel.from_xml_string(xml)
+    assert m.neq == 0
+    with pytest.raises(SconeError, match="moving path points"):
+        induced_accelerations(ModelInfo(m, {}, 75.0, None, ("vasti_r",)), {"time": np.zeros(2)}, ["vasti_r"])

@@ -39,6 +39,35 @@ def test_initial_state_from_file_and_offsets(tmp_path):
     assert init.load_fixed is None
 
 
+def test_an_initial_state_from_a_storage_file_is_its_first_row(tmp_path):
+    """SCONE 1.x's tutorials start from .sto states (``data/InitStateGait10.sto``: a name line, a header, the
+    column names, one row of 462 columns): coordinates by name, ``<coordinate>_u`` velocities,
+    ``<muscle>.activation``; the second row and the columns that are no state (``soleus_r.F``) are ignored."""
+    names = ["time", "pelvis_tilt", "pelvis_ty", "knee_angle_r", "pelvis_tx_u", "soleus_r.activation",
+             "soleus_r.fiber_length", "soleus_r.F"]
+    rows = [[0, -0.1, 0.95, -0.3, 1.2, 0.3, 0.05, 900.0], [0.01, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]]
+    write(tmp_path / "init.sto", "a state\nversion=1\nnRows=2\nnColumns=8\ninDegrees=no\nendheader\n"
+          + "\t".join(names) + "\n" + "".join("\t".join(str(v) for v in r) + "\n" for r in rows))
+    write(tmp_path / "s.scone", f"""CmaOptimizer {{ SimulationObjective {{ max_duration = 1
+        ModelMuJoCo {{ model_file = "{MODELS / 'H0918v3.xml'}" state_init_file = init.sto initial_load = 0 }}
+        GaitMeasure {{ min_velocity = 1 }} }} }}""")
+    sc = load_scenario(tmp_path / "s.scone")
+    pm, init = compile_model(sc.optimizer.children[0].children[0])
+    q = {pm.mj.joint(i).name: init.qpos[pm.mj.jnt_qposadr[i]] for i in range(pm.mj.njnt)}
+    assert (q["pelvis_tilt"], q["pelvis_ty"], q["knee_angle_r"]) == (-0.1, 0.95, -0.3)
+    assert init.qvel[0] == 1.2
+    assert init.activation[pm.muscles.index("soleus_r")] == 0.3
+
+
+def test_a_storage_state_without_rows_is_a_located_error(tmp_path):
+    from scone_py.plant.compile import read_state_file
+
+    path = write(tmp_path / "empty.sto", "version=1\nendheader\ntime\tpelvis_tilt\n")
+    with pytest.raises(SconeError, match="has no rows") as e:
+        read_state_file(path)
+    assert e.value.loc.file == str(path)
+
+
 def test_initial_load_reaches_scone_tolerance(tmp_path):
     block = scenario(tmp_path, "initial_load = 1")
     pm, init = compile_model(block)
