@@ -266,6 +266,10 @@ def _mjcf_names(path: Path) -> ModelNames:
 
     if world is not None:
         walk(world, "")
+    equality = root.find("equality")
+    if equality is not None:  # a joint coupled to another (an imported OpenSim knee's translation) is no coordinate
+        coupled = {e.get("joint1") for e in equality.findall("joint") if e.get("joint2")}
+        names.dofs = [d for d in names.dofs if d not in coupled]
     actuator = root.find("actuator")
     if actuator is not None:
         for a in actuator:

@@ -504,3 +504,17 @@ def test_induced_accelerations_refuse_a_model_with_moving_path_points(scone_file
     assert m.neq == 0
     with pytest.raises(SconeError, match="moving path points"):
         induced_accelerations(ModelInfo(m, {}, 75.0, None, ("vasti_r",)), {"time": np.zeros(2)}, ["vasti_r"])
+
+
+def test_the_converted_spline_knee_model_names_the_same_coordinates_as_its_osim(scone_files, tmp_path):
+    """A scenario's states (and so its initial-state parameters) come from the model's coordinates: the MJCF that
+    `scone-py convert` writes of the spline-knee model names the same ones as the .osim, without the coupled
+    slides (in the MJCF's joint order)."""
+    from scone_py.scenario.model_names import read_model_names
+
+    path = spline_knee_model(scone_files, tmp_path)
+    out = tmp_path / "converted.xml"
+    assert main(["convert", str(path), "-o", str(out)]) == 0
+    from_osim, from_mjcf = read_model_names(path), read_model_names(out)
+    assert "knee_r_translation1" not in from_mjcf.dofs and len(from_osim.dofs) == 9
+    assert sorted(from_mjcf.state_names()) == sorted(from_osim.state_names())  # (the MJCF's joints: slides first)
