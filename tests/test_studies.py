@@ -81,6 +81,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "equinus_negative_stiffness_afo/case2_constraints.sweep": (4, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case1_constraints.sweep": (4, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case2_gas_force.sweep": (2, 1, "per_seed", None, None),
+             "equinus_negative_stiffness_afo/unimpaired_f0914.sweep": (1, 1, "per_seed", None, None),
              # the AFO runs on each case's deepest walking level: moment and force laws each on and off (from the
              # level's gait, and from the AFO's masses reached in thirds), and the controlled runs of its parts
              **{f"equinus_negative_stiffness_afo/afo_{kind}_case{c}.sweep": (4, 1, "per_seed", "cost_of_transport", 2)
@@ -122,6 +123,26 @@ def test_seed_004s_factor_sweeps_set_their_factor_on_every_run(name, strain, mas
         gait = "CmaOptimizer.SimulationObjective.CompositeMeasure.GaitMeasure."
         velocities = [float(ov[gait + k]) for k in ("min_velocity", "max_velocity") if gait + k in ov]
         assert velocities == ([speed, speed] if speed else [])
+
+
+def test_seed_002s_thesis_model_has_table_2_2s_defaults():
+    """Seed 002 (section 2.2, Table 2.2): the unimpaired model's TA max force 3000 N, GAS optimal fibre length
+    0.09 m and max force 2500 N, SOL 0.05 m and 5137 N, minimum activations 0.01. scenarios/models/Human0914.xml
+    (SCONE 1.x's f0914m, the thesis's OpenSim 3.3 model) holds exactly these, on both sides; H0914v3 does not."""
+    from scone_py.model import muscles as mus
+    from scone_py.model.mjcf import load_mjcf
+
+    table = {"tib_ant": (3000.0, None), "gastroc": (2500.0, 0.09), "soleus": (5137.0, 0.05)}
+    for name, model in (("Human0914", True), ("H0914v3", False)):
+        pm = load_mjcf(REPO / "scenarios" / "models" / f"{name}.xml")
+        for muscle, (force, fibre) in table.items():
+            for side in "rl":
+                row = pm.muscle_params[pm.muscles.index(f"{muscle}_{side}")]
+                matches = row[mus.FMAX] == force and (fibre is None or row[mus.LOPT] == fibre)
+                assert matches == model, (name, muscle)
+                if model:
+                    assert row[mus.AMIN] == 0.01
+        assert (pm.mj.neq == 4) == model  # the coupled knee translations
 
 
 @pytest.mark.parametrize("scenario", sorted(BASELINES))
