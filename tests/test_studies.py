@@ -17,6 +17,8 @@ FRAGMENTS = sorted(str(p.relative_to(STUDIES)) for p in STUDIES.glob("*/*.zml"))
 #: baseline scenario -> the .par it starts from (the init block's file)
 BASELINES = {
     "equinus_negative_stiffness_afo/unimpaired.scone": "equinus_negative_stiffness_afo/init/unimpaired.par",
+    # seed 002 on the thesis's own model, from SCONE 1.x's Tutorial 4a gait (make_f0914_init.py)
+    "equinus_negative_stiffness_afo/unimpaired_f0914.scone": "equinus_negative_stiffness_afo/init/f0914_gait10.par",
     "afo_stiffness_pf_weakness/previous/pf_weakness_afo_v1.scone":
         "afo_stiffness_pf_weakness/previous/pf_weakness_afo_v1.par",
     "pathophysiology_afo/baseline.scone": "pathophysiology_afo/init/baseline.par",
