@@ -234,8 +234,7 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
     for ta in st.findall("TransformAxis"):
         kind = "rotation" if ta.get("name", "").startswith("rotation") else "translation"
         names = (doc.text(ta, "coordinates", "")).split()
-        fn = ta.find("function")
-        fn = fn[0] if fn is not None and len(fn) else (ta.find("LinearFunction") or ta.find("Constant"))
+        fn = _axis_function(ta)
         if not names:
             value = doc.number(fn, "value", 0.0) if fn is not None and fn.tag == "Constant" else 0.0
             if value != 0.0 and kind == "translation":  # a fixed offset of the child along the axis
@@ -269,6 +268,15 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
                             "itself (LinearFunction 1 0) beside the axes that are functions of it",
                             "give the coordinate an axis of its own")
     return out["translation"] + out["rotation"], constant, turn
+
+
+def _axis_function(ta: ET.Element) -> ET.Element | None:
+    """A transform axis's function element: inside ``<function>`` (OpenSim 3), or the axis's own child named
+    ``function`` (OpenSim 4: ``<SimmSpline name="function">``); None where it has none."""
+    holder = ta.find("function")
+    if holder is not None:
+        return holder[0] if len(holder) else None
+    return next((c for c in ta if c.get("name") == "function" or c.tag in FUNCTION_TAGS), None)
 
 
 def _function(doc: OsimDocument, fn: ET.Element | None, joint: ET.Element, ta: ET.Element):

@@ -463,12 +463,22 @@ def test_conditional_and_moving_path_points_give_opensim_46s_lengths_and_moment_
     assert max(arms.values()) < 1e-6, max(arms.items(), key=lambda x: x[1])
 
 
-def test_the_spline_knee_model_with_its_path_points_against_opensim_46(scone_files, tmp_path):
+@pytest.mark.parametrize("version", ["OpenSim 3", "OpenSim 4"])
+def test_the_spline_knee_model_with_its_path_points_against_opensim_46(scone_files, tmp_path, version):
     """The same points on the spline-knee model: lengths within 0.35 mm of OpenSim 4.6's, moment arms about the
     hip and ankle within 0.05 mm, about the knee within 1.8 mm (1.65 mm measured; the quartic's slope differs from
-    the spline's by up to 2.6 mm/rad over the knee's range): the coupled knee's approximation (docs/models.md)."""
+    the spline's by up to 2.6 mm/rad over the knee's range): the coupled knee's approximation (docs/models.md). The
+    same in the OpenSim 4 format, as OpenSim 4.6 writes the model (sockets name the coordinates and the moving
+    point's body, which has no default location)."""
     osim = opensim_or_skip()
-    lengths, arms = _lengths_and_moment_arms_against_opensim(osim, path_point_model(scone_files, tmp_path, True))
+    path = path_point_model(scone_files, tmp_path, True)
+    if version == "OpenSim 4":
+        model = osim.Model(str(path))
+        model.initSystem()
+        path = tmp_path / "models" / "v4.osim"
+        model.printToXML(str(path))
+        assert 'Version="4' in path.read_text()[:200] and "socket_x_coordinate" in path.read_text()
+    lengths, arms = _lengths_and_moment_arms_against_opensim(osim, path)
     assert max(lengths.values()) < 3.5e-4
     assert max(v for (_, c), v in arms.items() if c != "knee_angle_r") < 5e-5
     assert max(v for (_, c), v in arms.items() if c == "knee_angle_r") < 1.8e-3
