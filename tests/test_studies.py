@@ -83,7 +83,8 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "equinus_negative_stiffness_afo/case2_constraints.sweep": (4, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case1_constraints.sweep": (4, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/case2_gas_force.sweep": (2, 1, "per_seed", None, None),
-             "equinus_negative_stiffness_afo/unimpaired_f0914.sweep": (1, 1, "per_seed", None, None),
+             "equinus_negative_stiffness_afo/unimpaired_f0914.sweep": (3, 1, "along_values", "cost_of_transport",
+                                                                        2),
              # the AFO runs on each case's deepest walking level: moment and force laws each on and off (from the
              # level's gait, and from the AFO's masses reached in thirds), and the controlled runs of its parts
              **{f"equinus_negative_stiffness_afo/afo_{kind}_case{c}.sweep": (4, 1, "per_seed", "cost_of_transport", 2)
