@@ -604,6 +604,11 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
     if couplings:
         extra += _coupling_xml(couplings, timestep)
         notes.append(_coupling_note(couplings))
+    kinds = [t.split('data="')[1].split()[0] for t in point_texts if "<text " in t]
+    if kinds:
+        notes.append(f"{kinds.count('conditional')} conditional and {kinds.count('moving')} moving path points, "
+                     "followed by scone-py's path kernel (in plain MuJoCo the converted MJCF's tendons keep every "
+                     "point in the path, at its file location)")
     xml = mjcf_text(model_name, f"{model_name}: imported by scone-py from {p.name} (OpenSim model, file version "
                     f"{doc.version}). Body\n     frames are OpenSim's body frames. MuJoCo collisions off: scone-py "
                     "computes contact and limit forces.", timestep, gravity, plane, world, tendons, actuators, custom,

@@ -436,8 +436,10 @@ def _loaded_plant_model(type_name: str, path: str, mtime, sites: tuple, contact:
         pm = load_mjcf(path, xml=xml, extra_sites=extra, contact_model=contact)
         pm.import_notes = list(notes)
         return pm
-    xml, _ = _imported_osim(path, mtime)
-    return load_mjcf(path, xml=xml, extra_sites=extra, contact_model=contact)
+    xml, notes = _imported_osim(path, mtime)
+    pm = load_mjcf(path, xml=xml, extra_sites=extra, contact_model=contact)
+    pm.import_notes = list(notes)  # what the import approximated: warnings of the scenario (compile_model)
+    return pm
 
 
 @functools.lru_cache(maxsize=16)

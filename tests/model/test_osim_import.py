@@ -458,7 +458,9 @@ def test_conditional_and_moving_path_points_give_opensim_46s_lengths_and_moment_
     the right hip, knee and ankle within 1e-6 m (OpenSim computes them numerically); the vasti's knee moment arm
     does depend on the moving point (its location's rate adds 12-16 mm to it at knee angles -69..0 deg)."""
     osim = opensim_or_skip()
-    lengths, arms = _lengths_and_moment_arms_against_opensim(osim, path_point_model(scone_files, tmp_path, False))
+    path = path_point_model(scone_files, tmp_path, False)
+    assert any(n.startswith("2 conditional and 1 moving path points") for n in osim_to_mjcf(path)[1])
+    lengths, arms = _lengths_and_moment_arms_against_opensim(osim, path)
     assert max(lengths.values()) < 1e-9, max(lengths.items(), key=lambda x: x[1])
     assert max(arms.values()) < 1e-6, max(arms.items(), key=lambda x: x[1])
 
