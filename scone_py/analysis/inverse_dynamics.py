@@ -51,10 +51,21 @@ def model_info(scenario_file, overrides=None) -> ModelInfo:
 
 def joint_moments(info: ModelInfo, channels: dict) -> dict[str, np.ndarray]:
     """``<dof>`` -> internal generalised force per sample [N m or N] of every coordinate (root coordinates give the
-    residual)."""
+    residual). In a model whose joints are coupled to a coordinate (an OpenSim 3 knee's translations), the
+    dynamics are inverted without the coupling constraints and each coupled joint's force is added to its
+    coordinate's through the coupling (mjcf.onto_coordinates): the coordinate's moment as OpenSim's inverse
+    dynamics gives it."""
+    import copy
+
     import mujoco
 
+    from scone_py.model.mjcf import joint_couplings, onto_coordinates
+
     mj = info.mj
+    coupled = bool(joint_couplings(mj))
+    if coupled:
+        mj = copy.copy(mj)
+        mj.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
     d = mujoco.MjData(mj)
     t = np.asarray(channels["time"])
     n = t.size
@@ -84,6 +95,10 @@ def joint_moments(info: ModelInfo, channels: dict) -> dict[str, np.ndarray]:
                                float(channels.get(f"{leg}.moment_z", np.zeros(n))[i])])
             mujoco.mj_applyFT(mj, d, np.array([fx, fy, 0.0]), torque, point, body, grf)
         out[i] = tau - grf
+    if coupled:
+        qpos = np.zeros((n, mj.nq))
+        qpos[:, qa] = Q
+        out = onto_coordinates(mj, qpos, out)
     return {name: out[:, va[j]] for j, name in enumerate(names)}
 
 

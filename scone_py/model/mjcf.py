@@ -282,17 +282,34 @@ def couple_joints(m: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray | None =
     less its reference x0 (MuJoCo's mjEQ_JOINT), and its velocity (c1 + 2 c2 x + ... ) times the other's. An imported
     OpenSim model's transform axes that are functions of a coordinate are such joints (scone_py.model.osim); an
     initial state that starts them where the constraint holds starts without a jolt."""
-    for i in range(m.neq):
-        if int(m.eq_type[i]) != int(mujoco.mjtEq.mjEQ_JOINT) or int(m.eq_obj2id[i]) < 0 or not m.eq_active0[i]:
-            continue
-        j1, j2 = int(m.eq_obj1id[i]), int(m.eq_obj2id[i])
+    for j1, j2, coef in joint_couplings(m):
         a1, a2 = int(m.jnt_qposadr[j1]), int(m.jnt_qposadr[j2])
-        coef = np.asarray(m.eq_data[i, :5], dtype=float)
         x = qpos[..., a2] - m.qpos0[a2]
         qpos[..., a1] = m.qpos0[a1] + np.polynomial.polynomial.polyval(x, coef)
         if qvel is not None:
             slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
             qvel[..., int(m.jnt_dofadr[j1])] = slope * qvel[..., int(m.jnt_dofadr[j2])]
+
+
+def joint_couplings(m: mujoco.MjModel) -> list[tuple[int, int, np.ndarray]]:
+    """The active joint equality constraints that couple a joint to another (couple_joints): per constraint the
+    coupled joint, the joint it follows and the polynomial's coefficients (lowest power first)."""
+    return [(int(m.eq_obj1id[i]), int(m.eq_obj2id[i]), np.asarray(m.eq_data[i, :5], dtype=float))
+            for i in range(m.neq) if int(m.eq_type[i]) == int(mujoco.mjtEq.mjEQ_JOINT)
+            and int(m.eq_obj2id[i]) >= 0 and m.eq_active0[i]]
+
+
+def onto_coordinates(m: mujoco.MjModel, qpos: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """Generalised forces (last axis the model's dofs) with each coupled joint's share moved onto the joint it follows:
+    the coordinate's force is its own plus the coupled joint's times dy/dx (the virtual work of a coupled slide,
+    y = p(x), is F_y dy = F_y p'(x) dx), as an OpenSim coordinate's generalised force includes its joint's
+    translations that are functions of it. The coupled joints' entries are left as they were."""
+    out = np.array(force, dtype=float, copy=True)
+    for j1, j2, coef in joint_couplings(m):
+        x = qpos[..., int(m.jnt_qposadr[j2])] - m.qpos0[int(m.jnt_qposadr[j2])]
+        slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
+        out[..., int(m.jnt_dofadr[j2])] += slope * force[..., int(m.jnt_dofadr[j1])]
+    return out
 
 
 def without_muscle_tendons(spec: mujoco.MjSpec, muscles: list[str]) -> mujoco.MjModel:

@@ -530,3 +530,60 @@ def test_the_converted_spline_knee_model_names_the_same_coordinates_as_its_osim(
     from_osim, from_mjcf = read_model_names(path), read_model_names(out)
     assert "knee_r_translation1" not in from_mjcf.dofs and len(from_osim.dofs) == 9
     assert sorted(from_mjcf.state_names()) == sorted(from_osim.state_names())  # (the MJCF's joints: slides first)
+
+
+def test_inverse_dynamics_of_the_spline_knee_gives_opensim_46s_coordinate_forces(scone_files, tmp_path):
+    """analyze's inverse dynamics on the spline-knee model (no forces but gravity): at 10 random poses, speeds and
+    accelerations of the coordinates (the coupled slides following the quartic), every coordinate's generalised
+    force equals OpenSim 4.6's InverseDynamicsSolver within 0.1 % of the largest (0.073 % measured, on the pelvis
+    residuals; the quartic's slope differs from the spline's by up to 2.6 mm/rad). The knee's includes the
+    translations' share through the coupling: without it the knee's differ by up to 0.48 %."""
+    from scone_py.analysis.inverse_dynamics import ModelInfo, joint_moments
+
+    osim = opensim_or_skip()
+    path = spline_knee_model(scone_files, tmp_path)
+    xml, _ = osim_to_mjcf(path)
+    m = mujoco.MjModel.from_xml_string(xml)
+    model = osim.Model(str(path))
+    for i in range(model.getForceSet().getSize()):
+        model.getForceSet().get(i).set_appliesForce(False)
+    state = model.initSystem()
+    coords = model.getCoordinateSet()
+    names = [coords.get(i).getName() for i in range(coords.getSize())]
+    rng = np.random.default_rng(5)
+    P = np.polynomial.polynomial
+    couplings = {m.joint(int(m.eq_obj1id[e])).name: (m.joint(int(m.eq_obj2id[e])).name, m.eq_data[e, :5])
+                 for e in range(m.neq)}
+    for _ in range(10):
+        q = {c: rng.uniform(-0.8, 0.3) for c in names}
+        q["pelvis_ty"] = 0.95
+        u = {c: rng.uniform(-2.0, 2.0) for c in names}
+        a = {c: rng.uniform(-10.0, 10.0) for c in names}
+        channels = {"time": np.zeros(1)}
+        for c in names:
+            channels[c], channels[f"{c}_u"], channels[f"{c}_acc"] = [np.array([v[c]]) for v in (q, u, a)]
+        for slide, (coord, coef) in couplings.items():  # y = p(x): y' = p' x', y'' = p'' x'^2 + p' x''
+            x, dx, ddx = q[coord], u[coord], a[coord]
+            d1, d2 = P.polyder(coef), P.polyder(coef, 2)
+            channels[slide] = np.array([P.polyval(x, coef)])
+            channels[f"{slide}_u"] = np.array([P.polyval(x, d1) * dx])
+            channels[f"{slide}_acc"] = np.array([P.polyval(x, d2) * dx * dx + P.polyval(x, d1) * ddx])
+        ours = joint_moments(ModelInfo(m, {}, 75.0), channels)
+        for c in names:
+            coords.get(c).setValue(state, q[c], False)
+            coords.get(c).setSpeedValue(state, u[c])
+        index = {}  # each coordinate's place in the state's speeds (the multibody's order)
+        for c in names:
+            for other in names:
+                coords.get(other).setSpeedValue(state, 1.0 if other == c else 0.0)
+            index[c] = int(np.argmax([abs(state.getU().get(k)) for k in range(state.getNU())]))
+        for c in names:
+            coords.get(c).setSpeedValue(state, u[c])
+        model.realizeVelocity(state)
+        udot = osim.Vector(state.getNU(), 0.0)
+        for c in names:
+            udot.set(index[c], a[c])
+        reference = osim.InverseDynamicsSolver(model).solve(state, udot)
+        scale = max(abs(reference.get(int(index[c]))) for c in names)
+        for c in names:
+            assert ours[c][0] == pytest.approx(reference.get(int(index[c])), abs=1e-3 * scale), c
