@@ -587,3 +587,30 @@ def test_inverse_dynamics_of_the_spline_knee_gives_opensim_46s_coordinate_forces
         scale = max(abs(reference.get(int(index[c]))) for c in names)
         for c in names:
             assert ours[c][0] == pytest.approx(reference.get(int(index[c])), abs=1e-3 * scale), c
+
+
+def test_a_gait_on_path_points_records_opensim_46s_muscle_lengths(scone_files, tmp_path):
+    """SCONE's Tutorial 4a (OpenSim) on H0918v3 with the conditional and moving points, 0.5 s through the plant's
+    compiled step and recording: at 10 recorded samples the vasti's and iliopsoas's recorded MTU lengths equal OpenSim
+    4.6's at the recorded pose within 1e-9 m (the kernel's lengths in the callback, not only from Python: the
+    vasti's moving point moves with the knee; in a walk's range both conditional points stay in their states, whose
+    switching test_conditional_and_moving_path_points_give_opensim_46s_lengths_and_moment_arms covers)."""
+    import scone_py
+
+    osim = opensim_or_skip()
+    path = path_point_model(scone_files, tmp_path, False)
+    scenario = scone_files / "Tutorials3" / "Tutorial 4a - Gait - OpenSim.scone"
+    ev = scone_py.evaluate(scenario, scone_files / "Tutorials3" / "init" / "H0918GaitRS2Hfd4.par",
+                           overrides=[f"CmaOptimizer.SimulationObjective.ModelOpenSim3.model_file={path}",
+                                      "CmaOptimizer.SimulationObjective.max_duration=0.5"])
+    ch = ev.channels
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    coords = model.getCoordinateSet()
+    for k in np.linspace(0, ch["time"].size - 1, 10).astype(int):
+        for i in range(coords.getSize()):
+            coords.get(i).setValue(state, float(ch[coords.get(i).getName()][k]), False)
+        model.realizePosition(state)
+        for muscle in ("vasti_r", "iliopsoas_r"):
+            ref = model.getMuscles().get(muscle).getLength(state)
+            assert ch[f"{muscle}.mtu_length"][k] == pytest.approx(ref, abs=1e-9), (muscle, ch["time"][k])
