@@ -286,6 +286,12 @@ def _function(doc: OsimDocument, fn: ET.Element | None, joint: ET.Element, ta: E
         raise doc.error(fn if fn is not None else ta,
                         f"{where}: the importer reads {', '.join(FUNCTION_TAGS)} transform functions, not "
                         f"{fn.tag if fn is not None else 'this'}", "give the axis one of these functions")
+    if fn.tag == "MultiplierFunction":  # scale x its function (OpenSim's scale tool)
+        holder = fn.find("function")
+        inner = holder[0] if holder is not None and len(holder) else None
+        if inner is None or inner.tag == "MultiplierFunction":
+            raise doc.error(fn, f"{where}: a MultiplierFunction needs one function inside it")
+        return _function(doc, inner, joint, ta).scaled(doc.number(fn, "scale", 1.0))
     if fn.tag == "Constant":
         return Polynomial((doc.number(fn, "value", 0.0),))
     if fn.tag == "SimmSpline":
@@ -322,12 +328,17 @@ def _moving_point(doc: OsimDocument, pt: ET.Element, coords: set) -> tuple[str, 
         names.add(_point_coordinate(doc, pt, f"{axis}_coordinate", coords))
         holder = pt.find(f"{axis}_location")
         fn = holder[0] if holder is not None and len(holder) else None
+        scale = 1.0
+        while fn is not None and fn.tag == "MultiplierFunction":  # scale x its function: the values scaled
+            scale *= doc.number(fn, "scale", 1.0)
+            inner = fn.find("function")
+            fn = inner[0] if inner is not None and len(inner) else None
         if fn is not None and fn.tag == "SimmSpline":
-            knots.append((doc.numbers(fn, "x"), doc.numbers(fn, "y")))
+            knots.append((doc.numbers(fn, "x"), [scale * v for v in doc.numbers(fn, "y")]))
         elif fn is not None and fn.tag in ("Constant", "LinearFunction"):
             slope, value = (0.0, doc.number(fn, "value", 0.0)) if fn.tag == "Constant" else \
                 tuple(doc.numbers(fn, "coefficients"))[:2]
-            knots.append(([-1.0, 1.0], [value - slope, value + slope]))
+            knots.append(([-1.0, 1.0], [scale * (value - slope), scale * (value + slope)]))
         else:
             raise doc.error(fn if fn is not None else pt, f"{pt.tag} {pt.get('name')}: its {axis}_location must be a "
                             "SimmSpline, Constant or LinearFunction")

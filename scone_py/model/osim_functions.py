@@ -5,7 +5,9 @@ and their fit by the quartic polynomial that a MuJoCo joint equality constraint 
   at each end the third derivative of the cubic through the four end knots (with fewer than four knots a natural
   end), two knots a line; outside the knots it continues along its end slope.
 * ``LinearFunction`` (coefficients slope, intercept), ``PolynomialFunction`` (coefficients highest power first,
-  as OpenSim's), ``Constant`` (value).
+  as OpenSim's), ``Constant`` (value);
+* ``MultiplierFunction`` (``scale`` times its ``function``, as OpenSim's scale tool writes a scaled model's knee):
+  the inner spline or polynomial with its values scaled, which is exact (both are linear in their values).
 
 ``tests/model/test_osim_functions.py`` checks the spline against OpenSim 4.6's own.
 """
@@ -16,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: the kinds the importer reads
-FUNCTION_TAGS = ("SimmSpline", "LinearFunction", "PolynomialFunction", "Constant")
+FUNCTION_TAGS = ("SimmSpline", "LinearFunction", "PolynomialFunction", "Constant", "MultiplierFunction")
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,10 @@ class SimmSpline:
         d[n - 1] = d[n - 2]
         return cls(x, y, b, c, d)
 
+    def scaled(self, factor: float) -> SimmSpline:
+        """The spline of factor times the values (its coefficients scale with them)."""
+        return SimmSpline(self.x, self.y * factor, self.b * factor, self.c * factor, self.d * factor)
+
     def value(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         x, y = self.x, self.y
@@ -88,6 +94,9 @@ class Polynomial:
 
     def value(self, q) -> np.ndarray:
         return np.polyval(np.asarray(self.coefficients, dtype=float), np.asarray(q, dtype=float))
+
+    def scaled(self, factor: float) -> Polynomial:
+        return Polynomial(tuple(c * factor for c in self.coefficients))
 
     def is_identity(self) -> bool:
         c = np.trim_zeros(np.asarray(self.coefficients, dtype=float), "f")

@@ -62,3 +62,11 @@ def test_the_quartic_fit_of_the_knee_translation_over_the_knee_range():
     np.testing.assert_allclose(coef, [3.0, 2.0, -1.0, 0.5, 0.0], atol=1e-12)
     assert err < 1e-12
     assert Polynomial((1.0, 0.0)).is_identity() and not Polynomial((2.0, 0.0)).is_identity()
+
+
+def test_a_multiplier_function_scales_the_values_exactly():
+    """OpenSim's MultiplierFunction is scale x its function; scaling a spline's values scales its coefficients."""
+    spline = SimmSpline.through(KNEE_X, KNEE_Y)
+    q = np.linspace(-3.0, 3.0, 61)
+    np.testing.assert_allclose(spline.scaled(1.14724).value(q), 1.14724 * spline.value(q), rtol=1e-14)
+    assert Polynomial((1.0, 0.0)).scaled(1.0).is_identity() and not Polynomial((1.0, 0.0)).scaled(1.1).is_identity()

@@ -614,3 +614,29 @@ def test_a_gait_on_path_points_records_opensim_46s_muscle_lengths(scone_files, t
         for muscle in ("vasti_r", "iliopsoas_r"):
             ref = model.getMuscles().get(muscle).getLength(state)
             assert ch[f"{muscle}.mtu_length"][k] == pytest.approx(ref, abs=1e-9), (muscle, ch["time"][k])
+
+
+def test_a_scaled_models_multiplier_functions_against_opensim_46(scone_files, tmp_path):
+    """OpenSim's scale tool writes a scaled model's knee translations and moving points as MultiplierFunctions
+    (scale x the spline; gait10dof18musc's subject01 has 1.14724): with the spline knee's translations and the
+    moving point's x location so wrapped, lengths stay within 0.4 mm of OpenSim 4.6's, moment arms about the hip and
+    ankle within 0.05 mm and about the knee within 2.2 mm (1.97 mm measured: the quartic's slope error, scaled)."""
+    osim = opensim_or_skip()
+    path = path_point_model(scone_files, tmp_path, True)
+    text = path.read_text()
+
+    def wrap(t: str, start: int, scale: str) -> str:
+        a = t.index("<SimmSpline>", start)
+        b = t.index("</SimmSpline>", a) + len("</SimmSpline>")
+        return t[:a] + f"<MultiplierFunction><function>{t[a:b]}</function><scale>{scale}</scale></MultiplierFunction>" \
+            + t[b:]
+
+    for axis in ("translation1", "translation2"):
+        text = wrap(text, text.index(f'<TransformAxis name="{axis}"><coordinates>knee_angle_r'), "1.14724")
+    text = wrap(text, text.index("<x_location>"), "1.1")
+    scaled = write(tmp_path / "models" / "scaled.osim", text)
+    assert text.count("<MultiplierFunction>") == 3
+    lengths, arms = _lengths_and_moment_arms_against_opensim(osim, scaled)
+    assert max(lengths.values()) < 4e-4
+    assert max(v for (_, c), v in arms.items() if c != "knee_angle_r") < 5e-5
+    assert max(v for (_, c), v in arms.items() if c == "knee_angle_r") < 2.2e-3
