@@ -27,8 +27,9 @@ What is read (OpenSim's own property names and units):
 
 Paths may hold ``ConditionalPathPoint``s and ``MovingPathPoint``s (one coordinate; SimmSpline, Constant or
 LinearFunction locations): the MJCF keeps them as ``path_point:SITE`` custom data, which the plant's path kernel
-reads (``mjcf.path_point_functions``). Wrap objects, other joint functions, locked coordinates and other joint or
-force types are a located error naming the element (file, line, column). Display geometry is ignored.
+reads (``mjcf.path_point_functions``). A locked coordinate is held at its default value: its axes are constants,
+its conditional and moving points fixed (reported). Wrap objects, other joint functions and other joint or force
+types are a located error naming the element (file, line, column). Display geometry is ignored.
 """
 from __future__ import annotations
 
@@ -69,6 +70,8 @@ class OsimDocument:
 
     def __init__(self, path: Path):
         self.path = path
+        #: locked coordinates (no coordinates of the import) -> the value they are held at
+        self.locked: dict[str, float] = {}
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as e:
@@ -205,14 +208,23 @@ def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
 
 
 def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
-    els = doc.objects(joint, "CoordinateSet") if doc.version < 40000 else list(joint.find("coordinates") or [])
+    """A joint's coordinates by name; a locked one (``<locked>true``) is no coordinate of the import: its value,
+    ``default_value``, goes to ``doc.locked`` and its axes become constants (as OpenSim holds it there)."""
+    holder = joint.find("coordinates")
+    els = doc.objects(joint, "CoordinateSet") if doc.version < 40000 else list(holder if holder is not None else [])
     out = {}
     for c in els:
         if doc.text(c, "locked", "false").lower() == "true":
-            raise doc.error(c, f"coordinate {c.get('name')} is locked; the importer does not support locked "
-                            "coordinates", "unlock it, or weld the joint")
+            doc.locked[c.get("name")] = doc.number(c, "default_value", 0.0)
+            continue
         out[c.get("name")] = c
     return out
+
+
+def _all_coordinate_names(doc: OsimDocument, joint: ET.Element) -> list[str]:
+    holder = joint.find("coordinates")
+    els = doc.objects(joint, "CoordinateSet") if doc.version < 40000 else list(holder if holder is not None else [])
+    return [c.get("name") for c in els]
 
 
 def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
@@ -247,6 +259,14 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
         if len(names) != 1:
             raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: the importer supports transform axes of one "
                             f"coordinate, not {len(names)}")
+        if names[0] in doc.locked:  # held at its value: the axis is that constant
+            value = float(_function(doc, fn, joint, ta).value(doc.locked[names[0]]))
+            axis = doc.vector(ta, "axis")
+            if kind == "translation":
+                constant += value * axis / np.linalg.norm(axis)
+            else:
+                turn = turn @ _axis_rotation(axis / np.linalg.norm(axis), value)
+            continue
         if names[0] not in coords:
             raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: unknown coordinate {names[0]}")
         function = _function(doc, fn, joint, ta)
@@ -370,9 +390,13 @@ def _joints(doc: OsimDocument) -> list[_Joint]:
         coords = _coordinates(doc, j)
         constant = turn = None
         if j.tag == "PinJoint":
-            if len(coords) != 1:
+            locked = [c for c in _all_coordinate_names(doc, j) if c in doc.locked]
+            if locked and not coords:  # held at its value: a fixed turn about z
+                axes, turn = [], _axis_rotation(np.array([0.0, 0.0, 1.0]), doc.locked[locked[0]])
+            elif len(coords) != 1:
                 raise doc.error(j, f"PinJoint {j.get('name')} needs one coordinate")
-            axes = [("hinge", next(iter(coords)), np.array([0.0, 0.0, 1.0]), None)]
+            else:
+                axes = [("hinge", next(iter(coords)), np.array([0.0, 0.0, 1.0]), None)]
         elif j.tag == "WeldJoint":
             axes = []
         elif j.tag == "CustomJoint":
@@ -445,18 +469,26 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                 raise doc.error(pt, f"muscle {name}: path point on unknown body '{body}'")
             sname = f"{name}-P{i}"
             location = doc.vector(pt, "location", default=(0, 0, 0))
+            known = coord_names_all | set(doc.locked)
             if pt.tag == "ConditionalPathPoint":
-                coord = _point_coordinate(doc, pt, "coordinate", coord_names_all)
+                coord = _point_coordinate(doc, pt, "coordinate", known)
                 lo, hi = doc.vector(pt, "range", 2)
-                point_texts.append(f'    <text name="path_point:{sname}" data="conditional {coord}"/>')
-                point_texts.append(f'    <numeric name="path_point:{sname}" data="{_f(lo)} {_f(hi)}"/>')
+                if coord in doc.locked:  # its coordinate held: always in the path, or never
+                    if not lo <= doc.locked[coord] <= hi:
+                        continue
+                else:
+                    point_texts.append(f'    <text name="path_point:{sname}" data="conditional {coord}"/>')
+                    point_texts.append(f'    <numeric name="path_point:{sname}" data="{_f(lo)} {_f(hi)}"/>')
             elif pt.tag == "MovingPathPoint":
-                coord, knots = _moving_point(doc, pt, coord_names_all)
-                if pt.find("location") is None:  # where plain MuJoCo draws it: at the coordinate's zero
-                    location = np.array([float(SimmSpline.through(x, y).value(0.0)) for x, y in knots])
-                data = " ".join(f"{len(x)} " + " ".join(_f(v) for v in list(x) + list(y)) for x, y in knots)
-                point_texts.append(f'    <text name="path_point:{sname}" data="moving {coord}"/>')
-                point_texts.append(f'    <numeric name="path_point:{sname}" data="{data}"/>')
+                coord, knots = _moving_point(doc, pt, known)
+                if coord in doc.locked:  # its coordinate held: a fixed point where it holds it
+                    location = np.array([float(SimmSpline.through(x, y).value(doc.locked[coord])) for x, y in knots])
+                else:
+                    if pt.find("location") is None:  # where plain MuJoCo draws it: at the coordinate's zero
+                        location = np.array([float(SimmSpline.through(x, y).value(0.0)) for x, y in knots])
+                    data = " ".join(f"{len(x)} " + " ".join(_f(v) for v in list(x) + list(y)) for x, y in knots)
+                    point_texts.append(f'    <text name="path_point:{sname}" data="moving {coord}"/>')
+                    point_texts.append(f'    <numeric name="path_point:{sname}" data="{data}"/>')
             sites.setdefault(body, []).append((sname, location))
             points.append(f'      <site site="{sname}"/>')
         if len(points) < 2:
@@ -545,9 +577,16 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                             "muscles (Millard2012EquilibriumMuscle, Thelen2003Muscle), HuntCrossleyForce and "
                             "CoordinateLimitForce are")
     coord_names = [c for j in joints for c in j.coords]
+    held = [x for x in limits if x[1] in doc.locked]
+    for name, coord, _ in held:
+        notes.append(f"CoordinateLimitForce {name} acts on locked coordinate {coord} and is not imported")
+    limits = [x for x in limits if x[1] not in doc.locked]
     for _, coord, _ in limits:
         if coord not in coord_names:
             raise SconeError(f"{p.name}: CoordinateLimitForce on unknown coordinate {coord}")
+    if doc.locked:
+        notes.append("locked coordinates held at their default values, as fixed parts of their joints: "
+                     + ", ".join(f"{c} = {_f(v)}" for c, v in doc.locked.items()))
 
     defaults = []
     couplings: list[tuple[str, str, np.ndarray, float, str]] = []  # (joint, coordinate, polycoef, fit error, kind)

@@ -208,7 +208,8 @@ def _osim_names(path: Path) -> ModelNames:
         if name is None:
             continue
         if tag == "Coordinate":
-            names.dofs.append(name)
+            if (el.findtext("locked") or "").strip().lower() != "true":  # a locked one is held: no state
+                names.dofs.append(name)
         elif tag == "Body":
             names.bodies.append(name)
             for joint in el.iter():

@@ -640,3 +640,44 @@ def test_a_scaled_models_multiplier_functions_against_opensim_46(scone_files, tm
     assert max(lengths.values()) < 4e-4
     assert max(v for (_, c), v in arms.items() if c != "knee_angle_r") < 5e-5
     assert max(v for (_, c), v in arms.items() if c == "knee_angle_r") < 2.2e-3
+
+
+@pytest.mark.parametrize("coordinate, value", [("ankle_angle_l", "0.15"), ("pelvis_tilt", "-0.05")])
+def test_a_locked_coordinate_is_held_at_its_default_as_opensim_46_holds_it(scone_files, tmp_path, coordinate,
+                                                                           value):
+    """H0918v3 with a coordinate locked at a non-zero default (the left ankle's PinJoint, the pelvis's CustomJoint
+    rotation): the import has no joint for it (and no state: ModelNames), says so, and at a moved pose of the
+    other coordinates every body lies and turns as in OpenSim 4.6 (1e-9), and every MTU length equals OpenSim's."""
+    from scone_py.scenario.model_names import read_model_names
+
+    osim = opensim_or_skip()
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    start = text.index(f'<Coordinate name="{coordinate}">')
+    end = text.index("</Coordinate>", start)
+    block = re.sub(r"<default_value>[^<]*</default_value>", f"<default_value>{value}</default_value>",
+                   text[start:end])
+    block = re.sub(r"<locked>[^<]*</locked>", "<locked>true</locked>", block)
+    path = write(tmp_path / "locked.osim", text[:start] + block + text[end:])
+    xml, notes = osim_to_mjcf(path)
+    assert any(f"{coordinate} = {value}" in n for n in notes)
+    m = mujoco.MjModel.from_xml_string(xml)
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, coordinate) < 0
+    assert coordinate not in read_model_names(path).dofs
+    pose = {"hip_flexion_r": 0.4, "knee_angle_r": -0.7, "ankle_angle_r": 0.2, "hip_flexion_l": -0.3,
+            "knee_angle_l": -0.2}
+    if coordinate != "ankle_angle_l":
+        pose["ankle_angle_l"] = -0.25
+    _bodies_match_opensim(osim, path, xml, pose)
+    pm = load_mjcf(path, xml=xml)
+    d = mujoco.MjData(pm.mj)
+    d.qpos[:] = pm.mj.key_qpos[0]
+    for name, v in pose.items():
+        d.qpos[pm.mj.jnt_qposadr[mujoco.mj_name2id(pm.mj, mujoco.mjtObj.mjOBJ_JOINT, name)]] = v
+    mujoco.mj_forward(pm.mj, d)
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    for name, v in pose.items():
+        model.getCoordinateSet().get(name).setValue(state, v, False)
+    model.realizePosition(state)
+    for k, muscle in enumerate(pm.muscles):
+        assert d.actuator_length[k] == pytest.approx(model.getMuscles().get(muscle).getLength(state), abs=1e-9)
