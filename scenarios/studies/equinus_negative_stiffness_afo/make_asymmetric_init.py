@@ -1,7 +1,9 @@
 """Write a symmetric controller's gait with per-side parameters, for seed 002's asymmetric controller (the thesis let
 the right and left controller parameters differ: ``symmetric = 0`` in the GaitStateController).
 
-    python make_asymmetric_init.py init/unimpaired.par init/unimpaired_asymmetric.par
+    python make_asymmetric_init.py init/unimpaired.par init/unimpaired_asymmetric.par [altered.scone]
+
+(the third argument: the scenario whose asymmetric parameters to write, altered_f0914.scone for the thesis's model)
 
 Every parameter of altered.scone with the asymmetric controller takes the value of its symmetric counterpart
 (``leg1_r.stance_load_threshold`` <- ``stance_load_threshold``, ``S11111.tib_ant_r-soleus_r.KF`` <-
@@ -26,11 +28,11 @@ def symmetric_name(name: str) -> str:
     return re.sub(r"_[lr](?=$|[.-])", "", name)
 
 
-def main(source: Path, target: Path) -> None:
+def main(source: Path, target: Path, scenario: str = "altered.scone") -> None:
     from scone_py.scenario.load import load_scenario
 
     given = {e.name: e for e in read_par(source)}
-    names = load_scenario(Path(__file__).with_name("altered.scone"), overrides=[ASYMMETRIC]).params.names()
+    names = load_scenario(Path(__file__).with_name(scenario), overrides=[ASYMMETRIC]).params.names()
     out = []
     for name in names:
         e = given.get(name) or given.get(symmetric_name(name))
@@ -40,4 +42,4 @@ def main(source: Path, target: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]), Path(sys.argv[2]))
+    main(Path(sys.argv[1]), Path(sys.argv[2]), *sys.argv[3:4])
