@@ -430,3 +430,15 @@ def test_the_seed002_afo_tables_in_the_docs_are_derived_from_the_committed_csv()
         if r["condition"] != "no AFO":  # the label its sweep's varied values give
             run = next(x for x in load_spec(folder / f"{r['sweep']}.sweep").runs() if r["run"].endswith(f"/{x.id}"))
             assert r["condition"] == compare.label(r["sweep"], run.values)
+
+
+def test_the_thesis_models_joint_analysis_has_its_coordinates_only():
+    """Seed 002 on Human0914 (unimpaired_f0914.scone, SCONE 1.x's gait, its 10 s): analyze's joint summary lists the
+    nine coordinates' joints, not the knees' coupled translations, whose share is in the knee's moment."""
+    from scone_py.analysis.inverse_dynamics import model_info
+    from scone_py.analysis.report import analyze
+
+    path = STUDIES / "equinus_negative_stiffness_afo" / "unimpaired_f0914.scone"
+    ev = scone_py.evaluate(path, path.parent / "init" / "f0914_gait10.par")
+    joints = analyze(ev.channels, info=model_info(path))["joints"]
+    assert sorted(joints) == sorted(f"{j}_{s}" for j in ("hip_flexion", "knee_angle", "ankle_angle") for s in "rl")

@@ -66,14 +66,18 @@ def mean_curve(channels: dict, legs: list[str], channel: str, factor: float = 1.
 def joint_summary(info: ModelInfo, channels: dict) -> dict:
     """Per joint coordinate: angle [deg or m], internal moment [N m] and power [W] curves, peaks, and work per
     Whittle phase and per stride [J]. ``channels`` must hold the inverse-dynamics channels
-    (:func:`with_inverse_dynamics`)."""
+    (:func:`with_inverse_dynamics`). Joints coupled to a coordinate (an OpenSim 3 knee's translations) are left
+    out: inverse dynamics adds their share to the coordinate's moment (inverse_dynamics.joint_moments)."""
     import mujoco
+
+    from scone_py.model.mjcf import joint_couplings
 
     mj = info.mj
     out = {}
     root = int(mj.jnt_bodyid[0]) if mj.njnt else 1
+    coupled = {j1 for j1, _, _ in joint_couplings(mj)}  # no coordinates: their share is in their coordinate's
     for j in range(mj.njnt):
-        if int(mj.jnt_bodyid[j]) == root:
+        if int(mj.jnt_bodyid[j]) == root or j in coupled:
             continue
         dof = mj.joint(j).name
         legs = legs_for(channels, dof)
