@@ -43,7 +43,7 @@ import numpy as np
 
 from scone_py.core.errors import Location, SconeError
 from scone_py.model.mjcf import geom_and_site_lines, mjcf_text
-from scone_py.model.osim_functions import FUNCTION_TAGS, Polynomial, SimmSpline, quartic_fit
+from scone_py.model.osim_functions import FUNCTION_TAGS, Composed, Polynomial, SimmSpline, quartic_fit
 
 MUSCLES = ("Millard2012EquilibriumMuscle", "Thelen2003Muscle")
 IGNORED_FORCES = ()
@@ -72,6 +72,12 @@ class OsimDocument:
         self.path = path
         #: locked coordinates (no coordinates of the import) -> the value they are held at
         self.locked: dict[str, float] = {}
+        #: coordinates a CoordinateCouplerConstraint makes functions of another -> (that coordinate, the function)
+        self.couplers: dict[str, tuple[str, object]] = {}
+        #: every joint's coordinate elements by name
+        self.coordinate_elements: dict[str, ET.Element] = {}
+        #: joints coupled to a coordinate of another joint (through a CoordinateCouplerConstraint)
+        self.cross_coupled: set[str] = set()
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as e:
@@ -217,8 +223,37 @@ def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
         if doc.text(c, "locked", "false").lower() == "true":
             doc.locked[c.get("name")] = doc.number(c, "default_value", 0.0)
             continue
+        if c.get("name") in doc.couplers:  # a function of another coordinate: no coordinate of the import
+            continue
         out[c.get("name")] = c
     return out
+
+
+#: OpenSim constraints the importer reads
+CONSTRAINTS = ("CoordinateCouplerConstraint",)
+
+
+def _read_couplers(doc: OsimDocument, notes: list[str]) -> None:
+    """The enforced CoordinateCouplerConstraints into ``doc.couplers``: dependent coordinate -> (independent
+    coordinate, scale_factor x coupled_coordinates_function). Another enforced constraint is a located error."""
+    for c in doc.objects(doc.model, "ConstraintSet"):
+        off = doc.text(c, "isDisabled", "false").lower() == "true" or \
+            doc.text(c, "isEnforced", "true").lower() == "false"
+        if off:
+            notes.append(f"{c.tag} {c.get('name')} is not enforced in the file and not imported")
+            continue
+        if c.tag not in CONSTRAINTS:
+            raise doc.error(c, f"{c.tag} {c.get('name')} is not supported by the importer",
+                            f"the importer reads {', '.join(CONSTRAINTS)}")
+        independent = doc.text(c, "independent_coordinate_names", "").split()
+        dependent = doc.text(c, "dependent_coordinate_name", "")
+        if len(independent) != 1 or not dependent:
+            raise doc.error(c, f"{c.tag} {c.get('name')}: the importer reads couplers of one independent "
+                            f"coordinate, not {len(independent)}")
+        holder = c.find("coupled_coordinates_function")
+        fn = holder[0] if holder is not None and len(holder) else None
+        function = _function(doc, fn, c, c).scaled(doc.number(c, "scale_factor", 1.0))
+        doc.couplers[dependent] = (independent[0], function)
 
 
 def _all_coordinate_names(doc: OsimDocument, joint: ET.Element) -> list[str]:
@@ -267,22 +302,44 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
             else:
                 turn = turn @ _axis_rotation(axis / np.linalg.norm(axis), value)
             continue
+        function = _function(doc, fn, joint, ta)
+        if names[0] in doc.couplers:  # a function of another coordinate: this axis too, through it
+            independent, inner = doc.couplers[names[0]]
+            composed = inner if isinstance(function, Polynomial) and function.is_identity() else \
+                Composed(function, inner)
+            name = names[0] if composed is inner else f"{joint.get('name')}_{ta.get('name')}"
+            axis = doc.vector(ta, "axis")
+            axis = axis / np.linalg.norm(axis)
+            if independent in doc.locked:
+                raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: {names[0]} is coupled to locked "
+                                f"coordinate {independent}, which the importer does not support")
+            if kind == "rotation":
+                axis = turn @ axis
+            out[kind].append(("slide" if kind == "translation" else "hinge", name, axis, (independent, composed)))
+            coupled_axes[name] = fn if fn is not None else ta
+            doc.cross_coupled.add(name)
+            continue
         if names[0] not in coords:
             raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: unknown coordinate {names[0]}")
-        function = _function(doc, fn, joint, ta)
         axis = doc.vector(ta, "axis")
         axis = axis / np.linalg.norm(axis)
         if kind == "rotation":
             axis = turn @ axis  # turned by the constant rotations before it
         joint_kind = "slide" if kind == "translation" else "hinge"
-        if isinstance(function, Polynomial) and function.is_identity():
-            out[kind].append((joint_kind, names[0], axis, None))
+        unit = _unit_slope(function)
+        if unit is not None:  # +-q + b: the coordinate itself about (along) +-axis, and a constant b
+            sign, offset = unit
+            out[kind].append((joint_kind, names[0], sign * axis, None))
+            if offset and kind == "translation":
+                constant += offset * doc.vector(ta, "axis") / np.linalg.norm(doc.vector(ta, "axis"))
+            elif offset:  # a turn about the same axis: it commutes with the coordinate's
+                turn = turn @ _axis_rotation(doc.vector(ta, "axis") / np.linalg.norm(doc.vector(ta, "axis")), offset)
         else:  # a joint of its own, coupled to the coordinate's joint (a MuJoCo joint equality constraint)
             out[kind].append((joint_kind, f"{joint.get('name')}_{ta.get('name')}", axis, (names[0], function)))
             coupled_axes[f"{joint.get('name')}_{ta.get('name')}"] = fn if fn is not None else ta
     own = {name for _, name, _, coupling in out["translation"] + out["rotation"] if coupling is None}
     for _, name, _, coupling in out["translation"] + out["rotation"]:
-        if coupling is not None and coupling[0] not in own:
+        if coupling is not None and coupling[0] not in own and name not in doc.cross_coupled:
             raise doc.error(coupled_axes[name], f"{joint.get('name')}: coordinate {coupling[0]} moves the joint "
                             f"only through a function ({name}); the importer needs an axis that is the coordinate "
                             "itself (LinearFunction 1 0) beside the axes that are functions of it",
@@ -297,6 +354,17 @@ def _axis_function(ta: ET.Element) -> ET.Element | None:
     if holder is not None:
         return holder[0] if len(holder) else None
     return next((c for c in ta if c.get("name") == "function" or c.tag in FUNCTION_TAGS), None)
+
+
+def _unit_slope(function) -> tuple[float, float] | None:
+    """(sign, offset) where a transform axis's function is sign * q + offset with sign +-1 (OpenSim's mirrored
+    axes: LinearFunction -1 0 on a left hip), else None."""
+    if not isinstance(function, Polynomial):
+        return None
+    c = np.trim_zeros(np.asarray(function.coefficients, dtype=float), "f")
+    if len(c) == 2 and abs(c[0]) == 1.0:
+        return float(c[0]), float(c[1])
+    return None
 
 
 def _function(doc: OsimDocument, fn: ET.Element | None, joint: ET.Element, ta: ET.Element):
@@ -338,6 +406,18 @@ def _point_coordinate(doc: OsimDocument, pt: ET.Element, key: str, coords: set) 
     if name not in coords:
         raise doc.error(pt, f"{pt.tag} {pt.get('name')}: unknown or missing coordinate '{name}'")
     return name
+
+
+def _through_coupler(doc: OsimDocument, pt: ET.Element, coord: str) -> str:
+    """A path point's coordinate, or where a coupler makes it the identity of another, that one (a point that
+    follows another function of it is a located error)."""
+    if coord not in doc.couplers:
+        return coord
+    independent, function = doc.couplers[coord]
+    if not (isinstance(function, Polynomial) and function.is_identity()):
+        raise doc.error(pt, f"{pt.tag} {pt.get('name')} follows {coord}, which a coupler makes a function of "
+                        f"{independent}; the importer reads such points only where that function is the identity")
+    return independent
 
 
 def _moving_point(doc: OsimDocument, pt: ET.Element, coords: set) -> tuple[str, list]:
@@ -385,14 +465,22 @@ def _joints(doc: OsimDocument) -> list[_Joint]:
             parent, t_p, r_p = _frame_of(doc, j, "socket_parent_frame")
             child, t_c, r_c = _frame_of(doc, j, "socket_child_frame")
             out.append((j, parent, child, t_p, r_p, t_c, r_c))
+    for j, *_ in out:
+        holder = j.find("coordinates")
+        els = doc.objects(j, "CoordinateSet") if doc.version < 40000 else list(holder if holder is not None else [])
+        doc.coordinate_elements.update({c.get("name"): c for c in els})
     joints = []
     for j, parent, child, t_p, r_p, t_c, r_c in out:
         coords = _coordinates(doc, j)
         constant = turn = None
         if j.tag == "PinJoint":
             locked = [c for c in _all_coordinate_names(doc, j) if c in doc.locked]
+            dependent = [c for c in _all_coordinate_names(doc, j) if c in doc.couplers]
             if locked and not coords:  # held at its value: a fixed turn about z
                 axes, turn = [], _axis_rotation(np.array([0.0, 0.0, 1.0]), doc.locked[locked[0]])
+            elif dependent and not coords:  # a function of another coordinate: a hinge coupled to it
+                axes = [("hinge", dependent[0], np.array([0.0, 0.0, 1.0]), doc.couplers[dependent[0]])]
+                doc.cross_coupled.add(dependent[0])
             elif len(coords) != 1:
                 raise doc.error(j, f"PinJoint {j.get('name')} needs one coordinate")
             else:
@@ -434,6 +522,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
         else:
             inertia = list(doc.vector(b, "inertia", 6, default=(0, 0, 0, 0, 0, 0)))
         bodies[name] = (doc.number(b, "mass"), doc.vector(b, "mass_center", default=(0, 0, 0)), inertia, b)
+    _read_couplers(doc, notes)
     joints = _joints(doc)
     by_child = {j.child: j for j in joints}
     children: dict[str, list[str]] = {}
@@ -469,9 +558,10 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                 raise doc.error(pt, f"muscle {name}: path point on unknown body '{body}'")
             sname = f"{name}-P{i}"
             location = doc.vector(pt, "location", default=(0, 0, 0))
-            known = coord_names_all | set(doc.locked)
+            known = coord_names_all | set(doc.locked) | set(doc.couplers)
             if pt.tag == "ConditionalPathPoint":
                 coord = _point_coordinate(doc, pt, "coordinate", known)
+                coord = _through_coupler(doc, pt, coord)
                 lo, hi = doc.vector(pt, "range", 2)
                 if coord in doc.locked:  # its coordinate held: always in the path, or never
                     if not lo <= doc.locked[coord] <= hi:
@@ -481,6 +571,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                     point_texts.append(f'    <numeric name="path_point:{sname}" data="{_f(lo)} {_f(hi)}"/>')
             elif pt.tag == "MovingPathPoint":
                 coord, knots = _moving_point(doc, pt, known)
+                coord = _through_coupler(doc, pt, coord)
                 if coord in doc.locked:  # its coordinate held: a fixed point where it holds it
                     location = np.array([float(SimmSpline.through(x, y).value(doc.locked[coord])) for x, y in knots])
                 else:
@@ -577,13 +668,17 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                             "muscles (Millard2012EquilibriumMuscle, Thelen2003Muscle), HuntCrossleyForce and "
                             "CoordinateLimitForce are")
     coord_names = [c for j in joints for c in j.coords]
-    held = [x for x in limits if x[1] in doc.locked]
+    held = [x for x in limits if x[1] in doc.locked or x[1] in doc.couplers]
     for name, coord, _ in held:
-        notes.append(f"CoordinateLimitForce {name} acts on locked coordinate {coord} and is not imported")
-    limits = [x for x in limits if x[1] not in doc.locked]
+        notes.append(f"CoordinateLimitForce {name} acts on {coord}, which is locked or a function of another "
+                     "coordinate, and is not imported")
+    limits = [x for x in limits if x not in held]
     for _, coord, _ in limits:
         if coord not in coord_names:
             raise SconeError(f"{p.name}: CoordinateLimitForce on unknown coordinate {coord}")
+    if doc.couplers:
+        notes.append("coordinates that CoordinateCouplerConstraints make functions of another, imported as joints "
+                     "coupled to it: " + ", ".join(f"{d} of {i}" for d, (i, _) in doc.couplers.items()))
     if doc.locked:
         notes.append("locked coordinates held at their default values, as fixed parts of their joints: "
                      + ", ".join(f"{c} = {_f(v)}" for c, v in doc.locked.items()))
@@ -605,7 +700,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                     f'axis="{" ".join(_f(x) for x in ax)}"'
             if coupling is not None:
                 coord, function = coupling
-                c = j.coords[coord]
+                c = doc.coordinate_elements[coord]
                 lo, hi = doc.vector(c, "range", 2, default=(-math.pi, math.pi))
                 coef, err = quartic_fit(function, lo, hi)
                 couplings.append((cname, coord, coef, err, kind))

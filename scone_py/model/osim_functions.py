@@ -111,3 +111,15 @@ def quartic_fit(fn, lo: float, hi: float, samples: int = 401) -> tuple[np.ndarra
     coef = np.polynomial.polynomial.polyfit(q, y, 4)
     err = float(np.abs(np.polynomial.polynomial.polyval(q, coef) - y).max())
     return coef, err
+
+
+@dataclass(frozen=True)
+class Composed:
+    """outer(inner(q)): a joint axis's function of a coordinate that a CoordinateCouplerConstraint makes a function
+    of another (the patella's axes of ``knee_angle_beta`` = f(``knee_angle``))."""
+
+    outer: object
+    inner: object
+
+    def value(self, q) -> np.ndarray:
+        return self.outer.value(self.inner.value(q))

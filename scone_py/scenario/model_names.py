@@ -200,16 +200,28 @@ def parse_osim_xml(path: Path) -> ET.Element:
                          Location(str(path), line, col + 1)) from None
 
 
+def _coupled_coordinates(root) -> set[str]:
+    """The dependent coordinates of an .osim's enforced CoordinateCouplerConstraints (functions of another)."""
+    out = set()
+    for c in root.iter("CoordinateCouplerConstraint"):
+        off = (c.findtext("isDisabled") or "").strip().lower() == "true" or \
+            (c.findtext("isEnforced") or "true").strip().lower() == "false"
+        if not off and (c.findtext("dependent_coordinate_name") or "").strip():
+            out.add(c.findtext("dependent_coordinate_name").strip())
+    return out
+
+
 def _osim_names(path: Path) -> ModelNames:
     root = parse_osim_xml(path)
     names = ModelNames(path, "osim")
+    coupled = _coupled_coordinates(root)
     for el in root.iter():
         tag, name = el.tag, el.get("name")
         if name is None:
             continue
         if tag == "Coordinate":
-            if (el.findtext("locked") or "").strip().lower() != "true":  # a locked one is held: no state
-                names.dofs.append(name)
+            if (el.findtext("locked") or "").strip().lower() != "true" and name not in coupled:
+                names.dofs.append(name)  # a locked one is held, a coupled one follows another: no state
         elif tag == "Body":
             names.bodies.append(name)
             for joint in el.iter():

@@ -681,3 +681,88 @@ def test_a_locked_coordinate_is_held_at_its_default_as_opensim_46_holds_it(scone
     model.realizePosition(state)
     for k, muscle in enumerate(pm.muscles):
         assert d.actuator_length[k] == pytest.approx(model.getMuscles().get(muscle).getLength(state), abs=1e-9)
+
+
+def test_a_mirrored_axis_is_the_coordinate_about_the_reversed_axis(scone_files, tmp_path):
+    """A transform axis of -q + b (OpenSim's mirrored left-side axes: Rajagopal's left hip is LinearFunction -1 0):
+    here the pelvis tilt's rotation1 as -q + 0.05; the import has the coordinate's own hinge about the reversed
+    axis and the constant turn, and every body lies and turns as in OpenSim 4.6 at a moved pose (1e-9)."""
+    osim = opensim_or_skip()
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    old = "<coefficients> 1 0</coefficients>"  # the pelvis joint's first axis: pelvis_tilt
+    path = write(tmp_path / "mirrored.osim", text.replace(old, "<coefficients> -1 0.05</coefficients>", 1))
+    xml, _ = osim_to_mjcf(path)
+    assert mujoco.mj_name2id(mujoco.MjModel.from_xml_string(xml), mujoco.mjtObj.mjOBJ_JOINT, "pelvis_tilt") >= 0
+    _bodies_match_opensim(osim, path, xml, {"pelvis_tilt": 0.2, "hip_flexion_r": 0.4, "knee_angle_l": -0.6})
+
+
+def test_a_coordinate_coupler_makes_the_knee_translation_follow_the_knee_angle(scone_files, tmp_path):
+    """The spline knee's translations as functions of a second coordinate, knee_beta_r, that a
+    CoordinateCouplerConstraint makes equal to knee_angle_r (as Rajagopal's and Leg6Dof9Musc's patellae are): the
+    import couples the translations to knee_angle_r, knee_beta_r is no state, and every body lies within 0.3 mm of
+    OpenSim 4.6's (the coupler satisfied by OpenSim's assembly) at knee angles from -109 to 9 deg."""
+    from scone_py.model.mjcf import couple_joints
+    from scone_py.scenario.model_names import read_model_names
+
+    osim = opensim_or_skip()
+    text = spline_knee_model(scone_files, tmp_path).read_text()
+    start = text.index('<CustomJoint name="knee_r">')
+    coordinate = text.index("</Coordinate>", start) + len("</Coordinate>")
+    beta = ('<Coordinate name="knee_beta_r"><motion_type>rotational</motion_type><default_value>0</default_value>'
+            "<range>-2.0943951 0.17453293</range><clamped>false</clamped><locked>false</locked></Coordinate>")
+    text = text[:coordinate] + beta + text[coordinate:]
+    knee = text[start:text.index("</CustomJoint>", start)]
+    moved = knee.replace("<coordinates>knee_angle_r</coordinates><axis>1 0 0</axis>",
+                         "<coordinates>knee_beta_r</coordinates><axis>1 0 0</axis>")
+    moved = moved.replace("<coordinates>knee_angle_r</coordinates><axis>0 1 0</axis>",
+                          "<coordinates>knee_beta_r</coordinates><axis>0 1 0</axis>")
+    assert moved.count("knee_beta_r") == 3
+    text = text.replace(knee, moved)
+    coupler = ('<CoordinateCouplerConstraint name="knee_beta_r_coupler"><isDisabled>false</isDisabled>'
+               "<coupled_coordinates_function><LinearFunction><coefficients> 1 0</coefficients></LinearFunction>"
+               "</coupled_coordinates_function><independent_coordinate_names>knee_angle_r"
+               "</independent_coordinate_names><dependent_coordinate_name>knee_beta_r</dependent_coordinate_name>"
+               "<scale_factor>1</scale_factor></CoordinateCouplerConstraint>")
+    cs = text.index("<ConstraintSet>")  # H0918v3's, empty
+    text = text[:cs] + f"<ConstraintSet><objects>{coupler}</objects>" + text[text.index("</ConstraintSet>", cs):]
+    path = write(tmp_path / "models" / "coupled.osim", text)
+    xml, notes = osim_to_mjcf(path)
+    assert any("knee_beta_r of knee_angle_r" in n for n in notes)
+    assert "knee_beta_r" not in read_model_names(path).dofs
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    model = osim.Model(str(path))
+    state = model.initSystem()
+    knee = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "knee_angle_r")]
+    for angle in (-1.9, -1.2, -0.6, 0.0, 0.15):
+        qpos = m.key_qpos[0].copy()
+        qpos[knee] = angle
+        couple_joints(m, qpos)
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        model.getCoordinateSet().get("knee_angle_r").setValue(state, angle, False)
+        model.getCoordinateSet().get("knee_beta_r").setValue(state, angle, False)
+        model.realizePosition(state)
+        for b in range(model.getBodySet().getSize()):
+            body = model.getBodySet().get(b)
+            p = body.getPositionInGround(state)
+            k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body.getName())
+            np.testing.assert_allclose(d.xpos[k], [p.get(i) for i in range(3)], atol=3e-4,
+                                       err_msg=f"{body.getName()} at knee {angle}")
+
+
+@pytest.mark.parametrize("disabled", ["false", "true"])
+def test_another_constraint_is_a_located_error_unless_disabled(scone_files, tmp_path, disabled):
+    """Constraints used to be ignored without a word: an enforced one the importer does not read (a WeldConstraint)
+    is now a located error; a disabled one is left out with a note."""
+    text = (scone_files / "Tutorials3/models/H0918v3.osim").read_text()
+    cs = text.index("<ConstraintSet>")
+    weld = f'<WeldConstraint name="glue"><isDisabled>{disabled}</isDisabled></WeldConstraint>'
+    path = write(tmp_path / "weld.osim",
+                 text[:cs] + f"<ConstraintSet><objects>{weld}</objects>" + text[text.index("</ConstraintSet>", cs):])
+    if disabled == "false":
+        with pytest.raises(SconeError, match="WeldConstraint glue is not supported") as e:
+            osim_to_mjcf(path)
+        assert e.value.loc.line == text[:cs].count("\n") + 1
+    else:
+        assert any("WeldConstraint glue is not enforced" in n for n in osim_to_mjcf(path)[1])
