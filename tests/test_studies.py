@@ -395,8 +395,10 @@ def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
     folder = STUDIES / "equinus_negative_stiffness_afo"
     afo = _study_script(folder / "compare_afo.py", "seed002_compare_afo")  # the AFO runs: its own table (below)
     afo_folders = {f"{stem}_sweep" for _, stems, _, _ in afo.CASES for stem in stems}
+    # the runs on the thesis's own model (Human0914, *_f0914 sweeps) get their own table once their chains have run
+    thesis_model = {p.name for p in folder.glob("*_f0914_sweep")}
     finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_sweep/runs/*/summary.json")
-                      if p.parts[-4] not in afo_folders)
+                      if p.parts[-4] not in afo_folders and p.parts[-4] not in thesis_model)
     listed = sorted(f"{stem}_sweep/runs/{r['run']}" for r in rows[1:]
                     for chain, stem, _ in compare.CHAINS + compare.REFERENCE if chain == r["chain"])
     assert listed == finished
