@@ -283,12 +283,11 @@ def couple_joints(m: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray | None =
     OpenSim model's transform axes that are functions of a coordinate are such joints (scone_py.model.osim); an
     initial state that starts them where the constraint holds starts without a jolt."""
     for j1, j2, coef in joint_couplings(m):
-        a1, a2 = int(m.jnt_qposadr[j1]), int(m.jnt_qposadr[j2])
-        x = qpos[..., a2] - m.qpos0[a2]
+        a1 = int(m.jnt_qposadr[j1])
+        x = _followed(m, qpos, j2)
         qpos[..., a1] = m.qpos0[a1] + np.polynomial.polynomial.polyval(x, coef)
         if qvel is not None:
-            slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
-            qvel[..., int(m.jnt_dofadr[j1])] = slope * qvel[..., int(m.jnt_dofadr[j2])]
+            qvel[..., int(m.jnt_dofadr[j1])] = _slope(x, coef) * qvel[..., int(m.jnt_dofadr[j2])]
 
 
 def joint_couplings(m: mujoco.MjModel) -> list[tuple[int, int, np.ndarray]]:
@@ -306,10 +305,18 @@ def onto_coordinates(m: mujoco.MjModel, qpos: np.ndarray, force: np.ndarray) -> 
     translations that are functions of it. The coupled joints' entries are left as they were."""
     out = np.array(force, dtype=float, copy=True)
     for j1, j2, coef in joint_couplings(m):
-        x = qpos[..., int(m.jnt_qposadr[j2])] - m.qpos0[int(m.jnt_qposadr[j2])]
-        slope = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
-        out[..., int(m.jnt_dofadr[j2])] += slope * force[..., int(m.jnt_dofadr[j1])]
+        out[..., int(m.jnt_dofadr[j2])] += _slope(_followed(m, qpos, j2), coef) * force[..., int(m.jnt_dofadr[j1])]
     return out
+
+
+def _followed(m: mujoco.MjModel, qpos: np.ndarray, j: int) -> np.ndarray:
+    """The position of joint j that a coupled joint follows, less its reference (MuJoCo's x - x0)."""
+    return qpos[..., int(m.jnt_qposadr[j])] - m.qpos0[int(m.jnt_qposadr[j])]
+
+
+def _slope(x: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """dy/dx of a coupling's polynomial (coefficients lowest power first) at x."""
+    return np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coef))
 
 
 def without_muscle_tendons(spec: mujoco.MjSpec, muscles: list[str]) -> mujoco.MjModel:

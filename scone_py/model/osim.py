@@ -76,8 +76,6 @@ class OsimDocument:
         self.couplers: dict[str, tuple[str, object]] = {}
         #: every joint's coordinate elements by name
         self.coordinate_elements: dict[str, ET.Element] = {}
-        #: joints coupled to a coordinate of another joint (through a CoordinateCouplerConstraint)
-        self.cross_coupled: set[str] = set()
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as e:
@@ -213,13 +211,19 @@ def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
 
 
+def _coordinate_elements(doc: OsimDocument, joint: ET.Element) -> list[ET.Element]:
+    """All of a joint's Coordinate elements (OpenSim 3: its CoordinateSet; OpenSim 4: its ``coordinates``)."""
+    if doc.version < 40000:
+        return doc.objects(joint, "CoordinateSet")
+    holder = joint.find("coordinates")
+    return list(holder) if holder is not None else []
+
+
 def _coordinates(doc: OsimDocument, joint: ET.Element) -> dict[str, ET.Element]:
     """A joint's coordinates by name; a locked one (``<locked>true``) is no coordinate of the import: its value,
     ``default_value``, goes to ``doc.locked`` and its axes become constants (as OpenSim holds it there)."""
-    holder = joint.find("coordinates")
-    els = doc.objects(joint, "CoordinateSet") if doc.version < 40000 else list(holder if holder is not None else [])
     out = {}
-    for c in els:
+    for c in _coordinate_elements(doc, joint):
         if doc.text(c, "locked", "false").lower() == "true":
             doc.locked[c.get("name")] = doc.number(c, "default_value", 0.0)
             continue
@@ -256,12 +260,6 @@ def _read_couplers(doc: OsimDocument, notes: list[str]) -> None:
         doc.couplers[dependent] = (independent[0], function)
 
 
-def _all_coordinate_names(doc: OsimDocument, joint: ET.Element) -> list[str]:
-    holder = joint.find("coordinates")
-    els = doc.objects(joint, "CoordinateSet") if doc.version < 40000 else list(holder if holder is not None else [])
-    return [c.get("name") for c in els]
-
-
 def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
                     ) -> tuple[list[tuple[str, str, np.ndarray]], np.ndarray, np.ndarray]:
     """CustomJoint: (slide or hinge, joint name, axis in the joint frame, coupling), translations first: the joint of
@@ -282,25 +280,24 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
         kind = "rotation" if ta.get("name", "").startswith("rotation") else "translation"
         names = (doc.text(ta, "coordinates", "")).split()
         fn = _axis_function(ta)
+        unit_axis = doc.vector(ta, "axis")
+        unit_axis = unit_axis / np.linalg.norm(unit_axis)
         if not names:
             value = doc.number(fn, "value", 0.0) if fn is not None and fn.tag == "Constant" else 0.0
             if value != 0.0 and kind == "translation":  # a fixed offset of the child along the axis
-                axis = doc.vector(ta, "axis")
-                constant += value * axis / np.linalg.norm(axis)
+                constant += value * unit_axis
             elif value != 0.0:  # a fixed turn of the child about the axis [rad]
-                axis = doc.vector(ta, "axis")
-                turn = turn @ _axis_rotation(axis / np.linalg.norm(axis), value)
+                turn = turn @ _axis_rotation(unit_axis, value)
             continue
         if len(names) != 1:
             raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: the importer supports transform axes of one "
                             f"coordinate, not {len(names)}")
         if names[0] in doc.locked:  # held at its value: the axis is that constant
             value = float(_function(doc, fn, joint, ta).value(doc.locked[names[0]]))
-            axis = doc.vector(ta, "axis")
             if kind == "translation":
-                constant += value * axis / np.linalg.norm(axis)
+                constant += value * unit_axis
             else:
-                turn = turn @ _axis_rotation(axis / np.linalg.norm(axis), value)
+                turn = turn @ _axis_rotation(unit_axis, value)
             continue
         function = _function(doc, fn, joint, ta)
         if names[0] in doc.couplers:  # a function of another coordinate: this axis too, through it
@@ -308,38 +305,31 @@ def _transform_axes(doc: OsimDocument, joint: ET.Element, coords: dict
             composed = inner if isinstance(function, Polynomial) and function.is_identity() else \
                 Composed(function, inner)
             name = names[0] if composed is inner else f"{joint.get('name')}_{ta.get('name')}"
-            axis = doc.vector(ta, "axis")
-            axis = axis / np.linalg.norm(axis)
             if independent in doc.locked:
                 raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: {names[0]} is coupled to locked "
                                 f"coordinate {independent}, which the importer does not support")
-            if kind == "rotation":
-                axis = turn @ axis
+            axis = turn @ unit_axis if kind == "rotation" else unit_axis
             out[kind].append(("slide" if kind == "translation" else "hinge", name, axis, (independent, composed)))
             coupled_axes[name] = fn if fn is not None else ta
-            doc.cross_coupled.add(name)
             continue
         if names[0] not in coords:
             raise doc.error(ta, f"{joint.get('name')} {ta.get('name')}: unknown coordinate {names[0]}")
-        axis = doc.vector(ta, "axis")
-        axis = axis / np.linalg.norm(axis)
-        if kind == "rotation":
-            axis = turn @ axis  # turned by the constant rotations before it
+        axis = turn @ unit_axis if kind == "rotation" else unit_axis  # turned by the constant rotations before it
         joint_kind = "slide" if kind == "translation" else "hinge"
         unit = _unit_slope(function)
         if unit is not None:  # +-q + b: the coordinate itself about (along) +-axis, and a constant b
             sign, offset = unit
             out[kind].append((joint_kind, names[0], sign * axis, None))
             if offset and kind == "translation":
-                constant += offset * doc.vector(ta, "axis") / np.linalg.norm(doc.vector(ta, "axis"))
+                constant += offset * unit_axis
             elif offset:  # a turn about the same axis: it commutes with the coordinate's
-                turn = turn @ _axis_rotation(doc.vector(ta, "axis") / np.linalg.norm(doc.vector(ta, "axis")), offset)
+                turn = turn @ _axis_rotation(unit_axis, offset)
         else:  # a joint of its own, coupled to the coordinate's joint (a MuJoCo joint equality constraint)
             out[kind].append((joint_kind, f"{joint.get('name')}_{ta.get('name')}", axis, (names[0], function)))
             coupled_axes[f"{joint.get('name')}_{ta.get('name')}"] = fn if fn is not None else ta
     own = {name for _, name, _, coupling in out["translation"] + out["rotation"] if coupling is None}
     for _, name, _, coupling in out["translation"] + out["rotation"]:
-        if coupling is not None and coupling[0] not in own and name not in doc.cross_coupled:
+        if coupling is not None and coupling[0] in coords and coupling[0] not in own:
             raise doc.error(coupled_axes[name], f"{joint.get('name')}: coordinate {coupling[0]} moves the joint "
                             f"only through a function ({name}); the importer needs an axis that is the coordinate "
                             "itself (LinearFunction 1 0) beside the axes that are functions of it",
@@ -369,7 +359,7 @@ def _unit_slope(function) -> tuple[float, float] | None:
 
 def _function(doc: OsimDocument, fn: ET.Element | None, joint: ET.Element, ta: ET.Element):
     """The transform axis's function of its coordinate (scone_py.model.osim_functions)."""
-    where = f"{joint.get('name')} {ta.get('name')}"
+    where = f"{joint.get('name')} {ta.get('name') or ta.tag}"
     if fn is None or fn.tag not in FUNCTION_TAGS:
         raise doc.error(fn if fn is not None else ta,
                         f"{where}: the importer reads {', '.join(FUNCTION_TAGS)} transform functions, not "
@@ -377,8 +367,8 @@ def _function(doc: OsimDocument, fn: ET.Element | None, joint: ET.Element, ta: E
     if fn.tag == "MultiplierFunction":  # scale x its function (OpenSim's scale tool)
         holder = fn.find("function")
         inner = holder[0] if holder is not None and len(holder) else None
-        if inner is None or inner.tag == "MultiplierFunction":
-            raise doc.error(fn, f"{where}: a MultiplierFunction needs one function inside it")
+        if inner is None:
+            raise doc.error(fn, f"{where}: a MultiplierFunction needs a function inside it")
         return _function(doc, inner, joint, ta).scaled(doc.number(fn, "scale", 1.0))
     if fn.tag == "Constant":
         return Polynomial((doc.number(fn, "value", 0.0),))
@@ -422,26 +412,20 @@ def _through_coupler(doc: OsimDocument, pt: ET.Element, coord: str) -> str:
 
 def _moving_point(doc: OsimDocument, pt: ET.Element, coords: set) -> tuple[str, list]:
     """A MovingPathPoint's coordinate and the knots (x, y) of its x, y and z locations' SIMM splines (a Constant
-    or LinearFunction as the spline of two knots that is the same line)."""
+    or LinearFunction as the spline of two knots that is the same line; a MultiplierFunction's values scaled)."""
     names, knots = set(), []
     for axis in "xyz":
         names.add(_point_coordinate(doc, pt, f"{axis}_coordinate", coords))
         holder = pt.find(f"{axis}_location")
         fn = holder[0] if holder is not None and len(holder) else None
-        scale = 1.0
-        while fn is not None and fn.tag == "MultiplierFunction":  # scale x its function: the values scaled
-            scale *= doc.number(fn, "scale", 1.0)
-            inner = fn.find("function")
-            fn = inner[0] if inner is not None and len(inner) else None
-        if fn is not None and fn.tag == "SimmSpline":
-            knots.append((doc.numbers(fn, "x"), [scale * v for v in doc.numbers(fn, "y")]))
-        elif fn is not None and fn.tag in ("Constant", "LinearFunction"):
-            slope, value = (0.0, doc.number(fn, "value", 0.0)) if fn.tag == "Constant" else \
-                tuple(doc.numbers(fn, "coefficients"))[:2]
-            knots.append(([-1.0, 1.0], [scale * (value - slope), scale * (value + slope)]))
+        location = _function(doc, fn, pt, holder if holder is not None else pt)
+        if isinstance(location, SimmSpline):
+            knots.append((list(location.x), list(location.y)))
+        elif len(np.trim_zeros(np.asarray(location.coefficients, dtype=float), "f")) <= 2:  # a line: two knots
+            knots.append(([-1.0, 1.0], [float(location.value(-1.0)), float(location.value(1.0))]))
         else:
-            raise doc.error(fn if fn is not None else pt, f"{pt.tag} {pt.get('name')}: its {axis}_location must be a "
-                            "SimmSpline, Constant or LinearFunction")
+            raise doc.error(fn, f"{pt.tag} {pt.get('name')}: its {axis}_location must be a SimmSpline or a line "
+                            "(Constant, LinearFunction), scaled or not")
     if len(names) != 1:
         raise doc.error(pt, f"{pt.tag} {pt.get('name')}: its locations follow different coordinates "
                         f"({', '.join(sorted(names))}); the importer needs one")
@@ -466,21 +450,19 @@ def _joints(doc: OsimDocument) -> list[_Joint]:
             child, t_c, r_c = _frame_of(doc, j, "socket_child_frame")
             out.append((j, parent, child, t_p, r_p, t_c, r_c))
     for j, *_ in out:
-        holder = j.find("coordinates")
-        els = doc.objects(j, "CoordinateSet") if doc.version < 40000 else list(holder if holder is not None else [])
-        doc.coordinate_elements.update({c.get("name"): c for c in els})
+        doc.coordinate_elements.update({c.get("name"): c for c in _coordinate_elements(doc, j)})
     joints = []
     for j, parent, child, t_p, r_p, t_c, r_c in out:
         coords = _coordinates(doc, j)
         constant = turn = None
         if j.tag == "PinJoint":
-            locked = [c for c in _all_coordinate_names(doc, j) if c in doc.locked]
-            dependent = [c for c in _all_coordinate_names(doc, j) if c in doc.couplers]
+            names = [c.get("name") for c in _coordinate_elements(doc, j)]
+            locked = [c for c in names if c in doc.locked]
+            dependent = [c for c in names if c in doc.couplers]
             if locked and not coords:  # held at its value: a fixed turn about z
                 axes, turn = [], _axis_rotation(np.array([0.0, 0.0, 1.0]), doc.locked[locked[0]])
             elif dependent and not coords:  # a function of another coordinate: a hinge coupled to it
                 axes = [("hinge", dependent[0], np.array([0.0, 0.0, 1.0]), doc.couplers[dependent[0]])]
-                doc.cross_coupled.add(dependent[0])
             elif len(coords) != 1:
                 raise doc.error(j, f"PinJoint {j.get('name')} needs one coordinate")
             else:
@@ -535,7 +517,8 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
     # muscles
     sites: dict[str, list[tuple[str, np.ndarray]]] = {}
     tendons, actuators, numerics, curve_texts, point_texts = [], [], [], [], []
-    coord_names_all = {c for j in joints for c in j.coords}
+    coord_names = {c for j in joints for c in j.coords}
+    point_kinds = {"conditional": 0, "moving": 0}
     forces = doc.objects(model, "ForceSet")
     for m in forces:
         if m.tag not in MUSCLES:
@@ -558,7 +541,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                 raise doc.error(pt, f"muscle {name}: path point on unknown body '{body}'")
             sname = f"{name}-P{i}"
             location = doc.vector(pt, "location", default=(0, 0, 0))
-            known = coord_names_all | set(doc.locked) | set(doc.couplers)
+            known = coord_names | set(doc.locked) | set(doc.couplers)
             if pt.tag == "ConditionalPathPoint":
                 coord = _point_coordinate(doc, pt, "coordinate", known)
                 coord = _through_coupler(doc, pt, coord)
@@ -567,6 +550,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                     if not lo <= doc.locked[coord] <= hi:
                         continue
                 else:
+                    point_kinds["conditional"] += 1
                     point_texts.append(f'    <text name="path_point:{sname}" data="conditional {coord}"/>')
                     point_texts.append(f'    <numeric name="path_point:{sname}" data="{_f(lo)} {_f(hi)}"/>')
             elif pt.tag == "MovingPathPoint":
@@ -578,6 +562,7 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
                     if pt.find("location") is None:  # where plain MuJoCo draws it: at the coordinate's zero
                         location = np.array([float(SimmSpline.through(x, y).value(0.0)) for x, y in knots])
                     data = " ".join(f"{len(x)} " + " ".join(_f(v) for v in list(x) + list(y)) for x, y in knots)
+                    point_kinds["moving"] += 1
                     point_texts.append(f'    <text name="path_point:{sname}" data="moving {coord}"/>')
                     point_texts.append(f'    <numeric name="path_point:{sname}" data="{data}"/>')
             sites.setdefault(body, []).append((sname, location))
@@ -667,7 +652,6 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
             raise doc.error(f, f"{f.tag} {f.get('name')} is not supported by the importer",
                             "muscles (Millard2012EquilibriumMuscle, Thelen2003Muscle), HuntCrossleyForce and "
                             "CoordinateLimitForce are")
-    coord_names = [c for j in joints for c in j.coords]
     held = [x for x in limits if x[1] in doc.locked or x[1] in doc.couplers]
     for name, coord, _ in held:
         notes.append(f"CoordinateLimitForce {name} acts on {coord}, which is locked or a function of another "
@@ -749,9 +733,8 @@ def osim_to_mjcf(path: str | Path, timestep: float = 0.0005) -> tuple[str, list[
     if couplings:
         extra += _coupling_xml(couplings, timestep)
         notes.append(_coupling_note(couplings))
-    kinds = [t.split('data="')[1].split()[0] for t in point_texts if "<text " in t]
-    if kinds:
-        notes.append(f"{kinds.count('conditional')} conditional and {kinds.count('moving')} moving path points, "
+    if any(point_kinds.values()):
+        notes.append(f"{point_kinds['conditional']} conditional and {point_kinds['moving']} moving path points, "
                      "followed by scone-py's path kernel (in plain MuJoCo the converted MJCF's tendons keep every "
                      "point in the path, at its file location)")
     xml = mjcf_text(model_name, f"{model_name}: imported by scone-py from {p.name} (OpenSim model, file version "

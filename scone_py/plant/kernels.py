@@ -130,24 +130,17 @@ def _moving_location(s, k, points, fn, qpos):
 @njit(cache=True)
 def _point_at(s, k, points, fn, qpos, site_xpos, xpos, xmat):
     """World position of path point k of simulation s: its site's, or for a moving point its body frame's
-    transform of its location (MuJoCo's site stays at the file's default location)."""
+    transform of its location (MuJoCo's site stays at the file's default location); and, for a moving point, the
+    rate of that location per unit of its coordinate in world axes, R dl/dq (zero for the others)."""
     if points[k, 2] != MOVING_POINT:
         site = points[k, 0]
-        return site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
-    lx, ly, lz, _, _, _ = _moving_location(s, k, points, fn, qpos)
+        return site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2], 0.0, 0.0, 0.0
+    lx, ly, lz, dx, dy, dz = _moving_location(s, k, points, fn, qpos)
     b = points[k, 1]
     R = xmat[s, b]
     return (xpos[s, b, 0] + R[0] * lx + R[1] * ly + R[2] * lz, xpos[s, b, 1] + R[3] * lx + R[4] * ly + R[5] * lz,
-            xpos[s, b, 2] + R[6] * lx + R[7] * ly + R[8] * lz)
-
-
-@njit(cache=True)
-def _moving_rate(s, k, points, fn, qpos, xmat, ux, uy, uz):
-    """u . (R dl/dq): how fast moving point k moves along u per unit of its coordinate, through its location."""
-    _, _, _, dx, dy, dz = _moving_location(s, k, points, fn, qpos)
-    R = xmat[s, points[k, 1]]
-    return (ux * (R[0] * dx + R[1] * dy + R[2] * dz) + uy * (R[3] * dx + R[4] * dy + R[5] * dz)
-            + uz * (R[6] * dx + R[7] * dy + R[8] * dz))
+            xpos[s, b, 2] + R[6] * lx + R[7] * ly + R[8] * lz,
+            R[0] * dx + R[1] * dy + R[2] * dz, R[3] * dx + R[4] * dy + R[5] * dz, R[6] * dx + R[7] * dy + R[8] * dz)
 
 
 @njit(cache=True)
@@ -162,7 +155,7 @@ def path_lengths(s, site_xpos, points, start, fn, qpos, xpos, xmat, L):
         for k in range(start[m], start[m + 1]):
             if not _point_active(s, k, points, fn, qpos):
                 continue
-            bx, by, bz = _point_at(s, k, points, fn, qpos, site_xpos, xpos, xmat)
+            bx, by, bz, _, _, _ = _point_at(s, k, points, fn, qpos, site_xpos, xpos, xmat)
             if not first:
                 dx, dy, dz = bx - ax, by - ay, bz - az
                 length += math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -190,21 +183,23 @@ def path_generalized_force(s, site_xpos, points, start, fn, qpos, xpos, xmat, jo
     for m in range(start.shape[0] - 1):
         f = force[m]
         a = -1
-        ax = ay = az = 0.0
+        ax = ay = az = rax = ray = raz = 0.0
         for kb in range(start[m], start[m + 1]):
             if not _point_active(s, kb, points, fn, qpos):
                 continue
-            bx, by, bz = _point_at(s, kb, points, fn, qpos, site_xpos, xpos, xmat)
+            bx, by, bz, rbx, rby, rbz = _point_at(s, kb, points, fn, qpos, site_xpos, xpos, xmat)
             if a >= 0:
-                _segment_force(s, a, kb, ax, ay, az, bx, by, bz, points, fn, qpos, xmat, joints, moves, xanchor,
-                               xaxis, f, out)
+                _segment_force(s, a, kb, ax, ay, az, bx, by, bz, rax, ray, raz, rbx, rby, rbz, points, joints,
+                               moves, xanchor, xaxis, f, out)
             a = kb
-            ax, ay, az = bx, by, bz
+            ax, ay, az, rax, ray, raz = bx, by, bz, rbx, rby, rbz
 
 
 @njit(cache=True)
-def _segment_force(s, ka, kb, ax, ay, az, bx, by, bz, points, fn, qpos, xmat, joints, moves, xanchor, xaxis, f, out):
-    """path_generalized_force's share of the segment from point ka (at a) to point kb (at b)."""
+def _segment_force(s, ka, kb, ax, ay, az, bx, by, bz, rax, ray, raz, rbx, rby, rbz, points, joints, moves, xanchor,
+                   xaxis, f, out):
+    """path_generalized_force's share of the segment from point ka (at a; a moving point's location rate ra) to
+    point kb (at b, rate rb)."""
     ba, bb = points[ka, 1], points[kb, 1]
     dx, dy, dz = bx - ax, by - ay, bz - az
     d = math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -227,9 +222,9 @@ def _segment_force(s, ka, kb, ax, ay, az, bx, by, bz, points, fn, qpos, xmat, jo
             g = (ux * wx + uy * wy + uz * wz) * (mb - ma)
         out[s, joints[j, 1]] -= f * g
     if points[kb, 2] == MOVING_POINT:
-        out[s, points[kb, 4]] -= f * _moving_rate(s, kb, points, fn, qpos, xmat, ux, uy, uz)
+        out[s, points[kb, 4]] -= f * (ux * rbx + uy * rby + uz * rbz)
     if points[ka, 2] == MOVING_POINT:
-        out[s, points[ka, 4]] += f * _moving_rate(s, ka, points, fn, qpos, xmat, ux, uy, uz)
+        out[s, points[ka, 4]] += f * (ux * rax + uy * ray + uz * raz)
 
 
 @njit(cache=True)

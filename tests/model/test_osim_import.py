@@ -279,30 +279,26 @@ def _spline(text: str, axis: str):
     return SimmSpline.through(*numbers)
 
 
-def test_a_spline_knee_moves_the_tibia_as_opensim_46_does(scone_files, tmp_path):
-    """H0918v3 with an OpenSim 3 knee (translations SIMM splines of the knee angle): imported as two slides coupled
-    to the knee angle (a note says so, with the fit's largest difference), started on the splines by
-    couple_joints, every body's origin lies within 0.3 mm of OpenSim 4.6's at knee angles from -110 to 9 deg (the
-    quartic's difference from the spline: 0.30 mm at most over the knee's range)."""
+def _bodies_follow_the_knee_as_in_opensim(osim, path, xml, opensim_coordinates=("knee_angle_r",)) -> list:
+    """At knee angles from -109 to 9 deg (the coupled joints started on their quartic, couple_joints; in OpenSim
+    ``opensim_coordinates`` all set to the angle) every body's origin lies within 0.3 mm of OpenSim 4.6's. Returns
+    the bodies' positions (MuJoCo's xpos) at each angle."""
     from scone_py.model.mjcf import couple_joints
 
-    osim = opensim_or_skip()
-    path = spline_knee_model(scone_files, tmp_path)
-    xml, notes = osim_to_mjcf(path)
-    assert any("knee_r_translation1, knee_r_translation2" in n and "largest difference" in n for n in notes)
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
-    assert m.neq == 2
     model = osim.Model(str(path))
     state = model.initSystem()
     knee = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "knee_angle_r")]
+    positions = []
     for angle in (-1.9, -1.2, -0.6, 0.0, 0.15):
         qpos = m.key_qpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")].copy()
         qpos[knee] = angle
         couple_joints(m, qpos)
         d.qpos[:] = qpos
         mujoco.mj_kinematics(m, d)
-        model.getCoordinateSet().get("knee_angle_r").setValue(state, angle, False)
+        for name in opensim_coordinates:
+            model.getCoordinateSet().get(name).setValue(state, angle, False)
         model.realizePosition(state)
         for b in range(model.getBodySet().getSize()):
             body = model.getBodySet().get(b)
@@ -310,9 +306,26 @@ def test_a_spline_knee_moves_the_tibia_as_opensim_46_does(scone_files, tmp_path)
             k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body.getName())
             np.testing.assert_allclose(d.xpos[k], [p.get(i) for i in range(3)], atol=3e-4,
                                        err_msg=f"{body.getName()} at knee {angle}")
-        tibia = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "tibia_r")
-        femur = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "femur_r")
-        assert np.linalg.norm(d.xpos[tibia] - d.xpos[femur]) > 0.39  # the tibia did move with the spline
+        positions.append(d.xpos.copy())
+    return positions
+
+
+def test_a_spline_knee_moves_the_tibia_as_opensim_46_does(scone_files, tmp_path):
+    """H0918v3 with an OpenSim 3 knee (translations SIMM splines of the knee angle): imported as two slides coupled
+    to the knee angle (a note says so, with the fit's largest difference), started on the splines by
+    couple_joints, every body's origin lies within 0.3 mm of OpenSim 4.6's at knee angles from -110 to 9 deg (the
+    quartic's difference from the spline: 0.30 mm at most over the knee's range)."""
+
+    osim = opensim_or_skip()
+    path = spline_knee_model(scone_files, tmp_path)
+    xml, notes = osim_to_mjcf(path)
+    assert any("knee_r_translation1, knee_r_translation2" in n and "largest difference" in n for n in notes)
+    assert mujoco.MjModel.from_xml_string(xml).neq == 2
+    m = mujoco.MjModel.from_xml_string(xml)
+    tibia = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "tibia_r")
+    femur = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "femur_r")
+    for xpos in _bodies_follow_the_knee_as_in_opensim(osim, path, xml):
+        assert np.linalg.norm(xpos[tibia] - xpos[femur]) > 0.39  # the tibia did move with the spline
 
 
 def test_the_coupling_holds_under_a_muscles_load(scone_files, tmp_path):
@@ -701,7 +714,6 @@ def test_a_coordinate_coupler_makes_the_knee_translation_follow_the_knee_angle(s
     CoordinateCouplerConstraint makes equal to knee_angle_r (as Rajagopal's and Leg6Dof9Musc's patellae are): the
     import couples the translations to knee_angle_r, knee_beta_r is no state, and every body lies within 0.3 mm of
     OpenSim 4.6's (the coupler satisfied by OpenSim's assembly) at knee angles from -109 to 9 deg."""
-    from scone_py.model.mjcf import couple_joints
     from scone_py.scenario.model_names import read_model_names
 
     osim = opensim_or_skip()
@@ -729,26 +741,7 @@ def test_a_coordinate_coupler_makes_the_knee_translation_follow_the_knee_angle(s
     xml, notes = osim_to_mjcf(path)
     assert any("knee_beta_r of knee_angle_r" in n for n in notes)
     assert "knee_beta_r" not in read_model_names(path).dofs
-    m = mujoco.MjModel.from_xml_string(xml)
-    d = mujoco.MjData(m)
-    model = osim.Model(str(path))
-    state = model.initSystem()
-    knee = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "knee_angle_r")]
-    for angle in (-1.9, -1.2, -0.6, 0.0, 0.15):
-        qpos = m.key_qpos[0].copy()
-        qpos[knee] = angle
-        couple_joints(m, qpos)
-        d.qpos[:] = qpos
-        mujoco.mj_kinematics(m, d)
-        model.getCoordinateSet().get("knee_angle_r").setValue(state, angle, False)
-        model.getCoordinateSet().get("knee_beta_r").setValue(state, angle, False)
-        model.realizePosition(state)
-        for b in range(model.getBodySet().getSize()):
-            body = model.getBodySet().get(b)
-            p = body.getPositionInGround(state)
-            k = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body.getName())
-            np.testing.assert_allclose(d.xpos[k], [p.get(i) for i in range(3)], atol=3e-4,
-                                       err_msg=f"{body.getName()} at knee {angle}")
+    _bodies_follow_the_knee_as_in_opensim(osim, path, xml, ("knee_angle_r", "knee_beta_r"))
 
 
 @pytest.mark.parametrize("disabled", ["false", "true"])
