@@ -395,7 +395,7 @@ def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
     folder = STUDIES / "equinus_negative_stiffness_afo"
     afo = _study_script(folder / "compare_afo.py", "seed002_compare_afo")  # the AFO runs: its own table (below)
     afo_folders = {f"{stem}_sweep" for _, stems, _, _ in afo.CASES for stem in stems}
-    # the runs on the thesis's own model (Human0914, *_f0914 sweeps) get their own table once their chains have run
+    # the runs on the thesis's own model (Human0914, *_f0914 sweeps) have their own table (compare_f0914.py)
     thesis_model = {p.name for p in folder.glob("*_f0914_sweep")}
     finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_sweep/runs/*/summary.json")
                       if p.parts[-4] not in afo_folders and p.parts[-4] not in thesis_model)
@@ -406,6 +406,29 @@ def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
         stem = next(s for c, s, _ in compare.CHAINS + compare.REFERENCE if c == r["chain"])
         summary = folder / f"{stem}_sweep" / "runs" / r["run"] / "summary.json"
         assert json.loads(summary.read_text())["fitness"] == r["fitness"]
+
+
+def test_the_seed002_thesis_model_table_in_the_docs_is_derived_from_the_committed_csv():
+    """The table of seed 002 on the thesis's own model (docs/studies/equinus_negative_stiffness_afo.md, "The thesis's
+    own model") is compare_f0914.py's table of the committed compare_f0914.csv: SCONE 1.x's gait the runs start
+    from, then every finished level of the *_f0914 sweeps, each with its summary's fitness."""
+    import json
+
+    folder = STUDIES / "equinus_negative_stiffness_afo"
+    compare = _study_script(folder / "compare_f0914.py", "seed002_compare_f0914")
+    rows = compare.read_csv()
+    assert rows[0]["chain"] == "SCONE 1.x gait" and rows[0]["walks"] is True
+    doc = compare.DOC.read_text()
+    assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == "\n" + compare.table(rows)
+    stems = {chain: stem for chain, stem, _ in compare.CHAINS}
+    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_f0914_sweep/runs/*/summary.json"))
+    assert finished and sorted(f"{stems[r['chain']]}_sweep/runs/{r['run']}" for r in rows[1:]) == finished
+    for r in rows[1:]:
+        summary = folder / f"{stems[r['chain']]}_sweep" / "runs" / r["run"] / "summary.json"
+        assert json.loads(summary.read_text())["fitness"] == r["fitness"]
+    # the brackets are against step 1's last level when it walks
+    base = compare.unimpaired(rows)
+    assert base is not None and base is [r for r in rows if r["chain"] == "step 1"][-1]
 
 
 def test_the_seed002_afo_tables_in_the_docs_are_derived_from_the_committed_csv():
