@@ -22,7 +22,7 @@ from scone_py.devices import laws as dev
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
-from scone_py.model.mjcf import POINT_COLUMNS, PlantModel, contact_sensor_force
+from scone_py.model.mjcf import POINT_COLUMNS, PlantModel, contact_sensor_force, joint_couplings, onto_coordinates
 from scone_py.plant import callback as cb
 from scone_py.plant import probes
 from scone_py.plant.kernels import (
@@ -82,6 +82,8 @@ class Plant:
         paths = model.paths if mj is not model.mj else None
         #: muscle paths computed by the kernel (mjcf.MusclePaths), or None: MuJoCo's tendons
         self.paths = paths
+        #: whether joints follow others (joint equality constraints: muscle_moment moves their share)
+        self.coupled = bool(joint_couplings(mj))
         self._path_pts = paths.points if paths else np.zeros((0, len(POINT_COLUMNS)), dtype=np.int64)
         self._path_start = paths.start if paths else np.zeros(0, dtype=np.int64)
         self._path_jnt = paths.joints if paths else np.zeros((0, 2), dtype=np.int64)
@@ -395,7 +397,17 @@ class Plant:
     # -- sensors --------------------------------------------------------------------------------------------------
     def muscle_moment(self) -> np.ndarray:
         """Generalised force of all muscles on each degree of freedom (nsim, nv) [N m or N], from the tendon
-        Jacobians of the current position stage and the last computed tendon forces: ``-sum_m F_m dL_m/dq``."""
+        Jacobians of the current position stage and the last computed tendon forces: ``-sum_m F_m dL_m/dq``. Where
+        joints follow a coordinate (an imported OpenSim knee's translations, scone_py.model.mjcf.couple_joints), the
+        coordinate's entry includes their share (``mjcf.onto_coordinates``), as OpenSim's moment about a coordinate
+        does; the following joints' own entries are their forces as they were."""
+        out = self._dof_muscle_moment()
+        if self.coupled:
+            out = onto_coordinates(self.mj, self.qpos, out)
+        return out
+
+    def _dof_muscle_moment(self) -> np.ndarray:
+        """muscle_moment on every degree of freedom, before the couplings' shares are moved."""
         if self.paths is not None:
             out = np.zeros((self.nsim, self.mj.nv))
             path_moments(self.site_xpos, self._path_pts, self._path_start, self._path_fn, self.qpos, *self._frames,

@@ -684,11 +684,22 @@ class BatchSimulation:
                       pl.xipos[:, self.foot_bodies], self._at_qpos(pl.qpos), self._at_dof(pl.qvel),
                       self._at_dof(self.qacc), limit, pl.excitation.copy(), pl.activation.copy(),
                       pl.muscle_out.reshape(pl.nsim, pl.n_muscles, pl.muscle_out.shape[-1]), grf, cop, self.body_point,
-                      self._at_dof(pl.muscle_moment()) if self._needs_muscle_moment else None,
+                      self._coordinate_moment() if self._needs_muscle_moment else None,
                       self.com_velocity() if self._needs_com_velocity else None,
                       self.body_com_offset, self.body_rotation)
         self._inputs_cache = (key, x)
         return x
+
+    def _coordinate_moment(self) -> np.ndarray:
+        """The muscles' moments about the coordinates (nsim, joints), in joint order: Plant.muscle_moment, whose
+        coordinates include the shares of the joints that follow them; those joints, no coordinates, get 0 (so that
+        a sum over the joints, as MechanicalWork's, counts each share once)."""
+        out = self._at_dof(self.plant.muscle_moment())
+        if self.plant.coupled:
+            from scone_py.model.mjcf import joint_couplings
+
+            out[:, [j1 for j1, _, _ in joint_couplings(self.plant.mj)]] = 0.0
+        return out
 
     def _at_qpos(self, a: np.ndarray) -> np.ndarray:
         """The coordinates' columns of a (nsim, nq) array, in coordinate order (a new array)."""

@@ -315,7 +315,9 @@ class Recorder:
         nsim = pl.nsim
         if self.compiled and not sim.pushed_bodies and not any(self.script_channels):
             if self.bound is None:
-                self.bound = self._bind() if pl.paths is not None and not pl.mujoco_contact else False
+                # the bound row computes the muscles' moments in its kernel, without the couplings' shares
+                self.bound = self._bind() if pl.paths is not None and not pl.mujoco_contact and not pl.coupled \
+                    else False
             if self.bound:
                 self._bound_row(reflex_outputs, leg_state)
             else:

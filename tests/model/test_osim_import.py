@@ -405,8 +405,9 @@ def path_point_model(scone_files, tmp_path, spline_knee: bool) -> Path:
 
 
 def _lengths_and_moment_arms_against_opensim(osim, path, n=40, seed=3):
-    """MTU length and moment arm (about the right hip, knee and ankle: the total derivative, with a coupled joint's
-    share through its quartic) differences from OpenSim 4.6 [m] at n random poses, per muscle."""
+    """MTU length and moment arm (about the right hip, knee and ankle: Plant.muscle_moment of a unit tendon force,
+    the total derivative, with a coupled joint's share through its quartic) differences from OpenSim 4.6 [m] at n
+    random poses, per muscle."""
     from scone_py.model import muscles as mus
     from scone_py.model.mjcf import couple_joints
     from scone_py.plant.plant import Plant
@@ -435,21 +436,14 @@ def _lengths_and_moment_arms_against_opensim(osim, path, n=40, seed=3):
     out = pl.muscle_out.reshape(n, pl.n_muscles, mus.N_OUT)
     dofs = {c: m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c)]
             for c in ("hip_flexion_r", "knee_angle_r", "ankle_angle_r")}
-    chain = {c: [] for c in dofs}  # (dof of the coupled joint, its quartic's slope per pose)
-    for e in range(m.neq):
-        for c in dofs:
-            if m.eq_obj2id[e] == mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c):
-                slope = np.polynomial.polynomial.polyval(q[:, m.jnt_qposadr[m.eq_obj2id[e]]],
-                                                         np.polynomial.polynomial.polyder(m.eq_data[e, :5]))
-                chain[c].append((m.jnt_dofadr[m.eq_obj1id[e]], slope))
     arms = {}
     for k, name in enumerate(pm.muscles):
         saved = out[:, :, mus.OUT_TENDON_FORCE].copy()
         out[:, :, mus.OUT_TENDON_FORCE] = 0.0
-        out[:, k, mus.OUT_TENDON_FORCE] = 1.0  # 1 N: the generalised force is minus the moment arm... (-dL/dq)
-        unit = pl.muscle_moment()
+        out[:, k, mus.OUT_TENDON_FORCE] = 1.0  # 1 N: the generalised force is the moment arm (-dL/dq)
+        unit = pl.muscle_moment()  # about a coordinate: with the share of the joints that follow it
         out[:, :, mus.OUT_TENDON_FORCE] = saved
-        arms[name] = {c: unit[:, d] + sum(slope * unit[:, dd] for dd, slope in chain[c]) for c, d in dofs.items()}
+        arms[name] = {c: unit[:, d] for c, d in dofs.items()}
     length_diff, arm_diff = {}, {}
     muscles = model.getMuscles()
     for i, pose in enumerate(poses):

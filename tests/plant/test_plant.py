@@ -115,3 +115,38 @@ def test_a_model_with_joint_ranges_keeps_the_constraint_solver(tmp_path):
     path.write_text(limited)
     pm = load_mjcf(path)
     assert not pm.mj.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+
+
+def test_a_spline_knees_muscle_moment_is_about_its_coordinate():
+    """Human0914 (SCONE 1.x's model: its knees translate along quartic fits of splines of the knee angle, joints
+    coupled by equality constraints): the muscles' moment about knee_angle_r for a unit tendon force is minus the
+    total derivative of the MTU length along the coupling, dL/dtheta with the translations following (central
+    differences, h = 1e-5 rad, off the splines' knots, to 1e-8 m), as OpenSim's moment about a coordinate is; the
+    hinge's own part alone misses the translations' share by over a millimetre for the vasti."""
+    import mujoco
+
+    from scone_py.model.mjcf import couple_joints
+
+    pm = load_mjcf(REPO / "scenarios" / "models" / "Human0914.xml")
+    m = pm.mj
+    knee = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "knee_angle_r")
+    angles, h = np.array([-1.55, -0.95, -0.35, 0.07]), 1e-5  # off the splines' knots
+    q = np.tile(m.key_qpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")], (3 * angles.size, 1))
+    q[:, m.jnt_qposadr[knee]] = (angles[:, None] + np.array([-h, 0.0, h])).ravel()
+    couple_joints(m, q)
+    pl = Plant(pm, nsim=q.shape[0])
+    assert pl.coupled
+    pl.set_state(qpos=q, qvel=np.zeros((q.shape[0], m.nv)), activation=np.full((q.shape[0], pl.n_muscles), 0.3))
+    pl.update_sensors()
+    length = pl.mtu_length.reshape(angles.size, 3, pl.n_muscles)
+    slope = (length[:, 2] - length[:, 0]) / (2 * h)  # dL/dtheta per pose and muscle
+    out = pl.muscle_out.reshape(q.shape[0], pl.n_muscles, mus.N_OUT)
+    dof = m.jnt_dofadr[knee]
+    hinge_gap = {}
+    for k, name in enumerate(pm.muscles):
+        out[:, :, mus.OUT_TENDON_FORCE] = 0.0
+        out[:, k, mus.OUT_TENDON_FORCE] = 1.0
+        moment = pl.muscle_moment()[1::3, dof]
+        assert moment == pytest.approx(-slope[:, k], abs=1e-8), name
+        hinge_gap[name] = np.abs(pl._dof_muscle_moment()[1::3, dof] - moment).max()
+    assert hinge_gap["vasti_r"] > 1e-3 and hinge_gap["soleus_r"] == 0.0
