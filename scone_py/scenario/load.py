@@ -87,8 +87,9 @@ class Scenario:
         return sorted(t for t, runnable in used.items() if not runnable)
 
 
-def apply_overrides(root: PropNode, overrides: list[str]) -> None:
-    """Apply ``key.path=value`` overrides (``CmaOptimizer.SimulationObjective.max_duration=5``)."""
+def apply_overrides(root: PropNode, overrides: list[str], origins: dict[str, str] | None = None) -> None:
+    """Apply ``key.path=value`` overrides (``CmaOptimizer.SimulationObjective.max_duration=5``). ``origins`` says
+    where an override came from (an error at the property notes it), by default the command line."""
     for item in overrides:
         if "=" not in item:
             raise SconeError(f"override {item!r} must look like key.path=value",
@@ -106,7 +107,7 @@ def apply_overrides(root: PropNode, overrides: list[str]) -> None:
             node = parent.add(PropNode(key))
         node.value = value.strip()
         node.children = []
-        node.origin = f"set on the command line ({item})"
+        node.origin = (origins or {}).get(item) or f"set on the command line ({item})"
 
 
 def _unused(node: PropNode, out: list[PropNode]) -> None:
@@ -170,11 +171,12 @@ def _dedupe(warnings: list[SconeWarning]) -> list[SconeWarning]:
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None, lenient: bool = False,
-                  values: dict[str, float] | None = None) -> Scenario:
+                  values: dict[str, float] | None = None, override_origins: dict[str, str] | None = None) -> Scenario:
     """Parse, resolve and build a scenario (or any file of scone-py blocks). Raises SconeError on bad input.
 
     ``values`` (parameter name -> value) builds the components with those values instead of the means, as SCONE
     builds a model from a search point; the parameter list itself (names, order, statistics) is unchanged.
+    ``override_origins`` (override -> where it was set) words the note of an error at an overridden property.
     """
     p = Path(path)
     if p.is_dir():
@@ -183,7 +185,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, lenient:
     root = load_file(p, included)
     file = Path(os.path.normpath(p.absolute()))
     if overrides:
-        apply_overrides(root, overrides)
+        apply_overrides(root, overrides, override_origins)
     components, ctx = build_tree(root, file, lenient, values)
     unused: list[PropNode] = []
     _unused(root, unused)

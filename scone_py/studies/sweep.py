@@ -218,9 +218,10 @@ def load_spec(path: str | Path) -> SweepSpec:
     v = sweep.settings
     scenario = ctx.find_file(v.scenario, sweep.child_node("scenario"))
     overrides = []
+    origins: dict[str, str] = {}  # override -> where the sweep file sets it (the note of an error it causes)
     if v.overrides is not None:
         for c in v.overrides.children:
-            overrides += _flatten(c, c.key)
+            overrides += _flatten(c, c.key, origins)
     varied, units = [], {}
     for block in v.Vary or []:
         name = block.settings.name or block.settings.property.rsplit(".", 1)[-1]
@@ -267,17 +268,25 @@ def load_spec(path: str | Path) -> SweepSpec:
     for key, on in (("chain_stop_on_fall", spec.chain_stop_on_fall), ("chain_from", v.chain_from != "same_seed")):
         if on and spec.chain != "along_values":
             raise sweep.child_node(key).error(f"{key} needs chain = along_values", at_key=True)
-    probe = load_scenario(scenario, overrides=spec.runs()[0].overrides)
+    for block, (name, prop, values) in zip(v.Vary or [], varied):
+        where = block.node.key_loc
+        for value in values:
+            for item in _assignments(prop, value):
+                origins.setdefault(item, f"set by the sweep file's Vary {name} ({item}), {where}")
+    probe = load_scenario(scenario, overrides=spec.runs()[0].overrides, override_origins=origins)
     spec.optimizer_key = probe.optimizer.node.key if probe.optimizer is not None else "CmaOptimizer"
     for run in spec.runs():
-        load_scenario(scenario, overrides=run.overrides)
+        load_scenario(scenario, overrides=run.overrides, override_origins=origins)
     return spec
 
 
-def _flatten(node, prefix: str) -> list[str]:
+def _flatten(node, prefix: str, origins: dict[str, str]) -> list[str]:
+    """The overrides of a sweep file's ``overrides`` entry (key.path=value), each one's place noted in origins."""
     if node.children:
-        return [x for c in node.children for x in _flatten(c, f"{prefix}.{c.key}")]
-    return [f"{prefix}={node.value}"]
+        return [x for c in node.children for x in _flatten(c, f"{prefix}.{c.key}", origins)]
+    item = f"{prefix}={node.value}"
+    origins.setdefault(item, f"set in the sweep file's overrides ({item}), {node.value_loc or node.key_loc}")
+    return [item]
 
 
 # -- one run ------------------------------------------------------------------------------------------------------

@@ -312,6 +312,22 @@ def test_a_missing_sweep_file_or_scenario_is_a_clear_error(tmp_path):
         load_spec(write(tmp_path / "s.scone", TINY.replace(str(STUDY), "missing.scone")))
 
 
+@pytest.mark.parametrize("edit, origin", [
+    (("CmaOptimizer.lambda = 4", "CmaOptimizer.lambda = 4\n\t\tCmaOptimizer.init.file = none.par"),
+     "set in the sweep file's overrides (CmaOptimizer.init.file=none.par), {path}:8:28"),
+    (("values = [2 4 6] }\n\tFit { y = measure.Effort degree = 2 use = all }\n\tFit { y = fitness degree = 1 }",
+      "values = [2 four 6] }"), f"set by the sweep file's Vary stiffness ({STIFFNESS}=four), {{path}}:10:2"),
+])
+def test_an_error_an_override_of_the_sweep_file_causes_names_its_place_in_the_sweep_file(tmp_path, edit, origin):
+    """The scenario is built with every run's overrides before anything runs; where one is wrong (a missing init
+    file, a value of the wrong type), the error is at the scenario's property and its note names the sweep file's
+    line and column that set it (not "the command line")."""
+    path = write(tmp_path / "bad.sweep", TINY.replace(*edit))
+    with pytest.raises(SconeError) as e:
+        load_spec(path)
+    assert origin.format(path=path) in e.value.notes
+
+
 def test_the_command_line_reports_a_bad_sweep_file_without_a_traceback(tmp_path, capsys):
     from scone_py.cli import main
 
