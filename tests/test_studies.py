@@ -63,6 +63,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
     spec = load_spec(sweep)
     sizes = {"stiffness_sweep.sweep": (24, 2, "best_of_seeds", "cost_of_transport", 2),
              "org.sweep": (1, 1, "per_seed", None, None),
+             "org_spline_knee.sweep": (1, 1, "per_seed", None, None),  # the controlled run of the knee
              "patient.sweep": (3, 2, "best_of_seeds", None, None),
              "viscoelastic_afo/healthy_1.5ms.sweep": (1, 5, "per_seed", None, None),  # continued round by round
              "viscoelastic_afo/afo_sizes.sweep": (16, 1, "per_seed", None, None),
@@ -467,3 +468,51 @@ def test_the_thesis_models_joint_analysis_has_its_coordinates_only():
     ev = scone_py.evaluate(path, path.parent / "init" / "f0914_gait10.par")
     joints = analyze(ev.channels, info=model_info(path))["joints"]
     assert sorted(joints) == sorted(f"{j}_{s}" for j in ("hip_flexion", "knee_angle", "ankle_angle") for s in "rl")
+
+
+def test_the_spline_knee_model_is_what_its_script_writes(scone_files):
+    """scenarios/models/H0918v3_spline_knee.xml (seed 001's controlled model of the knee) is what
+    make_spline_knee_model.py writes from SCONE's H0918v3.osim: the committed file is the script's output."""
+    study = STUDIES / "afo_stiffness_pf_weakness"
+    module = _study_script(study / "make_spline_knee_model.py", "make_spline_knee_model")
+    import tempfile
+    from pathlib import Path
+
+    from scone_py.model.osim import osim_to_mjcf
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "H0918v3_spline_knee.osim"
+        path.write_text(module.with_spline_knees((scone_files / "Tutorials3/models/H0918v3.osim").read_text()))
+        xml, _ = osim_to_mjcf(path)
+    assert module.OUT.read_text() == module.HEADER + xml
+
+
+def test_the_spline_knee_models_tibia_follows_gait10dof18musc_splines():
+    """H0918v3_spline_knee.xml: at knee angles from -100 to 5 deg (both knees; the coupled slides started on their
+    quartic, couple_joints) the tibia's origin in the femur's frame is gait10dof18musc's spline point within 0.3 mm
+    (the importer's quartic fit); its muscles, their parameters and its bodies' masses are H0918v3.xml's."""
+    import mujoco
+    import numpy as np
+
+    from scone_py.model.mjcf import couple_joints, load_mjcf
+    from scone_py.model.osim_functions import SimmSpline
+
+    module = _study_script(STUDIES / "afo_stiffness_pf_weakness" / "make_spline_knee_model.py",
+                           "make_spline_knee_model")
+    pm, own = load_mjcf(module.OUT), load_mjcf(REPO / "scenarios" / "models" / "H0918v3.xml")
+    m = pm.mj
+    assert pm.muscles == own.muscles and np.allclose(pm.muscle_params, own.muscle_params, rtol=1e-9)
+    assert sorted(m.body_mass) == pytest.approx(sorted(own.mj.body_mass), rel=1e-9)
+    key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "default")
+    x, y = SimmSpline.through(*module.KNEE_X), SimmSpline.through(*module.KNEE_Y)
+    d = mujoco.MjData(m)
+    for side in "rl":
+        for angle in np.radians([-100.0, -60.0, -20.0, 0.0, 5.0]):
+            q = m.key_qpos[key].copy()
+            q[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"knee_angle_{side}")]] = angle
+            couple_joints(m, q)
+            d.qpos[:] = q
+            mujoco.mj_kinematics(m, d)
+            femur, tibia = (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{b}_{side}") for b in ("femur", "tibia"))
+            local = d.xmat[femur].reshape(3, 3).T @ (d.xpos[tibia] - d.xpos[femur])
+            assert local[:2] == pytest.approx([float(x.value(angle)), float(y.value(angle))], abs=3e-4), (side, angle)
