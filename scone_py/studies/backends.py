@@ -9,6 +9,7 @@ caller as failed with its message; none is dropped.
 """
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
@@ -19,9 +20,12 @@ from scone_py.core.errors import SconeError
 
 class LocalBackend:
     """A pool of ``cores // threads_per_run`` worker processes (spawned: no state shared with the caller); with one
-    worker the runs execute in this process, one after the other."""
+    worker the runs execute in this process, one after the other. A run given alone (a chain's level, the last run
+    of a round) simulates on all the cores, not on ``threads_per_run``: its generations' batches are split over
+    more threads, each simulation's numbers the same (MuJoCo's batch steps every simulation on its own)."""
 
     def __init__(self, cores: int, threads_per_run: int, log=print):
+        self.cores = max(1, cores)
         self.jobs = max(1, cores // max(1, threads_per_run))
         if threads_per_run > cores:
             log(f"threads_per_run {threads_per_run} is more than the {cores} cores given: one run at a time")
@@ -31,6 +35,8 @@ class LocalBackend:
         """task(spec, run, runs_dir) -> summary row, for every run (failed ones retried); done(run, row,
         error, attempt) after each."""
         if self.jobs == 1 or len(runs) <= 1:
+            if len(runs) == 1 and self.cores > spec.threads_per_run:
+                spec = dataclasses.replace(spec, threads_per_run=self.cores)
             for run in runs:
                 for attempt in range(1, retries + 2):
                     try:

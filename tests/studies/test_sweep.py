@@ -282,6 +282,24 @@ def test_runs_at_once_times_threads_never_exceed_the_cores():
     assert LocalBackend(2, 4, log=lambda m: None).jobs == 1
 
 
+def test_a_run_given_alone_simulates_on_all_the_cores(tmp_path):
+    """A chain's level (or any batch of one run) gets every core the sweep was given as its simulation threads;
+    several runs keep threads_per_run each (the pool's workers). The threads change no number (a simulation alone
+    and in a batch on two threads give the same fitness to the last bit: tests/simulation/test_batch.py)."""
+    spec = load_spec(write(tmp_path / "tiny.scone", TINY))
+    seen = []
+
+    def task(spec, run, runs_dir):
+        seen.append(spec.threads_per_run)
+        return {}
+
+    backend = LocalBackend(2, 1, log=lambda m: None)
+    backend.run_all(task, spec, spec.runs()[:1], tmp_path, 0, lambda *a: None)
+    assert seen == [2] and spec.threads_per_run == 1  # the spec itself is left as it was
+    LocalBackend(1, 1, log=lambda m: None).run_all(task, spec, spec.runs()[:1], tmp_path, 0, lambda *a: None)
+    assert seen == [2, 1]
+
+
 @pytest.mark.parametrize("edit, message", [
     (("rounds = 2", "rounds = 2\n\tround = 3"), "unknown key 'round' in Sweep"),
     (("values = [2 4 6]", ""), "needs values"),
