@@ -116,8 +116,10 @@ def build_parser(commands) -> argparse.ArgumentParser:
 
     p = command("sweep", "optimise a scenario for every combination of varied properties, seeds and rounds; "
                 "summary table, fits and plots (re-run to resume)", JSON)
-    p.add_argument("spec", help="sweep file: a Sweep { scenario = ... Vary { ... } } block (docs/sweeps.md)")
-    p.add_argument("-o", "--output", metavar="DIR", help="sweep folder (default: <spec name>_sweep beside the spec)")
+    p.add_argument("spec", nargs="+", help="sweep file: a Sweep { scenario = ... Vary { ... } } block "
+                                            "(docs/sweeps.md); several run one after the other, in the order given")
+    p.add_argument("-o", "--output", metavar="DIR", help="sweep folder (default: <spec name>_sweep beside the spec; "
+                                                          "one sweep file only)")
     p.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool (default) or "
                    "a Ray cluster (the ray extra)")
     p.add_argument("--address", help="ray: address of a running cluster (default: start a local one)")

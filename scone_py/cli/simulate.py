@@ -254,16 +254,28 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from scone_py.studies.sweep import (  # the studies layer, above the API
-        cpu_hours,
-        load_spec,
-        prune_sweep,
-        run_sweep,
-        sweep_folder,
-        sweep_status,
-    )
+    """Each sweep file in turn (all of them loaded and checked first, so that a mistake in the last one stops
+    nothing half-way): its status, its pruning, or its runs."""
+    from scone_py.studies.sweep import load_spec  # the studies layer, above the API
 
-    spec = load_spec(args.spec)
+    if len(args.spec) > 1 and (args.output or args.json):
+        raise SconeError(f"{'-o/--output' if args.output else '--json'} takes one sweep file",
+                         hint="give one sweep file with it, or leave it out (each sweep's folder is beside its file)")
+    specs = [load_spec(path) for path in args.spec]
+    code = 0
+    for k, spec in enumerate(specs):
+        if len(specs) > 1:
+            print(f"sweep {k + 1} of {len(specs)}: {spec.file}")
+        one = _one_sweep(args, spec)
+        if one == 130:  # interrupted: the next sweeps wait for the same command again
+            return one
+        code = max(code, one)
+    return code
+
+
+def _one_sweep(args, spec) -> int:
+    from scone_py.studies.sweep import cpu_hours, prune_sweep, run_sweep, sweep_folder, sweep_status
+
     spec.retry_errors = bool(args.retry_errors)
     for w in spec.warnings:
         print(f"warning: {w}", file=sys.stderr)

@@ -550,3 +550,36 @@ def test_the_command_line_passes_retry_errors_to_the_sweep(tmp_path, monkeypatch
     assert main(["sweep", str(spec), "--retry-errors"]) == 0
     assert main(["sweep", str(spec)]) == 0
     assert seen == [True, False]
+
+
+def test_the_command_line_runs_several_sweep_files_in_turn(tmp_path, monkeypatch, capsys):
+    """scone-py sweep A B runs A's sweep, then B's (each in its own folder beside its file), after loading both: a
+    mistake in B stops the command before A runs; an interruption stops the sweeps after it; -o and --json take
+    one sweep file (located errors, no traceback)."""
+    import scone_py.studies.sweep as sweep_module
+    from scone_py.cli import main
+
+    order = []
+
+    def fake_run_sweep(spec, output, *args, **kw):
+        order.append(spec.file.name)
+        if spec.file.name == "stop.sweep":
+            raise KeyboardInterrupt
+        return {"folder": tmp_path, "runs": 0, "finished": 0, "failed": [], "summary": tmp_path / "summary.csv",
+                "fits": [], "plots": []}
+
+    monkeypatch.setattr(sweep_module, "run_sweep", fake_run_sweep)
+    a, b = write(tmp_path / "a.sweep", TINY), write(tmp_path / "b.sweep", TINY)
+    assert main(["sweep", str(a), str(b)]) == 0
+    assert order == ["a.sweep", "b.sweep"]
+    assert "sweep 2 of 2: " in capsys.readouterr().out
+    bad = write(tmp_path / "bad.sweep", TINY.replace("rounds = 2", "rounds = two"))
+    assert main(["sweep", str(a), str(bad)]) != 0
+    assert order == ["a.sweep", "b.sweep"] and f"{bad}:4" in capsys.readouterr().err
+    stop = write(tmp_path / "stop.sweep", TINY)
+    assert main(["sweep", str(stop), str(a)]) == 130
+    assert order[-1] == "stop.sweep"
+    for option in (["-o", str(tmp_path / "out")], ["--json"]):
+        assert main(["sweep", str(a), str(b), *option]) != 0
+        err = capsys.readouterr().err
+        assert "takes one sweep file" in err and "Traceback" not in err
