@@ -4,7 +4,10 @@ limits' weight 0.001, 0.01, then the thesis's 0.1) and the Case 1 and Case 2 cha
 (case1_f0914.sweep, case2_f0914.sweep), each finished level's best .par simulated again as compare_cases.py does
 (it must give its recorded fitness). The ankle numbers are the right ankle's mean gait cycle (deg, dorsiflexion
 positive); the changes in brackets are against step 1's last finished level, the thesis's unimpaired gait on its
-own model (its objective verbatim).
+own model (its objective verbatim). A second table has the thesis's validation metrics of each walking gait against
+SCONE Studio's norms (RMSE in the norms' SDs and the normalised cross-correlation of the hip, knee and ankle angles
+and the vertical GRF over the gait cycle; compare_afo.py computes them), beside 002's Table 3.1 for its unimpaired
+gait (against Bovi et al. 2011's data; SCONE's norms have no joint moments).
 
 Writes compare_f0914.csv, and from that CSV alone (a test re-derives it) the table between this script's markers in
 docs/studies/equinus_negative_stiffness_afo.md. Run after (or during) the sweeps: python compare_f0914.py
@@ -28,9 +31,14 @@ TEXT = ("chain", "level", "run")
 ANKLE = ("max_plantarflexion", "max_dorsiflexion", "ankle_rom", "ankle_at_initial_contact")
 
 
-def _cases_script():
-    """compare_cases.py beside this file (the same evaluation of a level, on the H0914v3 chains)."""
-    spec = importlib.util.spec_from_file_location("seed002_compare_cases", HERE / "compare_cases.py")
+#: 002 Table 3.1, the unimpaired gait against Bovi et al. 2011: (RMSE [SD], NCC) per curve this table has
+THESIS_TABLE_3_1 = {"Hip angle": (0.02, 0.99), "Knee angle": (0.72, 0.95), "Ankle angle": (1.23, 0.33),
+                    "GRF": (0.19, 0.98)}
+
+
+def _afo_script():
+    """compare_afo.py beside this file: its evaluation of a gait (the right ankle and the validation metrics)."""
+    spec = importlib.util.spec_from_file_location("seed002_compare_afo", HERE / "compare_afo.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -40,9 +48,9 @@ def evaluate_all() -> list[dict]:
     from scone_py.studies.report import checked_row
     from scone_py.studies.sweep import best_par, load_spec, results_folder, run_environments, sweep_folder
 
-    cases = _cases_script()
+    afo = _afo_script()
     name, scenario, par = START
-    rows = [{"chain": name, "level": "", "run": "", **cases.condition(scenario, par)}]
+    rows = [{"chain": name, "level": "", "run": "", **afo.condition(scenario, par, [], name)}]
     for chain, stem, _ in CHAINS:
         if not (HERE / f"{stem}.sweep").is_file():
             continue
@@ -53,7 +61,7 @@ def evaluate_all() -> list[dict]:
             summary = folder / "runs" / run.id / "summary.json"
             if found is None or not summary.is_file():
                 continue
-            row = cases.condition(found / "config.scone", best_par(found))
+            row = afo.condition(found / "config.scone", best_par(found), [], run.id)
             row = checked_row(run.id, row, json.loads(summary.read_text())["fitness"],
                               run_environments(folder / "runs" / run.id))
             rows.append({"chain": chain, "level": str(next(iter(run.values.values()), "")), "run": run.id, **row})
@@ -98,7 +106,22 @@ def table(rows: list[dict]) -> str:
         level = r["level"].replace(";", " / ") if r["level"] else "-"
         lines.append(f"| {r['chain']} | {level} | {sim} | {r['fitness']:.3f} | {r['speed']:.3f} | "
                      + " | ".join(ankle(r, k) for k in ANKLE) + " |")
+    titles = list(THESIS_TABLE_3_1)
+    lines += ["", "| chain | level | " + " | ".join(f"{t} RMSE [SD] | {t} NCC" for t in titles) + " |",
+              "|---|---|" + "---|---|" * len(titles),
+              "| 002 Table 3.1 (the thesis's unimpaired gait, Bovi et al. 2011) | - | "
+              + " | ".join(f"{rmse:.2f} | {ncc:.2f}" for rmse, ncc in THESIS_TABLE_3_1.values()) + " |"]
+    for r in rows:
+        if not r["walks"]:
+            continue
+        level = r["level"].replace(";", " / ") if r["level"] else "-"
+        cells = [_num(r.get(f"{t.lower().replace(' ', '_')}.{m}")) for t in titles for m in ("rmse_sd", "ncc")]
+        lines.append(f"| {r['chain']} | {level} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _num(v) -> str:
+    return "-" if v in ("", None) else f"{v:.2f}"
 
 
 def write_doc(text: str) -> None:
