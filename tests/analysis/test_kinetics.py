@@ -201,3 +201,25 @@ def test_induced_acceleration_of_an_orthosis_follows_its_moment(tmp_path):
                  for a, b in strides(ev.channels, "leg1_r")], axis=0)
     clear = np.abs(m) > 0.2 * np.abs(m).max()
     assert clear.sum() > 10 and np.all(np.sign(ankle[clear]) == np.sign(m[clear]))
+
+
+def test_inverse_dynamics_recovers_the_applied_knee_moment_of_a_spline_knee_gait():
+    """Seed 002's thesis model (Human0914: each knee's tibia translates along quartic fits of splines of the knee
+    angle, joints coupled to it): SCONE 1.x's gait for 4 s; the inverse dynamics' moment about each knee coordinate
+    (the coupled slides' share projected onto it) recovers the applied one, whose recorded muscle moment includes
+    that share too, within 0.5 % RMS of its peak away from contact events (the hinge's own part alone, as recorded
+    before 2026-12-25, is 6.2-6.7 N m RMS off, 7 % of the peak)."""
+    study = STUDIES / "equinus_negative_stiffness_afo"
+    scenario = study / "unimpaired_f0914.scone"
+    ev = scone_py.evaluate(scenario, par=study / "init" / "f0914_gait10.par",
+                           overrides=["CmaOptimizer.SimulationObjective.max_duration=4"])
+    info = model_info(scenario)
+    tau, applied = joint_moments(info, ev.channels), applied_moments(ev.channels)
+    t = np.asarray(ev.channels["time"])
+    keep = t > 0.5
+    for e in contact_events(ev.channels):
+        keep &= np.abs(t - e) > 0.02
+    for dof in ("knee_angle_r", "knee_angle_l"):
+        rms = float(np.sqrt(np.mean((tau[dof] - applied[dof])[keep] ** 2)))
+        peak = float(np.abs(applied[dof]).max())
+        assert peak > 20.0 and rms < 0.005 * peak, (dof, rms, peak)
