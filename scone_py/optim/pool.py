@@ -34,6 +34,7 @@ from scone_py.optim.cmaes import (
     signature,
     start_folder,
 )
+from scone_py.optim.cores import threads_now
 from scone_py.optim.lock import FolderLock
 from scone_py.scenario.load import Scenario, load_scenario
 
@@ -140,7 +141,7 @@ def optimize_pool(scenario_file, overrides=None, output_root=None, jobs: int = 0
                 stepping = [i for i in pool["queue"][:concurrent] if not runs[i].stopped]
                 pool["queue"] = pool["queue"][concurrent:]
                 populations = [runs[i].ask() for i in stepping]
-                f, errors = evaluate_population(config, [x for pop in populations for x in pop], threads)
+                f, errors = evaluate_population(config, [x for pop in populations for x in pop], threads_now(threads))
                 k = 0
                 for i, pop in zip(stepping, populations):
                     run = runs[i]

@@ -17,6 +17,7 @@ from scone_py.optim.cmaes import (
     signature,
     start_folder,
 )
+from scone_py.optim.cores import threads_now
 from scone_py.optim.lock import FolderLock
 from scone_py.optim.pool import optimize_pool
 from scone_py.scenario.load import load_scenario
@@ -73,7 +74,7 @@ def _run(sc, folder: Path, state, scenario_file, threads: int, log, on_generatio
         config = folder / "config.scone"
         while not run.stopped:
             values = run.ask()
-            f, errors = cmaes.evaluate_population(config, values, threads)
+            f, errors = cmaes.evaluate_population(config, values, threads_now(threads))
             run.tell(f, errors, on_generation)
     except KeyboardInterrupt:
         run.out(f"interrupted during generation {run.state.generation}; continue with: scone-py optimize "

@@ -20,9 +20,10 @@ from scone_py.core.errors import SconeError
 
 class LocalBackend:
     """A pool of ``cores // threads_per_run`` worker processes (spawned: no state shared with the caller); with one
-    worker the runs execute in this process, one after the other. A run given alone (a chain's level, the last run
-    of a round) simulates on all the cores, not on ``threads_per_run``: its generations' batches are split over
-    more threads, each simulation's numbers the same (MuJoCo's batch steps every simulation on its own)."""
+    worker the runs execute in this process, one after the other. A run given alone (a chain's level) simulates on
+    all the cores, not on ``threads_per_run``, and in a pool each generation takes the cores of the runs that have
+    finished (scone_py.optim.cores: the last runs of a round speed up): its batch is split over more threads, each
+    simulation's numbers the same (MuJoCo's batch steps every simulation on its own)."""
 
     def __init__(self, cores: int, threads_per_run: int, log=print):
         self.cores = max(1, cores)
@@ -51,8 +52,10 @@ class LocalBackend:
                     break
             return
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(self.jobs, len(runs)), mp_context=ctx) as pool:
-            pending = {pool.submit(task, spec, run, runs_dir): (run, 1) for run in runs}
+        active = ctx.Value("i", 0)  # the runs under way: their generations share the cores of those finished
+        with ProcessPoolExecutor(max_workers=min(self.jobs, len(runs)), mp_context=ctx, initializer=_share_cores,
+                                 initargs=(active, self.cores)) as pool:
+            pending = {pool.submit(_counted, task, spec, run, runs_dir): (run, 1) for run in runs}
             try:
                 while pending:
                     finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -63,7 +66,7 @@ class LocalBackend:
                         except Exception as e:  # the worker's RuntimeError, or a worker that died
                             if attempt <= retries:
                                 self.log(f"run {run.id} failed ({e}); retrying")
-                                pending[pool.submit(task, spec, run, runs_dir)] = (run, attempt + 1)
+                                pending[pool.submit(_counted, task, spec, run, runs_dir)] = (run, attempt + 1)
                                 continue
                             done(run, None, str(e), attempt)
                             continue
@@ -74,6 +77,24 @@ class LocalBackend:
 
     def close(self) -> None:
         pass
+
+
+def _share_cores(active, cores: int) -> None:
+    """A pool worker's start: its optimisations' generations take their threads from the pool's cores
+    (scone_py.optim.cores), so that the cores of finished runs go to the runs still under way."""
+    from scone_py.optim import cores as share
+
+    share.SHARE = share.CoreShare(active, cores)
+
+
+def _counted(task, spec, run, runs_dir):
+    """task(spec, run, runs_dir), counted among the pool's running optimisations while it runs."""
+    from scone_py.optim import cores as share
+
+    if share.SHARE is None:
+        return task(spec, run, runs_dir)
+    with share.SHARE.running():
+        return task(spec, run, runs_dir)
 
 
 class RayBackend:

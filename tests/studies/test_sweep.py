@@ -552,6 +552,25 @@ def test_the_command_line_passes_retry_errors_to_the_sweep(tmp_path, monkeypatch
     assert seen == [True, False]
 
 
+def _pool_share(spec, run, runs_dir):
+    """A pool worker's view of its core share while it runs a task (test_a_pool_shares_its_cores...)."""
+    from scone_py.optim import cores
+
+    return {"cores": cores.SHARE.cores, "active": cores.SHARE.active.value, "threads": cores.threads_now(1)}
+
+
+def test_a_pool_shares_its_cores_among_the_runs_under_way(tmp_path):
+    """In the local pool every worker knows the pool's cores and counts its run while it runs, so that a generation
+    of a run still under way takes the cores of those finished (scone_py.optim.cores)."""
+    spec = load_spec(write(tmp_path / "tiny.scone", TINY))
+    rows = []
+    LocalBackend(2, 1, log=lambda m: None).run_all(_pool_share, spec, spec.runs()[:3], tmp_path, 0,
+                                                   lambda run, row, error, attempt: rows.append((row, error)))
+    assert [e for _, e in rows] == [None] * 3
+    for row, _ in rows:
+        assert row["cores"] == 2 and 1 <= row["active"] <= 2 and row["threads"] == 2 // row["active"]
+
+
 def test_the_command_line_runs_several_sweep_files_in_turn(tmp_path, monkeypatch, capsys):
     """scone-py sweep A B runs A's sweep, then B's (each in its own folder beside its file), after loading both: a
     mistake in B stops the command before A runs; an interruption stops the sweeps after it; -o and --json take
