@@ -148,6 +148,9 @@ def path_lengths(s, site_xpos, points, start, fn, qpos, xpos, xmat, L):
     """MTU length [m] of each muscle of simulation s into L[s]: the sum of the distances between its path's
     consecutive active via points (MuJoCo's spatial-tendon length for paths of sites; conditional and moving
     points as OpenSim's, see _point_active and _point_at)."""
+    if fn.shape[0] == 0:  # no conditional or moving point: the same sums without asking each point's kind
+        _site_path_lengths(s, site_xpos, points, start, L)
+        return
     for m in range(start.shape[0] - 1):
         length = 0.0
         first = True
@@ -161,6 +164,21 @@ def path_lengths(s, site_xpos, points, start, fn, qpos, xpos, xmat, L):
                 length += math.sqrt(dx * dx + dy * dy + dz * dz)
             ax, ay, az = bx, by, bz
             first = False
+        L[s, m] = length
+
+
+@njit(cache=True)
+def _site_path_lengths(s, site_xpos, points, start, L):
+    """path_lengths of paths of fixed points only (sites): the same numbers, about a fifth of a study's plant step
+    faster than the general loop (docs/performance.md)."""
+    for m in range(start.shape[0] - 1):
+        length = 0.0
+        for k in range(start[m], start[m + 1] - 1):
+            a, b = points[k, 0], points[k + 1, 0]
+            dx = site_xpos[s, b, 0] - site_xpos[s, a, 0]
+            dy = site_xpos[s, b, 1] - site_xpos[s, a, 1]
+            dz = site_xpos[s, b, 2] - site_xpos[s, a, 2]
+            length += math.sqrt(dx * dx + dy * dy + dz * dz)
         L[s, m] = length
 
 
@@ -180,6 +198,9 @@ def path_generalized_force(s, site_xpos, points, start, fn, qpos, xpos, xmat, jo
     adds its location's rate to its coordinate's dof (points[k, 4])."""
     for d in range(out.shape[1]):
         out[s, d] = 0.0
+    if fn.shape[0] == 0:  # no conditional or moving point (path_lengths)
+        _site_path_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out)
+        return
     for m in range(start.shape[0] - 1):
         f = force[m]
         a = -1
@@ -195,17 +216,11 @@ def path_generalized_force(s, site_xpos, points, start, fn, qpos, xpos, xmat, jo
             ax, ay, az, rax, ray, raz = bx, by, bz, rbx, rby, rbz
 
 
-@njit(cache=True)
-def _segment_force(s, ka, kb, ax, ay, az, bx, by, bz, rax, ray, raz, rbx, rby, rbz, points, joints, moves, xanchor,
-                   xaxis, f, out):
-    """path_generalized_force's share of the segment from point ka (at a; a moving point's location rate ra) to
-    point kb (at b, rate rb)."""
-    ba, bb = points[ka, 1], points[kb, 1]
-    dx, dy, dz = bx - ax, by - ay, bz - az
-    d = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if d <= 0.0:
-        return
-    ux, uy, uz = dx / d, dy / d, dz / d
+@njit(cache=True, inline="always")
+def _joint_share(s, ba, bb, ax, ay, az, bx, by, bz, ux, uy, uz, joints, moves, xanchor, xaxis, f, out):
+    """A segment's pull (force f along its unit vector u, from a on body ba to b on body bb) on each joint that moves
+    one of its points (moves[body, joint]): the point's Jacobian column is axis x (point - anchor) for a hinge and
+    the axis for a slide (joints: (hinge, dof) rows)."""
     for j in range(joints.shape[0]):
         ma, mb = moves[ba, j], moves[bb, j]
         if ma == 0 and mb == 0:
@@ -221,6 +236,38 @@ def _segment_force(s, ka, kb, ax, ay, az, bx, by, bz, rax, ray, raz, rbx, rby, r
         else:
             g = (ux * wx + uy * wy + uz * wz) * (mb - ma)
         out[s, joints[j, 1]] -= f * g
+
+
+@njit(cache=True)
+def _site_path_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out):
+    """path_generalized_force of paths of fixed points only (sites), out[s] zeroed: the same numbers."""
+    for m in range(start.shape[0] - 1):
+        f = force[m]
+        for k in range(start[m], start[m + 1] - 1):
+            a, b = points[k, 0], points[k + 1, 0]
+            ba, bb = points[k, 1], points[k + 1, 1]
+            ax, ay, az = site_xpos[s, a, 0], site_xpos[s, a, 1], site_xpos[s, a, 2]
+            bx, by, bz = site_xpos[s, b, 0], site_xpos[s, b, 1], site_xpos[s, b, 2]
+            dx, dy, dz = bx - ax, by - ay, bz - az
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if d <= 0.0:
+                continue
+            ux, uy, uz = dx / d, dy / d, dz / d
+            _joint_share(s, ba, bb, ax, ay, az, bx, by, bz, ux, uy, uz, joints, moves, xanchor, xaxis, f, out)
+
+
+@njit(cache=True)
+def _segment_force(s, ka, kb, ax, ay, az, bx, by, bz, rax, ray, raz, rbx, rby, rbz, points, joints, moves, xanchor,
+                   xaxis, f, out):
+    """path_generalized_force's share of the segment from point ka (at a; a moving point's location rate ra) to
+    point kb (at b, rate rb)."""
+    ba, bb = points[ka, 1], points[kb, 1]
+    dx, dy, dz = bx - ax, by - ay, bz - az
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if d <= 0.0:
+        return
+    ux, uy, uz = dx / d, dy / d, dz / d
+    _joint_share(s, ba, bb, ax, ay, az, bx, by, bz, ux, uy, uz, joints, moves, xanchor, xaxis, f, out)
     if points[kb, 2] == MOVING_POINT:
         out[s, points[kb, 4]] -= f * (ux * rbx + uy * rby + uz * rbz)
     if points[ka, 2] == MOVING_POINT:
