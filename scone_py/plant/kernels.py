@@ -13,7 +13,7 @@ from scone_py.devices import laws as dev
 from scone_py.model import contact as hc
 from scone_py.model import limits as lim
 from scone_py.model import muscles as mus
-from scone_py.model.mjcf import CONDITIONAL_POINT, MOVING_POINT, PlantModel
+from scone_py.model.mjcf import CONDITIONAL_POINT, FIXED_POINT, MOVING_POINT, PlantModel
 
 
 @njit(cache=True)
@@ -147,18 +147,24 @@ def _point_at(s, k, points, fn, qpos, site_xpos, xpos, xmat):
 def path_lengths(s, site_xpos, points, start, fn, qpos, xpos, xmat, L):
     """MTU length [m] of each muscle of simulation s into L[s]: the sum of the distances between its path's
     consecutive active via points (MuJoCo's spatial-tendon length for paths of sites; conditional and moving
-    points as OpenSim's, see _point_active and _point_at)."""
-    if fn.shape[0] == 0:  # no conditional or moving point: the same sums without asking each point's kind
-        _site_path_lengths(s, site_xpos, points, start, L)
-        return
+    points as OpenSim's, see _point_active and _point_at). A path of fixed points only takes the sites' loop
+    (_site_length: the same numbers, without asking each point's kind; benchmarks/path_kernel.py)."""
     for m in range(start.shape[0] - 1):
+        if fn.shape[0] == 0 or _sites_only(points, start[m], start[m + 1]):
+            L[s, m] = _site_length(s, site_xpos, points, start[m], start[m + 1])
+            continue
         length = 0.0
         first = True
         ax = ay = az = 0.0
         for k in range(start[m], start[m + 1]):
-            if not _point_active(s, k, points, fn, qpos):
+            kind = points[k, 2]
+            if kind == CONDITIONAL_POINT and not _point_active(s, k, points, fn, qpos):
                 continue
-            bx, by, bz, _, _, _ = _point_at(s, k, points, fn, qpos, site_xpos, xpos, xmat)
+            if kind == MOVING_POINT:
+                bx, by, bz, _, _, _ = _point_at(s, k, points, fn, qpos, site_xpos, xpos, xmat)
+            else:  # a site (the helpers' calls cost more than the point: benchmarks/path_kernel.py)
+                site = points[k, 0]
+                bx, by, bz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
             if not first:
                 dx, dy, dz = bx - ax, by - ay, bz - az
                 length += math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -167,19 +173,26 @@ def path_lengths(s, site_xpos, points, start, fn, qpos, xpos, xmat, L):
         L[s, m] = length
 
 
-@njit(cache=True)
-def _site_path_lengths(s, site_xpos, points, start, L):
-    """path_lengths of paths of fixed points only (sites): the same numbers, about a fifth of a study's plant step
-    faster than the general loop (docs/performance.md)."""
-    for m in range(start.shape[0] - 1):
-        length = 0.0
-        for k in range(start[m], start[m + 1] - 1):
-            a, b = points[k, 0], points[k + 1, 0]
-            dx = site_xpos[s, b, 0] - site_xpos[s, a, 0]
-            dy = site_xpos[s, b, 1] - site_xpos[s, a, 1]
-            dz = site_xpos[s, b, 2] - site_xpos[s, a, 2]
-            length += math.sqrt(dx * dx + dy * dy + dz * dz)
-        L[s, m] = length
+@njit(cache=True, inline="always")
+def _sites_only(points, first, end):
+    """Whether path points first..end-1 are all fixed points (sites)."""
+    for k in range(first, end):
+        if points[k, 2] != FIXED_POINT:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _site_length(s, site_xpos, points, first, end):
+    """The length of a path of the sites of points first..end-1: the sum of its segments' lengths."""
+    length = 0.0
+    for k in range(first, end - 1):
+        a, b = points[k, 0], points[k + 1, 0]
+        dx = site_xpos[s, b, 0] - site_xpos[s, a, 0]
+        dy = site_xpos[s, b, 1] - site_xpos[s, a, 1]
+        dz = site_xpos[s, b, 2] - site_xpos[s, a, 2]
+        length += math.sqrt(dx * dx + dy * dy + dz * dz)
+    return length
 
 
 @njit(cache=True)
@@ -198,17 +211,23 @@ def path_generalized_force(s, site_xpos, points, start, fn, qpos, xpos, xmat, jo
     adds its location's rate to its coordinate's dof (points[k, 4])."""
     for d in range(out.shape[1]):
         out[s, d] = 0.0
-    if fn.shape[0] == 0:  # no conditional or moving point (path_lengths)
-        _site_path_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out)
-        return
     for m in range(start.shape[0] - 1):
         f = force[m]
+        if fn.shape[0] == 0 or _sites_only(points, start[m], start[m + 1]):  # the sites' loop (path_lengths)
+            _site_force(s, site_xpos, points, start[m], start[m + 1], joints, moves, xanchor, xaxis, f, out)
+            continue
         a = -1
         ax = ay = az = rax = ray = raz = 0.0
         for kb in range(start[m], start[m + 1]):
-            if not _point_active(s, kb, points, fn, qpos):
+            kind = points[kb, 2]
+            if kind == CONDITIONAL_POINT and not _point_active(s, kb, points, fn, qpos):
                 continue
-            bx, by, bz, rbx, rby, rbz = _point_at(s, kb, points, fn, qpos, site_xpos, xpos, xmat)
+            if kind == MOVING_POINT:
+                bx, by, bz, rbx, rby, rbz = _point_at(s, kb, points, fn, qpos, site_xpos, xpos, xmat)
+            else:
+                site = points[kb, 0]
+                bx, by, bz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
+                rbx = rby = rbz = 0.0
             if a >= 0:
                 _segment_force(s, a, kb, ax, ay, az, bx, by, bz, rax, ray, raz, rbx, rby, rbz, points, joints,
                                moves, xanchor, xaxis, f, out)
@@ -238,22 +257,20 @@ def _joint_share(s, ba, bb, ax, ay, az, bx, by, bz, ux, uy, uz, joints, moves, x
         out[s, joints[j, 1]] -= f * g
 
 
-@njit(cache=True)
-def _site_path_force(s, site_xpos, points, start, joints, moves, xanchor, xaxis, force, out):
-    """path_generalized_force of paths of fixed points only (sites), out[s] zeroed: the same numbers."""
-    for m in range(start.shape[0] - 1):
-        f = force[m]
-        for k in range(start[m], start[m + 1] - 1):
-            a, b = points[k, 0], points[k + 1, 0]
-            ba, bb = points[k, 1], points[k + 1, 1]
-            ax, ay, az = site_xpos[s, a, 0], site_xpos[s, a, 1], site_xpos[s, a, 2]
-            bx, by, bz = site_xpos[s, b, 0], site_xpos[s, b, 1], site_xpos[s, b, 2]
-            dx, dy, dz = bx - ax, by - ay, bz - az
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if d <= 0.0:
-                continue
-            ux, uy, uz = dx / d, dy / d, dz / d
-            _joint_share(s, ba, bb, ax, ay, az, bx, by, bz, ux, uy, uz, joints, moves, xanchor, xaxis, f, out)
+@njit(cache=True, inline="always")
+def _site_force(s, site_xpos, points, first, end, joints, moves, xanchor, xaxis, f, out):
+    """path_generalized_force's share of one path of the sites of points first..end-1 (tendon force f)."""
+    for k in range(first, end - 1):
+        a, b = points[k, 0], points[k + 1, 0]
+        ba, bb = points[k, 1], points[k + 1, 1]
+        ax, ay, az = site_xpos[s, a, 0], site_xpos[s, a, 1], site_xpos[s, a, 2]
+        bx, by, bz = site_xpos[s, b, 0], site_xpos[s, b, 1], site_xpos[s, b, 2]
+        dx, dy, dz = bx - ax, by - ay, bz - az
+        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if d <= 0.0:
+            continue
+        ux, uy, uz = dx / d, dy / d, dz / d
+        _joint_share(s, ba, bb, ax, ay, az, bx, by, bz, ux, uy, uz, joints, moves, xanchor, xaxis, f, out)
 
 
 @njit(cache=True)
