@@ -228,9 +228,15 @@ def path_generalized_force(s, site_xpos, points, start, fn, qpos, xpos, xmat, jo
                 site = points[kb, 0]
                 bx, by, bz = site_xpos[s, site, 0], site_xpos[s, site, 1], site_xpos[s, site, 2]
                 rbx = rby = rbz = 0.0
-            if a >= 0:
+            if a >= 0 and (kind == MOVING_POINT or points[a, 2] == MOVING_POINT):
                 _segment_force(s, a, kb, ax, ay, az, bx, by, bz, rax, ray, raz, rbx, rby, rbz, points, joints,
                                moves, xanchor, xaxis, f, out)
+            elif a >= 0:  # between two sites: their pull on the joints (the helper's call costs more)
+                dx, dy, dz = bx - ax, by - ay, bz - az
+                d = math.sqrt(dx * dx + dy * dy + dz * dz)
+                if d > 0.0:
+                    _joint_share(s, points[a, 1], points[kb, 1], ax, ay, az, bx, by, bz, dx / d, dy / d, dz / d,
+                                 joints, moves, xanchor, xaxis, f, out)
             a = kb
             ax, ay, az, rax, ray, raz = bx, by, bz, rbx, rby, rbz
 
