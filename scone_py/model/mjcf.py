@@ -298,13 +298,13 @@ def joint_couplings(m: mujoco.MjModel) -> list[tuple[int, int, np.ndarray]]:
             and int(m.eq_obj2id[i]) >= 0 and m.eq_active0[i]]
 
 
-def onto_coordinates(m: mujoco.MjModel, qpos: np.ndarray, force: np.ndarray) -> np.ndarray:
+def onto_coordinates(m: mujoco.MjModel, qpos: np.ndarray, force: np.ndarray, couplings=None) -> np.ndarray:
     """Generalised forces (last axis the model's dofs) with each coupled joint's share moved onto the joint it follows:
     the coordinate's force is its own plus the coupled joint's times dy/dx (the virtual work of a coupled slide,
     y = p(x), is F_y dy = F_y p'(x) dx), as an OpenSim coordinate's generalised force includes its joint's
     translations that are functions of it. The coupled joints' entries are left as they were."""
     out = np.array(force, dtype=float, copy=True)
-    for j1, j2, coef in joint_couplings(m):
+    for j1, j2, coef in joint_couplings(m) if couplings is None else couplings:
         out[..., int(m.jnt_dofadr[j2])] += _slope(_followed(m, qpos, j2), coef) * force[..., int(m.jnt_dofadr[j1])]
     return out
 

@@ -82,8 +82,10 @@ class Plant:
         paths = model.paths if mj is not model.mj else None
         #: muscle paths computed by the kernel (mjcf.MusclePaths), or None: MuJoCo's tendons
         self.paths = paths
-        #: whether joints follow others (joint equality constraints: muscle_moment moves their share)
-        self.coupled = bool(joint_couplings(mj))
+        #: the joint equality constraints that make joints follow others (mjcf.joint_couplings), found once;
+        #: ``coupled``: whether there are any (muscle_moment moves their share onto the coordinates)
+        self.couplings = joint_couplings(mj)
+        self.coupled = bool(self.couplings)
         self._path_pts = paths.points if paths else np.zeros((0, len(POINT_COLUMNS)), dtype=np.int64)
         self._path_start = paths.start if paths else np.zeros(0, dtype=np.int64)
         self._path_jnt = paths.joints if paths else np.zeros((0, 2), dtype=np.int64)
@@ -403,7 +405,7 @@ class Plant:
         does; the following joints' own entries are their forces as they were."""
         out = self._dof_muscle_moment()
         if self.coupled:
-            out = onto_coordinates(self.mj, self.qpos, out)
+            out = onto_coordinates(self.mj, self.qpos, out, self.couplings)
         return out
 
     def _dof_muscle_moment(self) -> np.ndarray:

@@ -696,9 +696,7 @@ class BatchSimulation:
         a sum over the joints, as MechanicalWork's, counts each share once)."""
         out = self._at_dof(self.plant.muscle_moment())
         if self.plant.coupled:
-            from scone_py.model.mjcf import joint_couplings
-
-            out[:, [j1 for j1, _, _ in joint_couplings(self.plant.mj)]] = 0.0
+            out[:, [j1 for j1, _, _ in self.plant.couplings]] = 0.0
         return out
 
     def _at_qpos(self, a: np.ndarray) -> np.ndarray:
