@@ -81,10 +81,14 @@ class LocalBackend:
 
 def _share_cores(active, cores: int) -> None:
     """A pool worker's start: its optimisations' generations take their threads from the pool's cores
-    (scone_py.optim.cores), so that the cores of finished runs go to the runs still under way."""
+    (scone_py.optim.cores), so that the cores of finished runs go to the runs still under way. A worker between
+    runs ignores Ctrl-C (the sweep's process ends the pool; a busy worker saves its round: sweep.execute_run)."""
+    import signal
+
     from scone_py.optim import cores as share
 
     share.SHARE = share.CoreShare(active, cores)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _counted(task, spec, run, runs_dir):

@@ -387,6 +387,7 @@ def test_sigterm_to_a_background_sweep_saves_the_round_and_its_session(tmp_path,
     os.killpg(p.pid, signal.SIGTERM)  # the sweep and its pool workers, as `kill -TERM -- -PGID` does
     out, _ = p.communicate(timeout=120)
     assert p.returncode == 130, out
+    assert "Traceback" not in out, out
     time.sleep(2)
     assert {d.name for d in folder.glob("runs/*")} == started  # no worker went on to the next queued run
     round_dir = history.parent.parent
@@ -569,6 +570,38 @@ def test_a_pool_shares_its_cores_among_the_runs_under_way(tmp_path):
     assert [e for _, e in rows] == [None] * 3
     for row, _ in rows:
         assert row["cores"] == 2 and 1 <= row["active"] <= 2 and row["threads"] == 2 // row["active"]
+
+
+def _pool_signals(spec, run, runs_dir):
+    """A pool worker's signal handlers: between runs, in a run (sweep.execute_run's), after it."""
+    import signal
+
+    from scone_py.studies import sweep
+
+    def names():
+        return [getattr(h, "__name__", str(h)) for h in map(signal.getsignal, (signal.SIGINT, signal.SIGTERM))]
+
+    idle = names()
+    sweep.stop_on_signals()
+    running = names()
+    sweep._idle_in_pool()
+    return {"idle": idle, "running": running, "after": names()}
+
+
+def test_an_idle_pool_worker_leaves_ctrl_c_to_the_sweep(tmp_path):
+    """Ctrl-C reaches every process of the terminal's group: a pool worker between runs ignores it (the sweep's
+    process ends the pool; no traceback from each idle worker), a worker in a run saves its round on it."""
+    import signal
+
+    spec = load_spec(write(tmp_path / "tiny.scone", TINY))
+    rows = []
+    LocalBackend(2, 1, log=lambda m: None).run_all(_pool_signals, spec, spec.runs()[:2], tmp_path, 0,
+                                                   lambda run, row, error, attempt: rows.append((row, error)))
+    assert [e for _, e in rows] == [None, None]
+    for row, _ in rows:
+        assert row["idle"][0] == row["after"][0] == str(signal.SIG_IGN)
+        assert row["running"] == ["default_int_handler", "_raise_interrupt"]
+        assert row["after"][1] == str(signal.SIG_DFL)
 
 
 def test_the_command_line_runs_several_sweep_files_in_turn(tmp_path, monkeypatch, capsys):
