@@ -384,6 +384,7 @@ class installed:
         with _install_lock:
             if _installed_count == 0:
                 mujoco.set_mjcb_control(callback.ctypes)
+                _set_quiet_clock(True)
             _installed_count += 1
         return self
 
@@ -393,4 +394,22 @@ class installed:
             _installed_count -= 1
             if _installed_count == 0:
                 mujoco.set_mjcb_control(None)
+                _set_quiet_clock(False)
         return False
+
+
+_clock_set = False  #: whether installed set MuJoCo's clock (and so removes it)
+
+
+def _set_quiet_clock(on: bool) -> None:
+    """MuJoCo's profiler clock reads 0 while plants step (scone_py.plant.clock), where the user has set none."""
+    global _clock_set
+    if on:
+        if mujoco.get_mjcb_time() is None:
+            from scone_py.plant.clock import zero_clock
+
+            mujoco.set_mjcb_time(zero_clock.ctypes)
+            _clock_set = True
+    elif _clock_set:
+        mujoco.set_mjcb_time(None)
+        _clock_set = False

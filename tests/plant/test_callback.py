@@ -76,6 +76,33 @@ def test_another_mjdata_stepped_while_the_callback_is_installed_is_left_alone(mo
     assert np.all(d2.ctrl == 50.0)
 
 
+def test_mujocos_profiler_clock_reads_zero_while_plants_step_and_a_users_clock_is_kept(model):
+    """MuJoCo 4 reads the system clock for mjData.timer about a dozen times a step where no mjcb_time is set (5-10 %
+    of a walk, docs/performance.md); the plant installs a clock that reads 0 while it steps, and removes it after,
+    unless the user has set a clock, which stays."""
+    d = mujoco.MjData(model.mj)
+    d.qpos[1] = 0.94
+    assert mujoco.get_mjcb_time() is None
+    with cb.installed():
+        assert mujoco.get_mjcb_time() is not None
+        mujoco.mj_step(model.mj, d, nstep=20)
+    assert mujoco.get_mjcb_time() is None
+    assert d.timer[mujoco.mjtTimer.mjTIMER_STEP].number == 20 and d.timer[mujoco.mjtTimer.mjTIMER_STEP].duration == 0
+    calls = []
+
+    def users_clock():
+        calls.append(1)
+        return float(len(calls))
+
+    mujoco.set_mjcb_time(users_clock)
+    try:
+        with cb.installed():
+            mujoco.mj_step(model.mj, d, nstep=2)
+        assert mujoco.get_mjcb_time() is users_clock and calls
+    finally:
+        mujoco.set_mjcb_time(None)
+
+
 def test_field_offsets_hold_this_models_pointers(model):
     assert cb.fits(model.mj)
     d = mujoco.MjData(model.mj)
