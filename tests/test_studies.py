@@ -86,6 +86,9 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "equinus_negative_stiffness_afo/case2_gas_force.sweep": (2, 1, "per_seed", None, None),
              "equinus_negative_stiffness_afo/unimpaired_f0914.sweep": (3, 1, "along_values", "cost_of_transport",
                                                                         2),
+             # Case 1 and Case 2 on the thesis's model in the thesis's steps, from step 1's best made per side
+             "equinus_negative_stiffness_afo/case1_f0914.sweep": (5, 1, "along_values", "cost_of_transport", 2),
+             "equinus_negative_stiffness_afo/case2_f0914.sweep": (4, 1, "along_values", None, None),
              # the AFO runs on each case's deepest walking level: moment and force laws each on and off (from the
              # level's gait, and from the AFO's masses reached in thirds), and the controlled runs of its parts
              **{f"equinus_negative_stiffness_afo/afo_{kind}_case{c}.sweep": (4, 1, "per_seed", "cost_of_transport", 2)
@@ -256,6 +259,31 @@ def test_the_seed001_table_in_the_docs_is_derived_from_the_committed_rounds():
         summary = folder / "runs" / r["run"] / "summary.json"
         if int(r["round"]) == spec.rounds and summary.is_file():
             assert json.loads(summary.read_text())["fitness"] == r["fitness"]
+
+
+def test_the_seed001_fixed_controller_table_is_derived_from_its_committed_csv():
+    """docs/studies/afo_stiffness_pf_weakness.md's fixed-controller table is fixed_controller.py's table of the
+    committed comparison/fixed_controller.csv: every best round-2 gait at each of the sweep's 8 stiffnesses, and
+    each gait at its own stiffness gives the fitness comparison/rounds.csv records for it (within the refit
+    tolerance: the CSV was simulated on one machine)."""
+    from scone_py.core.environment import REFIT_TOLERANCE
+
+    fixed = _study_script(STUDIES / "afo_stiffness_pf_weakness" / "fixed_controller.py", "seed001_fixed_controller")
+    rows = fixed.load()
+    best = fixed.best_round2(fixed.compare.load_rows(evaluate=False))
+    assert len(rows) == len(best) ** 2 == 64
+    for r in rows:
+        assert r["gait"] == best[r["gait_stiffness"]]["run"]
+        if r["stiffness"] == r["gait_stiffness"]:
+            recorded = best[r["gait_stiffness"]]["fitness"]
+            assert abs(r["fitness"] - recorded) <= REFIT_TOLERANCE * abs(recorded) and not r["fell"]
+    doc = fixed.compare.DOC.read_text()
+    block = doc[doc.index(fixed.BEGIN) + len(fixed.BEGIN):doc.index(fixed.END)]
+    assert block == "\n" + fixed.table(rows)
+    # the finding the docs state: the gaits that walk at several stiffnesses lose dorsiflexion with stiffness
+    for g in fixed.lines(rows):
+        if len(g["walks"]) >= 3:
+            assert g["dorsiflexion"]["slope"] < 0
 
 
 def test_a_committed_seed001_round_reevaluates_to_its_recorded_fitness():

@@ -634,15 +634,15 @@ def run_rounds(spec: SweepSpec, run: Run, run_dir: Path, log=None) -> dict:
     return summarize_run(spec, run, run_dir, previous)
 
 
-def evaluate_row(config: Path, par: Path) -> dict:
+def evaluate_row(config: Path, par: Path, overrides: list[str] | None = None) -> dict:
     """Fitness, the simulated time [s] and whether it ended early (``fell``), every measure's raw value
     (``measure.<name>...``), the gait parameters (with the cost of transport) and each side's seed features
-    (``r.peak_ankle_dorsiflexion`` ...) of ``par`` simulated on ``config``."""
+    (``r.peak_ankle_dorsiflexion`` ...) of ``par`` simulated on ``config`` (with ``overrides``, key.path=value)."""
     from scone_py.analysis.inverse_dynamics import model_info
     from scone_py.analysis.report import analyze
     from scone_py.api import evaluate
 
-    ev = evaluate(config, par=par)
+    ev = evaluate(config, par=par, overrides=overrides)
     row: dict = {"fitness": ev.fitness, "sim_time": ev.sim_time, "fell": ev.fell}
     (top, tree), = ev.measures.items()
     row["measure." + top] = tree["raw"]
