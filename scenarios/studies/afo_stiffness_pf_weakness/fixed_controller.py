@@ -12,7 +12,7 @@ response.
 
 The table goes into docs/studies/afo_stiffness_pf_weakness.md between its markers, the numbers into
 comparison/fixed_controller.csv (a test re-derives the table from it). Run from anywhere after the sweep:
-python scenarios/studies/afo_stiffness_pf_weakness/fixed_controller.py
+python scenarios/studies/afo_stiffness_pf_weakness/fixed_controller.py [--table-only]
 """
 from __future__ import annotations
 
@@ -69,7 +69,8 @@ def load() -> list[dict]:
 
 
 def lines(rows: list[dict]) -> list[dict]:
-    """Per gait, the dorsiflexion and knee-extension lines over the stiffnesses at which it walks the 10 s."""
+    """Per gait, the lines of the cost of transport, the dorsiflexion and the knee extension over the stiffnesses at
+    which it walks the 10 s."""
     from scone_py.analysis.fits import fit_rows
 
     out = []
@@ -78,7 +79,8 @@ def lines(rows: list[dict]) -> list[dict]:
         walks = [r for r in mine if not r["fell"]]
         flipped = [{**r, KNEE: -r[KNEE]} for r in walks]  # the thesis's sign: extension positive
         out.append({"gait_stiffness": k, "gait": mine[0]["gait"], "walks": [r["stiffness"] for r in walks],
-                    "of": len(mine), "dorsiflexion": fit_rows(walks, "stiffness", DORSIFLEXION, 1),
+                    "of": len(mine), "cot": fit_rows(walks, "stiffness", "cost_of_transport", 1),
+                    "dorsiflexion": fit_rows(walks, "stiffness", DORSIFLEXION, 1),
                     "knee_extension": fit_rows(flipped, "stiffness", KNEE, 1)})
     return out
 
@@ -91,8 +93,9 @@ def _num(value, digits: int = 3) -> str:
 
 def table(rows: list[dict]) -> str:
     """Markdown: per gait, where it walks and its two lines; then the sweep's own (re-optimised) lines."""
-    out = ["| gait (best round 2 at) | walks 10 s at (N m/deg) | peak dorsiflexion: slope (deg per N m/deg), R^2 "
-           "| peak knee extension in stance: slope (deg per N m/deg), R^2 |", "|---|---|---|---|"]
+    out = ["| gait (best round 2 at) | walks 10 s at (N m/deg) | CoT: slope (J/(kg m) per N m/deg), R^2 "
+           "| peak dorsiflexion: slope (deg per N m/deg), R^2 "
+           "| peak knee extension in stance: slope (deg per N m/deg), R^2 |", "|---|---|---|---|---|"]
 
     def fitted(f: dict) -> str:
         return f"{_num(f.get('slope'))}, {_num(f.get('r2'))}" if f.get("coefficients") is not None else "-"
@@ -100,11 +103,13 @@ def table(rows: list[dict]) -> str:
     for g in lines(rows):
         walks = " ".join(f"{s:g}" for s in g["walks"]) or "none"
         out.append(f"| {g['gait_stiffness']:g} N m/deg ({g['gait']}) | {walks} ({len(g['walks'])} of {g['of']}) "
-                   f"| {fitted(g['dorsiflexion'])} | {fitted(g['knee_extension'])} |")
+                   f"| {fitted(g['cot'])} | {fitted(g['dorsiflexion'])} | {fitted(g['knee_extension'])} |")
     sweep = compare.analysis(compare.load_rows(evaluate=False))["rounds"]["2"]
-    out.append(f"| the sweep, re-optimised at each stiffness (round 2) | | {fitted(sweep['dorsiflexion'])} "
+    out.append(f"| the sweep, re-optimised at each stiffness (round 2) | | (quadratic: optimum "
+               f"{_num(sweep['cot'].get('optimum'))}) | {fitted(sweep['dorsiflexion'])} "
                f"| {fitted(sweep['knee_extension'])} |")
-    out.append(f"| the thesis (001 Table 3.3) | | {_num(compare.THESIS['dorsiflexion'][0])}, "
+    out.append(f"| the thesis (001 Tables 3.1, 3.3) | | (quadratic: optimum {_num(compare.THESIS['optimum'])}) "
+               f"| {_num(compare.THESIS['dorsiflexion'][0])}, "
                f"{_num(compare.THESIS['dorsiflexion'][1])} | {_num(compare.THESIS['knee_extension'][0])}, "
                f"{_num(compare.THESIS['knee_extension'][1])} |")
     return "\n".join(out) + "\n"
@@ -113,7 +118,8 @@ def table(rows: list[dict]) -> str:
 def main() -> None:
     from scone_py.studies.report import replace_marked
 
-    simulate()
+    if "--table-only" not in sys.argv:
+        simulate()
     replace_marked(compare.DOC, BEGIN, END, table(load()))
     print(table(load()))
 
