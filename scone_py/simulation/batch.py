@@ -172,6 +172,7 @@ class BatchSimulation:
         # moments are read while they are being built)
         self._needs_limit_torque, self._needs_muscle_moment, self._needs_com_velocity = True, False, False
         self._inputs_cache = None  # (frame and what is read, the measures' Inputs of that frame)
+        self._body_queries = _weak_methods(self, ("body_point", "body_com_offset", "body_rotation"))
         # made on first use (None until then)
         self._body_ids = None
         self._gate_since = None
@@ -683,10 +684,9 @@ class BatchSimulation:
         x = Inputs(self.time, self.subtree_com[:, self.root_body].copy(), self.leg_load(),
                       pl.xipos[:, self.foot_bodies], self._at_qpos(pl.qpos), self._at_dof(pl.qvel),
                       self._at_dof(self.qacc), limit, pl.excitation.copy(), pl.activation.copy(),
-                      pl.muscle_out.reshape(pl.nsim, pl.n_muscles, pl.muscle_out.shape[-1]), grf, cop, self.body_point,
-                      self._coordinate_moment() if self._needs_muscle_moment else None,
-                      self.com_velocity() if self._needs_com_velocity else None,
-                      self.body_com_offset, self.body_rotation)
+                      pl.muscle_out.reshape(pl.nsim, pl.n_muscles, pl.muscle_out.shape[-1]), grf, cop,
+                      self._body_queries[0], self._coordinate_moment() if self._needs_muscle_moment else None,
+                      self.com_velocity() if self._needs_com_velocity else None, *self._body_queries[1:])
         self._inputs_cache = (key, x)
         return x
 
@@ -894,3 +894,22 @@ class BatchSimulation:
             if self._compiled is not None:
                 self._compiled.finish_run()
         return self.trajectory
+
+
+def _weak_methods(obj, names: tuple[str, ...]) -> tuple:
+    """Callables for obj's methods ``names`` that hold obj weakly. The measures' Inputs of a frame carries them, and
+    the simulation keeps its last Inputs: with bound methods that would be a reference cycle, which leaves a finished
+    simulation (its MuJoCo data and plant arrays, hundreds of MB a CMA-ES generation) to the cyclic garbage collector,
+    which runs by object counts, not by memory: a long optimisation's memory grew by GBs (2026-12-25)."""
+    import weakref
+
+    ref = weakref.ref(obj)
+
+    def method(name: str):
+        def call(*args):
+            return getattr(ref(), name)(*args)
+
+        call.__name__ = name
+        return call
+
+    return tuple(method(n) for n in names)

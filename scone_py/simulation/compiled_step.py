@@ -18,6 +18,8 @@ other measures) keeps the Python step; :func:`why_not` says why.
 """
 from __future__ import annotations
 
+import weakref
+
 import mujoco
 import numpy as np
 from numba import njit
@@ -118,8 +120,13 @@ class CompiledStep:
     """The kernel's tables for one BatchSimulation (see the module's docstring); ``after_step()`` is one control
     step's work after the plant's step and sensor update."""
 
+    @property
+    def sim(self):
+        """The BatchSimulation these tables are of (held weakly)."""
+        return self._sim()
+
     def __init__(self, sim):
-        self.sim = sim
+        self._sim = weakref.ref(sim)  # the simulation holds this object: no reference cycle (batch._weak_methods)
         pl = sim.plant
         nsim = pl.nsim
         self.n_rows = int(round(sim.max_duration / sim.control_step)) + 2

@@ -29,6 +29,8 @@ their units are listed in ``docs/storage.md``:
 """
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from numba import njit
 
@@ -231,10 +233,15 @@ def mj_forward_address() -> int | None:
 class Recorder:
     """Samples SCONE's channels of all simulations of a batch at ``frequency`` [Hz]."""
 
+    @property
+    def sim(self):
+        """The BatchSimulation recorded (held weakly)."""
+        return self._sim()
+
     def __init__(self, sim, frequency: float = 100.0):
         # made on first use (None until then)
         self._scratch = None
-        self.sim = sim
+        self._sim = weakref.ref(sim)  # the simulation holds its recorder: no reference cycle (batch._weak_methods)
         self.period = 1.0 / float(frequency)
         self.next_time = 0.0
         self.names = self._names()

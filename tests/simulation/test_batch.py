@@ -316,3 +316,25 @@ def test_a_deactivation_rate_above_the_activation_rate_is_a_located_error(scone_
     with pytest.raises(SconeError) as e:
         BatchSimulation(f, [None])
     assert "deactivation_rate (200) above activation_rate (100)" in e.value.message and e.value.loc.line > 20
+
+
+@pytest.mark.parametrize("compiled_step, record", [(True, None), (True, 100), (False, 100)])
+def test_a_finished_simulation_is_freed_without_the_cyclic_collector(means, compiled_step, record):
+    """A simulation, its plant, its compiled step and its recorder hold no reference cycle: dropping the last
+    reference frees its MuJoCo data and arrays at once. (With the measures' Inputs holding bound methods and the
+    compiled step and recorder holding the simulation, every CMA-ES generation's simulations waited for the cyclic
+    collector, which runs by object counts: a resumed seed-002 run grew by 20-50 MB a generation, a sweep's process
+    to 3.4 GB, 2026-12-25.)"""
+    import gc
+    import weakref
+
+    sim = BatchSimulation(SCENARIO, [means, means], compiled_step=compiled_step, record=record)
+    sim.run(0.2)
+    sim.inputs()  # the measures' Inputs of the last frame, cached by the simulation
+    refs = [weakref.ref(o) for o in (sim, sim.plant, sim.plant.batch)]
+    gc.disable()
+    try:
+        del sim
+        assert [r() for r in refs] == [None, None, None]
+    finally:
+        gc.enable()
