@@ -214,6 +214,28 @@ def test_the_figure_2_6_controller_with_the_mapped_healthy_gait_walks_that_gait(
     assert not a.fell and b.fitness == a.fitness
 
 
+def test_the_f0914_chains_start_from_step_1s_gait_written_per_side(tmp_path):
+    """Seed 002 on the thesis's model: init/f0914_unimpaired_asymmetric.par, the start of case1_f0914.sweep and
+    case2_f0914.sweep, is step 1's best gait (unimpaired_f0914.sweep's last level, the thesis's objective) written
+    per side by make_asymmetric_init.py, and on altered_f0914.scone with the asymmetric controller it walks that gait
+    to the last bit (5 s)."""
+    from scone_py.studies.sweep import best_par, load_spec, results_folder, sweep_folder
+
+    study = STUDIES / "equinus_negative_stiffness_afo"
+    module = _study_script(study / "make_asymmetric_init.py", "make_asymmetric_init")
+    spec = load_spec(study / "unimpaired_f0914.sweep")
+    last = spec.runs()[-1]
+    best = best_par(results_folder(sweep_folder(spec, None) / "runs" / last.id / "round1"))
+    per_side = tmp_path / "asym.par"
+    module.main(best, per_side, "altered_f0914.scone")
+    assert per_side.read_text() == (study / "init" / "f0914_unimpaired_asymmetric.par").read_text()
+    short = "CmaOptimizer.SimulationObjective.max_duration=5"
+    a = scone_py.evaluate(scone_py.load(study / "altered_f0914.scone", overrides=[short]), par=best)
+    sc = scone_py.load(study / "altered_f0914.scone", overrides=[short, module.ASYMMETRIC])
+    b = scone_py.evaluate(sc, par=per_side, strict=True)
+    assert not a.fell and b.fitness == a.fitness
+
+
 def test_the_asymmetric_init_walks_the_unimpaired_gait_on_both_sides(tmp_path):
     """Seed 002's asymmetric controller (symmetric = 0: 63 parameters, right and left apart) from the unimpaired
     gait written per side (make_asymmetric_init.py) walks that gait to the last bit (5 s of altered.scone)."""
