@@ -450,7 +450,7 @@ def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
     afo = _study_script(folder / "compare_afo.py", "seed002_compare_afo")  # the AFO runs: its own table (below)
     afo_folders = {f"{stem}_sweep" for _, stems, _, _ in afo.CASES for stem in stems}
     # the runs on the thesis's own model (Human0914, *_f0914 sweeps) have their own table (compare_f0914.py)
-    thesis_model = {p.name for p in folder.glob("*_f0914_sweep")}
+    thesis_model = {p.name for p in folder.glob("*_f0914*_sweep")}
     finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_sweep/runs/*/summary.json")
                       if p.parts[-4] not in afo_folders and p.parts[-4] not in thesis_model)
     listed = sorted(f"{stem}_sweep/runs/{r['run']}" for r in rows[1:]
@@ -475,7 +475,7 @@ def test_the_seed002_thesis_model_table_in_the_docs_is_derived_from_the_committe
     doc = compare.DOC.read_text()
     assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == "\n" + compare.table(rows)
     stems = {chain: stem for chain, stem, _ in compare.CHAINS}
-    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_f0914_sweep/runs/*/summary.json"))
+    finished = sorted(str(p.parent.relative_to(folder)) for p in folder.glob("*_f0914*_sweep/runs/*/summary.json"))
     assert finished and sorted(f"{stems[r['chain']]}_sweep/runs/{r['run']}" for r in rows[1:]) == finished
     for r in rows[1:]:
         summary = folder / f"{stems[r['chain']]}_sweep" / "runs" / r["run"] / "summary.json"

@@ -25,7 +25,10 @@ BEGIN, END = "<!-- compare_f0914.py: table begin -->", "<!-- compare_f0914.py: t
 #: (chain, sweep file stem, what its level is), in the order the runs are made
 CHAINS = (("step 1", "unimpaired_f0914", "the ankle DofMeasure's weight"),
           ("case1", "case1_f0914", "right GAS optimal fibre length [m]"),
-          ("case2", "case2_f0914", "right TA force [N]; GAS, SOL minimum activation"))
+          ("case2", "case2_f0914", "right TA force [N]; GAS, SOL minimum activation"),
+          # the controlled chains: each level with the scenario's own stds around its start (init use_std = 0)
+          ("case1 wide", "case1_f0914_wide", "right GAS optimal fibre length [m]"),
+          ("case2 wide", "case2_f0914_wide", "right TA force [N]; GAS, SOL minimum activation"))
 START = ("SCONE 1.x gait", HERE / "unimpaired_f0914.scone", HERE / "init" / "f0914_gait10.par")
 TEXT = ("chain", "level", "run")
 ANKLE = ("max_plantarflexion", "max_dorsiflexion", "ankle_rom", "ankle_at_initial_contact")
