@@ -92,6 +92,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              # the same with the scenario's own stds around each level's start (init use_std = 0)
              "equinus_negative_stiffness_afo/case1_f0914_wide.sweep": (5, 1, "along_values", "cost_of_transport", 2),
              "equinus_negative_stiffness_afo/case2_f0914_wide.sweep": (4, 1, "along_values", None, None),
+             "equinus_negative_stiffness_afo/case1_f0914_wide_seeds.sweep": (2, 1, "per_seed", None, None),
              # the AFO runs on each case's deepest walking level: moment and force laws each on and off (from the
              # level's gait, and from the AFO's masses reached in thirds), and the controlled runs of its parts
              **{f"equinus_negative_stiffness_afo/afo_{kind}_case{c}.sweep": (4, 1, "per_seed", "cost_of_transport", 2)

@@ -28,7 +28,8 @@ CHAINS = (("step 1", "unimpaired_f0914", "the ankle DofMeasure's weight"),
           ("case2", "case2_f0914", "right TA force [N]; GAS, SOL minimum activation"),
           # the controlled chains: each level with the scenario's own stds around its start (init use_std = 0)
           ("case1 wide", "case1_f0914_wide", "right GAS optimal fibre length [m]"),
-          ("case2 wide", "case2_f0914_wide", "right TA force [N]; GAS, SOL minimum activation"))
+          ("case2 wide", "case2_f0914_wide", "right TA force [N]; GAS, SOL minimum activation"),
+          ("case1 wide seeds", "case1_f0914_wide_seeds", "the seed, at Case 1's first level (0.081 m)"))
 START = ("SCONE 1.x gait", HERE / "unimpaired_f0914.scone", HERE / "init" / "f0914_gait10.par")
 TEXT = ("chain", "level", "run")
 ANKLE = ("max_plantarflexion", "max_dorsiflexion", "ankle_rom", "ankle_at_initial_contact")
@@ -67,7 +68,8 @@ def evaluate_all() -> list[dict]:
             row = afo.condition(found / "config.scone", best_par(found), [], run.id)
             row = checked_row(run.id, row, json.loads(summary.read_text())["fitness"],
                               run_environments(folder / "runs" / run.id))
-            rows.append({"chain": chain, "level": str(next(iter(run.values.values()), "")), "run": run.id, **row})
+            level = str(next(iter(run.values.values()), f"seed {run.seed}"))  # a sweep of seeds: the seed
+            rows.append({"chain": chain, "level": level, "run": run.id, **row})
     return rows
 
 
