@@ -81,14 +81,24 @@ class LocalBackend:
 
 def _share_cores(active, cores: int) -> None:
     """A pool worker's start: its optimisations' generations take their threads from the pool's cores
-    (scone_py.optim.cores), so that the cores of finished runs go to the runs still under way. A worker between
-    runs ignores Ctrl-C (the sweep's process ends the pool; a busy worker saves its round: sweep.execute_run)."""
-    import signal
-
+    (scone_py.optim.cores), so that the cores of finished runs go to the runs still under way; it waits for its
+    first run as between runs (idle_in_pool)."""
     from scone_py.optim import cores as share
 
     share.SHARE = share.CoreShare(active, cores)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    idle_in_pool()
+
+
+def idle_in_pool() -> None:
+    """A pool worker between runs ignores Ctrl-C and a SIGTERM ends it as by default: the sweep's own process ends
+    the pool, without a traceback from each idle worker (a busy worker saves its round: sweep.execute_run sets its
+    handlers for the run and calls this after it). Nothing changes outside a pool worker's main thread."""
+    import signal
+    import threading
+
+    if multiprocessing.parent_process() is not None and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _counted(task, spec, run, runs_dir):

@@ -40,7 +40,7 @@ import numpy as np
 
 from scone_py.core.errors import SconeError
 from scone_py.scenario.registry import BuildContext, Prop, SubBlock, check_keys
-from scone_py.studies.backends import make_backend
+from scone_py.studies.backends import idle_in_pool, make_backend
 
 
 class VaryBlock(SubBlock):
@@ -981,17 +981,4 @@ def execute_run(spec, run, runs_dir: Path) -> dict:
         tb = traceback.extract_tb(e.__traceback__)[-1]
         raise RuntimeError(f"{type(e).__name__}: {e} ({Path(tb.filename).name}:{tb.lineno})") from None
     finally:
-        _idle_in_pool()
-
-
-def _idle_in_pool() -> None:
-    """A pool worker between runs ignores Ctrl-C again, as it did before its first (backends._share_cores), and a
-    SIGTERM ends it as by default: the sweep's own process ends the pool, without a traceback from each idle
-    worker."""
-    import multiprocessing
-    import signal
-    import threading
-
-    if multiprocessing.parent_process() is not None and threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        idle_in_pool()

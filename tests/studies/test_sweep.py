@@ -584,7 +584,7 @@ def _pool_signals(spec, run, runs_dir):
     idle = names()
     sweep.stop_on_signals()
     running = names()
-    sweep._idle_in_pool()
+    sweep.idle_in_pool()
     return {"idle": idle, "running": running, "after": names()}
 
 

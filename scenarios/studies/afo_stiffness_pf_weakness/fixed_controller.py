@@ -34,11 +34,9 @@ DORSIFLEXION, KNEE = "r.peak_ankle_dorsiflexion", "r.peak_knee_extension_stance"
 
 def best_round2(rows: list[dict]) -> dict[float, dict]:
     """Per stiffness, the round-2 row with the best (lowest) fitness."""
-    best: dict[float, dict] = {}
-    for r in rows:
-        if int(r["round"]) == 2 and (r[compare.X] not in best or r["fitness"] < best[r[compare.X]]["fitness"]):
-            best[r[compare.X]] = r
-    return best
+    from scone_py.analysis.fits import best_per_value
+
+    return {r[compare.X]: r for r in best_per_value([r for r in rows if int(r["round"]) == 2], compare.X)}
 
 
 def simulate(log=print) -> list[dict]:
