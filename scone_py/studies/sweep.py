@@ -65,7 +65,8 @@ class FitBlock(SubBlock):
     props = [
         Prop("y", "string", required=True, doc="summary column: fitness, a measure (measure.Effort), a gait "
              "parameter (speed, cost_of_transport) or a side's feature (r.peak_ankle_dorsiflexion)"),
-        Prop("x", "string", "", doc="the varied property's name (default: the first Vary)"),
+        Prop("x", "string", "", doc="the varied property's name (default: the first Vary with more than one "
+             "numeric value)"),
         Prop("degree", "int", 2, doc="polynomial degree: 2 (seeds 001/003), 3 (seed 004), 1 (slopes)"),
         Prop("target", "number", None, doc="report where the fit reaches this value (seed 004's normative "
              "values)"),
@@ -240,9 +241,10 @@ def load_spec(path: str | Path) -> SweepSpec:
         raise sweep.child_node("chain").error("chain = along_values needs a Vary block (its values are the levels)",
                                               at_key=True)
     fits = []
+    default_x = _default_fit_x(varied)
     for block in v.Fit or []:
         f = dataclasses.asdict(block.settings)
-        f["x"] = f["x"] or (varied[0][0] if varied else "")
+        f["x"] = f["x"] or default_x
         var = next((x for x in varied if x[0] == f["x"]), None)
         if var is None:
             raise block.node.error(f"Fit x = {f['x'] or '?'} is not a varied property",
@@ -251,8 +253,8 @@ def load_spec(path: str | Path) -> SweepSpec:
         if not all(isinstance(x, float) for x in var[2]):
             raise block.node.error(f"Fit x = {f['x']}: the values are not numbers", at_key=True)
         fits.append(f)
-    if not fits and varied and all(isinstance(x, float) for x in varied[0][2]):
-        fits.append({"x": varied[0][0], "y": "cost_of_transport", "degree": 2, "target": None, "use": "best",
+    if not fits and varied and all(isinstance(x, float) for x in _vary(varied, default_x)[2]):
+        fits.append({"x": default_x, "y": "cost_of_transport", "degree": 2, "target": None, "use": "best",
                      "x_min": None, "x_max": None})
     seeds = [int(s) for s in v.random_seeds]
     if not seeds:
@@ -696,6 +698,19 @@ def _write_manifest(folder: Path, spec: SweepSpec, runs: list[Run], status: dict
            "overrides": spec.overrides, "fits": spec.fits,
            "runs": [{**asdict(r), **status.get(r.id, {"status": "pending"})} for r in runs]}
     write_atomic(folder / "manifest.json", json.dumps(doc, indent=1))
+
+
+def _default_fit_x(varied: list) -> str:
+    """The x of a Fit that names none: the first Vary with more than one numeric value (a Vary with one value
+    sets a condition, such as the weakness of the model, and cannot be fitted over), else the first Vary."""
+    for name, _, values in varied:
+        if len(values) > 1 and all(isinstance(x, float) for x in values):
+            return name
+    return varied[0][0] if varied else ""
+
+
+def _vary(varied: list, name: str) -> tuple:
+    return next(x for x in varied if x[0] == name)
 
 
 def _summary_is_current(spec: SweepSpec, run_dir: Path) -> bool:

@@ -405,6 +405,24 @@ def test_a_fit_over_part_of_the_swept_range(tmp_path):
                                                                      ("fitness", 4.0, None)]
 
 
+def test_a_fit_without_x_is_over_the_vary_with_several_values(tmp_path):
+    """Seed 004's sweep files set the weakness by a Vary with one value (strength = [0.2]) before the stiffness Vary:
+    a Fit that names no x is over the stiffness (the first Vary with more than one numeric value), as is the default
+    fit; with x named, the named Vary."""
+    strength = ('\tVary { name = strength property = "CmaOptimizer.SimulationObjective.ModelMuJoCo.Properties.'
+                'soleus_r.max_isometric_force.factor" values = [0.2] }\n')
+    text = TINY.replace("\tVary {", strength + "\tVary {", 1)
+    spec = load_spec(write(tmp_path / "tiny.scone", text))
+    assert [v[0] for v in spec.varied] == ["strength", "stiffness"]
+    assert [f["x"] for f in spec.fits] == ["stiffness", "stiffness"]
+    bare = text.replace("\tFit { y = measure.Effort degree = 2 use = all }\n", "").replace(
+        "\tFit { y = fitness degree = 1 }\n", "")
+    assert [(f["x"], f["y"]) for f in load_spec(write(tmp_path / "bare.scone", bare)).fits] == [
+        ("stiffness", "cost_of_transport")]
+    named = text.replace("Fit { y = fitness degree = 1 }", "Fit { x = strength y = fitness degree = 1 }")
+    assert [f["x"] for f in load_spec(write(tmp_path / "named.scone", named)).fits] == ["stiffness", "strength"]
+
+
 def test_status_says_where_an_interrupted_sweep_stands(tmp_path, monkeypatch, capsys):
     """scone-py sweep FILE --status (nothing runs): the tiny sweep (2 generations a round) interrupted in round 2 of
     its second run: run 1's rounds finished with 2 generations each, run 2's round 2 interrupted after 1; the cap
