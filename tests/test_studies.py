@@ -436,6 +436,42 @@ def test_the_seed004_fits_find_the_optimum_and_the_normalising_stiffnesses():
     assert "optimum" not in compare.model_result(few, goal)
 
 
+def test_the_seed004_means_over_the_models_and_the_figures(tmp_path, monkeypatch):
+    """004 compares its models' mean optimal stiffness (4.3 +- 0.8 N m/deg over 16 models) with the stiffnesses
+    that normalise the features: two models with optima 4 and 5 give 4.5 +- 0.707; with the ankle angle normalised
+    at 3.9 and 2.9, the optimum exceeds it by 0.1 and 2.1, 1.1 +- 1.414; a model without an optimum is left out.
+    The figures: 004's Figure 2 for each model with an optimum, Figures 3 and 4 across the models."""
+    pytest.importorskip("matplotlib")
+    compare = _seed004_compare()
+    feats = dict.fromkeys(compare.FEATURES, 1.0)
+    results = {"weakness_40.sweep": {"optimum": 4.0, **feats, "r.peak_ankle_dorsiflexion": 3.9},
+               "weakness_60.sweep": {"optimum": 5.0, **feats, "r.peak_ankle_dorsiflexion": 2.9},
+               "weakness_80.sweep": {"runs": 1}}
+    both = compare.overall(results)
+    assert both["optimum"][0] == pytest.approx(4.5) and both["optimum"][1] == pytest.approx(0.5 ** 0.5)
+    assert both["optimum"][2] == 2
+    assert both["differences"][0][:2] == pytest.approx((1.1, 2 ** 0.5))
+    assert both["differences"][1][:2] == pytest.approx((3.5, 0.5 ** 0.5))  # 4 - 1 and 5 - 1
+    assert compare.overall({"weakness_80.sweep": {"runs": 1}})["optimum"] == (None, None, 0)
+    # the figures of a synthetic model: energy cost 5 + 0.02 (K - 4)^2, features linear in K
+    stiffnesses = [0, 0.87, 1.74, 2.61, 3.48, 4.35, 5.22, 6.09, 6.96, 7.83, 8.7]
+    rows = [{"run": f"k{k}", "stiffness": k, "seed": 1, "fitness": 1.0, "fell": False, "speed": 0.9,
+             "cost_of_transport": 5 + 0.02 * (k - 4) ** 2, "r.peak_ankle_dorsiflexion": 25 - 2 * k,
+             "r.peak_ankle_moment": 0.8 + 0.1 * k, "r.peak_knee_extension_stance": 10 - 2 * k,
+             "r.peak_knee_flexion_moment_35_50": 0.6 - 0.1 * k} for k in stiffnesses]
+    one = compare.model_result(rows, compare.targets("weakness_80.sweep"))
+    monkeypatch.setattr(compare, "RESULTS", tmp_path)
+    full = {sweep: {"runs": 0} for _, sweep, _ in compare.MODELS}
+    full["weakness_80.sweep"] = one
+    written = sorted(p.name for p in compare.figures(full))
+    assert written == sorted(["weakness_80_fits.png", "optimal_stiffness.png", "energy_cost_reduction.png",
+                              "normalising_ankle_angle.png", "normalising_ankle_moment.png",
+                              "normalising_knee_angle.png", "normalising_knee_moment.png"])
+    assert all((tmp_path / name).read_bytes()[:4] == b"\x89PNG" for name in written)
+    # without any model with an optimum, no figure
+    assert compare.figures({sweep: {"runs": 0} for _, sweep, _ in compare.MODELS}) == []
+
+
 def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():
     """docs/studies/equinus_negative_stiffness_afo.md's table is compare_cases.py's table of the committed
     compare_cases.csv: the unimpaired gait first, then every finished level of the two alteration chains, each with

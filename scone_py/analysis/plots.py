@@ -14,7 +14,10 @@ summary), writes one PNG atomically and returns its path:
 * :func:`curves_by_value`: the right leg's joint curves and vertical GRF of several results (one per swept value)
   in one figure, against the norms where they have the channel (seed 001's Figure 3.2);
 * :func:`seed_spread_plot`: per round the mean, SD band and minimum over the seeds against the swept value (seed
-  001's Figure 3.12).
+  001's Figure 3.12);
+* :func:`fit_panels`: several quantities against one swept value, each with its fit, a target line and the
+  fit's optimum (seed 004's Figure 2);
+* :func:`paired_bars`: a reference's and scone-py's value per group, side by side (seed 004's Figures 3 and 4).
 """
 from __future__ import annotations
 
@@ -348,6 +351,50 @@ def seed_spread_plot(spread: dict, x: str, path: str | Path, xlabel: str, ylabel
         ax.plot(xs, mean, color=color, lw=0.8, label=f"round {rnd}: mean ± SD"
                 + (f" (mean SD {data['mean_sd']:.3f})" if data.get("mean_sd") is not None else ""))
         ax.plot(xs, [p["min"] for p in v], color=color, lw=2.0, label=f"round {rnd}: minimum")
+    _style(ax, xlabel, ylabel, title)
+    ax.legend(fontsize=7)
+    return save(fig, path)
+
+
+def fit_panels(panels: list[dict], path: str | Path, xlabel: str, title: str = "") -> Path:
+    """One panel per quantity, side by side. Each panel: ``x``, ``y`` (the points), ``ylabel``, and optionally
+    ``coefficients`` (a polynomial, highest power first, drawn over the points' range), ``target`` (a horizontal
+    line, e.g. a normative value), ``at`` (a vertical line: the fit's optimum or where it reaches the target) and
+    ``r2``."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.0 * len(panels), 3.0), squeeze=False)
+    for ax, p in zip(axes[0], panels):
+        x, y = np.asarray(p["x"], dtype=float), np.asarray(p["y"], dtype=float)
+        ax.plot(x, y, "o", color="C0", ms=4, label="best run per value")
+        if p.get("coefficients") is not None and len(x):
+            xs = np.linspace(x.min(), x.max(), 200)
+            label = "fit" + (f", R² = {p['r2']:.2f}" if p.get("r2") is not None else "")
+            ax.plot(xs, np.polyval(p["coefficients"], xs), color="k", lw=1.2, label=label)
+        if p.get("target") is not None:
+            ax.axhline(p["target"], color="C2", ls="--", lw=1, label=f"target {p['target']:g}")
+        if p.get("at") is not None:
+            ax.axvline(p["at"], color="k", ls=":", lw=1, label=f"at {p['at']:.2f}")
+        _style(ax, xlabel, p["ylabel"])
+        ax.legend(fontsize=6)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    return save(fig, path)
+
+
+def paired_bars(groups: list[str], series: dict[str, list], path: str | Path, ylabel: str, title: str = "",
+                xlabel: str = "model") -> Path:
+    """Grouped bars: for each group (e.g. a model), one bar per series (e.g. "paper", "scone-py"); a value of None
+    is left out (no bar)."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(max(4.8, 0.9 * len(groups) * max(1, len(series))), 3.4))
+    width = 0.8 / max(1, len(series))
+    idx = np.arange(len(groups))
+    for k, (name, values) in enumerate(series.items()):
+        xs = [i + (k - (len(series) - 1) / 2) * width for i, v in zip(idx, values) if v is not None]
+        ys = [v for v in values if v is not None]
+        ax.bar(xs, ys, width=width, color=f"C{k}", label=name)
+    ax.set_xticks(idx)
+    ax.set_xticklabels(groups, fontsize=7, rotation=20)
     _style(ax, xlabel, ylabel, title)
     ax.legend(fontsize=7)
     return save(fig, path)

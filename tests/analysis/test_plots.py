@@ -28,7 +28,7 @@ def figures(monkeypatch):
 
 
 #: axis labels of dimensionless quantities
-DIMENSIONLESS = {"generation", "fitness (best; dotted: median)", "muscle"}
+DIMENSIONLESS = {"generation", "fitness (best; dotted: median)", "muscle", "model"}
 
 
 def assert_labelled(axes):
@@ -51,6 +51,24 @@ def test_sweep_trend_and_history_figures(tmp_path, figures):
     assert len(figures) == 2
     for axes in figures:
         assert_labelled(axes)
+
+
+def test_fit_panels_and_paired_bars(tmp_path, figures):
+    """Seed 004's Figure 2 (a quantity per panel with its cubic fit, its target and where the fit reaches it) and
+    Figures 3 and 4 (the paper's value and scone-py's per model; a missing value draws no bar)."""
+    x = np.linspace(0, 8.7, 11)
+    panels = [{"x": x, "y": 5 + 0.02 * (x - 4) ** 2, "ylabel": "energy cost (J/(kg m))",
+               "coefficients": np.polyfit(x, 5 + 0.02 * (x - 4) ** 2, 3), "r2": 1.0, "at": 4.0},
+              {"x": x, "y": 25 - 2 * x, "ylabel": "max ankle angle (deg)", "target": 17.2, "at": 3.9}]
+    out = plots.fit_panels(panels, tmp_path / "fig2.png", "AFO stiffness (N m/deg)", "80 %")
+    assert out.read_bytes()[:8] == PNG
+    out = plots.paired_bars(["40 %", "80 %"], {"paper": [2.4, 3.8], "scone-py": [None, 4.1]}, tmp_path / "fig3.png",
+                            "optimal stiffness (N m/deg)")
+    assert out.read_bytes()[:8] == PNG
+    assert [len(axes) for axes in figures] == [2, 1]
+    for axes in figures:
+        assert_labelled(axes)
+    assert all(legend for _, _, legend in figures[0])
 
 
 def test_csv_norms_are_read_and_resampled_to_every_percent(tmp_path):

@@ -13,8 +13,10 @@ to comparison/<sweep>.csv. From those tables alone (so a test can re-derive them
   the target at 0, as 004's Table 3 gives for 40 % weakness).
 
 A fit needs four stiffnesses; the paper's has eleven, and the table says how many each model has so far. The
-side-by-side table goes into docs/studies/pathophysiology_afo.md between its markers. Run (during or after the
-sweeps): python scenarios/studies/pathophysiology_afo/compare_weakness.py
+side-by-side table goes into docs/studies/pathophysiology_afo.md between its markers, with the means over the models
+(004: over its 16 models, the optimal stiffness 4.3 +- 0.8 N m/deg and its differences to the normalising
+stiffnesses), and the figures (004's Figures 2-4) into comparison/. Run (during or after the sweeps):
+python scenarios/studies/pathophysiology_afo/compare_weakness.py [--from-csv] [--no-figures]
 """
 from __future__ import annotations
 
@@ -92,8 +94,10 @@ def model_result(rows: list[dict], goal: dict[str, float]) -> dict:
     out["reduction"] = float(np.polyval(c, 0.0) - np.polyval(c, opt))
     nearest = min(best, key=lambda r: abs(r[X] - opt))
     out["speed"] = nearest["speed"]
+    out["fits"] = {"cost_of_transport": cot}
     for feature in FEATURES:
         f = fit_rows(sel, X, feature, 3)
+        out["fits"][feature] = f
         coef = np.array(f["coefficients"])
         target = goal[feature]
         if (np.polyval(coef, 0.0) - target) * np.sign(np.polyval(coef, SPAN[1]) - np.polyval(coef, 0.0)) >= 0:
@@ -102,6 +106,35 @@ def model_result(rows: list[dict], goal: dict[str, float]) -> dict:
             found = crossings(coef, target, *SPAN)
             out[feature] = min(found) if found else None
     return out
+
+
+#: 004's Results over all its 16 models: the optimal stiffness's mean and SD, and per feature (Table 3's order) the
+#: mean and SD of the optimal stiffness minus the stiffness that normalises the feature [N m/deg]
+PAPER_OVERALL = {"optimum": (4.3, 0.8), "differences": ((1.9, 0.9), (1.6, 1.0), (2.4, 1.4), (1.1, 0.9))}
+
+
+def overall(results: dict[str, dict]) -> dict:
+    """Over the models with an optimum: the mean and SD (n - 1) of the optimal stiffness, and per feature the mean
+    and SD of the optimum minus the normalising stiffness over the models that have both (004's comparison of the
+    two, which it tests with t-tests, each model one subject)."""
+    import numpy as np
+
+    def mean_sd(values: list[float]) -> tuple:
+        if not values:
+            return (None, None, 0)
+        sd = float(np.std(values, ddof=1)) if len(values) > 1 else None
+        return (float(np.mean(values)), sd, len(values))
+
+    with_optimum = [r for r in results.values() if r.get("optimum") is not None]
+    diffs = [mean_sd([r["optimum"] - r[f] for r in with_optimum if r.get(f) is not None]) for f in FEATURES]
+    return {"optimum": mean_sd([r["optimum"] for r in with_optimum]), "differences": diffs}
+
+
+def _mean_sd(value: tuple, digits: int = 1) -> str:
+    mean, sd, n = value
+    if mean is None:
+        return "-"
+    return f"{mean:.{digits}f}" + (f" ± {sd:.{digits}f}" if sd is not None else "") + f" (n = {n})"
 
 
 def _num(value, digits: int = 1) -> str:
@@ -130,7 +163,60 @@ def table(results: dict[str, dict]) -> str:
     lines.append("")
     lines.append("Each cell: 004's Table 3 / scone-py; \"-\" where a fit needs more stiffnesses than have finished "
                  "(four at least; the paper fits eleven).")
+    both = overall(results)
+    lines += ["",
+              "| over the models (004: its 16 models; scone-py: the models above with an optimum) | 004 | scone-py |",
+              "|---|---|---|",
+              f"| optimal stiffness, mean ± SD (N m/deg) | {PAPER_OVERALL['optimum'][0]:.1f} ± "
+              f"{PAPER_OVERALL['optimum'][1]:.1f} | {_mean_sd(both['optimum'])} |"]
+    for name, paper, ours in zip(NAMES, PAPER_OVERALL["differences"], both["differences"]):
+        lines.append(f"| optimal stiffness minus the stiffness normalising the {name}, mean ± SD (N m/deg) | "
+                     f"{paper[0]:.1f} ± {paper[1]:.1f} | {_mean_sd(ours)} |")
     return "\n".join(lines) + "\n"
+
+
+#: the y label of each fitted quantity in the figures
+YLABELS = {"cost_of_transport": "energy cost (J/(kg m))", "r.peak_ankle_dorsiflexion": "max ankle angle (deg)",
+           "r.peak_ankle_moment": "max ankle moment (N m/kg)", "r.peak_knee_extension_stance": "min knee angle (deg)",
+           "r.peak_knee_flexion_moment_35_50": "min external knee moment (N m/kg)"}
+
+
+def figures(results: dict[str, dict]) -> list[Path]:
+    """004's Figure 2 per model with an optimum (the energy cost and the four features against stiffness: the best
+    run per stiffness, the cubic fit, the optimum and the normative values), and Figures 3 and 4 across the models
+    (004's Table 3 against scone-py: optimal stiffness, energy cost reduction, the four normalising stiffnesses),
+    into comparison/."""
+    from scone_py.analysis import plots
+
+    out = []
+    for label, sweep, _paper in MODELS:
+        r = results[sweep]
+        if r.get("optimum") is None:
+            continue
+        goal = targets(sweep)
+        panels = []
+        for key, fit in r["fits"].items():
+            pts = fit["points"]
+            at = r["optimum"] if key == "cost_of_transport" else r.get(key)
+            panels.append({"x": [p[0] for p in pts], "y": [p[1] for p in pts], "ylabel": YLABELS[key],
+                           "coefficients": fit["coefficients"], "r2": fit.get("r2"), "target": goal.get(key),
+                           "at": at})
+        out.append(plots.fit_panels(panels, RESULTS / f"{Path(sweep).stem}_fits.png", "AFO stiffness (N m/deg)",
+                                    f"{label} (004 Figure 2)"))
+    labels = [label for label, _, _ in MODELS]
+
+    def bars(name: str, index: int, key: str, ylabel: str, figure: str) -> None:
+        ours = [results[sweep].get(key) for _, sweep, _ in MODELS]
+        if any(v is not None for v in ours):
+            out.append(plots.paired_bars(labels, {"004 Table 3": [p[index] for _, _, p in MODELS], "scone-py": ours},
+                                         RESULTS / f"{name}.png", ylabel, f"004 {figure}"))
+
+    bars("optimal_stiffness", 0, "optimum", "optimal AFO stiffness (N m/deg)", "Figure 3")
+    bars("energy_cost_reduction", 1, "reduction", "energy cost reduction (J/(kg m))", "Figure 3")
+    for k, (feature, name) in enumerate(zip(FEATURES, NAMES)):
+        bars(f"normalising_{name.replace(' ', '_')}", 3 + k, feature, f"stiffness normalising the {name} (N m/deg)",
+             "Figure 4")
+    return out
 
 
 def analysis(evaluate: bool) -> dict[str, dict]:
@@ -147,9 +233,13 @@ def write_doc(text: str) -> None:
 
 
 def main(argv: list[str]) -> None:
-    text = table(analysis(evaluate="--from-csv" not in argv))
+    results = analysis(evaluate="--from-csv" not in argv)
+    text = table(results)
     write_doc(text)
     print(text)
+    if "--no-figures" not in argv:
+        for p in figures(results):
+            print("wrote", p)
 
 
 if __name__ == "__main__":
