@@ -424,6 +424,7 @@ def test_the_seed004_fits_find_the_optimum_and_the_normalising_stiffnesses():
 
     r = compare.model_result(rows(), goal)
     assert r["optimum"] == pytest.approx(4.0, abs=1e-6) and r["reduction"] == pytest.approx(0.32, abs=1e-6)
+    assert r["fits"]["cost_of_transport"]["r2"] == pytest.approx(1.0)  # the best runs lie on the parabola
     assert r["speed"] == pytest.approx(0.9 + 0.01 * 4.35)  # the best run at 4.35, the nearest simulated stiffness
     assert (r["runs"], r["walking"], len(r["stiffnesses"])) == (22, 22, 11)
     expected = {"r.peak_ankle_dorsiflexion": 3.9, "r.peak_ankle_moment": 3.7, "r.peak_knee_extension_stance": 2.9,

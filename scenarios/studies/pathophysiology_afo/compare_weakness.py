@@ -147,19 +147,22 @@ def table(results: dict[str, dict]) -> str:
     """The markdown table: 004's Table 3 against scone-py, model by model."""
     lines = ["| model | stiffnesses with a walking run (of 11); runs walking / finished | optimal stiffness (N m/deg) "
              "| energy cost reduction (J/(kg m)) | speed at the optimum (m/s) | "
-             + " | ".join(f"stiffness normalising the {n} (N m/deg)" for n in NAMES) + " |",
-             "|---|---|---|---|---|" + "---|" * len(NAMES)]
+             + " | ".join(f"stiffness normalising the {n} (N m/deg)" for n in NAMES)
+             + " | R of the energy cost's cubic fit (004: above 0.7 is good) |",
+             "|---|---|---|---|---|" + "---|" * len(NAMES) + "---|"]
     for label, sweep, paper in MODELS:
         r = results[sweep]
         if not r["runs"]:
             lines.append(f"| {label} | not run yet | {paper[0]:.1f} / - | {paper[1]:.2f} / - | {paper[2]:.2f} / - | "
-                         + " | ".join(f"{p:.1f} / -" for p in paper[3:]) + " |")
+                         + " | ".join(f"{p:.1f} / -" for p in paper[3:]) + " | - |")
             continue
         ours = [r.get("optimum"), r.get("reduction"), r.get("speed")] + [r.get(f) for f in FEATURES]
         cells = [f"{paper[0]:.1f} / {_num(ours[0])}", f"{paper[1]:.2f} / {_num(ours[1], 2)}",
                  f"{paper[2]:.2f} / {_num(ours[2], 2)}"] + [f"{p:.1f} / {_num(o)}" for p, o in zip(paper[3:], ours[3:])]
+        r2 = r.get("fits", {}).get("cost_of_transport", {}).get("r2")
+        fit_r = _num(math.sqrt(r2), 2) if r2 is not None and r2 >= 0 else "-"
         lines.append(f"| {label} | {len(r['stiffnesses'])}; {r['walking']} / {r['runs']} | " + " | ".join(cells)
-                     + " |")
+                     + f" | {fit_r} |")
     lines.append("")
     lines.append("Each cell: 004's Table 3 / scone-py; \"-\" where a fit needs more stiffnesses than have finished "
                  "(four at least; the paper fits eleven).")
