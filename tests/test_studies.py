@@ -387,7 +387,7 @@ def test_the_seed004_table_in_the_docs_is_derived_from_the_committed_csvs():
     doc = compare.DOC.read_text()
     assert doc[doc.index(compare.BEGIN) + len(compare.BEGIN):doc.index(compare.END)] == \
         "\n" + compare.table(compare.analysis(evaluate=False))
-    for _label, sweep, _paper in compare.MODELS:
+    for _label, sweep, _paper in compare.ALL_MODELS:
         rows = compare.load_rows(sweep, evaluate=False)
         folder = STUDIES / "pathophysiology_afo" / (sweep.rsplit(".", 1)[0] + "_sweep")
         finished = sorted(p.parent.name for p in folder.glob("runs/*/summary.json"))
@@ -462,7 +462,7 @@ def test_the_seed004_means_over_the_models_and_the_figures(tmp_path, monkeypatch
              "r.peak_knee_flexion_moment_35_50": 0.6 - 0.1 * k} for k in stiffnesses]
     one = compare.model_result(rows, compare.targets("weakness_80.sweep"))
     monkeypatch.setattr(compare, "RESULTS", tmp_path)
-    full = {sweep: {"runs": 0} for _, sweep, _ in compare.MODELS}
+    full = {sweep: {"runs": 0} for _, sweep, _ in compare.ALL_MODELS}
     full["weakness_80.sweep"] = one
     written = sorted(p.name for p in compare.figures(full))
     assert written == sorted(["weakness_80_fits.png", "optimal_stiffness.png", "energy_cost_reduction.png",
@@ -470,7 +470,7 @@ def test_the_seed004_means_over_the_models_and_the_figures(tmp_path, monkeypatch
                               "normalising_knee_angle.png", "normalising_knee_moment.png"])
     assert all((tmp_path / name).read_bytes()[:4] == b"\x89PNG" for name in written)
     # without any model with an optimum, no figure
-    assert compare.figures({sweep: {"runs": 0} for _, sweep, _ in compare.MODELS}) == []
+    assert compare.figures({sweep: {"runs": 0} for _, sweep, _ in compare.ALL_MODELS}) == []
 
 
 def test_the_seed002_table_in_the_docs_is_derived_from_the_committed_csv():

@@ -1,6 +1,7 @@
-"""Seed 004's headline from the weakness sweeps, beside the paper's Table 3.
+"""Seed 004's models from their sweeps, beside the paper's Table 3.
 
-Per model (40, 60, 80, 90 % plantar-flexor weakness, and 40 and 90 % at the speed set to 1.2 m/s) every finished run
+Per model (the headline: 40, 60, 80, 90 % plantar-flexor weakness, and 40 and 90 % at the speed set to 1.2 m/s;
+then Table 3's other rows: passive plantar-flexor stiffness, body mass, the speeds set) every finished run
 of its sweep file is simulated from its best .par (scone_py.studies.report, cached in the sweep folder) and written
 to comparison/<sweep>.csv. From those tables alone (so a test can re-derive them):
 
@@ -44,6 +45,23 @@ MODELS = [
     ("40 % at 1.2 m/s", "weakness_40_1.2ms.sweep", (2.9, 0.46, 1.2, 0.0, 0.0, 0.0, 0.0)),
     ("90 % at 1.2 m/s", "weakness_90_1.2ms.sweep", (3.8, 1.29, 1.2, 3.0, 2.8, 2.8, 2.5)),
 ]
+#: the other factors of 004 (Table 3's other rows), each on the 80 % model; their sweeps run after the headline.
+#: 004's Results text gives 4.5 N m/deg for 20 % passive stiffness (Table 3: 4.6); the table is what is used
+OTHER_MODELS = [
+    ("passive stiffness 20 %", "passive_20.sweep", (4.6, 1.14, 0.95, 3.0, 2.8, 2.3, 2.7)),
+    ("passive stiffness 50 %", "passive_50.sweep", (4.4, 1.09, 0.94, 2.8, 2.5, 2.6, 2.4)),
+    ("passive stiffness 150 %", "passive_150.sweep", (4.2, 0.59, 0.99, 2.6, 2.1, 2.8, 2.9)),
+    ("passive stiffness 200 %", "passive_200.sweep", (3.5, 0.67, 0.94, 2.4, 1.3, 2.7, 2.4)),
+    ("body mass +10 %", "mass_110.sweep", (4.4, 0.74, 0.94, 3.0, 2.7, 2.5, 2.5)),
+    ("body mass +30 %", "mass_130.sweep", (4.3, 0.70, 0.88, 3.3, 3.0, 1.9, 2.7)),
+    ("speed set at 0.75 m/s", "weakness_80_0.75ms.sweep", (3.0, 0.41, 0.75, 2.9, 2.6, 2.4, 3.1)),
+    ("speed set at 1.0 m/s", "weakness_80_1.0ms.sweep", (4.3, 0.65, 1.00, 2.6, 2.1, 2.4, 2.4)),
+    ("speed set at 1.2 m/s", "weakness_80_1.2ms.sweep", (4.6, 1.03, 1.20, 2.6, 2.3, 1.8, 2.4)),
+    ("passive stiffness 20 % at 1.2 m/s", "passive_20_1.2ms.sweep", (4.4, 1.63, 1.2, 2.8, 2.7, 2.4, 2.4)),
+    ("passive stiffness 200 % at 1.2 m/s", "passive_200_1.2ms.sweep", (4.8, 0.30, 1.2, 2.0, 2.4, 2.0, 1.9)),
+    ("body mass +30 % at 1.2 m/s", "mass_130_1.2ms.sweep", (7.1, 1.51, 1.2, 3.4, 3.4, 0.4, 2.7)),
+]
+ALL_MODELS = MODELS + OTHER_MODELS
 #: the sweep files' feature Fits, in Table 3's order (ankle angle, ankle moment, knee angle, knee moment)
 FEATURES = ("r.peak_ankle_dorsiflexion", "r.peak_ankle_moment", "r.peak_knee_extension_stance",
             "r.peak_knee_flexion_moment_35_50")
@@ -150,7 +168,7 @@ def table(results: dict[str, dict]) -> str:
              + " | ".join(f"stiffness normalising the {n} (N m/deg)" for n in NAMES)
              + " | R of the energy cost's cubic fit (004: above 0.7 is good) |",
              "|---|---|---|---|---|" + "---|" * len(NAMES) + "---|"]
-    for label, sweep, paper in MODELS:
+    for label, sweep, paper in ALL_MODELS:
         r = results[sweep]
         if not r["runs"]:
             lines.append(f"| {label} | not run yet | {paper[0]:.1f} / - | {paper[1]:.2f} / - | {paper[2]:.2f} / - | "
@@ -192,7 +210,7 @@ def figures(results: dict[str, dict]) -> list[Path]:
     from scone_py.analysis import plots
 
     out = []
-    for label, sweep, _paper in MODELS:
+    for label, sweep, _paper in ALL_MODELS:
         r = results[sweep]
         if r.get("optimum") is None:
             continue
@@ -206,13 +224,14 @@ def figures(results: dict[str, dict]) -> list[Path]:
                            "at": at})
         out.append(plots.fit_panels(panels, RESULTS / f"{Path(sweep).stem}_fits.png", "AFO stiffness (N m/deg)",
                                     f"{label} (004 Figure 2)"))
-    labels = [label for label, _, _ in MODELS]
+    labels = [label for label, _, _ in ALL_MODELS]
 
     def bars(name: str, index: int, key: str, ylabel: str, figure: str) -> None:
-        ours = [results[sweep].get(key) for _, sweep, _ in MODELS]
+        ours = [results[sweep].get(key) for _, sweep, _ in ALL_MODELS]
         if any(v is not None for v in ours):
-            out.append(plots.paired_bars(labels, {"004 Table 3": [p[index] for _, _, p in MODELS], "scone-py": ours},
-                                         RESULTS / f"{name}.png", ylabel, f"004 {figure}"))
+            paper = [p[index] for _, _, p in ALL_MODELS]
+            out.append(plots.paired_bars(labels, {"004 Table 3": paper, "scone-py": ours}, RESULTS / f"{name}.png",
+                                         ylabel, f"004 {figure}"))
 
     bars("optimal_stiffness", 0, "optimum", "optimal AFO stiffness (N m/deg)", "Figure 3")
     bars("energy_cost_reduction", 1, "reduction", "energy cost reduction (J/(kg m))", "Figure 3")
@@ -224,7 +243,7 @@ def figures(results: dict[str, dict]) -> list[Path]:
 
 def analysis(evaluate: bool) -> dict[str, dict]:
     out = {}
-    for _label, sweep, _paper in MODELS:
+    for _label, sweep, _paper in ALL_MODELS:
         out[sweep] = model_result(load_rows(sweep, evaluate), targets(sweep))
     return out
 
