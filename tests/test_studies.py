@@ -64,6 +64,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
     sizes = {"stiffness_sweep.sweep": (24, 2, "best_of_seeds", "cost_of_transport", 2),
              "org.sweep": (1, 1, "per_seed", None, None),
              "org_spline_knee.sweep": (1, 1, "per_seed", None, None),  # the controlled run of the knee
+             "org_spline_knee_from_org.sweep": (1, 1, "per_seed", None, None),  # the same from the hinge's ORG
              "patient.sweep": (3, 2, "best_of_seeds", None, None),
              "viscoelastic_afo/healthy_1.5ms.sweep": (1, 5, "per_seed", None, None),  # continued round by round
              "viscoelastic_afo/afo_sizes.sweep": (16, 1, "per_seed", None, None),
@@ -93,6 +94,9 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "equinus_negative_stiffness_afo/case1_f0914_wide.sweep": (5, 1, "along_values", "cost_of_transport", 2),
              "equinus_negative_stiffness_afo/case2_f0914_wide.sweep": (4, 1, "along_values", None, None),
              "equinus_negative_stiffness_afo/case1_f0914_wide_seeds.sweep": (2, 1, "per_seed", None, None),
+             # and at 17 x each level's start stds (the H0914v3 chains' start width at the first level)
+             "equinus_negative_stiffness_afo/case1_f0914_mid.sweep": (5, 1, "along_values", "cost_of_transport", 2),
+             "equinus_negative_stiffness_afo/case2_f0914_mid.sweep": (4, 1, "along_values", None, None),
              # the AFO runs on each case's deepest walking level: moment and force laws each on and off (from the
              # level's gait, and from the AFO's masses reached in thirds), and the controlled runs of its parts
              **{f"equinus_negative_stiffness_afo/afo_{kind}_case{c}.sweep": (4, 1, "per_seed", "cost_of_transport", 2)
@@ -108,6 +112,8 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
     key = sweep.name if sweep.parent.name == "afo_stiffness_pf_weakness" else f"{sweep.parent.name}/{sweep.name}"
     fit = spec.fits[0] if spec.fits else {"y": None, "degree": None}
     assert (len(spec.runs()), spec.rounds, spec.chain, fit["y"], fit["degree"]) == sizes[key]
+    if sweep.parent.name == "pathophysiology_afo":  # the weakness is a one-value Vary: every fit is over stiffness
+        assert {f["x"] for f in spec.fits} == {"stiffness"}
 
 
 @pytest.mark.parametrize("name,strain,mass,speed", [
