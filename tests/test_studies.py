@@ -438,6 +438,16 @@ def test_the_seed004_fits_find_the_optimum_and_the_normalising_stiffnesses():
     for feature, k in expected.items():
         assert r[feature] == pytest.approx(k, abs=1e-6)
     assert compare.model_result(rows(dorsiflexion_at_0=15.0), goal)["r.peak_ankle_dorsiflexion"] == 0.0
+    assert r["span"] == (0.0, 8.7) and r["at_edge"] is False
+    # no optimum by 8.7 (energy cost falling over the whole range): the minimum is the range's edge, which the table
+    # marks for 004's extension to 12.2; with the 12.2 runs the fits' range is 0-12.2
+    falling = [dict(x, cost_of_transport=6 - 0.1 * x["stiffness"]) for x in rows()]
+    edge = compare.model_result(falling, goal)
+    assert edge["optimum"] == pytest.approx(8.7) and edge["at_edge"] is True
+    assert "extend to 12.2" in compare.table({**{s: {"runs": 0} for _, s, _ in compare.ALL_MODELS},
+                                              "weakness_80.sweep": edge})
+    extended = falling + [dict(falling[-1], run="k12.2", stiffness=12.2, cost_of_transport=6 - 0.1 * 12.2)]
+    assert compare.model_result(extended, goal)["span"] == (0.0, 12.2)
     # fewer than four stiffnesses: no fit
     few = [x for x in rows() if x["stiffness"] in (0, 0.87, 1.74)]
     assert "optimum" not in compare.model_result(few, goal)

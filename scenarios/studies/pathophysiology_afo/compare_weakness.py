@@ -30,8 +30,9 @@ RESULTS = HERE / "comparison"
 DOC = HERE.parents[2] / "docs" / "studies" / "pathophysiology_afo.md"
 BEGIN, END = "<!-- compare_weakness.py: table begin -->", "<!-- compare_weakness.py: table end -->"
 X = "stiffness"
-#: the stiffness range of 004's fits [N m/deg]
+#: the stiffness range of 004's fits [N m/deg]; where no optimum appears by 8.7, 004 extended the range to 12.2
 SPAN = (0.0, 8.7)
+EXTENDED = 12.2
 
 #: per model: its label, sweep file, and 004's Table 3 row (optimal stiffness, energy cost reduction, speed at the
 #: optimum, minimum stiffness normalising the ankle angle, ankle moment, knee angle, knee moment); the text of
@@ -107,8 +108,13 @@ def model_result(rows: list[dict], goal: dict[str, float]) -> dict:
         return out
     cot = fit_rows(sel, X, "cost_of_transport", 3)
     c = np.array(cot["coefficients"])
-    opt = minimum_in_range(c, *SPAN)
+    # the fits' range: 0-8.7, or 0-12.2 once the extension's stiffnesses have run (004's rule)
+    hi = EXTENDED if max(out["stiffnesses"]) > SPAN[1] else SPAN[1]
+    opt = minimum_in_range(c, SPAN[0], hi)
     out["optimum"] = opt
+    out["span"] = (SPAN[0], hi)
+    #: 004: "for the combinations that showed no optimum until 8.7 Nm/degree, we extended ... to 12.2"
+    out["at_edge"] = bool(opt >= hi - 1e-9)
     out["reduction"] = float(np.polyval(c, 0.0) - np.polyval(c, opt))
     nearest = min(best, key=lambda r: abs(r[X] - opt))
     out["speed"] = nearest["speed"]
@@ -118,10 +124,10 @@ def model_result(rows: list[dict], goal: dict[str, float]) -> dict:
         out["fits"][feature] = f
         coef = np.array(f["coefficients"])
         target = goal[feature]
-        if (np.polyval(coef, 0.0) - target) * np.sign(np.polyval(coef, SPAN[1]) - np.polyval(coef, 0.0)) >= 0:
+        if (np.polyval(coef, 0.0) - target) * np.sign(np.polyval(coef, hi) - np.polyval(coef, 0.0)) >= 0:
             out[feature] = 0.0  # already at or past the normative value without AFO
         else:
-            found = crossings(coef, target, *SPAN)
+            found = crossings(coef, target, SPAN[0], hi)
             out[feature] = min(found) if found else None
     return out
 
@@ -175,7 +181,10 @@ def table(results: dict[str, dict]) -> str:
                          + " | ".join(f"{p:.1f} / -" for p in paper[3:]) + " | - |")
             continue
         ours = [r.get("optimum"), r.get("reduction"), r.get("speed")] + [r.get(f) for f in FEATURES]
-        cells = [f"{paper[0]:.1f} / {_num(ours[0])}", f"{paper[1]:.2f} / {_num(ours[1], 2)}",
+        edge = ""
+        if r.get("at_edge"):
+            edge = " (the range's edge: extend to 12.2)" if r["span"][1] < EXTENDED else " (the range's edge)"
+        cells = [f"{paper[0]:.1f} / {_num(ours[0])}{edge}", f"{paper[1]:.2f} / {_num(ours[1], 2)}",
                  f"{paper[2]:.2f} / {_num(ours[2], 2)}"] + [f"{p:.1f} / {_num(o)}" for p, o in zip(paper[3:], ours[3:])]
         r2 = r.get("fits", {}).get("cost_of_transport", {}).get("r2")
         fit_r = _num(math.sqrt(r2), 2) if r2 is not None and r2 >= 0 else "-"
