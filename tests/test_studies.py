@@ -318,6 +318,32 @@ def test_the_seed001_fixed_controller_table_is_derived_from_its_committed_csv():
             assert g["dorsiflexion"]["slope"] < 0
 
 
+def test_the_seed001_muscle_cost_table_is_derived_from_its_committed_csv():
+    """docs/studies/afo_stiffness_pf_weakness.md's muscle table is muscle_costs.py's table of the committed
+    comparison/muscle_costs.csv: the best round-2 gait of each of the 8 stiffnesses with its recorded fitness (001
+    Figure 3.6's series), and each gait that walks at 4 or more stiffnesses held fixed at exactly those; each
+    row's groups add up to its net cost of transport."""
+    from scone_py.core.environment import REFIT_TOLERANCE
+
+    costs = _study_script(STUDIES / "afo_stiffness_pf_weakness" / "muscle_costs.py", "seed001_muscle_costs")
+    rows = costs.load()
+    best = costs.fixed_controller.best_round2(costs.compare.load_rows(evaluate=False))
+    sweep = [r for r in rows if r["series"] == "sweep"]
+    assert [(r["stiffness"], r["gait"]) for r in sweep] == [(k, g["run"]) for k, g in sorted(best.items())]
+    for r in sweep:
+        recorded = best[r["stiffness"]]["fitness"]
+        assert abs(r["fitness"] - recorded) <= REFIT_TOLERANCE * abs(recorded)
+    fixed = costs.fixed_controller.load()
+    for k in best:
+        walks = sorted(r["stiffness"] for r in fixed if r["gait_stiffness"] == k and not r["fell"])
+        held = sorted(r["stiffness"] for r in rows if r["series"] == "fixed" and r["gait_stiffness"] == k)
+        assert held == (walks if len(walks) >= costs.MIN_STIFFNESSES else [])
+    for r in rows:
+        assert sum(r[g] for g in costs.GROUPS) == pytest.approx(r["net_cost_of_transport"], rel=1e-9)
+    doc = costs.compare.DOC.read_text()
+    assert doc[doc.index(costs.BEGIN) + len(costs.BEGIN):doc.index(costs.END)] == "\n" + costs.table(rows)
+
+
 def test_a_committed_seed001_round_reevaluates_to_its_recorded_fitness():
     """The best .par of a committed round of the seed-001 sweep (the first row of comparison/rounds.csv), simulated
     again on its results folder's config.scone, gives the fitness the optimiser recorded in history.txt: to the last

@@ -123,30 +123,46 @@ def muscle_summary(info: ModelInfo, channels: dict) -> dict:
         curve = mean_curve(channels, legs, key)
         out[m] = {"power": None if curve is None else curve.tolist(),
                   "energy_per_phase": {p: v["positive"] + v["negative"] for p, v in phases.items()},
-                  "energy_per_stride": _median(totals), "net_excitation": _median(net)}
+                  "energy_per_stride": _median(totals), "net_excitation": _median(net),
+                  "cost_of_transport": _energy_per_distance(info, channels, channels[key])}
     return out
+
+
+def _strides_window(channels: dict) -> tuple[int, int] | None:
+    """The samples from the first analysed stride's start to the last one's end (both legs), or None."""
+    spans = [s for leg in legs_of(channels) for s in strides(channels, leg)]
+    if not spans:
+        return None
+    return min(s[0] for s in spans), max(s[1] for s in spans)
+
+
+def _energy_per_distance(info: ModelInfo, channels: dict, power) -> float | None:
+    """The energy of a power channel [W] over the analysed strides per body mass and forward displacement of the
+    centre of mass in that time [J/(kg m)]."""
+    window = _strides_window(channels)
+    if window is None:
+        return None
+    a, b = window
+    t = np.asarray(channels["time"])
+    energy = float(np.trapezoid(np.asarray(power)[a:b + 1], t[a:b + 1]))
+    distance = float(channels["com_x"][b] - channels["com_x"][a])
+    return energy / (info.mass * distance) if distance > 0 else None
 
 
 def cost_of_transport(info: ModelInfo, channels: dict, net: bool = False) -> float | None:
     """Metabolic energy (``metabolic_power``, muscles and basal rate) over the analysed strides divided by body
     mass and the forward displacement of the centre of mass in that time [J/(kg m)]: the gross cost of transport.
     ``net``: the muscles' energy only (the ``<muscle>.metabolic_power`` channels, no basal rate), the model's
-    counterpart of a measured net cost (gross minus standing)."""
+    counterpart of a measured net cost (gross minus standing); each muscle's share is ``muscle_summary``'s
+    ``cost_of_transport`` (seed 001's Figure 3.6)."""
     if "metabolic_power" not in channels:
         return None
-    spans = [s for leg in legs_of(channels) for s in strides(channels, leg)]
-    if not spans:
-        return None
-    a, b = min(s[0] for s in spans), max(s[1] for s in spans)
-    t = np.asarray(channels["time"])
     if net:
         power = sum(np.asarray(channels[f"{m}.metabolic_power"]) for m in info.muscles
                     if f"{m}.metabolic_power" in channels)
     else:
         power = np.asarray(channels["metabolic_power"])
-    energy = float(np.trapezoid(power[a:b + 1], t[a:b + 1]))
-    distance = float(channels["com_x"][b] - channels["com_x"][a])
-    return energy / (info.mass * distance) if distance > 0 else None
+    return _energy_per_distance(info, channels, power)
 
 
 def induced_accelerations(info: ModelInfo, channels: dict, names: list[str]) -> dict:

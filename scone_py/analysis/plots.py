@@ -357,13 +357,18 @@ def seed_spread_plot(spread: dict, x: str, path: str | Path, xlabel: str, ylabel
 
 
 def fit_panels(panels: list[dict], path: str | Path, xlabel: str, title: str = "") -> Path:
-    """One panel per quantity, side by side. Each panel: ``x``, ``y`` (the points), ``ylabel``, and optionally
+    """One panel per quantity, at most five to a row. Each panel: ``x``, ``y`` (the points), ``ylabel``, and optionally
     ``coefficients`` (a polynomial, highest power first, drawn over the points' range), ``target`` (a horizontal
     line, e.g. a normative value), ``at`` (a vertical line: the fit's optimum or where it reaches the target) and
     ``r2``."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.0 * len(panels), 3.0), squeeze=False)
-    for ax, p in zip(axes[0], panels):
+    ncols = min(len(panels), 5)
+    nrows = -(-len(panels) // ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(3.0 * ncols, 3.0 * nrows), squeeze=False)
+    axes = grid.ravel()
+    for ax in axes[len(panels):]:
+        fig.delaxes(ax)
+    for ax, p in zip(axes, panels):
         x, y = np.asarray(p["x"], dtype=float), np.asarray(p["y"], dtype=float)
         ax.plot(x, y, "o", color="C0", ms=4, label="best run per value")
         if p.get("coefficients") is not None and len(x):

@@ -173,6 +173,15 @@ def test_net_cost_of_transport_is_the_gross_one_less_the_basal_rate(gait):
     assert 0.5 * gross < net < gross
 
 
+def test_each_muscles_share_of_the_cost_of_transport_adds_up_to_the_net_cost(gait):
+    """muscle_summary's per-muscle cost of transport (seed 001's Figure 3.6: each muscle's metabolic energy over the
+    analysed strides per kg and metre) sums to the net cost of transport, every share positive."""
+    _, info, ch = gait
+    shares = {m: s["cost_of_transport"] for m, s in muscle_summary(info, ch).items()}
+    assert len(shares) == 18 and all(v > 0 for v in shares.values())
+    assert sum(shares.values()) == pytest.approx(cost_of_transport(info, ch, net=True), rel=1e-12)
+
+
 def test_induced_acceleration_of_the_soleus_plantarflexes_the_ankle(gait):
     ev, info, ch = gait
     ia = induced_accelerations(info, ch, ["soleus_r"])["soleus_r"]
