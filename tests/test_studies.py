@@ -316,6 +316,7 @@ def test_the_seed001_fixed_controller_table_is_derived_from_its_committed_csv():
     for g in fixed.lines(rows):
         if len(g["walks"]) >= 3:
             assert g["dorsiflexion"]["slope"] < 0
+            assert g["ankle_power"]["slope"] < 0  # and lose peak ankle power (fitted over 1-7 N m/deg)
 
 
 def test_the_seed001_muscle_cost_table_is_derived_from_its_committed_csv():

@@ -30,6 +30,7 @@ BEGIN, END = "<!-- fixed_controller.py: table begin -->", "<!-- fixed_controller
 STIFFNESS = "CmaOptimizer.SimulationObjective.ModelMuJoCo.LinearAfo.stiffness"
 FIRST = ["gait", "gait_stiffness", "stiffness", "fitness", "sim_time", "fell", "cost_of_transport"]
 DORSIFLEXION, KNEE = "r.peak_ankle_dorsiflexion", "r.peak_knee_extension_stance"
+ANKLE_POWER, KNEE_MOMENT = "r.peak_ankle_power", "r.peak_knee_flexion_moment_stance"
 
 
 def best_round2(rows: list[dict]) -> dict[float, dict]:
@@ -79,7 +80,10 @@ def lines(rows: list[dict]) -> list[dict]:
         out.append({"gait_stiffness": k, "gait": mine[0]["gait"], "walks": [r["stiffness"] for r in walks],
                     "of": len(mine), "cot": fit_rows(walks, "stiffness", "cost_of_transport", 1),
                     "dorsiflexion": fit_rows(walks, "stiffness", DORSIFLEXION, 1),
-                    "knee_extension": fit_rows(flipped, "stiffness", KNEE, 1)})
+                    "knee_extension": fit_rows(flipped, "stiffness", KNEE, 1),
+                    # the thesis fits the ankle power over 1-7 N m/deg (compare.FEATURES' x_min)
+                    "ankle_power": fit_rows(walks, "stiffness", ANKLE_POWER, 1, x_min=1.0),
+                    "knee_flexion_moment": fit_rows(walks, "stiffness", KNEE_MOMENT, 1)})
     return out
 
 
@@ -93,7 +97,10 @@ def table(rows: list[dict]) -> str:
     """Markdown: per gait, where it walks and its two lines; then the sweep's own (re-optimised) lines."""
     out = ["| gait (best round 2 at) | walks 10 s at (N m/deg) | CoT: slope (J/(kg m) per N m/deg), R^2 "
            "| peak dorsiflexion: slope (deg per N m/deg), R^2 "
-           "| peak knee extension in stance: slope (deg per N m/deg), R^2 |", "|---|---|---|---|---|"]
+           "| peak knee extension in stance: slope (deg per N m/deg), R^2 "
+           "| peak total ankle power: slope (W/kg per N m/deg, over 1-7), R^2 "
+           "| peak internal knee flexion moment in stance: slope (N m/kg per N m/deg), R^2 |",
+           "|---|---|---|---|---|---|---|"]
 
     def fitted(f: dict) -> str:
         return f"{_num(f.get('slope'))}, {_num(f.get('r2'))}" if f.get("coefficients") is not None else "-"
@@ -101,15 +108,18 @@ def table(rows: list[dict]) -> str:
     for g in lines(rows):
         walks = " ".join(f"{s:g}" for s in g["walks"]) or "none"
         out.append(f"| {g['gait_stiffness']:g} N m/deg ({g['gait']}) | {walks} ({len(g['walks'])} of {g['of']}) "
-                   f"| {fitted(g['cot'])} | {fitted(g['dorsiflexion'])} | {fitted(g['knee_extension'])} |")
+                   f"| {fitted(g['cot'])} | {fitted(g['dorsiflexion'])} | {fitted(g['knee_extension'])} "
+                   f"| {fitted(g['ankle_power'])} | {fitted(g['knee_flexion_moment'])} |")
     sweep = compare.analysis(compare.load_rows(evaluate=False))["rounds"]["2"]
     out.append(f"| the sweep, re-optimised at each stiffness (round 2) | | (quadratic: optimum "
                f"{_num(sweep['cot'].get('optimum'))}) | {fitted(sweep['dorsiflexion'])} "
-               f"| {fitted(sweep['knee_extension'])} |")
-    out.append(f"| the thesis (001 Tables 3.1, 3.3) | | (quadratic: optimum {_num(compare.THESIS['optimum'])}) "
-               f"| {_num(compare.THESIS['dorsiflexion'][0])}, "
-               f"{_num(compare.THESIS['dorsiflexion'][1])} | {_num(compare.THESIS['knee_extension'][0])}, "
-               f"{_num(compare.THESIS['knee_extension'][1])} |")
+               f"| {fitted(sweep['knee_extension'])} | {fitted(sweep['ankle_power'])} "
+               f"| {fitted(sweep['knee_flexion_moment'])} |")
+    thesis = compare.THESIS
+    out.append(f"| the thesis (001 Tables 3.1, 3.3) | | (quadratic: optimum {_num(thesis['optimum'])}) | "
+               + " | ".join(f"{_num(thesis[k][0])}, {_num(thesis[k][1])}"
+                            for k in ("dorsiflexion", "knee_extension", "ankle_power", "knee_flexion_moment"))
+               + " |")
     return "\n".join(out) + "\n"
 
 
