@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import io
 import itertools
 import json
@@ -406,26 +407,44 @@ def _chain_overrides(scenario: Path, opt_key: str, par: Path, keep_std: bool = F
     return [f"{opt_key}.init_file={par}", f"{opt_key}.use_init_file=1", f"{opt_key}.use_init_file_best_as_mean=1"]
 
 
-def source_commit() -> dict:
-    """The scone-py source the runs use: its git commit and whether tracked files differ from it (None outside a
-    git checkout), the package version, and the numeric environment (library versions, CPU; what the last bits of a
-    fitness depend on besides the sources: scone_py.core.environment)."""
+#: the paths whose changes change what a run computes: the package and its grammar (a study's own files, its
+#: scenario and sweep file, are copied into each results folder as config.scone, and a sweep's manifest and runs
+#: are written by the sweep itself while it runs)
+CODE_PATHS = ("scone_py", "grammar", "pyproject.toml")
+
+
+def code_state(root: Path) -> tuple[str | None, bool | None]:
+    """(commit, dirty) of the git checkout at ``root``: HEAD, and whether a tracked file under CODE_PATHS differs
+    from it; (None, None) outside a git checkout."""
     import subprocess
 
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                timeout=30, check=True).stdout.strip()
+        changed = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--",
+                                  *CODE_PATHS], capture_output=True, text=True, timeout=30, check=True).stdout
+    except (OSError, subprocess.SubprocessError):
+        return None, None
+    return commit, bool(changed.strip())
+
+
+@functools.lru_cache(maxsize=None)
+def _loaded_code() -> tuple[str | None, bool | None]:
+    """code_state of this package's checkout, once per process: the first call (run_sweep's start, a pool worker's
+    start) records what the process's code was loaded from; a commit made while the sweep runs does not move it."""
+    return code_state(Path(__file__).resolve().parents[2])
+
+
+def source_commit() -> dict:
+    """The scone-py source the runs use: the git commit this process started on and whether the package's own files
+    (CODE_PATHS) differed from it then (None outside a git checkout), the package version, and the numeric
+    environment (library versions, CPU; what the last bits of a fitness depend on besides the sources:
+    scone_py.core.environment)."""
     from scone_py.core.environment import numeric_environment
     from scone_py.core.version import __version__
 
-    here = Path(__file__).resolve().parents[2]
-    out = {"commit": None, "dirty": None, "version": __version__, "environment": numeric_environment()}
-    try:
-        out["commit"] = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
-                                       text=True, timeout=30, check=True).stdout.strip()
-        changed = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
-                                 capture_output=True, text=True, timeout=30, check=True).stdout
-        out["dirty"] = bool(changed.strip())
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return out
+    commit, dirty = _loaded_code()
+    return {"commit": commit, "dirty": dirty, "version": __version__, "environment": numeric_environment()}
 
 
 PROGRESS_INTERVAL_S = 60.0
@@ -731,6 +750,7 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, backend: str = 
     """Run (or continue) every run of the sweep on a backend, then write the summary, fits and plots. Returns
     {"folder", "runs", "finished", "failed": [(run, message)], "summary", "fits"}."""
     stop_on_signals()
+    _loaded_code()  # the commit the runs' code comes from: read now, before any run starts
     folder = sweep_folder(spec, output)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
     runs = spec.runs()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 
 import pytest
 
@@ -653,3 +654,35 @@ def test_the_command_line_runs_several_sweep_files_in_turn(tmp_path, monkeypatch
         assert main(["sweep", str(a), str(b), *option]) != 0
         err = capsys.readouterr().err
         assert "takes one sweep file" in err and "Traceback" not in err
+
+
+def test_provenance_records_the_packages_own_files_not_the_sweeps(tmp_path):
+    """code_state: HEAD, and dirty only where the package's own files (scone_py/, grammar/, pyproject.toml) differ
+    from it. A running sweep rewrites its tracked manifest and history files, and a study's scenario is copied into
+    each results folder, so neither makes the code dirty; outside a git checkout both are None."""
+    import shutil
+    import subprocess
+
+    from scone_py.studies.sweep import code_state
+
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    repo = tmp_path / "repo"
+    for rel in ("scone_py/kernel.py", "grammar/scone.lark", "scenarios/study/manifest.json"):
+        write(repo / rel, "1\n")
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True,
+                       env={"GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
+                            "GIT_COMMITTER_EMAIL": "t@t", "HOME": str(tmp_path), "PATH": os.environ["PATH"]})
+
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-q", "-m", "start")
+    head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+    assert code_state(repo) == (head, False)
+    (repo / "scenarios" / "study" / "manifest.json").write_text("2\n")  # what a running sweep writes
+    assert code_state(repo) == (head, False)
+    (repo / "grammar" / "scone.lark").write_text("2\n")
+    assert code_state(repo) == (head, True)
+    assert code_state(tmp_path / "elsewhere") == (None, None)
