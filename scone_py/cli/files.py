@@ -67,6 +67,10 @@ def cmd_analyze(args) -> int:
         if cot is not None:
             print(f"cost of transport {cot:.3f} J/(kg m) gross, {result['gait']['net_cost_of_transport']:.3f} net "
                   f"(muscles only, no basal rate; {result['model']['mass']:.1f} kg)")
+            shares = {m: v["cost_of_transport"] for m, v in result.get("muscles", {}).items()
+                      if v.get("cost_of_transport") is not None}
+            if shares:
+                print("  per muscle [J/(kg m)]: " + ", ".join(f"{m} {v:.3f}" for m, v in shares.items()))
         for side, f in result["features"].items():
             shown = ", ".join(f"{k} {v:.3g}" for k, v in f.items() if isinstance(v, float))
             print(f"features {side}: {shown or 'none (no complete stride)'}")

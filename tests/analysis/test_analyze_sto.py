@@ -50,3 +50,20 @@ def test_a_recording_without_a_stride_says_so_per_side(tmp_path, capsys):
     assert main(["analyze", str(sto), "--scenario", str(GAIT / "H0918v3_RS2.scone")]) == 0
     out = capsys.readouterr().out
     assert "features l: none (no complete stride)" in out and "features r: none (no complete stride)" in out
+
+
+def test_analyze_prints_each_muscles_share_of_the_cost_of_transport(capsys):
+    """With the scenario, analyze prints the gross and net cost of transport and each muscle's share (seed 001's
+    Figure 3.6): the 18 shares of the shipped RS2 gait, printed to 3 decimals, add up to the net cost to within
+    their rounding."""
+    import re
+
+    args = ["analyze", str(GAIT / "init" / "H0918v3_RS2.par"), "--scenario", str(GAIT / "H0918v3_RS2.scone"),
+            "CmaOptimizer.SimulationObjective.max_duration=6"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    net = float(re.search(r"J/\(kg m\) gross, ([\d.]+) net", out).group(1))
+    line = next(x for x in out.splitlines() if x.strip().startswith("per muscle [J/(kg m)]:"))
+    shares = [float(v) for v in re.findall(r" ([\d.]+)(?:,|$)", line)]
+    assert len(shares) == 18 and all(v > 0 for v in shares)
+    assert sum(shares) == pytest.approx(net, abs=18 * 0.0005 + 0.0005)
