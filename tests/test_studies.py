@@ -97,6 +97,9 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              # and at 17 x each level's start stds (the H0914v3 chains' start width at the first level)
              "equinus_negative_stiffness_afo/case1_f0914_mid.sweep": (5, 1, "along_values", "cost_of_transport", 2),
              "equinus_negative_stiffness_afo/case2_f0914_mid.sweep": (4, 1, "along_values", None, None),
+             # Case 1 there in thirds of the thesis's step (as case1_fine.sweep on H0914v3)
+             "equinus_negative_stiffness_afo/case1_f0914_fine.sweep": (15, 1, "along_values", "cost_of_transport",
+                                                                        2),
              # the AFO runs on each case's deepest walking level: moment and force laws each on and off (from the
              # level's gait, and from the AFO's masses reached in thirds), and the controlled runs of its parts
              **{f"equinus_negative_stiffness_afo/afo_{kind}_case{c}.sweep": (4, 1, "per_seed", "cost_of_transport", 2)

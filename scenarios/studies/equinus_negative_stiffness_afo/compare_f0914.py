@@ -29,7 +29,11 @@ CHAINS = (("step 1", "unimpaired_f0914", "the ankle DofMeasure's weight"),
           # the controlled chains: each level with the scenario's own stds around its start (init use_std = 0)
           ("case1 wide", "case1_f0914_wide", "right GAS optimal fibre length [m]"),
           ("case2 wide", "case2_f0914_wide", "right TA force [N]; GAS, SOL minimum activation"),
-          ("case1 wide seeds", "case1_f0914_wide_seeds", "the seed, at Case 1's first level (0.081 m)"))
+          ("case1 wide seeds", "case1_f0914_wide_seeds", "the seed, at Case 1's first level (0.081 m)"),
+          # and at 17 x each level's start stds (the H0914v3 chains' first width); Case 1 in thirds of the step
+          ("case1 mid", "case1_f0914_mid", "right GAS optimal fibre length [m]"),
+          ("case2 mid", "case2_f0914_mid", "right TA force [N]; GAS, SOL minimum activation"),
+          ("case1 fine", "case1_f0914_fine", "right GAS optimal fibre length [m]"))
 START = ("SCONE 1.x gait", HERE / "unimpaired_f0914.scone", HERE / "init" / "f0914_gait10.par")
 TEXT = ("chain", "level", "run")
 ANKLE = ("max_plantarflexion", "max_dorsiflexion", "ankle_rom", "ankle_at_initial_contact")
