@@ -322,6 +322,19 @@ def test_the_seed001_fixed_controller_table_is_derived_from_its_committed_csv():
             assert g["ankle_power"]["slope"] < 0  # and lose peak ankle power (fitted over 1-7 N m/deg)
 
 
+def test_the_studies_ledger_is_what_the_committed_sweep_folders_give():
+    """scenarios/studies/README.md's ledger (core-hours, runs finished, sessions and commits per sweep) is
+    ledger.py's table of the sweep folders as committed: no core-hour figure typed in by hand. (With a sweep running
+    or a sweep folder not yet committed, run ledger.py again after committing its state.)"""
+    ledger = _study_script(STUDIES / "ledger.py", "studies_ledger")
+    records = ledger.rows()
+    text = ledger.README.read_text()
+    assert text[text.index(ledger.BEGIN) + len(ledger.BEGIN):text.index(ledger.END)] == "\n" + ledger.table(records), \
+        "run: python scenarios/studies/ledger.py"
+    seed001 = next(r for r in records if r["sweep"] == "stiffness_sweep.sweep")
+    assert (seed001["finished"], seed001["runs"]) == (24, 24) and seed001["core_hours"] > 29
+
+
 def test_the_seed001_muscle_cost_table_is_derived_from_its_committed_csv():
     """docs/studies/afo_stiffness_pf_weakness.md's muscle table is muscle_costs.py's table of the committed
     comparison/muscle_costs.csv: the best round-2 gait of each of the 8 stiffnesses with its recorded fitness (001
