@@ -415,9 +415,12 @@ CODE_PATHS = ("scone_py", "grammar", "pyproject.toml")
 
 def code_state(root: Path) -> tuple[str | None, bool | None]:
     """(commit, dirty) of the git checkout at ``root``: HEAD, and whether a tracked file under CODE_PATHS differs
-    from it; (None, None) outside a git checkout."""
+    from it; (None, None) where ``root`` is not a source checkout of the package (an installed copy, whose folders
+    may lie inside some other git repository) or not in git."""
     import subprocess
 
+    if not (root / "pyproject.toml").is_file() or not (root / "scone_py").is_dir():
+        return None, None
     try:
         commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
                                 timeout=30, check=True).stdout.strip()

@@ -659,7 +659,7 @@ def test_the_command_line_runs_several_sweep_files_in_turn(tmp_path, monkeypatch
 def test_provenance_records_the_packages_own_files_not_the_sweeps(tmp_path):
     """code_state: HEAD, and dirty only where the package's own files (scone_py/, grammar/, pyproject.toml) differ
     from it. A running sweep rewrites its tracked manifest and history files, and a study's scenario is copied into
-    each results folder, so neither makes the code dirty; outside a git checkout both are None."""
+    each results folder, so neither makes the code dirty; outside a source checkout of the package both are None."""
     import shutil
     import subprocess
 
@@ -668,7 +668,7 @@ def test_provenance_records_the_packages_own_files_not_the_sweeps(tmp_path):
     if shutil.which("git") is None:
         pytest.skip("git is not installed")
     repo = tmp_path / "repo"
-    for rel in ("scone_py/kernel.py", "grammar/scone.lark", "scenarios/study/manifest.json"):
+    for rel in ("pyproject.toml", "scone_py/kernel.py", "grammar/scone.lark", "scenarios/study/manifest.json"):
         write(repo / rel, "1\n")
 
     def git(*args):
@@ -686,3 +686,5 @@ def test_provenance_records_the_packages_own_files_not_the_sweeps(tmp_path):
     (repo / "grammar" / "scone.lark").write_text("2\n")
     assert code_state(repo) == (head, True)
     assert code_state(tmp_path / "elsewhere") == (None, None)
+    # an installed copy inside another repository (a virtual environment in a project): not the package's checkout
+    assert code_state(repo / "scenarios") == (None, None)
