@@ -659,7 +659,8 @@ def compile_feed_forward(per_sim_feed: list, model_names: list[str]):
     if not first:
         return None
     nsim, F = len(per_sim_feed), len(first)
-    kinds = np.array([rt.FUNCTION_KINDS.index(fn.type_name) for fn, _, _, _ in first], dtype=np.int64)
+    kinds = np.array([rt.FUNCTION_KINDS.index(getattr(fn, "kind", fn.type_name)) for fn, _, _, _ in first],
+                     dtype=np.int64)
     gates = np.array([g for _, _, _, g in first], dtype=np.int64)
     npts = max(len(getattr(fn, "points", ())) or len(getattr(fn, "coefficients", ())) or 4 for fn, _, _, _ in first)
     x, y = np.zeros((nsim, F, npts)), np.zeros((nsim, F, npts))

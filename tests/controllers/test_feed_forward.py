@@ -92,6 +92,21 @@ def test_sequential_controller_switches_children_and_restarts_their_clock(tmp_pa
     assert ch["vasti_l.excitation"][t >= 0] == pytest.approx(0.01)  # only the right vasti is driven
 
 
+def test_a_constant_function_drives_its_actuators_with_its_value(tmp_path):
+    """SCONE's ConstantFunction (`Constant { value = ... }`, Examples3's Interactive Demo): a parameter named value
+    under the actuator's prefix, the excitation that value throughout."""
+    f = scenario(tmp_path, "FeedForwardController { include = \"vasti_*\" Constant { value = 0.3~0.01<0,1> } }")
+    sc = scone_py.load(f)
+    assert [p.name for p in sc.params] == ["vasti.value"]  # symmetric: one function for the pair
+    ch = scone_py.evaluate(sc, values={"vasti.value": 0.42}).channels
+    t = ch["time"] - 0.005
+    for side in "lr":
+        assert ch[f"vasti_{side}.excitation"][t >= 0] == pytest.approx(0.42, abs=1e-12)
+    fixed = scenario(tmp_path, "FeedForwardController { include = vasti_r ConstantFunction { value = 0.25 } }")
+    assert scone_py.parameters(scone_py.load(fixed)) == []  # a plain number is no parameter
+    assert scone_py.evaluate(fixed).channels["vasti_r.excitation"][t >= 0] == pytest.approx(0.25, abs=1e-12)
+
+
 def test_controller_start_and_stop_time(tmp_path):
     f = scenario(tmp_path, "FeedForwardController { include = vasti_r start_time = 0.1 stop_time = 0.4 "
                            "PieceWiseConstant { control_points = 1 control_point_y = 0.5 } }")

@@ -1,5 +1,5 @@
 """Function blocks of a FeedForwardController (SCONE's ``scone/core/*Function*.cpp``, ``Polynomial``,
-``SineWave``): functions of time whose coefficients or control points are parameters."""
+``SineWave``, ``ConstantFunction``): functions of time whose coefficients or control points are parameters."""
 from __future__ import annotations
 
 from scone_py.scenario.registry import BuildContext, Component, P, Prop, register
@@ -77,6 +77,22 @@ class Polynomial(Function):
         for i in range(10):
             m[f"coefficient{i}"] = Prop(f"coefficient{i}", "any", doc=f"parameter spec of coefficient {i}")
         return m
+
+
+@register
+class Constant(Function):
+    """A constant: ``value`` (a parameter spec; SCONE's ConstantFunction, which reads its one child as a parameter of
+    that name). Evaluated as a polynomial of degree 0."""
+
+    type_name = "Constant"
+    aliases = ("ConstantFunction",)
+    #: the runtime's function kind (controllers.runtime.FUNCTION_KINDS)
+    kind = "Polynomial"
+    props = [Prop("value", "any", None, required=True, doc="parameter spec of the value")]
+
+    def build(self, ctx: BuildContext) -> None:
+        self.read_all(ctx)
+        self.coefficients = [ctx.params.get("value", self.child_node("value"))]
 
 
 @register
