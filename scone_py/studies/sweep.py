@@ -531,7 +531,7 @@ def run_environments(run_dir: Path) -> list:
 def cpu_hours(folder: Path) -> float:
     """Core-hours the sweep's rounds have recorded (their provenance.json files)."""
     total = 0.0
-    for p in Path(folder).glob("runs/*/round*/provenance.json"):
+    for p in sorted(Path(folder).glob("runs/*/round*/provenance.json")):  # one order on every file system
         total += float(json.loads(p.read_text()).get("cpu_seconds", 0.0))
     return total / 3600.0
 
