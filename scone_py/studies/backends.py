@@ -84,7 +84,7 @@ def _share_cores(active, cores: int) -> None:
     (scone_py.optim.cores), so that the cores of finished runs go to the runs still under way; it waits for its
     first run as between runs (idle_in_pool)."""
     from scone_py.optim import cores as share
-    from scone_py.studies.sweep import _loaded_code
+    from scone_py.studies.provenance import _loaded_code
 
     share.SHARE = share.CoreShare(active, cores)
     _loaded_code()  # the commit this worker's code comes from, read at its start (sweep.source_commit)
