@@ -65,6 +65,7 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              "org.sweep": (1, 1, "per_seed", None, None),
              "org_spline_knee.sweep": (1, 1, "per_seed", None, None),  # the controlled run of the knee
              "org_spline_knee_from_org.sweep": (1, 1, "per_seed", None, None),  # the same from the hinge's ORG
+             "stiffness_spline_knee.sweep": (8, 1, "per_seed", "cost_of_transport", 2),  # round 1 on the spline knee
              "patient.sweep": (3, 2, "best_of_seeds", None, None),
              "viscoelastic_afo/healthy_1.5ms.sweep": (1, 5, "per_seed", None, None),  # continued round by round
              "viscoelastic_afo/afo_sizes.sweep": (16, 1, "per_seed", None, None),
@@ -100,6 +101,8 @@ def test_the_study_sweeps_load_and_every_run_builds(sweep):
              # Case 1 there in thirds of the thesis's step (as case1_fine.sweep on H0914v3)
              "equinus_negative_stiffness_afo/case1_f0914_fine.sweep": (15, 1, "along_values", "cost_of_transport",
                                                                         2),
+             # Case 2's steps 3 and 4 from the _mid chain's step 2, each level at std 0.025 x |start value|
+             "equinus_negative_stiffness_afo/case2_f0914_steps34.sweep": (2, 1, "along_values", None, None),
              # the AFO runs on each case's deepest walking level: moment and force laws each on and off (from the
              # level's gait, and from the AFO's masses reached in thirds), and the controlled runs of its parts
              **{f"equinus_negative_stiffness_afo/afo_{kind}_case{c}.sweep": (4, 1, "per_seed", "cost_of_transport", 2)
@@ -359,6 +362,60 @@ def test_the_seed001_muscle_cost_table_is_derived_from_its_committed_csv():
         assert sum(r[g] for g in costs.GROUPS) == pytest.approx(r["net_cost_of_transport"], rel=1e-9)
     doc = costs.compare.DOC.read_text()
     assert doc[doc.index(costs.BEGIN) + len(costs.BEGIN):doc.index(costs.END)] == "\n" + costs.table(rows)
+
+
+def test_the_seed002_steps34_chain_searches_every_level_at_one_width(tmp_path):
+    """case2_f0914_steps34.sweep (docs/studies/equinus_negative_stiffness_afo.md): each level's initial std is
+    0.025 x |its start value| (SCONE's init rule with use_std = 0, scone-semantics 2.4), whatever the stds of the
+    .par it starts from, so the width does not compound along the chain (case2_f0914_mid's flaw). On step 2's gait,
+    the first level's start, the median std is 0.0075."""
+    import dataclasses
+    import statistics
+
+    from scone_py.api import load, parameters
+    from scone_py.core.parfile import read_par, write_par
+    from scone_py.studies.sweep import _chain_overrides, load_spec
+
+    spec = load_spec(STUDIES / "equinus_negative_stiffness_afo" / "case2_f0914_steps34.sweep")
+    first, second = spec.runs()
+    start = [p for p in parameters(load(spec.scenario, first.overrides))]
+    assert statistics.median(p["std"] for p in start) == pytest.approx(0.0075, abs=2e-4)
+    # the second level starts from the first level's best: here a .par whose stds are 100 times the first's
+    entries = read_par(spec.scenario.parent / "case2_f0914_mid_sweep" / "runs" / "case2_step=2100-0.1-0.05_seed1"
+                       / "round1" / "261225.095833.Human0914.D10.R1" / "0269_1.629_0.970.par")
+    wide = [dataclasses.replace(e, best=1.1 * e.best, std=100 * e.std) for e in entries]
+    write_par(tmp_path / "level1_best.par", wide)
+    level2 = parameters(load(spec.scenario, second.overrides + _chain_overrides(
+        spec.scenario, spec.optimizer_key, tmp_path / "level1_best.par", keep_std=True)))
+    by_name = {e.name: e for e in wide}
+    assert len(level2) == len(wide) == 65
+    for p in level2:
+        assert p["mean"] == pytest.approx(by_name[p["name"]].best, rel=1e-6)
+        assert p["std"] == pytest.approx(0.025 * abs(by_name[p["name"]].best), rel=1e-6)
+
+
+def test_the_seed001_controlled_knee_table_is_derived_from_its_committed_csvs():
+    """docs/studies/afo_stiffness_pf_weakness.md's table of the controlled run of the knee is controlled_knee.py's
+    table of comparison/rounds.csv's round 1 of seed 1 (the hinge knee) and comparison/spline_knee_rounds.csv (the
+    spline knee, stiffness_spline_knee.sweep's finished runs), with the muscle costs of exactly the walking runs of
+    both series, each at the fitness its run recorded."""
+    from scone_py.core.environment import REFIT_TOLERANCE
+
+    knee = _study_script(STUDIES / "afo_stiffness_pf_weakness" / "controlled_knee.py", "seed001_controlled_knee")
+    rows = {"hinge": knee.hinge_rows(), "spline_knee": knee.spline_rows(evaluate=False)}
+    assert [r["stiffness"] for r in rows["hinge"]] == [float(k) for k in range(8)]
+    muscles = knee.load_muscles()
+    for name in knee.SERIES:
+        walking = sorted((r["run"], r["fitness"]) for r in rows[name] if r.get("fell") is not True)
+        mine = sorted((m["run"], m["fitness"]) for m in muscles if m["series"] == name)
+        assert [run for run, _ in mine] == [run for run, _ in walking]
+        for (_, refit), (_, recorded) in zip(mine, walking):
+            assert abs(refit - recorded) <= REFIT_TOLERANCE * abs(recorded)
+    for r in rows["spline_knee"]:
+        assert (int(r["seed"]), int(r["round"])) == (knee.SEED, knee.ROUND)
+    doc = knee.compare.DOC.read_text()
+    block = doc[doc.index(knee.BEGIN) + len(knee.BEGIN):doc.index(knee.END)]
+    assert block == "\n" + knee.table(knee.analysis(rows, muscles))
 
 
 def test_a_committed_seed001_round_reevaluates_to_its_recorded_fitness():

@@ -30,10 +30,13 @@ CHAINS = (("step 1", "unimpaired_f0914", "the ankle DofMeasure's weight"),
           ("case1 wide", "case1_f0914_wide", "right GAS optimal fibre length [m]"),
           ("case2 wide", "case2_f0914_wide", "right TA force [N]; GAS, SOL minimum activation"),
           ("case1 wide seeds", "case1_f0914_wide_seeds", "the seed, at Case 1's first level (0.081 m)"),
-          # and at 17 x each level's start stds (the H0914v3 chains' first width); Case 1 in thirds of the step
+          # and at 17 x the previous level's final stds (the first level at the H0914v3 chains' first width)
           ("case1 mid", "case1_f0914_mid", "right GAS optimal fibre length [m]"),
           ("case2 mid", "case2_f0914_mid", "right TA force [N]; GAS, SOL minimum activation"),
-          ("case1 fine", "case1_f0914_fine", "right GAS optimal fibre length [m]"))
+          # every level at std 0.025 x |start value| (init use_std = 0): Case 1 in thirds of the step, and Case 2's
+          # steps 3 and 4 from the _mid chain's step-2 gait
+          ("case1 fine", "case1_f0914_fine", "right GAS optimal fibre length [m]"),
+          ("case2 steps 3-4", "case2_f0914_steps34", "right TA force [N]; GAS, SOL minimum activation"))
 START = ("SCONE 1.x gait", HERE / "unimpaired_f0914.scone", HERE / "init" / "f0914_gait10.par")
 TEXT = ("chain", "level", "run")
 ANKLE = ("max_plantarflexion", "max_dorsiflexion", "ankle_rom", "ankle_at_initial_contact")
