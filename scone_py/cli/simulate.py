@@ -84,16 +84,11 @@ def check_results_root(root: Path) -> None:
 
 
 def sigterm_as_interrupt() -> None:
-    """A batch scheduler's SIGTERM stops an optimisation as Ctrl-C does (state saved, --resume named)."""
-    import signal
+    """A batch scheduler's SIGTERM stops an optimisation as Ctrl-C does (state saved, --resume named); one that
+    arrives inside a finalizer is delivered again (core.signals). Not in an embedding application's other threads."""
+    from scone_py.core.signals import interrupt_on_signals
 
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread (an embedding application): leave signals alone
-        pass
+    interrupt_on_signals(sigint=False)
 
 
 def announce_compiling() -> None:

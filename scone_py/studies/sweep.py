@@ -938,21 +938,13 @@ def _plots(spec: SweepSpec, folder: Path, finished: list[dict], fits: list[dict]
     return out
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def stop_on_signals() -> None:
     """Ctrl-C (SIGINT) and SIGTERM end a run as an interruption: the optimiser saves its state and the round its
     session (provenance.json). Also where the shell started the sweep in the background, which ignores SIGINT for
-    it. Only in a process's main thread (elsewhere signals cannot be set, and the process's own handling stays)."""
-    import signal
-    import threading
+    it, and where the signal arrives inside a finalizer (core.signals). Only in a process's main thread."""
+    from scone_py.core.signals import interrupt_on_signals
 
-    if threading.current_thread() is not threading.main_thread():
-        return
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    interrupt_on_signals(sigint=True)
 
 
 def execute_run(spec, run, runs_dir: Path) -> dict:

@@ -619,7 +619,7 @@ def test_an_idle_pool_worker_leaves_ctrl_c_to_the_sweep(tmp_path):
     assert [e for _, e in rows] == [None, None]
     for row, _ in rows:
         assert row["idle"][0] == row["after"][0] == str(signal.SIG_IGN)
-        assert row["running"] == ["default_int_handler", "_raise_interrupt"]
+        assert row["running"] == ["default_int_handler", "raise_interrupt"]
         assert row["after"][1] == str(signal.SIG_DFL)
 
 
