@@ -70,6 +70,13 @@ def leg_channels(contact_out, spheres, first, grf, cop, bw, state, out):
             out[s, i, 6] = -moment
 
 
+@njit(cache=True)
+def _copy_row(source, s, target):
+    """target[:] = source[s] for 1-D target, element by element."""
+    for j in range(target.shape[0]):
+        target[j] = source[s, j]
+
+
 @njit(cache=True, no_cpython_wrapper=True)  # called only from its bound kernel
 def bound_sample(counter, table, forward, scratch, applied, paths, kernels, fill_args):
     """Recorder.sample's compiled row without Python around it: row ``counter[0]`` of ``table`` (rows, nsim,
@@ -84,14 +91,17 @@ def bound_sample(counter, table, forward, scratch, applied, paths, kernels, fill
     d_qpos, d_qvel, d_ctrl, d_xfrc, d_qfrc, d_qacc = scratch
     qpos, qvel, ctrl, xfrc, qfrc, acc = applied
     nsim = qpos.shape[0]
-    for s in range(nsim):  # Recorder._acceleration
-        d_qpos[:] = qpos[s]
-        d_qvel[:] = qvel[s]
-        d_ctrl[:] = ctrl[s]
-        d_xfrc[:] = xfrc[s]
-        d_qfrc[:] = qfrc[s]
+    for s in range(nsim):  # Recorder._acceleration (element loops: a slice copy compiles numba's shape error text)
+        _copy_row(qpos, s, d_qpos)
+        _copy_row(qvel, s, d_qvel)
+        _copy_row(ctrl, s, d_ctrl)
+        _copy_row(qfrc, s, d_qfrc)
+        for b in range(d_xfrc.shape[0]):
+            for c in range(d_xfrc.shape[1]):
+                d_xfrc[b, c] = xfrc[s, b, c]
         call_c(fn, model, data)
-        acc[s] = d_qacc
+        for j in range(d_qacc.shape[0]):
+            acc[s, j] = d_qacc[j]
     call_native(kernels[0], paths)  # path_moments: Plant.muscle_moment
     call_native(kernels[1], (table[counter[0]],) + fill_args)  # fill_row
 
