@@ -35,6 +35,14 @@ def _redeliver_interrupt(unraisable) -> None:
     (_previous_hook or sys.__unraisablehook__)(unraisable)
 
 
+def drop_redelivery() -> None:
+    """Between runs (a pool worker going idle): a re-delivery still pending from the run is cancelled, and a SIGALRM
+    is ignored from now on. Only in the main thread, like the handlers."""
+    if hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread():
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, signal.SIG_IGN)
+
+
 def interrupt_on_signals(sigint: bool = True) -> bool:
     """SIGTERM (and, with ``sigint``, SIGINT, also where the shell started the process in the background and
     SIGINT is ignored) raise KeyboardInterrupt in the main thread; one raised inside a finalizer is re-delivered.

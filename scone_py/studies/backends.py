@@ -87,7 +87,7 @@ def _share_cores(active, cores: int) -> None:
     from scone_py.studies.provenance import _loaded_code
 
     share.SHARE = share.CoreShare(active, cores)
-    _loaded_code()  # the commit this worker's code comes from, read at its start (sweep.source_commit)
+    _loaded_code()  # the commit this worker's code comes from, read at its start (provenance.source_commit)
     idle_in_pool()
 
 
@@ -98,12 +98,12 @@ def idle_in_pool() -> None:
     import signal
     import threading
 
+    from scone_py.core.signals import drop_redelivery
+
     if multiprocessing.parent_process() is not None and threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        if hasattr(signal, "setitimer"):  # a re-delivery still pending from the run (core.signals) is dropped
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, signal.SIG_IGN)
+        drop_redelivery()
 
 
 def _counted(task, spec, run, runs_dir):

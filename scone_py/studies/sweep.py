@@ -41,7 +41,7 @@ import numpy as np
 from scone_py.core.errors import SconeError
 from scone_py.scenario.registry import BuildContext, Prop, SubBlock, check_keys
 from scone_py.studies.backends import idle_in_pool, make_backend
-from scone_py.studies.provenance import CODE_PATHS, _loaded_code, code_state, source_commit  # noqa: F401
+from scone_py.studies.provenance import _loaded_code, source_commit
 
 
 class VaryBlock(SubBlock):

@@ -603,8 +603,9 @@ def _pool_signals(spec, run, runs_dir):
     idle = names()
     sweep.stop_on_signals()
     running = names()
+    alarm = getattr(signal.getsignal(signal.SIGALRM), "__name__", None)
     sweep.idle_in_pool()
-    return {"idle": idle, "running": running, "after": names()}
+    return {"idle": idle, "running": running, "after": names(), "alarm": (alarm, signal.getsignal(signal.SIGALRM))}
 
 
 def test_an_idle_pool_worker_leaves_ctrl_c_to_the_sweep(tmp_path):
@@ -621,6 +622,7 @@ def test_an_idle_pool_worker_leaves_ctrl_c_to_the_sweep(tmp_path):
         assert row["idle"][0] == row["after"][0] == str(signal.SIG_IGN)
         assert row["running"] == ["default_int_handler", "raise_interrupt"]
         assert row["after"][1] == str(signal.SIG_DFL)
+        assert row["alarm"] == ("raise_interrupt", signal.SIG_IGN)  # core.signals' re-delivery: armed, then dropped
 
 
 def test_the_command_line_runs_several_sweep_files_in_turn(tmp_path, monkeypatch, capsys):
@@ -663,7 +665,7 @@ def test_provenance_records_the_packages_own_files_not_the_sweeps(tmp_path):
     import shutil
     import subprocess
 
-    from scone_py.studies.sweep import code_state
+    from scone_py.studies.provenance import code_state
 
     if shutil.which("git") is None:
         pytest.skip("git is not installed")
