@@ -22,7 +22,9 @@ def _numba_cache_dir() -> None:
     for path in sorted(Path(__file__).parent.rglob("*.py")):
         digest.update(path.read_bytes())
     NUMBA_CACHE["digest"] = digest.hexdigest()[:16]  # this source state (what cached results were made with)
-    if "NUMBA_CACHE_DIR" in os.environ:
+    if "NUMBA_CACHE_DIR" in os.environ:  # the user's folder: fresh where it holds nothing yet
+        folder = Path(os.environ["NUMBA_CACHE_DIR"])
+        NUMBA_CACHE.update(folder=str(folder), fresh=not folder.is_dir() or not any(folder.iterdir()))
         return
     for root in (Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")), Path(tempfile.gettempdir())):
         base = root / "scone-py" / "numba"

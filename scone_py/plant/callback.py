@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 from numba import carray, njit
 
+from scone_py.core import compile_share
 from scone_py.core.environment import available_cores
 from scone_py.core.native import contiguous_readonly
 from scone_py.core.native import pointer as _pointer
@@ -336,6 +337,7 @@ def plant_callback():
     with _compile_lock:  # plants made in several threads compile it once
         if _callback is None:
             if _helper is not None:
+                compile_share.decline(_helper)  # a helper still waiting for a plan of kernels ends now
                 _helper.wait()  # its compiled callback is then in the cache (or, where it failed, compiled here)
                 _helper = None
             _callback = _make_callback()
@@ -351,8 +353,10 @@ def compile_in_background() -> bool:
     (a fresh cache: the callback and the kernels it calls are about a quarter of the compile), so that the two run
     on two cores at once; :func:`plant_callback` waits for the helper and loads its result. The callback's
     signature does not depend on the scenario, so the helper needs nothing from this process but its environment
-    (the numba cache folder). Nothing is started on one core, or where the callback is already loaded; returns
-    whether a helper was started."""
+    (the numba cache folder). Then the helper takes its share of the control step's kernels, whose types only this
+    process knows (:func:`share_compiling`, scone_py.core.compile_share), or ends when :func:`plant_callback` is
+    called first. Nothing is started on one core, or where the callback is already loaded; returns whether a helper
+    was started."""
     import subprocess
     import sys
 
@@ -361,12 +365,32 @@ def compile_in_background() -> bool:
         if _callback is not None or _helper is not None or available_cores() < 2:
             return False
         try:
-            _helper = subprocess.Popen([sys.executable, "-c", "from scone_py.plant.callback import plant_callback; "
-                                        "plant_callback()"], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                       stderr=subprocess.DEVNULL)
+            # the callback, then its share of the kernels this process hands it (share_compiling)
+            code = ("from scone_py.plant.callback import plant_callback; plant_callback(); "
+                    "from scone_py.core.compile_share import follow; follow()")
+            _helper = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         except OSError:
             return False
     return True
+
+
+def helper_running() -> bool:
+    """Whether a helper of :func:`compile_in_background` may still take a share of this process's compiling."""
+    return _helper is not None and _helper.poll() is None
+
+
+def share_compiling(units: list) -> bool:
+    """Compile these units (scone_py.core.compile_share) together with the helper of :func:`compile_in_background`,
+    where one runs: it takes them from the back of the list while this process takes them from the front. Returns
+    whether a helper shared them; either way the caller then loads each as usual (from numba's cache)."""
+    global _helper
+    with _compile_lock:
+        if _helper is None:
+            return False
+        shared = compile_share.share(_helper, units)
+        _helper = None  # it has ended (or had ended before)
+        return shared
 
 
 _install_lock = threading.Lock()

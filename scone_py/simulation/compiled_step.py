@@ -331,17 +331,42 @@ class CompiledStep:
         probes = (bool(self.probed.shape[0]), pl.probe_spec, pl.probe_prm, pl.probe_idx, pl.contact_out,
                   *self.probe_fields, self.probe_mask, pl.probe_count, pl.probe_out, self.probed, self.probe_window,
                   self.probe_started, *self.probe_state, int(sim.substeps), float(pl.dt))
+        outputs_args = (self.stepped, pl.active) + pl.actuator_copies() + (head, tail)
+        frame_args, control_args = (0.0, 0, 0) + self._frame_args, (0,) + self._control_args
         if self._fast is None:  # the big kernels' compiled code, called through its address
-            self._kernels = (native_address(outputs_at_state, (self.stepped, pl.active) + pl.actuator_copies()
-                                            + (head, tail)),
-                             native_address(_frame_part, (0.0, 0, 0) + self._frame_args),
-                             native_address(_control_part, (0,) + self._control_args))
+            self._share_compiling(outputs_args, frame_args, control_args, (steps, probes, head, tail))
+            self._kernels = (native_address(outputs_at_state, outputs_args),
+                             native_address(_frame_part, frame_args), native_address(_control_part, control_args))
         args = (self.clock, self.counters, steps, probes, self._kernels[0], head, tail, self._kernels[1],
                 self._frame_args, self._kernels[2], self._control_args)
         if self._fast is None:
             self._fast = BoundKernel(_after_plant_step, args)
         else:
             self._fast.rebind(args)
+
+    def _share_compiling(self, outputs_args, frame_args, control_args, bound) -> None:
+        """On a fresh kernel cache, compile the fast path's kernels that are not loaded yet together with the helper
+        process that compiled the MuJoCo callback (scone_py.plant.callback.share_compiling; nothing where there is
+        none): _frame_part here while the helper takes the bound kernel, its caller and _control_part."""
+        from numba import typeof
+
+        from scone_py.core.compile_share import kernel_unit
+        from scone_py.plant.callback import helper_running, share_compiling
+        from scone_py.simulation.bound_kernel import compile_unit
+
+        if not helper_running():
+            return
+        units = []
+        for kernel, args in ((outputs_at_state, outputs_args), (_frame_part, frame_args),
+                             (_control_part, control_args)):
+            signature = tuple(typeof(a) for a in args)
+            if signature not in kernel.overloads:
+                units.append(kernel_unit(kernel, signature))
+        steps, probes, head, tail = bound  # the addresses are int64s whatever their values: 0 stands in for them
+        args = (self.clock, self.counters, steps, probes, 0, head, tail, 0, self._frame_args, 0, self._control_args)
+        units.append(kernel_unit(_after_plant_step, tuple(typeof(a) for a in args)))
+        units.append(compile_unit(_after_plant_step, args))  # its caller (small)
+        share_compiling(units)
 
     def _ensure_fast(self) -> None:
         """The fast path's arrays and bound kernel (loaded from numba's cache or compiled), once."""

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import ctypes
+import pickle
 
 import mujoco
 import numpy as np
 import pytest
 
+from scone_py.core import compile_share
 from scone_py.model.mjcf import load_mjcf
 from scone_py.plant import callback as cb
 from scone_py.plant import plant as plant_module
@@ -160,9 +162,14 @@ def test_replacing_an_array_the_callback_reads_is_refused(model):
 class _FakeHelper:
     """Stands in for the helper process of compile_in_background."""
 
+    pid = 2**31 - 7  #: no process's: the plan file the command writes for it is this test's
+
     def __init__(self, argv, **kwargs):
         self.argv, self.waited = argv, False
         _FakeHelper.started.append(self)
+
+    def poll(self):
+        return 0 if self.waited else None
 
     def wait(self):
         self.waited = True
@@ -182,8 +189,11 @@ def test_a_fresh_cache_compiles_the_callback_in_a_helper_that_plant_callback_wai
     assert cb.compile_in_background()
     assert not cb.compile_in_background()  # one helper at a time
     (helper,) = _FakeHelper.started
-    assert "plant_callback()" in helper.argv[-1] and not helper.waited
+    assert "plant_callback()" in helper.argv[-1] and "follow()" in helper.argv[-1] and not helper.waited
     assert cb.plant_callback() is not None and helper.waited and cb._helper is None
+    plan = compile_share._plan_path(helper.pid)  # told that no plan of kernels comes: it ends after the callback
+    assert pickle.loads(plan.read_bytes()) == []
+    plan.unlink()
     assert type(cb._callback) is type(loaded) and cb._callback.address != 0  # loaded again from the cache
 
 

@@ -52,6 +52,30 @@ def test_rebinding_takes_new_arrays_of_the_same_types_and_refuses_others():
         bound.rebind((np.ones((2, 2)), columns.astype(np.int32), out))
 
 
+@njit
+def _add_twice_by_column(values, columns, out):
+    for _ in range(2):
+        add_by_column(values, columns, out)
+
+
+def test_kernels_of_the_same_argument_types_share_one_caller_and_compile_once():
+    """The generated caller calls the kernel's compiled code through its address (context entry 0): it is not the
+    kernel's, so a second kernel of the same argument types gets the same caller and its own result, and each kernel
+    has one specialisation (the one a direct call with these arguments uses)."""
+    from numba import typeof
+
+    values, columns = np.ones((3, 2)), np.array([1, 0], dtype=np.int64)
+    once, twice = np.zeros((3, 2)), np.zeros((3, 2))
+    a = BoundKernel(add_by_column, (values, columns, once))
+    b = BoundKernel(_add_twice_by_column, (values, columns, twice))
+    assert a._cfunc is b._cfunc
+    a()
+    b()
+    assert once.tolist() == [[1.0, 1.0]] * 3 and twice.tolist() == [[2.0, 2.0]] * 3
+    assert list(_add_twice_by_column.overloads) == [tuple(typeof(x) for x in (values, columns, twice))]
+    assert a._context[0] == native_address(add_by_column, (values, columns, once)) != b._context[0]
+
+
 @pytest.mark.parametrize("args, message", [
     ((np.ones((2, 2), dtype=np.float32), np.zeros(1, dtype=np.int64), np.zeros((2, 2))), "dtype float32"),
     ((np.asfortranarray(np.ones((3, 2))), np.zeros(1, dtype=np.int64), np.zeros((3, 2))), "Fortran"),
