@@ -5,10 +5,10 @@ the control step's kernel of about 170 arrays and scalars that is more than the 
 :class:`BoundKernel` writes the arguments' addresses, shapes and values into one int64 context array once, and
 calls a generated ``cfunc`` that rebuilds them (``numba.carray``, no copies) and calls the kernel's compiled code
 through its address (so the kernel is compiled once, as a dispatcher's specialisation, and not again inside the
-caller; the caller is shared by all kernels of the same argument types): one ctypes call of about 1 us. Non-contiguous views (a MuJoCo batch's bound fields) are rebuilt with their strides, read-only arrays
-as read-only: each argument gets the type numba's typeof gives it, so the kernel's specialisation is the one a
-direct call compiles. The kernel
-sees the very arrays it was given, so its writes are theirs; scalars are copied into the
+caller; the caller is shared by all kernels of the same argument types): one ctypes call of about 1 us.
+Non-contiguous views (a MuJoCo batch's bound fields) are rebuilt with their strides, read-only arrays as read-only:
+each argument gets the type numba's typeof gives it, so the kernel's specialisation is the one a direct call
+compiles. The kernel sees the very arrays it was given, so its writes are theirs; scalars are copied into the
 context, so a scalar that changes between calls belongs in an array.
 
 The generated function's source is written into numba's cache folder and imported from there, so that numba caches
