@@ -109,10 +109,11 @@ def decline(helper) -> None:
         _write_plan(helper.pid, [])
 
 
-def follow(wait: float = HELPER_WAIT) -> int:
+def follow(parent: int | None = None, wait: float = HELPER_WAIT) -> int:
     """In the helper, after its own compile: wait for the parent command's plan and compile its units from the back
-    until one is claimed already. Returns the number of units compiled here."""
-    parent, me = os.getppid(), os.getpid()
+    until one is claimed already. ``parent``: the command's process id (by default this process's parent now; a
+    helper whose command has ended stops waiting). Returns the number of units compiled here."""
+    parent, me = parent or os.getppid(), os.getpid()
     path = _plan_path(me)
     end = time.monotonic() + wait
     while not path.exists():

@@ -357,6 +357,7 @@ def compile_in_background() -> bool:
     process knows (:func:`share_compiling`, scone_py.core.compile_share), or ends when :func:`plant_callback` is
     called first. Nothing is started on one core, or where the callback is already loaded; returns whether a helper
     was started."""
+    import os
     import subprocess
     import sys
 
@@ -367,7 +368,7 @@ def compile_in_background() -> bool:
         try:
             # the callback, then its share of the kernels this process hands it (share_compiling)
             code = ("from scone_py.plant.callback import plant_callback; plant_callback(); "
-                    "from scone_py.core.compile_share import follow; follow()")
+                    f"from scone_py.core.compile_share import follow; follow({os.getpid()})")
             _helper = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         except OSError:

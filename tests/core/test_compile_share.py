@@ -73,6 +73,38 @@ def test_a_declined_helper_ends_without_waiting_for_a_plan(kernel_module):
     assert not list(compile_share._folder().glob(f"plan-{helper.pid}.*"))
 
 
+def _running(pid: int) -> bool:
+    """Whether the process runs (an ended one that nobody has reaped yet, a zombie, does not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    if not Path("/proc").is_dir():
+        return True  # no process table to read: os.kill found it
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False  # it ended meanwhile
+
+
+def test_a_helper_whose_command_has_ended_stops_waiting(tmp_path):
+    """A helper started by a command that then ends (an error, Ctrl-C) does not wait HELPER_WAIT for its plan."""
+    code = ("import os, subprocess, sys, time; "
+            "p = subprocess.Popen([sys.executable, '-c', 'import time, sys; "
+            "from scone_py.core.compile_share import follow; time.sleep(0.5); "
+            "t = time.monotonic(); follow(int(sys.argv[1])); print(round(time.monotonic() - t, 1))', "
+            "str(os.getpid())]); print(p.pid, flush=True)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60)
+    helper = int(out.stdout.split()[0])
+    start = time.monotonic()
+    while time.monotonic() - start < 30:  # the orphaned helper ends within a poll of its parent's end
+        if not _running(helper):
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail("the helper is still waiting 30 s after its command ended")
+
+
 def test_no_sharing_without_a_running_helper(kernel_module):
     import importlib
 

@@ -189,7 +189,7 @@ def test_a_fresh_cache_compiles_the_callback_in_a_helper_that_plant_callback_wai
     assert cb.compile_in_background()
     assert not cb.compile_in_background()  # one helper at a time
     (helper,) = _FakeHelper.started
-    assert "plant_callback()" in helper.argv[-1] and "follow()" in helper.argv[-1] and not helper.waited
+    assert "plant_callback()" in helper.argv[-1] and f"follow({os.getpid()})" in helper.argv[-1] and not helper.waited
     assert cb.plant_callback() is not None and helper.waited and cb._helper is None
     plan = compile_share._plan_path(helper.pid)  # told that no plan of kernels comes: it ends after the callback
     assert pickle.loads(plan.read_bytes()) == []
