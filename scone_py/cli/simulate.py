@@ -99,7 +99,7 @@ def announce_compiling() -> None:
     if cache.get("fresh"):
         from scone_py.plant.callback import compile_in_background
 
-        print("compiling scone-py's kernels, once for this version (one to two minutes on 2 cores; cached in "
+        print("compiling scone-py's kernels, once for this version (about a minute on 2 cores; cached in "
               f"{cache['folder']})", file=sys.stderr, flush=True)
         cache["fresh"] = False
         compile_in_background()  # the MuJoCo callback on a second core, the rest here
