@@ -79,15 +79,20 @@ def call_native(typingctx, address, args):
     return types.void(address, args), codegen
 
 
+def signature(args: tuple) -> tuple:
+    """The numba types of ``args`` as ``typeof`` gives them: the specialisation a call with them compiles."""
+    from numba import typeof
+
+    return tuple(typeof(a) for a in args)
+
+
 def native_address(kernel, args: tuple) -> int:
     """The address of ``kernel``'s compiled specialisation for ``args`` (numba's typeof types, as a bound kernel
     rebuilds them), loaded from numba's cache or compiled now, for :func:`call_native`. It stays valid while the
     process runs (numba keeps a dispatcher's compiled code)."""
-    from numba import typeof
-
-    signature = tuple(typeof(a) for a in args)
-    kernel.compile(signature)
-    compiled = kernel.overloads[signature]
+    types_ = signature(args)
+    kernel.compile(types_)
+    compiled = kernel.overloads[types_]
     return int(compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name))
 
 

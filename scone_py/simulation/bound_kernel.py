@@ -100,25 +100,30 @@ _lock = threading.Lock()
 _loaded: dict[str, object] = {}
 
 
+def _module_name(source: str) -> str:
+    """The generated module of a caller's source (in the cache folder's ``scone_py_bound``)."""
+    return f"bound_{hashlib.sha1(source.encode()).hexdigest()[:16]}"
+
+
 def _load(source: str):
     """The compiled cfunc of a generated source: loaded from numba's cache, or compiled now."""
     from scone_py.core.generated import import_generated
 
-    key = hashlib.sha1(source.encode()).hexdigest()[:16]
+    name = _module_name(source)
     with _lock:
-        if key not in _loaded:
-            _loaded[key] = import_generated("scone_py_bound", f"bound_{key}", source).bound
-        return _loaded[key]
+        if name not in _loaded:
+            _loaded[name] = import_generated("scone_py_bound", name, source).bound
+        return _loaded[name]
 
 
-def compile_unit(kernel, args: tuple) -> tuple:
-    """The unit of a shared compile (scone_py.core.compile_share) that compiles ``BoundKernel(kernel, args)``'s
-    generated caller: its source depends on the arguments' types and ranks only."""
+def caller_unit(args: tuple) -> tuple:
+    """The unit of a shared compile (scone_py.core.compile_share) that compiles the generated caller a
+    ``BoundKernel`` of these arguments uses (its source depends on their types and ranks only)."""
     from scone_py.core.compile_share import generated_unit
 
     exprs, entries = _layout(args)
     source = _source(exprs, len(entries))
-    return generated_unit("scone_py_bound", f"bound_{hashlib.sha1(source.encode()).hexdigest()[:16]}", source, "bound")
+    return generated_unit("scone_py_bound", _module_name(source), source, "bound")
 
 
 class BoundKernel:

@@ -116,6 +116,23 @@ def _stack_views(objects, names, nsim, dtype=float):
     return tables
 
 
+def _share_compiling(calls) -> None:
+    """On a fresh kernel cache, compile the fast path's kernels (``calls``: pairs of a kernel and its arguments, the
+    last the bound one) that are not loaded yet, and the bound kernel's caller, together with the helper process that
+    compiled the MuJoCo callback (scone_py.plant.callback.share_compiling; nothing where there is none): this process
+    from the front (_frame_part), the helper from the back (the caller, _after_plant_step, _control_part)."""
+    from scone_py.core.compile_share import kernel_unit
+    from scone_py.core.native import signature
+    from scone_py.plant.callback import helper_running, share_compiling
+    from scone_py.simulation.bound_kernel import caller_unit
+
+    if not helper_running():
+        return
+    units = [kernel_unit(kernel, signature(args)) for kernel, args in calls
+             if signature(args) not in kernel.overloads]
+    share_compiling(units + [caller_unit(calls[-1][1])])
+
+
 class CompiledStep:
     """The kernel's tables for one BatchSimulation (see the module's docstring); ``after_step()`` is one control
     step's work after the plant's step and sensor update."""
@@ -271,7 +288,7 @@ class CompiledStep:
         from numba import typeof
 
         if self.sim.use_fast_path and self.fast_reason() is None:
-            # the bound kernel's compile (or cache load) includes the step's kernels, for the types typeof gives
+            # the fast path's kernels and its bound caller, compiled (or loaded) for the types typeof gives
             self._ensure_fast()
             return
         args = (float(self.sim.time), self._row, self.sim.history.count, self._frame_args, self._control_args)
@@ -331,42 +348,20 @@ class CompiledStep:
         probes = (bool(self.probed.shape[0]), pl.probe_spec, pl.probe_prm, pl.probe_idx, pl.contact_out,
                   *self.probe_fields, self.probe_mask, pl.probe_count, pl.probe_out, self.probed, self.probe_window,
                   self.probe_started, *self.probe_state, int(sim.substeps), float(pl.dt))
-        outputs_args = (self.stepped, pl.active) + pl.actuator_copies() + (head, tail)
-        frame_args, control_args = (0.0, 0, 0) + self._frame_args, (0,) + self._control_args
+
+        def fast_args(kernels):  # _after_plant_step's, with the three kernels' addresses
+            return (self.clock, self.counters, steps, probes, kernels[0], head, tail, kernels[1], self._frame_args,
+                    kernels[2], self._control_args)
+
         if self._fast is None:  # the big kernels' compiled code, called through its address
-            self._share_compiling(outputs_args, frame_args, control_args, (steps, probes, head, tail))
-            self._kernels = (native_address(outputs_at_state, outputs_args),
-                             native_address(_frame_part, frame_args), native_address(_control_part, control_args))
-        args = (self.clock, self.counters, steps, probes, self._kernels[0], head, tail, self._kernels[1],
-                self._frame_args, self._kernels[2], self._control_args)
-        if self._fast is None:
-            self._fast = BoundKernel(_after_plant_step, args)
+            called = ((outputs_at_state, (self.stepped, pl.active) + pl.actuator_copies() + (head, tail)),
+                      (_frame_part, (0.0, 0, 0) + self._frame_args), (_control_part, (0,) + self._control_args))
+            # the addresses are int64s whatever their values: 0 stands in for them
+            _share_compiling(called + ((_after_plant_step, fast_args((0, 0, 0))),))
+            self._kernels = tuple(native_address(kernel, args) for kernel, args in called)
+            self._fast = BoundKernel(_after_plant_step, fast_args(self._kernels))
         else:
-            self._fast.rebind(args)
-
-    def _share_compiling(self, outputs_args, frame_args, control_args, bound) -> None:
-        """On a fresh kernel cache, compile the fast path's kernels that are not loaded yet together with the helper
-        process that compiled the MuJoCo callback (scone_py.plant.callback.share_compiling; nothing where there is
-        none): _frame_part here while the helper takes the bound kernel, its caller and _control_part."""
-        from numba import typeof
-
-        from scone_py.core.compile_share import kernel_unit
-        from scone_py.plant.callback import helper_running, share_compiling
-        from scone_py.simulation.bound_kernel import compile_unit
-
-        if not helper_running():
-            return
-        units = []
-        for kernel, args in ((outputs_at_state, outputs_args), (_frame_part, frame_args),
-                             (_control_part, control_args)):
-            signature = tuple(typeof(a) for a in args)
-            if signature not in kernel.overloads:
-                units.append(kernel_unit(kernel, signature))
-        steps, probes, head, tail = bound  # the addresses are int64s whatever their values: 0 stands in for them
-        args = (self.clock, self.counters, steps, probes, 0, head, tail, 0, self._frame_args, 0, self._control_args)
-        units.append(kernel_unit(_after_plant_step, tuple(typeof(a) for a in args)))
-        units.append(compile_unit(_after_plant_step, args))  # its caller (small)
-        share_compiling(units)
+            self._fast.rebind(fast_args(self._kernels))
 
     def _ensure_fast(self) -> None:
         """The fast path's arrays and bound kernel (loaded from numba's cache or compiled), once."""
